@@ -1,0 +1,23 @@
+"""User-facing errors: one line that says what is wrong and where (file, row, column)."""
+
+from __future__ import annotations
+
+
+class FlightDataError(ValueError):
+    """Bad input data. ``str(error)`` is a single line meant for the user, without traceback."""
+
+    def __init__(self, path: object, problem: str, *, row: int | None = None,
+                 column: str | None = None) -> None:
+        where = str(path)
+        if row is not None:
+            where += f", row {row}"
+        if column is not None:
+            where += f", column '{column}'"
+        super().__init__(f"{where}: {problem}")
+        self.path = path
+        self.row = row
+        self.column = column
+
+
+class ParameterError(ValueError):
+    """A bad command-line or GUI parameter (unknown aircraft type, bad --segment, ...)."""

@@ -1,0 +1,378 @@
+"""Flight data in: the project CSV, OpenSky state vectors or raw Mode-S frames, detected by content.
+
+Every format is brought to one table, :class:`Flight`, in the units of the project CSV (the
+traffic/OpenSky conventions), plus a local east/north/up frame in metres. Bad rows are dropped,
+counted by reason and reported; a file that cannot be read at all raises
+:class:`core.errors.FlightDataError` with a one-line message naming the file, row and column.
+
+Canonical columns (the project CSV schema, see README):
+
+============== ====== ==========================================================
+column         unit   meaning
+============== ====== ==========================================================
+timestamp      s      unix time, UTC (the CSV may also give ISO 8601)
+icao24         -      24-bit address, 6 lower-case hex digits
+latitude       deg    WGS-84
+longitude      deg    WGS-84
+altitude       ft     barometric (pressure) altitude
+callsign       -      optional
+typecode       -      optional ICAO aircraft type designator (B737, A320, C550)
+groundspeed    kt     optional
+track          deg    optional, true, direction of the ground vector
+vertical_rate  ft/min optional
+tas            kt     optional true airspeed
+heading        deg    optional, TRUE heading
+nacp, nacv     -      optional ADS-B navigation accuracy categories
+wind_speed     kt     optional reported wind
+wind_direction deg    optional, direction the wind comes FROM
+mass           kg     optional truth written by a simulator
+thrust_setting -      optional truth written by a simulator
+============== ====== ==========================================================
+
+Added by the loader: ``east_m``, ``north_m`` (local ENU around :attr:`Flight.origin`) and
+``up_m`` (barometric altitude in metres).
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from core.errors import FlightDataError
+from core.geo import to_enu
+from core.units import FPM, FT, KT
+
+REQUIRED = ("timestamp", "icao24", "latitude", "longitude", "altitude")
+OPTIONAL_TEXT = ("callsign", "typecode")
+OPTIONAL_NUMERIC = (
+    "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
+    "wind_speed", "wind_direction", "mass", "thrust_setting",
+)
+CANONICAL = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
+
+# Plausibility limits; a value outside drops its row (counted under the column's name).
+LIMITS: dict[str, tuple[float, float]] = {
+    "latitude": (-90.0, 90.0),
+    "longitude": (-180.0, 180.0),
+    "altitude": (-2000.0, 60000.0),
+    "groundspeed": (0.0, 1000.0),
+    "tas": (0.0, 1000.0),
+    "track": (-360.0, 360.0),
+    "heading": (-360.0, 360.0),
+    "vertical_rate": (-20000.0, 20000.0),
+    "wind_speed": (0.0, 400.0),
+    "wind_direction": (-360.0, 360.0),
+    "nacp": (0.0, 11.0),
+    "nacv": (0.0, 4.0),
+}
+
+# OpenSky state-vector columns -> (canonical column, factor to the canonical unit).
+OPENSKY = {
+    "time": ("timestamp", 1.0),
+    "icao24": ("icao24", None),
+    "lat": ("latitude", 1.0),
+    "lon": ("longitude", 1.0),
+    "baroaltitude": ("altitude", 1.0 / FT),
+    "velocity": ("groundspeed", 1.0 / KT),
+    "heading": ("track", 1.0),  # OpenSky's "heading" is the true track over ground
+    "vertrate": ("vertical_rate", 1.0 / FPM),
+    "callsign": ("callsign", None),
+}
+FRAME_COLUMNS = ("frame", "rawmsg", "msg", "hex", "raw")
+TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
+
+
+@dataclass(frozen=True)
+class Flight:
+    """Flight reports of one or more aircraft, sorted by time, in canonical columns.
+
+    ``frame`` must not be modified in place: the snapshots computed from it refer to it.
+    """
+
+    frame: pd.DataFrame
+    path: Path
+    fmt: str  # "project", "opensky" or "modes"
+    rows_in: int
+    dropped: Mapping[str, int] = field(default_factory=dict)
+    origin: tuple[float, float] = (0.0, 0.0)  # lat, lon (deg) of the ENU frame
+
+    @property
+    def aircraft(self) -> list[str]:
+        """icao24 addresses, in order of first appearance."""
+        return list(pd.unique(self.frame["icao24"]))
+
+    def track(self, icao24: str) -> pd.DataFrame:
+        """Reports of one aircraft, in time order."""
+        return self.frame[self.frame["icao24"] == icao24.lower()]
+
+    def has(self, column: str) -> bool:
+        """Whether the column exists and holds at least one value."""
+        return column in self.frame and bool(self.frame[column].notna().any())
+
+    def report(self) -> str:
+        """One line: what was read and what was dropped, by reason."""
+        kept = len(self.frame)
+        text = (f"{self.path.name}: {self.fmt} format, {kept} reports of "
+                f"{self.frame['icao24'].nunique()} aircraft")
+        if self.dropped:
+            reasons = ", ".join(f"{n} {why}" for why, n in sorted(self.dropped.items()))
+            text += f"; dropped {sum(self.dropped.values())} rows ({reasons})"
+        return text
+
+
+def load_flight(path: str | Path, origin: tuple[float, float] | None = None) -> Flight:
+    """Read a flight file of any supported format (see module docstring).
+
+    ``origin`` (lat, lon in deg) fixes the ENU reference; without it, :func:`implied_origin`.
+    Raises :class:`FlightDataError` when nothing usable can be read.
+    """
+    path = Path(path)
+    text = _read_text(path)
+    first = text.lstrip()[:1]
+    if first in ("{", "["):
+        raw, line_of_row = _read_json_lines(path, text)
+    else:
+        raw, line_of_row = _read_csv(path, text)
+    columns = {c.lower().strip(): c for c in raw.columns}
+    dropped: dict[str, int] = {}
+    frame_col = next((columns[c] for c in FRAME_COLUMNS if c in columns), None)
+    if frame_col is not None:
+        from core.adsb import decode_frames  # pyModeS is only needed for raw frames
+
+        time_col = next((columns[c] for c in TIME_COLUMNS if c in columns), None)
+        if time_col is None:
+            raise FlightDataError(path, f"raw frames in column '{frame_col}' but no timestamp "
+                                        f"column (one of {', '.join(TIME_COLUMNS)})")
+        frames = pd.DataFrame({
+            "timestamp": _parse_time(raw[time_col]),
+            "frame": raw[frame_col].astype("string").str.strip(),
+            "line": line_of_row,
+        })
+        bad_time = frames["timestamp"].isna()
+        _count(dropped, "timestamp does not parse", bad_time, frames["line"], path, time_col)
+        frames = frames[~bad_time]
+        decoded, decode_dropped = decode_frames(frames, path)
+        for why, n in decode_dropped.items():
+            dropped[why] = dropped.get(why, 0) + n
+        table, fmt = decoded, "modes"
+        table["line"] = 0
+    elif {"time", "lat", "lon", "baroaltitude"} <= set(columns):
+        table, fmt = _from_opensky(raw, columns), "opensky"
+        table["line"] = line_of_row
+    else:
+        missing = [c for c in REQUIRED if c not in columns]
+        if missing:
+            raise FlightDataError(
+                path, f"missing required column(s) {', '.join(missing)}; expected the project "
+                      f"CSV ({', '.join(REQUIRED)}, ...), OpenSky state vectors or raw Mode-S "
+                      f"frames")
+        table = pd.DataFrame({c: raw[columns[c]] for c in CANONICAL if c in columns})
+        table["line"] = line_of_row
+        fmt = "project"
+    table = _clean(table, path, dropped, fmt)
+    if table.empty:
+        raise FlightDataError(path, "no usable reports: every row was dropped ("
+                              + ", ".join(f"{n} {why}" for why, n in dropped.items()) + ")")
+    if origin is None:
+        origin = implied_origin(table)
+    enu = to_enu(table["latitude"].to_numpy(), table["longitude"].to_numpy(),
+                 table["altitude"].to_numpy() * FT, *origin)
+    table["east_m"], table["north_m"] = enu[0], enu[1]
+    table["up_m"] = table["altitude"].to_numpy() * FT
+    return Flight(frame=table, path=path, fmt=fmt, rows_in=len(raw),
+                  dropped=dropped, origin=(float(origin[0]), float(origin[1])))
+
+
+def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
+    """The reference point a file implies: where its aircraft are low, else where they are.
+
+    The median position of reports below 3,000 ft when there are at least 10 (in a terminal-area
+    file that is the airport), else the median of all reports.
+    """
+    low = table[table["altitude"] < 3000.0]
+    pick = low if len(low) >= 10 else table
+    return float(pick["latitude"].median()), float(pick["longitude"].median())
+
+
+# --- reading -------------------------------------------------------------------------------
+
+
+def _read_text(path: Path) -> str:
+    if not path.exists():
+        raise FlightDataError(path, "file not found")
+    if path.is_dir():
+        raise FlightDataError(path, "is a folder, not a flight file")
+    data = path.read_bytes()
+    if not data.strip():
+        raise FlightDataError(path, "file is empty")
+    if data[:2] == b"\x1f\x8b":
+        try:
+            data = gzip.decompress(data)
+        except (OSError, EOFError) as exc:
+            raise FlightDataError(path, f"broken gzip file ({exc})") from None
+    if b"\x00" in data[:65536]:
+        raise FlightDataError(path, "binary file, expected CSV or JSON lines text")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
+                                    f"lines") from None
+
+
+def _read_csv(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
+    try:
+        raw = pd.read_csv(io.StringIO(text), dtype=str, skip_blank_lines=True,
+                          keep_default_na=False, na_values=[""])
+    except pd.errors.ParserError as exc:
+        raise FlightDataError(path, f"CSV does not parse: {str(exc).strip().splitlines()[-1]}") \
+            from None
+    except pd.errors.EmptyDataError:
+        raise FlightDataError(path, "file is empty") from None
+    if raw.empty:
+        raise FlightDataError(path, "header but no data rows")
+    if all(_looks_like_number(c) or len(c) in (14, 28) for c in map(str, raw.columns)):
+        # A header-less frame file such as pyModeS' samples: ts, icao, hex
+        raw = pd.read_csv(io.StringIO(text), dtype=str, header=None)
+        if raw.shape[1] == 3:
+            raw.columns = ["timestamp", "icao24", "frame"]
+        elif raw.shape[1] == 2:
+            raw.columns = ["timestamp", "frame"]
+        else:
+            raise FlightDataError(path, "no header row; expected column names such as "
+                                        + ", ".join(REQUIRED))
+        return raw, np.arange(1, len(raw) + 1)
+    return raw, np.arange(2, len(raw) + 2)  # line numbers, header is line 1
+
+
+def _read_json_lines(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
+    try:
+        raw = pd.read_json(io.StringIO(text), lines=True, dtype=False)
+    except ValueError as exc:
+        line = _first_bad_json_line(text)
+        raise FlightDataError(path, f"JSON lines do not parse ({str(exc).splitlines()[0]})",
+                              row=line) from None
+    if raw.empty:
+        raise FlightDataError(path, "no records")
+    return raw, np.arange(1, len(raw) + 1)
+
+
+def _first_bad_json_line(text: str) -> int | None:
+    import json
+
+    for i, line in enumerate(text.splitlines(), start=1):
+        if line.strip():
+            try:
+                json.loads(line)
+            except ValueError:
+                return i
+    return None
+
+
+def _looks_like_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def _from_opensky(raw: pd.DataFrame, columns: dict[str, str]) -> pd.DataFrame:
+    out = {}
+    for src, (dst, factor) in OPENSKY.items():
+        if src not in columns:
+            continue
+        values = raw[columns[src]]
+        if factor is not None and dst != "timestamp":
+            values = pd.to_numeric(values, errors="coerce") * factor
+            # keep unparsable text visible to _clean: it re-parses and counts
+            values = values.where(values.notna() | raw[columns[src]].isna(), np.inf)
+        out[dst] = values
+    return pd.DataFrame(out)
+
+
+# --- cleaning ------------------------------------------------------------------------------
+
+
+def _parse_time(values: pd.Series) -> pd.Series:
+    """Unix seconds from numbers or ISO 8601 strings; NaN where neither parses."""
+    numeric = pd.to_numeric(values, errors="coerce")
+    text = values.notna() & numeric.isna()
+    if text.any():
+        iso = pd.to_datetime(values[text].astype(str), utc=True, errors="coerce",
+                             format="ISO8601")
+        seconds = (iso - pd.Timestamp("1970-01-01", tz="UTC")).dt.total_seconds()
+        numeric = numeric.astype(float)
+        numeric[text] = seconds
+    return numeric.astype(float)
+
+
+def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series | np.ndarray,
+           path: Path, column: str, *, fatal_if_all: bool = True) -> None:
+    n = int(bad.sum())
+    if n == 0:
+        return
+    if fatal_if_all and n == len(bad):
+        first = int(np.asarray(lines)[np.argmax(bad.to_numpy())])
+        raise FlightDataError(path, f"{why} in every row", row=first or None, column=column)
+    dropped[why] = dropped.get(why, 0) + n
+
+
+def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -> pd.DataFrame:
+    table = table.copy()
+    lines = table["line"]
+    keep = pd.Series(True, index=table.index)
+
+    def reject(why: str, bad: pd.Series, column: str) -> None:
+        nonlocal keep
+        bad = bad & keep
+        if bad.any() and int(bad.sum()) == int(keep.sum()):
+            first = int(lines[bad].iloc[0])
+            raise FlightDataError(path, f"{why} in every remaining row", row=first or None,
+                                  column=column)
+        if bad.any():
+            dropped[why] = dropped.get(why, 0) + int(bad.sum())
+            keep &= ~bad
+
+    for col in REQUIRED:
+        if table[col].isna().all():
+            raise FlightDataError(path, "column has no values", column=col)
+        reject(f"missing {col}", table[col].isna(), col)
+    if fmt != "modes":
+        parsed = _parse_time(table["timestamp"])
+        reject("timestamp does not parse", parsed.isna() & table["timestamp"].notna(), "timestamp")
+        table["timestamp"] = parsed
+    icao = table["icao24"].astype("string").str.strip().str.lower()
+    reject("icao24 not 6 hex digits", ~icao.str.fullmatch(r"[0-9a-f]{6}").fillna(False),
+           "icao24")
+    table["icao24"] = icao
+    for col in ("latitude", "longitude", "altitude", *OPTIONAL_NUMERIC):
+        if col not in table:
+            table[col] = np.nan
+            continue
+        given = table[col].notna()
+        parsed = pd.to_numeric(table[col], errors="coerce").astype(float)
+        reject(f"{col} does not parse", given & ~np.isfinite(parsed.fillna(0.0)) | (
+            given & parsed.isna()), col)
+        table[col] = parsed
+        if col in LIMITS:
+            lo, hi = LIMITS[col]
+            reject(f"{col} out of range [{lo:g}, {hi:g}]", (parsed < lo) | (parsed > hi), col)
+    for col in OPTIONAL_TEXT:
+        table[col] = (table[col].astype("string").str.strip() if col in table
+                      else pd.Series(pd.NA, index=table.index, dtype="string"))
+    table["typecode"] = table["typecode"].str.upper()
+    table = table[keep].drop(columns="line")
+    table = table[list(CANONICAL)]
+    before = len(table)
+    table = table.drop_duplicates()
+    if len(table) < before:
+        dropped["exact duplicates"] = dropped.get("exact duplicates", 0) + before - len(table)
+    # Sort by time, then by every column, so a shuffled file gives the same table.
+    table = table.sort_values(list(CANONICAL), kind="mergesort", na_position="last")
+    return table.reset_index(drop=True)
