@@ -192,12 +192,14 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None) -> 
 def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
     """The reference point a file implies: where its aircraft are low, else where they are.
 
-    The median position of reports below 3,000 ft when there are at least 10 (in a terminal-area
-    file that is the airport), else the median of all reports.
+    The median position of the reports below 1,000 ft (in a terminal-area file: around the
+    airport), or below 3,000 ft, when at least 10 reports are that low; else of all reports.
     """
-    low = table[table["altitude"] < 3000.0]
-    pick = low if len(low) >= 10 else table
-    return float(pick["latitude"].median()), float(pick["longitude"].median())
+    for ceiling_ft in (1000.0, 3000.0):
+        low = table[table["altitude"] < ceiling_ft]
+        if len(low) >= 10:
+            return float(low["latitude"].median()), float(low["longitude"].median())
+    return float(table["latitude"].median()), float(table["longitude"].median())
 
 
 # --- reading -------------------------------------------------------------------------------

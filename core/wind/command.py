@@ -1,0 +1,83 @@
+"""Command-line glue of the wind filter for ``viz-app estimate``."""
+
+from __future__ import annotations
+
+import argparse
+
+from core.errors import ParameterError
+from core.flight import Flight
+from core.wind.estimate import VARIANTS, WindEstimate, WindSettings, estimate_wind
+from core.wind.own_track import OwnTrack, airborne, ground_station
+
+
+def add_wind_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("wind-profile Kalman filter (in 't Veld et al.)")
+    own = g.add_mutually_exclusive_group()
+    own.add_argument("--ground", metavar="LAT,LON",
+                     help="ground-station mode: the own track is this point (default: the "
+                          "reference point the file implies)")
+    own.add_argument("--own", metavar="ICAO24",
+                     help="airborne mode: this aircraft's track is the own track")
+    d = WindSettings()
+    g.add_argument("--alpha", type=float, default=d.alpha,
+                   help="α, (m/s)² added to R per NM from the own track, eq. 10 (default %(default)s)")
+    g.add_argument("--q", type=float, default=d.q,
+                   help="Q, (m/s)² added to P per second, eq. 12 (default %(default)s)")
+    g.add_argument("--r-alt", type=float, default=d.r_alt,
+                   help="R_alt, (m/s)² of a report on the own track, eq. 10 (default %(default)s)")
+    g.add_argument("--bin-ft", type=float, default=d.bin_ft, help="altitude bin width (ft)")
+    g.add_argument("--top-ft", type=float, default=d.top_ft, help="top of the profile (ft)")
+    g.add_argument("--max-distance-nm", type=float, default=d.max_distance_nm,
+                   help="reports farther from the own track are not used (default %(default)s)")
+    g.add_argument("--variant", choices=VARIANTS, default=d.variant,
+                   help="filter speed and direction (the paper) or east/north components")
+    g.add_argument("--nominal", metavar="V0_MS,H0_FT,DIR_DEG",
+                   help="start the power law (eq. 1) from this nominal wind instead of the "
+                        "first observation")
+    g.add_argument("--profile-every", type=float, default=60.0, metavar="SECONDS",
+                   help="JSON: one profile row every SECONDS from the first observation")
+
+
+def _floats(text: str, n: int, option: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != n:
+        raise ParameterError(f"{option} {text}: expected {n} comma-separated numbers")
+    return values
+
+
+def settings_from_args(args: argparse.Namespace) -> WindSettings:
+    nominal = None
+    if args.nominal:
+        v0, h0, d0 = _floats(args.nominal, 3, "--nominal")
+        nominal = (v0, h0, d0)
+    if args.profile_every <= 0:
+        raise ParameterError(f"--profile-every {args.profile_every}: must be positive")
+    try:
+        return WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=args.r_alt,
+                            alpha=args.alpha, q=args.q, variant=args.variant,
+                            max_distance_nm=args.max_distance_nm, nominal=nominal)
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
+
+
+def own_track_from_args(args: argparse.Namespace, flight: Flight) -> OwnTrack:
+    if getattr(args, "own", None):
+        return airborne(flight, args.own)
+    if getattr(args, "ground", None):
+        lat, lon = _floats(args.ground, 2, "--ground")
+        return ground_station(flight, lat, lon)
+    return ground_station(flight)
+
+
+def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | None, list[str]]:
+    """The wind estimate, or None with the reason when the file has no usable winds."""
+    settings = settings_from_args(args)
+    own = own_track_from_args(args, flight)
+    try:
+        est = estimate_wind(flight, settings, own)
+    except ValueError as exc:
+        return None, [f"wind: not estimated: {exc}"]
+    return est, est.summary_lines()

@@ -1,0 +1,246 @@
+"""Run the wind-profile filters over a flight file: what ``viz-app estimate`` and the app call.
+
+As in the paper, speed and direction are filtered separately ("to avoid non-linearities", I.B).
+The direction filter is given the speed filter's R_alt, α, Q and P0 times ``DIRECTION_SCALE``
+(deg per m/s)²: at a typical 10 m/s wind, 1 m/s across the wind is 5.7° of direction, so one set
+of sliders moves both filters alike. The ``components`` variant (not in the paper) filters the
+east and north wind components with the speed filter's parameters instead.
+
+Initial state, eq. (1): speed on the power law through the first observation (or through a given
+nominal wind V0 at h0); direction constant at the first observation's (the paper gives no
+direction profile); components: the power law scales both components of the first observation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from core.flight import Flight
+from core.wind.bins import AltitudeBins
+from core.wind.kalman import WindFilterParams, WindFilterRun, power_law
+from core.wind.observations import (
+    WindObservations,
+    speed_direction_from_uv,
+    uv_from_speed_direction,
+    wind_observations,
+)
+from core.wind.own_track import OwnTrack, ground_station
+
+DIRECTION_SCALE = 36.0  # (deg per m/s)², see module docstring
+VARIANTS = ("speed_direction", "components")
+
+
+@dataclass(frozen=True)
+class WindSettings:
+    """What a learner can change. Variances of the speed filter, in (m/s)²."""
+
+    bin_ft: float = 500.0
+    top_ft: float = 10000.0
+    r_alt: float = 6.25  # (m/s)²: AMDAR-like 2.5 m/s (paper I.A: 2-3 m/s)
+    alpha: float = 0.5  # (m/s)² per NM, eq. (10)
+    q: float = 0.01  # (m/s)² per second, eq. (12)
+    p0: float = 100.0  # (m/s)², "large initial P"
+    variant: str = "speed_direction"
+    max_distance_nm: float = 40.0  # reports farther from the own track are outside the area
+    nominal: tuple[float, float, float] | None = None  # V0 (m/s), h0 (ft), direction FROM (deg)
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant}")
+        AltitudeBins(self.bin_ft, self.top_ft)  # validates
+
+    @property
+    def bins(self) -> AltitudeBins:
+        return AltitudeBins(self.bin_ft, self.top_ft)
+
+    @property
+    def speed_params(self) -> WindFilterParams:
+        return WindFilterParams(self.r_alt, self.alpha, self.q, self.p0)
+
+    @property
+    def direction_params(self) -> WindFilterParams:
+        return self.speed_params.scaled(DIRECTION_SCALE, wrap=True)
+
+
+@dataclass(frozen=True)
+class ProfileAt:
+    """Profiles at several times (rows) on the bins (columns)."""
+
+    t: NDArray[np.float64]
+    speed_ms: NDArray[np.float64]
+    speed_var: NDArray[np.float64]  # (m/s)²
+    direction_deg: NDArray[np.float64]  # FROM, [0, 360)
+    direction_var: NDArray[np.float64]  # deg²
+    u_ms: NDArray[np.float64]
+    v_ms: NDArray[np.float64]
+    u_var: NDArray[np.float64]
+    v_var: NDArray[np.float64]
+
+
+@dataclass
+class WindEstimate:
+    """Both filters of one flight file under one set of settings."""
+
+    settings: WindSettings
+    own: OwnTrack
+    observations: WindObservations  # the ones the filters used, in time order
+    d_nm: NDArray[np.float64]  # their distance to the own track
+    runs: dict[str, WindFilterRun]
+    unused: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def bins(self) -> AltitudeBins:
+        return self.settings.bins
+
+    @property
+    def t0(self) -> float:
+        return next(iter(self.runs.values())).t0
+
+    @property
+    def n_steps(self) -> int:
+        return max(r.n_steps for r in self.runs.values())
+
+    def at_seconds(self, k: ArrayLike) -> ProfileAt:
+        """The posterior profiles at seconds ``k`` since :attr:`t0`."""
+        k = np.atleast_1d(np.asarray(k, dtype=np.int64))
+        t = self.t0 + k.astype(float)
+        if self.settings.variant == "speed_direction":
+            s, s_var = self.runs["speed"].states_at(k)
+            d, d_var = self.runs["direction"].states_at(k)
+            u, v = uv_from_speed_direction(s, d)
+            th = np.radians(d)
+            dvr = d_var * (np.pi / 180.0) ** 2
+            u_var = np.sin(th) ** 2 * s_var + s**2 * np.cos(th) ** 2 * dvr
+            v_var = np.cos(th) ** 2 * s_var + s**2 * np.sin(th) ** 2 * dvr
+            return ProfileAt(t, s, s_var, d % 360.0, d_var, u, v, u_var, v_var)
+        u, u_var = self.runs["east"].states_at(k)
+        v, v_var = self.runs["north"].states_at(k)
+        s, d = speed_direction_from_uv(u, v)
+        s2 = np.maximum(s**2, 1e-6)
+        s_var = (u**2 * u_var + v**2 * v_var) / s2  # first-order propagation
+        d_var = (v**2 * u_var + u**2 * v_var) / s2**2 * (180.0 / np.pi) ** 2
+        return ProfileAt(t, s, s_var, d, d_var, u, v, u_var, v_var)
+
+    def vector_at(self, t: ArrayLike, alt_ft: ArrayLike
+                  ) -> tuple[NDArray[np.float64], ...]:
+        """East, north wind (m/s) and their variances at times ``t`` and altitudes ``alt_ft``.
+
+        III.B: linear interpolation between bins at the altitude; in time, the estimate of that
+        second (persistence after the last data). Above the top bin the profile is not
+        estimated: the top bin's value is given with the initial variance ``p0`` added.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        h = np.broadcast_to(np.asarray(alt_ft, dtype=float), t.shape)
+        k = np.maximum(np.floor(t - self.t0), 0).astype(np.int64)
+        uniq, inv = np.unique(k, return_inverse=True)
+        prof = self.at_seconds(uniq)
+        i, w = self.bins.weights(h)
+
+        def pick(a: NDArray[np.float64]) -> NDArray[np.float64]:
+            rows = a[inv]
+            n = np.arange(len(t))
+            return rows[n, i] * (1.0 - w) + rows[n, i + 1] * w
+
+        above = (h > self.bins.altitude_ft[-1]).astype(float) * self.settings.p0
+        return (pick(prof.u_ms), pick(prof.v_ms), pick(prof.u_var) + above,
+                pick(prof.v_var) + above)
+
+    def report_times(self, every_s: float) -> NDArray[np.int64]:
+        """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end."""
+        last = self.n_steps - 1
+        step = max(1, int(round(every_s)))
+        k = np.arange(0, last + 1, step, dtype=np.int64)
+        return k if k[-1] == last else np.append(k, last)
+
+    def to_json(self, every_s: float = 60.0) -> dict[str, object]:
+        """The ``"wind"`` key of ``viz-app estimate --json``."""
+        p = self.at_seconds(self.report_times(every_s))
+        return {
+            "altitude_ft": self.bins.altitude_ft.tolist(),
+            "times": p.t.tolist(),
+            "speed_ms": np.round(p.speed_ms, 4).tolist(),
+            "speed_var": np.round(p.speed_var, 5).tolist(),
+            "direction_deg": np.round(p.direction_deg, 3).tolist(),
+            "direction_var": np.round(p.direction_var, 4).tolist(),
+            "observations_used": len(self.observations),
+            "variant": self.settings.variant,
+            "own_track": self.own.label,
+        }
+
+    def summary_lines(self) -> list[str]:
+        """A readable summary for the terminal."""
+        obs = self.observations
+        p = self.at_seconds([self.n_steps - 1])
+        lines = [
+            f"wind: {len(obs)} observations of {len(set(obs.icao24))} aircraft over "
+            f"{self.n_steps} s, own track: {self.own.label}, variant: {self.settings.variant}",
+        ]
+        if self.unused:
+            lines.append("  not used: " + ", ".join(f"{n} {why}" for why, n in self.unused.items()))
+        lines.append("  final profile   alt ft   speed m/s (±2σ)   from deg (±2σ)")
+        alts = self.bins.altitude_ft
+        for j in range(len(alts) - 1, -1, -max(1, len(alts) // 10)):
+            lines.append(f"                {alts[j]:7.0f}   {p.speed_ms[0, j]:6.1f} "
+                         f"(±{2 * np.sqrt(p.speed_var[0, j]):4.1f})    "
+                         f"{p.direction_deg[0, j]:5.0f} (±{2 * np.sqrt(p.direction_var[0, j]):4.0f})")
+        return lines
+
+
+def initial_state(settings: WindSettings, obs: WindObservations) -> dict[str, NDArray[np.float64]]:
+    """x0 of each filter from eq. (1), see the module docstring."""
+    alts = settings.bins.altitude_ft
+    if settings.nominal is not None:
+        v0, h0, d0 = settings.nominal
+    else:
+        v0, h0, d0 = float(obs.speed_ms[0]), float(obs.alt_ft[0]), float(obs.direction_deg[0])
+    speed = power_law(alts, v0, h0)
+    if settings.variant == "speed_direction":
+        return {"speed": speed, "direction": np.full(len(alts), d0)}
+    u0, v0c = uv_from_speed_direction(np.array([1.0]), np.array([d0]))
+    return {"east": speed * u0[0], "north": speed * v0c[0]}
+
+
+def estimate_wind(flight: Flight, settings: WindSettings | None = None,
+                  own: OwnTrack | None = None,
+                  observations: WindObservations | None = None) -> WindEstimate:
+    """Quality-control the flight's winds and run the filters (raises ValueError without data)."""
+    settings = settings or WindSettings()
+    own = own or ground_station(flight)
+    obs_all = observations if observations is not None else wind_observations(flight)
+    bins = settings.bins
+    unused: dict[str, int] = dict(obs_all.rejected)
+    inside = bins.contains(obs_all.alt_ft)
+    if (~inside).any():
+        unused[f"outside 0-{bins.altitude_ft[-1]:.0f} ft"] = int((~inside).sum())
+    d_all = own.distance_nm(obs_all.east_m, obs_all.north_m)
+    near = d_all <= settings.max_distance_nm
+    if (inside & ~near).any():
+        unused[f"farther than {settings.max_distance_nm:g} NM from the own track"] = int(
+            (inside & ~near).sum())
+    keep = inside & near
+    obs = obs_all.subset(keep)
+    d = d_all[keep]
+    if len(obs) == 0:
+        raise ValueError("no wind observations within the profile's altitudes and area"
+                         + (f" ({', '.join(f'{n} {w}' for w, n in unused.items())})"
+                            if unused else " (the file has no wind or air-vector columns)"))
+    x0 = initial_state(settings, obs)
+    t0 = float(np.floor(obs.t[0]))
+    if settings.variant == "speed_direction":
+        runs = {
+            "speed": WindFilterRun(bins, settings.speed_params, obs.t, obs.alt_ft, obs.speed_ms,
+                                   d, x0["speed"], t0),
+            "direction": WindFilterRun(bins, settings.direction_params, obs.t, obs.alt_ft,
+                                       obs.direction_deg, d, x0["direction"], t0),
+        }
+    else:
+        runs = {
+            "east": WindFilterRun(bins, settings.speed_params, obs.t, obs.alt_ft, obs.u_ms, d,
+                                  x0["east"], t0),
+            "north": WindFilterRun(bins, settings.speed_params, obs.t, obs.alt_ft, obs.v_ms, d,
+                                   x0["north"], t0),
+        }
+    return WindEstimate(settings, own, obs, d, runs, unused)

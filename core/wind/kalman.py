@@ -1,0 +1,256 @@
+"""The wind-profile Kalman filter of in 't Veld et al., section III.A, steps 1-6.
+
+Symbols (paper's notation):
+
+====== ================================================================= ===========
+symbol meaning                                                           shape
+====== ================================================================= ===========
+x      wind state, one value per altitude bin (speed, direction or a      (n,)
+       wind component), eq. (4)
+P      prediction error covariance                                       (n, n)
+A      transition matrix, the identity (no system dynamics), eq. (2)
+Q      process noise covariance, ``q·I``, added every second, eq. (12)   (n, n)
+y      observations of one second, eq. (5)                               (m,)
+C      two interpolation weights per row, eq. (6)-(7)                    (m, n)
+ŷ, e   predicted observation and innovation, eq. (8)-(9)                 (m,)
+R      ``R_alt + α·d`` on the diagonal, d in NM from the own track,      (m, m)
+       eq. (10)-(11)
+S      innovation covariance, eq. (13)                                   (m, m)
+K      Kalman gain, eq. (14)                                             (n, m)
+====== ================================================================= ===========
+
+The filter runs at 1 Hz from the second of the first observation. Second k holds the
+observations with ``t0 + k <= t < t0 + k + 1``. A second without observations only adds Q to P
+(eq. 12); since A = I that needs no matrix work: the run keeps the last posterior and adds
+``gap·Q`` when the next observation arrives, which is the same P.
+
+For a direction filter (``wrap=True``) the state is kept as a continuous angle (not reduced to
+[0, 360)), so that interpolating two neighbouring bins never averages 350° and 10° to 180°; the
+innovation e is wrapped to [-180, 180) (eq. 9). Reported directions are reduced to [0, 360).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg.lapack import dposv
+
+from core.wind.bins import AltitudeBins
+
+POWER_LAW_P = 1.0 / 7.0  # eq. (1), neutral atmosphere
+MIN_REFERENCE_FT = 100.0  # eq. (1) needs h0 > 0; a lower first report is taken at 100 ft
+
+
+@dataclass(frozen=True)
+class WindFilterParams:
+    """Noise parameters of one filter, in the squared unit of its state per the stated unit."""
+
+    r_alt: float = 6.25  # R_alt, eq. (10): variance of a report on the own track
+    alpha: float = 0.5  # α, eq. (10): variance added per NM of distance from the own track
+    q: float = 0.01  # Q = q·I, eq. (12): variance added per second
+    p0: float = 100.0  # initial P = p0·I ("set high", III.A)
+    wrap: bool = False  # angles: wrap innovations to ±180°
+
+    def __post_init__(self) -> None:
+        for name in ("r_alt", "alpha", "q"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if not self.p0 > 0:
+            raise ValueError(f"p0 must be > 0, got {self.p0}")
+
+    def scaled(self, factor: float, *, wrap: bool) -> WindFilterParams:
+        """The same parameters in another unit: every variance multiplied by ``factor``."""
+        return WindFilterParams(self.r_alt * factor, self.alpha * factor, self.q * factor,
+                                self.p0 * factor, wrap)
+
+
+def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
+              p: float = POWER_LAW_P) -> NDArray[np.float64]:
+    """Eq. (1): V = V0 (h / h0)^p, the initial profile through (h0, V0)."""
+    h0 = max(float(h0_ft), MIN_REFERENCE_FT)
+    return v0 * (np.maximum(alt_ft, 0.0) / h0) ** p
+
+
+def wrap_deg(angle: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles to [-180, 180)."""
+    return (np.asarray(angle) + 180.0) % 360.0 - 180.0
+
+
+@dataclass(frozen=True)
+class UpdateResult:
+    """One measurement update (steps 2-6) of one second."""
+
+    x: NDArray[np.float64]  # posterior x(k|k), eq. (15)
+    P: NDArray[np.float64]  # posterior P(k|k), eq. (16)
+    y_hat: NDArray[np.float64]  # eq. (8)
+    e: NDArray[np.float64]  # eq. (9)
+    R: NDArray[np.float64]  # diagonal of R, eq. (10)
+    S: NDArray[np.float64]  # eq. (13)
+    K: NDArray[np.float64]  # eq. (14)
+
+
+def update(x: NDArray[np.float64], P: NDArray[np.float64], C: NDArray[np.float64],
+           y: NDArray[np.float64], r: NDArray[np.float64], wrap: bool = False) -> UpdateResult:
+    """Measurement update (steps 2-6) of one second; ``P`` is the prior P(k|k-1) after eq. (12).
+
+    ``C`` (m × n) holds the two interpolation weights per row (eq. 6-7), ``r`` the diagonal of R.
+    S is solved by Cholesky (LAPACK ``dposv``: S is symmetric positive definite), which also
+    costs less than a general solve at this size.
+    """
+    CP = C @ P  # C(k) P(k|k-1), (m, n)
+    y_hat = C @ x  # eq. (8)
+    e = y - y_hat  # eq. (9)
+    if wrap:
+        e = (e + 180.0) % 360.0 - 180.0
+    S = CP @ C.T  # eq. (13): C P C^T ...
+    S.flat[:: len(r) + 1] += r  # ... + R(k)
+    _, G, info = dposv(S, CP)  # G = S^-1 C P
+    if info != 0:  # not positive definite (only with degenerate input): general solve
+        G = np.linalg.solve(S, CP)
+    K = G.T  # eq. (14): P C^T S^-1
+    x_post = x + K @ e  # eq. (15)
+    P_post = P - K @ CP  # eq. (16): (I - K C) P(k|k-1)
+    P_post += P_post.T  # keep P exactly symmetric against round-off
+    P_post *= 0.5
+    return UpdateResult(x_post, P_post, y_hat, e, r, S, K)
+
+
+@dataclass(frozen=True)
+class WindSnapshot:
+    """Everything of one second of one filter, for the tutor, the plots and the tests."""
+
+    k: int  # step number, seconds since t0
+    t: float  # unix s at the start of the second
+    x_prior: NDArray[np.float64]  # x(k|k-1) = x(k-1|k-1), A = I
+    P_prior: NDArray[np.float64]  # P(k|k-1), eq. (12)
+    x: NDArray[np.float64]  # x(k|k)
+    P: NDArray[np.float64]  # P(k|k)
+    obs: NDArray[np.intp]  # indices of the observations used (into the run's inputs)
+    alt_ft: NDArray[np.float64]
+    y: NDArray[np.float64]  # eq. (5)
+    d_nm: NDArray[np.float64]  # distance to the own track, eq. (10)
+    C: NDArray[np.float64]  # eq. (6), dense (m, n)
+    y_hat: NDArray[np.float64]  # eq. (8)
+    e: NDArray[np.float64]  # eq. (9)
+    R: NDArray[np.float64]  # eq. (10), diagonal (m,)
+    S: NDArray[np.float64]  # eq. (13)
+    K: NDArray[np.float64]  # eq. (14)
+
+
+def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    a = np.array(a)
+    a.setflags(write=False)
+    return a
+
+
+class WindFilterRun:
+    """A whole run of one filter over time-ordered observations.
+
+    Holds the posterior of every second that had observations; any second's
+    :class:`WindSnapshot` is rebuilt from those on request (a second without data is the previous
+    posterior plus ``gap·Q``), so the run costs no work for the empty seconds.
+    """
+
+    def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
+                 alt_ft: NDArray[np.float64], y: NDArray[np.float64], d_nm: NDArray[np.float64],
+                 x0: NDArray[np.float64], t0: float | None = None) -> None:
+        if not len(t):
+            raise ValueError("a wind filter run needs at least one observation")
+        self.bins, self.params = bins, params
+        self.t0 = float(np.floor(t[0])) if t0 is None else float(t0)
+        order_ok = np.all(np.diff(t) >= 0)
+        if not order_ok:
+            raise ValueError("observations must be in time order")
+        self.t, self.alt_ft, self.y, self.d_nm = t, alt_ft, y, d_nm
+        self.x0 = np.asarray(x0, dtype=float)
+        self.C = bins.c_matrix(alt_ft)  # eq. (6)-(7), one row per observation
+        self.r = params.r_alt + params.alpha * d_nm  # eq. (10)-(11)
+        k_obs = np.floor(t - self.t0).astype(np.int64)
+        self.k_steps, starts = np.unique(k_obs, return_index=True)
+        self.bounds = np.append(starts, len(t))
+        self.n_steps = int(self.k_steps[-1]) + 1
+        self.xs = np.empty((len(self.k_steps), bins.n))
+        self.Ps = np.empty((len(self.k_steps), bins.n, bins.n))
+        self._updates: list[UpdateResult] = []
+        self._run()
+
+    def _run(self) -> None:
+        n, q, wrap = self.bins.n, self.params.q, self.params.wrap
+        x = self.x0.copy()
+        P = np.eye(n) * self.params.p0
+        diag = np.arange(n) * (n + 1)
+        k_prev = -1
+        for s, k in enumerate(self.k_steps.tolist()):
+            P = P.copy()
+            P.flat[diag] += (k - k_prev) * q  # eq. (12), once per second since the last update
+            lo, hi = self.bounds[s], self.bounds[s + 1]
+            u = update(x, P, self.C[lo:hi], self.y[lo:hi], self.r[lo:hi], wrap)
+            x, P, k_prev = u.x, u.P, k
+            self.xs[s], self.Ps[s] = x, P
+            self._updates.append(u)
+
+    # --- reading the run ---------------------------------------------------------------------
+
+    def _last_update(self, k: int) -> int:
+        """Index of the last update step at or before second k (-1 before the first)."""
+        return int(np.searchsorted(self.k_steps, k, side="right")) - 1
+
+    def state_at(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Posterior x(k|k) and diagonal of P(k|k) at second k (may be past the last data)."""
+        s = self._last_update(k)
+        if s < 0:
+            return self.x0.copy(), np.full(self.bins.n, self.params.p0 + (k + 1) * self.params.q)
+        gap = k - int(self.k_steps[s])
+        return self.xs[s].copy(), np.diag(self.Ps[s]) + gap * self.params.q
+
+    def states_at(self, k: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Vectorised :meth:`state_at` for many seconds: x (len(k), n) and diag P (len(k), n)."""
+        k = np.asarray(k, dtype=np.int64)
+        s = np.searchsorted(self.k_steps, k, side="right") - 1
+        before = s < 0
+        sc = np.maximum(s, 0)
+        x = self.xs[sc].copy()
+        var = np.diagonal(self.Ps[sc], axis1=1, axis2=2).copy()
+        gap = (k - self.k_steps[sc]).astype(float)
+        var += gap[:, None] * self.params.q
+        x[before] = self.x0
+        var[before] = self.params.p0 + (k[before, None] + 1) * self.params.q
+        return x, var
+
+    def snapshot(self, k: int) -> WindSnapshot:
+        """The immutable record of second k (0 <= k)."""
+        if k < 0:
+            raise IndexError(f"second {k} is before the first observation")
+        n, q = self.bins.n, self.params.q
+        s = self._last_update(k)
+        has_data = s >= 0 and int(self.k_steps[s]) == k
+        prev = s - 1 if has_data else s
+        if prev >= 0:
+            x_prev, P_prev, k_prev = self.xs[prev], self.Ps[prev], int(self.k_steps[prev])
+        else:
+            x_prev, P_prev, k_prev = self.x0, np.eye(n) * self.params.p0, -1
+        P_prior = P_prev + np.eye(n) * (k - k_prev) * q  # eq. (12)
+        empty = np.zeros(0)
+        if not has_data:
+            return WindSnapshot(
+                k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
+                x=_frozen(x_prev), P=_frozen(P_prior), obs=np.zeros(0, dtype=np.intp),
+                alt_ft=empty, y=empty, d_nm=empty, C=np.zeros((0, n)), y_hat=empty, e=empty,
+                R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
+        u = self._updates[s]
+        lo, hi = self.bounds[s], self.bounds[s + 1]
+        return WindSnapshot(
+            k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
+            x=_frozen(u.x), P=_frozen(u.P), obs=np.arange(lo, hi),
+            alt_ft=_frozen(self.alt_ft[lo:hi]), y=_frozen(self.y[lo:hi]),
+            d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(self.C[lo:hi]),
+            y_hat=_frozen(u.y_hat), e=_frozen(u.e), R=_frozen(u.R), S=_frozen(u.S),
+            K=_frozen(u.K))
+
+    def snapshots(self, k_end: int | None = None):  # -> Iterator[WindSnapshot]
+        """Every second from 0 to ``k_end`` (default: the last second with data)."""
+        last = self.n_steps - 1 if k_end is None else k_end
+        for k in range(last + 1):
+            yield self.snapshot(k)

@@ -1,0 +1,139 @@
+"""The wind-profile Kalman filter against filterpy, the paper's example and properties."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from filterpy.kalman import KalmanFilter
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from core.wind.bins import AltitudeBins
+from core.wind.kalman import WindFilterParams, WindFilterRun, power_law, update, wrap_deg
+
+
+def _random_sequence(rng: np.random.Generator, bins: AltitudeBins, seconds: int):
+    """Observations on random seconds (0-4 per second, many seconds empty)."""
+    t, alt, y, d = [], [], [], []
+    for k in range(seconds):
+        for _ in range(rng.choice([0, 0, 0, 1, 2, 3, 4])):
+            t.append(1000.0 + k + rng.uniform(0, 0.999))
+            alt.append(rng.uniform(0, bins.altitude_ft[-1]))
+            y.append(rng.normal(10, 5))
+            d.append(rng.uniform(0, 30))
+    order = np.argsort(t, kind="stable")
+    return tuple(np.asarray(a)[order] for a in (t, alt, y, d))
+
+
+def _filterpy_loop(bins, params, t, alt, y, d, x0, t0):
+    """filterpy's KalmanFilter stepping each second: predict with F = I and Q, update with H = C."""
+    n = bins.n
+    kf = KalmanFilter(dim_x=n, dim_z=1)
+    kf.x = x0.reshape(n, 1).copy()
+    kf.P = np.eye(n) * params.p0
+    kf.F = np.eye(n)
+    kf.Q = np.eye(n) * params.q
+    k_obs = np.floor(t - t0).astype(int)
+    out = []
+    for k in range(k_obs[-1] + 1):
+        kf.predict()
+        sel = k_obs == k
+        if sel.any():
+            H = bins.c_matrix(alt[sel])
+            R = np.diag(params.r_alt + params.alpha * d[sel])
+            kf.update(y[sel].reshape(-1, 1), R=R, H=H)
+        out.append((kf.x.ravel().copy(), kf.P.copy()))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_equals_filterpy_on_random_sequences(seed):
+    rng = np.random.default_rng(seed)
+    bins = AltitudeBins(500.0, float(rng.choice([5000.0, 10000.0])))
+    params = WindFilterParams(r_alt=rng.uniform(1, 10), alpha=rng.uniform(0, 1),
+                              q=rng.uniform(0.001, 0.1), p0=rng.uniform(10, 200))
+    t, alt, y, d = _random_sequence(rng, bins, 120)
+    x0 = power_law(bins.altitude_ft, 8.0, 1500.0)
+    run = WindFilterRun(bins, params, t, alt, y, d, x0, t0=1000.0)
+    expected = _filterpy_loop(bins, params, t, alt, y, d, x0, 1000.0)
+    assert run.n_steps == len(expected)
+    for k, (x_ref, P_ref) in enumerate(expected):
+        snap = run.snapshot(k)
+        np.testing.assert_allclose(snap.x, x_ref, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(snap.P, P_ref, rtol=0, atol=1e-9)
+        x_fast, var_fast = run.state_at(k)
+        np.testing.assert_allclose(x_fast, x_ref, atol=1e-9)
+        np.testing.assert_allclose(var_fast, np.diag(P_ref), atol=1e-9)
+
+
+def test_paper_example_1700_ft():
+    """Eq. (7): an observation at 1700 ft weighs 0.6 on 1500 ft and 0.4 on 2000 ft."""
+    bins = AltitudeBins(500.0, 10000.0)
+    c = bins.c_matrix([1700.0])
+    assert c.shape == (1, 21)
+    expected = np.zeros(21)
+    expected[3], expected[4] = 0.6, 0.4
+    np.testing.assert_allclose(c[0], expected, atol=1e-12)
+    # and the update of eq. (8)-(16) by hand, one observation, P = p I, R = r_alt + α d
+    x = np.full(21, 10.0)
+    p, r_alt, alpha, d = 4.0, 2.0, 0.5, 3.2
+    res = update(x, np.eye(21) * p, c, np.array([13.0]), np.array([r_alt + alpha * d]))
+    s = 0.6**2 * p + 0.4**2 * p + r_alt + alpha * d  # eq. (13)
+    assert res.S[0, 0] == pytest.approx(s)
+    assert res.e[0] == pytest.approx(3.0)
+    k15, k20 = 0.6 * p / s, 0.4 * p / s  # eq. (14)
+    assert res.K[3, 0] == pytest.approx(k15) and res.K[4, 0] == pytest.approx(k20)
+    assert res.x[3] == pytest.approx(10 + 3 * k15) and res.x[4] == pytest.approx(10 + 3 * k20)
+    assert np.count_nonzero(res.x - x) == 2  # only the two bracketing bins move (Fig. 5)
+    assert res.P[3, 3] == pytest.approx(p - k15 * 0.6 * p)  # eq. (16)
+
+
+def test_power_law_through_first_observation():
+    alts = np.array([0.0, 500.0, 1000.0, 4000.0])
+    v = power_law(alts, 12.0, 1000.0)
+    np.testing.assert_allclose(v, [0.0, 12 * 0.5 ** (1 / 7), 12.0, 12 * 4 ** (1 / 7)])
+
+
+def test_p_only_grows_without_data():
+    bins = AltitudeBins(500.0, 3000.0)
+    params = WindFilterParams(q=0.05)
+    t = np.array([0.2, 0.5, 30.1])
+    run = WindFilterRun(bins, params, t, np.array([700.0, 1200, 2900]), np.array([5.0, 6, 9]),
+                        np.zeros(3), np.zeros(bins.n), t0=0.0)
+    for k in range(1, 30):
+        before, now = run.snapshot(k - 1), run.snapshot(k)
+        assert now.obs.size == 0
+        np.testing.assert_array_equal(now.x, before.x)
+        np.testing.assert_allclose(now.P - before.P, np.eye(bins.n) * params.q, atol=1e-12)
+    assert np.all(np.diag(run.snapshot(30).P) <= np.diag(run.snapshot(29).P) + params.q)
+
+
+def test_direction_innovation_wraps():
+    """A 10° report against a 350° estimate is a +20° innovation, not -340°."""
+    bins = AltitudeBins(500.0, 2000.0)
+    params = WindFilterParams(r_alt=1.0, alpha=0.0, q=0.0, p0=1.0, wrap=True)
+    run = WindFilterRun(bins, params, np.array([0.0]), np.array([1000.0]), np.array([10.0]),
+                        np.zeros(1), np.full(bins.n, 350.0), t0=0.0)
+    snap = run.snapshot(0)
+    assert snap.e[0] == pytest.approx(20.0)
+    assert 350.0 < snap.x[2] < 370.0  # moved toward 10° through north
+    assert snap.x[2] % 360 == pytest.approx(0.0, abs=1e-9)  # halfway: P = R
+    np.testing.assert_allclose(wrap_deg(np.array([190.0, -190.0, 180.0])), [-170, 170, -180])
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), q=st.floats(0.0, 1.0), p0=st.floats(0.01, 1e4),
+       r_alt=st.floats(1e-3, 100.0), alpha=st.floats(0.0, 5.0))
+def test_p_stays_symmetric_positive_definite(seed, q, p0, r_alt, alpha):
+    rng = np.random.default_rng(seed)
+    bins = AltitudeBins(500.0, 5000.0)
+    t, alt, y, d = _random_sequence(rng, bins, 60)
+    if len(t) == 0:
+        return
+    run = WindFilterRun(bins, WindFilterParams(r_alt, alpha, q, p0), t, alt, y, d,
+                        np.zeros(bins.n))
+    for k in range(run.n_steps):
+        P = run.snapshot(k).P
+        np.testing.assert_array_equal(P, P.T)
+        assert np.linalg.eigvalsh(P).min() > 0
+

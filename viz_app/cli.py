@@ -1,0 +1,107 @@
+"""The ``viz-app`` command: ``viz-app --flight F`` serves the browser app; ``estimate`` and
+``simulate`` run headless.
+
+Bad input ends with a one-line ``viz-app: error: ...`` on stderr and exit code 2, no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from core.errors import FlightDataError, ParameterError
+
+EXIT_BAD_INPUT = 2
+
+
+def _estimate_parser() -> argparse.ArgumentParser:
+    from core.mass.command import add_estimate_arguments
+
+    from core.wind.command import add_wind_arguments
+
+    p = argparse.ArgumentParser(prog="viz-app estimate",
+                                description="Run both filters headless on a flight file.")
+    p.add_argument("--flight", required=True, type=Path, help="flight file (CSV, JSON lines)")
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the estimates as JSON")
+    add_wind_arguments(p)
+    add_estimate_arguments(p)
+    return p
+
+
+def cmd_estimate(argv: Sequence[str]) -> int:
+    from core.mass.command import run_estimate
+
+    from core.flight import load_flight
+    from core.wind.command import run_wind
+
+    args = _estimate_parser().parse_args(argv)
+    flight = load_flight(args.flight)
+    print(flight.report())
+    wind, lines = run_wind(args, flight)
+    print("\n".join(lines))
+    mass, mass_lines = run_estimate(args, flight, wind)
+    print("\n".join(mass_lines))
+    if args.json:
+        out: dict[str, object] = {}
+        if wind is not None:
+            out["wind"] = wind.to_json(args.profile_every)
+        if mass is not None:
+            out["mass"] = mass
+        _write_json(args.json, out)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _write_json(path: Path, data: dict[str, object]) -> None:
+    """Write atomically, so an interrupted run never leaves half a file over the user's."""
+    tmp = path.with_name(path.name + ".part")
+    try:
+        tmp.write_text(json.dumps(data, allow_nan=False) + "\n")
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise ParameterError(f"--json {path}: cannot write ({exc.strerror})") from None
+
+
+def cmd_simulate(argv: Sequence[str]) -> int:
+    from core.mass.command import add_simulate_arguments, run_simulate
+
+    p = argparse.ArgumentParser(prog="viz-app simulate",
+                                description="Write a simulated flight with a known answer.")
+    add_simulate_arguments(p)
+    return run_simulate(p.parse_args(argv))
+
+
+def cmd_serve(argv: Sequence[str]) -> int:
+    from viz_app.server import add_serve_arguments, serve
+
+    p = argparse.ArgumentParser(
+        prog="viz-app", description="Browser tutor for the wind-profile Kalman filter and the "
+        "mass/thrust particle filter. Subcommands: estimate, simulate (see viz-app estimate -h).")
+    add_serve_arguments(p)
+    return serve(p.parse_args(argv))
+
+
+COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = COMMANDS.get(argv[0]) if argv else None
+    try:
+        if command is not None:
+            return command(argv[1:])
+        return cmd_serve(argv)
+    except (FlightDataError, ParameterError) as exc:
+        print(f"viz-app: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("viz-app: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
