@@ -32,7 +32,8 @@ def _declination(lat: float, lon: float, year: float) -> float:
     return float(_model(epoch).calculate(glat=lat, glon=lon, alt=0.0, time=year).d)
 
 
-def declination_deg(lat_deg: ArrayLike, lon_deg: ArrayLike, t_unix: ArrayLike) -> NDArray[np.float64]:
+def declination_deg(lat_deg: ArrayLike, lon_deg: ArrayLike,
+                    t_unix: ArrayLike) -> NDArray[np.float64]:
     """Declination (deg, east positive): true heading = magnetic heading + declination."""
     lat = np.round(np.asarray(lat_deg, dtype=float), 1)
     lon = np.round(np.asarray(lon_deg, dtype=float), 1)

@@ -20,7 +20,8 @@ def add_wind_arguments(parser: argparse.ArgumentParser) -> None:
                      help="airborne mode: this aircraft's track is the own track")
     d = WindSettings()
     g.add_argument("--alpha", type=float, default=d.alpha,
-                   help="α, (m/s)² added to R per NM from the own track, eq. 10 (default %(default)s)")
+                   help="α, (m/s)² added to R per NM from the own track, eq. 10 "
+                        "(default %(default)s)")
     g.add_argument("--q", type=float, default=d.q,
                    help="Q, (m/s)² added to P per second, eq. 12 (default %(default)s)")
     g.add_argument("--r-alt", type=float, default=d.r_alt,

@@ -151,7 +151,7 @@ class WindEstimate:
     def report_times(self, every_s: float) -> NDArray[np.int64]:
         """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end."""
         last = self.n_steps - 1
-        step = max(1, int(round(every_s)))
+        step = max(1, round(every_s))
         k = np.arange(0, last + 1, step, dtype=np.int64)
         return k if k[-1] == last else np.append(k, last)
 
@@ -185,7 +185,8 @@ class WindEstimate:
         for j in range(len(alts) - 1, -1, -max(1, len(alts) // 10)):
             lines.append(f"                {alts[j]:7.0f}   {p.speed_ms[0, j]:6.1f} "
                          f"(±{2 * np.sqrt(p.speed_var[0, j]):4.1f})    "
-                         f"{p.direction_deg[0, j]:5.0f} (±{2 * np.sqrt(p.direction_var[0, j]):4.0f})")
+                         f"{p.direction_deg[0, j]:5.0f} "
+                         f"(±{2 * np.sqrt(p.direction_var[0, j]):4.0f})")
         return lines
 
 

@@ -8,8 +8,8 @@ rejection" without numbers; the choices here are:
 * cross check: a derived wind needs TAS >= 80 kt and groundspeed >= 50 kt (airborne; on the ground
   heading and TAS are not meaningful), and a ground-air speed difference that is not itself a gross
   error (below).
-* gross error limit: wind speed above 100 m/s (about 195 kt, beyond any jet stream in a terminal area)
-  is rejected. The shared Schiphol data has spikes of hundreds of m/s.
+* gross error limit: wind speed above 100 m/s (about 195 kt, beyond any jet stream in a terminal
+  area) is rejected. The shared Schiphol data has spikes of hundreds of m/s.
 * outlier rejection: per aircraft, a report whose wind vector is more than 10 m/s away from the
   median vector of that aircraft's 11 surrounding reports (centred, at least 3) is rejected.
 
