@@ -1,0 +1,109 @@
+"""Flight data in: formats detected by content, bad input named by file/row/column."""
+
+from __future__ import annotations
+
+import gzip
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from core.errors import FlightDataError
+from core.flight import implied_origin, load_flight
+from core.geo import from_enu, to_enu
+
+GOOD = """timestamp,icao24,latitude,longitude,altitude,groundspeed,track,tas,heading
+1484136000,4CA8EA,52.30,4.76,1000,150,90,140,85
+1484136001,4ca8ea,52.30,4.77,1100,150,90,140,85
+2017-01-11T12:00:02Z,4ca8ea,52.30,4.78,1200,150,90,140,85
+1484136003,3c6444,52.40,4.70,5000,250,180,240,178
+"""
+
+
+def _write(tmp_path, text, name="f.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_project_csv_with_iso_and_unix_times(tmp_path):
+    f = load_flight(_write(tmp_path, GOOD))
+    assert f.fmt == "project" and len(f.frame) == 4 and not f.dropped
+    assert f.frame["timestamp"].iloc[2] == pytest.approx(1484136002.0)
+    assert set(f.aircraft) == {"4ca8ea", "3c6444"}  # icao24 normalised to lower case
+    assert list(f.frame["timestamp"]) == sorted(f.frame["timestamp"])
+
+
+def test_shuffled_and_duplicated_file_gives_same_table(tmp_path):
+    clean = load_flight(_write(tmp_path, GOOD, "a.csv"))
+    lines = GOOD.strip().splitlines()
+    rows = lines[1:] + lines[1:3]  # duplicates
+    rng = np.random.default_rng(3)
+    rng.shuffle(rows)
+    messy = load_flight(_write(tmp_path, "\n".join([lines[0], *rows]) + "\n", "b.csv"))
+    assert messy.dropped == {"exact duplicates": 2}
+    pd.testing.assert_frame_equal(clean.frame, messy.frame)
+
+
+def test_opensky_state_vectors_converted(tmp_path):
+    text = ("time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,baroaltitude\n"
+            "1484136000,4ca8ea,52.3,4.76,100.0,90.0,5.08,KLM1,False,304.8\n")
+    f = load_flight(_write(tmp_path, text))
+    row = f.frame.iloc[0]
+    assert f.fmt == "opensky"
+    assert row["altitude"] == pytest.approx(1000.0)
+    assert row["groundspeed"] == pytest.approx(100.0 / 0.514444, rel=1e-4)
+    assert row["vertical_rate"] == pytest.approx(1000.0, rel=1e-4)  # 5.08 m/s = 1000 ft/min
+    assert row["track"] == 90.0
+
+
+def test_gzip_is_read(tmp_path):
+    p = tmp_path / "f.csv.gz"
+    p.write_bytes(gzip.compress(GOOD.encode()))
+    assert len(load_flight(p).frame) == 4
+
+
+@pytest.mark.parametrize(("content", "expected"), [
+    (None, "file not found"),
+    ("", "file is empty"),
+    ("timestamp,icao24,latitude,longitude,altitude\n", "header but no data rows"),
+    ("timestamp,icao24,latitude\n1,abcdef,52\n", "missing required column(s) longitude, altitude"),
+    ("timestamp,icao24,latitude,longitude,altitude\nnoon,abcdef,52,4,1000\n",
+     "row 2, column 'timestamp': timestamp does not parse"),
+    ("timestamp,icao24,latitude,longitude,altitude\n1,abcdef,north,4,1000\n",
+     "row 2, column 'latitude': latitude does not parse"),
+    (b"\x00\x01\x02binary\x00", "binary file"),
+])
+def test_bad_input_one_line_error(tmp_path, content, expected):
+    p = tmp_path / "bad.csv"
+    if isinstance(content, bytes):
+        p.write_bytes(content)
+    elif content is not None:
+        p.write_text(content)
+    with pytest.raises(FlightDataError) as err:
+        load_flight(p)
+    msg = str(err.value)
+    assert "\n" not in msg and "bad.csv" in msg and expected in msg
+
+
+def test_bad_rows_are_counted_not_silently_dropped(tmp_path):
+    text = GOOD + "1484136004,4ca8ea,95.0,4.79,1300,,,,\n1484136005,zzzzzz,52.3,4.8,1400,,,,\n" \
+                  "1484136006,4ca8ea,52.3,4.81,,,,,\n"
+    f = load_flight(_write(tmp_path, text))
+    assert len(f.frame) == 4
+    assert f.dropped == {"latitude out of range [-90, 90]": 1, "icao24 not 6 hex digits": 1,
+                         "missing altitude": 1}
+    assert "dropped 3 rows" in f.report()
+
+
+def test_enu_round_trip_and_implied_origin(tmp_path):
+    e, n, u = to_enu([52.0, 52.5], [4.0, 5.5], [0.0, 3000.0], 52.3, 4.76)
+    lat, lon, h = from_enu(e, n, u, 52.3, 4.76)
+    np.testing.assert_allclose(lat, [52.0, 52.5], atol=1e-9)
+    np.testing.assert_allclose(lon, [4.0, 5.5], atol=1e-9)
+    np.testing.assert_allclose(h, [0.0, 3000.0], atol=1e-4)
+    # 1° of latitude is about 111.25 km at 52° N
+    assert to_enu([53.3], [4.76], [0.0], 52.3, 4.76)[1][0] == pytest.approx(111_250, rel=2e-3)
+    table = pd.DataFrame({"latitude": [52.3] * 12 + [53.0], "longitude": [4.76] * 12 + [6.0],
+                          "altitude": [200.0] * 12 + [30000.0]})
+    assert implied_origin(table) == (52.3, 4.76)
