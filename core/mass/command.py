@@ -1,0 +1,123 @@
+"""Command-line glue for ``viz-app estimate`` (the ``"mass"`` key) and ``viz-app simulate``.
+
+The lead wires these into ``viz_app/cli.py``. Bad parameters raise
+:class:`core.errors.ParameterError` (one line for the user).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from core.errors import ParameterError
+from core.flight import Flight
+from core.mass.estimate import estimate_mass
+from core.mass.noise import NOISE_MODELS
+from core.mass.segment import NotApplicable, WindProfile
+from core.resampling import RESAMPLERS
+
+NOISE_CHOICES = ("auto", *NOISE_MODELS)
+# hook for the terminal-area scenario: name -> function(args) -> int, filled in by its module
+SCENARIOS: dict[str, object] = {}
+
+
+def parse_segment(text: str | None) -> tuple[float, float] | None:
+    """``"T0,T1"`` (seconds) -> (t0, t1); ParameterError when it does not parse."""
+    if text is None:
+        return None
+    parts = str(text).split(",")
+    try:
+        t0, t1 = (float(p) for p in parts)
+    except ValueError:
+        raise ParameterError(f"--segment expects T0,T1 in seconds, got '{text}'") from None
+    if not t1 > t0:
+        raise ParameterError(f"--segment end {t1:g} must be after its start {t0:g}")
+    return t0, t1
+
+
+def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
+    """The mass filter's options of ``viz-app estimate``."""
+    g = parser.add_argument_group("mass and thrust (particle filter)")
+    g.add_argument("--target", metavar="ICAO24", help="aircraft to estimate (default: the "
+                   "one with the longest straight climb)")
+    g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
+                   "flight's typecode), e.g. B737, A320, C550")
+    g.add_argument("--particles", type=int, default=100_000, metavar="N")
+    g.add_argument("--noise-model", default="auto", choices=NOISE_CHOICES)
+    g.add_argument("--resampling", default="residual", choices=tuple(RESAMPLERS))
+    g.add_argument("--seed", type=int, default=0, metavar="S")
+    g.add_argument("--segment", metavar="T0,T1", help="climb segment, unix s or s since the "
+                   "aircraft's first report")
+
+
+class _Progress:
+    """A progress bar on stderr, shown only once the run has taken more than 1 s."""
+
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, k: int, total: int) -> None:
+        if time.perf_counter() - self.start < 1.0 and not self.shown:
+            return
+        self.shown = True
+        width = 30
+        done = int(width * k / max(total, 1))
+        sys.stderr.write(f"\rmass filter [{'#' * done}{'.' * (width - done)}] {k}/{total}")
+        if k >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def run_estimate(args: argparse.Namespace, flight: Flight,
+                 wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
+    """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
+    if args.particles < 2:
+        raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    try:
+        est = estimate_mass(
+            flight, target=args.target, aircraft=args.aircraft, particles=args.particles,
+            noise_model=args.noise_model, resampling=args.resampling, seed=args.seed,
+            segment=parse_segment(args.segment), wind_profile=wind_profile,
+            progress=_Progress())
+    except NotApplicable as why:
+        return None, [f"mass: not estimated: {why}"]
+    return est.to_json(), est.summary_lines()
+
+
+def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``viz-app simulate``."""
+    parser.add_argument("--aircraft", default="B737", metavar="TYPE")
+    parser.add_argument("--mass", type=float, default=60000.0, metavar="KG")
+    parser.add_argument("--eta", type=float, default=0.96, metavar="ETA")
+    parser.add_argument("--noise", default="n2", choices=tuple(NOISE_MODELS))
+    parser.add_argument("--seed", type=int, default=0, metavar="S")
+    parser.add_argument("--duration", type=int, default=120, metavar="S",
+                        help="seconds of climb")
+    parser.add_argument("--scenario", default="climb", help="climb (default) or a registered "
+                        "scenario such as tma")
+    parser.add_argument("--out", required=True, metavar="F.csv")
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Write the simulated flight; returns the exit status."""
+    scenario = getattr(args, "scenario", "climb")
+    if scenario != "climb":
+        if scenario not in SCENARIOS:
+            raise ParameterError(f"unknown scenario '{scenario}'; known: climb"
+                                 + "".join(f", {s}" for s in SCENARIOS))
+        return int(SCENARIOS[scenario](args))  # type: ignore[operator]
+    from core.mass.simulate import simulate_climb
+
+    frame = simulate_climb(args.aircraft, args.mass, args.eta, noise=args.noise,
+                           seed=args.seed, duration_s=args.duration)
+    out = Path(args.out)
+    try:
+        frame.to_csv(out, index=False)
+    except OSError as exc:
+        raise ParameterError(f"--out {out}: cannot write ({exc.strerror})") from None
+    print(f"{out}: {len(frame)} s of {frame['typecode'].iloc[0]} climb, mass {args.mass:g} kg, "
+          f"η {args.eta:g}, noise {args.noise}, seed {args.seed}")
+    return 0

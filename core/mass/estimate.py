@@ -1,0 +1,148 @@
+"""Mass and thrust setting of one aircraft of a flight file: segment, noise model, filter run.
+
+``converged_after_s`` (seconds from the segment start): the first time t_c after which, at
+every later step, the mass mean stays within ±2 % of its final value AND the mass standard
+deviation stays below half the prior's, (MTOW − OEW)/√12 / 2. None when that never happens
+(then the estimate should not be trusted as converged).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.errors import ParameterError
+from core.flight import Flight
+from core.mass.dynamics import TABLE_IV, fit_ar_params
+from core.mass.filter import FilterParams, run_mass_filter
+from core.mass.noise import noise_model as choose_noise_model
+from core.mass.performance import Performance, performance
+from core.mass.segment import NotApplicable, WindProfile, climb_segment, pick_target
+from core.resampling import RESAMPLERS
+
+CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
+CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
+
+
+@dataclass(frozen=True)
+class MassEstimate:
+    """The result of :func:`estimate_mass`; ``to_json()`` is the ``"mass"`` key of the CLI."""
+
+    icao24: str
+    typecode: str
+    noise_model: str
+    particles: int
+    seed: int
+    segment: tuple[float, float]
+    mass_kg: float
+    mass_std_kg: float
+    eta: float
+    eta_std: float
+    converged_after_s: float | None
+    history: dict[str, list[float]]
+    wind_source: str
+    perf: Performance
+    truth_mass_kg: float | None = None
+    truth_eta: float | None = None
+
+    def to_json(self) -> dict:
+        return {
+            "icao24": self.icao24, "typecode": self.typecode, "noise_model": self.noise_model,
+            "particles": self.particles, "seed": self.seed,
+            "segment": [self.segment[0], self.segment[1]],
+            "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
+            "eta_std": self.eta_std, "converged_after_s": self.converged_after_s,
+            "history": self.history,
+        }
+
+    def summary_lines(self) -> list[str]:
+        conv = ("not converged" if self.converged_after_s is None
+                else f"converged after {self.converged_after_s:.0f} s")
+        lines = [
+            f"mass: {self.icao24} ({self.typecode}, {self.perf.name}), segment "
+            f"{self.segment[1] - self.segment[0]:.0f} s, noise {self.noise_model}, "
+            f"{self.particles} particles, seed {self.seed}, wind from {self.wind_source}",
+            f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
+            f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
+            f"η = {self.eta:.3f} ± {self.eta_std:.3f}, {conv}",
+        ]
+        if self.truth_mass_kg is not None:
+            err = 100.0 * (self.mass_kg - self.truth_mass_kg) / self.truth_mass_kg
+            lines.append(f"mass: truth in file {self.truth_mass_kg:,.0f} kg ({err:+.1f} %)"
+                         + (f", η {self.truth_eta:.3f}" if self.truth_eta is not None else ""))
+        return lines
+
+
+def converged_after(t: np.ndarray, mean: np.ndarray, std: np.ndarray,
+                    prior_std: float) -> float | None:
+    """The rule of the module docstring; ``t`` from the segment start (s)."""
+    final = mean[-1]
+    good = (np.abs(mean - final) <= CONVERGED_MEAN_TOL * abs(final)) & (
+        std <= CONVERGED_STD_FRACTION * prior_std)
+    if not good[-1]:
+        return None
+    bad = np.flatnonzero(~good)
+    first = 0 if bad.size == 0 else int(bad[-1]) + 1
+    return float(t[first])
+
+
+def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
+                  particles: int = 100_000, noise_model: str = "auto",
+                  resampling: str = "residual", seed: int = 0,
+                  segment: tuple[float, float] | None = None,
+                  wind_profile: WindProfile | None = None, fit_ar: bool = False,
+                  progress: Callable[[int, int], None] | None = None,
+                  **filter_options: float) -> MassEstimate:
+    """Run the particle filter on one aircraft's climb (see the package docstrings).
+
+    ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
+    typecode. ``noise_model``: auto|n1..n4. ``fit_ar``: fit eq. 30 on the segment instead
+    of Table IV. Raises NotApplicable (no usable climb, no type) or ParameterError.
+    """
+    if particles < 2:
+        raise ParameterError(f"--particles must be at least 2, got {particles}")
+    if resampling not in RESAMPLERS:
+        raise ParameterError(f"unknown resampling '{resampling}'; known: "
+                             + ", ".join(RESAMPLERS))
+    if target is None:
+        target = pick_target(flight)
+        if target is None:
+            raise NotApplicable("no aircraft has a straight climb of at least 30 s above "
+                                "1,500 ft")
+    target = target.strip().lower()
+    if target not in flight.aircraft:
+        raise ParameterError(f"--target {target} not in the file; aircraft there: "
+                             + ", ".join(flight.aircraft[:20]))
+    seg = climb_segment(flight, target, segment=segment, wind_profile=wind_profile)
+    typecode = aircraft or seg.typecode
+    if not typecode:
+        raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
+    perf = performance(typecode)
+    noise = choose_noise_model(noise_model, seg.nacp, seg.nacv)
+    ar = TABLE_IV
+    if fit_ar:
+        tb = seg.table
+        ar = fit_ar_params(tb["vz_ms"].to_numpy(), tb["vwx_ms"].to_numpy(),
+                           tb["vwy_ms"].to_numpy())
+    params = FilterParams(perf=perf, noise=noise, particles=int(particles),
+                          resampling=resampling, ar=ar, **filter_options)
+    hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",
+                                                    "eta_std", "ess")}
+    for snap in run_mass_filter(seg.observations, params, seed, progress):
+        hist["t"].append(float(snap.t - seg.t0))
+        hist["mass_kg"].append(snap.mass_mean_kg)
+        hist["mass_std_kg"].append(snap.mass_std_kg)
+        hist["eta"].append(snap.eta_mean)
+        hist["eta_std"].append(snap.eta_std)
+        hist["ess"].append(snap.ess)
+    prior_std = (perf.mtow_kg - perf.oew_kg) / np.sqrt(12.0)
+    conv = converged_after(np.array(hist["t"]), np.array(hist["mass_kg"]),
+                           np.array(hist["mass_std_kg"]), prior_std)
+    return MassEstimate(
+        icao24=target, typecode=perf.typecode, noise_model=noise.name, particles=int(particles),
+        seed=int(seed), segment=(seg.t0, seg.t1), mass_kg=hist["mass_kg"][-1],
+        mass_std_kg=hist["mass_std_kg"][-1], eta=hist["eta"][-1], eta_std=hist["eta_std"][-1],
+        converged_after_s=conv, history=hist, wind_source=seg.wind_source, perf=perf,
+        truth_mass_kg=seg.truth_mass_kg, truth_eta=seg.truth_eta)

@@ -1,0 +1,260 @@
+"""Observations y_t (eq. 12) at 1 Hz for one aircraft, and the choice of its climb segment.
+
+Per second (linear interpolation between reports at most ``MAX_GAP_S`` apart, NaN otherwise):
+
+- position east/north (m) in a local ENU frame whose origin is the segment's first position
+  (so the tangent plane and the aircraft's north agree to within ~0.1° over a segment);
+- altitude z (m, barometric, as the loader's ``up_m``);
+- ground velocity from groundspeed and track (interpolated as east/north components);
+- vertical rate from ``vertical_rate``, else differentiated altitude (central difference);
+- wind, first found of: ground − air vector (``tas`` and TRUE ``heading``), the reported
+  ``wind_speed``/``wind_direction`` (FROM), the wind profile given by the caller (its variance
+  is added to σ_vw² of that observation, see below), else not observed (NaN).
+
+Wind from the wind filter's profile (neither paper does this): a flight with no air vector has
+no observed wind; a profile object with ``vector_at(t, alt_ft) -> (east, north, var_east,
+var_north)`` (m/s, m²/s²) gives it at the aircraft's time and altitude, and the observation
+noise of that wind becomes σ_vw² + var (``Observation.extra_var``), so an uncertain profile
+weighs little.
+
+Automatic segment rule (forward climb, the paper's only use case, footnote 1 of IV-A):
+a second is usable when
+- the aircraft is at least ``MIN_AGL_FT`` = 1,500 ft above its lowest reported altitude (when
+  that is below 5,000 ft, i.e. it was seen near the ground; else above 1,500 ft): leaves the
+  take-off configuration out, where the clean polar and climb thrust do not hold;
+- it climbs: the 11-s median vertical rate is at least ``MIN_CLIMB_FPM`` = 500 ft/min;
+- it flies straight: the track changes by at most ``MAX_TURN_DEG_S`` = 0.5°/s over ±5 s;
+- position, altitude and ground velocity are all known.
+The longest run of usable seconds is taken if it lasts at least ``MIN_LENGTH_S`` = 30 s, and
+cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment (t0, t1) is taken as given: unix
+seconds, or seconds since the aircraft's first report when both are below 10⁸.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import pandas as pd
+
+from core.errors import ParameterError
+from core.flight import Flight
+from core.geo import to_enu
+from core.mass.filter import Observation
+from core.mass.noise import summarise_category
+from core.units import FPM, FT, KT
+
+MAX_GAP_S = 3.0
+MIN_AGL_FT = 1500.0
+MIN_CLIMB_FPM = 500.0
+MAX_TURN_DEG_S = 0.5
+MIN_LENGTH_S = 30
+MAX_LENGTH_S = 120
+
+
+class WindProfile(Protocol):
+    def vector_at(self, t: np.ndarray, alt_ft: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+class NotApplicable(Exception):
+    """The mass filter does not apply to this flight; ``str()`` says why, in one line."""
+
+
+@dataclass(frozen=True)
+class ClimbSegment:
+    """One aircraft's 1 Hz observations over a climb segment."""
+
+    icao24: str
+    t0: float  # s, unix
+    t1: float
+    table: pd.DataFrame  # per second: t, x_m, y_m, z_m, vgx_ms, ..., var_vwx, var_vwy
+    wind_source: str  # "air vector", "reported wind", "wind profile", "none"
+    nacp: float | None
+    nacv: float | None
+    typecode: str | None
+    truth_mass_kg: float | None
+    truth_eta: float | None
+
+    @property
+    def observations(self) -> list[Observation]:
+        tb = self.table
+        cols = [tb[c].to_numpy(dtype=float) for c in ("t", "x_m", "y_m", "z_m", "vgx_ms",
+                                                      "vgy_ms", "vz_ms", "vwx_ms", "vwy_ms")]
+        ve, vn = tb["var_vwx"].to_numpy(dtype=float), tb["var_vwy"].to_numpy(dtype=float)
+        return [Observation(*(float(c[k]) for c in cols),
+                            extra_var=(0.0,) * 6 + (float(ve[k]), float(vn[k])))
+                for k in range(len(tb))]
+
+
+def _interp(t: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    ok = np.isfinite(t) & np.isfinite(v)
+    t, v = t[ok], v[ok]
+    out = np.full(grid.shape, np.nan)
+    if t.size == 0:
+        return out
+    t, first = np.unique(t, return_index=True)
+    v = v[first]
+    after = np.searchsorted(t, grid, side="left")
+    before = np.searchsorted(t, grid, side="right") - 1
+    good = (before >= 0) & (after < t.size)
+    b, a = before[good], after[good]
+    gap = t[a] - t[b]
+    w = np.where(gap > 0, (grid[good] - t[b]) / np.where(gap > 0, gap, 1.0), 0.0)
+    value = v[b] + w * (v[a] - v[b])
+    idx = np.flatnonzero(good)[gap <= MAX_GAP_S]
+    out[idx] = value[gap <= MAX_GAP_S]
+    return out
+
+
+def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = None
+               ) -> tuple[pd.DataFrame, str]:
+    """All seconds of one aircraft (module docstring), and the wind source used."""
+    rep = flight.track(icao24).sort_values("timestamp", kind="mergesort")
+    if rep.empty:
+        raise ParameterError(f"no aircraft {icao24} in {flight.path.name}; aircraft there: "
+                             + ", ".join(flight.aircraft[:20]))
+    t = rep["timestamp"].to_numpy(dtype=float)
+    grid = np.arange(np.ceil(t.min()), np.floor(t.max()) + 1.0)
+    col = lambda c: rep[c].to_numpy(dtype=float)  # noqa: E731
+    out = pd.DataFrame({"t": grid})
+    out["lat"] = _interp(t, col("latitude"), grid)
+    lon = np.degrees(np.unwrap(np.radians(np.nan_to_num(col("longitude")))))
+    lon[~np.isfinite(col("longitude"))] = np.nan
+    out["lon"] = _interp(t, lon, grid)
+    out["alt_ft"] = _interp(t, col("altitude"), grid)
+    out["z_m"] = out["alt_ft"] * FT
+    gs, trk = col("groundspeed") * KT, np.radians(col("track"))
+    out["vgx_ms"] = _interp(t, gs * np.sin(trk), grid)
+    out["vgy_ms"] = _interp(t, gs * np.cos(trk), grid)
+    out["track_deg"] = np.degrees(np.arctan2(out["vgx_ms"], out["vgy_ms"]))
+    if np.isfinite(col("vertical_rate")).any():
+        out["vz_ms"] = _interp(t, col("vertical_rate") * FPM, grid)
+    else:
+        out["vz_ms"] = np.gradient(out["z_m"].to_numpy()) if len(grid) > 1 else np.nan
+    out["var_vwx"] = 0.0
+    out["var_vwy"] = 0.0
+    tas, hdg = col("tas") * KT, np.radians(col("heading"))
+    source = "none"
+    out["vwx_ms"] = np.nan
+    out["vwy_ms"] = np.nan
+    if np.isfinite(tas * hdg).any():
+        source = "air vector"
+        out["vwx_ms"] = out["vgx_ms"] - _interp(t, tas * np.sin(hdg), grid)
+        out["vwy_ms"] = out["vgy_ms"] - _interp(t, tas * np.cos(hdg), grid)
+    elif np.isfinite(col("wind_speed") * col("wind_direction")).any():
+        source = "reported wind"
+        ws, wd = col("wind_speed") * KT, np.radians(col("wind_direction"))
+        out["vwx_ms"] = _interp(t, -ws * np.sin(wd), grid)  # FROM → blowing toward
+        out["vwy_ms"] = _interp(t, -ws * np.cos(wd), grid)
+    elif wind_profile is not None:
+        source = "wind profile"
+        alt = out["alt_ft"].to_numpy()
+        ok = np.isfinite(alt)
+        e, n, ve, vn = (np.full(len(grid), np.nan) for _ in range(4))
+        if ok.any():
+            res = wind_profile.vector_at(grid[ok], alt[ok])
+            e[ok], n[ok], ve[ok], vn[ok] = (np.asarray(r, dtype=float) for r in res)
+        out["vwx_ms"], out["vwy_ms"] = e, n
+        out["var_vwx"] = np.nan_to_num(ve, nan=0.0)
+        out["var_vwy"] = np.nan_to_num(vn, nan=0.0)
+    for c in ("nacp", "nacv", "mass", "thrust_setting"):
+        out[c] = _interp(t, col(c), grid) if np.isfinite(col(c)).any() else np.nan
+    return out, source
+
+
+def usable_seconds(sec: pd.DataFrame) -> np.ndarray:
+    """Boolean per second: the automatic rule of the module docstring."""
+    alt = sec["alt_ft"].to_numpy()
+    lowest = np.nanmin(alt) if np.isfinite(alt).any() else np.nan
+    ground = lowest if lowest < 5000.0 else 0.0
+    high = alt >= ground + MIN_AGL_FT
+    vz_fpm = pd.Series(sec["vz_ms"].to_numpy() / FPM).rolling(11, center=True,
+                                                              min_periods=5).median()
+    climbing = vz_fpm.to_numpy() >= MIN_CLIMB_FPM
+    trk = sec["track_deg"].to_numpy()
+    ok_trk = np.isfinite(trk)
+    unwrapped = np.full(trk.shape, np.nan)
+    if ok_trk.any():
+        unwrapped[ok_trk] = np.degrees(np.unwrap(np.radians(trk[ok_trk])))
+    ahead = pd.Series(unwrapped).shift(-5).to_numpy()
+    behind = pd.Series(unwrapped).shift(5).to_numpy()
+    straight = np.abs(ahead - behind) <= MAX_TURN_DEG_S * 10.0
+    known = np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(axis=1)
+    return high & climbing & straight & known
+
+
+def longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """(start, stop) of the longest run of True (stop exclusive); (0, 0) if none."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    starts, stops = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    if starts.size == 0:
+        return 0, 0
+    k = int(np.argmax(stops - starts))
+    return int(starts[k]), int(stops[k])
+
+
+def auto_window(sec: pd.DataFrame) -> tuple[int, int] | None:
+    """Row range of the automatic segment, or None when shorter than MIN_LENGTH_S."""
+    start, stop = longest_run(usable_seconds(sec))
+    if stop - start < MIN_LENGTH_S:
+        return None
+    return start, min(stop, start + MAX_LENGTH_S)
+
+
+def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | None = None,
+                  wind_profile: WindProfile | None = None) -> ClimbSegment:
+    """The observations of ``icao24`` over its climb segment (automatic or given)."""
+    sec, source = per_second(flight, icao24, wind_profile)
+    if segment is not None:
+        t0, t1 = float(segment[0]), float(segment[1])
+        if t0 < 1e8 and t1 < 1e8:
+            t0, t1 = t0 + sec["t"].iloc[0], t1 + sec["t"].iloc[0]
+        if not t1 > t0:
+            raise ParameterError(f"segment end {segment[1]} not after its start {segment[0]}")
+        inside = ((sec["t"] >= t0) & (sec["t"] <= t1)).to_numpy()
+        known = np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(1)
+        rows = np.flatnonzero(inside & known)
+        if rows.size < 2:
+            raise NotApplicable(f"segment {segment[0]},{segment[1]} holds fewer than 2 seconds "
+                                f"with position, altitude and ground velocity of {icao24}")
+        start, stop = int(rows[0]), int(rows[-1]) + 1
+    else:
+        window = auto_window(sec)
+        if window is None:
+            raise NotApplicable(f"{icao24} has no straight climb of at least {MIN_LENGTH_S} s "
+                                f"above {MIN_AGL_FT:.0f} ft")
+        start, stop = window
+    part = sec.iloc[start:stop].reset_index(drop=True)
+    lat0, lon0 = float(part["lat"].iloc[0]), float(part["lon"].iloc[0])
+    enu = to_enu(part["lat"].to_numpy(), part["lon"].to_numpy(), part["z_m"].to_numpy(),
+                 lat0, lon0)
+    part["x_m"], part["y_m"] = enu[0], enu[1]
+    types = flight.track(icao24)["typecode"].dropna()
+    typecode = str(types.mode().iloc[0]) if len(types) else None
+    mass, eta = part["mass"].to_numpy(), part["thrust_setting"].to_numpy()
+    return ClimbSegment(
+        icao24=icao24, t0=float(part["t"].iloc[0]), t1=float(part["t"].iloc[-1]), table=part,
+        wind_source=source, nacp=summarise_category(part["nacp"].to_numpy()),
+        nacv=summarise_category(part["nacv"].to_numpy()), typecode=typecode,
+        truth_mass_kg=float(np.nanmedian(mass)) if np.isfinite(mass).any() else None,
+        truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None)
+
+
+def usable_climb_length(flight: Flight, icao24: str) -> int:
+    """Seconds of the automatic segment of ``icao24`` before the MAX_LENGTH_S cut (0: none)."""
+    sec, _ = per_second(flight, icao24)
+    start, stop = longest_run(usable_seconds(sec))
+    return stop - start if stop - start >= MIN_LENGTH_S else 0
+
+
+def pick_target(flight: Flight) -> str | None:
+    """The aircraft with the longest usable climb (ties: first in the file); None if none."""
+    best, best_len = None, 0
+    for icao in flight.aircraft:
+        n = usable_climb_length(flight, icao)
+        if n > best_len:
+            best, best_len = icao, n
+    return best
