@@ -171,15 +171,16 @@ def _residual_split(weights: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.f
     if not (np.isfinite(total) and total > 0.0) or float(w.min()) < 0.0:
         raise ValueError(f"weights must be finite, non-negative, with a positive sum ({total})")
     N = w.size
+    tol = 4.0 * _EPS * N  # round-off guard, see module docstring
     Nw = np.multiply(w, N / total, dtype=np.float64)  # N·w_i (Liu & Chen; not w_i: filterpy #290)
-    floor_Nw = np.add(Nw, 4.0 * _EPS * N)  # round-off guard, see module docstring
-    np.floor(floor_Nw, out=floor_Nw)
-    R = N - int(floor_Nw.sum())
-    if R < 0:
-        np.floor(Nw, out=floor_Nw)
-        R = N - int(floor_Nw.sum())
-    copies = floor_Nw.astype(np.int64)
-    Nw -= floor_Nw  # residual N·w_i − ⌊N·w_i⌋
+    copies = np.empty(N, dtype=np.int64)
+    # ⌊N·w_i + tol⌋ written straight to int64 (truncation is floor for values ≥ 0)
+    np.add(Nw, tol, out=copies, casting="unsafe")
+    R = N - int(copies.sum())
+    if R < 0:  # the guard overshot (only near N ~ 1e8): plain floor
+        copies[:] = Nw
+        R = N - int(copies.sum())
+    Nw -= copies  # residual N·w_i − ⌊N·w_i⌋
     np.maximum(Nw, 0.0, out=Nw)
     return copies, Nw, R
 

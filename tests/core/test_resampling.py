@@ -248,3 +248,15 @@ def test_same_seed_same_ancestors():
         a = resample(name, w, np.random.default_rng(15))
         b = resample(name, w, np.random.default_rng(15))
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", ["residual", "residual-systematic"])
+def test_residual_round_off_guard_falls_back_to_plain_floor(name: str, monkeypatch):
+    """If the guard would make R negative (forced here with a huge ε), the plain floor is used."""
+    import core.resampling as rs
+
+    monkeypatch.setattr(rs, "_EPS", 0.1)
+    w = _weights(50, seed=16)
+    lo, hi = _count_bounds(name, w, 50 - int(np.floor(50 * w).sum()))
+    c = _counts(resample(name, w, np.random.default_rng(17)), 50)
+    assert c.sum() == 50 and np.all(c >= lo) and np.all(c <= hi)
