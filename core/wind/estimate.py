@@ -39,12 +39,12 @@ class WindSettings:
 
     bin_ft: float = 500.0
     top_ft: float = 10000.0
-    r_alt: float = 6.25  # (m/s)²: AMDAR-like 2.5 m/s (paper I.A: 2-3 m/s)
-    alpha: float = 0.5  # (m/s)² per NM, eq. (10)
-    q: float = 0.01  # (m/s)² per second, eq. (12)
+    r_alt: float = 25.0  # (m/s)², see DEFAULTS in the README
+    alpha: float = 0.5  # (m/s)² per NM, eq. (10), the paper's value
+    q: float = 0.001  # (m/s)² per second, eq. (12): about 1.9 m/s of drift an hour
     p0: float = 100.0  # (m/s)², "large initial P"
     variant: str = "speed_direction"
-    max_distance_nm: float = 40.0  # reports farther from the own track are outside the area
+    max_distance_nm: float = 20.0  # reports farther from the own track are outside the area
     nominal: tuple[float, float, float] | None = None  # V0 (m/s), h0 (ft), direction FROM (deg)
 
     def __post_init__(self) -> None:

@@ -1,0 +1,113 @@
+"""Hold-out evaluation of the wind profile on real data: estimate from some aircraft, predict others.
+
+The filter estimates from the reports of a random 80% of the aircraft (ground-station mode) and
+predicts the winds the other 20% report, each at its altitude, from the state of the previous
+second (strictly before the report). Compared, on the reports where every method has a value:
+
+* ``filter``: the Kalman profile (speed and direction filters, or the components variant);
+* ``power law``: the initial profile alone (eq. 1 through the first training report), never updated;
+* ``persistence``: the last training report within half a bin of the altitude (any aircraft);
+* ``bin mean 10 min``: the mean vector of the training reports of the last 10 minutes within half a
+  bin of the altitude (a strong, simple baseline that the paper does not discuss).
+
+RMS errors: speed (m/s), direction (deg, wrapped), vector (m/s, magnitude of the difference).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.flight import Flight
+from core.wind.estimate import WindSettings, estimate_wind, initial_state
+from core.wind.observations import (
+    WindObservations,
+    speed_direction_from_uv,
+    uv_from_speed_direction,
+    wind_observations,
+)
+from core.wind.own_track import ground_station
+
+METHODS = ("filter", "power law", "persistence", "bin mean 10 min")
+
+
+@dataclass(frozen=True)
+class HoldoutResult:
+    n_reports: int  # held-out reports where every method had a value
+    n_train_aircraft: int
+    n_test_aircraft: int
+    rms: dict[str, dict[str, float]]  # method -> {"speed", "direction", "vector"}
+
+    def table(self) -> str:
+        lines = [f"{self.n_reports} held-out reports of {self.n_test_aircraft} aircraft "
+                 f"(estimated from {self.n_train_aircraft})",
+                 f"{'method':<18}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"]
+        for m, r in self.rms.items():
+            lines.append(f"{m:<18}{r['speed']:>10.2f}{r['direction']:>10.1f}{r['vector']:>12.2f}")
+        return "\n".join(lines)
+
+
+def _window_baselines(train: WindObservations, t: NDArray[np.float64], h: NDArray[np.float64],
+                      half_bin: float) -> tuple[NDArray[np.float64], ...]:
+    """Persistence and 10-min bin mean (u, v) for each test report (NaN where none)."""
+    n = len(t)
+    pu, pv, mu, mv = (np.full(n, np.nan) for _ in range(4))
+    order = np.argsort(train.alt_ft, kind="stable")
+    alt_sorted = train.alt_ft[order]
+    for j in range(n):
+        lo, hi = np.searchsorted(alt_sorted, [h[j] - half_bin, h[j] + half_bin])
+        idx = order[lo:hi]
+        idx = idx[train.t[idx] < np.floor(t[j])]
+        if idx.size == 0:
+            continue
+        last = idx[np.argmax(train.t[idx])]
+        pu[j], pv[j] = train.u_ms[last], train.v_ms[last]
+        recent = idx[train.t[idx] >= t[j] - 600.0]
+        if recent.size:
+            mu[j], mv[j] = train.u_ms[recent].mean(), train.v_ms[recent].mean()
+    return pu, pv, mu, mv
+
+
+def holdout(flight: Flight, settings: WindSettings | None = None, fraction: float = 0.2,
+            seed: int = 0) -> HoldoutResult:
+    settings = settings or WindSettings()
+    obs = wind_observations(flight)
+    aircraft = np.array(sorted(set(obs.icao24)), dtype=object)
+    rng = np.random.default_rng(seed)
+    test_ac = set(rng.choice(aircraft, size=max(1, round(fraction * len(aircraft))),
+                             replace=False))
+    is_test = np.array([a in test_ac for a in obs.icao24])
+    train, test = obs.subset(~is_test), obs.subset(is_test)
+    own = ground_station(flight)
+    est = estimate_wind(flight, settings, own, observations=train)
+    inside = (settings.bins.contains(test.alt_ft)
+              & (own.distance_nm(test.east_m, test.north_m) <= settings.max_distance_nm))
+    test = test.subset(inside & (np.floor(test.t - est.t0) >= 1))
+    t, h = test.t, test.alt_ft
+
+    u_f, v_f, _, _ = est.vector_at(t - 1.0, h)  # the previous second's estimate
+    x0 = initial_state(settings, est.observations)
+    bins = settings.bins
+    if "speed" in x0:
+        s0 = bins.interpolate(x0["speed"], h)
+        u_p, v_p = uv_from_speed_direction(s0, bins.interpolate(x0["direction"], h))
+    else:
+        u_p, v_p = bins.interpolate(x0["east"], h), bins.interpolate(x0["north"], h)
+    pu, pv, mu, mv = _window_baselines(est.observations, t, h, settings.bin_ft / 2)
+    preds = {"filter": (u_f, v_f), "power law": (u_p, v_p), "persistence": (pu, pv),
+             "bin mean 10 min": (mu, mv)}
+    ok = np.all([np.isfinite(u) for u, _ in preds.values()], axis=0)
+    rms: dict[str, dict[str, float]] = {}
+    s_true, d_true = test.speed_ms[ok], test.direction_deg[ok]
+    for name, (u, v) in preds.items():
+        s, d = speed_direction_from_uv(u[ok], v[ok])
+        dd = (d - d_true + 180.0) % 360.0 - 180.0
+        rms[name] = {
+            "speed": float(np.sqrt(np.mean((s - s_true) ** 2))),
+            "direction": float(np.sqrt(np.mean(dd**2))),
+            "vector": float(np.sqrt(np.mean((u[ok] - test.u_ms[ok]) ** 2
+                                            + (v[ok] - test.v_ms[ok]) ** 2))),
+        }
+    return HoldoutResult(int(ok.sum()), len(aircraft) - len(test_ac), len(test_ac), rms)
