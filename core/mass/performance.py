@@ -144,20 +144,24 @@ def known_types() -> list[str]:
     return sorted(t.upper() for t in prop.available_aircraft())
 
 
-@functools.lru_cache(maxsize=64)
 def performance(typecode: str) -> Performance:
     """Performance of an ICAO type designator in any case (B737 is the 737-700, C550, a320).
 
     Raises :class:`ParameterError` listing openap's types when the type is unknown.
     """
-    import openap
-    from openap import prop
-
     code = str(typecode).strip().upper()
     types = known_types()
     if code not in types:
         raise ParameterError(f"unknown aircraft type '{typecode}'; known types: "
                              + ", ".join(types))
+    return _performance(code)
+
+
+@functools.lru_cache(maxsize=64)
+def _performance(code: str) -> Performance:
+    import openap
+    from openap import prop
+
     ac = prop.aircraft(code.lower())
     limits = ac.get("limits", ac)
     thrust = openap.Thrust(code.lower())

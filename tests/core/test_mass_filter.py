@@ -1,0 +1,211 @@
+"""SIR particle filter (Sun et al. Algorithm 1), segment selection, estimate, simulator, CLI."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+
+from core.errors import ParameterError
+from core.flight import load_flight
+from core.mass.command import add_estimate_arguments, parse_segment, run_estimate
+from core.mass.dynamics import eta_min
+from core.mass.estimate import converged_after, estimate_mass
+from core.mass.filter import FilterParams, initialise, log_likelihood, run_mass_filter, step
+from core.mass.noise import NOISE_MODELS
+from core.mass.performance import performance
+from core.mass.segment import NotApplicable, climb_segment, pick_target
+from core.mass.simulate import simulate_climb
+from core.resampling import normalise_log_weights
+
+B737 = performance("B737")
+
+
+@pytest.fixture(scope="module")
+def sim_flight(tmp_path_factory: pytest.TempPathFactory):
+    path = tmp_path_factory.mktemp("mass") / "sim.csv"
+    simulate_climb("B737", 60000.0, 0.96, noise="n2", seed=0, duration_s=110).to_csv(
+        path, index=False)
+    return load_flight(path)
+
+
+@pytest.fixture(scope="module")
+def sim_obs(sim_flight):
+    return climb_segment(sim_flight, "5ab737").observations
+
+
+def test_initial_particles_obey_eq_27(sim_obs) -> None:
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=50_000)
+    st = initialise(sim_obs[0], p, np.random.default_rng(0))
+    m, eta = st.particles.mass_kg.astype(float), st.particles.eta.astype(float)
+    assert m.min() >= B737.oew_kg - 0.01 and m.max() <= B737.mtow_kg + 0.01
+    assert np.all(eta <= 1.0 + 1e-6)
+    assert np.all(eta >= eta_min(m, B737) - 1e-5)  # eq. 27, float32 rounding
+    # uniform in mass (line 6): mean near the middle of [OEW, MTOW]
+    assert m.mean() == pytest.approx((B737.oew_kg + B737.mtow_kg) / 2, rel=0.01)
+
+
+def test_eq_27_holds_after_steps(sim_obs) -> None:
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=5_000)
+    rng = np.random.default_rng(1)
+    st = initialise(sim_obs[0], p, rng)
+    for obs in sim_obs[1:6]:
+        st, _ = step(st, obs, p, rng)
+    m, eta = st.particles.mass_kg.astype(float), st.particles.eta.astype(float)
+    assert np.all(eta >= eta_min(m, B737) - 1e-5) and np.all(eta <= 1.0)
+
+
+def test_log_weights_survive_linear_underflow(sim_obs) -> None:
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n1"], particles=10_000)
+    st = initialise(sim_obs[0], p, np.random.default_rng(2))
+    y = sim_obs[1].vector
+    y[:2] -= st.origin_xy
+    y[2] += 2000.0  # 1 km off in altitude at σ_z = 2 m: exp(-½ (1000/2)²) = 0
+    logw = log_likelihood(st.particles, y, NOISE_MODELS["n1"].sigmas ** 2)
+    assert np.all(np.exp(logw.astype(np.float64)) == 0.0)  # linear form underflows
+    w, _ = normalise_log_weights(logw)
+    assert np.isfinite(w).all() and w.sum() == pytest.approx(1.0, abs=1e-12)
+    assert w.max() > 0
+
+
+def test_snapshot_weights_and_fields(sim_obs) -> None:
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=30_000, display_max=1000)
+    snaps = list(run_mass_filter(sim_obs[:5], p, seed=4))
+    assert len(snaps) == 5
+    s = snaps[-1]
+    assert s.display_index.size == 1000 and s.particles.mass_kg.size == 1000
+    assert s.ancestors.shape == (1000,) and s.ancestors.max() < 30_000
+    assert 1.0 <= s.ess <= 30_000
+    assert np.all(s.log_weights <= 0.0)
+    assert snaps[0].ess == 30_000
+    # predicted observation is near the observed one (m, m/s)
+    assert np.all(np.abs(s.predicted[:3] - s.observed[:3]) < 50.0)
+
+
+def test_same_seed_identical_runs(sim_obs) -> None:
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=5_000)
+    a = list(run_mass_filter(sim_obs[:20], p, seed=7))
+    b = list(run_mass_filter(sim_obs[:20], p, seed=7))
+    c = list(run_mass_filter(sim_obs[:20], p, seed=8))
+    assert [s.mass_mean_kg for s in a] == [s.mass_mean_kg for s in b]
+    assert np.array_equal(a[-1].ancestors, b[-1].ancestors)
+    assert a[-1].mass_mean_kg != c[-1].mass_mean_kg
+
+
+def test_step_is_pure(sim_obs) -> None:
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=2_000)
+    st = initialise(sim_obs[0], p, np.random.default_rng(0))
+    before = st.particles.mass_kg.copy(), st.particles.x_m.copy()
+    step(st, sim_obs[1], p, np.random.default_rng(1))
+    assert np.array_equal(before[0], st.particles.mass_kg)
+    assert np.array_equal(before[1], st.particles.x_m)
+
+
+@pytest.mark.slow
+def test_experiment_va_assumed_n2(sim_flight) -> None:
+    """Paper V.A: B737-700, 60 t, η 0.96, Σn2 noise, assumed Σn2 (50k particles, 4 seeds).
+
+    Single runs at this particle count scatter by ~±2.5 % (see the README): the mean of the
+    seeds must be within 3 % (η within 0.02), every run within 5 % (η within 0.04).
+    """
+    runs = [estimate_mass(sim_flight, particles=50_000, noise_model="n2", seed=s)
+            for s in range(4)]
+    masses = np.array([e.mass_kg for e in runs])
+    etas = np.array([e.eta for e in runs])
+    assert masses.mean() == pytest.approx(60000.0, rel=0.03)
+    assert etas.mean() == pytest.approx(0.96, abs=0.02)
+    assert np.all(np.abs(masses / 60000.0 - 1.0) < 0.05)
+    assert np.all(np.abs(etas - 0.96) < 0.04)
+    assert all(e.converged_after_s is not None for e in runs)
+
+
+@pytest.mark.slow
+def test_experiment_va_n4_is_wider(sim_flight) -> None:
+    n2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0)
+    n4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0)
+    assert n4.mass_std_kg > 1.5 * n2.mass_std_kg
+    assert B737.oew_kg <= n4.mass_kg <= B737.mtow_kg
+
+
+def test_estimate_json_and_auto_noise(sim_flight) -> None:
+    est = estimate_mass(sim_flight, particles=3_000, seed=0)
+    j = est.to_json()
+    assert set(j) == {"icao24", "typecode", "noise_model", "particles", "seed", "segment",
+                      "mass_kg", "mass_std_kg", "eta", "eta_std", "converged_after_s",
+                      "history"}
+    assert set(j["history"]) == {"t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess"}
+    assert j["noise_model"] == "n2"  # NACp 10 / NACv 3 in the simulated file
+    assert j["typecode"] == "B737" and len(j["history"]["t"]) >= 30
+    assert any("truth" in line for line in est.summary_lines())
+
+
+def test_converged_after_rule() -> None:
+    t = np.arange(6.0)
+    mean = np.array([50e3, 58e3, 60.5e3, 59.5e3, 60.2e3, 60e3])
+    std = np.array([9e3, 2e3, 1e3, 1e3, 900, 800])
+    assert converged_after(t, mean, std, prior_std=9350.0) == 2.0
+    assert converged_after(t, mean, np.full(6, 9e3), prior_std=9350.0) is None
+
+
+def test_segment_rule_and_pick_target(sim_flight) -> None:
+    seg = climb_segment(sim_flight, "5ab737")
+    assert seg.wind_source == "air vector"
+    assert 30 <= seg.t1 - seg.t0 <= 120
+    assert pick_target(sim_flight) == "5ab737"
+    given = climb_segment(sim_flight, "5ab737", segment=(10, 40))
+    assert given.t1 - given.t0 == 30.0
+
+
+def test_level_flight_not_applicable(tmp_path) -> None:
+    path = tmp_path / "level.csv"
+    simulate_climb("A320", 65000.0, 0.98, climb_rate_fpm=0.0, duration_s=90).to_csv(
+        path, index=False)
+    flight = load_flight(path)
+    with pytest.raises(NotApplicable, match="no straight climb"):
+        climb_segment(flight, flight.aircraft[0])
+    ns = argparse.Namespace(target=None, aircraft=None, particles=1000, noise_model="auto",
+                            resampling="residual", seed=0, segment=None)
+    result, lines = run_estimate(ns, flight)
+    assert result is None and "not estimated" in lines[0]
+
+
+class _FakeProfile:
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def vector_at(self, t: np.ndarray, alt_ft: np.ndarray):
+        self.calls += 1
+        n = np.size(t)
+        return np.full(n, 5.0), np.full(n, -3.0), np.full(n, 4.0), np.full(n, 9.0)
+
+
+def test_wind_profile_fills_missing_wind(tmp_path) -> None:
+    frame = simulate_climb("B737", 60000.0, 0.96, seed=3, duration_s=80)
+    frame = frame.drop(columns=["tas", "heading", "wind_speed", "wind_direction"])
+    path = tmp_path / "adsb_only.csv"
+    frame.to_csv(path, index=False)
+    prof = _FakeProfile()
+    seg = climb_segment(load_flight(path), "5ab737", wind_profile=prof)
+    assert prof.calls == 1 and seg.wind_source == "wind profile"
+    obs = seg.observations[0]
+    assert (obs.vwx_ms, obs.vwy_ms) == (5.0, -3.0)
+    assert obs.extra_var[6:] == (4.0, 9.0)  # σ_vw² is added to these by the filter
+    no_wind = climb_segment(load_flight(path), "5ab737")
+    assert no_wind.wind_source == "none" and np.isnan(no_wind.observations[0].vwx_ms)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=2_000)
+    assert len(list(run_mass_filter(no_wind.observations[:5], p, seed=0))) == 5
+
+
+def test_cli_parameters() -> None:
+    parser = argparse.ArgumentParser()
+    add_estimate_arguments(parser)
+    args = parser.parse_args(["--particles", "500", "--segment", "0,60"])
+    assert args.noise_model == "auto" and args.resampling == "residual"
+    assert parse_segment(args.segment) == (0.0, 60.0)
+    with pytest.raises(ParameterError):
+        parse_segment("60,0")
+    with pytest.raises(ParameterError):
+        simulate_climb("B737", 90000.0, 0.96)
+    with pytest.raises(ParameterError):
+        simulate_climb("B737", 40000.0, 0.5)  # below η_min (eq. 27)
