@@ -210,13 +210,13 @@ class _WindContext:
                f"per NM ({self.est.own.label})."]
         for j in shown:
             d, r = float(self.s.d_nm[j]), float(self.s.R[j])
-            out.append(f"- observation at {self.s.alt_ft[j]:.0f} ft: d = {fmt(d, 2)} NM, "
-                       f"R = {fmt(p.r_alt)} + {fmt(p.alpha)}·{fmt(d, 2)} = {fmt(r)} "
+            out.append(f"- observation at {self.s.alt_ft[j]:.0f} ft: d = {fmt(d, 3)} NM, "
+                       f"R = {fmt(p.r_alt)} + {fmt(p.alpha)}·{fmt(d, 3)} = {fmt(r, 4)} "
                        f"{self.var_unit} (σ = {fmt(np.sqrt(r))} {self.unit})")
         j = 0
         out.append("\n" + math(sub(mi("R"), row(mn(1), mo(","), mn(1))), mo("="), mn(p.r_alt),
-                               mo("+"), mn(p.alpha), mo("·"), mn(float(self.s.d_nm[j]), 2), mo("="),
-                               mn(float(self.s.R[j])), block=True))
+                               mo("+"), mn(p.alpha), mo("·"), mn(float(self.s.d_nm[j]), 3), mo("="),
+                               mn(float(self.s.R[j]), 4), block=True))
         return "\n".join(out) + tail
 
     def p_plus_q(self) -> str:
