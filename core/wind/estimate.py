@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from core.flight import Flight
 from core.wind.bins import AltitudeBins
-from core.wind.kalman import WindFilterParams, WindFilterRun, power_law
+from core.wind.kalman import JointRun, WindFilterParams, WindFilterRun, power_law
 from core.wind.observations import (
     WindObservations,
     speed_direction_from_uv,
@@ -231,17 +231,15 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
     x0 = initial_state(settings, obs)
     t0 = float(np.floor(obs.t[0]))
     if settings.variant == "speed_direction":
-        runs = {
-            "speed": WindFilterRun(bins, settings.speed_params, obs.t, obs.alt_ft, obs.speed_ms,
-                                   d, x0["speed"], t0),
-            "direction": WindFilterRun(bins, settings.direction_params, obs.t, obs.alt_ft,
-                                       obs.direction_deg, d, x0["direction"], t0),
-        }
+        names, ys = ("speed", "direction"), (obs.speed_ms, obs.direction_deg)
+        params = [settings.speed_params, settings.direction_params]
+        channels = ((1.0, False), (DIRECTION_SCALE, True))
     else:
-        runs = {
-            "east": WindFilterRun(bins, settings.speed_params, obs.t, obs.alt_ft, obs.u_ms, d,
-                                  x0["east"], t0),
-            "north": WindFilterRun(bins, settings.speed_params, obs.t, obs.alt_ft, obs.v_ms, d,
-                                   x0["north"], t0),
-        }
+        names, ys = ("east", "north"), (obs.u_ms, obs.v_ms)
+        params = [settings.speed_params, settings.speed_params]
+        channels = ((1.0, False), (1.0, False))
+    # One pass for both: same C and d, variances in proportion, hence the same K (JointRun).
+    joint = JointRun(bins, settings.speed_params, obs.t, obs.alt_ft, np.column_stack(ys), d,
+                     np.column_stack([x0[n] for n in names]), t0, channels=channels)
+    runs = dict(zip(names, WindFilterRun.channels_of(joint, params), strict=True))
     return WindEstimate(settings, own, obs, d, runs, unused)

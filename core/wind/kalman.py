@@ -145,8 +145,88 @@ def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
     return a
 
 
+class JointRun:
+    """Filters that share C, R up to a scale, Q up to the same scale, and P0 likewise.
+
+    Such filters have the same gain K and P up to that scale (K = P Cᵀ(C P Cᵀ + R)⁻¹ is unchanged
+    when P, R and Q are all multiplied by s), so they are run in one pass: the covariance work
+    is done once and each filter only adds its own ``x + K e``. The speed and direction filters
+    are such a pair (``core.wind.estimate.DIRECTION_SCALE``), and so are the two components.
+
+    The pass keeps ``M = [P | -X]`` (n × (n + F)) so that one product gives ``[C P | -C X]`` and
+    one product gives both updates (eq. 15 and 16):
+    ``M ← M − (C P)ᵀ S⁻¹ [C P | e]``.
+    """
+
+    def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
+                 alt_ft: NDArray[np.float64], Y: NDArray[np.float64], d_nm: NDArray[np.float64],
+                 X0: NDArray[np.float64], t0: float | None = None,
+                 channels: tuple[tuple[float, bool], ...] = ((1.0, False),)) -> None:
+        if not len(t):
+            raise ValueError("a wind filter run needs at least one observation")
+        if np.any(np.diff(t) < 0):
+            raise ValueError("observations must be in time order")
+        self.bins, self.params, self.channels = bins, params, channels
+        self.t0 = float(np.floor(t[0])) if t0 is None else float(t0)
+        self.t, self.alt_ft, self.d_nm = t, alt_ft, d_nm
+        self.Y = np.asarray(Y, dtype=float).reshape(len(t), len(channels))
+        self.X0 = np.asarray(X0, dtype=float).reshape(bins.n, len(channels))
+        self.C = bins.c_matrix(alt_ft)  # eq. (6)-(7), one row per observation
+        self.r = params.r_alt + params.alpha * d_nm  # eq. (10)-(11), in the base unit
+        k_obs = np.floor(t - self.t0).astype(np.int64)
+        self.k_steps, starts = np.unique(k_obs, return_index=True)
+        self.bounds = np.append(starts, len(t))
+        self.n_steps = int(self.k_steps[-1]) + 1
+        self.Ms = np.empty((len(self.k_steps), bins.n, bins.n + len(channels)))
+        self._E: list[NDArray[np.float64]] = []  # per update step: [C P | e]
+        self._Z: list[NDArray[np.float64]] = []  # per update step: S⁻¹ [C P | e]
+        self._S: list[NDArray[np.float64]] = []
+        self._run()
+
+    def _run(self) -> None:
+        n, q = self.bins.n, self.params.q
+        F = len(self.channels)
+        wrapped = [n + f for f, (_, w) in enumerate(self.channels) if w]
+        M = np.zeros((n, n + F))
+        M[:, :n] = np.eye(n) * self.params.p0
+        M[:, n:] = -self.X0
+        # A writable view of P's diagonal inside M, for eq. (12) without fancy indexing.
+        p_diag = np.lib.stride_tricks.as_strided(M, shape=(n,), strides=((n + F + 1) * 8,))
+        C, Y, r, bounds = self.C, self.Y, self.r, self.bounds
+        Ms, E_list, Z_list, S_list = self.Ms, self._E, self._Z, self._S
+        k_prev = -1
+        for s, k in enumerate(self.k_steps.tolist()):
+            p_diag += (k - k_prev) * q  # eq. (12), once per second since the last update
+            lo, hi = bounds[s], bounds[s + 1]
+            Cs = C[lo:hi]
+            T = Cs @ M  # [C P | -C x]: eq. (8) with the sign of M
+            T[:, n:] += Y[lo:hi]  # e = y - C x, eq. (9)
+            for j in wrapped:  # direction: e to [-180, 180)
+                e = T[:, j]
+                e -= 360.0 * np.floor((e + 180.0) / 360.0)
+            CP = T[:, :n]
+            S = CP @ Cs.T  # eq. (13): C P Cᵀ ...
+            if hi - lo == 1:
+                S += r[lo]  # ... + R(k)
+                Z = T / S[0, 0]  # S⁻¹ [C P | e]; K = (S⁻¹ C P)ᵀ, eq. (14)
+            else:
+                S.flat[:: hi - lo + 1] += r[lo:hi]  # ... + R(k)
+                _, Z, info = dposv(S, T)  # S⁻¹ [C P | e] by Cholesky; K = (S⁻¹ C P)ᵀ, eq. (14)
+                if info != 0:  # S not positive definite (degenerate input only)
+                    Z = np.linalg.solve(S, T)
+            M -= CP.T @ Z  # eq. (15) x + K e and eq. (16) (I - K C) P, in one product
+            P = M[:, :n]
+            P += P.T  # keep P exactly symmetric against round-off
+            P *= 0.5
+            Ms[s] = M
+            E_list.append(T)
+            Z_list.append(Z)
+            S_list.append(S)
+            k_prev = k
+
+
 class WindFilterRun:
-    """A whole run of one filter over time-ordered observations.
+    """A whole run of one filter over time-ordered observations (one channel of a JointRun).
 
     Holds the posterior of every second that had observations; any second's
     :class:`WindSnapshot` is rebuilt from those on request (a second without data is the previous
@@ -155,41 +235,31 @@ class WindFilterRun:
 
     def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
                  alt_ft: NDArray[np.float64], y: NDArray[np.float64], d_nm: NDArray[np.float64],
-                 x0: NDArray[np.float64], t0: float | None = None) -> None:
-        if not len(t):
-            raise ValueError("a wind filter run needs at least one observation")
-        self.bins, self.params = bins, params
-        self.t0 = float(np.floor(t[0])) if t0 is None else float(t0)
-        order_ok = np.all(np.diff(t) >= 0)
-        if not order_ok:
-            raise ValueError("observations must be in time order")
-        self.t, self.alt_ft, self.y, self.d_nm = t, alt_ft, y, d_nm
-        self.x0 = np.asarray(x0, dtype=float)
-        self.C = bins.c_matrix(alt_ft)  # eq. (6)-(7), one row per observation
-        self.r = params.r_alt + params.alpha * d_nm  # eq. (10)-(11)
-        k_obs = np.floor(t - self.t0).astype(np.int64)
-        self.k_steps, starts = np.unique(k_obs, return_index=True)
-        self.bounds = np.append(starts, len(t))
-        self.n_steps = int(self.k_steps[-1]) + 1
-        self.xs = np.empty((len(self.k_steps), bins.n))
-        self.Ps = np.empty((len(self.k_steps), bins.n, bins.n))
-        self._updates: list[UpdateResult] = []
-        self._run()
+                 x0: NDArray[np.float64], t0: float | None = None, *,
+                 joint: JointRun | None = None, channel: int = 0) -> None:
+        if joint is None:
+            joint = JointRun(bins, params, t, alt_ft, y, d_nm, x0, t0,
+                             channels=((1.0, params.wrap),))
+        self.joint, self.channel = joint, channel
+        self.scale = joint.channels[channel][0]
+        self.bins, self.params = joint.bins, params
+        self.t0, self.n_steps, self.k_steps = joint.t0, joint.n_steps, joint.k_steps
+        self.t, self.alt_ft, self.d_nm = joint.t, joint.alt_ft, joint.d_nm
+        self.y = joint.Y[:, channel]
+        self.x0 = joint.X0[:, channel]
+        self.r = joint.r * self.scale
+        n = joint.bins.n
+        self.xs = -joint.Ms[:, :, n + channel]  # posterior x of each update step
 
-    def _run(self) -> None:
-        n, q, wrap = self.bins.n, self.params.q, self.params.wrap
-        x = self.x0.copy()
-        P = np.eye(n) * self.params.p0
-        diag = np.arange(n) * (n + 1)
-        k_prev = -1
-        for s, k in enumerate(self.k_steps.tolist()):
-            P = P.copy()
-            P.flat[diag] += (k - k_prev) * q  # eq. (12), once per second since the last update
-            lo, hi = self.bounds[s], self.bounds[s + 1]
-            u = update(x, P, self.C[lo:hi], self.y[lo:hi], self.r[lo:hi], wrap)
-            x, P, k_prev = u.x, u.P, k
-            self.xs[s], self.Ps[s] = x, P
-            self._updates.append(u)
+    @classmethod
+    def channels_of(cls, joint: JointRun, params: list[WindFilterParams]) -> list[WindFilterRun]:
+        """One run per channel of ``joint``; ``params[f]`` are channel f's (scaled) parameters."""
+        return [cls(joint.bins, p, joint.t, joint.alt_ft, joint.Y[:, f], joint.d_nm,
+                    joint.X0[:, f], joint.t0, joint=joint, channel=f)
+                for f, p in enumerate(params)]
+
+    def _P(self, s: int) -> NDArray[np.float64]:
+        return self.joint.Ms[s, :, : self.bins.n] * self.scale
 
     # --- reading the run ---------------------------------------------------------------------
 
@@ -199,22 +269,20 @@ class WindFilterRun:
 
     def state_at(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Posterior x(k|k) and diagonal of P(k|k) at second k (may be past the last data)."""
-        s = self._last_update(k)
-        if s < 0:
-            return self.x0.copy(), np.full(self.bins.n, self.params.p0 + (k + 1) * self.params.q)
-        gap = k - int(self.k_steps[s])
-        return self.xs[s].copy(), np.diag(self.Ps[s]) + gap * self.params.q
+        x, var = self.states_at(np.array([k]))
+        return x[0], var[0]
 
     def states_at(self, k: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Vectorised :meth:`state_at` for many seconds: x (len(k), n) and diag P (len(k), n)."""
+        """x(k|k) (len(k), n) and the diagonal of P(k|k) (len(k), n) at many seconds."""
         k = np.asarray(k, dtype=np.int64)
         s = np.searchsorted(self.k_steps, k, side="right") - 1
         before = s < 0
         sc = np.maximum(s, 0)
+        n = self.bins.n
         x = self.xs[sc].copy()
-        var = np.diagonal(self.Ps[sc], axis1=1, axis2=2).copy()
+        var = np.diagonal(self.joint.Ms[sc, :, :n], axis1=1, axis2=2) * self.scale
         gap = (k - self.k_steps[sc]).astype(float)
-        var += gap[:, None] * self.params.q
+        var = var + gap[:, None] * self.params.q
         x[before] = self.x0
         var[before] = self.params.p0 + (k[before, None] + 1) * self.params.q
         return x, var
@@ -228,7 +296,7 @@ class WindFilterRun:
         has_data = s >= 0 and int(self.k_steps[s]) == k
         prev = s - 1 if has_data else s
         if prev >= 0:
-            x_prev, P_prev, k_prev = self.xs[prev], self.Ps[prev], int(self.k_steps[prev])
+            x_prev, P_prev, k_prev = self.xs[prev], self._P(prev), int(self.k_steps[prev])
         else:
             x_prev, P_prev, k_prev = self.x0, np.eye(n) * self.params.p0, -1
         P_prior = P_prev + np.eye(n) * (k - k_prev) * q  # eq. (12)
@@ -239,15 +307,16 @@ class WindFilterRun:
                 x=_frozen(x_prev), P=_frozen(P_prior), obs=np.zeros(0, dtype=np.intp),
                 alt_ft=empty, y=empty, d_nm=empty, C=np.zeros((0, n)), y_hat=empty, e=empty,
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
-        u = self._updates[s]
-        lo, hi = self.bounds[s], self.bounds[s + 1]
+        lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
+        C = self.joint.C[lo:hi]
+        T, Z = self.joint._E[s], self.joint._Z[s]
         return WindSnapshot(
             k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
-            x=_frozen(u.x), P=_frozen(u.P), obs=np.arange(lo, hi),
+            x=_frozen(self.xs[s]), P=_frozen(self._P(s)), obs=np.arange(lo, hi),
             alt_ft=_frozen(self.alt_ft[lo:hi]), y=_frozen(self.y[lo:hi]),
-            d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(self.C[lo:hi]),
-            y_hat=_frozen(u.y_hat), e=_frozen(u.e), R=_frozen(u.R), S=_frozen(u.S),
-            K=_frozen(u.K))
+            d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(C), y_hat=_frozen(C @ x_prev),  # eq. (8)
+            e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
+            S=_frozen(self.joint._S[s] * self.scale), K=_frozen(Z[:, :n].T))
 
     def snapshots(self, k_end: int | None = None):  # -> Iterator[WindSnapshot]
         """Every second from 0 to ``k_end`` (default: the last second with data)."""

@@ -76,7 +76,7 @@ def test_vector_at_interpolates_the_profile(schiphol_flight):
     est = estimate_wind(schiphol_flight)
     k = 2000
     prof = est.at_seconds([k])
-    u, v, uvar, vvar = est.vector_at(np.array([est.t0 + k + 0.5] * 2), np.array([1500.0, 1750.0]))
+    u, _v, uvar, vvar = est.vector_at(np.array([est.t0 + k + 0.5] * 2), np.array([1500.0, 1750.0]))
     assert u[0] == pytest.approx(prof.u_ms[0, 3])
     assert u[1] == pytest.approx(0.5 * (prof.u_ms[0, 3] + prof.u_ms[0, 4]))
     assert np.all(uvar > 0) and np.all(vvar > 0)

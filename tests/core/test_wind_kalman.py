@@ -137,3 +137,29 @@ def test_p_stays_symmetric_positive_definite(seed, q, p0, r_alt, alpha):
         np.testing.assert_array_equal(P, P.T)
         assert np.linalg.eigvalsh(P).min() > 0
 
+
+
+def test_joint_run_equals_separate_filters():
+    """Speed and direction share K (variances in proportion): one pass equals two filters."""
+    from core.wind.estimate import DIRECTION_SCALE
+    from core.wind.kalman import JointRun
+
+    rng = np.random.default_rng(11)
+    bins = AltitudeBins(500.0, 6000.0)
+    t, alt, y, d = _random_sequence(rng, bins, 200)
+    direction = (y * 20.0) % 360.0  # spread over the whole circle, wraps happen
+    speed_p = WindFilterParams(r_alt=4.0, alpha=0.5, q=0.01, p0=50.0)
+    dir_p = speed_p.scaled(DIRECTION_SCALE, wrap=True)
+    x0 = np.column_stack([np.full(bins.n, 8.0), np.full(bins.n, 200.0)])
+    joint = JointRun(bins, speed_p, t, alt, np.column_stack([y, direction]), d, x0, 1000.0,
+                     channels=((1.0, False), (DIRECTION_SCALE, True)))
+    runs = WindFilterRun.channels_of(joint, [speed_p, dir_p])
+    alone = [WindFilterRun(bins, speed_p, t, alt, y, d, x0[:, 0], 1000.0),
+             WindFilterRun(bins, dir_p, t, alt, direction, d, x0[:, 1], 1000.0)]
+    for k in range(0, runs[0].n_steps, 7):
+        for shared, single in zip(runs, alone, strict=True):
+            a, b = shared.snapshot(k), single.snapshot(k)
+            np.testing.assert_allclose(a.x, b.x, atol=1e-9)
+            np.testing.assert_allclose(a.P, b.P, atol=1e-9 * max(1.0, np.abs(b.P).max()))
+            np.testing.assert_allclose(a.K, b.K, atol=1e-12)
+            np.testing.assert_allclose(a.e, b.e, atol=1e-9)
