@@ -8,14 +8,14 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from core.mass.dynamics import STATE_FIELDS, PointMassState
-from core.mass.filter import FilterParams, MassSnapshot
+from core.mass.filter import FilterParams
 from core.mass.noise import noise_model
 from core.units import NM
 from core.wind.estimate import WindEstimate, WindSettings
 from core.wind.kalman import WindFilterRun
 from core.wind.observations import WindObservations
 from core.wind.own_track import OwnTrack
+from tests.viz_app.mass_fakes import fake_mass_snapshot
 from viz_app.lessons import (
     MASS_STAGES,
     WIND_STAGES,
@@ -127,25 +127,6 @@ def test_missing_estimate_degrades_to_a_note() -> None:
     maths(md)
     with pytest.raises(ValueError, match="unknown stage"):
         wind_lesson(None, None, "gain")
-
-
-def fake_mass_snapshot(initial: bool, rng: np.random.Generator, n_shown: int = 500
-                       ) -> MassSnapshot:
-    n = 4 * n_shown
-    arrays = {f: rng.normal(size=n_shown).astype(np.float32) for f in STATE_FIELDS}
-    arrays["mass_kg"] = rng.uniform(40_000, 70_000, n_shown).astype(np.float32)
-    arrays["eta"] = rng.uniform(0.85, 1.0, n_shown).astype(np.float32)
-    shown = np.arange(0, n, 4)
-    if initial:
-        logw, anc = np.full(n_shown, -np.log(n)), shown.copy()
-    else:
-        logw = rng.normal(-np.log(n), 1.0, n_shown)
-        anc = np.sort(rng.integers(0, n, n_shown))
-    obs = np.array([1.0, 2.0, 2000.0, 140.0, 0.5, 12.0, np.nan, np.nan])
-    return MassSnapshot(t=T0 + 3, display_index=shown, particles=PointMassState(**arrays),
-                        log_weights=logw, ancestors=anc, ess=float(n if initial else 812.5),
-                        n=n, mass_mean_kg=55_000.0, mass_std_kg=4_000.0, eta_mean=0.93,
-                        eta_std=0.03, predicted=obs + 0.5, observed=obs)
 
 
 class _Perf:  # the fields the lesson reads; performance("B737") would need openap's tables
