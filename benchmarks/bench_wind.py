@@ -74,9 +74,10 @@ def compare(label: str, t, alt, speed, direction, d, x0s: dict, settings: WindSe
     single = {name: best(lambda p=p, y=y, n=name: WindFilterRun(bins, p, t, alt, y, d, x0s[n]),
                          repeats)
               for name, p, y in (("speed", sp, speed), ("direction", dp, direction))}
-    ref = {name: best(lambda r=WindFilterRun(bins, p, t, alt, y, d, x0s[name]): filterpy_loop(r),
-                      max(1, repeats // 3))
-           for name, p, y in (("speed", sp, speed), ("direction", dp, direction))}
+    ref = {}
+    for name, p, y in (("speed", sp, speed), ("direction", dp, direction)):
+        run = WindFilterRun(bins, p, t, alt, y, d, x0s[name])
+        ref[name] = best(lambda r=run: filterpy_loop(r), max(1, repeats // 3))
     ref_both = sum(ref.values())
     print(f"\n{label}: {len(t)} observations over {int(t[-1] - t[0]) + 1} s, {bins.n} bins")
     print(f"  both filters, one shared-gain pass: {both * 1e3:7.1f} ms   filterpy loops, both: "

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,6 +85,7 @@ OPENSKY = {
     "vertrate": ("vertical_rate", 1.0 / FPM),
     "callsign": ("callsign", None),
 }
+_HEX_FIELD = re.compile(r"[0-9A-Fa-f]{6}|[0-9A-Fa-f]{14}|[0-9A-Fa-f]{28}")  # icao24 or a frame
 FRAME_COLUMNS = ("frame", "rawmsg", "msg", "hex", "raw")
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
@@ -238,7 +240,7 @@ def _read_csv(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
         raise FlightDataError(path, "file is empty") from None
     if raw.empty:
         raise FlightDataError(path, "header but no data rows")
-    if all(_looks_like_number(c) or len(c) in (14, 28) for c in map(str, raw.columns)):
+    if all(_looks_like_number(c) or _HEX_FIELD.fullmatch(c) for c in map(str, raw.columns)):
         # A header-less frame file such as pyModeS' samples: ts, icao, hex
         raw = pd.read_csv(io.StringIO(text), dtype=str, header=None)
         if raw.shape[1] == 3:

@@ -38,7 +38,7 @@ def declination_deg(lat_deg: ArrayLike, lon_deg: ArrayLike,
     lat = np.round(np.asarray(lat_deg, dtype=float), 1)
     lon = np.round(np.asarray(lon_deg, dtype=float), 1)
     ts = pd.to_datetime(np.asarray(t_unix, dtype=float), unit="s", utc=True)
-    year = np.round(np.asarray(ts.year + (ts.dayofyear - 1) / 365.25, dtype=float), 2)
+    year = np.round(np.asarray(ts.year + (ts.day_of_year - 1) / 365.25, dtype=float), 2)
     lat, lon, year = np.broadcast_arrays(lat, lon, year)
     out = np.array([_declination(a, b, c) if np.isfinite(a) and np.isfinite(b) else np.nan
                     for a, b, c in zip(lat.ravel(), lon.ravel(), year.ravel(), strict=True)])

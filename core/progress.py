@@ -18,6 +18,14 @@ class ProgressBar:
         self.shown = False
         self._last = 0.0
 
+    def __call__(self, done: int, total: int | None = None) -> None:
+        """As a ``progress(done, total)`` callback; closes the bar when done reaches total."""
+        if total is not None:
+            self.total = max(int(total), 1)
+        self.update(done)
+        if done >= self.total:
+            self.close()
+
     def update(self, done: int) -> None:
         now = time.perf_counter()
         if now - self.start < self.delay_s or now - self._last < 0.1:
@@ -31,6 +39,7 @@ class ProgressBar:
 
     def close(self) -> None:
         if self.shown:
+            self.shown = False
             self.stream.write(f"\r{self.label} [{'#' * 30}] 100.0% "
                               f"{time.perf_counter() - self.start:5.1f} s\n")
             self.stream.flush()

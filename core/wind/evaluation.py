@@ -1,4 +1,5 @@
-"""Hold-out evaluation of the wind profile on real data: estimate from some aircraft, predict others.
+"""Hold-out evaluation of the wind profile on real data: estimate from some aircraft, predict
+others.
 
 The filter estimates from the reports of a random 80% of the aircraft (ground-station mode) and
 predicts the winds the other 20% report, each at its altitude, from the state of the previous

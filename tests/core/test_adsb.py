@@ -203,8 +203,6 @@ def test_pymodes_commb_sample_has_no_positions(tmp_path: Path) -> None:
 
 
 @needs_data
-@pytest.mark.xfail(strict=True, reason="core.flight header-less detection misses a 6-hex icao "
-                                       "column (ts,icao,hex): loader fix pending")
 def test_pymodes_commb_sample_headerless_through_loader() -> None:
     with pytest.raises(FlightDataError, match="Comm-B-only"):
         load_flight(COMMB)
