@@ -1,0 +1,70 @@
+"""``viz-app estimate`` end to end on the bundled samples, and its answers to bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT, SAMPLES, SCHIPHOL
+from viz_app.cli import main
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "viz_app.cli", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_estimate_schiphol_writes_wind_json(tmp_path, capsys):
+    out = tmp_path / "est.json"
+    assert main(["estimate", "--flight", str(SCHIPHOL), "--json", str(out),
+                 "--profile-every", "120"]) == 0
+    data = json.loads(out.read_text())
+    wind = data["wind"]
+    assert set(wind) >= {"altitude_ft", "times", "speed_ms", "speed_var", "direction_deg",
+                         "direction_var", "observations_used"}
+    assert np.diff(wind["times"])[0] == 120.0
+    assert np.asarray(wind["speed_ms"]).shape == (len(wind["times"]), len(wind["altitude_ft"]))
+    assert "mass" not in data  # no type codes in this file, and the summary says why
+    text = capsys.readouterr().out
+    assert "mass: not estimated" in text and "wind:" in text
+
+
+def test_estimate_decoded_climb_gives_both_keys(tmp_path):
+    out = tmp_path / "climb.json"
+    assert main(["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"),
+                 "--aircraft", "a320", "--particles", "5000", "--seed", "1",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    mass = data["mass"]
+    assert mass["icao24"] == "400f99" and mass["typecode"] == "A320" and mass["seed"] == 1
+    assert 42_600 <= mass["mass_kg"] <= 78_000  # within [OEW, MTOW] of the A320
+    assert len(mass["history"]["t"]) == len(mass["history"]["mass_kg"]) > 30
+    assert "wind" in data
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["estimate", "--flight", "no/such/file.csv"], "file not found"),
+    (["estimate", "--flight", "pyproject.toml"], "pyproject.toml"),
+    (["estimate", "--flight", str(SCHIPHOL), "--ground", "95,4"], "out of range"),
+    (["estimate", "--flight", str(SCHIPHOL), "--own", "ffffff"], "no such aircraft"),
+    (["estimate", "--flight", str(SCHIPHOL), "--bin-ft", "0"], "bin width"),
+    (["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"), "--aircraft", "XYZ1"],
+     "unknown aircraft type"),
+])
+def test_bad_input_exit_2_one_line_no_traceback(args, needle):
+    res = _run(*args)
+    assert res.returncode == 2
+    err = res.stderr.strip()
+    assert "Traceback" not in res.stderr
+    assert len(err.splitlines()) == 1 and err.startswith("viz-app: error:") and needle in err
+
+
+def test_json_write_failure_keeps_nothing_half_written(tmp_path):
+    target = tmp_path / "missing_dir" / "out.json"
+    res = _run("estimate", "--flight", str(SCHIPHOL), "--json", str(target))
+    assert res.returncode == 2 and "cannot write" in res.stderr
+    assert not target.exists()
