@@ -194,7 +194,7 @@ class _WindContext:
                 f"y = {self.val(self.s.y[j])}, e = y − ŷ = {fmt(self.s.e[j])} {self.unit}")
             if j == 0:
                 out.append("\n  " + math(
-                    sub(mi("C"), mn(1)), mo("="), row(mo("["), mo("…"), mn(c0), mn(c1), mo("…"),
+                    sub(mi("C"), mn(1)), mo("="), row(mo("["), mo("…"), mo(","), mn(c0), mo(","), mn(c1), mo(","), mo("…"),
                                                      mo("]")),
                     mspace_text(f"columns {self.ft(lo)} and {self.ft(lo + 1)} ft")) + "\n")
         if self.wrap:
