@@ -194,8 +194,9 @@ class _WindContext:
                 f"y = {self.val(self.s.y[j])}, e = y − ŷ = {fmt(self.s.e[j])} {self.unit}")
             if j == 0:
                 out.append("\n  " + math(
-                    sub(mi("C"), mn(1)), mo("="), row(mo("["), mo("…"), mo(","), mn(c0), mo(","), mn(c1), mo(","), mo("…"),
-                                                     mo("]")),
+                    sub(mi("C"), mn(1)), mo("="),
+                    row(mo("["), mo("…"), mo(","), mn(c0), mo(","), mn(c1), mo(","), mo("…"),
+                        mo("]")),
                     mspace_text(f"columns {self.ft(lo)} and {self.ft(lo + 1)} ft")) + "\n")
         if self.wrap:
             out.append("- e is wrapped to [−180°, 180°) (eq. 9): 350° and 10° are 20° apart.")
