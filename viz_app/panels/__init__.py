@@ -1,0 +1,1 @@
+"""GUI panels of the app: the wind panel (this package) and the mass panel."""

@@ -1,0 +1,165 @@
+"""The wind panel: the estimated profile, P over time, and the paper's Fig. 12 for one bin.
+
+Reads only :class:`core.wind.estimate.WindEstimate` and its runs' snapshots.
+
+- Profile (plotly): speed and direction FROM against altitude at the current second, a ±2σ band
+  from the diagonal of P, the power-law prior (the run's initial state x0, eq. 1), the
+  observations of the last ``RECENT_S`` seconds, and the truth when the file has one.
+- σ over time (uPlot): √P_jj of every bin against time, one trace per bin coloured by altitude
+  (uncertainty grows by Q each second, eq. 12, and drops where reports arrive).
+- Fig. 12 (uPlot): for the chosen bin j, at every second with observations touching it, the
+  innovation e (eq. 9) of the observation with the largest weight C_ij on that bin, and its
+  Kalman gain K_ji (eq. 14) on that bin, of the speed filter (or the east filter).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import plotly.graph_objects as go
+import viser
+import viser.uplot as up
+from plotly.subplots import make_subplots
+
+from core.wind.estimate import WindEstimate
+from viz_app.scene.geometry import altitude_rgb
+
+RECENT_S = 300.0
+MAX_TIME_POINTS = 400
+
+
+@dataclass(frozen=True)
+class WindTruth:
+    """A reference profile to compare against (e.g. the simulator's wind), per altitude."""
+
+    alt_ft: np.ndarray
+    speed_ms: np.ndarray
+    direction_deg: np.ndarray
+
+
+def _rgb(c: np.ndarray) -> str:
+    return f"rgb({int(c[0])},{int(c[1])},{int(c[2])})"
+
+
+class WindPanel:
+    """Widgets of the wind panel in the current GUI container."""
+
+    def __init__(self, gui: viser.GuiApi, bins_ft: np.ndarray) -> None:
+        self.gui = gui
+        self.profile = gui.add_plotly(go.Figure(), aspect=1.0,
+                                      config={"displayModeBar": False})
+        self.sigma = gui.add_uplot((np.zeros(2), np.zeros(2)), (up.Series(label="t"),
+                                                                up.Series(label="σ")),
+                                   title="√P per bin over time (m/s)", aspect=1.6)
+        self.bin = gui.add_dropdown("Bin for Fig. 12 (ft)", [f"{a:.0f}" for a in bins_ft],
+                                    initial_value=f"{bins_ft[min(4, len(bins_ft) - 1)]:.0f}")
+        self.fig12 = gui.add_uplot((np.zeros(2), np.zeros(2), np.zeros(2)),
+                                   (up.Series(label="t"), up.Series(label="e"),
+                                    up.Series(label="K")),
+                                   title="Innovation e and gain K (Fig. 12)", aspect=1.6)
+        self.revision = 0  # bumped on every profile redraw (tests read it)
+
+    # --- time-independent views of one estimate -------------------------------------------
+
+    def set_estimate(self, est: WindEstimate) -> None:
+        """Redraw the time-series plots for a new estimate."""
+        step = max(1, est.n_steps // MAX_TIME_POINTS)
+        k = np.arange(0, est.n_steps, step, dtype=np.int64)
+        key = "speed" if "speed" in est.runs else "east"
+        _, var = est.runs[key].states_at(k)
+        minutes = k / 60.0
+        alts = est.bins.altitude_ft
+        cols = altitude_rgb(alts)
+        series = [up.Series(label="min")] + [
+            up.Series(label=f"{a:.0f} ft", stroke=_rgb(c), width=1.2)
+            for a, c in zip(alts, cols, strict=True)]
+        self.sigma.series = tuple(series)
+        self.sigma.scales = {"x": up.Scale(time=False)}
+        self.sigma.legend = up.Legend(show=False)
+        self.sigma.data = (minutes, *np.sqrt(var).T)
+        self.bin.options = [f"{a:.0f}" for a in alts]
+        if self.bin.value not in self.bin.options:
+            self.bin.value = self.bin.options[min(4, len(alts) - 1)]
+        self.show_fig12(est)
+
+    def show_fig12(self, est: WindEstimate) -> None:
+        j = int(np.argmin(np.abs(est.bins.altitude_ft - float(self.bin.value))))
+        key = "speed" if "speed" in est.runs else "east"
+        run = est.runs[key]
+        t, e, K = [], [], []
+        for k in run.k_steps.tolist():
+            snap = run.snapshot(int(k))
+            w = snap.C[:, j]
+            if not (w > 0).any():
+                continue
+            i = int(np.argmax(w))
+            t.append(k / 60.0)
+            e.append(float(snap.e[i]))
+            K.append(float(snap.K[j, i]))
+        if not t:
+            t, e, K = [0.0, 1.0], [np.nan, np.nan], [np.nan, np.nan]
+        self.fig12.series = (up.Series(label="min"),
+                             up.Series(label="e (m/s)", stroke="#1f77b4", width=0,
+                                       points=up.Series_Points(show=True, size=3,
+                                                               fill="#1f77b4")),
+                             up.Series(label="K", stroke="#d62728", scale="K", width=1.5))
+        self.fig12.scales = {"x": up.Scale(time=False), "K": up.Scale(range=(0.0, 1.0))}
+        self.fig12.axes = (up.Axis(), up.Axis(label="e (m/s)"),
+                           up.Axis(scale="K", side=1, label="K", grid=up.Axis_Grid(show=False)))
+        self.fig12.title = f"Innovation e and gain K at {est.bins.altitude_ft[j]:.0f} ft (Fig. 12)"
+        self.fig12.data = (np.array(t), np.array(e), np.array(K))
+
+    # --- the profile at one second ----------------------------------------------------------
+
+    def show(self, est: WindEstimate, t: float, truth: WindTruth | None = None) -> None:
+        """Redraw the profile at time ``t`` (unix s)."""
+        k = int(np.clip(np.floor(t - est.t0), 0, est.n_steps - 1))
+        p = est.at_seconds([k])
+        alt = est.bins.altitude_ft
+        s, s2 = p.speed_ms[0], 2 * np.sqrt(p.speed_var[0])
+        d, d2 = p.direction_deg[0], 2 * np.sqrt(p.direction_var[0])
+        fig = make_subplots(rows=1, cols=2, shared_yaxes=True, horizontal_spacing=0.05,
+                            subplot_titles=("speed (m/s)", "from (deg)"))
+        band = dict(fill="toself", line=dict(width=0), hoverinfo="skip")
+        fig.add_trace(go.Scatter(x=np.r_[s - s2, (s + s2)[::-1]], y=np.r_[alt, alt[::-1]],
+                                 fillcolor="rgba(31,119,180,0.2)", name="±2σ", **band), 1, 1)
+        fig.add_trace(go.Scatter(x=np.r_[d - d2, (d + d2)[::-1]], y=np.r_[alt, alt[::-1]],
+                                 fillcolor="rgba(31,119,180,0.2)", showlegend=False, **band),
+                      1, 2)
+        prior = self._prior(est)
+        if prior is not None:
+            fig.add_trace(go.Scatter(x=prior[0], y=alt, name="power-law prior",
+                                     line=dict(color="grey", dash="dash")), 1, 1)
+            fig.add_trace(go.Scatter(x=prior[1], y=alt, showlegend=False,
+                                     line=dict(color="grey", dash="dash")), 1, 2)
+        obs = est.observations
+        lo, hi = np.searchsorted(obs.t, [t - RECENT_S, t], side="right")
+        mk = dict(mode="markers", marker=dict(size=4, color="rgba(255,127,14,0.6)"))
+        fig.add_trace(go.Scatter(x=obs.speed_ms[lo:hi], y=obs.alt_ft[lo:hi],
+                                 name=f"reports, last {RECENT_S / 60:.0f} min", **mk), 1, 1)
+        fig.add_trace(go.Scatter(x=obs.direction_deg[lo:hi], y=obs.alt_ft[lo:hi],
+                                 showlegend=False, **mk), 1, 2)
+        if truth is not None:
+            fig.add_trace(go.Scatter(x=truth.speed_ms, y=truth.alt_ft, name="truth",
+                                     line=dict(color="black", width=1)), 1, 1)
+            fig.add_trace(go.Scatter(x=truth.direction_deg, y=truth.alt_ft, showlegend=False,
+                                     line=dict(color="black", width=1)), 1, 2)
+        line = dict(color="#1f77b4", width=2)
+        fig.add_trace(go.Scatter(x=s, y=alt, name="estimate x", line=line), 1, 1)
+        fig.add_trace(go.Scatter(x=d, y=alt, showlegend=False, line=line), 1, 2)
+        fig.update_yaxes(title_text="altitude (ft)", row=1, col=1)
+        fig.update_layout(margin=dict(l=45, r=10, t=30, b=10), height=330,
+                          legend=dict(orientation="h", y=-0.12, font=dict(size=10)),
+                          uirevision="profile",
+                          title=dict(text=f"profile at +{k} s", font=dict(size=12), x=0.5,
+                                     y=0.99))
+        self.profile.figure = fig
+        self.revision += 1
+
+    @staticmethod
+    def _prior(est: WindEstimate) -> tuple[np.ndarray, np.ndarray] | None:
+        if "speed" in est.runs:
+            return est.runs["speed"].x0, est.runs["direction"].x0 % 360.0
+        u, v = est.runs["east"].x0, est.runs["north"].x0
+        return np.hypot(u, v), np.degrees(np.arctan2(-u, -v)) % 360.0

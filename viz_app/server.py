@@ -1,0 +1,117 @@
+"""``viz-app --flight PATH``: load the file, start viser, one :class:`Session` per browser tab.
+
+The file is loaded (and the wind observations quality-controlled, the runways estimated, the
+mass target picked) before any server starts, so a bad file ends with the core's one-line
+:class:`core.errors.FlightDataError` and no server. viser silently takes the next free port
+when the asked one is busy: the address printed is the real one (``server.get_port()``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import threading
+import time
+from pathlib import Path
+
+import viser
+
+from core.flight import load_flight
+from core.wind.command import own_track_from_args
+from viz_app.scene.terminal import radius_nm
+from viz_app.session import AppData, Session
+
+log = logging.getLogger("viz_app")
+
+
+def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--flight", required=True, type=Path,
+                        help="flight file (project CSV, OpenSky, raw Mode-S frames, JSON lines)")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default %(default)s: this machine only)")
+    parser.add_argument("--port", type=int, default=8080, help="port (default %(default)s)")
+    parser.add_argument("--aircraft", metavar="TYPE",
+                        help="aircraft type for the mass filter (default: the file's typecode)")
+    parser.add_argument("--target", metavar="ICAO24",
+                        help="aircraft of the mass estimate (default: the longest usable climb)")
+    own = parser.add_mutually_exclusive_group()
+    own.add_argument("--own", metavar="ICAO24",
+                     help="wind filter, airborne mode: this aircraft's track is the own track")
+    own.add_argument("--ground", metavar="LAT,LON",
+                     help="wind filter, ground mode: a station here (default: the file's "
+                          "reference point)")
+
+
+class App:
+    """A running server and its sessions, one per connected client."""
+
+    def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080) -> None:
+        self.data = data
+        self.sessions: dict[int, Session] = {}
+        self._lock = threading.Lock()
+        self.server = viser.ViserServer(host=host, port=port, label="viz-app", verbose=False)
+        self.server.gui.configure_theme(control_width="large", dark_mode=False,
+                                        show_logo=False, brand_color=(31, 119, 180))
+        self._set_camera()
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+
+    def _set_camera(self) -> None:
+        """Where a new tab's camera starts (client.camera would wait for the browser)."""
+        R = radius_nm(self.data.flight)
+        cam = self.server.initial_camera
+        cam.up = (0.0, 0.0, 1.0)
+        cam.position = (-0.15 * R, -0.95 * R, 0.55 * R)
+        cam.look_at = (0.0, 0.0, 2.0)
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        try:
+            session = Session(self.data, client, self.server)
+        except Exception:  # the other tabs and the server go on
+            log.exception("session of client %s failed to start", client.client_id)
+            return
+        with self._lock:
+            self.sessions[client.client_id] = session
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            session = self.sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    def stop(self) -> None:
+        with self._lock:
+            for s in self.sessions.values():
+                s.close()
+            self.sessions.clear()
+        self.server.stop()
+
+
+def build_app(args: argparse.Namespace) -> App:
+    """Load the flight (errors before any server starts) and start the server."""
+    flight = load_flight(args.flight)
+    own = own_track_from_args(args, flight)
+    data = AppData.load(flight, own, target=getattr(args, "target", None),
+                        aircraft=getattr(args, "aircraft", None))
+    return App(data, host=args.host, port=args.port)
+
+
+def serve(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    app = build_app(args)
+    host = "localhost" if args.host in ("127.0.0.1", "0.0.0.0", "::") else args.host
+    d = app.data
+    print(f"{d.flight.report()}")
+    print(f"viz-app: ready in {time.perf_counter() - t0:.1f} s at http://{host}:{app.port}"
+          + (f" (port {args.port} was busy)" if app.port != args.port else "")
+          + (f"; mass target {d.target}" if d.target else f"; {d.mass_note}")
+          + " — Ctrl-C to stop", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    finally:
+        app.stop()

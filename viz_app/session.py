@@ -1,0 +1,619 @@
+"""One browser tab: its own parameters, playback, filter runs and scene.
+
+:class:`AppData` is loaded once per server and only read afterwards. :class:`Session` is made
+for every client in ``server.on_client_connect``; viser runs GUI callbacks on a thread pool, so
+all mutable state of a session sits behind ``self.lock`` (an RLock: a callback may set another
+handle's value, which runs that handle's callbacks synchronously in the same thread).
+
+Reruns:
+- a wind control (α, Q, R_alt, bin width) reruns the wind filter over the whole file with the
+  other settings unchanged, synchronously (≈0.15 s on the Schiphol hour), then redraws;
+  several quick changes coalesce: a callback that finds the estimate already up to date with
+  the handles' values does nothing;
+- a mass control (noise model, particles, kernel σ, resampling, seed) restarts the particle
+  filter from the start with the same seed in a background thread of the session; the
+  previous run is abandoned (a generation counter), progress shows in a progress bar and the
+  page never waits on it. The mass filter uses the wind profile of the moment it starts for a
+  target without an air vector (``core.mass.segment``).
+
+Playback is a slider of seconds since the file's first report, buttons, and a thread that
+advances it ``speed / FPS`` seconds every ``1 / FPS`` s while playing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+import numpy as np
+import viser
+
+from core.flight import Flight
+from core.resampling import RESAMPLERS
+from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
+from core.wind.observations import WindObservations, wind_observations
+from core.wind.own_track import OwnTrack
+from viz_app.panels.wind import WindPanel, WindTruth
+from viz_app.scene.runway import Runway, estimate_runways
+from viz_app.scene.terminal import TerminalScene
+from viz_app.scene.traffic import Traffic
+
+log = logging.getLogger("viz_app")
+
+FPS = 10.0
+SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
+PARTICLES = ("1000", "10000", "100000")
+NOISE_MODELS = ("auto", "n1", "n2", "n3", "n4")
+BIN_WIDTHS = ("250", "500", "1000")
+
+
+# --- shared, read-only data of the server ---------------------------------------------------
+
+
+@dataclass
+class AppData:
+    """What every session reads: the flight and what is derived from it once."""
+
+    flight: Flight
+    own: OwnTrack
+    target: str | None  # icao24 of the mass-estimation target
+    aircraft: str | None  # type override for the mass filter
+    observations: WindObservations
+    traffic: Traffic
+    runways: list[Runway]
+    t_start: float  # unix s of the first report
+    duration_s: int
+    wind_truth: WindTruth | None = None
+    mass_note: str = ""  # why the mass filter does not apply, when it does not
+
+    @classmethod
+    def load(cls, flight: Flight, own: OwnTrack, target: str | None = None,
+             aircraft: str | None = None) -> AppData:
+        t = flight.frame["timestamp"].to_numpy(dtype=float)
+        note = ""
+        if target is None:
+            try:
+                from core.mass.segment import pick_target
+                target = pick_target(flight)
+            except Exception as exc:
+                note = f"no target: {exc}"
+            if target is None and not note:
+                note = "no aircraft of the file has a straight climb of at least 30 s"
+        return cls(flight=flight, own=own, target=target.lower() if target else None,
+                   aircraft=aircraft, observations=wind_observations(flight),
+                   traffic=Traffic(flight), runways=estimate_runways(flight),
+                   t_start=float(np.floor(t.min())), duration_s=int(np.ceil(t.max() - t.min())),
+                   mass_note=note)
+
+
+# --- optional parts written by another helper -------------------------------------------------
+
+
+def _optional(module: str, name: str) -> Any:
+    try:
+        mod = __import__(module, fromlist=[name])
+        return getattr(mod, name)
+    except Exception:
+        return None
+
+
+@dataclass
+class SessionState:
+    """What the export functions read (viz_app.export)."""
+
+    flight: Flight
+    wind: WindEstimate | None
+    wind_settings: WindSettings
+    time_s: float  # unix s of the current time
+    mass_snapshots: list = field(default_factory=list)
+    mass_settings: dict = field(default_factory=dict)
+    mass_truth: dict | None = None
+    target: str | None = None
+
+
+class Session:
+    """The GUI, scene and state of one client (browser tab)."""
+
+    def __init__(self, app: AppData, client: viser.ClientHandle,
+                 server: viser.ViserServer | None = None) -> None:
+        self.app, self.client, self.server = app, client, server
+        self.lock = threading.RLock()
+        self.closed = threading.Event()
+        self.settings = WindSettings()
+        self.wind: WindEstimate | None = None
+        self.wind_error = ""
+        self.time_s = 0
+        self.playing = False
+        self.speed = 10.0
+        self.redraws = 0  # counts time redraws (tests, benchmarks)
+        self.mass_snapshots: list = []
+        self.mass_generation = 0
+        self.mass_thread: threading.Thread | None = None
+        self.mass_error = ""
+        self.mass_truth: dict | None = None
+        self.mass_segment: tuple[float, float] | None = None
+        self.mass_panel: Any = None
+        gui, scene = client.gui, client.scene
+        self.terminal = TerminalScene(scene, app.flight, app.own, app.target, app.runways)
+        self.terminal.draw_static()
+        self._rerun_wind(notify=False)
+        self._build_gui(gui)
+        self.time_s = self._initial_time()
+        self.time_slider.value = self.time_s
+        self.wind_panel.set_estimate(self.wind) if self.wind is not None else None
+        self.redraw_time()
+        self.player = threading.Thread(target=self._play_loop, daemon=True,
+                                       name=f"play-{client.client_id}")
+        self.player.start()
+        if self.mass_available:
+            self.restart_mass()
+
+    # --- GUI ----------------------------------------------------------------------------------
+
+    def _build_gui(self, gui: viser.GuiApi) -> None:
+        app = self.app
+        with gui.add_folder("Playback"):
+            self.clock = gui.add_markdown("")
+            self.time_slider = gui.add_slider("Time (s)", 0, max(app.duration_s, 1), 1, 0)
+            self.play_button = gui.add_button("Play", hint="Play / pause the time")
+            with gui.add_folder("Step", expand_by_default=True):
+                self.back_button = gui.add_button("◀ Step back", hint="One second back")
+                self.fwd_button = gui.add_button("Step forward ▶", hint="One second on")
+            self.speed_dd = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value="10×")
+        self.time_slider.on_update(self._safe(lambda _: self._on_time()))
+        self.play_button.on_click(self._safe(lambda _: self.toggle_play()))
+        self.back_button.on_click(self._safe(lambda _: self.step(-1)))
+        self.fwd_button.on_click(self._safe(lambda _: self.step(+1)))
+        self.speed_dd.on_update(self._safe(lambda _: self._on_speed()))
+
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Wind"):
+            s = self.settings
+            self.alpha = gui.add_slider("α (per NM)", 0.0, 5.0, 0.05, s.alpha,
+                                        hint="(m/s)² added to R per NM from the own track, "
+                                             "eq. 10")
+            self.q = gui.add_slider("Q", 0.0, 0.1, 0.001, s.q,
+                                    hint="(m/s)² added to P every second, eq. 12")
+            self.r_alt = gui.add_slider("R_alt", 0.25, 25.0, 0.25, s.r_alt,
+                                        hint="(m/s)² of a report on the own track, eq. 10")
+            self.bin_ft = gui.add_dropdown("Bin width (ft)", BIN_WIDTHS,
+                                           initial_value=f"{s.bin_ft:.0f}")
+            self.wind_reset = gui.add_button("Reset", hint="Back to the default wind settings")
+            self.wind_status = gui.add_markdown(self._wind_status())
+            bins = self.wind.bins.altitude_ft if self.wind is not None else s.bins.altitude_ft
+            self.wind_panel = WindPanel(gui, bins)
+        for h in (self.alpha, self.q, self.r_alt, self.bin_ft):
+            h.on_update(self._safe(lambda _: self.on_wind_control()))
+        self.wind_reset.on_click(self._safe(lambda _: self.reset_wind()))
+        self.wind_panel.bin.on_update(self._safe(lambda _: self._on_bin()))
+
+        self.mass_available = app.target is not None and _optional(
+            "core.mass.filter", "run_mass_filter") is not None
+        with tabs.add_tab("Mass"):
+            self.mass_status = gui.add_markdown(self._mass_status())
+            self.noise = gui.add_dropdown("Noise model", NOISE_MODELS, initial_value="auto",
+                                          hint="Σn of Sun et al. eq. 28, or from NACp/NACv")
+            self.particles = gui.add_dropdown("Particles", PARTICLES, initial_value="10000")
+            self.kernel = gui.add_slider("Kernel σ (kg)", 0.0, 1000.0, 10.0, 0.0,
+                                         hint="σ of the mass kernel, eq. 40; 0: the paper's "
+                                              "0.4 % of MTOW − OEW")
+            self.resampling = gui.add_dropdown("Resampling", tuple(RESAMPLERS),
+                                               initial_value="residual")
+            self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1)
+            self.mass_reset = gui.add_button("Reset", hint="Back to the default mass settings")
+            self.follow = gui.add_checkbox("Follow time", True,
+                                           hint="Show the step of the current time; off: the "
+                                                "latest step computed")
+            self.goto_climb = gui.add_button("Go to the target's climb")
+            self.progress = gui.add_progress_bar(0.0, animated=False)
+            panel_cls = _optional("viz_app.panels.mass", "MassPanel")
+            if self.mass_available and panel_cls is not None:
+                try:
+                    self.mass_panel = panel_cls(gui, self.client.scene)
+                except Exception:
+                    log.exception("mass panel failed to build")
+        for h in (self.noise, self.particles, self.kernel, self.resampling, self.seed):
+            h.on_update(self._safe(lambda _: self.restart_mass()))
+        self.mass_reset.on_click(self._safe(lambda _: self.reset_mass()))
+        self.goto_climb.on_click(self._safe(lambda _: self._goto_climb()))
+        self.follow.on_update(self._safe(lambda _: self.show_mass()))
+        for h in (self.noise, self.particles, self.kernel, self.resampling, self.seed,
+                  self.mass_reset, self.follow, self.goto_climb, self.progress):
+            h.disabled = not self.mass_available
+
+        self.wind_lesson = _optional("viz_app.lessons", "wind_lesson")
+        self.mass_lesson = _optional("viz_app.lessons", "mass_lesson")
+        wind_stages = _optional("viz_app.lessons", "WIND_STAGES")
+        mass_stages = _optional("viz_app.lessons", "MASS_STAGES")
+        self.learn = None
+        if self.wind_lesson is not None and wind_stages:
+            with tabs.add_tab("Learn"):
+                stages = [f"wind: {s}" for s in wind_stages]
+                if self.mass_lesson is not None and mass_stages and self.mass_available:
+                    stages += [f"mass: {s}" for s in mass_stages]
+                self.stage = gui.add_dropdown("Stage", tuple(stages), initial_value=stages[0])
+                self.learn = gui.add_markdown("")
+            self.stage.on_update(self._safe(lambda _: self.show_lesson()))
+
+        with tabs.add_tab("Export"):
+            self.csv_button = gui.add_button("Estimates (CSV)")
+            self.json_button = gui.add_button("Estimates (JSON)")
+            self.shot_button = gui.add_button("Screenshot (PNG)")
+            self.rec_button = gui.add_button("Scene recording (.viser)")
+        export_csv = _optional("viz_app.export", "export_csv")
+        export_json = _optional("viz_app.export", "export_json")
+        self.csv_button.on_click(self._safe(lambda _: self._download_export(export_csv, "csv")))
+        self.json_button.on_click(self._safe(lambda _: self._download_export(export_json,
+                                                                             "json")))
+        self.csv_button.visible = export_csv is not None
+        self.json_button.visible = export_json is not None
+        self.shot_button.on_click(self._safe(lambda _: self._screenshot()))
+        self.rec_button.on_click(self._safe(lambda _: self._recording()))
+        self.rec_button.visible = self.server is not None
+
+    def _initial_time(self) -> int:
+        seg = self._target_segment()
+        if seg is not None:
+            return int(np.clip(seg[0] - self.app.t_start + 20, 0, self.app.duration_s))
+        return self.app.duration_s // 2
+
+    # --- safety -------------------------------------------------------------------------------
+
+    def _safe(self, fn: Callable[[Any], None]) -> Callable[[Any], None]:
+        """A callback that reports its error to this tab instead of raising in viser's pool."""
+
+        def run(event: Any) -> None:
+            try:
+                fn(event)
+            except Exception as exc:
+                log.warning("callback failed: %s\n%s", exc, traceback.format_exc())
+                self.notify("Not applied", str(exc), error=True)
+
+        return run
+
+    def notify(self, title: str, body: str, error: bool = False) -> None:
+        try:
+            self.client.add_notification(title, body, auto_close_seconds=6.0,
+                                         color="red" if error else "blue")
+        except Exception:
+            log.debug("notification not sent", exc_info=True)
+
+    # --- wind ---------------------------------------------------------------------------------
+
+    def _settings_from_gui(self) -> WindSettings:
+        """The handles' values as settings; ValueError when one is out of range."""
+        new = dataclasses.replace(self.settings, alpha=float(self.alpha.value),
+                                  q=float(self.q.value), r_alt=float(self.r_alt.value),
+                                  bin_ft=float(self.bin_ft.value))
+        _ = new.speed_params, new.direction_params  # validates α, Q, R_alt
+        return new
+
+    def on_wind_control(self) -> None:
+        with self.lock:
+            try:
+                new = self._settings_from_gui()
+            except ValueError as exc:
+                self._show_gui_settings(self.settings)
+                raise ValueError(f"wind settings: {exc}") from None
+            if new == self.settings and self.wind is not None:
+                return  # coalesced: an earlier callback already ran with these values
+            old = self.settings
+            self.settings = new
+            try:
+                self._rerun_wind()
+            except Exception:
+                self.settings = old
+                self._show_gui_settings(old)
+                self._rerun_wind()
+                raise
+            if self.wind is not None:
+                if new.bin_ft != old.bin_ft:
+                    self.wind_panel.set_estimate(self.wind)
+                self.redraw_time()
+                if new.bin_ft == old.bin_ft:
+                    self.wind_panel.set_estimate(self.wind)
+            self.wind_status.content = self._wind_status()
+
+    def _show_gui_settings(self, s: WindSettings) -> None:
+        """Put the handles back to ``s`` (their callbacks then find nothing to do)."""
+        self.alpha.value, self.q.value, self.r_alt.value = s.alpha, s.q, s.r_alt
+        self.bin_ft.value = f"{s.bin_ft:.0f}"
+
+    def _rerun_wind(self, notify: bool = True) -> None:
+        t0 = time.perf_counter()
+        try:
+            self.wind = estimate_wind(self.app.flight, self.settings, self.app.own,
+                                      observations=self.app.observations)
+            self.wind_error = ""
+        except ValueError as exc:
+            self.wind, self.wind_error = None, str(exc)
+        self.wind_seconds = time.perf_counter() - t0
+
+    def reset_wind(self) -> None:
+        with self.lock:
+            self._show_gui_settings(WindSettings())
+            self.on_wind_control()
+
+    def _on_bin(self) -> None:
+        with self.lock:
+            if self.wind is not None:
+                self.wind_panel.show_fig12(self.wind)
+
+    def _wind_status(self) -> str:
+        if self.wind is None:
+            return f"**Wind filter not run:** {self.wind_error}"
+        w = self.wind
+        return (f"{len(w.observations):,} reports of {len(set(w.observations.icao24))} aircraft "
+                f"over {w.n_steps:,} s; own track: {w.own.label}; rerun in "
+                f"{1000 * getattr(self, 'wind_seconds', 0):.0f} ms")
+
+    # --- time ---------------------------------------------------------------------------------
+
+    @property
+    def now(self) -> float:
+        """Current time (unix s)."""
+        return self.app.t_start + float(self.time_s)
+
+    def _on_time(self) -> None:
+        with self.lock:
+            self.time_s = int(self.time_slider.value)
+            self.redraw_time()
+
+    def redraw_time(self) -> None:
+        with self.lock:
+            t = self.now
+            with self.client.atomic():
+                n = self.terminal.show_traffic(self.app.traffic.at(t))
+                self.terminal.show_wind(self.wind, t)
+            if self.wind is not None:
+                self.wind_panel.show(self.wind, t, self.app.wind_truth)
+            stamp = datetime.fromtimestamp(t, UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+            self.clock.content = f"**{stamp}** · +{self.time_s} s · {n} aircraft in the air"
+            self.show_mass()
+            self.show_lesson()
+            self.redraws += 1
+
+    def step(self, ds: int) -> None:
+        with self.lock:
+            self.time_slider.value = int(np.clip(self.time_s + ds, 0, self.app.duration_s))
+
+    def toggle_play(self) -> None:
+        with self.lock:
+            self.playing = not self.playing
+            self.play_button.label = "Pause" if self.playing else "Play"
+
+    def _on_speed(self) -> None:
+        with self.lock:
+            self.speed = SPEEDS[self.speed_dd.value]
+
+    def _play_loop(self) -> None:
+        acc = 0.0
+        while not self.closed.wait(1.0 / FPS):
+            if not self.playing:
+                acc = 0.0
+                continue
+            acc += self.speed / FPS
+            ds = int(acc)
+            if ds < 1:
+                continue
+            acc -= ds
+            try:
+                with self.lock:
+                    if self.time_s >= self.app.duration_s:
+                        self.toggle_play()
+                        continue
+                    self.step(ds)
+            except Exception:
+                log.debug("playback step failed", exc_info=True)
+
+    # --- mass ---------------------------------------------------------------------------------
+
+    def _target_segment(self) -> tuple[float, float] | None:
+        if self.mass_segment is not None:
+            return self.mass_segment
+        if self.app.target is None:
+            return None
+        try:
+            from core.mass.segment import climb_segment
+            seg = climb_segment(self.app.flight, self.app.target)
+            self.mass_segment = (seg.t0, seg.t1)
+        except Exception:
+            return None
+        return self.mass_segment
+
+    def mass_settings(self) -> dict:
+        return {"noise_model": str(self.noise.value), "particles": int(self.particles.value),
+                "sigma_kernel_m": float(self.kernel.value) or None,
+                "resampling": str(self.resampling.value), "seed": int(self.seed.value)}
+
+    def restart_mass(self) -> None:
+        """Start the particle filter from the start (same seed) in the background."""
+        if not self.mass_available:
+            return
+        with self.lock:
+            self.mass_generation += 1
+            gen = self.mass_generation
+            self.mass_snapshots = []
+            self.mass_error = ""
+            settings = self.mass_settings()
+            wind = self.wind
+            self.progress.value = 0.0
+            self.mass_status.content = "**Running the particle filter…**"
+        th = threading.Thread(target=self._mass_worker, args=(gen, settings, wind),
+                              daemon=True, name=f"mass-{self.client.client_id}-{gen}")
+        self.mass_thread = th
+        th.start()
+
+    def _mass_worker(self, gen: int, settings: dict, wind: WindEstimate | None) -> None:
+        from core.mass.filter import FilterParams, run_mass_filter
+        from core.mass.noise import noise_model
+        from core.mass.performance import performance
+        from core.mass.segment import climb_segment
+
+        try:
+            seg = climb_segment(self.app.flight, self.app.target, wind_profile=wind)
+            typecode = self.app.aircraft or seg.typecode
+            if not typecode:
+                raise ValueError(f"aircraft type of {self.app.target} unknown: start with "
+                                 f"--aircraft TYPE")
+            params = FilterParams(perf=performance(typecode),
+                                  noise=noise_model(settings["noise_model"], seg.nacp, seg.nacv),
+                                  particles=settings["particles"],
+                                  resampling=settings["resampling"],
+                                  sigma_kernel_m=settings["sigma_kernel_m"])
+            truth = None
+            if seg.truth_mass_kg is not None or seg.truth_eta is not None:
+                truth = {"mass_kg": seg.truth_mass_kg, "eta": seg.truth_eta}
+            with self.lock:
+                if gen != self.mass_generation:
+                    return
+                self.mass_truth, self.mass_segment = truth, (seg.t0, seg.t1)
+                self.mass_params = params
+            obs = seg.observations
+            last_ui = 0.0
+            for snap in run_mass_filter(obs, params, settings["seed"]):
+                if gen != self.mass_generation or self.closed.is_set():
+                    return
+                with self.lock:
+                    if gen != self.mass_generation:
+                        return
+                    self.mass_snapshots.append(snap)
+                    now = time.perf_counter()
+                    if now - last_ui > 0.25 or len(self.mass_snapshots) == len(obs):
+                        last_ui = now
+                        self.progress.value = 100.0 * len(self.mass_snapshots) / len(obs)
+                        self.mass_status.content = self._mass_status()
+                        self.show_mass()
+        except Exception as exc:
+            log.warning("mass filter failed: %s", exc)
+            with self.lock:
+                if gen == self.mass_generation:
+                    self.mass_error = str(exc)
+                    self.mass_status.content = self._mass_status()
+                    self.progress.value = 0.0
+            return
+        with self.lock:
+            if gen == self.mass_generation:
+                self.progress.value = 100.0
+                self.mass_status.content = self._mass_status()
+                self.show_mass()
+
+    def mass_upto(self) -> int:
+        snaps = self.mass_snapshots
+        if not snaps:
+            return -1
+        if not self.follow.value:
+            return len(snaps) - 1
+        t = self.now
+        times = np.array([s.t for s in snaps])
+        return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(snaps) - 1))
+
+    def show_mass(self) -> None:
+        with self.lock:
+            if self.mass_panel is None or not self.mass_snapshots:
+                return
+            try:
+                self.mass_panel.show(self.mass_snapshots, self.mass_upto(), self.mass_truth)
+            except Exception:
+                log.exception("mass panel failed")
+
+    def reset_mass(self) -> None:
+        with self.lock:
+            self.noise.value, self.particles.value = "auto", "10000"
+            self.kernel.value, self.resampling.value, self.seed.value = 0.0, "residual", 0
+            self.restart_mass()
+
+    def _goto_climb(self) -> None:
+        seg = self._target_segment()
+        if seg is not None:
+            self.time_slider.value = int(np.clip(seg[0] - self.app.t_start, 0,
+                                                 self.app.duration_s))
+
+    def _mass_status(self) -> str:
+        app = self.app
+        if app.target is None:
+            return f"**Mass filter not available:** {app.mass_note}"
+        if not getattr(self, "mass_available", False):
+            return "**Mass filter not available** in this build."
+        if self.mass_error:
+            return f"**Mass filter not run:** {self.mass_error}"
+        n = len(self.mass_snapshots)
+        if not n:
+            return f"Target **{app.target}**: starting…"
+        s = self.mass_snapshots[-1]
+        return (f"Target **{app.target}**: step {n}, m = {s.mass_mean_kg:,.0f} ± "
+                f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
+                f"ESS {s.ess:,.0f} of {s.n:,}")
+
+    # --- tutor --------------------------------------------------------------------------------
+
+    def wind_snapshot(self) -> Any:
+        """The speed (or east) filter's snapshot of the last second with data up to now."""
+        if self.wind is None:
+            return None
+        key = "speed" if "speed" in self.wind.runs else "east"
+        run = self.wind.runs[key]
+        k = int(np.clip(np.floor(self.now - self.wind.t0), 0, self.wind.n_steps - 1))
+        s = int(np.searchsorted(run.k_steps, k, side="right")) - 1
+        return run.snapshot(int(run.k_steps[max(s, 0)]))
+
+    def show_lesson(self) -> None:
+        if self.learn is None:
+            return
+        stage = str(self.stage.value)
+        try:
+            if stage.startswith("wind: ") and self.wind is not None:
+                self.learn.content = self.wind_lesson(self.wind_snapshot(), self.wind,
+                                                      stage[len("wind: "):])
+            elif stage.startswith("mass: "):
+                upto = self.mass_upto()
+                snap = self.mass_snapshots[upto] if upto >= 0 else None
+                self.learn.content = (self.mass_lesson(snap, stage[len("mass: "):])
+                                      if snap is not None else "The particle filter has not "
+                                      "produced a step yet.")
+        except Exception as exc:
+            log.exception("lesson failed")
+            self.learn.content = f"(lesson not available: {exc})"
+
+    # --- export -------------------------------------------------------------------------------
+
+    def state(self) -> SessionState:
+        with self.lock:
+            return SessionState(
+                flight=self.app.flight, wind=self.wind, wind_settings=self.settings,
+                time_s=self.now, mass_snapshots=list(self.mass_snapshots),
+                mass_settings=self.mass_settings(), mass_truth=self.mass_truth,
+                target=self.app.target)
+
+    def _download_export(self, fn: Callable[..., bytes] | None, ext: str) -> None:
+        if fn is None:
+            raise ValueError("export is not available in this build")
+        self.client.send_file_download(f"viz-app-estimates.{ext}", fn(self.state()))
+
+    def _screenshot(self) -> None:
+        import io
+
+        from PIL import Image
+
+        img = self.client.get_render(height=720, width=1280, transport_format="png")
+        buf = io.BytesIO()
+        Image.fromarray(img).save(buf, format="PNG")
+        self.client.send_file_download("viz-app-screenshot.png", buf.getvalue())
+
+    def _recording(self) -> None:
+        """The scene as now drawn for this tab, as a .viser file (scene only, no GUI)."""
+        if self.server is None:
+            return
+        ser = self.server.get_scene_serializer()
+        self.client.send_file_download("viz-app-scene.viser", ser.serialize())
+
+    def close(self) -> None:
+        self.closed.set()
+        self.mass_generation += 1
