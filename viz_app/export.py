@@ -89,4 +89,33 @@ def estimates_json(est: Any, mass_result: Any = None, every_s: float = 60.0) -> 
     return (json.dumps(out, allow_nan=False) + "\n").encode("utf-8")
 
 
-__all__ = ["CSV_COLUMNS", "estimates_csv", "estimates_json", "mass_frame", "wind_frame"]
+def mass_json(snapshots: list, t0: float | None = None, **info: object) -> dict[str, object]:
+    """The ``"mass"`` key from snapshots, with :class:`MassEstimate`'s field names.
+
+    ``history.t`` is seconds from ``t0`` (default: the first snapshot); ``info`` (target,
+    settings) is copied in front.
+    """
+    frame = mass_frame(snapshots)
+    start = float(frame["t"].iloc[0]) if t0 is None else float(t0)
+    last = frame.iloc[-1]
+    hist = {c: frame[c].tolist() for c in MASS_COLUMNS}
+    hist["t"] = (frame["t"] - start).tolist()
+    return {**info, "mass_kg": float(last["mass_kg"]), "mass_std_kg": float(last["mass_std_kg"]),
+            "eta": float(last["eta"]), "eta_std": float(last["eta_std"]), "history": hist}
+
+
+def export_csv(state: Any) -> bytes:
+    """:func:`estimates_csv` of a session's state (``viz_app.session.SessionState``)."""
+    return estimates_csv(state.wind, state.mass_snapshots or None)
+
+
+def export_json(state: Any) -> bytes:
+    """:func:`estimates_json` of a session's state: the wind estimate and the mass steps so far."""
+    mass = None
+    if state.mass_snapshots:
+        mass = mass_json(state.mass_snapshots, icao24=state.target, **dict(state.mass_settings))
+    return estimates_json(state.wind, mass)
+
+
+__all__ = ["CSV_COLUMNS", "estimates_csv", "estimates_json", "export_csv", "export_json",
+           "mass_frame", "mass_json", "wind_frame"]

@@ -93,3 +93,22 @@ def test_real_mass_estimate_round_trips(tmp_path) -> None:
     frame = pd.read_csv(io.BytesIO(estimates_csv(None, mass)))
     np.testing.assert_allclose(frame["mass_kg"], mass.history["mass_kg"], rtol=1e-9)
     assert frame["mass_kg"].iloc[-1] == pytest.approx(mass.mass_kg)
+
+
+def test_session_adapters(est) -> None:
+    """export_csv/export_json(state) as the session's buttons call them."""
+    from viz_app.export import export_csv, export_json
+
+    rng = np.random.default_rng(13)
+    snaps = [fake_mass_snapshot(i == 0, rng, n_shown=20) for i in range(3)]
+    state = SimpleNamespace(wind=est, mass_snapshots=snaps, target="abc123",
+                            mass_settings={"noise_model": "n2", "particles": 80})
+    out = json.loads(export_json(state))
+    assert out["wind"] == json.loads(json.dumps(est.to_json()))
+    assert out["mass"]["icao24"] == "abc123" and out["mass"]["noise_model"] == "n2"
+    assert out["mass"]["mass_kg"] == snaps[-1].mass_mean_kg
+    assert out["mass"]["history"]["t"] == [0.0, 0.0, 0.0]  # the fakes share one t
+    frame = pd.read_csv(io.BytesIO(export_csv(state)))
+    assert (frame["section"] == "mass").sum() == 3
+    empty = SimpleNamespace(wind=None, mass_snapshots=[], target=None, mass_settings={})
+    assert json.loads(export_json(empty)) == {}
