@@ -105,6 +105,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     """Write the simulated flight; returns the exit status."""
     scenario = getattr(args, "scenario", "climb")
     if scenario != "climb":
+        import core.scenario_tma  # noqa: F401  (registers "tma" in SCENARIOS)
+
         if scenario not in SCENARIOS:
             raise ParameterError(f"unknown scenario '{scenario}'; known: climb"
                                  + "".join(f", {s}" for s in SCENARIOS))
