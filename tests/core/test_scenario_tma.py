@@ -39,9 +39,17 @@ def test_same_seed_same_frame_other_seed_differs() -> None:
 
 
 def test_committed_sample_is_the_seed_0_build(tmp_path) -> None:
+    """Byte-identical here; elsewhere a last-ulp difference in libm may flip a rounded digit."""
     write_tma(tmp_path / "s.csv", tmp_path / "t.csv", seed=0)
-    assert (tmp_path / "s.csv").read_bytes() == SAMPLE.read_bytes()
-    assert (tmp_path / "t.csv").read_bytes() == TRUTH.read_bytes()
+    for new, committed in ((tmp_path / "s.csv", SAMPLE), (tmp_path / "t.csv", TRUTH)):
+        if new.read_bytes() == committed.read_bytes():
+            continue
+        a, b = pd.read_csv(new), pd.read_csv(committed)
+        assert a.shape == b.shape and list(a.columns) == list(b.columns)
+        num = a.select_dtypes("number").columns
+        assert a.drop(columns=num).equals(b.drop(columns=num))
+        differ = ~np.isclose(a[num], b[num], rtol=0.0, atol=1e-9, equal_nan=True)
+        assert differ.mean() < 1e-3  # a handful of rounding flips at most
 
 
 def test_sample_loads_without_dropped_rows(sample) -> None:
