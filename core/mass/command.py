@@ -14,6 +14,7 @@ from pathlib import Path
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import estimate_mass
+from core.mass.filter import KERNELS
 from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NotApplicable, WindProfile
 from core.resampling import RESAMPLERS
@@ -48,6 +49,9 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--noise-model", default="auto", choices=NOISE_CHOICES)
     g.add_argument("--resampling", default="residual", choices=tuple(RESAMPLERS))
     g.add_argument("--seed", type=int, default=0, metavar="S")
+    g.add_argument("--kernel", default="liu-west", choices=KERNELS,
+                   help="kernel on m and η: liu-west (default; shrinks toward the mean so "
+                   "the reported σ is honest) or paper (eq. 40 random walk)")
     g.add_argument("--segment", metavar="T0,T1", help="climb segment, unix s or s since the "
                    "aircraft's first report")
 
@@ -81,7 +85,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
             flight, target=args.target, aircraft=args.aircraft, particles=args.particles,
             noise_model=args.noise_model, resampling=args.resampling, seed=args.seed,
             segment=parse_segment(args.segment), wind_profile=wind_profile,
-            progress=_Progress())
+            progress=_Progress(), kernel=getattr(args, "kernel", "liu-west"))
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     return est.to_json(), est.summary_lines()

@@ -16,7 +16,7 @@ import numpy as np
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.dynamics import TABLE_IV, fit_ar_params
-from core.mass.filter import FilterParams, run_mass_filter
+from core.mass.filter import KERNELS, FilterParams, run_mass_filter
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
 from core.mass.segment import NotApplicable, WindProfile, climb_segment, pick_target
@@ -94,13 +94,18 @@ def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | 
                   segment: tuple[float, float] | None = None,
                   wind_profile: WindProfile | None = None, fit_ar: bool = False,
                   progress: Callable[[int, int], None] | None = None,
+                  kernel: str = "liu-west",
                   **filter_options: float) -> MassEstimate:
     """Run the particle filter on one aircraft's climb (see the package docstrings).
 
     ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
     typecode. ``noise_model``: auto|n1..n4. ``fit_ar``: fit eq. 30 on the segment instead
-    of Table IV. Raises NotApplicable (no usable climb, no type) or ParameterError.
+    of Table IV. ``kernel``: "liu-west" (default here, a documented deviation: see
+    ``core.mass.filter``) or "paper" (eq. 40 as written). Raises NotApplicable (no usable
+    climb, no type) or ParameterError.
     """
+    if kernel not in KERNELS:
+        raise ParameterError(f"unknown kernel '{kernel}'; known: " + ", ".join(KERNELS))
     if particles < 2:
         raise ParameterError(f"--particles must be at least 2, got {particles}")
     if resampling not in RESAMPLERS:
@@ -127,7 +132,7 @@ def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | 
         ar = fit_ar_params(tb["vz_ms"].to_numpy(), tb["vwx_ms"].to_numpy(),
                            tb["vwy_ms"].to_numpy())
     params = FilterParams(perf=perf, noise=noise, particles=int(particles),
-                          resampling=resampling, ar=ar, **filter_options)
+                          resampling=resampling, ar=ar, kernel=kernel, **filter_options)
     hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",
                                                     "eta_std", "ess")}
     for snap in run_mass_filter(seg.observations, params, seed, progress):

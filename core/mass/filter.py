@@ -9,6 +9,26 @@ One step, :func:`step`, takes the resampled particles of time t−1 and the obse
 4. the weighted mean and standard deviation of m and η (eq. 8),
 5. resampling by name (``core.resampling``; lines 15–17), weights back to 1/N.
 
+Resampling every step is the paper's (Algorithm 1). ``FilterParams.resample_below`` = r < 1
+resamples only when ESS < r·N and otherwise carries the normalised weights into the next
+step (w_t ∝ w_{t−1} p(y_t | x_t)); the kernel still moves every particle every step. A
+documented deviation: it slows the collapse of the (static) m, η onto few ancestors, which
+is what makes runs with different seeds disagree by more than their reported σ (README).
+
+Kernel on m and η (``FilterParams.kernel``):
+
+- ``"paper"``: eq. 40 as written, a random walk of σ_m = 0.004 (MTOW − OEW) and σ_η = 0.0006
+  per step. On V.A it makes m, η a slowly drifting state: the cloud collapses onto few
+  ancestors along the m–η ridge (a heavier aircraft with more thrust climbs alike) and its
+  position on the ridge wanders with the seed (runs 58.6–62.8 t at 200k particles).
+- ``"liu-west"`` (Liu & West 2001; a documented deviation, the default of ``estimate_mass``):
+  θ = (m, η) moves to a θ + (1 − a) θ̄ + N(0, h² V), with θ̄, V the weighted mean and
+  covariance of the cloud, a = (3δ − 1)/(2δ), h² = 1 − a², δ = 0.98. It keeps the cloud's
+  mean and covariance (no artificial forgetting of old data), so the spread reported is the
+  posterior's; V is floored at 1 % of the paper's kernel variance so a collapsed cloud can
+  still spread. Measured on V.A (50k particles): 5 seeds within 60.3–61.4 t (σ 1.1 t each)
+  instead of 59.6–62.7 t. The heading kernel (σ_ψ) is the paper's in both.
+
 Algorithm 1 weighs at t = 0 first; here the initial particles (lines 1–11) are already drawn
 from N(y_0, Σ_n), so weighing them again against y_0 would count y_0 twice: the first weighing
 is at y_1. The loop is otherwise Algorithm 1's, rotated to start at the evolution.
@@ -51,6 +71,7 @@ from core.mass.performance import Performance
 from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_weights, resample
 
 DTYPE = np.float32
+KERNELS = ("paper", "liu-west")
 
 
 @dataclass(frozen=True)
@@ -87,6 +108,12 @@ class FilterParams:
     sigma_kernel_eta: float = 0.004 * 0.15  # eq. 40
     sigma_kernel_psi_deg: float = 1.0  # eq. 40
     display_max: int = 20_000
+    resample_below: float = 1.0  # resample when ESS < resample_below · N; ≥ 1: every step
+    kernel: str = "paper"  # "paper": eq. 40 random walk; "liu-west": shrinkage (docstring)
+    liu_west_delta: float = 0.98  # discount δ of the Liu–West kernel on (m, η)
+
+    def resamples(self, ess: float) -> bool:
+        return self.resample_below >= 1.0 or ess < self.resample_below * self.particles
 
     @property
     def kernel_m(self) -> float:
@@ -97,11 +124,16 @@ class FilterParams:
 
 @dataclass(frozen=True)
 class FilterState:
-    """Equally weighted particles at time t (after resampling), positions relative to origin."""
+    """Particles at time t, positions relative to origin; equally weighted after a resampling.
+
+    ``log_weights``: normalised log w carried to the next step when the step did not resample
+    (``FilterParams.resample_below``); None means equal weights 1/N.
+    """
 
     t: float
     particles: PointMassState
     origin_xy: tuple[float, float]  # m, subtracted from observed x, y
+    log_weights: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -204,12 +236,46 @@ def log_likelihood(p: PointMassState, y: np.ndarray, var: np.ndarray) -> np.ndar
     return out
 
 
-def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray) -> PointMassState:
-    """Eq. 40 and Algorithm 1 lines 21–28 with 3N standard normals z, then eq. 27's bounds."""
+def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
+              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (module docstring)."""
+    n, delta = len(p), params.liu_west_delta
+    a = (3.0 * delta - 1.0) / (2.0 * delta)
+    h2 = 1.0 - a * a
+    m64, e64 = p.mass_kg.astype(np.float64), p.eta.astype(np.float64)
+    wv = np.full(n, 1.0 / n) if w is None else w
+    mu = np.array([np.dot(wv, m64), np.dot(wv, e64)])
+    dm, de = m64 - mu[0], e64 - mu[1]
+    V = np.array([[np.dot(wv, dm * dm), np.dot(wv, dm * de)],
+                  [np.dot(wv, dm * de), np.dot(wv, de * de)]])
+    # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
+    V[0, 0] = max(V[0, 0], 1e-2 * params.kernel_m ** 2)
+    V[1, 1] = max(V[1, 1], 1e-2 * params.sigma_kernel_eta ** 2)
+    L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
+    shift = (1.0 - a) * mu
+    mass = p.mass_kg * DTYPE(a) + DTYPE(shift[0])
+    mass += DTYPE(L[0, 0]) * z[:n]
+    eta = p.eta * DTYPE(a) + DTYPE(shift[1])
+    eta += DTYPE(L[1, 0]) * z[:n]
+    eta += DTYPE(L[1, 1]) * z[n:2 * n]
+    return mass, eta
+
+
+def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
+            w: np.ndarray | None = None) -> PointMassState:
+    """Eq. 40 and Algorithm 1 lines 21–28 with 3N standard normals z, then eq. 27's bounds.
+
+    ``w``: the particles' normalised weights when they are not equally weighted (Liu–West).
+    """
     n, perf = len(p), params.perf
-    mass = p.mass_kg + DTYPE(params.kernel_m) * z[:n]  # line 23
+    if params.kernel == "liu-west":
+        mass, eta = _liu_west(p, params, z, w)
+    elif params.kernel == "paper":
+        mass = p.mass_kg + DTYPE(params.kernel_m) * z[:n]  # line 23
+        eta = p.eta + DTYPE(params.sigma_kernel_eta) * z[n:2 * n]  # line 25
+    else:
+        raise ValueError(f"unknown kernel {params.kernel!r}: paper or liu-west")
     np.clip(mass, perf.oew_kg, perf.mtow_kg, out=mass)
-    eta = p.eta + DTYPE(params.sigma_kernel_eta) * z[n:2 * n]  # line 25
     np.clip(eta, eta_min(mass, perf).astype(DTYPE), DTYPE(1.0), out=eta)
     dpsi = z[2 * n:]
     dpsi *= DTYPE(np.deg2rad(params.sigma_kernel_psi_deg))  # line 26
@@ -228,9 +294,12 @@ def _weighted_mean_std(w32: np.ndarray, values: np.ndarray) -> tuple[float, floa
     return mean, float(np.sqrt(max(float(np.dot(w32, d)), 0.0)))
 
 
-def predicted_observation(p: PointMassState) -> np.ndarray:
-    """E[h(x_t)] over the equally weighted prior (before y_t is weighed), eq. 8 and 32–36."""
-    mean = lambda a: float(a.mean(dtype=np.float64))  # noqa: E731
+def predicted_observation(p: PointMassState, w: np.ndarray | None = None) -> np.ndarray:
+    """E[h(x_t)] over the prior (before y_t is weighed; weights w_{t−1}, None: equal), eq. 8."""
+    if w is None:
+        mean = lambda a: float(a.mean(dtype=np.float64))  # noqa: E731
+    else:
+        mean = lambda a: float(np.dot(w, a))  # noqa: E731
     vwx, vwy = mean(p.vwx_ms), mean(p.vwy_ms)
     return np.array([mean(p.x_m), mean(p.y_m), mean(p.z_m), mean(p.vax_ms) + vwx,
                      mean(p.vay_ms) + vwy, mean(p.vz_ms), vwx, vwy])
@@ -246,19 +315,28 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     eps = gaussian(rng, 6 * n)
     prior = propagate(state.particles, params.perf, params.ar, dt,
                       eps[:n], eps[n:2 * n], eps[2 * n:3 * n])  # eq. 13–26, lines 18–20
-    prior = _kernel(prior, params, eps[3 * n:])  # eq. 40, lines 21–28
+    prev_w = None if state.log_weights is None else np.exp(state.log_weights)
+    prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28
     y = obs.vector
     y[0] -= state.origin_xy[0]
     y[1] -= state.origin_xy[1]
     var = params.noise.sigmas ** 2 + np.asarray(obs.extra_var)  # eq. 38 (+ profile variance)
     logw = log_likelihood(prior, y, var)  # eq. 39, line 13
+    if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
+        logw = logw + state.log_weights
     w, _ = normalise_log_weights(logw)  # line 14, log-sum-exp
     ess = effective_sample_size(w)
     w32 = w.astype(DTYPE)
     m_mean, m_std = _weighted_mean_std(w32, prior.mass_kg)
     e_mean, e_std = _weighted_mean_std(w32, prior.eta)
-    ancestors = resample(params.resampling, w, rng)  # lines 15–17
-    posterior = prior.take(ancestors)
+    resampled = params.resamples(ess)
+    if resampled:
+        ancestors = resample(params.resampling, w, rng)  # lines 15–17
+        posterior, carried = prior.take(ancestors), None
+    else:  # ESS high enough: keep the weighted cloud (module docstring)
+        ancestors = np.arange(n, dtype=np.int64)
+        with np.errstate(divide="ignore"):
+            posterior, carried = prior, np.log(w)
     shown = display_index(n, params.display_max)
     logw_shown = np.log(np.maximum(w[shown], np.finfo(np.float64).tiny))
     logw_shown[w[shown] == 0.0] = -np.inf
@@ -266,14 +344,16 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     shown_particles = shown_particles.replace(
         x_m=shown_particles.x_m + DTYPE(state.origin_xy[0]),
         y_m=shown_particles.y_m + DTYPE(state.origin_xy[1]))
-    pred = predicted_observation(prior)
+    pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
     pred[0] += state.origin_xy[0]
     pred[1] += state.origin_xy[1]
     snapshot = MassSnapshot(
         t=obs.t, display_index=shown, particles=shown_particles, log_weights=logw_shown,
         ancestors=ancestors[shown], ess=ess, n=n, mass_mean_kg=m_mean, mass_std_kg=m_std,
-        eta_mean=e_mean, eta_std=e_std, predicted=pred, observed=obs.vector)
-    return FilterState(t=obs.t, particles=posterior, origin_xy=state.origin_xy), snapshot
+        eta_mean=e_mean, eta_std=e_std, predicted=pred, observed=obs.vector,
+        extra={"resampled": resampled})
+    return (FilterState(t=obs.t, particles=posterior, origin_xy=state.origin_xy,
+                        log_weights=carried), snapshot)
 
 
 def initial_snapshot(state: FilterState, obs: Observation, params: FilterParams) -> MassSnapshot:
@@ -314,5 +394,5 @@ def run_mass_filter(observations: Sequence[Observation], params: FilterParams, s
         yield snapshot
 
 
-__all__ = ["STATE_FIELDS", "FilterParams", "FilterState", "MassSnapshot", "Observation",
+__all__ = ["KERNELS", "STATE_FIELDS", "FilterParams", "FilterState", "MassSnapshot", "Observation",
            "initialise", "log_likelihood", "run_mass_filter", "step"]

@@ -106,26 +106,30 @@ def test_step_is_pure(sim_obs) -> None:
 def test_experiment_va_assumed_n2(sim_flight) -> None:
     """Paper V.A: B737-700, 60 t, η 0.96, Σn2 noise, assumed Σn2 (50k particles, 4 seeds).
 
-    Single runs at this particle count scatter by ~±2.5 % (see the README): the mean of the
-    seeds must be within 3 % (η within 0.02), every run within 5 % (η within 0.04).
+    With the Liu–West kernel (estimate_mass's default) every run is within 3 % (η within
+    0.02), the runs agree within their reported ±2σ, and ±2σ covers the truth in ≥ 3 of 4.
     """
     runs = [estimate_mass(sim_flight, particles=50_000, noise_model="n2", seed=s)
             for s in range(4)]
     masses = np.array([e.mass_kg for e in runs])
+    stds = np.array([e.mass_std_kg for e in runs])
     etas = np.array([e.eta for e in runs])
-    assert masses.mean() == pytest.approx(60000.0, rel=0.03)
-    assert etas.mean() == pytest.approx(0.96, abs=0.02)
-    assert np.all(np.abs(masses / 60000.0 - 1.0) < 0.05)
-    assert np.all(np.abs(etas - 0.96) < 0.04)
+    assert np.all(np.abs(masses / 60000.0 - 1.0) < 0.03)
+    assert np.all(np.abs(etas - 0.96) < 0.02)
+    assert np.sum(np.abs(masses - 60000.0) <= 2 * stds) >= 3
+    assert masses.max() - masses.min() <= 2 * stds.min()  # seeds agree within ±2σ
     assert all(e.converged_after_s is not None for e in runs)
 
 
 @pytest.mark.slow
 def test_experiment_va_n4_is_wider(sim_flight) -> None:
-    n2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0)
-    n4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0)
+    n2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0, kernel="paper")
+    n4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0, kernel="paper")
     assert n4.mass_std_kg > 1.5 * n2.mass_std_kg
     assert B737.oew_kg <= n4.mass_kg <= B737.mtow_kg
+    lw2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0)
+    lw4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0)
+    assert lw4.mass_std_kg > 1.2 * lw2.mass_std_kg  # Liu–West σ is wider at n2 already
 
 
 def test_estimate_json_and_auto_noise(sim_flight) -> None:
@@ -209,3 +213,57 @@ def test_cli_parameters() -> None:
         simulate_climb("B737", 90000.0, 0.96)
     with pytest.raises(ParameterError):
         simulate_climb("B737", 40000.0, 0.5)  # below η_min (eq. 27)
+
+
+def _cloud(n: int, rng: np.random.Generator):
+    from core.mass.dynamics import PointMassState
+
+    m = rng.normal(55_000.0, 2_000.0, n).astype(np.float32)
+    eta = (0.95 + 1e-6 * (m - 55_000.0) + rng.normal(0, 0.005, n)).astype(np.float32)
+    z = np.zeros(n, dtype=np.float32)
+    v = np.full(n, 100.0, dtype=np.float32)
+    return PointMassState(mass_kg=m, eta=eta, x_m=z, y_m=z, z_m=z + 3000, vax_ms=v,
+                          vay_ms=z, vz_ms=z, vwx_ms=z, vwy_ms=z)
+
+
+def test_liu_west_kernel_keeps_mean_and_covariance() -> None:
+    """Liu & West: a θ + (1 − a) θ̄ + N(0, h² V) keeps θ̄ and V (property that must hold)."""
+    from core.mass.filter import _kernel
+    from core.mass.filter import gaussian as std_normal
+
+    rng = np.random.default_rng(5)
+    n = 400_000
+    cloud = _cloud(n, rng)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n, kernel="liu-west",
+                     sigma_kernel_psi_deg=0.0)
+    moved = _kernel(cloud, p, std_normal(rng, 3 * n))
+    before = np.cov(cloud.mass_kg.astype(float), cloud.eta.astype(float))
+    after = np.cov(moved.mass_kg.astype(float), moved.eta.astype(float))
+    assert moved.mass_kg.mean() == pytest.approx(cloud.mass_kg.mean(), abs=10.0)
+    assert moved.eta.mean() == pytest.approx(cloud.eta.mean(), abs=1e-4)
+    assert np.allclose(after, before, rtol=0.02)
+    # each particle moved by (a − 1)(θ − θ̄) + h ε: std σ √(2 − 2a) for a = (3δ−1)/(2δ)
+    a = (3 * 0.98 - 1) / (2 * 0.98)
+    shift = (moved.mass_kg - cloud.mass_kg).astype(float)
+    assert shift.std() == pytest.approx(2000.0 * np.sqrt(2 - 2 * a), rel=0.05)
+    paper = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n,
+                         sigma_kernel_psi_deg=0.0)
+    walked = _kernel(cloud, paper, std_normal(rng, 3 * n))  # eq. 40: σ_m = 0.004 (MTOW−OEW)
+    assert (walked.mass_kg - cloud.mass_kg).std() == pytest.approx(paper.kernel_m, rel=0.02)
+
+
+def test_resample_below_carries_weights(sim_obs) -> None:
+    """ESS-threshold resampling: no resampling → identity ancestors and carried log-weights."""
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=4_000,
+                     resample_below=1e-9)
+    rng = np.random.default_rng(3)
+    st = initialise(sim_obs[0], p, rng)
+    st1, s1 = step(st, sim_obs[1], p, rng)
+    assert not s1.extra["resampled"] and st1.log_weights is not None
+    assert np.array_equal(s1.ancestors, s1.display_index)
+    assert np.exp(st1.log_weights).sum() == pytest.approx(1.0, abs=1e-9)
+    st2, _ = step(st1, sim_obs[2], p, rng)
+    assert np.exp(st2.log_weights).sum() == pytest.approx(1.0, abs=1e-9)
+    always = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=4_000)
+    st3, s3 = step(st, sim_obs[1], always, rng)
+    assert s3.extra["resampled"] and st3.log_weights is None
