@@ -58,10 +58,10 @@ class App:
 
     def _set_camera(self) -> None:
         """Where a new tab's camera starts (client.camera would wait for the browser)."""
-        R = radius_nm(self.data.flight)
+        R = min(radius_nm(self.data.flight), 40.0)
         cam = self.server.initial_camera
         cam.up = (0.0, 0.0, 1.0)
-        cam.position = (-0.15 * R, -0.95 * R, 0.55 * R)
+        cam.position = (-0.1 * R, -0.55 * R, 0.3 * R)
         cam.look_at = (0.0, 0.0, 2.0)
 
     @property

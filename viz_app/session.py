@@ -181,7 +181,7 @@ class Session:
                                              "eq. 10")
             self.q = gui.add_slider("Q", 0.0, 0.1, 0.001, s.q,
                                     hint="(m/s)² added to P every second, eq. 12")
-            self.r_alt = gui.add_slider("R_alt", 0.25, 25.0, 0.25, s.r_alt,
+            self.r_alt = gui.add_slider("R_alt", 0.0, 25.0, 0.25, s.r_alt,
                                         hint="(m/s)² of a report on the own track, eq. 10")
             self.bin_ft = gui.add_dropdown("Bin width (ft)", BIN_WIDTHS,
                                            initial_value=f"{s.bin_ft:.0f}")
@@ -489,6 +489,8 @@ class Session:
                     if now - last_ui > 0.25 or len(self.mass_snapshots) == len(obs):
                         last_ui = now
                         self.progress.value = 100.0 * len(self.mass_snapshots) / len(obs)
+                        if hasattr(self.mass_panel, "progress"):
+                            self.mass_panel.progress(len(self.mass_snapshots), len(obs))
                         self.mass_status.content = self._mass_status()
                         self.show_mass()
         except Exception as exc:
@@ -575,7 +577,8 @@ class Session:
             elif stage.startswith("mass: "):
                 upto = self.mass_upto()
                 snap = self.mass_snapshots[upto] if upto >= 0 else None
-                self.learn.content = (self.mass_lesson(snap, stage[len("mass: "):])
+                self.learn.content = (self.mass_lesson(snap, stage[len("mass: "):],
+                                                       getattr(self, "mass_params", None))
                                       if snap is not None else "The particle filter has not "
                                       "produced a step yet.")
         except Exception as exc:

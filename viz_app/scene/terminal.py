@@ -1,13 +1,14 @@
 """The 3-D terminal area of one browser tab: what is drawn once and what follows the time.
 
 Drawn once (:meth:`TerminalScene.draw_static`): the ground grid with range rings every 10 NM
-and their labels, every track as line segments coloured by altitude (broken where reports are
-more than ``TRACK_GAP_S`` apart), the airport marker at the file's origin, the estimated runways
+and their labels, every track below ``TRACK_TOP_FT`` as line segments coloured by altitude
+(broken where reports are more than ``TRACK_GAP_S`` apart), the airport marker at the file's
+origin, the estimated runways
 (:mod:`viz_app.scene.runway`), the own track (magenta) and the mass-estimation target (orange).
 
 Following the time (:meth:`show_traffic`, :meth:`show_wind`): the aircraft meshes at the time,
 the wind reports of the last ``REPORT_WINDOW_S`` as arrows at their positions (pointing where the
-wind blows to, ``ARROW_NM_PER_MS`` NM per m/s), and the estimated profile as a column of arrows
+wind blows to, ``REPORT_NM_PER_MS`` NM per m/s), and the estimated profile as a column of arrows
 over the own track's station (or the airport), one per altitude bin, coloured by its 2σ speed
 uncertainty, each with a whisker: the radial bar is speed ± 2σ, the arc direction ± 2σ.
 """
@@ -31,8 +32,10 @@ from viz_app.scene.traffic import TrafficAt
 
 ASSET = Path(__file__).resolve().parents[2] / "assets" / "aircraft.glb"
 TRACK_GAP_S = 60.0
+TRACK_TOP_FT = 15000.0  # the terminal area: en-route overflights are left out
 REPORT_WINDOW_S = 60.0
-ARROW_NM_PER_MS = 0.25
+ARROW_NM_PER_MS = 0.25  # profile column
+REPORT_NM_PER_MS = 0.08  # reports: shorter, there are many
 AIRCRAFT_NM = 1.1  # the mesh is drawn this long (NM): visible at terminal-area scale
 UNCERTAIN_MS = 5.0  # 2σ of speed at which a profile arrow is drawn fully red
 OWN_RGB = (230, 40, 200)
@@ -102,6 +105,7 @@ class TerminalScene:
 
     def _draw_tracks(self) -> None:
         f = self.flight.frame.sort_values(["icao24", "timestamp"], kind="stable")
+        f = f[f["altitude"] <= TRACK_TOP_FT]
         pts = to_scene(f["east_m"], f["north_m"], f["altitude"])
         icao = f["icao24"].to_numpy(dtype=object)
         t = f["timestamp"].to_numpy(dtype=float)
@@ -172,7 +176,7 @@ class TerminalScene:
         if hi > lo:
             start = to_scene(obs.east_m[lo:hi], obs.north_m[lo:hi], obs.alt_ft[lo:hi])
             vec = np.stack([obs.u_ms[lo:hi], obs.v_ms[lo:hi],
-                            np.zeros(hi - lo)], -1) * ARROW_NM_PER_MS
+                            np.zeros(hi - lo)], -1) * REPORT_NM_PER_MS
             s.add_arrows("/wind/reports", np.stack([start, start + vec.astype(np.float32)], 1),
                          altitude_rgb(obs.alt_ft[lo:hi]), shaft_radius=0.04, head_radius=0.1,
                          head_length=0.25)

@@ -1,0 +1,70 @@
+"""Driving the app in Debian's Chromium with Playwright (shared by the browser test, the
+benchmark and scripts/screenshot.py). Flags and locators: ../shared/notes (viser, browsers)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+CHROMIUM = Path("/usr/bin/chromium")
+FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+
+# Pixels of the largest WebGL canvas: how many distinct colours (a blank canvas has one).
+CANVAS_COLOURS_JS = """() => {
+  const cs = [...document.querySelectorAll('canvas')];
+  if (!cs.length) return 0;
+  const c = cs.reduce((a, b) => (a.width * a.height >= b.width * b.height ? a : b));
+  const o = document.createElement('canvas'); o.width = c.width; o.height = c.height;
+  const g = o.getContext('2d'); g.clearRect(0, 0, o.width, o.height); g.drawImage(c, 0, 0);
+  const d = g.getImageData(0, 0, o.width, o.height).data; const seen = new Set();
+  for (let i = 0; i < d.length; i += 4 * 97) seen.add((d[i] << 16) | (d[i + 1] << 8) | d[i + 2]);
+  return seen.size;
+}"""
+
+
+@contextmanager
+def chromium_page(url: str, width: int = 1600, height: int = 1000) -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
+            viewport={"width": width, "height": height})
+        try:
+            page = ctx.pages[0] if ctx.pages else ctx.new_page()
+            page.goto(url)
+            page.get_by_text("Connected", exact=True).wait_for(timeout=30_000)
+            yield page
+        finally:
+            ctx.close()
+
+
+def wait_until(pred: Callable[[], object], timeout: float = 15.0, every: float = 0.02) -> float:
+    """Seconds until ``pred()`` is true; AssertionError after ``timeout``."""
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < timeout:
+        if pred():
+            return time.perf_counter() - t0
+        time.sleep(every)
+    raise AssertionError(f"not within {timeout} s")
+
+
+def element(page: Any, handle: Any) -> Any:
+    """The DOM element of a viser GUI handle (its id is the handle's uuid)."""
+    return page.locator(f'[id="{handle._impl.uuid}"]')
+
+
+def inner_html(page: Any, handle: Any) -> str:
+    return element(page, handle).first.inner_html()
+
+
+def require_browser() -> bool:
+    """True: the browser must be there (CI sets VIZ_APP_REQUIRE_BROWSER)."""
+    return bool(os.environ.get("VIZ_APP_REQUIRE_BROWSER"))

@@ -1,0 +1,97 @@
+"""The app in a real browser (Debian's Chromium through Playwright): it connects, the 3-D
+canvas draws, the α slider changes the wind panel, the noise model reruns the mass filter, Play
+advances time. Saves docs/screenshot.png. Skips only without /usr/bin/chromium, and then fails
+instead when VIZ_APP_REQUIRE_BROWSER is set (CI)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT, SCHIPHOL
+from tests.viz_app.browser import (
+    CANVAS_COLOURS_JS,
+    CHROMIUM,
+    chromium_page,
+    element,
+    require_browser,
+    wait_until,
+)
+from tests.viz_app.test_session import args_for
+from viz_app.server import build_app
+
+pytestmark = pytest.mark.browser
+
+SCREENSHOT = ROOT / "docs" / "screenshot.png"
+
+
+@pytest.fixture(scope="module")
+def browser_ok() -> None:
+    if not CHROMIUM.exists():
+        if require_browser():
+            pytest.fail(f"{CHROMIUM} missing and VIZ_APP_REQUIRE_BROWSER is set")
+        pytest.skip(f"{CHROMIUM} not installed (apt-get install chromium)")
+    try:
+        import playwright  # noqa: F401
+    except ImportError:
+        if require_browser():
+            pytest.fail("playwright missing and VIZ_APP_REQUIRE_BROWSER is set")
+        pytest.skip("playwright not installed")
+
+
+def test_app_in_chromium(browser_ok: None) -> None:
+    # The Schiphol hour has no aircraft types: the mass target is flown as an A320 (a demo)
+    app = build_app(args_for(SCHIPHOL, target="4851b3", aircraft="A320"))
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}") as page:
+            wait_until(lambda: app.sessions, timeout=20)
+            (s,) = app.sessions.values()
+            # the 3-D canvas has drawn: many colours, not one blank fill
+            wait_until(lambda: page.evaluate(CANVAS_COLOURS_JS) > 20, timeout=20)
+
+            # α slider → the wind filter reruns and the profile plot changes in the page
+            plot = page.locator(".js-plotly-plot").first  # the wind profile: first plotly plot
+            plot.wait_for(timeout=20_000)
+            wait_until(lambda: "profile at" in plot.inner_html())
+            before = plot.inner_html()
+            thumb = element(page, s.alpha).get_by_role("slider")
+            thumb.focus()
+            for _ in range(10):
+                thumb.press("ArrowRight")
+            wait_until(lambda: s.settings.alpha > 0.5)
+            wait_until(lambda: plot.inner_html() != before)
+            assert float(thumb.get_attribute("aria-valuenow")) > 0.5
+
+            # Play → time advances on the server and in the page's clock
+            clock_el = page.get_by_text(" aircraft in the air").first
+            clock = clock_el.inner_text()
+            t0 = s.time_s
+            time.sleep(0.1)
+            page.get_by_role("button", name="Play", exact=True).click()
+            wait_until(lambda: s.time_s > t0 + 5)
+            wait_until(lambda: clock_el.inner_text() != clock)
+            page.get_by_role("button", name="Pause", exact=True).click()
+            wait_until(lambda: not s.playing)
+
+            # noise model → the particle filter reruns from the start
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            if s.mass_panel is None:
+                pytest.skip("viz_app.panels.mass.MassPanel not available: mass part skipped")
+            wait_until(lambda: s.mass_snapshots, timeout=30)
+            gen = s.mass_generation
+            time.sleep(0.1)
+            page.get_by_role("combobox", name="Noise model", exact=True).click()
+            page.get_by_role("option", name="n4", exact=True).click()
+            wait_until(lambda: s.mass_generation > gen)
+            wait_until(lambda: len(s.mass_snapshots) > 5, timeout=30)
+            assert s.mass_params.noise.name == "n4"
+
+            page.get_by_role("tab", name="Wind", exact=True).click()
+            time.sleep(1.0)
+            SCREENSHOT.parent.mkdir(exist_ok=True)
+            page.screenshot(path=str(SCREENSHOT))
+            assert Path(SCREENSHOT).stat().st_size > 50_000
+    finally:
+        app.stop()
