@@ -17,6 +17,8 @@ class ProgressBar:
         self.start = time.perf_counter()
         self.shown = False
         self._last = 0.0
+        # On a terminal the bar redraws in place; into a file or pipe only the last line goes.
+        self.live = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def __call__(self, done: int, total: int | None = None) -> None:
         """As a ``progress(done, total)`` callback; closes the bar when done reaches total."""
@@ -31,6 +33,8 @@ class ProgressBar:
         if now - self.start < self.delay_s or now - self._last < 0.1:
             return
         self._last, self.shown = now, True
+        if not self.live:
+            return
         frac = min(max(done / self.total, 0.0), 1.0)
         width = 30
         bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
@@ -40,6 +44,7 @@ class ProgressBar:
     def close(self) -> None:
         if self.shown:
             self.shown = False
-            self.stream.write(f"\r{self.label} [{'#' * 30}] 100.0% "
-                              f"{time.perf_counter() - self.start:5.1f} s\n")
+            done = f"\r{self.label} [{'#' * 30}] 100.0%"
+            prefix = done if self.live else f"{self.label}: done in"
+            self.stream.write(f"{prefix} {time.perf_counter() - self.start:5.1f} s\n")
             self.stream.flush()
