@@ -19,7 +19,6 @@ EXIT_BAD_INPUT = 2
 
 def _estimate_parser() -> argparse.ArgumentParser:
     from core.mass.command import add_estimate_arguments
-
     from core.wind.command import add_wind_arguments
 
     p = argparse.ArgumentParser(prog="viz-app estimate",
@@ -32,9 +31,8 @@ def _estimate_parser() -> argparse.ArgumentParser:
 
 
 def cmd_estimate(argv: Sequence[str]) -> int:
-    from core.mass.command import run_estimate
-
     from core.flight import load_flight
+    from core.mass.command import run_estimate
     from core.wind.command import run_wind
 
     args = _estimate_parser().parse_args(argv)
