@@ -148,6 +148,39 @@ class WindEstimate:
         return (pick(prof.u_ms), pick(prof.v_ms), pick(prof.u_var) + above,
                 pick(prof.v_var) + above)
 
+    def along_path(self, t_now: float, path_alt_ft: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """III.B: the wind along a planned path, from the profile estimated at ``t_now``.
+
+        The paper predicts by persistence: every later point of the path gets the profile of
+        now, interpolated at the point's altitude. Keys: speed_ms, speed_var, direction_deg,
+        direction_var (FROM), u_ms, v_ms.
+        """
+        k = max(int(np.floor(t_now - self.t0)), 0)
+        p = self.at_seconds([k])
+        h = np.asarray(path_alt_ft, dtype=float)
+        bins = self.bins
+        out = {name: bins.interpolate(getattr(p, name)[0], h)
+               for name in ("speed_ms", "speed_var", "direction_var", "u_ms", "v_ms")}
+        if self.settings.variant == "speed_direction":
+            # interpolate the continuous direction state, then reduce to [0, 360)
+            x, _ = self.runs["direction"].states_at(np.array([k]))
+            out["direction_deg"] = bins.interpolate(x[0], h) % 360.0
+        else:
+            out["direction_deg"] = speed_direction_from_uv(out["u_ms"], out["v_ms"])[1]
+        return out
+
+    def along_own_track(self, t_now: float) -> dict[str, NDArray[np.float64]]:
+        """Airborne mode: the wind along the rest of the own track after ``t_now``.
+
+        Adds the keys t (unix s) and alt_ft of the track points.
+        """
+        if self.own.t is None or self.own.alt_ft is None:
+            raise ValueError("a ground station has no planned path: use along_path")
+        later = self.own.t >= t_now
+        out = self.along_path(t_now, self.own.alt_ft[later])
+        out["t"], out["alt_ft"] = self.own.t[later], self.own.alt_ft[later]
+        return out
+
     def report_times(self, every_s: float) -> NDArray[np.int64]:
         """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end."""
         last = self.n_steps - 1

@@ -87,3 +87,21 @@ def test_no_wind_data_is_a_clear_error(tmp_path):
     p.write_text("timestamp,icao24,latitude,longitude,altitude\n1,abcdef,52,4,1000\n")
     with pytest.raises(ValueError, match="no wind or air-vector columns"):
         estimate_wind(load_flight(p))
+
+
+def test_profile_along_the_own_path_is_persistence_of_now(schiphol_flight):
+    """III.B: later points of the planned path get today's profile at their altitude."""
+    icao = schiphol_flight.frame.groupby("icao24").size().idxmax()
+    est = estimate_wind(schiphol_flight, WindSettings(), airborne(schiphol_flight, icao))
+    t_now = est.t0 + 1200
+    path = est.along_own_track(t_now)
+    assert np.all(path["t"] >= t_now) and len(path["t"]) > 0
+    now = est.at_seconds([1200])
+    expected = est.bins.interpolate(now.speed_ms[0], path["alt_ft"])
+    np.testing.assert_allclose(path["speed_ms"], expected)
+    # the same altitudes later in the hour would see a different (updated) profile
+    later = est.along_path(t_now + 1800, path["alt_ft"])
+    assert not np.allclose(later["speed_ms"], path["speed_ms"])
+    assert np.all((path["direction_deg"] >= 0) & (path["direction_deg"] < 360))
+    with pytest.raises(ValueError, match="no planned path"):
+        estimate_wind(schiphol_flight).along_own_track(t_now)
