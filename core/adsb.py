@@ -63,6 +63,7 @@ Choices (documented in the README):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -97,7 +98,9 @@ NO_POSITION = "no position for that aircraft and second"
 
 
 def decode_frames(frames: pd.DataFrame, path: Path, *, hold_s: float = HOLD_S,
-                  max_gap_s: float = MAX_GAP_S) -> tuple[pd.DataFrame, dict[str, int]]:
+                  max_gap_s: float = MAX_GAP_S,
+                  progress: Callable[[int, int], None] | None = None,
+                  ) -> tuple[pd.DataFrame, dict[str, int]]:
     """Decode raw frames and merge them to one row per aircraft per second.
 
     ``frames`` has columns ``timestamp`` (unix s), ``frame`` (hex string, may be bad) and
@@ -108,7 +111,7 @@ def decode_frames(frames: pd.DataFrame, path: Path, *, hold_s: float = HOLD_S,
     """
     dropped: dict[str, int] = {}
     frames = _valid_frames(frames, path, dropped)
-    reports = _decode(frames, dropped)
+    reports = _decode(frames, dropped, progress)
     _resolve_commb(reports, frames["frame"].to_numpy(), dropped)
     _surface_positions(reports)
     if not reports["latitude"].notna().any():
@@ -121,6 +124,9 @@ def decode_frames(frames: pd.DataFrame, path: Path, *, hold_s: float = HOLD_S,
 
 
 # --- frame checks --------------------------------------------------------------------------
+
+
+PROGRESS_EVERY = 5000  # frames between progress reports
 
 
 def _valid_frames(frames: pd.DataFrame, path: Path, dropped: dict[str, int]) -> pd.DataFrame:
@@ -167,7 +173,8 @@ def _add(dropped: dict[str, int], why: str, n: int) -> None:
 # --- decoding ------------------------------------------------------------------------------
 
 
-def _decode(frames: pd.DataFrame, dropped: dict[str, int]) -> pd.DataFrame:
+def _decode(frames: pd.DataFrame, dropped: dict[str, int],
+            progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
     """One row per frame: what it says, in canonical units, NaN where it says nothing."""
     from pyModeS import PipeDecoder
     from pyModeS.position import airborne_position_with_ref
@@ -184,8 +191,14 @@ def _decode(frames: pd.DataFrame, dropped: dict[str, int]) -> pd.DataFrame:
     counts = {CRC: 0, UNCONFIRMED: 0, INCONSISTENT: 0}
 
     pipe = PipeDecoder()
-    results = [pipe.decode(m, timestamp=t) for m, t in
-               zip(frames["frame"].tolist(), frames["timestamp"].tolist(), strict=True)]
+    results = []
+    hexes, times = frames["frame"].tolist(), frames["timestamp"].tolist()
+    for start in range(0, n, PROGRESS_EVERY):
+        chunk = slice(start, start + PROGRESS_EVERY)
+        results += [pipe.decode(m, timestamp=t)
+                    for m, t in zip(hexes[chunk], times[chunk], strict=True)]
+        if progress is not None:
+            progress(min(start + PROGRESS_EVERY, n), n)
     pipe.flush()
     for i, r in enumerate(results):
         df = r.get("df")

@@ -38,7 +38,7 @@ from __future__ import annotations
 import gzip
 import io
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,10 +128,12 @@ class Flight:
         return text
 
 
-def load_flight(path: str | Path, origin: tuple[float, float] | None = None) -> Flight:
+def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
+                progress: Callable[[int, int], None] | None = None) -> Flight:
     """Read a flight file of any supported format (see module docstring).
 
     ``origin`` (lat, lon in deg) fixes the ENU reference; without it, :func:`implied_origin`.
+    ``progress(done, total)`` is called while raw frames are decoded (the only slow format).
     Raises :class:`FlightDataError` when nothing usable can be read.
     """
     path = Path(path)
@@ -159,7 +161,7 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None) -> 
         bad_time = frames["timestamp"].isna()
         _count(dropped, "timestamp does not parse", bad_time, frames["line"], path, time_col)
         frames = frames[~bad_time]
-        decoded, decode_dropped = decode_frames(frames, path)
+        decoded, decode_dropped = decode_frames(frames, path, progress=progress)
         for why, n in decode_dropped.items():
             dropped[why] = dropped.get(why, 0) + n
         table, fmt = decoded, "modes"

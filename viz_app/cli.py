@@ -33,10 +33,11 @@ def _estimate_parser() -> argparse.ArgumentParser:
 def cmd_estimate(argv: Sequence[str]) -> int:
     from core.flight import load_flight
     from core.mass.command import run_estimate
+    from core.progress import ProgressBar
     from core.wind.command import run_wind
 
     args = _estimate_parser().parse_args(argv)
-    flight = load_flight(args.flight)
+    flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
     print(flight.report())
     wind, lines = run_wind(args, flight)
     print("\n".join(lines))

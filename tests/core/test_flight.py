@@ -107,3 +107,19 @@ def test_enu_round_trip_and_implied_origin(tmp_path):
     table = pd.DataFrame({"latitude": [52.3] * 12 + [53.0], "longitude": [4.76] * 12 + [6.0],
                           "altitude": [200.0] * 12 + [30000.0]})
     assert implied_origin(table) == (52.3, 4.76)
+
+
+def test_raw_frames_report_progress(tmp_path):
+    from tests.conftest import SHARED_DATA
+
+    src = SHARED_DATA / "traffic_docs_tutorial_BAW3AK_400f99_LFBO.jsonl.gz"
+    if not src.exists():
+        pytest.skip("shared raw frames not present")
+    lines = gzip.decompress(src.read_bytes()).decode().splitlines()[20000:32000]
+    p = tmp_path / "frames.jsonl"
+    p.write_text("\n".join(lines) + "\n")
+    calls = []
+    f = load_flight(p, progress=lambda done, total: calls.append((done, total)))
+    assert f.fmt == "modes" and len(f.frame) > 0
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert calls[-1][0] == calls[-1][1] and len(calls) >= 2
