@@ -238,27 +238,43 @@ def log_likelihood(p: PointMassState, y: np.ndarray, var: np.ndarray) -> np.ndar
 
 def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
               w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (module docstring)."""
+    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (module docstring).
+
+    Moments in float32 on centred values (mass σ ~ 10³ kg against a mean ~ 10⁴–10⁵ kg).
+    """
     n, delta = len(p), params.liu_west_delta
     a = (3.0 * delta - 1.0) / (2.0 * delta)
     h2 = 1.0 - a * a
-    m64, e64 = p.mass_kg.astype(np.float64), p.eta.astype(np.float64)
-    wv = np.full(n, 1.0 / n) if w is None else w
-    mu = np.array([np.dot(wv, m64), np.dot(wv, e64)])
-    dm, de = m64 - mu[0], e64 - mu[1]
-    V = np.array([[np.dot(wv, dm * dm), np.dot(wv, dm * de)],
-                  [np.dot(wv, dm * de), np.dot(wv, de * de)]])
+    w32 = None if w is None else w.astype(DTYPE)
+
+    def mean(x: np.ndarray) -> float:
+        return float(x.mean()) if w32 is None else float(np.dot(w32, x))
+
+    mu_m, mu_e = mean(p.mass_kg), mean(p.eta)
+    dm = p.mass_kg - DTYPE(mu_m)
+    de = p.eta - DTYPE(mu_e)
+    prod = dm * de
+    V01 = mean(prod)
+    np.square(dm, out=prod)
+    V00 = mean(prod)
+    np.square(de, out=prod)
+    V11 = mean(prod)
     # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
-    V[0, 0] = max(V[0, 0], 1e-2 * params.kernel_m ** 2)
-    V[1, 1] = max(V[1, 1], 1e-2 * params.sigma_kernel_eta ** 2)
+    V = np.array([[max(V00, 1e-2 * params.kernel_m ** 2), V01],
+                  [V01, max(V11, 1e-2 * params.sigma_kernel_eta ** 2)]])
     L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
-    shift = (1.0 - a) * mu
-    mass = p.mass_kg * DTYPE(a) + DTYPE(shift[0])
-    mass += DTYPE(L[0, 0]) * z[:n]
-    eta = p.eta * DTYPE(a) + DTYPE(shift[1])
-    eta += DTYPE(L[1, 0]) * z[:n]
-    eta += DTYPE(L[1, 1]) * z[n:2 * n]
-    return mass, eta
+    # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
+    dm *= DTYPE(a)
+    dm += DTYPE(mu_m)
+    np.multiply(z[:n], DTYPE(L[0, 0]), out=prod)
+    dm += prod
+    de *= DTYPE(a)
+    de += DTYPE(mu_e)
+    np.multiply(z[:n], DTYPE(L[1, 0]), out=prod)
+    de += prod
+    np.multiply(z[n:2 * n], DTYPE(L[1, 1]), out=prod)
+    de += prod
+    return dm, de
 
 
 def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,

@@ -90,6 +90,54 @@ class Performance:
         return self.thrust_table_n.astype(np.float32)
 
 
+_HINGE_MAX_CELLS = 4  # a cloud over at most this many cells: hinge form, no gathers
+
+
+def _hinge_matrix(k: int) -> np.ndarray:
+    """D with f(x) = Σ_i (D t)_i b_i(x) for nodes t_0..t_k, b = (1, x, (x−1)⁺, …, (x−k+1)⁺).
+
+    The piecewise-linear interpolant through k + 1 nodes at 0..k: t_0, the first slope, then
+    each slope change (a second difference) at the interior nodes.
+    """
+    D = np.zeros((k + 1, k + 1))
+    D[0, 0] = 1.0
+    if k >= 1:
+        D[1, :2] = (-1.0, 1.0)
+    for i in range(2, k + 1):
+        D[i, i - 2:i + 1] = (1.0, -2.0, 1.0)
+    return D
+
+
+def _bilinear_hinges(table: np.ndarray, fz: np.ndarray, fv: np.ndarray,
+                     iz0: int, iz1: int, iv0: int, iv1: int) -> np.ndarray:
+    """Bilinear interpolation over the cells [iz0, iz1] × [iv0, iv1] without gathers.
+
+    Bilinear interpolation is the tensor product of two 1-D piecewise-linear interpolants;
+    each is written in the hinge basis (1, x, (x−1)⁺, …), so T = Σ_ij C_ij b_i(z) b_j(v) with
+    C = D_z T_patch D_vᵀ: a few element-wise products instead of four index gathers.
+    ``fz``, ``fv`` are overwritten.
+    """
+    dtype = table.dtype.type
+    kz, kv = iz1 - iz0 + 1, iv1 - iv0 + 1
+    patch = np.asarray(table[iz0:iz1 + 2, iv0:iv1 + 2], dtype=np.float64)
+    C = _hinge_matrix(kz) @ patch @ _hinge_matrix(kv).T
+    fz -= dtype(iz0)
+    fv -= dtype(iv0)
+    bz = [None, fz] + [np.maximum(fz - dtype(i), dtype(0.0)) for i in range(1, kz)]
+    bv = [None, fv] + [np.maximum(fv - dtype(j), dtype(0.0)) for j in range(1, kv)]
+    out = np.full(fz.shape, dtype(C[0, 0]), dtype=table.dtype)
+    tmp = np.empty_like(out)
+    for i, b_i in enumerate(bz):
+        row = np.full(fz.shape, dtype(C[i, 0]), dtype=table.dtype) if i else out
+        for j in range(1, kv + 1):  # Σ_j C_ij b_j(v)
+            np.multiply(bv[j], dtype(C[i, j]), out=tmp)
+            row += tmp
+        if i:
+            row *= b_i
+            out += row
+    return out
+
+
 def _bilinear(table: np.ndarray, z_m: np.ndarray, v_ms: np.ndarray) -> np.ndarray:
     """Bilinear interpolation; when every point lies in one cell, with that cell's scalars."""
     dtype = table.dtype.type
@@ -113,6 +161,8 @@ def _bilinear(table: np.ndarray, z_m: np.ndarray, v_ms: np.ndarray) -> np.ndarra
         out += fv
         out += t00
         return out
+    if (iz1 - iz0 + 1) * (iv1 - iv0 + 1) <= _HINGE_MAX_CELLS:
+        return _bilinear_hinges(table, fz, fv, iz0, iz1, iv0, iv1)
     iz = fz.astype(np.intp)
     iv = fv.astype(np.intp)
     fz -= iz

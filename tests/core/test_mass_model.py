@@ -129,3 +129,23 @@ def test_fit_ar1_recovers_parameters() -> None:
     alpha, sigma = fit_ar1(chi)
     assert alpha == pytest.approx(0.99, abs=0.003)
     assert sigma == pytest.approx(0.3, rel=0.03)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_hinge_thrust_path_equals_gathered_bilinear(dtype) -> None:
+    """A cloud over 2×2 cells (hinge form, no gathers) against the table read cell by cell."""
+    rng = np.random.default_rng(11)
+    # 1981 m and 143.9 m/s sit near the 6,500 ft and 250 kt nodes: 2 × 2 cells
+    z = (1981.0 + 8.0 * rng.uniform(-1, 1, 5000)).astype(dtype)
+    v = (143.9 + 1.0 * rng.uniform(-1, 1, 5000)).astype(dtype)
+    fz = z.astype(float) / (500.0 * FT)
+    fv = (v.astype(float) - 60.0 * KT) / (10.0 * KT)
+    assert np.unique(fz.astype(int)).size == 2 and np.unique(fv.astype(int)).size == 2
+    iz, iv = fz.astype(int), fv.astype(int)
+    dz, dv = fz - iz, fv - iv
+    t = B737.thrust_table_n
+    ref = ((1 - dz) * (1 - dv) * t[iz, iv] + (1 - dz) * dv * t[iz, iv + 1]
+           + dz * (1 - dv) * t[iz + 1, iv] + dz * dv * t[iz + 1, iv + 1])
+    got = B737.climb_thrust(z, v)
+    assert got.dtype == dtype
+    assert np.allclose(got, ref, rtol=2e-6 if dtype == np.float32 else 1e-12)
