@@ -96,7 +96,8 @@ def build_app(args: argparse.Namespace) -> App:
     flight = load_flight(args.flight)
     own = own_track_from_args(args, flight)
     data = AppData.load(flight, own, target=getattr(args, "target", None),
-                        aircraft=getattr(args, "aircraft", None))
+                        aircraft=getattr(args, "aircraft", None),
+                        particles=getattr(args, "particles", None) or 10000)
     return App(data, host=args.host, port=args.port)
 
 

@@ -72,10 +72,11 @@ class AppData:
     duration_s: int
     wind_truth: WindTruth | None = None
     mass_note: str = ""  # why the mass filter does not apply, when it does not
+    particles: int = 10000  # the mass filter's particle count a new tab starts with
 
     @classmethod
     def load(cls, flight: Flight, own: OwnTrack, target: str | None = None,
-             aircraft: str | None = None) -> AppData:
+             aircraft: str | None = None, particles: int = 10000) -> AppData:
         t = flight.frame["timestamp"].to_numpy(dtype=float)
         note = ""
         if target is None:
@@ -90,7 +91,7 @@ class AppData:
                    aircraft=aircraft, observations=wind_observations(flight),
                    traffic=Traffic(flight), runways=estimate_runways(flight),
                    t_start=float(np.floor(t.min())), duration_s=int(np.ceil(t.max() - t.min())),
-                   mass_note=note)
+                   mass_note=note, particles=particles)
 
 
 # --- optional parts written by another helper -------------------------------------------------
@@ -200,7 +201,9 @@ class Session:
             self.mass_status = gui.add_markdown(self._mass_status())
             self.noise = gui.add_dropdown("Noise model", NOISE_MODELS, initial_value="auto",
                                           hint="Σn of Sun et al. eq. 28, or from NACp/NACv")
-            self.particles = gui.add_dropdown("Particles", PARTICLES, initial_value="10000")
+            options = tuple(sorted({*PARTICLES, str(app.particles)}, key=int))
+            self.particles = gui.add_dropdown("Particles", options,
+                                              initial_value=str(app.particles))
             self.kernel = gui.add_slider("Kernel σ (kg)", 0.0, 1000.0, 10.0, 0.0,
                                          hint="σ of the mass kernel, eq. 40; 0: the paper's "
                                               "0.4 % of MTOW − OEW")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT, SCHIPHOL
+from tests.conftest import ROOT, SAMPLES
 from tests.viz_app.browser import (
     CANVAS_COLOURS_JS,
     CHROMIUM,
@@ -42,8 +42,9 @@ def browser_ok() -> None:
 
 
 def test_app_in_chromium(browser_ok: None) -> None:
-    # The Schiphol hour has no aircraft types: the mass target is flown as an A320 (a demo)
-    app = build_app(args_for(SCHIPHOL, target="4851b3", aircraft="A320"))
+    # The simulated terminal-area hour: its B737 target carries a typecode (no --aircraft);
+    # 1,000 particles keep the mass reruns short
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
     try:
         with chromium_page(f"http://127.0.0.1:{app.port}") as page:
             wait_until(lambda: app.sessions, timeout=20)
@@ -58,8 +59,8 @@ def test_app_in_chromium(browser_ok: None) -> None:
             before = plot.inner_html()
             thumb = element(page, s.alpha).get_by_role("slider")
             thumb.focus()
-            for _ in range(10):
-                thumb.press("ArrowRight")
+            # one key, one rerun: each press waits on the software-rendered page (~0.5 s/frame)
+            thumb.press("End")
             wait_until(lambda: s.settings.alpha > 0.5)
             wait_until(lambda: plot.inner_html() != before)
             assert float(thumb.get_attribute("aria-valuenow")) > 0.5
