@@ -23,11 +23,14 @@ Kernel on m and η (``FilterParams.kernel``):
   position on the ridge wanders with the seed (runs 58.6–62.8 t at 200k particles).
 - ``"liu-west"`` (Liu & West 2001; a documented deviation, the default of ``estimate_mass``):
   θ = (m, η) moves to a θ + (1 − a) θ̄ + N(0, h² V), with θ̄, V the weighted mean and
-  covariance of the cloud, a = (3δ − 1)/(2δ), h² = 1 − a², δ = 0.98. It keeps the cloud's
-  mean and covariance (no artificial forgetting of old data), so the spread reported is the
-  posterior's; V is floored at 1 % of the paper's kernel variance so a collapsed cloud can
-  still spread. Measured on V.A (50k particles): 5 seeds within 60.3–61.4 t (σ 1.1 t each)
-  instead of 59.6–62.7 t. The heading kernel (σ_ψ) is the paper's in both.
+  covariance of the cloud, a = (3δ − 1)/(2δ), h² = 1 − a². It keeps the cloud's mean and
+  covariance (no artificial forgetting of old data); V is floored at 1 % of the paper's
+  kernel variance so a collapsed cloud can still spread. δ = 0.8 (a = 0.875, h = 0.48), lower
+  than Liu & West's 0.95–0.99: the 8-dim likelihood leaves an ESS of ~10 % every step, and a
+  larger h regenerates the (m, η) diversity that each resampling loses. Measured on V.A at 50k
+  particles (README): 8 seeds on one flight 60.5–61.3 t with σ ≈ 1.5 t (δ 0.98: 58.6–62.0 t
+  with σ ≈ 1.0 t; paper kernel 59.6–62.7 t); 10 simulated flights all within 2.6 %, every
+  ±2σ covering 60 t. The heading kernel (σ_ψ) is the paper's in both.
 
 Algorithm 1 weighs at t = 0 first; here the initial particles (lines 1–11) are already drawn
 from N(y_0, Σ_n), so weighing them again against y_0 would count y_0 twice: the first weighing
@@ -110,7 +113,7 @@ class FilterParams:
     display_max: int = 20_000
     resample_below: float = 1.0  # resample when ESS < resample_below · N; ≥ 1: every step
     kernel: str = "paper"  # "paper": eq. 40 random walk; "liu-west": shrinkage (docstring)
-    liu_west_delta: float = 0.98  # discount δ of the Liu–West kernel on (m, η)
+    liu_west_delta: float = 0.8  # discount δ of the Liu–West kernel on (m, η) (docstring)
 
     def resamples(self, ess: float) -> bool:
         return self.resample_below >= 1.0 or ess < self.resample_below * self.particles

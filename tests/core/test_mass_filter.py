@@ -129,7 +129,7 @@ def test_experiment_va_n4_is_wider(sim_flight) -> None:
     assert B737.oew_kg <= n4.mass_kg <= B737.mtow_kg
     lw2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0)
     lw4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0)
-    assert lw4.mass_std_kg > 1.2 * lw2.mass_std_kg  # Liu–West σ is wider at n2 already
+    assert lw4.mass_std_kg > 1.5 * lw2.mass_std_kg
 
 
 def test_estimate_json_and_auto_noise(sim_flight) -> None:
@@ -243,7 +243,7 @@ def test_liu_west_kernel_keeps_mean_and_covariance() -> None:
     assert moved.eta.mean() == pytest.approx(cloud.eta.mean(), abs=1e-4)
     assert np.allclose(after, before, rtol=0.02)
     # each particle moved by (a − 1)(θ − θ̄) + h ε: std σ √(2 − 2a) for a = (3δ−1)/(2δ)
-    a = (3 * 0.98 - 1) / (2 * 0.98)
+    a = (3 * 0.8 - 1) / (2 * 0.8)
     shift = (moved.mass_kg - cloud.mass_kg).astype(float)
     assert shift.std() == pytest.approx(2000.0 * np.sqrt(2 - 2 * a), rel=0.05)
     paper = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n,
