@@ -7,8 +7,6 @@ The lead wires these into ``viz_app/cli.py``. Bad parameters raise
 from __future__ import annotations
 
 import argparse
-import sys
-import time
 from pathlib import Path
 
 from core.errors import ParameterError
@@ -17,6 +15,7 @@ from core.mass.estimate import estimate_mass
 from core.mass.filter import KERNELS
 from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NotApplicable, WindProfile
+from core.progress import ProgressBar
 from core.resampling import RESAMPLERS
 
 NOISE_CHOICES = ("auto", *NOISE_MODELS)
@@ -56,25 +55,6 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "aircraft's first report")
 
 
-class _Progress:
-    """A progress bar on stderr, shown only once the run has taken more than 1 s."""
-
-    def __init__(self) -> None:
-        self.start = time.perf_counter()
-        self.shown = False
-
-    def __call__(self, k: int, total: int) -> None:
-        if time.perf_counter() - self.start < 1.0 and not self.shown:
-            return
-        self.shown = True
-        width = 30
-        done = int(width * k / max(total, 1))
-        sys.stderr.write(f"\rmass filter [{'#' * done}{'.' * (width - done)}] {k}/{total}")
-        if k >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 def run_estimate(args: argparse.Namespace, flight: Flight,
                  wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
@@ -85,7 +65,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
             flight, target=args.target, aircraft=args.aircraft, particles=args.particles,
             noise_model=args.noise_model, resampling=args.resampling, seed=args.seed,
             segment=parse_segment(args.segment), wind_profile=wind_profile,
-            progress=_Progress(), kernel=getattr(args, "kernel", "liu-west"))
+            progress=ProgressBar(1, "mass filter"), kernel=getattr(args, "kernel", "liu-west"))
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     return est.to_json(), est.summary_lines()
