@@ -40,6 +40,7 @@ from core.resampling import RESAMPLERS
 from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack
+from core.wind.truth import WindTruthTable, truth_beside
 from viz_app.panels.wind import WindPanel, WindTruth
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.terminal import TerminalScene
@@ -70,7 +71,7 @@ class AppData:
     runways: list[Runway]
     t_start: float  # unix s of the first report
     duration_s: int
-    wind_truth: WindTruth | None = None
+    wind_truth: WindTruthTable | None = None  # a simulator's known profile beside the file
     mass_note: str = ""  # why the mass filter does not apply, when it does not
     particles: int = 10000  # the mass filter's particle count a new tab starts with
 
@@ -91,7 +92,7 @@ class AppData:
                    aircraft=aircraft, observations=wind_observations(flight),
                    traffic=Traffic(flight), runways=estimate_runways(flight),
                    t_start=float(np.floor(t.min())), duration_s=int(np.ceil(t.max() - t.min())),
-                   mass_note=note, particles=particles)
+                   mass_note=note, particles=particles, wind_truth=truth_beside(flight.path))
 
 
 # --- optional parts written by another helper -------------------------------------------------
@@ -369,6 +370,14 @@ class Session:
             self.time_s = int(self.time_slider.value)
             self.redraw_time()
 
+    def _truth_at(self, t: float) -> WindTruth | None:
+        table = self.app.wind_truth
+        if table is None:
+            return None
+        speed, direction = table.at(t)
+        keep = table.alt_ft <= self.settings.top_ft  # the plot's altitude range
+        return WindTruth(table.alt_ft[keep], speed[keep], direction[keep])
+
     def redraw_time(self) -> None:
         with self.lock:
             t = self.now
@@ -376,7 +385,7 @@ class Session:
                 n = self.terminal.show_traffic(self.app.traffic.at(t))
                 self.terminal.show_wind(self.wind, t)
             if self.wind is not None:
-                self.wind_panel.show(self.wind, t, self.app.wind_truth)
+                self.wind_panel.show(self.wind, t, self._truth_at(t))
             stamp = datetime.fromtimestamp(t, UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
             self.clock.content = f"**{stamp}** · +{self.time_s} s · {n} aircraft in the air"
             self.show_mass()

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from core.errors import ParameterError
 from core.flight import Flight
 from core.wind.estimate import VARIANTS, WindEstimate, WindSettings, estimate_wind
 from core.wind.own_track import OwnTrack, airborne, ground_station
+from core.wind.truth import truth_beside
 
 
 def add_wind_arguments(parser: argparse.ArgumentParser) -> None:
@@ -81,4 +84,16 @@ def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | N
         est = estimate_wind(flight, settings, own)
     except ValueError as exc:
         return None, [f"wind: not estimated: {exc}"]
-    return est, est.summary_lines()
+    lines = est.summary_lines()
+    truth = truth_beside(flight.path)
+    if truth is not None:
+        k = est.n_steps - 1
+        p = est.at_seconds([k])
+        err = truth.vector_error(est.t0 + k, est.bins.altitude_ft, p.u_ms[0], p.v_ms[0])
+        n_obs = np.bincount(est.bins.weights(est.observations.alt_ft)[0], minlength=est.bins.n)
+        dense = n_obs >= 100
+        if dense.any():
+            lines.append(f"  against the truth beside the file: median vector error "
+                         f"{np.median(err[dense]):.1f} m/s at the {int(dense.sum())} bins with "
+                         f"100+ reports, {np.median(err):.1f} m/s at all bins")
+    return est, lines

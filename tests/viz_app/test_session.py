@@ -244,3 +244,23 @@ def test_mass_filter_reruns_on_noise_model(climb_file: Path) -> None:
         c.close()
     finally:
         app.stop()
+
+
+def test_truth_beside_a_simulated_file_is_drawn() -> None:
+    from tests.conftest import SAMPLES
+
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    try:
+        assert app.data.wind_truth is not None
+        c, s = connect(app)
+        try:
+            truth = s._truth_at(s.now)
+            assert truth is not None and truth.alt_ft.max() <= s.settings.top_ft
+            names = [tr.name for tr in s.wind_panel.profile.figure.data]
+            assert "truth" in names
+            drawn = next(tr for tr in s.wind_panel.profile.figure.data if tr.name == "truth")
+            np.testing.assert_allclose(np.asarray(drawn.x), truth.speed_ms)
+        finally:
+            c.close()
+    finally:
+        app.stop()
