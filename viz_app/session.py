@@ -41,6 +41,16 @@ from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack
 from core.wind.truth import WindTruthTable, truth_beside
+from viz_app.export import export_csv, export_json
+from viz_app.lessons import (
+    MASS_STAGES,
+    WIND_STAGES,
+    mass_lesson,
+    mass_questions,
+    wind_lesson,
+    wind_questions,
+)
+from viz_app.panels.mass import MassPanel
 from viz_app.panels.wind import WindPanel, WindTruth
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.terminal import TerminalScene
@@ -93,17 +103,6 @@ class AppData:
                    traffic=Traffic(flight), runways=estimate_runways(flight),
                    t_start=float(np.floor(t.min())), duration_s=int(np.ceil(t.max() - t.min())),
                    mass_note=note, particles=particles, wind_truth=truth_beside(flight.path))
-
-
-# --- optional parts written by another helper -------------------------------------------------
-
-
-def _optional(module: str, name: str) -> Any:
-    try:
-        mod = __import__(module, fromlist=[name])
-        return getattr(mod, name)
-    except Exception:
-        return None
 
 
 @dataclass
@@ -196,8 +195,7 @@ class Session:
         self.wind_reset.on_click(self._safe(lambda _: self.reset_wind()))
         self.wind_panel.bin.on_update(self._safe(lambda _: self._on_bin()))
 
-        self.mass_available = app.target is not None and _optional(
-            "core.mass.filter", "run_mass_filter") is not None
+        self.mass_available = app.target is not None
         with tabs.add_tab("Mass"):
             self.mass_status = gui.add_markdown(self._mass_status())
             self.noise = gui.add_dropdown("Noise model", NOISE_MODELS, initial_value="auto",
@@ -217,12 +215,8 @@ class Session:
                                                 "latest step computed")
             self.goto_climb = gui.add_button("Go to the target's climb")
             self.progress = gui.add_progress_bar(0.0, animated=False)
-            panel_cls = _optional("viz_app.panels.mass", "MassPanel")
-            if self.mass_available and panel_cls is not None:
-                try:
-                    self.mass_panel = panel_cls(gui, self.client.scene)
-                except Exception:
-                    log.exception("mass panel failed to build")
+            if self.mass_available:
+                self.mass_panel = MassPanel(gui, self.client.scene)
         for h in (self.noise, self.particles, self.kernel, self.resampling, self.seed):
             h.on_update(self._safe(lambda _: self.restart_mass()))
         self.mass_reset.on_click(self._safe(lambda _: self.reset_mass()))
@@ -232,32 +226,35 @@ class Session:
                   self.mass_reset, self.follow, self.goto_climb, self.progress):
             h.disabled = not self.mass_available
 
-        self.wind_lesson = _optional("viz_app.lessons", "wind_lesson")
-        self.mass_lesson = _optional("viz_app.lessons", "mass_lesson")
-        wind_stages = _optional("viz_app.lessons", "WIND_STAGES")
-        mass_stages = _optional("viz_app.lessons", "MASS_STAGES")
-        self.learn = None
-        if self.wind_lesson is not None and wind_stages:
-            with tabs.add_tab("Learn"):
-                stages = [f"wind: {s}" for s in wind_stages]
-                if self.mass_lesson is not None and mass_stages and self.mass_available:
-                    stages += [f"mass: {s}" for s in mass_stages]
-                self.stage = gui.add_dropdown("Stage", tuple(stages), initial_value=stages[0])
-                self.learn = gui.add_markdown("")
-            self.stage.on_update(self._safe(lambda _: self.show_lesson()))
+        with tabs.add_tab("Learn"):
+            stages = [f"wind: {s}" for s in WIND_STAGES]
+            if self.mass_available:
+                stages += [f"mass: {s}" for s in MASS_STAGES]
+            self.stage = gui.add_dropdown("Stage", tuple(stages), initial_value=stages[0])
+            self.learn = gui.add_markdown("")
+            with gui.add_folder("Predict, then reveal", expand_by_default=True):
+                self.questions = wind_questions() + (mass_questions() if self.mass_available
+                                                     else [])
+                labels = tuple(f"{i + 1}. {q.prompt[:48]}" for i, q in
+                               enumerate(self.questions))
+                self.question = gui.add_dropdown("Question", labels, initial_value=labels[0])
+                self.question_text = gui.add_markdown("")
+                self.answer = gui.add_dropdown("Your answer", ("?",), initial_value="?")
+                self.reveal = gui.add_button("Reveal", hint="Check your prediction")
+                self.feedback = gui.add_markdown("")
+        self.stage.on_update(self._safe(lambda _: self.show_lesson()))
+        self.question.on_update(self._safe(lambda _: self.show_question()))
+        self.reveal.on_click(self._safe(lambda _: self.reveal_answer()))
+        self.show_question()
 
         with tabs.add_tab("Export"):
             self.csv_button = gui.add_button("Estimates (CSV)")
             self.json_button = gui.add_button("Estimates (JSON)")
             self.shot_button = gui.add_button("Screenshot (PNG)")
             self.rec_button = gui.add_button("Scene recording (.viser)")
-        export_csv = _optional("viz_app.export", "export_csv")
-        export_json = _optional("viz_app.export", "export_json")
         self.csv_button.on_click(self._safe(lambda _: self._download_export(export_csv, "csv")))
         self.json_button.on_click(self._safe(lambda _: self._download_export(export_json,
                                                                              "json")))
-        self.csv_button.visible = export_csv is not None
-        self.json_button.visible = export_json is not None
         self.shot_button.on_click(self._safe(lambda _: self._screenshot()))
         self.rec_button.on_click(self._safe(lambda _: self._recording()))
         self.rec_button.visible = self.server is not None
@@ -578,19 +575,37 @@ class Session:
         s = int(np.searchsorted(run.k_steps, k, side="right")) - 1
         return run.snapshot(int(run.k_steps[max(s, 0)]))
 
+    def _question_index(self) -> int:
+        return int(str(self.question.value).split(".", 1)[0]) - 1
+
+    def show_question(self) -> None:
+        """Show the chosen question and its choices; the answer stays hidden until Reveal."""
+        with self.lock:
+            q = self.questions[self._question_index()]
+            self.question_text.content = f"**{q.prompt}**"
+            choices = tuple(f"{chr(65 + i)}. {c}" for i, c in enumerate(q.choices))
+            self.answer.options = ("?", *choices)
+            self.answer.value = "?"
+            self.feedback.content = ""
+
+    def reveal_answer(self) -> None:
+        with self.lock:
+            q = self.questions[self._question_index()]
+            picked = str(self.answer.value)
+            index = None if picked == "?" else ord(picked[0]) - 65
+            self.feedback.content = q.reveal(index)
+
     def show_lesson(self) -> None:
-        if self.learn is None:
-            return
         stage = str(self.stage.value)
         try:
             if stage.startswith("wind: ") and self.wind is not None:
-                self.learn.content = self.wind_lesson(self.wind_snapshot(), self.wind,
-                                                      stage[len("wind: "):])
+                self.learn.content = wind_lesson(self.wind_snapshot(), self.wind,
+                                                 stage[len("wind: "):])
             elif stage.startswith("mass: "):
                 upto = self.mass_upto()
                 snap = self.mass_snapshots[upto] if upto >= 0 else None
-                self.learn.content = (self.mass_lesson(snap, stage[len("mass: "):],
-                                                       getattr(self, "mass_params", None))
+                self.learn.content = (mass_lesson(snap, stage[len("mass: "):],
+                                                  getattr(self, "mass_params", None))
                                       if snap is not None else "The particle filter has not "
                                       "produced a step yet.")
         except Exception as exc:
@@ -607,9 +622,7 @@ class Session:
                 mass_settings=self.mass_settings(), mass_truth=self.mass_truth,
                 target=self.app.target)
 
-    def _download_export(self, fn: Callable[..., bytes] | None, ext: str) -> None:
-        if fn is None:
-            raise ValueError("export is not available in this build")
+    def _download_export(self, fn: Callable[[SessionState], bytes], ext: str) -> None:
         self.client.send_file_download(f"viz-app-estimates.{ext}", fn(self.state()))
 
     def _screenshot(self) -> None:

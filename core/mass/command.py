@@ -1,6 +1,6 @@
 """Command-line glue for ``viz-app estimate`` (the ``"mass"`` key) and ``viz-app simulate``.
 
-The lead wires these into ``viz_app/cli.py``. Bad parameters raise
+``viz_app/cli.py`` wires these into ``viz-app``. Bad parameters raise
 :class:`core.errors.ParameterError` (one line for the user).
 """
 

@@ -264,3 +264,24 @@ def test_truth_beside_a_simulated_file_is_drawn() -> None:
             c.close()
     finally:
         app.stop()
+
+
+def test_learn_tab_question_hides_then_reveals_the_answer(schiphol_app: App) -> None:
+    c, s = connect(schiphol_app)
+    try:
+        assert len(s.questions) >= 5
+        s.question.value = s.question.options[1]
+        q = s.questions[1]
+        assert q.prompt in s.question_text.content and s.feedback.content == ""
+        assert len(s.answer.options) == len(q.choices) + 1  # "?" and the choices
+        wrong = (q.answer + 1) % len(q.choices)
+        s.answer.value = s.answer.options[1 + wrong]
+        s.reveal_answer()
+        assert s.feedback.content.startswith("Not quite")
+        s.answer.value = s.answer.options[1 + q.answer]
+        s.reveal_answer()
+        assert s.feedback.content.startswith("Right")
+        s.stage.value = s.stage.options[2]
+        assert "<math" in s.learn.content
+    finally:
+        c.close()
