@@ -403,12 +403,17 @@ class Session:
             self.speed = SPEEDS[self.speed_dd.value]
 
     def _play_loop(self) -> None:
+        """Advance by speed × the wall time since the last tick, so a slow redraw (software
+        WebGL, a big particle cloud) skips seconds instead of slowing the clock down."""
         acc = 0.0
+        last = time.monotonic()
         while not self.closed.wait(1.0 / FPS):
+            now = time.monotonic()
+            elapsed, last = now - last, now
             if not self.playing:
                 acc = 0.0
                 continue
-            acc += self.speed / FPS
+            acc += self.speed * min(elapsed, 1.0)
             ds = int(acc)
             if ds < 1:
                 continue

@@ -285,3 +285,20 @@ def test_learn_tab_question_hides_then_reveals_the_answer(schiphol_app: App) -> 
         assert "<math" in s.learn.content
     finally:
         c.close()
+
+
+def test_playback_keeps_the_chosen_speed(schiphol_app: App) -> None:
+    """60× plays 60 simulated seconds per wall second, however long a redraw takes."""
+    c, s = connect(schiphol_app)
+    try:
+        s.time_slider.value = 300
+        s.speed_dd.value = "60×"
+        start_s, start_wall = s.time_s, time.monotonic()
+        s.toggle_play()
+        time.sleep(2.0)
+        s.toggle_play()
+        wall = time.monotonic() - start_wall
+        advanced = s.time_s - start_s
+        assert 0.75 * 60 * (wall - 0.3) <= advanced <= 60 * wall + 6
+    finally:
+        c.close()
