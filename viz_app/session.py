@@ -257,7 +257,6 @@ class Session:
                                                                              "json")))
         self.shot_button.on_click(self._safe(lambda _: self._screenshot()))
         self.rec_button.on_click(self._safe(lambda _: self._recording()))
-        self.rec_button.visible = self.server is not None
 
     def _initial_time(self) -> int:
         seg = self._target_segment()
@@ -640,12 +639,31 @@ class Session:
         Image.fromarray(img).save(buf, format="PNG")
         self.client.send_file_download("viz-app-screenshot.png", buf.getvalue())
 
+    def recording(self, frames: int = 30) -> bytes:
+        """This tab's scene as a .viser file (scene only, no GUI): the terminal area, then
+        ``frames`` frames of playback from the current time at the current speed.
+
+        viser 1.1 serializes only the server-wide scene, but each tab draws into its own
+        ``client.scene``: the tab's messages are recorded while its scene is drawn again.
+        """
+        conn = self.client._websock_connection
+        serializer = conn.get_message_serializer(
+            filter=lambda message: message.include_in_scene_serialization)
+        dt = 1.0 / FPS
+        try:
+            with self.lock:
+                self.terminal.draw_static()
+                for i in range(frames):
+                    t = self.now + i * self.speed * dt
+                    self.terminal.show_traffic(self.app.traffic.at(t))
+                    self.terminal.show_wind(self.wind, t)
+                    serializer.insert_sleep(dt)
+        finally:
+            data = serializer.serialize()
+        return data
+
     def _recording(self) -> None:
-        """The scene as now drawn for this tab, as a .viser file (scene only, no GUI)."""
-        if self.server is None:
-            return
-        ser = self.server.get_scene_serializer()
-        self.client.send_file_download("viz-app-scene.viser", ser.serialize())
+        self.client.send_file_download("viz-app-scene.viser", self.recording())
 
     def close(self) -> None:
         self.closed.set()

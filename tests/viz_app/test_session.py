@@ -302,3 +302,25 @@ def test_playback_keeps_the_chosen_speed(schiphol_app: App) -> None:
         assert 0.75 * 60 * (wall - 0.3) <= advanced <= 60 * wall + 6
     finally:
         c.close()
+
+
+def test_scene_recording_holds_this_tabs_scene(schiphol_app: App) -> None:
+    c, s = connect(schiphol_app)
+    try:
+        import msgspec
+        import zstandard
+
+        def messages(data: bytes) -> list:
+            # .viser layout (viser 1.1): uint64 size, zstd of [uint64 n, msgpack(n), buffers]
+            raw = zstandard.ZstdDecompressor().decompress(data[8:], max_output_size=1 << 30)
+            n = int.from_bytes(raw[:8], "little")
+            return msgspec.msgpack.decode(raw[8:8 + n])["messages"]
+
+        rec = messages(s.recording(frames=5))
+        names = {m[1].get("name") for m in rec if isinstance(m[1], dict)}
+        assert any(str(n).startswith("/") for n in names if n) and len(names) > 20
+        times = [m[0] for m in rec]
+        assert times == sorted(times) and times[-1] == pytest.approx(0.4)  # 5 frames, 0.1 s
+        assert len(messages(schiphol_app.server.get_scene_serializer().serialize())) < len(rec)
+    finally:
+        c.close()
