@@ -36,6 +36,8 @@ import numpy as np
 import viser
 
 from core.flight import Flight
+from core.mass.estimate import prepare_mass_run
+from core.mass.filter import KERNELS, run_mass_filter
 from core.resampling import RESAMPLERS
 from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
 from core.wind.observations import WindObservations, wind_observations
@@ -203,9 +205,13 @@ class Session:
             options = tuple(sorted({*PARTICLES, str(app.particles)}, key=int))
             self.particles = gui.add_dropdown("Particles", options,
                                               initial_value=str(app.particles))
+            self.kernel_kind = gui.add_dropdown(
+                "Kernel", KERNELS, initial_value="liu-west",
+                hint="liu-west: shrinkage kernel keeping the cloud's spread (default); paper: "
+                     "the random walk of eq. 40")
             self.kernel = gui.add_slider("Kernel σ (kg)", 0.0, 1000.0, 10.0, 0.0,
-                                         hint="σ of the mass kernel, eq. 40; 0: the paper's "
-                                              "0.4 % of MTOW − OEW")
+                                         hint="σ of the mass kernel, eq. 40 (paper kernel); "
+                                              "0: the paper's 0.4 % of MTOW − OEW")
             self.resampling = gui.add_dropdown("Resampling", tuple(RESAMPLERS),
                                                initial_value="residual")
             self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1)
@@ -217,13 +223,14 @@ class Session:
             self.progress = gui.add_progress_bar(0.0, animated=False)
             if self.mass_available:
                 self.mass_panel = MassPanel(gui, self.client.scene)
-        for h in (self.noise, self.particles, self.kernel, self.resampling, self.seed):
+        for h in (self.noise, self.particles, self.kernel_kind, self.kernel, self.resampling,
+                  self.seed):
             h.on_update(self._safe(lambda _: self.restart_mass()))
         self.mass_reset.on_click(self._safe(lambda _: self.reset_mass()))
         self.goto_climb.on_click(self._safe(lambda _: self._goto_climb()))
         self.follow.on_update(self._safe(lambda _: self.show_mass()))
-        for h in (self.noise, self.particles, self.kernel, self.resampling, self.seed,
-                  self.mass_reset, self.follow, self.goto_climb, self.progress):
+        for h in (self.noise, self.particles, self.kernel_kind, self.kernel, self.resampling,
+                  self.seed, self.mass_reset, self.follow, self.goto_climb, self.progress):
             h.disabled = not self.mass_available
 
         with tabs.add_tab("Learn"):
@@ -443,6 +450,7 @@ class Session:
 
     def mass_settings(self) -> dict:
         return {"noise_model": str(self.noise.value), "particles": int(self.particles.value),
+                "kernel": str(self.kernel_kind.value),
                 "sigma_kernel_m": float(self.kernel.value) or None,
                 "resampling": str(self.resampling.value), "seed": int(self.seed.value)}
 
@@ -465,22 +473,13 @@ class Session:
         th.start()
 
     def _mass_worker(self, gen: int, settings: dict, wind: WindEstimate | None) -> None:
-        from core.mass.filter import FilterParams, run_mass_filter
-        from core.mass.noise import noise_model
-        from core.mass.performance import performance
-        from core.mass.segment import climb_segment
-
         try:
-            seg = climb_segment(self.app.flight, self.app.target, wind_profile=wind)
-            typecode = self.app.aircraft or seg.typecode
-            if not typecode:
-                raise ValueError(f"aircraft type of {self.app.target} unknown: start with "
-                                 f"--aircraft TYPE")
-            params = FilterParams(perf=performance(typecode),
-                                  noise=noise_model(settings["noise_model"], seg.nacp, seg.nacv),
-                                  particles=settings["particles"],
-                                  resampling=settings["resampling"],
-                                  sigma_kernel_m=settings["sigma_kernel_m"])
+            run = prepare_mass_run(
+                self.app.flight, target=self.app.target, aircraft=self.app.aircraft,
+                particles=settings["particles"], noise_model=settings["noise_model"],
+                resampling=settings["resampling"], kernel=settings["kernel"],
+                wind_profile=wind, sigma_kernel_m=settings["sigma_kernel_m"])
+            seg, params = run.segment, run.params
             truth = None
             if seg.truth_mass_kg is not None or seg.truth_eta is not None:
                 truth = {"mass_kg": seg.truth_mass_kg, "eta": seg.truth_eta}
@@ -502,7 +501,7 @@ class Session:
                     if now - last_ui > 0.25 or len(self.mass_snapshots) == len(obs):
                         last_ui = now
                         self.progress.value = 100.0 * len(self.mass_snapshots) / len(obs)
-                        if hasattr(self.mass_panel, "progress"):
+                        if self.mass_panel is not None:
                             self.mass_panel.progress(len(self.mass_snapshots), len(obs))
                         self.mass_status.content = self._mass_status()
                         self.show_mass()
@@ -541,8 +540,9 @@ class Session:
 
     def reset_mass(self) -> None:
         with self.lock:
-            self.noise.value, self.particles.value = "auto", "10000"
-            self.kernel.value, self.resampling.value, self.seed.value = 0.0, "residual", 0
+            self.noise.value, self.particles.value = "auto", str(self.app.particles)
+            self.kernel_kind.value, self.kernel.value = "liu-west", 0.0
+            self.resampling.value, self.seed.value = "residual", 0
             self.restart_mass()
 
     def _goto_climb(self) -> None:

@@ -19,7 +19,13 @@ from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import KERNELS, FilterParams, run_mass_filter
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
-from core.mass.segment import NotApplicable, WindProfile, climb_segment, pick_target
+from core.mass.segment import (
+    ClimbSegment,
+    NotApplicable,
+    WindProfile,
+    climb_segment,
+    pick_target,
+)
 from core.resampling import RESAMPLERS
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
@@ -88,15 +94,20 @@ def converged_after(t: np.ndarray, mean: np.ndarray, std: np.ndarray,
     return float(t[first])
 
 
-def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
-                  particles: int = 100_000, noise_model: str = "auto",
-                  resampling: str = "residual", seed: int = 0,
-                  segment: tuple[float, float] | None = None,
-                  wind_profile: WindProfile | None = None, fit_ar: bool = False,
-                  progress: Callable[[int, int], None] | None = None,
-                  kernel: str = "liu-west",
-                  **filter_options: float) -> MassEstimate:
-    """Run the particle filter on one aircraft's climb (see the package docstrings).
+@dataclass(frozen=True)
+class MassRun:
+    """What a run of the filter needs: the climb segment and the parameters."""
+
+    segment: ClimbSegment
+    params: FilterParams
+
+
+def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
+                     particles: int = 100_000, noise_model: str = "auto",
+                     resampling: str = "residual", segment: tuple[float, float] | None = None,
+                     wind_profile: WindProfile | None = None, fit_ar: bool = False,
+                     kernel: str = "liu-west", **filter_options: float) -> MassRun:
+    """Validate the settings, pick the target and its climb, and build the filter parameters.
 
     ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
     typecode. ``noise_model``: auto|n1..n4. ``fit_ar``: fit eq. 30 on the segment instead
@@ -133,6 +144,24 @@ def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | 
                            tb["vwy_ms"].to_numpy())
     params = FilterParams(perf=perf, noise=noise, particles=int(particles),
                           resampling=resampling, ar=ar, kernel=kernel, **filter_options)
+    return MassRun(seg, params)
+
+
+def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
+                  particles: int = 100_000, noise_model: str = "auto",
+                  resampling: str = "residual", seed: int = 0,
+                  segment: tuple[float, float] | None = None,
+                  wind_profile: WindProfile | None = None, fit_ar: bool = False,
+                  progress: Callable[[int, int], None] | None = None,
+                  kernel: str = "liu-west",
+                  **filter_options: float) -> MassEstimate:
+    """Run the particle filter on one aircraft's climb (settings: :func:`prepare_mass_run`)."""
+    run = prepare_mass_run(flight, target=target, aircraft=aircraft, particles=particles,
+                           noise_model=noise_model, resampling=resampling, segment=segment,
+                           wind_profile=wind_profile, fit_ar=fit_ar, kernel=kernel,
+                           **filter_options)
+    seg, params = run.segment, run.params
+    perf, noise, target = params.perf, params.noise, seg.icao24
     hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",
                                                     "eta_std", "ess")}
     for snap in run_mass_filter(seg.observations, params, seed, progress):
