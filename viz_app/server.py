@@ -17,6 +17,7 @@ from pathlib import Path
 import viser
 
 from core.flight import load_flight
+from core.progress import ProgressBar
 from core.wind.command import own_track_from_args
 from viz_app.scene.terminal import radius_nm
 from viz_app.session import AppData, Session
@@ -93,7 +94,7 @@ class App:
 
 def build_app(args: argparse.Namespace) -> App:
     """Load the flight (errors before any server starts) and start the server."""
-    flight = load_flight(args.flight)
+    flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
     own = own_track_from_args(args, flight)
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
