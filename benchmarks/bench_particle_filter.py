@@ -1,4 +1,4 @@
-"""One full mass-filter step (propagate, weight, resample, kernel) at 10k, 100k and 1M particles.
+"""One full mass-filter step (propagate, kernel, weight, resample) at 10k, 100k and 1M particles.
 
 Compared in the same run with a straightforward numpy step of the same model (float64, no
 in-place arithmetic, ``rng.choice``-style multinomial resampling, openap-free but otherwise the
@@ -78,43 +78,43 @@ def time_it(fn, repeat: int) -> float:
     return (time.perf_counter() - t) / repeat
 
 
-def bench(n: int, obs: list) -> tuple[float, float]:
-    """Seconds per step: this filter, and the naive step, at n particles."""
-    p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=n)
+def bench(n: int, obs: list) -> tuple[float, float, float]:
+    """Seconds per step over the same climb from the same initial particles: this filter
+    (median, mean; the default Liu–West kernel) and the naive step (median)."""
+    p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=n, kernel="liu-west")
     rng = np.random.default_rng(0)
     state = initialise(obs[0], p, rng)
-    box = {"state": state, "k": 1}
-
-    def fast() -> None:
-        k = box["k"]
-        box["state"], _ = step(box["state"], obs[k], p, rng)
-        box["k"] = k % (len(obs) - 2) + 1
-        if box["k"] == 1:
-            box["state"] = initialise(obs[0], p, rng)
-
-    repeat = 20 if n < 1_000_000 else 8
-    t_fast = time_it(fast, repeat)
     sp = state.particles
     x = {k: getattr(sp, f).astype(np.float64) for k, f in (
         ("m", "mass_kg"), ("eta", "eta"), ("x", "x_m"), ("y", "y_m"), ("z", "z_m"),
         ("vax", "vax_ms"), ("vay", "vay_ms"), ("vz", "vz_ms"), ("vwx", "vwx_ms"),
         ("vwy", "vwy_ms"))}
-    y = obs[1].vector
-    y[:2] -= state.origin_xy
     var = NOISE_MODELS["n2"].sigmas ** 2
-    t_naive = time_it(lambda: naive_step(x, y, var, rng), max(2, repeat // 4))
-    return t_fast, t_naive
+    steps = range(1, len(obs)) if n < 1_000_000 else range(1, 40)
+    ours, naive = [], []
+    for k in steps:
+        t = time.perf_counter()
+        state, _ = step(state, obs[k], p, rng)
+        ours.append(time.perf_counter() - t)
+        y = obs[k].vector
+        y[:2] -= state.origin_xy
+        t = time.perf_counter()
+        x = naive_step(x, y, var, rng)
+        naive.append(time.perf_counter() - t)
+    ours, naive = ours[3:], naive[3:]  # the first steps also pay for first allocations
+    return float(np.median(ours)), float(np.mean(ours)), float(np.median(naive))
 
 
 def main() -> None:
     obs = observations()
-    print("one mass-filter step (propagate, kernel, weight, resample), B737, Σn2, residual")
-    print(f"{'N':>9} {'this (ms)':>10} {'M p-steps/s':>12} {'naive (ms)':>11} {'M p-steps/s':>12}"
-          f" {'speed-up':>8}")
+    print("one mass-filter step (propagate, kernel, weight, resample), B737, Σn2, residual, "
+          "Liu-West kernel; median and mean over a climb (1M: its first 40 s)")
+    print(f"{'N':>9} {'median ms':>10} {'mean ms':>8} {'M p-steps/s':>12} {'naive ms':>9} "
+          f"{'M p-steps/s':>12} {'speed-up':>8}")
     for n in (10_000, 100_000, 1_000_000):
-        t_fast, t_naive = bench(n, obs)
-        print(f"{n:>9} {1e3 * t_fast:>10.1f} {n / t_fast / 1e6:>12.2f} {1e3 * t_naive:>11.1f}"
-              f" {n / t_naive / 1e6:>12.2f} {t_naive / t_fast:>7.1f}x")
+        t_med, t_mean, t_naive = bench(n, obs)
+        print(f"{n:>9} {1e3 * t_med:>10.1f} {1e3 * t_mean:>8.1f} {n / t_med / 1e6:>12.2f} "
+              f"{1e3 * t_naive:>9.1f} {n / t_naive / 1e6:>12.2f} {t_naive / t_med:>7.1f}x")
 
     print("\nresampling 1M weights (ms)")
     rng = np.random.default_rng(1)
@@ -132,7 +132,7 @@ def main() -> None:
     except ImportError:
         print("  filterpy not installed")
 
-    p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=1_000_000)
+    p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=1_000_000, kernel="liu-west")
     rng = np.random.default_rng(0)
     tracemalloc.start()
     state = initialise(obs[0], p, rng)
