@@ -203,7 +203,8 @@ class JointRun:
             T[:, n:] += Y[lo:hi]  # e = y - C x, eq. (9)
             for j in wrapped:  # direction: e to [-180, 180)
                 e = T[:, j]
-                e -= 360.0 * np.floor((e + 180.0) / 360.0)
+                np.remainder(e + 180.0, 360.0, out=e)
+                e -= 180.0
             CP = T[:, :n]
             S = CP @ Cs.T  # eq. (13): C P Cᵀ ...
             if hi - lo == 1:
