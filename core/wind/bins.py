@@ -56,9 +56,9 @@ class AltitudeBins:
         """The dense weighing matrix C (m × n) of eq. (6), for display and tests."""
         i, w = self.weights(alt_ft)
         c = np.zeros((len(i), self.n))
-        rows = np.arange(len(i))
-        c[rows, i] = 1.0 - w
-        c[rows, i + 1] += w
+        flat = np.arange(len(i)) * self.n + i  # row-major index of (row, i)
+        c.flat[flat] = 1.0 - w
+        c.flat[flat + 1] = w  # column i + 1, always distinct from column i
         return c
 
     def interpolate(self, x: NDArray[np.float64], alt_ft: ArrayLike) -> NDArray[np.float64]:

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dposv
+from scipy.linalg.lapack import dpotrf, dtrtrs
 
 from core.wind.bins import AltitudeBins
 
@@ -76,45 +76,6 @@ def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
 def wrap_deg(angle: NDArray[np.float64]) -> NDArray[np.float64]:
     """Angles to [-180, 180)."""
     return (np.asarray(angle) + 180.0) % 360.0 - 180.0
-
-
-@dataclass(frozen=True)
-class UpdateResult:
-    """One measurement update (steps 2-6) of one second."""
-
-    x: NDArray[np.float64]  # posterior x(k|k), eq. (15)
-    P: NDArray[np.float64]  # posterior P(k|k), eq. (16)
-    y_hat: NDArray[np.float64]  # eq. (8)
-    e: NDArray[np.float64]  # eq. (9)
-    R: NDArray[np.float64]  # diagonal of R, eq. (10)
-    S: NDArray[np.float64]  # eq. (13)
-    K: NDArray[np.float64]  # eq. (14)
-
-
-def update(x: NDArray[np.float64], P: NDArray[np.float64], C: NDArray[np.float64],
-           y: NDArray[np.float64], r: NDArray[np.float64], wrap: bool = False) -> UpdateResult:
-    """Measurement update (steps 2-6) of one second; ``P`` is the prior P(k|k-1) after eq. (12).
-
-    ``C`` (m × n) holds the two interpolation weights per row (eq. 6-7), ``r`` the diagonal of R.
-    S is solved by Cholesky (LAPACK ``dposv``: S is symmetric positive definite), which also
-    costs less than a general solve at this size.
-    """
-    CP = C @ P  # C(k) P(k|k-1), (m, n)
-    y_hat = C @ x  # eq. (8)
-    e = y - y_hat  # eq. (9)
-    if wrap:
-        e = (e + 180.0) % 360.0 - 180.0
-    S = CP @ C.T  # eq. (13): C P C^T ...
-    S.flat[:: len(r) + 1] += r  # ... + R(k)
-    _, G, info = dposv(S, CP)  # G = S^-1 C P
-    if info != 0:  # not positive definite (only with degenerate input): general solve
-        G = np.linalg.solve(S, CP)
-    K = G.T  # eq. (14): P C^T S^-1
-    x_post = x + K @ e  # eq. (15)
-    P_post = P - K @ CP  # eq. (16): (I - K C) P(k|k-1)
-    P_post += P_post.T  # keep P exactly symmetric against round-off
-    P_post *= 0.5
-    return UpdateResult(x_post, P_post, y_hat, e, r, S, K)
 
 
 @dataclass(frozen=True)
@@ -179,8 +140,7 @@ class JointRun:
         self.n_steps = int(self.k_steps[-1]) + 1
         self.Ms = np.empty((len(self.k_steps), bins.n, bins.n + len(channels)))
         self._E: list[NDArray[np.float64]] = []  # per update step: [C P | e]
-        self._Z: list[NDArray[np.float64]] = []  # per update step: S⁻¹ [C P | e]
-        self._S: list[NDArray[np.float64]] = []
+        self._S: list[NDArray[np.float64]] = []  # per update step: S, eq. (13)
         self._run()
 
     def _run(self) -> None:
@@ -192,36 +152,37 @@ class JointRun:
         M[:, n:] = -self.X0
         # A writable view of P's diagonal inside M, for eq. (12) without fancy indexing.
         p_diag = np.lib.stride_tricks.as_strided(M, shape=(n,), strides=((n + F + 1) * 8,))
-        C, Y, r, bounds = self.C, self.Y, self.r, self.bounds
-        Ms, E_list, Z_list, S_list = self.Ms, self._E, self._Z, self._S
+        C, Y, r, bounds = self.C, self.Y, self.r, self.bounds.tolist()
+        Ms, E_list, S_list = self.Ms, self._E, self._S
         k_prev = -1
         for s, k in enumerate(self.k_steps.tolist()):
             p_diag += (k - k_prev) * q  # eq. (12), once per second since the last update
             lo, hi = bounds[s], bounds[s + 1]
             Cs = C[lo:hi]
-            T = Cs @ M  # [C P | -C x]: eq. (8) with the sign of M
+            T = np.dot(Cs, M)  # [C P | -C x]: eq. (8) with the sign of M
             T[:, n:] += Y[lo:hi]  # e = y - C x, eq. (9)
             for j in wrapped:  # direction: e to [-180, 180)
                 e = T[:, j]
                 np.remainder(e + 180.0, 360.0, out=e)
                 e -= 180.0
-            CP = T[:, :n]
-            S = CP @ Cs.T  # eq. (13): C P Cᵀ ...
+            S = np.dot(T[:, :n], Cs.T)  # eq. (13): C P Cᵀ ...
             if hi - lo == 1:
                 S += r[lo]  # ... + R(k)
-                Z = T / S[0, 0]  # S⁻¹ [C P | e]; K = (S⁻¹ C P)ᵀ, eq. (14)
+                WZ = T / np.sqrt(S[0, 0])
             else:
                 S.flat[:: hi - lo + 1] += r[lo:hi]  # ... + R(k)
-                _, Z, info = dposv(S, T)  # S⁻¹ [C P | e] by Cholesky; K = (S⁻¹ C P)ᵀ, eq. (14)
-                if info != 0:  # S not positive definite (degenerate input only)
-                    Z = np.linalg.solve(S, T)
-            M -= CP.T @ Z  # eq. (15) x + K e and eq. (16) (I - K C) P, in one product
-            P = M[:, :n]
-            P += P.T  # keep P exactly symmetric against round-off
-            P *= 0.5
+                L, info = dpotrf(S, lower=1, clean=0)  # S = L Lᵀ
+                if info != 0:
+                    raise np.linalg.LinAlgError("S is not positive definite")
+                WZ, _ = dtrtrs(L, T, lower=1)  # [W | z] = L⁻¹ [C P | e]
+            W = WZ[:, :n]
+            # eq. (14)-(16) with K = P Cᵀ S⁻¹ = Wᵀ L⁻¹: (I - K C) P = P - Wᵀ W, whose product
+            # numpy computes as a symmetric rank-m update (exactly symmetric P), and
+            # x + K e = x + Wᵀ z
+            M[:, :n] -= W.T @ W
+            M[:, n:] -= np.dot(W.T, WZ[:, n:])
             Ms[s] = M
             E_list.append(T)
-            Z_list.append(Z)
             S_list.append(S)
             k_prev = k
 
@@ -310,14 +271,15 @@ class WindFilterRun:
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
         lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
         C = self.joint.C[lo:hi]
-        T, Z = self.joint._E[s], self.joint._Z[s]
+        T, S = self.joint._E[s], self.joint._S[s]
+        K = np.linalg.solve(S, T[:, :n]).T  # eq. (14): P Cᵀ S⁻¹ (S symmetric)
         return WindSnapshot(
             k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
             x=_frozen(self.xs[s]), P=_frozen(self._P(s)), obs=np.arange(lo, hi),
             alt_ft=_frozen(self.alt_ft[lo:hi]), y=_frozen(self.y[lo:hi]),
             d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(C), y_hat=_frozen(C @ x_prev),  # eq. (8)
             e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
-            S=_frozen(self.joint._S[s] * self.scale), K=_frozen(Z[:, :n].T))
+            S=_frozen(S * self.scale), K=_frozen(K))
 
     def snapshots(self, k_end: int | None = None):  # -> Iterator[WindSnapshot]
         """Every second from 0 to ``k_end`` (default: the last second with data)."""

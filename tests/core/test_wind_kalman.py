@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from core.wind.bins import AltitudeBins
-from core.wind.kalman import WindFilterParams, WindFilterRun, power_law, update, wrap_deg
+from core.wind.kalman import WindFilterParams, WindFilterRun, power_law, wrap_deg
 
 
 def _random_sequence(rng: np.random.Generator, bins: AltitudeBins, seconds: int):
@@ -75,17 +75,21 @@ def test_paper_example_1700_ft():
     expected[3], expected[4] = 0.6, 0.4
     np.testing.assert_allclose(c[0], expected, atol=1e-12)
     # and the update of eq. (8)-(16) by hand, one observation, P = p I, R = r_alt + α d
-    x = np.full(21, 10.0)
     p, r_alt, alpha, d = 4.0, 2.0, 0.5, 3.2
-    res = update(x, np.eye(21) * p, c, np.array([13.0]), np.array([r_alt + alpha * d]))
+    run = WindFilterRun(bins, WindFilterParams(r_alt=r_alt, alpha=alpha, q=0.0, p0=p),
+                        np.array([0.5]), np.array([1700.0]), np.array([13.0]), np.array([d]),
+                        np.full(21, 10.0), t0=0.0)
+    res = run.snapshot(0)
     s = 0.6**2 * p + 0.4**2 * p + r_alt + alpha * d  # eq. (13)
+    assert res.R[0] == pytest.approx(r_alt + alpha * d)  # eq. (11)
     assert res.S[0, 0] == pytest.approx(s)
-    assert res.e[0] == pytest.approx(3.0)
+    assert res.y_hat[0] == pytest.approx(10.0) and res.e[0] == pytest.approx(3.0)
     k15, k20 = 0.6 * p / s, 0.4 * p / s  # eq. (14)
     assert res.K[3, 0] == pytest.approx(k15) and res.K[4, 0] == pytest.approx(k20)
     assert res.x[3] == pytest.approx(10 + 3 * k15) and res.x[4] == pytest.approx(10 + 3 * k20)
-    assert np.count_nonzero(res.x - x) == 2  # only the two bracketing bins move (Fig. 5)
+    assert np.count_nonzero(np.abs(res.x - 10.0) > 1e-12) == 2  # only the two bins (Fig. 5)
     assert res.P[3, 3] == pytest.approx(p - k15 * 0.6 * p)  # eq. (16)
+    assert res.P[3, 4] == pytest.approx(-k15 * 0.4 * p)
 
 
 def test_power_law_through_first_observation():
