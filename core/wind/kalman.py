@@ -114,9 +114,9 @@ class JointRun:
     is done once and each filter only adds its own ``x + K e``. The speed and direction filters
     are such a pair (``core.wind.estimate.DIRECTION_SCALE``), and so are the two components.
 
-    The pass keeps ``M = [P | -X]`` (n × (n + F)) so that one product gives ``[C P | -C X]`` and
-    one product gives both updates (eq. 15 and 16):
-    ``M ← M − (C P)ᵀ S⁻¹ [C P | e]``.
+    The pass keeps ``M = [P | -X]`` (n × (n + F)) so that one product gives ``[C P | -C X]``.
+    With S = L Lᵀ (Cholesky) and ``[W | z] = L⁻¹ [C P | e]``, eq. (15)-(16) are
+    ``X ← X + Wᵀ z`` and ``P ← P − Wᵀ W``: (C P)ᵀ S⁻¹ [C P | e] without forming K.
     """
 
     def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
