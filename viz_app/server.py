@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import threading
 import time
 from pathlib import Path
@@ -112,6 +113,11 @@ def serve(args: argparse.Namespace) -> int:
           + (f" (port {args.port} was busy)" if app.port != args.port else "")
           + (f"; mass target {d.target}" if d.target else f"; {d.mass_note}")
           + " — Ctrl-C to stop", flush=True)
+    def stop_on_sigterm(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # a terminated server stops as cleanly as on Ctrl-C
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, stop_on_sigterm)
     try:
         while True:
             time.sleep(3600)
