@@ -7,9 +7,10 @@ Per second (linear interpolation between reports at most ``MAX_GAP_S`` apart, Na
 - altitude z (m, barometric, as the loader's ``up_m``);
 - ground velocity from groundspeed and track (interpolated as east/north components);
 - vertical rate from ``vertical_rate``, else differentiated altitude (central difference);
-- wind, first found of: ground − air vector (``tas`` and TRUE ``heading``), the reported
-  ``wind_speed``/``wind_direction`` (FROM), the wind profile given by the caller (its variance
-  is added to σ_vw² of that observation, see below), else not observed (NaN).
+- wind, per second the first known of: ground − air vector (``tas`` and TRUE ``heading``, as in
+  ``core.wind.observations``), the reported ``wind_speed``/``wind_direction`` (FROM), the wind
+  profile given by the caller (its variance is added to σ_vw² of that observation, see
+  below), else not observed (NaN). The segment names the sources its seconds used.
 
 Wind from the wind filter's profile (neither paper does this): a flight with no air vector has
 no observed wind; a profile object with ``vector_at(t, alt_ft) -> (east, north, var_east,
@@ -44,6 +45,7 @@ from core.geo import to_enu
 from core.mass.filter import Observation
 from core.mass.noise import summarise_category
 from core.units import FPM, FT, KT
+from core.wind.observations import uv_from_speed_direction
 
 MAX_GAP_S = 3.0
 MIN_AGL_FT = 1500.0
@@ -135,33 +137,41 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
         out["vz_ms"] = np.gradient(out["z_m"].to_numpy()) if len(grid) > 1 else np.nan
     out["var_vwx"] = 0.0
     out["var_vwy"] = 0.0
+    # wind per second, first known of: air vector, reported wind, the profile (docstring)
+    gs_e, gs_n = out["vgx_ms"].to_numpy(), out["vgy_ms"].to_numpy()
     tas, hdg = col("tas") * KT, np.radians(col("heading"))
-    source = "none"
-    out["vwx_ms"] = np.nan
-    out["vwy_ms"] = np.nan
-    if np.isfinite(tas * hdg).any():
-        source = "air vector"
-        out["vwx_ms"] = out["vgx_ms"] - _interp(t, tas * np.sin(hdg), grid)
-        out["vwy_ms"] = out["vgy_ms"] - _interp(t, tas * np.cos(hdg), grid)
-    elif np.isfinite(col("wind_speed") * col("wind_direction")).any():
-        source = "reported wind"
-        ws, wd = col("wind_speed") * KT, np.radians(col("wind_direction"))
-        out["vwx_ms"] = _interp(t, -ws * np.sin(wd), grid)  # FROM → blowing toward
-        out["vwy_ms"] = _interp(t, -ws * np.cos(wd), grid)
-    elif wind_profile is not None:
-        source = "wind profile"
-        alt = out["alt_ft"].to_numpy()
-        ok = np.isfinite(alt)
-        e, n, ve, vn = (np.full(len(grid), np.nan) for _ in range(4))
-        if ok.any():
-            res = wind_profile.vector_at(grid[ok], alt[ok])
-            e[ok], n[ok], ve[ok], vn[ok] = (np.asarray(r, dtype=float) for r in res)
-        out["vwx_ms"], out["vwy_ms"] = e, n
-        out["var_vwx"] = np.nan_to_num(ve, nan=0.0)
-        out["var_vwy"] = np.nan_to_num(vn, nan=0.0)
+    air_e = gs_e - _interp(t, tas * np.sin(hdg), grid)  # paper Fig. 1: ground − air
+    air_n = gs_n - _interp(t, tas * np.cos(hdg), grid)
+    rep_e, rep_n = uv_from_speed_direction(col("wind_speed") * KT, col("wind_direction"))
+    rep_e, rep_n = _interp(t, rep_e, grid), _interp(t, rep_n, grid)
+    e, n = np.full(len(grid), np.nan), np.full(len(grid), np.nan)
+    ve, vn = np.zeros(len(grid)), np.zeros(len(grid))
+    code = np.zeros(len(grid), dtype=np.int8)
+    for c, (ce, cn) in enumerate(((air_e, air_n), (rep_e, rep_n)), start=1):
+        fill = (code == 0) & np.isfinite(ce) & np.isfinite(cn)
+        e[fill], n[fill], code[fill] = ce[fill], cn[fill], c
+    alt = out["alt_ft"].to_numpy()
+    fill = (code == 0) & np.isfinite(alt)
+    if wind_profile is not None and fill.any():
+        res = [np.asarray(r, dtype=float) for r in wind_profile.vector_at(grid[fill], alt[fill])]
+        e[fill], n[fill] = res[0], res[1]
+        ve[fill], vn[fill] = np.nan_to_num(res[2], nan=0.0), np.nan_to_num(res[3], nan=0.0)
+        code[fill] = 3
+    out["vwx_ms"], out["vwy_ms"], out["var_vwx"], out["var_vwy"] = e, n, ve, vn
+    out["wind_code"] = code
     for c in ("nacp", "nacv", "mass", "thrust_setting"):
         out[c] = _interp(t, col(c), grid) if np.isfinite(col(c)).any() else np.nan
-    return out, source
+    return out, wind_source(code)
+
+
+WIND_SOURCES = ("none", "air vector", "reported wind", "wind profile")
+
+
+def wind_source(codes: np.ndarray) -> str:
+    """The wind sources of some seconds, the most used first: "air vector + wind profile"."""
+    counts = np.bincount(np.asarray(codes, dtype=np.int64), minlength=len(WIND_SOURCES))
+    used = [WIND_SOURCES[c] for c in np.argsort(-counts[1:], kind="stable") + 1 if counts[c]]
+    return " + ".join(used) or "none"
 
 
 def usable_seconds(sec: pd.DataFrame) -> np.ndarray:
@@ -207,7 +217,7 @@ def auto_window(sec: pd.DataFrame) -> tuple[int, int] | None:
 def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | None = None,
                   wind_profile: WindProfile | None = None) -> ClimbSegment:
     """The observations of ``icao24`` over its climb segment (automatic or given)."""
-    sec, source = per_second(flight, icao24, wind_profile)
+    sec, _ = per_second(flight, icao24, wind_profile)
     if segment is not None:
         t0, t1 = float(segment[0]), float(segment[1])
         if t0 < 1e8 and t1 < 1e8:
@@ -237,7 +247,8 @@ def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | No
     mass, eta = part["mass"].to_numpy(), part["thrust_setting"].to_numpy()
     return ClimbSegment(
         icao24=icao24, t0=float(part["t"].iloc[0]), t1=float(part["t"].iloc[-1]), table=part,
-        wind_source=source, nacp=summarise_category(part["nacp"].to_numpy()),
+        wind_source=wind_source(part["wind_code"].to_numpy()),
+        nacp=summarise_category(part["nacp"].to_numpy()),
         nacv=summarise_category(part["nacv"].to_numpy()), typecode=typecode,
         truth_mass_kg=float(np.nanmedian(mass)) if np.isfinite(mass).any() else None,
         truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None)

@@ -267,3 +267,12 @@ def test_resample_below_carries_weights(sim_obs) -> None:
     always = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=4_000)
     st3, s3 = step(st, sim_obs[1], always, rng)
     assert s3.extra["resampled"] and st3.log_weights is None
+
+
+def test_wind_source_is_chosen_per_second_within_the_segment() -> None:
+    """A gap in the air vector is filled by the next source, and the label counts seconds."""
+    from core.mass.segment import wind_source
+
+    assert wind_source(np.array([1, 1, 3, 1])) == "air vector + wind profile"
+    assert wind_source(np.array([3, 3, 2])) == "wind profile + reported wind"
+    assert wind_source(np.zeros(3, dtype=np.int8)) == "none"
