@@ -11,12 +11,14 @@ from __future__ import annotations
 import argparse
 import logging
 import signal
+import socket
 import threading
 import time
 from pathlib import Path
 
 import viser
 
+from core.errors import ParameterError
 from core.flight import load_flight
 from core.progress import ProgressBar
 from core.wind.command import own_track_from_args
@@ -26,12 +28,42 @@ from viz_app.session import AppData, Session
 log = logging.getLogger("viz_app")
 
 
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number (1-65535)")
+    return port
+
+
+def _particles(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 2 <= n <= 10_000_000:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number of 2 to 10,000,000")
+    return n
+
+
+def _check_host(host: str) -> None:
+    try:
+        socket.getaddrinfo(host, None)
+    except (socket.gaierror, UnicodeError):
+        raise ParameterError(f"--host {host}: not an address of this machine or a name that "
+                             f"resolves") from None
+
+
 def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--flight", required=True, type=Path,
                         help="flight file (project CSV, OpenSky, raw Mode-S frames, JSON lines)")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to listen on (default %(default)s: this machine only)")
-    parser.add_argument("--port", type=int, default=8080, help="port (default %(default)s)")
+    parser.add_argument("--port", type=_port, default=8080, help="port (default %(default)s)")
+    parser.add_argument("--particles", type=_particles, default=10000, metavar="N",
+                        help="particles a new tab's mass filter starts with (default %(default)s)")
     parser.add_argument("--aircraft", metavar="TYPE",
                         help="aircraft type for the mass filter (default: the file's typecode)")
     parser.add_argument("--target", metavar="ICAO24",
@@ -50,6 +82,7 @@ class App:
     def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080) -> None:
         self.data = data
         self.sessions: dict[int, Session] = {}
+        self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
         self.server = viser.ViserServer(host=host, port=port, label="viz-app", verbose=False)
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
@@ -77,11 +110,18 @@ class App:
             log.exception("session of client %s failed to start", client.client_id)
             return
         with self._lock:
-            self.sessions[client.client_id] = session
+            gone = client.client_id in self._gone
+            self._gone.discard(client.client_id)
+            if not gone:
+                self.sessions[client.client_id] = session
+        if gone:
+            session.close()
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+            if session is None:
+                self._gone.add(client.client_id)
         if session is not None:
             session.close()
 
@@ -95,11 +135,12 @@ class App:
 
 def build_app(args: argparse.Namespace) -> App:
     """Load the flight (errors before any server starts) and start the server."""
+    _check_host(args.host)
     flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
     own = own_track_from_args(args, flight)
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
-                        particles=getattr(args, "particles", None) or 10000)
+                        particles=getattr(args, "particles", 10000))
     return App(data, host=args.host, port=args.port)
 
 

@@ -295,7 +295,18 @@ class Session:
     # --- wind ---------------------------------------------------------------------------------
 
     def _settings_from_gui(self) -> WindSettings:
-        """The handles' values as settings; ValueError when one is out of range."""
+        """The handles' values as settings; ValueError when one is outside its control.
+
+        A browser can send any value, so each is checked against the widget's own range or
+        options (a forged bin width of 1 ft would make the filter's matrices huge).
+        """
+        values = {"α": self.alpha, "Q": self.q, "R_alt": self.r_alt}
+        for name, h in values.items():
+            v = float(h.value)
+            if not h.min <= v <= h.max:
+                raise ValueError(f"{name} = {h.value} is outside {h.min}..{h.max}")
+        if str(self.bin_ft.value) not in BIN_WIDTHS:
+            raise ValueError(f"bin width {self.bin_ft.value} is not one of {BIN_WIDTHS}")
         new = dataclasses.replace(self.settings, alpha=float(self.alpha.value),
                                   q=float(self.q.value), r_alt=float(self.r_alt.value),
                                   bin_ft=float(self.bin_ft.value))
@@ -449,6 +460,13 @@ class Session:
         return self.mass_segment
 
     def mass_settings(self) -> dict:
+        """The mass controls' values; ValueError when one is not among the widget's choices."""
+        for h in (self.noise, self.particles, self.kernel_kind, self.resampling):
+            if str(h.value) not in h.options:
+                raise ValueError(f"{h.label} = {h.value!r} is not one of {', '.join(h.options)}")
+        for h in (self.kernel, self.seed):
+            if not h.min <= float(h.value) <= h.max:
+                raise ValueError(f"{h.label} = {h.value} is outside {h.min}..{h.max}")
         return {"noise_model": str(self.noise.value), "particles": int(self.particles.value),
                 "kernel": str(self.kernel_kind.value),
                 "sigma_kernel_m": float(self.kernel.value) or None,
@@ -459,11 +477,11 @@ class Session:
         if not self.mass_available:
             return
         with self.lock:
+            settings = self.mass_settings()  # a bad value stops here: the last run stays
             self.mass_generation += 1
             gen = self.mass_generation
             self.mass_snapshots = []
             self.mass_error = ""
-            settings = self.mass_settings()
             wind = self.wind
             self.progress.value = 0.0
             self.mass_status.content = "**Running the particle filter…**"

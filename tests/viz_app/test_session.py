@@ -147,6 +147,8 @@ def test_bad_actions_do_not_kill_the_server(schiphol_app: App) -> None:
         assert s.settings.alpha == 0.5 and s.alpha.value == 0.5 and s.wind is est
         s.q.value = float("nan")
         assert s.settings.q == WindSettings().q
+        s.bin_ft.value = "1"  # a forged choice (the browser can send any value): refused
+        assert s.settings.bin_ft == 500.0 and s.wind is est and s.bin_ft.value == "500"
         s.time_slider.value = 10**9  # far past the end: clipped when stepping
         s.step(+5)
         assert s.time_s == s.app.duration_s
@@ -220,6 +222,23 @@ def test_bad_file_raises_before_any_server(tmp_path: Path) -> None:
 def done(s: Session) -> bool:
     th = s.mass_thread
     return th is not None and not th.is_alive() and s.progress.value == 100.0
+
+
+def test_forged_mass_values_are_refused(climb_file: Path) -> None:
+    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
+    try:
+        c, s = connect(app)
+        try:
+            wait_for(lambda: s.mass_snapshots and s.progress.value >= 100.0)
+            gen = s.mass_generation
+            s.particles.value = "100000000"  # not one of the choices: no new run
+            assert s.mass_generation == gen and len(s.mass_snapshots) > 0
+            s.seed.value = -7
+            assert s.mass_generation == gen
+        finally:
+            c.close()
+    finally:
+        app.stop()
 
 
 def test_mass_filter_reruns_on_noise_model(climb_file: Path) -> None:
