@@ -167,6 +167,8 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
         table, fmt = decoded, "modes"
         table["line"] = 0
     elif {"time", "lat", "lon", "baroaltitude"} <= set(columns):
+        if "icao24" not in columns:
+            raise FlightDataError(path, "OpenSky state vectors without the column icao24")
         table, fmt = _from_opensky(raw, columns), "opensky"
         table["line"] = line_of_row
     else:
@@ -214,7 +216,10 @@ def _read_text(path: Path) -> str:
         raise FlightDataError(path, "file not found")
     if path.is_dir():
         raise FlightDataError(path, "is a folder, not a flight file")
-    data = path.read_bytes()
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise FlightDataError(path, f"cannot read ({exc.strerror})") from None
     if not data.strip():
         raise FlightDataError(path, "file is empty")
     if data[:2] == b"\x1f\x8b":

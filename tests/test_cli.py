@@ -54,6 +54,12 @@ def test_estimate_decoded_climb_gives_both_keys(tmp_path):
     (["estimate", "--flight", str(SCHIPHOL), "--bin-ft", "0"], "bin width"),
     (["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"), "--aircraft", "XYZ1"],
      "unknown aircraft type"),
+    (["estimate", "--flight", str(SCHIPHOL), "--profile-every", "nan", "--json", "x.json"],
+     "--profile-every nan"),
+    (["estimate", "--flight", str(SCHIPHOL), "--alpha", "-1"], "alpha must be >= 0"),
+    (["estimate", "--flight", str(SCHIPHOL), "--nominal", "nan,1000,270"], "--nominal"),
+    (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "not a port number"),
+    (["--flight", "no/such/file.csv"], "file not found"),
 ])
 def test_bad_input_exit_2_one_line_no_traceback(args, needle):
     res = _run(*args)
@@ -61,6 +67,20 @@ def test_bad_input_exit_2_one_line_no_traceback(args, needle):
     err = res.stderr.strip()
     assert "Traceback" not in res.stderr
     assert len(err.splitlines()) == 1 and err.startswith("viz-app: error:") and needle in err
+
+
+def test_opensky_without_icao24_and_a_broken_truth_file(tmp_path):
+    osky = tmp_path / "os.csv"
+    osky.write_text("time,lat,lon,baroaltitude\n1,52,4,1000\n")
+    res = _run("estimate", "--flight", str(osky))
+    assert res.returncode == 2 and "without the column icao24" in res.stderr
+    flight = tmp_path / "f.csv"
+    flight.write_text((SAMPLES / "sample.csv").read_text())
+    (tmp_path / "f_wind_truth.csv").write_text("timestamp,altitude_ft,wind_speed_ms,"
+                                                 "wind_direction_deg\n1,0,calm,270\n")
+    res = _run("estimate", "--flight", str(flight), "--particles", "100")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "row 2, column 'wind_speed_ms'" in res.stderr
 
 
 def test_json_write_failure_keeps_nothing_half_written(tmp_path):

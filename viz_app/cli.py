@@ -11,17 +11,25 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from core.errors import FlightDataError, ParameterError
 
 EXIT_BAD_INPUT = 2
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors as the one-line error of the other bad input."""
+
+    def error(self, message: str) -> NoReturn:
+        raise ParameterError(f"{message} (see {self.prog} --help)")
+
+
 def _estimate_parser() -> argparse.ArgumentParser:
     from core.mass.command import add_estimate_arguments
     from core.wind.command import add_wind_arguments
 
-    p = argparse.ArgumentParser(prog="viz-app estimate",
+    p = _Parser(prog="viz-app estimate",
                                 description="Run both filters headless on a flight file.")
     p.add_argument("--flight", required=True, type=Path, help="flight file (CSV, JSON lines)")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the estimates as JSON")
@@ -63,12 +71,16 @@ def _write_json(path: Path, data: dict[str, object]) -> None:
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise ParameterError(f"--json {path}: cannot write ({exc.strerror})") from None
+    except ValueError as exc:  # a NaN or infinity: not JSON
+        tmp.unlink(missing_ok=True)
+        raise ParameterError(f"--json {path}: the estimate holds a value JSON cannot hold "
+                             f"({exc})") from None
 
 
 def cmd_simulate(argv: Sequence[str]) -> int:
     from core.mass.command import add_simulate_arguments, run_simulate
 
-    p = argparse.ArgumentParser(prog="viz-app simulate",
+    p = _Parser(prog="viz-app simulate",
                                 description="Write a simulated flight with a known answer.")
     add_simulate_arguments(p)
     return run_simulate(p.parse_args(argv))
@@ -77,7 +89,7 @@ def cmd_simulate(argv: Sequence[str]) -> int:
 def cmd_serve(argv: Sequence[str]) -> int:
     from viz_app.server import add_serve_arguments, serve
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="viz-app", description="Browser tutor for the wind-profile Kalman filter and the "
         "mass/thrust particle filter. Subcommands: estimate, simulate (see viz-app estimate -h).")
     add_serve_arguments(p)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 import numpy as np
 
@@ -47,7 +48,7 @@ def _floats(text: str, n: int, option: str) -> list[float]:
         values = [float(v) for v in text.split(",")]
     except ValueError:
         values = []
-    if len(values) != n:
+    if len(values) != n or not all(math.isfinite(v) for v in values):
         raise ParameterError(f"{option} {text}: expected {n} comma-separated numbers")
     return values
 
@@ -57,14 +58,19 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
     if args.nominal:
         v0, h0, d0 = _floats(args.nominal, 3, "--nominal")
         nominal = (v0, h0, d0)
-    if args.profile_every <= 0:
-        raise ParameterError(f"--profile-every {args.profile_every}: must be positive")
+    if not (math.isfinite(args.profile_every) and args.profile_every > 0):
+        raise ParameterError(f"--profile-every {args.profile_every}: must be a positive number")
+    for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm"):
+        if not math.isfinite(getattr(args, option)):
+            raise ParameterError(f"--{option.replace('_', '-')} must be a number")
     try:
-        return WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=args.r_alt,
-                            alpha=args.alpha, q=args.q, variant=args.variant,
-                            max_distance_nm=args.max_distance_nm, nominal=nominal)
+        settings = WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=args.r_alt,
+                                alpha=args.alpha, q=args.q, variant=args.variant,
+                                max_distance_nm=args.max_distance_nm, nominal=nominal)
+        _ = settings.speed_params, settings.direction_params  # α, Q, R_alt >= 0
     except ValueError as exc:
         raise ParameterError(str(exc)) from None
+    return settings
 
 
 def own_track_from_args(args: argparse.Namespace, flight: Flight) -> OwnTrack:

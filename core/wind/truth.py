@@ -48,10 +48,19 @@ def truth_beside(flight_path: str | Path) -> WindTruthTable | None:
     path = p.with_name(Path(name).stem + "_wind_truth.csv")
     if not path.exists():
         return None
-    table = pd.read_csv(path)
+    try:
+        table = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
+        raise FlightDataError(path, f"wind truth does not read ({exc})") from None
     missing = [c for c in COLUMNS if c not in table.columns]
     if missing:
         raise FlightDataError(path, f"wind truth without column(s) {', '.join(missing)}")
+    for column in COLUMNS:
+        values = pd.to_numeric(table[column], errors="coerce")
+        if values.isna().any():
+            row = int(np.flatnonzero(values.isna().to_numpy())[0]) + 2
+            raise FlightDataError(path, "wind truth value does not parse", row=row, column=column)
+        table[column] = values
     table = table.sort_values(["timestamp", "altitude_ft"])
     times = np.unique(table["timestamp"].to_numpy(float))
     alts = np.unique(table["altitude_ft"].to_numpy(float))
