@@ -38,6 +38,8 @@ import viser
 from core.flight import Flight
 from core.mass.estimate import prepare_mass_run
 from core.mass.filter import KERNELS, run_mass_filter
+from core.mass.noise import NOISE_MODELS
+from core.mass.segment import climb_segment
 from core.resampling import RESAMPLERS
 from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
 from core.wind.observations import WindObservations, wind_observations
@@ -63,7 +65,7 @@ log = logging.getLogger("viz_app")
 FPS = 10.0
 SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
 PARTICLES = ("1000", "10000", "100000")
-NOISE_MODELS = ("auto", "n1", "n2", "n3", "n4")
+NOISE_CHOICES = ("auto", *NOISE_MODELS)
 BIN_WIDTHS = ("250", "500", "1000")
 
 
@@ -103,7 +105,8 @@ class AppData:
         return cls(flight=flight, own=own, target=target.lower() if target else None,
                    aircraft=aircraft, observations=wind_observations(flight),
                    traffic=Traffic(flight), runways=estimate_runways(flight),
-                   t_start=float(np.floor(t.min())), duration_s=int(np.ceil(t.max() - t.min())),
+                   t_start=float(np.floor(t.min())),
+                   duration_s=int(np.ceil(t.max()) - np.floor(t.min())),
                    mass_note=note, particles=particles, wind_truth=truth_beside(flight.path))
 
 
@@ -200,7 +203,7 @@ class Session:
         self.mass_available = app.target is not None
         with tabs.add_tab("Mass"):
             self.mass_status = gui.add_markdown(self._mass_status())
-            self.noise = gui.add_dropdown("Noise model", NOISE_MODELS, initial_value="auto",
+            self.noise = gui.add_dropdown("Noise model", NOISE_CHOICES, initial_value="auto",
                                           hint="Σn of Sun et al. eq. 28, or from NACp/NACv")
             options = tuple(sorted({*PARTICLES, str(app.particles)}, key=int))
             self.particles = gui.add_dropdown("Particles", options,
@@ -447,17 +450,16 @@ class Session:
     # --- mass ---------------------------------------------------------------------------------
 
     def _target_segment(self) -> tuple[float, float] | None:
-        if self.mass_segment is not None:
-            return self.mass_segment
-        if self.app.target is None:
-            return None
+        with self.lock:
+            if self.mass_segment is not None or self.app.target is None:
+                return self.mass_segment
         try:
-            from core.mass.segment import climb_segment
             seg = climb_segment(self.app.flight, self.app.target)
-            self.mass_segment = (seg.t0, seg.t1)
-        except Exception:
+        except Exception:  # no usable climb: nothing to go to
             return None
-        return self.mass_segment
+        with self.lock:
+            self.mass_segment = self.mass_segment or (seg.t0, seg.t1)
+            return self.mass_segment
 
     def mass_settings(self) -> dict:
         """The mass controls' values; ValueError when one is not among the widget's choices."""
@@ -573,8 +575,6 @@ class Session:
         app = self.app
         if app.target is None:
             return f"**Mass filter not available:** {app.mass_note}"
-        if not getattr(self, "mass_available", False):
-            return "**Mass filter not available** in this build."
         if self.mass_error:
             return f"**Mass filter not run:** {self.mass_error}"
         n = len(self.mass_snapshots)
@@ -618,6 +618,10 @@ class Session:
             self.feedback.content = q.reveal(index)
 
     def show_lesson(self) -> None:
+        with self.lock:
+            self._show_lesson()
+
+    def _show_lesson(self) -> None:
         stage = str(self.stage.value)
         try:
             if stage.startswith("wind: ") and self.wind is not None:
@@ -678,6 +682,7 @@ class Session:
                     serializer.insert_sleep(dt)
         finally:
             data = serializer.serialize()
+            self.redraw_time()  # the tab's own scene back at its current time
         return data
 
     def _recording(self) -> None:
@@ -685,4 +690,5 @@ class Session:
 
     def close(self) -> None:
         self.closed.set()
-        self.mass_generation += 1
+        with self.lock:
+            self.mass_generation += 1

@@ -43,7 +43,7 @@ Choices where the paper is silent (documented and tested):
 - Observations missing at a step (NaN) are left out of eq. 39 for that step. An observation may
   carry extra variance (``extra_var``, e.g. the wind profile's) added to Σ_n's diagonal.
 - Kernel on heading (line 27): the airspeed vector is rotated by dψ, its magnitude kept.
-- Gaussian draws are Box–Muller from float32 uniforms (4× faster than numpy's float32 normal
+- Gaussian draws are Box–Muller from float32 uniforms (3× faster than numpy's float32 normal
   here; tails are cut at ±5.8 σ, immaterial for a process and kernel noise).
 - Particles are float32 (mass too: its step is 0.004 kg at 60 t; the kernel σ is 130 kg),
   positions relative to the first observation to keep them small. Means and standard

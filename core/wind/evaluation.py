@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from core.flight import Flight
 from core.wind.estimate import WindSettings, estimate_wind, initial_state
+from core.wind.kalman import wrap_deg
 from core.wind.observations import (
     WindObservations,
     speed_direction_from_uv,
@@ -104,7 +105,7 @@ def holdout(flight: Flight, settings: WindSettings | None = None, fraction: floa
     s_true, d_true = test.speed_ms[ok], test.direction_deg[ok]
     for name, (u, v) in preds.items():
         s, d = speed_direction_from_uv(u[ok], v[ok])
-        dd = (d - d_true + 180.0) % 360.0 - 180.0
+        dd = wrap_deg(d - d_true)
         rms[name] = {
             "speed": float(np.sqrt(np.mean((s - s_true) ** 2))),
             "direction": float(np.sqrt(np.mean(dd**2))),

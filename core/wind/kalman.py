@@ -47,9 +47,9 @@ MIN_REFERENCE_FT = 100.0  # eq. (1) needs h0 > 0; a lower first report is taken 
 class WindFilterParams:
     """Noise parameters of one filter, in the squared unit of its state per the stated unit."""
 
-    r_alt: float = 6.25  # R_alt, eq. (10): variance of a report on the own track
+    r_alt: float = 25.0  # R_alt, eq. (10): variance of a report on the own track
     alpha: float = 0.5  # α, eq. (10): variance added per NM of distance from the own track
-    q: float = 0.01  # Q = q·I, eq. (12): variance added per second
+    q: float = 0.001  # Q = q·I, eq. (12): variance added per second
     p0: float = 100.0  # initial P = p0·I ("set high", III.A)
     wrap: bool = False  # angles: wrap innovations to ±180°
 

@@ -7,9 +7,10 @@ Two modes, as in the paper:
 * ground: a fixed station (the paper's up-link case), a single point.
 
 With neither given, a ground station at the reference point the file implies
-(:func:`core.flight.implied_origin`: the median position of the reports below 3,000 ft, i.e. the
-airport of a terminal-area file). d is the shortest *horizontal* distance from the observation to
-the own track (a polyline, or the station) in NM; altitude differences are what C handles.
+(:func:`core.flight.implied_origin`: the median position of the reports below 1,000 ft, or
+3,000 ft, i.e. around the airport of a terminal-area file). d is the shortest *horizontal*
+distance from the observation to the own track (a polyline, or the station) in NM; altitude
+differences are what C handles.
 """
 
 from __future__ import annotations
