@@ -39,7 +39,7 @@ from core.flight import Flight
 from core.mass.estimate import prepare_mass_run
 from core.mass.filter import KERNELS, run_mass_filter
 from core.mass.noise import NOISE_MODELS
-from core.mass.segment import climb_segment
+from core.mass.segment import NO_CLIMB, climb_segment, pick_target
 from core.resampling import RESAMPLERS
 from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
 from core.wind.observations import WindObservations, wind_observations
@@ -96,12 +96,11 @@ class AppData:
         note = ""
         if target is None:
             try:
-                from core.mass.segment import pick_target
                 target = pick_target(flight)
             except Exception as exc:
                 note = f"no target: {exc}"
             if target is None and not note:
-                note = "no aircraft of the file has a straight climb of at least 30 s"
+                note = NO_CLIMB
         return cls(flight=flight, own=own, target=target.lower() if target else None,
                    aircraft=aircraft, observations=wind_observations(flight),
                    traffic=Traffic(flight), runways=estimate_runways(flight),

@@ -20,6 +20,7 @@ from core.mass.filter import KERNELS, FilterParams, run_mass_filter
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
 from core.mass.segment import (
+    NO_CLIMB,
     ClimbSegment,
     NotApplicable,
     WindProfile,
@@ -125,8 +126,7 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
     if target is None:
         target = pick_target(flight)
         if target is None:
-            raise NotApplicable("no aircraft has a straight climb of at least 30 s above "
-                                "1,500 ft")
+            raise NotApplicable(NO_CLIMB)
     target = target.strip().lower()
     if target not in flight.aircraft:
         raise ParameterError(f"--target {target} not in the file; aircraft there: "

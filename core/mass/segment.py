@@ -261,6 +261,10 @@ def usable_climb_length(flight: Flight, icao24: str) -> int:
     return stop - start if stop - start >= MIN_LENGTH_S else 0
 
 
+NO_CLIMB = (f"no aircraft has a straight climb of at least {MIN_LENGTH_S} s above "
+            f"{MIN_AGL_FT:,.0f} ft")
+
+
 def pick_target(flight: Flight) -> str | None:
     """The aircraft with the longest usable climb (ties: first in the file); None if none."""
     best, best_len = None, 0

@@ -6,7 +6,7 @@ parses with ``xml.etree``. Tokens: :func:`mi` identifier, :func:`mn` number, :fu
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -72,10 +72,6 @@ def vec(inner: str) -> str:
     return f'<mover accent="true">{_one(inner)}<mo>→</mo></mover>'
 
 
-def tilde(inner: str) -> str:
-    return f'<mover accent="true">{_one(inner)}<mo>~</mo></mover>'
-
-
 def matrix(rows: Sequence[Sequence[str]], brackets: tuple[str, str] = ("[", "]")) -> str:
     """A bracketed table of MathML cells."""
     body = "".join("<mtr>" + "".join(f"<mtd>{c}</mtd>" for c in r) + "</mtr>" for r in rows)
@@ -97,11 +93,6 @@ def math(*parts: str, block: bool = False, label: str | None = None) -> str:
 
 def mspace(em: float = 1.5) -> str:
     return f'<mspace width="{em}em"/>'
-
-
-def seq(items: Iterable[str], sep: str = ",") -> str:
-    """Items separated by an operator."""
-    return mo(sep).join(items)
 
 
 def fmt(value: float, digits: int = 3) -> str:
