@@ -1,16 +1,18 @@
 """The app in a real browser (Debian's Chromium through Playwright): it connects, the 3-D
 canvas draws, the α slider changes the wind panel, the noise model reruns the mass filter, Play
-advances time. Saves docs/screenshot.png. Skips only without /usr/bin/chromium, and then fails
-instead when VIZ_APP_REQUIRE_BROWSER is set (CI)."""
+advances time. Saves a screenshot where VIZ_APP_SCREENSHOT says (else in a temporary folder).
+Skips only without /usr/bin/chromium, and then fails instead when VIZ_APP_REQUIRE_BROWSER is
+set (CI)."""
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT, SAMPLES
+from tests.conftest import SAMPLES
 from tests.viz_app.browser import (
     CANVAS_COLOURS_JS,
     CHROMIUM,
@@ -24,7 +26,8 @@ from viz_app.server import build_app
 
 pytestmark = pytest.mark.browser
 
-SCREENSHOT = ROOT / "docs" / "screenshot.png"
+# The README's picture: VIZ_APP_SCREENSHOT=docs/screenshot.png pytest tests/viz_app/test_browser.py
+SCREENSHOT_ENV = "VIZ_APP_SCREENSHOT"
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +44,7 @@ def browser_ok() -> None:
         pytest.skip("playwright not installed")
 
 
-def test_app_in_chromium(browser_ok: None) -> None:
+def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
     # The simulated terminal-area hour: its B737 target carries a typecode (no --aircraft);
     # 1,000 particles keep the mass reruns short
     app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
@@ -91,8 +94,9 @@ def test_app_in_chromium(browser_ok: None) -> None:
 
             page.get_by_role("tab", name="Wind", exact=True).click()
             time.sleep(1.0)
-            SCREENSHOT.parent.mkdir(exist_ok=True)
-            page.screenshot(path=str(SCREENSHOT))
-            assert Path(SCREENSHOT).stat().st_size > 50_000
+            shot = Path(os.environ.get(SCREENSHOT_ENV) or tmp_path / "screenshot.png")
+            shot.parent.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(shot))
+            assert shot.stat().st_size > 50_000
     finally:
         app.stop()
