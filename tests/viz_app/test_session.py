@@ -12,6 +12,7 @@ import argparse
 import socket
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,16 @@ def connect(app: App) -> tuple[FakeClient, Session]:
     return c, app.sessions[cid]
 
 
+@contextmanager
+def tab(app: App) -> Iterator[Session]:
+    """A browser tab on ``app`` for the duration of the block: its session."""
+    c, s = connect(app)
+    try:
+        yield s
+    finally:
+        c.close()
+
+
 @pytest.fixture(scope="module")
 def schiphol_app() -> Iterator[App]:
     # the target is given, so the app does not search the hour for a climb (2 s)
@@ -85,8 +96,7 @@ def profile_tips(session: Session) -> np.ndarray:
 
 
 def test_alpha_reruns_wind_filter_and_redraws(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         s.time_slider.value = 1800
         tips0 = profile_tips(s)
         rev0, sigma0 = s.wind_panel.revision, [a.copy() for a in s.wind_panel.sigma.data]
@@ -105,13 +115,10 @@ def test_alpha_reruns_wind_filter_and_redraws(schiphol_app: App) -> None:
         assert any(not np.allclose(a, b) for a, b in zip(sigma[1:], sigma0[1:], strict=True))
         _, var = ref.runs["speed"].states_at(np.rint(sigma[0] * 60.0).astype(np.int64))
         np.testing.assert_allclose(np.vstack(sigma[1:]).T, np.sqrt(var), rtol=1e-6)
-    finally:
-        c.close()
 
 
 def test_q_and_bin_width_rerun(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         s.q.value = 0.05
         assert s.wind.settings.q == 0.05
         s.bin_ft.value = "1000"
@@ -119,8 +126,6 @@ def test_q_and_bin_width_rerun(schiphol_app: App) -> None:
         assert s.wind_panel.bin.options[1] == "1000"
         s.reset_wind()
         assert s.settings == WindSettings() and s.wind.bins.n == 21
-    finally:
-        c.close()
 
 
 def test_two_clients_are_independent(schiphol_app: App) -> None:
@@ -140,8 +145,7 @@ def test_two_clients_are_independent(schiphol_app: App) -> None:
 
 
 def test_bad_actions_do_not_kill_the_server(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         est = s.wind
         s.alpha.value = -3.0  # out of range: refused, handle put back
         assert s.settings.alpha == 0.5 and s.alpha.value == 0.5 and s.wind is est
@@ -152,16 +156,13 @@ def test_bad_actions_do_not_kill_the_server(schiphol_app: App) -> None:
         s.time_slider.value = 10**9  # far past the end: clipped when stepping
         s.step(+5)
         assert s.time_s == s.app.duration_s
-    finally:
-        c.close()
     c2, s2 = connect(schiphol_app)  # the server still takes new tabs
     c2.close()
     assert s2.wind is not None
 
 
 def test_playback_advances_time(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         s.time_slider.value = 600
         s.step(+1)
         assert s.time_s == 601
@@ -174,13 +175,10 @@ def test_playback_advances_time(schiphol_app: App) -> None:
         wait_for(lambda: s.time_s >= 630, timeout=5.0)
         s.toggle_play()
         assert s.redraws > r0 and s.play_button.label == "Play"
-    finally:
-        c.close()
 
 
 def test_scene_content(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         sc = s.client.scene
         for name in ("/tracks/all", "/ground/grid", "/airport/marker", "/wind/profile",
                      "/wind/profile_sigma", "/tracks/target", "/own/pole"):
@@ -196,8 +194,6 @@ def test_scene_content(schiphol_app: App) -> None:
         for icao, e in zip(now.icao24[:5], now.east_m[:5], strict=False):
             rep = near[near["icao24"] == icao]
             assert np.min(np.abs(rep["east_m"] - e)) / NM < 1.0
-    finally:
-        c.close()
 
 
 def test_runway_of_schiphol_hour(schiphol_flight) -> None:
@@ -227,16 +223,13 @@ def done(s: Session) -> bool:
 def test_forged_mass_values_are_refused(climb_file: Path) -> None:
     app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
     try:
-        c, s = connect(app)
-        try:
+        with tab(app) as s:
             wait_for(lambda: s.mass_snapshots and s.progress.value >= 100.0)
             gen = s.mass_generation
             s.particles.value = "100000000"  # not one of the choices: no new run
             assert s.mass_generation == gen and len(s.mass_snapshots) > 0
             s.seed.value = -7
             assert s.mass_generation == gen
-        finally:
-            c.close()
     finally:
         app.stop()
 
@@ -244,23 +237,22 @@ def test_forged_mass_values_are_refused(climb_file: Path) -> None:
 def test_mass_filter_reruns_on_noise_model(climb_file: Path) -> None:
     app = build_app(args_for(climb_file))
     try:
-        c, s = connect(app)
-        assert s.mass_available and app.data.target == "5ab737"
-        s.particles.value = "1000"
-        wait_for(lambda: done(s))
-        first = [x.mass_mean_kg for x in s.mass_snapshots]
-        assert len(first) > 30 and s.mass_error == ""
-        gen = s.mass_generation
-        s.noise.value = "n4"
-        assert s.mass_generation == gen + 1
-        wait_for(lambda: done(s))
-        n4 = [x.mass_mean_kg for x in s.mass_snapshots]
-        assert n4 != first
-        s.noise.value = "auto"  # same seed, same settings: the same run again
-        wait_for(lambda: done(s))
-        assert [x.mass_mean_kg for x in s.mass_snapshots] == first
-        assert s.mass_truth == {"mass_kg": 65000.0, "eta": 0.96}
-        c.close()
+        with tab(app) as s:
+            assert s.mass_available and app.data.target == "5ab737"
+            s.particles.value = "1000"
+            wait_for(lambda: done(s))
+            first = [x.mass_mean_kg for x in s.mass_snapshots]
+            assert len(first) > 30 and s.mass_error == ""
+            gen = s.mass_generation
+            s.noise.value = "n4"
+            assert s.mass_generation == gen + 1
+            wait_for(lambda: done(s))
+            n4 = [x.mass_mean_kg for x in s.mass_snapshots]
+            assert n4 != first
+            s.noise.value = "auto"  # same seed, same settings: the same run again
+            wait_for(lambda: done(s))
+            assert [x.mass_mean_kg for x in s.mass_snapshots] == first
+            assert s.mass_truth == {"mass_kg": 65000.0, "eta": 0.96}
     finally:
         app.stop()
 
@@ -271,23 +263,19 @@ def test_truth_beside_a_simulated_file_is_drawn() -> None:
     app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
     try:
         assert app.data.wind_truth is not None
-        c, s = connect(app)
-        try:
+        with tab(app) as s:
             truth = s._truth_at(s.now)
             assert truth is not None and truth.alt_ft.max() <= s.settings.top_ft
             names = [tr.name for tr in s.wind_panel.profile.figure.data]
             assert "truth" in names
             drawn = next(tr for tr in s.wind_panel.profile.figure.data if tr.name == "truth")
             np.testing.assert_allclose(np.asarray(drawn.x), truth.speed_ms)
-        finally:
-            c.close()
     finally:
         app.stop()
 
 
 def test_learn_tab_question_hides_then_reveals_the_answer(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         assert len(s.questions) >= 5
         s.question.value = s.question.options[1]
         q = s.questions[1]
@@ -302,14 +290,11 @@ def test_learn_tab_question_hides_then_reveals_the_answer(schiphol_app: App) -> 
         assert s.feedback.content.startswith("Right")
         s.stage.value = s.stage.options[2]
         assert "<math" in s.learn.content
-    finally:
-        c.close()
 
 
 def test_playback_keeps_the_chosen_speed(schiphol_app: App) -> None:
     """60× plays 60 simulated seconds per wall second, however long a redraw takes."""
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         s.time_slider.value = 300
         s.speed_dd.value = "60×"
         start_s, start_wall = s.time_s, time.monotonic()
@@ -319,13 +304,10 @@ def test_playback_keeps_the_chosen_speed(schiphol_app: App) -> None:
         wall = time.monotonic() - start_wall
         advanced = s.time_s - start_s
         assert 0.75 * 60 * (wall - 0.3) <= advanced <= 60 * wall + 6
-    finally:
-        c.close()
 
 
 def test_scene_recording_holds_this_tabs_scene(schiphol_app: App) -> None:
-    c, s = connect(schiphol_app)
-    try:
+    with tab(schiphol_app) as s:
         import msgspec
         import zstandard
 
@@ -341,5 +323,3 @@ def test_scene_recording_holds_this_tabs_scene(schiphol_app: App) -> None:
         times = [m[0] for m in rec]
         assert times == sorted(times) and times[-1] == pytest.approx(0.4)  # 5 frames, 0.1 s
         assert len(messages(schiphol_app.server.get_scene_serializer().serialize())) < len(rec)
-    finally:
-        c.close()
