@@ -174,6 +174,11 @@ def wind_source(codes: np.ndarray) -> str:
     return " + ".join(used) or "none"
 
 
+def observed(sec: pd.DataFrame) -> np.ndarray:
+    """Boolean per second: position, altitude and ground velocity all known."""
+    return np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(axis=1)
+
+
 def usable_seconds(sec: pd.DataFrame) -> np.ndarray:
     """Boolean per second: the automatic rule of the module docstring."""
     alt = sec["alt_ft"].to_numpy()
@@ -191,8 +196,7 @@ def usable_seconds(sec: pd.DataFrame) -> np.ndarray:
     ahead = pd.Series(unwrapped).shift(-5).to_numpy()
     behind = pd.Series(unwrapped).shift(5).to_numpy()
     straight = np.abs(ahead - behind) <= MAX_TURN_DEG_S * 10.0
-    known = np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(axis=1)
-    return high & climbing & straight & known
+    return high & climbing & straight & observed(sec)
 
 
 def longest_run(mask: np.ndarray) -> tuple[int, int]:
@@ -225,8 +229,7 @@ def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | No
         if not t1 > t0:
             raise ParameterError(f"segment end {segment[1]} not after its start {segment[0]}")
         inside = ((sec["t"] >= t0) & (sec["t"] <= t1)).to_numpy()
-        known = np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(1)
-        rows = np.flatnonzero(inside & known)
+        rows = np.flatnonzero(inside & observed(sec))
         if rows.size < 2:
             raise NotApplicable(f"segment {segment[0]},{segment[1]} holds fewer than 2 seconds "
                                 f"with position, altitude and ground velocity of {icao24}")
