@@ -81,6 +81,7 @@ class AppData:
     target: str | None  # icao24 of the mass-estimation target
     aircraft: str | None  # type override for the mass filter
     observations: WindObservations
+    d_nm: np.ndarray  # the observations' distances to the own track (NM), eq. 10
     traffic: Traffic
     runways: list[Runway]
     t_start: float  # unix s of the first report
@@ -93,6 +94,7 @@ class AppData:
     def load(cls, flight: Flight, own: OwnTrack, target: str | None = None,
              aircraft: str | None = None, particles: int = 10000) -> AppData:
         t = flight.frame["timestamp"].to_numpy(dtype=float)
+        obs = wind_observations(flight)
         note = ""
         if target is None:
             try:
@@ -102,7 +104,8 @@ class AppData:
             if target is None and not note:
                 note = NO_CLIMB
         return cls(flight=flight, own=own, target=target.lower() if target else None,
-                   aircraft=aircraft, observations=wind_observations(flight),
+                   aircraft=aircraft, observations=obs,
+                   d_nm=own.distance_nm(obs.east_m, obs.north_m),
                    traffic=Traffic(flight), runways=estimate_runways(flight),
                    t_start=float(np.floor(t.min())),
                    duration_s=int(np.ceil(t.max()) - np.floor(t.min())),
@@ -350,7 +353,8 @@ class Session:
         t0 = time.perf_counter()
         try:
             self.wind = estimate_wind(self.app.flight, self.settings, self.app.own,
-                                      observations=self.app.observations)
+                                      observations=self.app.observations,
+                                      d_nm=self.app.d_nm)
             self.wind_error = ""
         except ValueError as exc:
             self.wind, self.wind_error = None, str(exc)

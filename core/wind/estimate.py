@@ -239,8 +239,13 @@ def initial_state(settings: WindSettings, obs: WindObservations) -> dict[str, ND
 
 def estimate_wind(flight: Flight, settings: WindSettings | None = None,
                   own: OwnTrack | None = None,
-                  observations: WindObservations | None = None) -> WindEstimate:
-    """Quality-control the flight's winds and run the filters (raises ValueError without data)."""
+                  observations: WindObservations | None = None,
+                  d_nm: NDArray[np.float64] | None = None) -> WindEstimate:
+    """Quality-control the flight's winds and run the filters (raises ValueError without data).
+
+    ``observations`` and their distances ``d_nm`` to ``own`` may be given when already known:
+    neither depends on the settings, so a rerun with new settings need not compute them again.
+    """
     settings = settings or WindSettings()
     own = own or ground_station(flight)
     obs_all = observations if observations is not None else wind_observations(flight)
@@ -249,7 +254,7 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
     inside = bins.contains(obs_all.alt_ft)
     if (~inside).any():
         unused[f"outside 0-{bins.altitude_ft[-1]:.0f} ft"] = int((~inside).sum())
-    d_all = own.distance_nm(obs_all.east_m, obs_all.north_m)
+    d_all = own.distance_nm(obs_all.east_m, obs_all.north_m) if d_nm is None else d_nm
     near = d_all <= settings.max_distance_nm
     if (inside & ~near).any():
         unused[f"farther than {settings.max_distance_nm:g} NM from the own track"] = int(

@@ -105,3 +105,17 @@ def test_profile_along_the_own_path_is_persistence_of_now(schiphol_flight):
     assert np.all((path["direction_deg"] >= 0) & (path["direction_deg"] < 360))
     with pytest.raises(ValueError, match="no planned path"):
         estimate_wind(schiphol_flight).along_own_track(t_now)
+
+
+def test_given_distances_give_the_same_estimate(schiphol_flight):
+    """A rerun may pass the observations and their distances: the estimate is unchanged."""
+    from core.wind.observations import wind_observations
+
+    icao = schiphol_flight.frame.groupby("icao24").size().idxmax()
+    own = airborne(schiphol_flight, icao)
+    obs = wind_observations(schiphol_flight)
+    d = own.distance_nm(obs.east_m, obs.north_m)
+    settings = WindSettings(alpha=1.5)
+    a = estimate_wind(schiphol_flight, settings, own).to_json(120)
+    b = estimate_wind(schiphol_flight, settings, own, observations=obs, d_nm=d).to_json(120)
+    assert a == b
