@@ -86,17 +86,28 @@ def cmd_simulate(argv: Sequence[str]) -> int:
     return run_simulate(p.parse_args(argv))
 
 
+def cmd_reproduce(argv: Sequence[str]) -> int:
+    from viz_app.reproduce.command import add_reproduce_arguments, run_reproduce
+
+    p = _Parser(prog="viz-app reproduce",
+                description="Rerun the papers' experiments and write a report beside their "
+                            "numbers (rounds on Dask).")
+    add_reproduce_arguments(p)
+    return run_reproduce(p.parse_args(argv))
+
+
 def cmd_serve(argv: Sequence[str]) -> int:
     from viz_app.server import add_serve_arguments, serve
 
     p = _Parser(
         prog="viz-app", description="Browser tutor for the wind-profile Kalman filter and the "
-        "mass/thrust particle filter. Subcommands: estimate, simulate (see viz-app estimate -h).")
+        "mass/thrust particle filter. Subcommands: estimate, simulate, reproduce "
+        "(see viz-app estimate -h).")
     add_serve_arguments(p)
     return serve(p.parse_args(argv))
 
 
-COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate}
+COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate, "reproduce": cmd_reproduce}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -36,11 +36,13 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
                    heading_deg: float = 90.0, origin: tuple[float, float] = (52.3, 4.76),
                    wind: WindFunction | tuple[float, float] = (0.0, 0.0),
                    icao24: str = "5ab737", callsign: str = "SIM001",
-                   t_start: float = T_START) -> pd.DataFrame:
+                   t_start: float = T_START, noise_scale: float = 1.0) -> pd.DataFrame:
     """Simulate a straight climb (module docstring); one row per second, ``duration_s + 1``.
 
-    ``wind`` is (east, north) in m/s or a function of (t_s, z_m). Raises ParameterError for a
-    mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27) or an unknown noise model.
+    ``wind`` is (east, north) in m/s or a function of (t_s, z_m). ``noise_scale`` multiplies
+    every σ of the noise model (0.25: the Σn1/4² of the paper's V.C; 0: no noise). Raises
+    ParameterError for a mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27) or an
+    unknown noise model.
     """
     perf = performance(typecode)
     if not perf.oew_kg <= mass_kg <= perf.mtow_kg:
@@ -73,7 +75,9 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
         s = advance(s, perf, 1.0)  # eq. 15–17; v_z held constant (V.A)
     model = NOISE_MODELS[key]
     rng = np.random.default_rng(seed)
-    sig = model.sigmas
+    if not (np.isfinite(noise_scale) and noise_scale >= 0):
+        raise ParameterError(f"noise scale must be a number >= 0, got {noise_scale}")
+    sig = model.sigmas * noise_scale
     noisy = {name: truth[:, j] + sig[j] * rng.standard_normal(n) for j, name in
              enumerate(("x", "y", "z", "vgx", "vgy", "vz", "vwx", "vwy"))}
     noisy["vgx"] = truth[:, 3] + truth[:, 6] + sig[3] * rng.standard_normal(n)

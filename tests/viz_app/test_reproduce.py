@@ -1,0 +1,123 @@
+"""``viz-app reproduce``: seeds, worker-independent results, resume after a kill, bad scheduler,
+and the reports with the papers' numbers beside the project's (CI-sized runs)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from viz_app.cli import main
+from viz_app.reproduce.runner import Round, dask_client, round_seed, run_rounds
+
+pytestmark = pytest.mark.slow
+
+
+def _square(*, seed: int, scale: float) -> dict[str, float]:
+    return {"value": scale * (seed % 1000)}
+
+
+def test_round_seed_depends_only_on_the_round() -> None:
+    a = round_seed("table_v", "n2", 7)
+    assert a == round_seed("table_v", "n2", 7)
+    others = {round_seed("table_v", "n2", 8), round_seed("table_v", "n3", 7),
+              round_seed("va", "n2", 7)}
+    assert a not in others and len(others) == 3
+    assert 0 <= a < 2**63
+
+
+def test_rounds_identical_with_one_and_two_workers(tmp_path: Path) -> None:
+    rounds = [Round("x", m, i, _square, {"scale": 2.0}) for m in ("a", "b") for i in range(6)]
+    results = []
+    for workers in (1, 2):
+        with dask_client(None, workers) as client:
+            records, computed = run_rounds(rounds, tmp_path / str(workers), client)
+        assert computed == len(rounds)
+        results.append([{k: v for k, v in r.items() if k != "wall_s"} for r in records])
+    assert results[0] == results[1]
+    assert [r["result"]["value"] for r in results[0]] == [
+        2.0 * (round_seed("x", m, i) % 1000) for m in ("a", "b") for i in range(6)]
+
+
+def _run(args: list[str]) -> int:
+    return main(["reproduce", *args])
+
+
+def test_wind_report_resumes_after_a_kill_and_matches_a_clean_run(tmp_path: Path,
+                                                                  capsys) -> None:
+    clean, killed = tmp_path / "clean", tmp_path / "killed"
+    common = ["wind", "--quick", "--rounds", "3"]
+    assert _run([*common, "--workers", "1", "--out", str(clean)]) == 0
+    report = (clean / "report.md").read_text()
+    assert "0.67" in report and "filtered" in report and "persistence" in report
+    for png in ("fig12_bin_traces.png", "fig13_profile_rms.png"):
+        assert (clean / png).stat().st_size > 10_000
+
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "viz_app.cli", "reproduce", *common, "--workers", "2", "--out",
+         str(killed)], env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    rounds_dir = killed / "rounds"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if len(list(rounds_dir.glob("*/*/*.json"))) >= 2:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p: p.stat().st_mtime_ns for p in rounds_dir.glob("*/*/*.json")}
+    assert 2 <= len(before) < 9, "the run was not killed midway"
+    assert not (killed / "results.json").exists()
+
+    assert _run([*common, "--workers", "2", "--out", str(killed)]) == 0
+    assert all(p.stat().st_mtime_ns == t for p, t in before.items()), "a finished round reran"
+    assert len(list(rounds_dir.glob("*/*/*.json"))) == 9
+    a = json.loads((clean / "results.json").read_text())
+    b = json.loads((killed / "results.json").read_text())
+    assert a == b
+    assert "from an earlier run" in capsys.readouterr().err
+
+
+def test_bad_scheduler_address_is_one_line_and_quick(tmp_path: Path, capsys) -> None:
+    t = time.monotonic()
+    assert _run(["wind", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "a")]) == 2
+    assert time.monotonic() - t < 20
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("viz-app: error: --scheduler tcp://127.0.0.1:9")
+    assert _run(["wind", "--scheduler", "localhost", "--out", str(tmp_path / "b")]) == 2
+    assert "expected tcp://HOST:PORT" in capsys.readouterr().err
+
+
+def test_out_of_another_configuration_is_refused(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "config.json").write_text(json.dumps({"experiment": "mass", "particles": 5}))
+    assert _run(["mass", "--quick", "--rounds", "1", "--particles", "200", "--out",
+                 str(out)]) == 2
+    assert "another configuration" in capsys.readouterr().err
+
+
+def test_mass_report_has_table_v_beside_the_paper(tmp_path: Path) -> None:
+    out = tmp_path / "m"
+    assert _run(["mass", "--quick", "--rounds", "1", "--particles", "300", "--workers", "2",
+                 "--out", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    for paper_value in ("2,512", "2,840", "4,077", "7,427", "4.6 %"):
+        assert paper_value in report
+    results = json.loads((out / "results.json").read_text())
+    exps = {(r["experiment"], r["model"]) for r in results["rounds"]}
+    assert {("table_v", m) for m in ("n1", "n2", "n3", "n4")} <= exps
+    assert ("real", "climb_fuelflow_a320") in exps
+    for m in ("n1", "n2", "n3", "n4"):
+        row = results["summary"]["table_v"][m]
+        assert row["two_sigma_m_kg"] > 0 and 0 < row["two_sigma_eta"] < 1
+    for png in ("fig3_va_distributions.png", "table_v_uncertainty.png", "fig9_eta_vs_mass.png",
+                "fig11_mass_eta.png", "vi_real_errors.png"):
+        assert (out / png).stat().st_size > 10_000

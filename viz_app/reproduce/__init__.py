@@ -1,0 +1,5 @@
+"""``viz-app reproduce``: the papers' experiments rerun as independent rounds on Dask.
+
+``runner`` (seeds, resume, the cluster), ``wind`` (in 't Veld et al. IV.B), ``mass`` (Sun et al.
+V.A, V.C, VI, VII.A), ``figures`` and ``report`` (the folder written), ``command`` (the CLI).
+"""

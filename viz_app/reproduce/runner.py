@@ -1,0 +1,195 @@
+"""Independent Monte-Carlo rounds on Dask, each written as it completes, resumable.
+
+A round is a :class:`Round`: an experiment, a model (or case) name, an index and the keyword
+arguments of a module-level function that computes it. Its seed comes from (experiment, model,
+index) alone (:func:`round_seed`), so the numbers do not depend on the number of workers or the
+order in which rounds finish. Each finished round is written to
+``OUT/rounds/<experiment>/<model>/<index>.json`` (temporary file, then an atomic rename); a run
+started again with the same ``OUT`` skips the rounds whose file is there.
+
+The cluster: an in-process ``LocalCluster`` of worker processes (one thread each, BLAS limited to
+one thread) by default, or an existing scheduler (``tcp://HOST:PORT``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from core.errors import ParameterError
+
+CONNECT_TIMEOUT_S = 5.0
+SCHEMES = ("tcp://", "tls://", "inproc://", "ws://", "wss://")
+
+
+def round_seed(experiment: str, model: str, index: int) -> int:
+    """A 63-bit seed from the round's identity only (stable across runs and platforms)."""
+    digest = hashlib.sha256(f"{experiment}/{model}/{index}".encode()).digest()
+    return int.from_bytes(digest[:8], "little") >> 1
+
+
+@dataclass(frozen=True)
+class Round:
+    """One independent unit of work: ``fn(seed=round_seed(...), **kwargs)`` -> JSON-able dict."""
+
+    experiment: str
+    model: str
+    index: int
+    fn: Callable[..., dict[str, Any]]
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def seed(self) -> int:
+        return round_seed(self.experiment, self.model, self.index)
+
+    def path(self, out: Path) -> Path:
+        return out / "rounds" / self.experiment / self.model / f"{self.index:05d}.json"
+
+
+def run_round(r: Round) -> dict[str, Any]:
+    """Compute one round (on a worker)."""
+    t = time.perf_counter()
+    result = r.fn(seed=r.seed, **r.kwargs)
+    return {"experiment": r.experiment, "model": r.model, "index": r.index, "seed": r.seed,
+            "result": result, "wall_s": time.perf_counter() - t}
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a unique temporary file in its folder and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_round(path: Path) -> dict[str, Any] | None:
+    """A round file written earlier, or None when it is missing or unreadable (then rerun)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and "result" in data else None
+
+
+class RoundsProgress:
+    """``rounds 12/40 · 0.8/s · 35 s left`` on stderr, redrawn in place on a terminal."""
+
+    def __init__(self, total: int, label: str, stream: TextIO | None = None) -> None:
+        self.total, self.label = total, label
+        self.stream = stream if stream is not None else sys.stderr
+        self.live = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.start = time.perf_counter()
+        self._last = 0.0
+
+    def line(self, done: int, skipped: int) -> str:
+        elapsed = time.perf_counter() - self.start
+        computed = done - skipped
+        rate = computed / elapsed if elapsed > 0 else 0.0
+        left = (self.total - done) / rate if rate > 0 else math.inf
+        eta = "?" if not math.isfinite(left) else f"{left:.0f} s left"
+        return (f"{self.label}: rounds {done}/{self.total} ({skipped} from an earlier run) · "
+                f"{rate:.2f}/s · {eta}")
+
+    def update(self, done: int, skipped: int, final: bool = False) -> None:
+        now = time.perf_counter()
+        if not final and now - self._last < 0.5:
+            return
+        self._last = now
+        if self.live:
+            self.stream.write("\r" + self.line(done, skipped).ljust(79))
+            if final:
+                self.stream.write("\n")
+        elif final or now - self.start > 1.0:
+            self.stream.write(self.line(done, skipped) + "\n")
+        self.stream.flush()
+
+
+def check_scheduler(address: str) -> str:
+    """The address, or ParameterError when it cannot be a Dask scheduler address."""
+    if not address.startswith(SCHEMES) or address.split("://", 1)[1] in ("", ":"):
+        raise ParameterError(f"--scheduler {address}: expected tcp://HOST:PORT")
+    return address
+
+
+@contextmanager
+def dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    """A distributed Client: the given scheduler, else a LocalCluster of worker processes."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - a dependency of the project
+        raise ParameterError("viz-app reproduce needs dask[distributed]: "
+                             "pip install 'dask[distributed]'") from None
+    if scheduler is not None:
+        address = check_scheduler(scheduler)
+        try:
+            client = Client(address, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParameterError(f"--scheduler {address}: cannot connect "
+                                 f"({type(exc).__name__}: {str(exc).splitlines()[0][:120]})"
+                                 ) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers or os.cpu_count() or 1
+    if n < 1:
+        raise ParameterError(f"--workers {workers}: must be at least 1")
+    # Worker processes inherit the environment: one BLAS thread each (small matrices, see README).
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=50)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def run_rounds(rounds: Sequence[Round], out: Path, client: Any,
+               label: str = "reproduce") -> tuple[list[dict[str, Any]], int]:
+    """Every round's record (ordered as ``rounds``) and how many were computed now; rounds
+    with a file in ``out`` from an earlier run are read, not computed again."""
+    from dask.distributed import as_completed
+
+    for stale in (out / "rounds").glob("**/.*.tmp"):  # left by a run killed mid-write
+        stale.unlink(missing_ok=True)
+    done: dict[tuple[str, str, int], dict[str, Any]] = {}
+    todo: list[Round] = []
+    for r in rounds:
+        rec = load_round(r.path(out))
+        if rec is not None and rec.get("seed") == r.seed:
+            done[(r.experiment, r.model, r.index)] = rec
+        else:
+            todo.append(r)
+    skipped = len(done)
+    bar = RoundsProgress(len(rounds), label)
+    bar.update(skipped, skipped)
+    if todo:
+        by_key = {(r.experiment, r.model, r.index): r for r in todo}
+        futures = client.map(run_round, todo, pure=False)
+        for fut in as_completed(futures):
+            rec = fut.result()
+            key = (rec["experiment"], rec["model"], rec["index"])
+            write_atomic(by_key[key].path(out), json.dumps(rec, allow_nan=False) + "\n")
+            done[key] = rec
+            bar.update(len(done), skipped)
+    bar.update(len(done), skipped, final=True)
+    return [done[(r.experiment, r.model, r.index)] for r in rounds], len(todo)
