@@ -28,8 +28,8 @@ def fig12(tr: dict[str, Any], path: Path) -> str:
     ax[0].set_ylabel("innovation e (m/s)")
     ax[1].plot(t, tr["K"], ".", ms=3, color="tab:orange")
     ax[1].set_ylabel(f"gain K of the {tr['bin_ft']:.0f} ft bin")
-    ax[2].plot(t, tr["P"], color="tab:green")
-    ax[2].set_ylabel("P of the bin ((m/s)²)")
+    ax[2].semilogy(t, tr["P"], color="tab:green")
+    ax[2].set_ylabel("P of the bin ((m/s)², log)")
     ax[2].set_xlabel("minutes since the first report")
     fig.suptitle(f"Fig. 12: the {tr['bin_ft']:.0f} ft bin as aircraft pass through it")
     return _save(fig, path)
@@ -47,16 +47,22 @@ def fig13(tr: dict[str, Any], summary: dict[str, Any], path: Path) -> str:
     ax[0].set_ylabel("altitude (ft)")
     ax[0].set_title(f"profile at {tr['profile_t_min']:.0f} min, reports of ±1 min")
     ax[0].legend(loc="best", fontsize=8)
-    names, means, errs = [], [], []
+    if tr["true_speed_ms"]:
+        lo, hi = min(tr["noisy_speed_ms"]), max(tr["noisy_speed_ms"])
+        ax[0].set_xlim(min(lo, s.min()) - 3, max(hi, s.max()) + 3)
+    names, means, errs, colours = [], [], [], []
+    shown = {"filtered": ("vs reports", "tab:blue"), "noise": ("noise", "tab:gray"),
+             "filtered_vs_profile": ("vs profile", "tab:green")}
     for cfg, row in summary["noise"].items():
-        for what in ("filtered", "noise"):
-            names.append(f"{cfg}\n{what}")
-            means.append(row[what]["rms_ms_mean"])
-            errs.append(row[what]["bootstrap_std_ms"])
-    ax[1].bar(range(len(names)), means, yerr=errs, capsize=4,
-              color=["tab:blue" if "filtered" in n else "tab:gray" for n in names])
+        for what, (label, colour) in shown.items():
+            if what in row:
+                names.append(f"{cfg}\n{label}")
+                means.append(row[what]["rms_ms_mean"])
+                errs.append(row[what]["bootstrap_std_ms"])
+                colours.append(colour)
+    ax[1].bar(range(len(names)), means, yerr=errs, capsize=4, color=colours)
     ax[1].axhline(0.67, color="k", ls="--", lw=1, label="paper 0.67 m/s")
-    ax[1].set_xticks(range(len(names)), names, fontsize=8)
+    ax[1].set_xticks(range(len(names)), names, fontsize=7, rotation=30, ha="right")
     ax[1].set_ylabel("RMS of the speed error (m/s)")
     ax[1].legend(fontsize=8)
     fig.suptitle("Fig. 13: estimate against the true reports (IV.B)")
