@@ -12,13 +12,12 @@ from pathlib import Path
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import estimate_mass
-from core.mass.filter import KERNELS
 from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NotApplicable, WindProfile
+from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
 from core.progress import ProgressBar
 from core.resampling import RESAMPLERS
 
-NOISE_CHOICES = ("auto", *NOISE_MODELS)
 # hook for the terminal-area scenario: name -> function(args) -> int, filled in by its module
 SCENARIOS: dict[str, object] = {}
 
@@ -39,16 +38,17 @@ def parse_segment(text: str | None) -> tuple[float, float] | None:
 
 def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
     """The mass filter's options of ``viz-app estimate``."""
+    d = MassSettings()
     g = parser.add_argument_group("mass and thrust (particle filter)")
     g.add_argument("--target", metavar="ICAO24", help="aircraft to estimate (default: the "
                    "one with the longest straight climb)")
     g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
                    "flight's typecode), e.g. B737, A320, C550")
-    g.add_argument("--particles", type=int, default=100_000, metavar="N")
-    g.add_argument("--noise-model", default="auto", choices=NOISE_CHOICES)
-    g.add_argument("--resampling", default="residual", choices=tuple(RESAMPLERS))
-    g.add_argument("--seed", type=int, default=0, metavar="S")
-    g.add_argument("--kernel", default="liu-west", choices=KERNELS,
+    g.add_argument("--particles", type=int, default=d.particles, metavar="N")
+    g.add_argument("--noise-model", default=d.noise_model, choices=NOISE_CHOICES)
+    g.add_argument("--resampling", default=d.resampling, choices=tuple(RESAMPLERS))
+    g.add_argument("--seed", type=int, default=d.seed, metavar="S")
+    g.add_argument("--kernel", default=d.kernel, choices=KERNELS,
                    help="kernel on m and η: liu-west (default; shrinks toward the mean so "
                    "the reported σ is honest) or paper (eq. 40 random walk)")
     g.add_argument("--segment", metavar="T0,T1", help="climb segment, unix s or s since the "
@@ -60,12 +60,13 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
     if args.particles < 2:
         raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
+                            resampling=args.resampling, seed=args.seed, kernel=args.kernel)
     try:
         est = estimate_mass(
-            flight, target=args.target, aircraft=args.aircraft, particles=args.particles,
-            noise_model=args.noise_model, resampling=args.resampling, seed=args.seed,
+            flight, settings, target=args.target, aircraft=args.aircraft,
             segment=parse_segment(args.segment), wind_profile=wind_profile,
-            progress=ProgressBar(1, "mass filter"), kernel=getattr(args, "kernel", "liu-west"))
+            progress=ProgressBar(1, "mass filter"))
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     return est.to_json(), est.summary_lines()

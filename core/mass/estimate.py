@@ -9,14 +9,15 @@ deviation stays below half the prior's, (MTOW − OEW)/√12 / 2. None when that
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.dynamics import TABLE_IV, fit_ar_params
-from core.mass.filter import KERNELS, FilterParams, run_mass_filter
+from core.mass.filter import FilterParams, run_mass_filter
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
 from core.mass.segment import (
@@ -27,7 +28,7 @@ from core.mass.segment import (
     climb_segment,
     pick_target,
 )
-from core.resampling import RESAMPLERS
+from core.mass.settings import MassSettings
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
 CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
@@ -101,28 +102,21 @@ class MassRun:
 
     segment: ClimbSegment
     params: FilterParams
+    settings: MassSettings
 
 
-def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
-                     particles: int = 100_000, noise_model: str = "auto",
-                     resampling: str = "residual", segment: tuple[float, float] | None = None,
-                     wind_profile: WindProfile | None = None, fit_ar: bool = False,
-                     kernel: str = "liu-west", **filter_options: float) -> MassRun:
-    """Validate the settings, pick the target and its climb, and build the filter parameters.
+def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
+                     target: str | None = None, aircraft: str | None = None,
+                     segment: tuple[float, float] | None = None,
+                     wind_profile: WindProfile | None = None, **changes: Any) -> MassRun:
+    """Pick the target and its climb, and build the filter parameters of ``settings``.
 
-    ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
-    typecode. ``noise_model``: auto|n1..n4. ``fit_ar``: fit eq. 30 on the segment instead
-    of Table IV. ``kernel``: "liu-west" (default here, a documented deviation: see
-    ``core.mass.filter``) or "paper" (eq. 40 as written). Raises NotApplicable (no usable
-    climb, no type) or ParameterError.
+    ``settings``: :class:`MassSettings` (None: the defaults), with ``changes`` (its field names,
+    e.g. ``particles=5000``) applied on top. ``target``: icao24, else :func:`pick_target`.
+    ``aircraft``: type, else the flight's typecode. Raises NotApplicable (no usable climb, no
+    type) or ParameterError.
     """
-    if kernel not in KERNELS:
-        raise ParameterError(f"unknown kernel '{kernel}'; known: " + ", ".join(KERNELS))
-    if particles < 2:
-        raise ParameterError(f"--particles must be at least 2, got {particles}")
-    if resampling not in RESAMPLERS:
-        raise ParameterError(f"unknown resampling '{resampling}'; known: "
-                             + ", ".join(RESAMPLERS))
+    settings = _with_changes(settings, changes)
     if target is None:
         target = pick_target(flight)
         if target is None:
@@ -136,30 +130,35 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
     perf = performance(typecode)
-    noise = choose_noise_model(noise_model, seg.nacp, seg.nacv)
+    noise = choose_noise_model(settings.noise_model, seg.nacp, seg.nacv)
     ar = TABLE_IV
-    if fit_ar:
+    if settings.fit_ar:
         tb = seg.table
         ar = fit_ar_params(tb["vz_ms"].to_numpy(), tb["vwx_ms"].to_numpy(),
                            tb["vwy_ms"].to_numpy())
-    params = FilterParams(perf=perf, noise=noise, particles=int(particles),
-                          resampling=resampling, ar=ar, kernel=kernel, **filter_options)
-    return MassRun(seg, params)
+    return MassRun(seg, FilterParams.from_settings(settings, perf, noise, ar), settings)
 
 
-def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
-                  particles: int = 100_000, noise_model: str = "auto",
-                  resampling: str = "residual", seed: int = 0,
+def _with_changes(settings: MassSettings | None, changes: dict[str, Any]) -> MassSettings:
+    settings = MassSettings() if settings is None else settings
+    if "sigma_kernel_m" in changes:  # the former name of sigma_kernel_mass_kg
+        changes["sigma_kernel_mass_kg"] = changes.pop("sigma_kernel_m")
+    unknown = sorted(set(changes) - {f.name for f in fields(MassSettings)})
+    if unknown:
+        raise ParameterError("unknown mass setting " + ", ".join(unknown))
+    return replace(settings, **changes) if changes else settings
+
+
+def estimate_mass(flight: Flight, settings: MassSettings | None = None, *,
+                  target: str | None = None, aircraft: str | None = None,
                   segment: tuple[float, float] | None = None,
-                  wind_profile: WindProfile | None = None, fit_ar: bool = False,
+                  wind_profile: WindProfile | None = None,
                   progress: Callable[[int, int], None] | None = None,
-                  kernel: str = "liu-west",
-                  **filter_options: float) -> MassEstimate:
-    """Run the particle filter on one aircraft's climb (settings: :func:`prepare_mass_run`)."""
-    run = prepare_mass_run(flight, target=target, aircraft=aircraft, particles=particles,
-                           noise_model=noise_model, resampling=resampling, segment=segment,
-                           wind_profile=wind_profile, fit_ar=fit_ar, kernel=kernel,
-                           **filter_options)
+                  **changes: Any) -> MassEstimate:
+    """Run the particle filter on one aircraft's climb (arguments: :func:`prepare_mass_run`)."""
+    run = prepare_mass_run(flight, settings, target=target, aircraft=aircraft, segment=segment,
+                           wind_profile=wind_profile, **changes)
+    seed, particles = run.settings.seed, run.settings.particles
     seg, params = run.segment, run.params
     perf, noise, target = params.perf, params.noise, seg.icao24
     hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",

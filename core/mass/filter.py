@@ -21,7 +21,7 @@ Kernel on m and η (``FilterParams.kernel``):
   per step. On V.A it makes m, η a slowly drifting state: the cloud collapses onto few
   ancestors along the m–η ridge (a heavier aircraft with more thrust climbs alike) and its
   position on the ridge wanders with the seed (runs 58.6–62.8 t at 200k particles).
-- ``"liu-west"`` (Liu & West 2001; a documented deviation, the default of ``estimate_mass``):
+- ``"liu-west"`` (Liu & West 2001; a documented deviation, the default, ``MassSettings``):
   θ = (m, η) moves to a θ + (1 − a) θ̄ + N(0, h² V), with θ̄, V the weighted mean and
   covariance of the cloud, a = (3δ − 1)/(2δ), h² = 1 − a². It keeps the cloud's mean and
   covariance (no artificial forgetting of old data); V is floored at 1 % of the paper's
@@ -71,10 +71,11 @@ from core.mass.dynamics import (
 )
 from core.mass.noise import NoiseModel
 from core.mass.performance import Performance
+from core.mass.settings import KERNELS, PAPER_KERNEL_MASS_FRACTION, MassSettings
 from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_weights, resample
 
 DTYPE = np.float32
-KERNELS = ("paper", "liu-west")
+_DEFAULTS = MassSettings()
 
 
 @dataclass(frozen=True)
@@ -100,29 +101,46 @@ class Observation:
 
 @dataclass(frozen=True)
 class FilterParams:
-    """Everything a run depends on besides the observations and the seed."""
+    """Everything a run depends on besides the observations and the seed.
+
+    The user's choices and their defaults come from :class:`core.mass.settings.MassSettings`
+    (:meth:`from_settings`); ``perf``, ``noise`` and ``ar`` come from the flight.
+    """
 
     perf: Performance
     noise: NoiseModel
-    particles: int = 100_000
-    resampling: str = "residual"
+    particles: int = _DEFAULTS.particles
+    resampling: str = _DEFAULTS.resampling
     ar: ARParams = TABLE_IV
-    sigma_kernel_m: float | None = None  # kg; None: 0.004 (MTOW − OEW), eq. 40
-    sigma_kernel_eta: float = 0.004 * 0.15  # eq. 40
-    sigma_kernel_psi_deg: float = 1.0  # eq. 40
-    display_max: int = 20_000
-    resample_below: float = 1.0  # resample when ESS < resample_below · N; ≥ 1: every step
-    kernel: str = "paper"  # "paper": eq. 40 random walk; "liu-west": shrinkage (docstring)
-    liu_west_delta: float = 0.8  # discount δ of the Liu–West kernel on (m, η) (docstring)
+    sigma_kernel_mass_kg: float | None = _DEFAULTS.sigma_kernel_mass_kg  # kg; None: eq. 40
+    sigma_kernel_eta: float = _DEFAULTS.sigma_kernel_eta  # eq. 40
+    sigma_kernel_psi_deg: float = _DEFAULTS.sigma_kernel_psi_deg  # eq. 40
+    display_max: int = _DEFAULTS.display_max
+    resample_below: float = _DEFAULTS.resample_below  # resample when ESS < this · N; ≥ 1: always
+    kernel: str = _DEFAULTS.kernel  # "paper": eq. 40 random walk; "liu-west": (docstring)
+    liu_west_delta: float = _DEFAULTS.liu_west_delta  # discount δ of Liu–West (docstring)
+
+    @classmethod
+    def from_settings(cls, settings: MassSettings, perf: Performance, noise: NoiseModel,
+                      ar: ARParams = TABLE_IV) -> FilterParams:
+        """The parameters of a run under ``settings`` for this aircraft and noise model."""
+        return cls(perf=perf, noise=noise, particles=int(settings.particles),
+                   resampling=settings.resampling, ar=ar,
+                   sigma_kernel_mass_kg=settings.sigma_kernel_mass_kg,
+                   sigma_kernel_eta=settings.sigma_kernel_eta,
+                   sigma_kernel_psi_deg=settings.sigma_kernel_psi_deg,
+                   display_max=settings.display_max, resample_below=settings.resample_below,
+                   kernel=settings.kernel, liu_west_delta=settings.liu_west_delta)
 
     def resamples(self, ess: float) -> bool:
         return self.resample_below >= 1.0 or ess < self.resample_below * self.particles
 
     @property
     def kernel_m(self) -> float:
-        if self.sigma_kernel_m is not None:
-            return self.sigma_kernel_m
-        return 0.004 * (self.perf.mtow_kg - self.perf.oew_kg)  # eq. 40, IV-A
+        """σ of the paper kernel on the mass, kg (eq. 40, IV-A unless set)."""
+        if self.sigma_kernel_mass_kg is not None:
+            return self.sigma_kernel_mass_kg
+        return PAPER_KERNEL_MASS_FRACTION * (self.perf.mtow_kg - self.perf.oew_kg)
 
 
 @dataclass(frozen=True)

@@ -169,7 +169,7 @@ def test_level_flight_not_applicable(tmp_path) -> None:
     with pytest.raises(NotApplicable, match="no straight climb"):
         climb_segment(flight, flight.aircraft[0])
     ns = argparse.Namespace(target=None, aircraft=None, particles=1000, noise_model="auto",
-                            resampling="residual", seed=0, segment=None)
+                            resampling="residual", seed=0, segment=None, kernel="liu-west")
     result, lines = run_estimate(ns, flight)
     assert result is None and "not estimated" in lines[0]
 
@@ -246,7 +246,7 @@ def test_liu_west_kernel_keeps_mean_and_covariance() -> None:
     a = (3 * 0.8 - 1) / (2 * 0.8)
     shift = (moved.mass_kg - cloud.mass_kg).astype(float)
     assert shift.std() == pytest.approx(2000.0 * np.sqrt(2 - 2 * a), rel=0.05)
-    paper = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n,
+    paper = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n, kernel="paper",
                          sigma_kernel_psi_deg=0.0)
     walked = _kernel(cloud, paper, std_normal(rng, 3 * n))  # eq. 40: σ_m = 0.004 (MTOW−OEW)
     assert (walked.mass_kg - cloud.mass_kg).std() == pytest.approx(paper.kernel_m, rel=0.02)
