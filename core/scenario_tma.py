@@ -441,7 +441,7 @@ def run_tma_command(args: argparse.Namespace) -> int:
 
 def register() -> None:
     """Put ``tma`` into ``core.mass.command.SCENARIOS``."""
-    from core.mass.command import SCENARIOS
+    from viz_app.commands.mass import SCENARIOS
 
     SCENARIOS.setdefault("tma", run_tma_command)
 

@@ -26,8 +26,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _estimate_parser() -> argparse.ArgumentParser:
-    from core.mass.command import add_estimate_arguments
-    from core.wind.command import add_wind_arguments
+    from viz_app.commands.mass import add_estimate_arguments
+    from viz_app.commands.wind import add_wind_arguments
 
     p = _Parser(prog="viz-app estimate",
                                 description="Run both filters headless on a flight file.")
@@ -40,9 +40,9 @@ def _estimate_parser() -> argparse.ArgumentParser:
 
 def cmd_estimate(argv: Sequence[str]) -> int:
     from core.flight import load_flight
-    from core.mass.command import run_estimate
     from core.progress import ProgressBar
-    from core.wind.command import run_wind
+    from viz_app.commands.mass import run_estimate
+    from viz_app.commands.wind import run_wind
 
     args = _estimate_parser().parse_args(argv)
     flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
@@ -78,7 +78,7 @@ def _write_json(path: Path, data: dict[str, object]) -> None:
 
 
 def cmd_simulate(argv: Sequence[str]) -> int:
-    from core.mass.command import add_simulate_arguments, run_simulate
+    from viz_app.commands.mass import add_simulate_arguments, run_simulate
 
     p = _Parser(prog="viz-app simulate",
                                 description="Write a simulated flight with a known answer.")

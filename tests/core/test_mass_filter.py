@@ -9,7 +9,6 @@ import pytest
 
 from core.errors import ParameterError
 from core.flight import load_flight
-from core.mass.command import add_estimate_arguments, parse_segment, run_estimate
 from core.mass.dynamics import eta_min
 from core.mass.estimate import converged_after, estimate_mass
 from core.mass.filter import FilterParams, initialise, log_likelihood, run_mass_filter, step
@@ -18,6 +17,7 @@ from core.mass.performance import performance
 from core.mass.segment import NotApplicable, climb_segment, pick_target
 from core.mass.simulate import simulate_climb
 from core.resampling import normalise_log_weights
+from viz_app.commands.mass import add_estimate_arguments, parse_segment, run_estimate
 
 B737 = performance("B737")
 
