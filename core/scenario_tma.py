@@ -64,7 +64,6 @@ altitude 1, speeds 2, angles 3, vertical rate 0 decimals.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -424,26 +423,3 @@ def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: ob
         except OSError as exc:
             raise ParameterError(f"{path}: cannot write ({exc.strerror})") from None
     return frame, truth
-
-
-def run_tma_command(args: argparse.Namespace) -> int:
-    """``viz-app simulate --scenario tma``: --seed, --out; --aircraft/--mass/--eta/--noise set
-    the target departure; --duration (a climb's length) does not apply: the scenario is an hour.
-    """
-    out = Path(args.out)
-    frame, _ = write_tma(out, seed=args.seed, target_type=args.aircraft, mass_kg=args.mass,
-                         eta=args.eta, noise=args.noise)
-    print(f"{out}: terminal-area hour, {len(frame)} reports of {frame['icao24'].nunique()} "
-          f"aircraft, target {TARGET_ICAO24} ({TARGET_CALLSIGN}) {args.aircraft} "
-          f"{args.mass:g} kg η {args.eta:g}; truth wind profile in {truth_path(out)}")
-    return 0
-
-
-def register() -> None:
-    """Put ``tma`` into ``core.mass.command.SCENARIOS``."""
-    from viz_app.commands.mass import SCENARIOS
-
-    SCENARIOS.setdefault("tma", run_tma_command)
-
-
-register()

@@ -78,7 +78,7 @@ def _write_json(path: Path, data: dict[str, object]) -> None:
 
 
 def cmd_simulate(argv: Sequence[str]) -> int:
-    from viz_app.commands.mass import add_simulate_arguments, run_simulate
+    from viz_app.commands.simulate import add_simulate_arguments, run_simulate
 
     p = _Parser(prog="viz-app simulate",
                                 description="Write a simulated flight with a known answer.")

@@ -1,8 +1,6 @@
-"""SIR particle filter (Sun et al. Algorithm 1), segment selection, estimate, simulator, CLI."""
+"""SIR particle filter (Sun et al. Algorithm 1), segment selection, estimate, simulator."""
 
 from __future__ import annotations
-
-import argparse
 
 import numpy as np
 import pytest
@@ -17,7 +15,6 @@ from core.mass.performance import performance
 from core.mass.segment import NotApplicable, climb_segment, pick_target
 from core.mass.simulate import simulate_climb
 from core.resampling import normalise_log_weights
-from viz_app.commands.mass import add_estimate_arguments, parse_segment, run_estimate
 
 B737 = performance("B737")
 
@@ -168,10 +165,8 @@ def test_level_flight_not_applicable(tmp_path) -> None:
     flight = load_flight(path)
     with pytest.raises(NotApplicable, match="no straight climb"):
         climb_segment(flight, flight.aircraft[0])
-    ns = argparse.Namespace(target=None, aircraft=None, particles=1000, noise_model="auto",
-                            resampling="residual", seed=0, segment=None, kernel="liu-west")
-    result, lines = run_estimate(ns, flight)
-    assert result is None and "not estimated" in lines[0]
+    with pytest.raises(NotApplicable, match="no aircraft has a straight climb"):
+        estimate_mass(flight, particles=1000)
 
 
 class _FakeProfile:
@@ -201,16 +196,9 @@ def test_wind_profile_fills_missing_wind(tmp_path) -> None:
     assert len(list(run_mass_filter(no_wind.observations[:5], p, seed=0))) == 5
 
 
-def test_cli_parameters() -> None:
-    parser = argparse.ArgumentParser()
-    add_estimate_arguments(parser)
-    args = parser.parse_args(["--particles", "500", "--segment", "0,60"])
-    assert args.noise_model == "auto" and args.resampling == "residual"
-    assert parse_segment(args.segment) == (0.0, 60.0)
+def test_simulator_refuses_what_the_aircraft_cannot_be() -> None:
     with pytest.raises(ParameterError):
-        parse_segment("60,0")
-    with pytest.raises(ParameterError):
-        simulate_climb("B737", 90000.0, 0.96)
+        simulate_climb("B737", 90000.0, 0.96)  # above MTOW
     with pytest.raises(ParameterError):
         simulate_climb("B737", 40000.0, 0.5)  # below η_min (eq. 27)
 

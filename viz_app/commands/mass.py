@@ -1,4 +1,4 @@
-"""Command-line glue for ``viz-app estimate`` (the ``"mass"`` key) and ``viz-app simulate``.
+"""The mass filter's options of ``viz-app estimate`` and its ``"mass"`` JSON key.
 
 ``viz_app/cli.py`` wires these into ``viz-app``. Bad parameters raise
 :class:`core.errors.ParameterError` (one line for the user).
@@ -7,19 +7,14 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import estimate_mass
-from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NotApplicable, WindProfile
 from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
 from core.progress import ProgressBar
 from core.resampling import RESAMPLERS
-
-# hook for the terminal-area scenario: name -> function(args) -> int, filled in by its module
-SCENARIOS: dict[str, object] = {}
 
 
 def parse_segment(text: str | None) -> tuple[float, float] | None:
@@ -70,41 +65,3 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     return est.to_json(), est.summary_lines()
-
-
-def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``viz-app simulate``."""
-    parser.add_argument("--aircraft", default="B737", metavar="TYPE")
-    parser.add_argument("--mass", type=float, default=60000.0, metavar="KG")
-    parser.add_argument("--eta", type=float, default=0.96, metavar="ETA")
-    parser.add_argument("--noise", default="n2", choices=tuple(NOISE_MODELS))
-    parser.add_argument("--seed", type=int, default=0, metavar="S")
-    parser.add_argument("--duration", type=int, default=120, metavar="S",
-                        help="seconds of climb")
-    parser.add_argument("--scenario", default="climb", help="climb (default) or a registered "
-                        "scenario such as tma")
-    parser.add_argument("--out", required=True, metavar="F.csv")
-
-
-def run_simulate(args: argparse.Namespace) -> int:
-    """Write the simulated flight; returns the exit status."""
-    scenario = getattr(args, "scenario", "climb")
-    if scenario != "climb":
-        import core.scenario_tma  # noqa: F401  (registers "tma" in SCENARIOS)
-
-        if scenario not in SCENARIOS:
-            raise ParameterError(f"unknown scenario '{scenario}'; known: climb"
-                                 + "".join(f", {s}" for s in SCENARIOS))
-        return int(SCENARIOS[scenario](args))  # type: ignore[operator]
-    from core.mass.simulate import simulate_climb
-
-    frame = simulate_climb(args.aircraft, args.mass, args.eta, noise=args.noise,
-                           seed=args.seed, duration_s=args.duration)
-    out = Path(args.out)
-    try:
-        frame.to_csv(out, index=False)
-    except OSError as exc:
-        raise ParameterError(f"--out {out}: cannot write ({exc.strerror})") from None
-    print(f"{out}: {len(frame)} s of {frame['typecode'].iloc[0]} climb, mass {args.mass:g} kg, "
-          f"η {args.eta:g}, noise {args.noise}, seed {args.seed}")
-    return 0
