@@ -1,4 +1,51 @@
 """Shared numpy core: flight data, the wind-profile Kalman filter, the mass/thrust particle filter.
 
 Nothing in ``core`` imports viser or any GUI: the browser app reads the snapshots computed here.
+
+The public API (what the app and a user's script import; the rest is internal):
+
+- ``core``: :func:`load_flight` and :class:`Flight`, the user-facing errors, the progress bar,
+  the local frame (:func:`to_enu`, :func:`from_enu`), the terminal-area scenario
+  (:func:`simulate_tma`, :func:`write_tma`, its target's :data:`TARGET_ICAO24`);
+- ``core.wind``: the wind-profile Kalman filter (in 't Veld et al.);
+- ``core.mass``: the mass/thrust particle filter (Sun et al.);
+- ``core.units``: unit constants (NM, FT, KT, FPM, G0).
+
+The names of ``core`` itself are loaded on first use, so that ``import core.errors`` stays
+cheap for a command line that fails early.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from core.errors import FlightDataError, ParameterError
+    from core.flight import Flight, load_flight
+    from core.geo import from_enu, to_enu
+    from core.magnetic import declination_deg
+    from core.progress import ProgressBar
+    from core.scenario_tma import TARGET_CALLSIGN, TARGET_ICAO24, simulate_tma, write_tma
+
+_WHERE = {
+    "FlightDataError": "core.errors", "ParameterError": "core.errors",
+    "Flight": "core.flight", "load_flight": "core.flight",
+    "from_enu": "core.geo", "to_enu": "core.geo",
+    "declination_deg": "core.magnetic",
+    "ProgressBar": "core.progress",
+    "simulate_tma": "core.scenario_tma", "write_tma": "core.scenario_tma",
+    "TARGET_ICAO24": "core.scenario_tma", "TARGET_CALLSIGN": "core.scenario_tma",
+}
+
+__all__ = ["TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError", "ParameterError",
+           "ProgressBar", "declination_deg", "from_enu", "load_flight", "simulate_tma", "to_enu",
+           "write_tma"]
+
+
+def __getattr__(name: str) -> object:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'core' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_WHERE[name]), name)
+    globals()[name] = value
+    return value

@@ -75,6 +75,7 @@ from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
 from core.units import FPM, FT, KT, NM
+from core.wind.truth import truth_path
 
 T0 = 1_717_243_200.0  # s, 2024-06-01 12:00:00 UTC
 SCHIPHOL_ARP = (52.3086, 4.7639)
@@ -404,11 +405,6 @@ def simulate_tma(seed: int = 0, origin: tuple[float, float] = SCHIPHOL_ARP,
         frame[col] = frame[col] % 360.0
     frame = frame.sort_values(["timestamp", "icao24"], kind="mergesort").reset_index(drop=True)
     return frame, truth_profile(duration_s)
-
-
-def truth_path(out: Path) -> Path:
-    """Where the truth profile goes beside ``out``: ``F.csv`` → ``F_wind_truth.csv``."""
-    return out.with_name(out.stem + "_wind_truth.csv")
 
 
 def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: object

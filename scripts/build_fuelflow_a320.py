@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from core.geo import from_enu
+from core import from_enu
 from core.units import FT, KT
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from core.scenario_tma import write_tma
+from core import write_tma
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT_DIR = ROOT / "sample_flights"

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from core.magnetic import declination_deg
+from core import declination_deg
 
 SOURCE = Path("../shared/data/meteo-particle_aggregated_20170111_12-13UTC.csv.gz")
 OUT = Path("sample_flights/schiphol_20170111_1200-1300UTC.csv.gz")

@@ -10,9 +10,8 @@ import argparse
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from core.flight import load_flight
-from core.wind.estimate import WindSettings
-from core.wind.evaluation import METHODS, holdout
+from core import load_flight
+from core.wind import METHODS, WindSettings, holdout
 
 SCHIPHOL = "sample_flights/schiphol_20170111_1200-1300UTC.csv.gz"
 

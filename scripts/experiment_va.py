@@ -16,9 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from core.flight import load_flight
-from core.mass.estimate import estimate_mass
-from core.mass.simulate import simulate_climb
+from core import load_flight
+from core.mass import estimate_mass, simulate_climb
 
 
 def main() -> None:

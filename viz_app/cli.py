@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from core.errors import FlightDataError, ParameterError
+from core import FlightDataError, ParameterError
 
 EXIT_BAD_INPUT = 2
 
@@ -39,8 +39,7 @@ def _estimate_parser() -> argparse.ArgumentParser:
 
 
 def cmd_estimate(argv: Sequence[str]) -> int:
-    from core.flight import load_flight
-    from core.progress import ProgressBar
+    from core import ProgressBar, load_flight
     from viz_app.commands.mass import run_estimate
     from viz_app.commands.wind import run_wind
 

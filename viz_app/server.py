@@ -18,9 +18,7 @@ from pathlib import Path
 
 import viser
 
-from core.errors import ParameterError
-from core.flight import load_flight
-from core.progress import ProgressBar
+from core import ParameterError, ProgressBar, load_flight
 from viz_app.commands.wind import own_track_from_args
 from viz_app.scene.terminal import radius_nm
 from viz_app.session import AppData, Session

@@ -1,0 +1,49 @@
+"""The mass/thrust particle filter of Sun et al.: the public API of the mass side.
+
+One aircraft's climb in, mass and thrust setting with their spread out::
+
+    from core import load_flight
+    from core.mass import MassSettings, estimate_mass
+
+    est = estimate_mass(load_flight("sample_flights/climb_fuelflow_a320.csv"),
+                        MassSettings(particles=20_000, seed=1))
+    print(est.mass_kg, est.mass_std_kg)
+
+Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterParams`, and
+:func:`run_mass_filter` yields a :class:`MassSnapshot` per second (or :func:`initialise` and
+:func:`step` by hand).
+"""
+
+from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState
+from core.mass.estimate import MassEstimate, MassRun, estimate_mass, prepare_mass_run
+from core.mass.filter import (
+    FilterParams,
+    FilterState,
+    MassSnapshot,
+    Observation,
+    initialise,
+    run_mass_filter,
+    step,
+)
+from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, noise_model
+from core.mass.performance import Performance, performance
+from core.mass.segment import (
+    NO_CLIMB,
+    ClimbSegment,
+    NotApplicable,
+    WindProfile,
+    climb_segment,
+    pick_target,
+)
+from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
+from core.mass.simulate import simulate_climb
+from core.resampling import RESAMPLERS, effective_sample_size, resample
+
+__all__ = [
+    "KERNELS", "NOISE_CHOICES", "NOISE_MODELS", "NO_CLIMB", "OBSERVABLES", "RESAMPLERS",
+    "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
+    "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
+    "Observation", "Performance", "PointMassState", "WindProfile", "climb_segment",
+    "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
+    "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
+]

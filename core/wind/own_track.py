@@ -36,6 +36,7 @@ class OwnTrack:
     north_m: NDArray[np.float64]
     t: NDArray[np.float64] | None = None  # airborne: time at each vertex (unix s)
     alt_ft: NDArray[np.float64] | None = None  # airborne: altitude at each vertex
+    icao24: str | None = None  # airborne: the aircraft whose track it is
 
     def distance_nm(self, east_m: NDArray[np.float64], north_m: NDArray[np.float64]
                     ) -> NDArray[np.float64]:
@@ -76,6 +77,7 @@ def airborne(flight: Flight, icao24: str) -> OwnTrack:
                              f"(it has {known}{', ...' if len(flight.aircraft) > 12 else ''})")
     step = max(1, len(tr) // MAX_VERTICES)
     tr = tr.iloc[::step]
-    return OwnTrack("airborne", f"aircraft {icao24.lower()}", tr["east_m"].to_numpy(),
+    icao24 = icao24.lower()
+    return OwnTrack("airborne", f"aircraft {icao24}", tr["east_m"].to_numpy(),
                     tr["north_m"].to_numpy(), tr["timestamp"].to_numpy(),
-                    tr["altitude"].to_numpy())
+                    tr["altitude"].to_numpy(), icao24)

@@ -1,7 +1,8 @@
 """A known wind profile beside a simulated flight, to compare the estimate against.
 
-``F.csv`` may have ``F_wind_truth.csv`` beside it (``viz-app simulate --scenario tma`` writes
-one): long format, columns ``timestamp`` (unix s), ``altitude_ft``, ``wind_speed_ms``,
+``F.csv`` (or ``F.csv.gz``) may have ``F_wind_truth.csv`` beside it (:func:`truth_path`;
+``viz-app simulate --scenario tma`` writes one): long format, columns ``timestamp`` (unix s),
+``altitude_ft``, ``wind_speed_ms``,
 ``wind_direction_deg`` (FROM). The truth at a time is the row block at or before it.
 """
 
@@ -18,6 +19,7 @@ from core.errors import FlightDataError
 from core.wind.observations import uv_from_speed_direction
 
 COLUMNS = ("timestamp", "altitude_ft", "wind_speed_ms", "wind_direction_deg")
+SUFFIX = "_wind_truth.csv"
 
 
 @dataclass(frozen=True)
@@ -41,11 +43,16 @@ class WindTruthTable:
                         v - np.interp(alt_ft, self.alt_ft, tv))
 
 
+def truth_path(flight_path: str | Path) -> Path:
+    """Where the truth of a flight file lies: ``F.csv``, ``F.csv.gz``, ``F.jsonl`` →
+    ``F_wind_truth.csv`` beside it (the one naming rule, for writing and for reading)."""
+    p = Path(flight_path)
+    return p.with_name(Path(p.name.removesuffix(".gz")).stem + SUFFIX)
+
+
 def truth_beside(flight_path: str | Path) -> WindTruthTable | None:
     """The truth table beside a flight file, or None when there is none."""
-    p = Path(flight_path)
-    name = p.name.removesuffix(".gz")
-    path = p.with_name(Path(name).stem + "_wind_truth.csv")
+    path = truth_path(flight_path)
     if not path.exists():
         return None
     try:

@@ -129,13 +129,18 @@ def test_mass_filter_finds_the_b737_at_60_t(sample) -> None:
 
 
 def test_cli_simulate_scenario_tma_writes_both_files(tmp_path, capsys) -> None:
+    """Compressed output too: the truth goes where the app looks for it (one naming rule)."""
+    from core.wind import truth_beside
     from viz_app.cli import main
 
-    out = tmp_path / "tma.csv"
+    out = tmp_path / "tma.csv.gz"
     assert main(["simulate", "--scenario", "tma", "--seed", "5", "--out", str(out)]) == 0
-    assert "terminal-area hour" in capsys.readouterr().out
+    assert "truth wind profile in " + str(tmp_path / "tma_wind_truth.csv") in (
+        capsys.readouterr().out)
     flight = load_flight(out)
     assert dict(flight.dropped) == {} and TARGET_ICAO24 in flight.aircraft
+    found = truth_beside(flight.path)
+    assert found is not None and found.speed_ms.shape == (61, 41)
     truth = pd.read_csv(tmp_path / "tma_wind_truth.csv")
     assert list(truth.columns) == ["timestamp", "altitude_ft", "wind_speed_ms",
                                    "wind_direction_deg"]

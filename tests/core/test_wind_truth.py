@@ -34,3 +34,11 @@ def test_bad_truth_file_is_named(tmp_path):
     (tmp_path / "f_wind_truth.csv").write_text("timestamp,altitude_ft\n1,0\n")
     with pytest.raises(FlightDataError, match=r"f_wind_truth\.csv: wind truth without column"):
         truth_beside(tmp_path / "f.csv")
+
+
+def test_one_naming_rule_for_the_truth_file(tmp_path) -> None:
+    from core.wind import truth_path
+
+    for name in ("f.csv", "f.csv.gz", "f.jsonl", "f.jsonl.gz"):
+        assert truth_path(tmp_path / name) == tmp_path / "f_wind_truth.csv"
+    assert truth_path("a.b/x.y.csv").name == "x.y_wind_truth.csv"

@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import argparse
 
-from core.errors import ParameterError
-from core.flight import Flight
-from core.mass.estimate import estimate_mass
-from core.mass.segment import NotApplicable, WindProfile
-from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
-from core.progress import ProgressBar
-from core.resampling import RESAMPLERS
+from core import Flight, ParameterError, ProgressBar
+from core.mass import (
+    KERNELS,
+    NOISE_CHOICES,
+    RESAMPLERS,
+    MassSettings,
+    NotApplicable,
+    WindProfile,
+    estimate_mass,
+)
 
 
 def parse_segment(text: str | None) -> tuple[float, float] | None:

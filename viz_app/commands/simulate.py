@@ -10,10 +10,9 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from core.errors import ParameterError
-from core.mass.noise import NOISE_MODELS
-from core.mass.simulate import simulate_climb
-from core.scenario_tma import TARGET_CALLSIGN, TARGET_ICAO24, truth_path, write_tma
+from core import TARGET_CALLSIGN, TARGET_ICAO24, ParameterError, write_tma
+from core.mass import NOISE_MODELS, simulate_climb
+from core.wind import truth_path
 
 
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:

@@ -7,11 +7,17 @@ import math
 
 import numpy as np
 
-from core.errors import ParameterError
-from core.flight import Flight
-from core.wind.estimate import VARIANTS, WindEstimate, WindSettings, estimate_wind
-from core.wind.own_track import OwnTrack, airborne, ground_station
-from core.wind.truth import truth_beside
+from core import Flight, ParameterError
+from core.wind import (
+    VARIANTS,
+    OwnTrack,
+    WindEstimate,
+    WindSettings,
+    airborne,
+    estimate_wind,
+    ground_station,
+    truth_beside,
+)
 
 
 def add_wind_arguments(parser: argparse.ArgumentParser) -> None:

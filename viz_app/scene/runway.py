@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.flight import Flight
+from core import Flight
 
 LOW_FT = 300.0
 MIN_GS_KT = 60.0

@@ -22,10 +22,9 @@ import trimesh
 import viser
 from numpy.typing import NDArray
 
-from core.flight import Flight
+from core import Flight
 from core.units import NM
-from core.wind.estimate import WindEstimate
-from core.wind.own_track import OwnTrack
+from core.wind import OwnTrack, WindEstimate
 from viz_app.scene.geometry import altitude_rgb, ramp_rgb, to_scene, yaw_wxyz
 from viz_app.scene.runway import Runway
 from viz_app.scene.traffic import TrafficAt
@@ -130,8 +129,8 @@ class TerminalScene:
 
     def _draw_own(self) -> None:
         own = self.own
-        if own.kind == "airborne" and own.alt_ft is not None:
-            icao = own.label.split()[-1]
+        if own.icao24 is not None and own.alt_ft is not None:
+            icao = own.icao24
             self._highlight("/tracks/own", icao, OWN_RGB, f"own track {icao}")
             return
         x, y = self.station[0] / NM, self.station[1] / NM
@@ -155,7 +154,7 @@ class TerminalScene:
         pos = to_scene(now.east_m, now.north_m, now.alt_ft)
         col = altitude_rgb(now.alt_ft)
         scale = np.full(n, AIRCRAFT_NM, dtype=np.float32)
-        own_icao = self.own.label.split()[-1] if self.own.kind == "airborne" else None
+        own_icao = self.own.icao24
         for icao, rgb in ((own_icao, OWN_RGB), (self.target, TARGET_RGB)):
             hit = now.icao24 == icao
             col[hit], scale[hit] = rgb, AIRCRAFT_NM * 1.6

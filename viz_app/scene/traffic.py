@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core.flight import Flight
+from core import Flight
 
 MAX_GAP_S = 30.0  # an aircraft is shown only when it has reports at most this far either side
 

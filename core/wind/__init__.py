@@ -1,0 +1,42 @@
+"""The wind-profile Kalman filter of in 't Veld et al.: the public API of the wind side.
+
+A flight's winds in, a profile with its covariance out::
+
+    from core import load_flight
+    from core.wind import WindSettings, estimate_wind
+
+    est = estimate_wind(load_flight("sample_flights/sample.csv"), WindSettings(alpha=1.0))
+    snap = est.runs["speed"].snapshot(600)  # second 600: x, P, C, y, e, S, K (WindSnapshot)
+"""
+
+from core.wind.bins import AltitudeBins
+from core.wind.estimate import (
+    DIRECTION_SCALE,
+    VARIANTS,
+    ProfileAt,
+    WindEstimate,
+    WindSettings,
+    estimate_wind,
+    initial_state,
+)
+from core.wind.evaluation import METHODS, HoldoutResult, holdout
+from core.wind.kalman import (
+    MIN_REFERENCE_FT,
+    POWER_LAW_P,
+    JointRun,
+    WindFilterParams,
+    WindFilterRun,
+    WindSnapshot,
+    power_law,
+)
+from core.wind.observations import WindObservations, wind_observations
+from core.wind.own_track import OwnTrack, airborne, ground_station
+from core.wind.truth import WindTruthTable, truth_beside, truth_path
+
+__all__ = [
+    "DIRECTION_SCALE", "METHODS", "MIN_REFERENCE_FT", "POWER_LAW_P", "VARIANTS", "AltitudeBins",
+    "HoldoutResult", "JointRun", "OwnTrack", "ProfileAt", "WindEstimate", "WindFilterParams",
+    "WindFilterRun", "WindObservations", "WindSettings", "WindSnapshot", "WindTruthTable",
+    "airborne", "estimate_wind", "ground_station", "holdout", "initial_state", "power_law",
+    "truth_beside", "truth_path", "wind_observations",
+]
