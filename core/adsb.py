@@ -69,12 +69,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from core.errors import FlightDataError
+from core.adsb_positions import aircraft_grid, surface_positions
+from core.errors import FlightDataError, count_dropped
 from core.magnetic import declination_deg
+from core.vectors import angle_diff_deg
 
 HOLD_S = 3.0  # s, oldest report carried into a second
 MAX_GAP_S = 5.0  # s, widest gap interpolated across for positions and altitude
-SURFACE_REF_S = 1800.0  # s, airborne position used to resolve a surface frame
 CHECK_WINDOW_S = 10.0  # s, ADS-B velocity used to check a Comm-B report
 GS_TOL_KT = 20.0  # BDS 5,0 groundspeed vs ADS-B
 TRACK_TOL_DEG = 20.0  # BDS 5,0 true track vs ADS-B track
@@ -113,7 +114,7 @@ def decode_frames(frames: pd.DataFrame, path: Path, *, hold_s: float = HOLD_S,
     frames = _valid_frames(frames, path, dropped)
     reports = _decode(frames, dropped, progress)
     _resolve_commb(reports, frames["frame"].to_numpy(), dropped)
-    _surface_positions(reports)
+    surface_positions(reports)
     if not reports["latitude"].notna().any():
         raise FlightDataError(
             path, f"no aircraft position in {len(frames)} frames: ADS-B position messages "
@@ -165,9 +166,7 @@ def _valid_frames(frames: pd.DataFrame, path: Path, dropped: dict[str, int]) -> 
 _DF17_18 = frozenset(f"{(df << 3) | low:02X}" for df in (17, 18) for low in range(8))
 
 
-def _add(dropped: dict[str, int], why: str, n: int) -> None:
-    if n:
-        dropped[why] = dropped.get(why, 0) + n
+_add = count_dropped
 
 
 # --- decoding ------------------------------------------------------------------------------
@@ -288,11 +287,6 @@ def _callsign(value: object) -> str | None:
 # --- Comm-B plausibility -------------------------------------------------------------------
 
 
-def _angle_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Absolute circular difference (deg, 0..180)."""
-    return np.abs((np.asarray(a) - np.asarray(b) + 180.0) % 360.0 - 180.0)
-
-
 def _resolve_commb(reports: pd.DataFrame, hexes: np.ndarray, dropped: dict[str, int]) -> None:
     """Check BDS 5,0 / 6,0 readings against ADS-B velocity; keep the plausible ones (in place)."""
     kind = reports["commb"].to_numpy()
@@ -317,9 +311,9 @@ def _resolve_commb(reports: pd.DataFrame, hexes: np.ndarray, dropped: dict[str, 
     with np.errstate(invalid="ignore"):
         ok50 = (has_ref & np.isfinite(tas50)
                 & ~(np.abs(gs50 - gs_ref) > GS_TOL_KT)  # NaN (not reported) passes
-                & ~(_angle_diff(trk50, trk_ref) > TRACK_TOL_DEG)
+                & ~(angle_diff_deg(trk50, trk_ref) > TRACK_TOL_DEG)
                 & (np.abs(tas50 - gs_ref) <= TAS_GS_TOL_KT))
-        ok60 = has_ref & (_angle_diff(hdg60, trk_ref) <= HEADING_TOL_DEG)
+        ok60 = has_ref & (angle_diff_deg(hdg60, trk_ref) <= HEADING_TOL_DEG)
     k = kind[rows]
     use50 = ((k == 1) & (ok50 | ~has_ref)) | ((k == 3) & ok50 & ~ok60)
     use60 = ((k == 2) & (ok60 | ~has_ref)) | ((k == 3) & ok60 & ~ok50)
@@ -342,73 +336,7 @@ def _nearest_adsb_velocity(reports: pd.DataFrame, rows: np.ndarray) -> pd.DataFr
     return merged.sort_values("row")
 
 
-# --- surface positions ---------------------------------------------------------------------
-
-
-def _surface_positions(reports: pd.DataFrame) -> None:
-    """Decode surface CPR frames locally against the aircraft's nearest airborne position."""
-    surface = reports["cpr_format"].to_numpy() >= 0
-    if not surface.any():
-        return
-    from pyModeS.position import surface_position_with_ref
-
-    airborne = reports[reports["latitude"].notna()][["timestamp", "icao24", "latitude",
-                                                     "longitude"]]
-    left = reports.loc[surface, ["timestamp", "icao24"]].reset_index(names="row")
-    ref = pd.merge_asof(left, airborne, on="timestamp", by="icao24", direction="nearest",
-                        tolerance=SURFACE_REF_S)
-    ref = ref[ref["latitude"].notna()]
-    lat = reports["latitude"].to_numpy().copy()
-    lon = reports["longitude"].to_numpy().copy()
-    fmt, clat, clon = (reports[c].to_numpy() for c in ("cpr_format", "cpr_lat", "cpr_lon"))
-    for i, la, lo in zip(ref["row"], ref["latitude"], ref["longitude"], strict=True):
-        lat[i], lon[i] = surface_position_with_ref(int(fmt[i]), int(clat[i]), int(clon[i]),
-                                                   la, lo)
-    reports["latitude"], reports["longitude"] = lat, lon
-
-
 # --- 1 Hz merge ----------------------------------------------------------------------------
-
-
-def _interpolate(times: np.ndarray, values: np.ndarray, grid: np.ndarray,
-                 max_gap_s: float) -> np.ndarray:
-    """Linear interpolation at ``grid`` between bracketing reports at most max_gap_s apart."""
-    out = np.full(grid.shape, np.nan)
-    if times.size == 0:
-        return out
-    after = np.searchsorted(times, grid, side="left")  # first report >= t
-    before = np.searchsorted(times, grid, side="right") - 1  # last report <= t
-    ok = (before >= 0) & (after < times.size)
-    b, a = before[ok], after[ok]
-    gap = times[a] - times[b]
-    close = gap <= max_gap_s
-    w = np.where(gap > 0, (grid[ok] - times[b]) / np.where(gap > 0, gap, 1.0), 0.0)
-    value = values[b] + w * (values[a] - values[b])
-    out[np.flatnonzero(ok)[close]] = value[close]
-    return out
-
-
-def _aircraft_grid(rep: pd.DataFrame, max_gap_s: float) -> pd.DataFrame | None:
-    """Seconds of one aircraft with interpolated latitude, longitude and altitude."""
-    pos = rep[rep["latitude"].notna()]
-    alt = rep[rep["altitude"].notna()]
-    if len(pos) < 2 or len(alt) < 1:
-        return None
-    pt = pos["timestamp"].to_numpy()
-    grid = np.arange(np.ceil(pt[0]), np.floor(pt[-1]) + 1.0)
-    if grid.size == 0:
-        return None
-    lon_unwrapped = np.degrees(np.unwrap(np.radians(pos["longitude"].to_numpy())))
-    lat = _interpolate(pt, pos["latitude"].to_numpy(), grid, max_gap_s)
-    lon = _interpolate(pt, lon_unwrapped, grid, max_gap_s)
-    altitude = _interpolate(alt["timestamp"].to_numpy(), alt["altitude"].to_numpy(), grid,
-                            max_gap_s)
-    keep = np.isfinite(lat) & np.isfinite(lon) & np.isfinite(altitude)
-    if not keep.any():
-        return None
-    lon = (lon[keep] + 180.0) % 360.0 - 180.0
-    return pd.DataFrame({"timestamp": grid[keep], "icao24": rep["icao24"].iloc[0],
-                         "latitude": lat[keep], "longitude": lon, "altitude": altitude[keep]})
 
 
 def _merge_1hz(reports: pd.DataFrame, hold_s: float, max_gap_s: float,
@@ -416,7 +344,7 @@ def _merge_1hz(reports: pd.DataFrame, hold_s: float, max_gap_s: float,
     used = reports[["latitude", "altitude", *PER_SECOND, *PER_AIRCRAFT]].notna().any(axis=1)
     reports = reports[used & (reports["icao24"] != "")]
     grids = [g for _, rep in reports.groupby("icao24", sort=True)
-             if (g := _aircraft_grid(rep, max_gap_s)) is not None]
+             if (g := aircraft_grid(rep, max_gap_s)) is not None]
     if not grids:
         _add(dropped, NO_POSITION, len(reports))
         return pd.DataFrame({c: pd.Series(dtype=float) for c in OUT_COLUMNS})

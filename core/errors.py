@@ -21,3 +21,13 @@ class FlightDataError(ValueError):
 
 class ParameterError(ValueError):
     """A bad command-line or GUI parameter (unknown aircraft type, bad --segment, ...)."""
+
+
+def count_dropped(dropped: dict[str, int], why: str, n: int) -> None:
+    """Add ``n`` rows (or frames, or reports) left out for the reason ``why``; 0 adds nothing.
+
+    Every loader and filter counts what it leaves out through this, so that the counts a user
+    sees are by reason, summed over every step that dropped something.
+    """
+    if n:
+        dropped[why] = dropped.get(why, 0) + int(n)

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from core.errors import FlightDataError
+from core.errors import FlightDataError, count_dropped
 from core.geo import to_enu
 from core.units import FPM, FT, KT
 
@@ -163,7 +163,7 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
         frames = frames[~bad_time]
         decoded, decode_dropped = decode_frames(frames, path, progress=progress)
         for why, n in decode_dropped.items():
-            dropped[why] = dropped.get(why, 0) + n
+            count_dropped(dropped, why, n)
         table, fmt = decoded, "modes"
         table["line"] = 0
     elif {"time", "lat", "lon", "baroaltitude"} <= set(columns):
@@ -331,7 +331,7 @@ def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series |
     if fatal_if_all and n == len(bad):
         first = int(np.asarray(lines)[np.argmax(bad.to_numpy())])
         raise FlightDataError(path, f"{why} in every row", row=first or None, column=column)
-    dropped[why] = dropped.get(why, 0) + n
+    count_dropped(dropped, why, n)
 
 
 def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -> pd.DataFrame:
@@ -347,7 +347,7 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -
             raise FlightDataError(path, f"{why} in every remaining row", row=first or None,
                                   column=column)
         if bad.any():
-            dropped[why] = dropped.get(why, 0) + int(bad.sum())
+            count_dropped(dropped, why, int(bad.sum()))
             keep &= ~bad
 
     for col in REQUIRED:
@@ -382,8 +382,7 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -
     table = table[list(CANONICAL)]
     before = len(table)
     table = table.drop_duplicates()
-    if len(table) < before:
-        dropped["exact duplicates"] = dropped.get("exact duplicates", 0) + before - len(table)
+    count_dropped(dropped, "exact duplicates", before - len(table))
     # Sort by time, then by every column, so a shuffled file gives the same table.
     table = table.sort_values(list(CANONICAL), kind="mergesort", na_position="last")
     return table.reset_index(drop=True)

@@ -75,6 +75,13 @@ from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
 from core.units import FPM, FT, KT, NM
+from core.vectors import (
+    components,
+    course_deg,
+    speed_direction_from_uv,
+    uv_from_speed_direction,
+    wrap_deg,
+)
 from core.wind.truth import truth_path
 
 T0 = 1_717_243_200.0  # s, 2024-06-01 12:00:00 UTC
@@ -117,8 +124,7 @@ def truth_uv(t_s: np.ndarray | float, alt_ft: np.ndarray | float
              ) -> tuple[np.ndarray, np.ndarray]:
     """East, north components (m/s, the direction the air moves TOWARD) of the truth wind."""
     s, d = truth_speed_direction(t_s, alt_ft)
-    rad = np.radians(d)
-    return -s * np.sin(rad), -s * np.cos(rad)
+    return uv_from_speed_direction(s, d)
 
 
 def truth_profile(duration_s: int = 3600, t0: float = T0) -> pd.DataFrame:
@@ -149,11 +155,7 @@ class _Plan:
 
 
 def _bearing(dx: float, dy: float) -> float:
-    return float(np.degrees(np.arctan2(dx, dy)) % 360.0)
-
-
-def _wrap(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
+    return float(course_deg(dx, dy))
 
 
 def _ground_speed(track_deg: float, tas_ms: float, wu: float, wv: float) -> float:
@@ -209,15 +211,16 @@ def _fly(plan: _Plan, end_s: float) -> pd.DataFrame:
         dx, dy = wp[i] - (x, y)
         dist = float(np.hypot(dx, dy))
         if i < len(wp) - 1:
-            turn = abs(_wrap(_bearing(*(wp[i + 1] - wp[i])) - _bearing(*(wp[i] - wp[i - 1]))))
+            turn = abs(wrap_deg(_bearing(*(wp[i + 1] - wp[i])) - _bearing(*(wp[i] - wp[i - 1]))))
             radius = (tas_kt * KT) ** 2 / (9.80665 * np.tan(np.radians(25.0)))
             if dist < max(radius * np.tan(np.radians(turn / 2.0)), 100.0):
                 i += 1
                 dx, dy = wp[i] - (x, y)
                 dist = float(np.hypot(dx, dy))
-        elif plan.kind == "arrival" and (dist < 60.0 or abs(_wrap(_bearing(dx, dy) - track)) > 90):
+        elif plan.kind == "arrival" and (dist < 60.0
+                                         or abs(wrap_deg(_bearing(dx, dy) - track)) > 90):
             break  # over the threshold
-        track = (track + float(np.clip(_wrap(_bearing(dx, dy) - track), -MAX_TURN_DEG_S,
+        track = (track + float(np.clip(wrap_deg(_bearing(dx, dy) - track), -MAX_TURN_DEG_S,
                                        MAX_TURN_DEG_S))) % 360.0
         wu, wv = truth_uv(t, alt)
         gs = _ground_speed(track, tas_kt * KT, float(wu), float(wv))
@@ -257,20 +260,20 @@ def _reports(plan: _Plan, truth: pd.DataFrame, rng: np.random.Generator,
     sig = NOISE_MODELS[level]
     x = tr["x"].to_numpy() + sig.sigma_x * rng.standard_normal(n)
     y = tr["y"].to_numpy() + sig.sigma_y * rng.standard_normal(n)
-    trk = np.radians(tr["track"].to_numpy())
-    gx = tr["gs_ms"].to_numpy() * np.sin(trk) + sig.sigma_vgx * rng.standard_normal(n)
-    gy = tr["gs_ms"].to_numpy() * np.cos(trk) + sig.sigma_vgy * rng.standard_normal(n)
+    ge, gn = components(tr["gs_ms"].to_numpy(), tr["track"].to_numpy())
+    gx = ge + sig.sigma_vgx * rng.standard_normal(n)
+    gy = gn + sig.sigma_vgy * rng.standard_normal(n)
     vz = tr["vz_fpm"].to_numpy() + sig.sigma_vz / FPM * rng.standard_normal(n)
     wu, wv = tr["wu"].to_numpy(), tr["wv"].to_numpy()
     if wind_sigma_ms is None:  # AMDAR: speed and direction errors
-        s, d = np.hypot(wu, wv), np.degrees(np.arctan2(-wu, -wv))
+        s, d = speed_direction_from_uv(wu, wv)
         s = np.maximum(s + WIND_SPEED_SIGMA_MS * rng.standard_normal(n), 0.0)
-        d = np.radians(d + WIND_DIRECTION_SIGMA_DEG * rng.standard_normal(n))
-        wu, wv = -s * np.sin(d), -s * np.cos(d)
+        wu, wv = uv_from_speed_direction(s, d + WIND_DIRECTION_SIGMA_DEG * rng.standard_normal(n))
     else:
         wu = wu + wind_sigma_ms * rng.standard_normal(n)
         wv = wv + wind_sigma_ms * rng.standard_normal(n)
     ax, ay = gx - wu, gy - wv  # air = ground − wind
+    wind_speed, wind_from = speed_direction_from_uv(wu, wv)
     alt = tr["alt_ft"].to_numpy()
     lat, lon, _ = from_enu(x, y, alt * FT, *origin)
     return pd.DataFrame({
@@ -282,14 +285,14 @@ def _reports(plan: _Plan, truth: pd.DataFrame, rng: np.random.Generator,
         "callsign": plan.callsign,
         "typecode": plan.typecode,
         "groundspeed": np.hypot(gx, gy) / KT,
-        "track": np.degrees(np.arctan2(gx, gy)) % 360.0,
+        "track": course_deg(gx, gy),
         "vertical_rate": np.round(vz / 64.0) * 64.0,
         "tas": np.hypot(ax, ay) / KT,
-        "heading": np.degrees(np.arctan2(ax, ay)) % 360.0,
+        "heading": course_deg(ax, ay),
         "nacp": plan.nacp,
         "nacv": plan.nacv,
-        "wind_speed": np.hypot(wu, wv) / KT,
-        "wind_direction": np.degrees(np.arctan2(-wu, -wv)) % 360.0,
+        "wind_speed": wind_speed / KT,
+        "wind_direction": wind_from,
     })
 
 

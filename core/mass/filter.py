@@ -73,6 +73,7 @@ from core.mass.noise import NoiseModel
 from core.mass.performance import Performance
 from core.mass.settings import KERNELS, PAPER_KERNEL_MASS_FRACTION, MassSettings
 from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_weights, resample
+from core.thinning import every_kth
 
 DTYPE = np.float32
 _DEFAULTS = MassSettings()
@@ -175,12 +176,6 @@ class MassSnapshot:
     predicted: np.ndarray  # E[h(x_t)] of the prior, (8,) in noise.OBSERVABLES order
     observed: np.ndarray  # y_t (8,)
     extra: dict = field(default_factory=dict)
-
-
-def display_index(n: int, display_max: int) -> np.ndarray:
-    """Every k-th particle, k = ⌈n / display_max⌉."""
-    k = max(1, -(-n // max(1, display_max)))
-    return np.arange(0, n, k)
 
 
 def gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -374,7 +369,7 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
         ancestors = np.arange(n, dtype=np.int64)
         with np.errstate(divide="ignore"):
             posterior, carried = prior, np.log(w)
-    shown = display_index(n, params.display_max)
+    shown = every_kth(n, params.display_max)
     logw_shown = np.log(np.maximum(w[shown], np.finfo(np.float64).tiny))
     logw_shown[w[shown] == 0.0] = -np.inf
     shown_particles = prior.take(shown)
@@ -397,7 +392,7 @@ def initial_snapshot(state: FilterState, obs: Observation, params: FilterParams)
     """The cloud of Algorithm 1 lines 1–11, uniform weights, no resampling yet."""
     p, n = state.particles, len(state.particles)
     w = np.full(n, 1.0 / n, dtype=DTYPE)
-    shown = display_index(n, params.display_max)
+    shown = every_kth(n, params.display_max)
     sp = p.take(shown)
     sp = sp.replace(x_m=sp.x_m + DTYPE(state.origin_xy[0]),
                     y_m=sp.y_m + DTYPE(state.origin_xy[1]))

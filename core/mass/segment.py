@@ -44,8 +44,9 @@ from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
 from core.mass.noise import summarise_category
+from core.timegrid import interpolate_reports, whole_seconds
 from core.units import FPM, FT, KT
-from core.wind.observations import uv_from_speed_direction
+from core.vectors import components, uv_from_speed_direction
 
 MAX_GAP_S = 3.0
 MIN_AGL_FT = 1500.0
@@ -91,23 +92,7 @@ class ClimbSegment:
 
 
 def _interp(t: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    ok = np.isfinite(t) & np.isfinite(v)
-    t, v = t[ok], v[ok]
-    out = np.full(grid.shape, np.nan)
-    if t.size == 0:
-        return out
-    t, first = np.unique(t, return_index=True)
-    v = v[first]
-    after = np.searchsorted(t, grid, side="left")
-    before = np.searchsorted(t, grid, side="right") - 1
-    good = (before >= 0) & (after < t.size)
-    b, a = before[good], after[good]
-    gap = t[a] - t[b]
-    w = np.where(gap > 0, (grid[good] - t[b]) / np.where(gap > 0, gap, 1.0), 0.0)
-    value = v[b] + w * (v[a] - v[b])
-    idx = np.flatnonzero(good)[gap <= MAX_GAP_S]
-    out[idx] = value[gap <= MAX_GAP_S]
-    return out
+    return interpolate_reports(t, v, grid, MAX_GAP_S)
 
 
 def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = None
@@ -118,7 +103,7 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
         raise ParameterError(f"no aircraft {icao24} in {flight.path.name}; aircraft there: "
                              + ", ".join(flight.aircraft[:20]))
     t = rep["timestamp"].to_numpy(dtype=float)
-    grid = np.arange(np.ceil(t.min()), np.floor(t.max()) + 1.0)
+    grid = whole_seconds(t.min(), t.max())
     col = lambda c: rep[c].to_numpy(dtype=float)  # noqa: E731
     out = pd.DataFrame({"t": grid})
     out["lat"] = _interp(t, col("latitude"), grid)
@@ -127,9 +112,9 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     out["lon"] = _interp(t, lon, grid)
     out["alt_ft"] = _interp(t, col("altitude"), grid)
     out["z_m"] = out["alt_ft"] * FT
-    gs, trk = col("groundspeed") * KT, np.radians(col("track"))
-    out["vgx_ms"] = _interp(t, gs * np.sin(trk), grid)
-    out["vgy_ms"] = _interp(t, gs * np.cos(trk), grid)
+    ge, gn = components(col("groundspeed") * KT, col("track"))
+    out["vgx_ms"] = _interp(t, ge, grid)
+    out["vgy_ms"] = _interp(t, gn, grid)
     out["track_deg"] = np.degrees(np.arctan2(out["vgx_ms"], out["vgy_ms"]))
     if np.isfinite(col("vertical_rate")).any():
         out["vz_ms"] = _interp(t, col("vertical_rate") * FPM, grid)
@@ -139,9 +124,9 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     out["var_vwy"] = 0.0
     # wind per second, first known of: air vector, reported wind, the profile (docstring)
     gs_e, gs_n = out["vgx_ms"].to_numpy(), out["vgy_ms"].to_numpy()
-    tas, hdg = col("tas") * KT, np.radians(col("heading"))
-    air_e = gs_e - _interp(t, tas * np.sin(hdg), grid)  # paper Fig. 1: ground − air
-    air_n = gs_n - _interp(t, tas * np.cos(hdg), grid)
+    ae, an = components(col("tas") * KT, col("heading"))
+    air_e = gs_e - _interp(t, ae, grid)  # paper Fig. 1: ground − air
+    air_n = gs_n - _interp(t, an, grid)
     rep_e, rep_n = uv_from_speed_direction(col("wind_speed") * KT, col("wind_direction"))
     rep_e, rep_n = _interp(t, rep_e, grid), _interp(t, rep_n, grid)
     e, n = np.full(len(grid), np.nan), np.full(len(grid), np.nan)

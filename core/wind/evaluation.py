@@ -22,8 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.flight import Flight
+from core.vectors import wrap_deg
 from core.wind.estimate import WindSettings, estimate_wind, initial_state
-from core.wind.kalman import wrap_deg
 from core.wind.observations import (
     WindObservations,
     speed_direction_from_uv,

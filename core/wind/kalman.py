@@ -73,11 +73,6 @@ def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
     return v0 * (np.maximum(alt_ft, 0.0) / h0) ** p
 
 
-def wrap_deg(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angles to [-180, 180)."""
-    return (np.asarray(angle) + 180.0) % 360.0 - 180.0
-
-
 @dataclass(frozen=True)
 class WindSnapshot:
     """Everything of one second of one filter, for the tutor, the plots and the tests."""
@@ -142,11 +137,6 @@ class JointRun:
         self._E: list[NDArray[np.float64]] = []  # per update step: [C P | e]
         self._S: list[NDArray[np.float64]] = []  # per update step: S, eq. (13)
         self._run()
-
-    def update_terms(self, s: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``[C P(k|k-1) | e]`` (eq. 8-9, e of every channel) and S (eq. 13) of update step s,
-        in the base unit (channel f's S is this times its scale)."""
-        return self._E[s], self._S[s]
 
     def _run(self) -> None:
         n, q = self.bins.n, self.params.q
@@ -276,7 +266,7 @@ class WindFilterRun:
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
         lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
         C = self.joint.C[lo:hi]
-        T, S = self.joint.update_terms(s)
+        T, S = self.joint._E[s], self.joint._S[s]
         K = np.linalg.solve(S, T[:, :n]).T  # eq. (14): P Cᵀ S⁻¹ (S symmetric)
         return WindSnapshot(
             k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),

@@ -24,8 +24,10 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from core.errors import count_dropped
 from core.flight import Flight
 from core.units import KT
+from core.vectors import components, speed_direction_from_uv, uv_from_speed_direction
 
 GROSS_SPEED_MS = 100.0
 MIN_TAS_KT = 80.0
@@ -63,19 +65,6 @@ _ARRAYS = ("t", "icao24", "alt_ft", "east_m", "north_m", "speed_ms", "direction_
            "v_ms", "derived")
 
 
-def uv_from_speed_direction(speed: NDArray[np.float64], direction_from_deg: NDArray[np.float64]
-                            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """East/north components of a wind of ``speed`` coming FROM ``direction_from_deg``."""
-    rad = np.radians(direction_from_deg)
-    return -speed * np.sin(rad), -speed * np.cos(rad)
-
-
-def speed_direction_from_uv(u: NDArray[np.float64], v: NDArray[np.float64]
-                            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Speed and FROM direction in [0, 360) of the east/north components."""
-    return np.hypot(u, v), np.degrees(np.arctan2(-u, -v)) % 360.0
-
-
 def wind_observations(flight: Flight) -> WindObservations:
     """All usable wind observations of a flight file, quality-controlled (see module docstring)."""
     f = flight.frame
@@ -84,7 +73,7 @@ def wind_observations(flight: Flight) -> WindObservations:
     air = (f["groundspeed"].notna() & f["track"].notna() & f["tas"].notna()
            & f["heading"].notna() & ~reported)
     slow = air & ((f["tas"] < MIN_TAS_KT) | (f["groundspeed"] < MIN_GS_KT))
-    _add(rejected, "too slow for an air-vector wind (on the ground?)", int(slow.sum()))
+    count_dropped(rejected, "too slow for an air-vector wind (on the ground?)", int(slow.sum()))
     air &= ~slow
 
     u = np.full(len(f), np.nan)
@@ -92,21 +81,19 @@ def wind_observations(flight: Flight) -> WindObservations:
     ru, rv = uv_from_speed_direction(f["wind_speed"].to_numpy() * KT,
                                      f["wind_direction"].to_numpy())
     u[reported], v[reported] = ru[reported], rv[reported]
-    gs, trk = f["groundspeed"].to_numpy() * KT, np.radians(f["track"].to_numpy())
-    tas, hdg = f["tas"].to_numpy() * KT, np.radians(f["heading"].to_numpy())
-    # Paper Fig. 1: wind = ground vector - air vector
-    du = gs * np.sin(trk) - tas * np.sin(hdg)
-    dv = gs * np.cos(trk) - tas * np.cos(hdg)
+    ge, gn = components(f["groundspeed"].to_numpy() * KT, f["track"].to_numpy())
+    ae, an = components(f["tas"].to_numpy() * KT, f["heading"].to_numpy())
+    du, dv = ge - ae, gn - an  # paper Fig. 1: wind = ground vector - air vector
     u[air], v[air] = du[air], dv[air]
 
     has = reported | air
     speed = np.hypot(u, v)
     gross = has & (speed > GROSS_SPEED_MS)
-    _add(rejected, f"gross error (wind > {GROSS_SPEED_MS:g} m/s)", int(gross.sum()))
+    count_dropped(rejected, f"gross error (wind > {GROSS_SPEED_MS:g} m/s)", int(gross.sum()))
     has &= ~gross
     sel = np.flatnonzero(has.to_numpy())
     outlier = _outliers(f["icao24"].to_numpy()[sel], u[sel], v[sel])
-    _add(rejected, f"outlier (> {OUTLIER_MS:g} m/s from its aircraft's running median)",
+    count_dropped(rejected, f"outlier (> {OUTLIER_MS:g} m/s from its aircraft's running median)",
          int(outlier.sum()))
     sel = sel[~outlier]
 
@@ -120,11 +107,6 @@ def wind_observations(flight: Flight) -> WindObservations:
         speed_ms=spd, direction_deg=dirn, u_ms=u[sel], v_ms=v[sel],
         derived=air.to_numpy()[sel], rejected=rejected,
     )
-
-
-def _add(counts: dict[str, int], why: str, n: int) -> None:
-    if n:
-        counts[why] = counts.get(why, 0) + n
 
 
 def _outliers(icao: NDArray[np.object_], u: NDArray[np.float64], v: NDArray[np.float64]

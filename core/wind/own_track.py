@@ -23,9 +23,10 @@ from numpy.typing import NDArray
 from core.errors import ParameterError
 from core.flight import Flight
 from core.geo import to_enu
+from core.thinning import every_kth
 from core.units import NM
 
-MAX_VERTICES = 2000  # a long own track is thinned to this many vertices for the distances
+MAX_VERTICES = 2000  # a long own track is thinned to at most this many vertices (distances)
 
 
 @dataclass(frozen=True)
@@ -75,8 +76,7 @@ def airborne(flight: Flight, icao24: str) -> OwnTrack:
         known = ", ".join(flight.aircraft[:12])
         raise ParameterError(f"--own {icao24}: no such aircraft in {flight.path.name} "
                              f"(it has {known}{', ...' if len(flight.aircraft) > 12 else ''})")
-    step = max(1, len(tr) // MAX_VERTICES)
-    tr = tr.iloc[::step]
+    tr = tr.iloc[every_kth(len(tr), MAX_VERTICES)]
     icao24 = icao24.lower()
     return OwnTrack("airborne", f"aircraft {icao24}", tr["east_m"].to_numpy(),
                     tr["north_m"].to_numpy(), tr["timestamp"].to_numpy(),

@@ -16,7 +16,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from core.errors import FlightDataError
-from core.wind.observations import uv_from_speed_direction
+from core.vectors import uv_from_speed_direction
 
 COLUMNS = ("timestamp", "altitude_ft", "wind_speed_ms", "wind_direction_deg")
 SUFFIX = "_wind_truth.csv"

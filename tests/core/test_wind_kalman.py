@@ -8,8 +8,9 @@ from filterpy.kalman import KalmanFilter
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from core.vectors import wrap_deg
 from core.wind.bins import AltitudeBins
-from core.wind.kalman import WindFilterParams, WindFilterRun, power_law, wrap_deg
+from core.wind.kalman import WindFilterParams, WindFilterRun, power_law
 
 
 def _random_sequence(rng: np.random.Generator, bins: AltitudeBins, seconds: int):
