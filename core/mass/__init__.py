@@ -25,7 +25,7 @@ from core.mass.filter import (
     run_mass_filter,
     step,
 )
-from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, noise_model
+from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
 from core.mass.performance import Performance, performance
 from core.mass.segment import (
     NO_CLIMB,
@@ -43,7 +43,7 @@ __all__ = [
     "KERNELS", "NOISE_CHOICES", "NOISE_MODELS", "NO_CLIMB", "OBSERVABLES", "RESAMPLERS",
     "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
     "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
-    "Observation", "Performance", "PointMassState", "WindProfile", "climb_segment",
+    "Observable", "Observation", "Performance", "PointMassState", "WindProfile", "climb_segment",
     "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
     "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
 ]

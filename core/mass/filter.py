@@ -57,7 +57,7 @@ indices at every step), their normalised log-weights and the ancestors drawn for
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -69,13 +69,15 @@ from core.mass.dynamics import (
     eta_min,
     propagate,
 )
-from core.mass.noise import NoiseModel
+from core.mass.kernel import DTYPE, gaussian, liu_west
+from core.mass.likelihood import log_likelihood
+from core.mass.noise import NoiseModel, Observable
 from core.mass.performance import Performance
 from core.mass.settings import KERNELS, PAPER_KERNEL_MASS_FRACTION, MassSettings
+from core.mass.snapshot import MassSnapshot, predicted_observation, weighted_mean_std
 from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_weights, resample
 from core.thinning import every_kth
 
-DTYPE = np.float32
 _DEFAULTS = MassSettings()
 
 
@@ -158,44 +160,6 @@ class FilterState:
     log_weights: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class MassSnapshot:
-    """What one step shows: weighted particles at t before resampling, and their summary."""
-
-    t: float  # s
-    display_index: np.ndarray  # which particles of the N are shown (fixed stride)
-    particles: PointMassState  # the shown particles (x, y in the global local frame)
-    log_weights: np.ndarray  # normalised log w of the shown particles (log Σ_all w = 0)
-    ancestors: np.ndarray  # ancestors drawn for the shown slots (indices into the N)
-    ess: float  # effective sample size, 1/Σw²
-    n: int  # number of particles
-    mass_mean_kg: float
-    mass_std_kg: float
-    eta_mean: float
-    eta_std: float
-    predicted: np.ndarray  # E[h(x_t)] of the prior, (8,) in noise.OBSERVABLES order
-    observed: np.ndarray  # y_t (8,)
-    extra: dict = field(default_factory=dict)
-
-
-def gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
-    """n standard normal float32 draws by Box–Muller from float32 uniforms."""
-    half = (n + 1) // 2
-    u = rng.random(2 * half, dtype=DTYPE)
-    r, theta = u[:half], u[half:]
-    np.subtract(DTYPE(1.0), r, out=r)  # in (0, 1]
-    np.log(r, out=r)
-    r *= DTYPE(-2.0)
-    np.sqrt(r, out=r)
-    theta *= DTYPE(2.0 * np.pi)
-    out = np.empty(2 * half, dtype=DTYPE)
-    np.cos(theta, out=out[:half])
-    np.sin(theta, out=out[half:])
-    out[:half] *= r
-    out[half:] *= r
-    return out[:n]
-
-
 def initialise(y0: Observation, params: FilterParams, rng: np.random.Generator) -> FilterState:
     """Algorithm 1 lines 1–11: m ~ U(OEW, MTOW), η ~ U(η_min(m), 1), the rest ~ N(y_0, Σ_n).
 
@@ -205,92 +169,25 @@ def initialise(y0: Observation, params: FilterParams, rng: np.random.Generator) 
     n, perf = params.particles, params.perf
     y = y0.vector
     sig = np.sqrt(params.noise.sigmas ** 2 + np.asarray(y0.extra_var))
-    fallback = {5: (0.0, 5.0), 6: (0.0, 10.0), 7: (0.0, 10.0)}
+    fallback = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0),
+                Observable.VWY: (0.0, 10.0)}
     for j, (mu, s) in fallback.items():
         if not np.isfinite(y[j]):
             y[j], sig[j] = mu, s
-    if not np.all(np.isfinite(y[:5])):
+    if not np.all(np.isfinite(y[[Observable.X, Observable.Y, Observable.Z, Observable.VGX,
+                                 Observable.VGY]])):
         raise ValueError("the first observation needs position, altitude and ground velocity")
     mass = rng.uniform(perf.oew_kg, perf.mtow_kg, n)  # line 6
     eta = rng.uniform(eta_min(mass, perf), 1.0)  # lines 7–8, eq. 27
     z = gaussian(rng, 8 * n).reshape(8, n)
-    draw = [DTYPE(y[j] - (y0.x_m if j == 0 else y0.y_m if j == 1 else 0.0))
-            + DTYPE(sig[j]) * z[j] for j in range(8)]  # line 9
-    vwx, vwy = draw[6], draw[7]
+    origin = {Observable.X: y0.x_m, Observable.Y: y0.y_m}
+    draw = [DTYPE(y[j] - origin.get(j, 0.0)) + DTYPE(sig[j]) * z[j] for j in Observable]  # l. 9
+    vwx, vwy = draw[Observable.VWX], draw[Observable.VWY]
     particles = PointMassState(
-        mass_kg=mass.astype(DTYPE), eta=eta.astype(DTYPE), x_m=draw[0], y_m=draw[1],
-        z_m=draw[2], vax_ms=draw[3] - vwx, vay_ms=draw[4] - vwy, vz_ms=draw[5],
-        vwx_ms=vwx, vwy_ms=vwy)
+        mass_kg=mass.astype(DTYPE), eta=eta.astype(DTYPE), x_m=draw[Observable.X],
+        y_m=draw[Observable.Y], z_m=draw[Observable.Z], vax_ms=draw[Observable.VGX] - vwx,
+        vay_ms=draw[Observable.VGY] - vwy, vz_ms=draw[Observable.VZ], vwx_ms=vwx, vwy_ms=vwy)
     return FilterState(t=y0.t, particles=particles, origin_xy=(y0.x_m, y0.y_m))
-
-
-def log_likelihood(p: PointMassState, y: np.ndarray, var: np.ndarray) -> np.ndarray:
-    """log p(y | x) up to a constant, eq. 39 with diagonal Σ (eq. 38); NaN entries of y skipped.
-
-    ``y`` is relative to the state's origin; returns float32 (N,).
-    """
-    predictions = (p.x_m, p.y_m, p.z_m, None, None, p.vz_ms, p.vwx_ms, p.vwy_ms)
-    out = np.zeros(len(p), dtype=DTYPE)
-    r = np.empty(len(p), dtype=DTYPE)
-    for j in range(8):
-        if not np.isfinite(y[j]):
-            continue
-        scale = DTYPE(np.sqrt(0.5 / var[j]))  # eq. 39: −½ rᵀ Σ⁻¹ r, Σ diagonal
-        if j == 3:
-            np.add(p.vax_ms, p.vwx_ms, out=r)  # eq. 34
-            r -= DTYPE(y[j])
-            r *= scale
-        elif j == 4:
-            np.add(p.vay_ms, p.vwy_ms, out=r)  # eq. 34
-            r -= DTYPE(y[j])
-            r *= scale
-        else:  # eq. 32, 33, 35, 36
-            np.multiply(predictions[j], scale, out=r)
-            r -= DTYPE(y[j] * scale)
-        np.square(r, out=r)
-        out -= r
-    return out
-
-
-def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
-              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (module docstring).
-
-    Moments in float32 on centred values (mass σ ~ 10³ kg against a mean ~ 10⁴–10⁵ kg).
-    """
-    n, delta = len(p), params.liu_west_delta
-    a = (3.0 * delta - 1.0) / (2.0 * delta)
-    h2 = 1.0 - a * a
-    w32 = None if w is None else w.astype(DTYPE)
-
-    def mean(x: np.ndarray) -> float:
-        return float(x.mean()) if w32 is None else float(np.dot(w32, x))
-
-    mu_m, mu_e = mean(p.mass_kg), mean(p.eta)
-    dm = p.mass_kg - DTYPE(mu_m)
-    de = p.eta - DTYPE(mu_e)
-    prod = dm * de
-    V01 = mean(prod)
-    np.square(dm, out=prod)
-    V00 = mean(prod)
-    np.square(de, out=prod)
-    V11 = mean(prod)
-    # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
-    V = np.array([[max(V00, 1e-2 * params.kernel_m ** 2), V01],
-                  [V01, max(V11, 1e-2 * params.sigma_kernel_eta ** 2)]])
-    L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
-    # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
-    dm *= DTYPE(a)
-    dm += DTYPE(mu_m)
-    np.multiply(z[:n], DTYPE(L[0, 0]), out=prod)
-    dm += prod
-    de *= DTYPE(a)
-    de += DTYPE(mu_e)
-    np.multiply(z[:n], DTYPE(L[1, 0]), out=prod)
-    de += prod
-    np.multiply(z[n:2 * n], DTYPE(L[1, 1]), out=prod)
-    de += prod
-    return dm, de
 
 
 def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
@@ -301,7 +198,7 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
     """
     n, perf = len(p), params.perf
     if params.kernel == "liu-west":
-        mass, eta = _liu_west(p, params, z, w)
+        mass, eta = liu_west(p, params, z, w)
     elif params.kernel == "paper":
         mass = p.mass_kg + DTYPE(params.kernel_m) * z[:n]  # line 23
         eta = p.eta + DTYPE(params.sigma_kernel_eta) * z[n:2 * n]  # line 25
@@ -318,25 +215,6 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
     return p.replace(mass_kg=mass, eta=eta, vax_ms=vax, vay_ms=vay)
 
 
-def _weighted_mean_std(w32: np.ndarray, values: np.ndarray) -> tuple[float, float]:
-    """Weighted mean (eq. 8) and standard deviation, float32 dots on centred values."""
-    mean = float(np.dot(w32, values))  # eq. 8
-    d = values - DTYPE(mean)
-    np.square(d, out=d)
-    return mean, float(np.sqrt(max(float(np.dot(w32, d)), 0.0)))
-
-
-def predicted_observation(p: PointMassState, w: np.ndarray | None = None) -> np.ndarray:
-    """E[h(x_t)] over the prior (before y_t is weighed; weights w_{t−1}, None: equal), eq. 8."""
-    if w is None:
-        mean = lambda a: float(a.mean(dtype=np.float64))  # noqa: E731
-    else:
-        mean = lambda a: float(np.dot(w, a))  # noqa: E731
-    vwx, vwy = mean(p.vwx_ms), mean(p.vwy_ms)
-    return np.array([mean(p.x_m), mean(p.y_m), mean(p.z_m), mean(p.vax_ms) + vwx,
-                     mean(p.vay_ms) + vwy, mean(p.vz_ms), vwx, vwy])
-
-
 def step(state: FilterState, obs: Observation, params: FilterParams,
          rng: np.random.Generator) -> tuple[FilterState, MassSnapshot]:
     """One SIR step of Algorithm 1 (module docstring); pure: ``state`` is not modified."""
@@ -350,8 +228,8 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     prev_w = None if state.log_weights is None else np.exp(state.log_weights)
     prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28
     y = obs.vector
-    y[0] -= state.origin_xy[0]
-    y[1] -= state.origin_xy[1]
+    y[Observable.X] -= state.origin_xy[0]
+    y[Observable.Y] -= state.origin_xy[1]
     var = params.noise.sigmas ** 2 + np.asarray(obs.extra_var)  # eq. 38 (+ profile variance)
     logw = log_likelihood(prior, y, var)  # eq. 39, line 13
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
@@ -359,8 +237,8 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     w, _ = normalise_log_weights(logw)  # line 14, log-sum-exp
     ess = effective_sample_size(w)
     w32 = w.astype(DTYPE)
-    m_mean, m_std = _weighted_mean_std(w32, prior.mass_kg)
-    e_mean, e_std = _weighted_mean_std(w32, prior.eta)
+    m_mean, m_std = weighted_mean_std(w32, prior.mass_kg)
+    e_mean, e_std = weighted_mean_std(w32, prior.eta)
     resampled = params.resamples(ess)
     if resampled:
         ancestors = resample(params.resampling, w, rng)  # lines 15–17
@@ -377,8 +255,8 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
         x_m=shown_particles.x_m + DTYPE(state.origin_xy[0]),
         y_m=shown_particles.y_m + DTYPE(state.origin_xy[1]))
     pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
-    pred[0] += state.origin_xy[0]
-    pred[1] += state.origin_xy[1]
+    pred[Observable.X] += state.origin_xy[0]
+    pred[Observable.Y] += state.origin_xy[1]
     snapshot = MassSnapshot(
         t=obs.t, display_index=shown, particles=shown_particles, log_weights=logw_shown,
         ancestors=ancestors[shown], ess=ess, n=n, mass_mean_kg=m_mean, mass_std_kg=m_std,
@@ -396,10 +274,10 @@ def initial_snapshot(state: FilterState, obs: Observation, params: FilterParams)
     sp = p.take(shown)
     sp = sp.replace(x_m=sp.x_m + DTYPE(state.origin_xy[0]),
                     y_m=sp.y_m + DTYPE(state.origin_xy[1]))
-    m_mean, m_std = _weighted_mean_std(w, p.mass_kg)
-    e_mean, e_std = _weighted_mean_std(w, p.eta)
+    m_mean, m_std = weighted_mean_std(w, p.mass_kg)
+    e_mean, e_std = weighted_mean_std(w, p.eta)
     pred = predicted_observation(p)
-    pred[:2] += state.origin_xy
+    pred[[Observable.X, Observable.Y]] += state.origin_xy
     return MassSnapshot(
         t=state.t, display_index=shown, particles=sp, log_weights=np.full(shown.size,
                                                                           -np.log(n)),

@@ -17,12 +17,26 @@ The categories of a segment are summarised by their median (rounded down).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
 from core.errors import ParameterError
 
 OBSERVABLES = ("x_m", "y_m", "z_m", "vgx_ms", "vgy_ms", "vz_ms", "vwx_ms", "vwy_ms")
+
+
+class Observable(IntEnum):
+    """Index of each observable in y (eq. 12, 37), Σ_n and a snapshot's ``predicted``."""
+
+    X = 0  # east position, m
+    Y = 1  # north position, m
+    Z = 2  # altitude, m
+    VGX = 3  # ground velocity east, m/s
+    VGY = 4  # ground velocity north, m/s
+    VZ = 5  # vertical rate, m/s
+    VWX = 6  # wind east, m/s
+    VWY = 7  # wind north, m/s
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,78 @@
+"""Random draws of the particle filter and the Liu–West kernel on (m, η).
+
+:func:`gaussian` gives the filter's standard normals (Box–Muller from float32 uniforms, 3× faster
+than numpy's float32 normal here; tails cut at ±5.8 σ). :func:`liu_west` is the shrinkage kernel
+of Liu & West (2001), a documented deviation from eq. 40 explained in ``core.mass.filter``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from core.mass.dynamics import PointMassState
+
+if TYPE_CHECKING:
+    from core.mass.filter import FilterParams
+
+DTYPE = np.float32  # particles are float32 (core.mass.filter)
+
+
+def gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
+    """n standard normal float32 draws by Box–Muller from float32 uniforms."""
+    half = (n + 1) // 2
+    u = rng.random(2 * half, dtype=DTYPE)
+    r, theta = u[:half], u[half:]
+    np.subtract(DTYPE(1.0), r, out=r)  # in (0, 1]
+    np.log(r, out=r)
+    r *= DTYPE(-2.0)
+    np.sqrt(r, out=r)
+    theta *= DTYPE(2.0 * np.pi)
+    out = np.empty(2 * half, dtype=DTYPE)
+    np.cos(theta, out=out[:half])
+    np.sin(theta, out=out[half:])
+    out[:half] *= r
+    out[half:] *= r
+    return out[:n]
+
+
+def liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
+              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (``core.mass.filter``).
+
+    Moments in float32 on centred values (mass σ ~ 10³ kg against a mean ~ 10⁴–10⁵ kg).
+    """
+    n, delta = len(p), params.liu_west_delta
+    a = (3.0 * delta - 1.0) / (2.0 * delta)
+    h2 = 1.0 - a * a
+    w32 = None if w is None else w.astype(DTYPE)
+
+    def mean(x: np.ndarray) -> float:
+        return float(x.mean()) if w32 is None else float(np.dot(w32, x))
+
+    mu_m, mu_e = mean(p.mass_kg), mean(p.eta)
+    dm = p.mass_kg - DTYPE(mu_m)
+    de = p.eta - DTYPE(mu_e)
+    prod = dm * de
+    V01 = mean(prod)
+    np.square(dm, out=prod)
+    V00 = mean(prod)
+    np.square(de, out=prod)
+    V11 = mean(prod)
+    # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
+    V = np.array([[max(V00, 1e-2 * params.kernel_m ** 2), V01],
+                  [V01, max(V11, 1e-2 * params.sigma_kernel_eta ** 2)]])
+    L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
+    # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
+    dm *= DTYPE(a)
+    dm += DTYPE(mu_m)
+    np.multiply(z[:n], DTYPE(L[0, 0]), out=prod)
+    dm += prod
+    de *= DTYPE(a)
+    de += DTYPE(mu_e)
+    np.multiply(z[:n], DTYPE(L[1, 0]), out=prod)
+    de += prod
+    np.multiply(z[n:2 * n], DTYPE(L[1, 1]), out=prod)
+    de += prod
+    return dm, de
