@@ -37,13 +37,15 @@ from core.mass.segment import (
 )
 from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
 from core.mass.simulate import simulate_climb
+from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
     "KERNELS", "NOISE_CHOICES", "NOISE_MODELS", "NO_CLIMB", "OBSERVABLES", "RESAMPLERS",
     "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
     "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
-    "Observable", "Observation", "Performance", "PointMassState", "WindProfile", "climb_segment",
+    "Observable", "Observation", "Performance", "PointMassState", "SegmentWindow", "WindProfile",
+    "climb_segment",
     "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
     "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
 ]

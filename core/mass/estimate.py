@@ -29,6 +29,7 @@ from core.mass.segment import (
     pick_target,
 )
 from core.mass.settings import MassSettings
+from core.mass.window import SegmentWindow
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
 CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
@@ -107,14 +108,15 @@ class MassRun:
 
 def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
                      target: str | None = None, aircraft: str | None = None,
-                     segment: tuple[float, float] | None = None,
+                     segment: SegmentWindow | tuple[float, float] | None = None,
                      wind_profile: WindProfile | None = None, **changes: Any) -> MassRun:
     """Pick the target and its climb, and build the filter parameters of ``settings``.
 
     ``settings``: :class:`MassSettings` (None: the defaults), with ``changes`` (its field names,
     e.g. ``particles=5000``) applied on top. ``target``: icao24, else :func:`pick_target`.
-    ``aircraft``: type, else the flight's typecode. Raises NotApplicable (no usable climb, no
-    type) or ParameterError.
+    ``aircraft``: type, else the flight's typecode. ``segment``: the climb segment, a
+    :class:`SegmentWindow` or (t0, t1) unix s (None: the automatic one). Raises NotApplicable
+    (no usable climb, no type) or ParameterError.
     """
     settings = _with_changes(settings, changes)
     if target is None:
@@ -151,7 +153,7 @@ def _with_changes(settings: MassSettings | None, changes: dict[str, Any]) -> Mas
 
 def estimate_mass(flight: Flight, settings: MassSettings | None = None, *,
                   target: str | None = None, aircraft: str | None = None,
-                  segment: tuple[float, float] | None = None,
+                  segment: SegmentWindow | tuple[float, float] | None = None,
                   wind_profile: WindProfile | None = None,
                   progress: Callable[[int, int], None] | None = None,
                   **changes: Any) -> MassEstimate:

@@ -27,8 +27,8 @@ a second is usable when
 - it flies straight: the track changes by at most ``MAX_TURN_DEG_S`` = 0.5°/s over ±5 s;
 - position, altitude and ground velocity are all known.
 The longest run of usable seconds is taken if it lasts at least ``MIN_LENGTH_S`` = 30 s, and
-cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment (t0, t1) is taken as given: unix
-seconds, or seconds since the aircraft's first report when both are below 10⁸.
+cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment is taken as given: unix seconds, or
+seconds since the aircraft's first report, as its :class:`core.mass.window.SegmentWindow` says.
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
 from core.mass.noise import summarise_category
+from core.mass.window import SegmentWindow
 from core.timegrid import interpolate_reports, whole_seconds
 from core.units import FPM, FT, KT
 from core.vectors import components, uv_from_speed_direction
@@ -203,21 +204,23 @@ def auto_window(sec: pd.DataFrame) -> tuple[int, int] | None:
     return start, min(stop, start + MAX_LENGTH_S)
 
 
-def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | None = None,
+def climb_segment(flight: Flight, icao24: str,
+                  segment: SegmentWindow | tuple[float, float] | None = None,
                   wind_profile: WindProfile | None = None) -> ClimbSegment:
-    """The observations of ``icao24`` over its climb segment (automatic or given)."""
+    """The observations of ``icao24`` over its climb segment (automatic or given).
+
+    ``segment``: a :class:`SegmentWindow`, or (t0, t1) in unix seconds.
+    """
     sec, _ = per_second(flight, icao24, wind_profile)
     if segment is not None:
-        t0, t1 = float(segment[0]), float(segment[1])
-        if t0 < 1e8 and t1 < 1e8:
-            t0, t1 = t0 + sec["t"].iloc[0], t1 + sec["t"].iloc[0]
-        if not t1 > t0:
-            raise ParameterError(f"segment end {segment[1]} not after its start {segment[0]}")
+        window = (segment if isinstance(segment, SegmentWindow)
+                  else SegmentWindow(float(segment[0]), float(segment[1])))
+        t0, t1 = window.absolute(float(sec["t"].iloc[0]))
         inside = ((sec["t"] >= t0) & (sec["t"] <= t1)).to_numpy()
         rows = np.flatnonzero(inside & observed(sec))
         if rows.size < 2:
-            raise NotApplicable(f"segment {segment[0]},{segment[1]} holds fewer than 2 seconds "
-                                f"with position, altitude and ground velocity of {icao24}")
+            raise NotApplicable(f"segment {window} holds fewer than 2 seconds with position, "
+                                f"altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
     else:
         window = auto_window(sec)

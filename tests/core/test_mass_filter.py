@@ -14,6 +14,7 @@ from core.mass.noise import NOISE_MODELS
 from core.mass.performance import performance
 from core.mass.segment import NotApplicable, climb_segment, pick_target
 from core.mass.simulate import simulate_climb
+from core.mass.window import SegmentWindow
 from core.resampling import normalise_log_weights
 
 B737 = performance("B737")
@@ -154,8 +155,13 @@ def test_segment_rule_and_pick_target(sim_flight) -> None:
     assert seg.wind_source == "air vector"
     assert 30 <= seg.t1 - seg.t0 <= 120
     assert pick_target(sim_flight) == "5ab737"
-    given = climb_segment(sim_flight, "5ab737", segment=(10, 40))
-    assert given.t1 - given.t0 == 30.0
+    given = climb_segment(sim_flight, "5ab737", segment=SegmentWindow(10, 40, relative=True))
+    first = float(sim_flight.track("5ab737")["timestamp"].min())
+    assert (given.t0, given.t1) == (first + 10, first + 40)
+    absolute = climb_segment(sim_flight, "5ab737", segment=(first + 10, first + 40))
+    assert (absolute.t0, absolute.t1) == (given.t0, given.t1)
+    with pytest.raises(NotApplicable, match="segment 10,40 holds fewer than 2 seconds"):
+        climb_segment(sim_flight, "5ab737", segment=(10, 40))  # unix 10 s: not in the file
 
 
 def test_level_flight_not_applicable(tmp_path) -> None:

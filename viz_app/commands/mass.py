@@ -15,23 +15,33 @@ from core.mass import (
     RESAMPLERS,
     MassSettings,
     NotApplicable,
+    SegmentWindow,
     WindProfile,
     estimate_mass,
 )
 
+SEGMENT_FORMS = "T0,T1 in unix s, or +S0,+S1 in s since the aircraft's first report"
 
-def parse_segment(text: str | None) -> tuple[float, float] | None:
-    """``"T0,T1"`` (seconds) -> (t0, t1); ParameterError when it does not parse."""
+
+def parse_segment(text: str | None) -> SegmentWindow | None:
+    """``"T0,T1"`` (unix s) or ``"+S0,+S1"`` (s since the first report) -> SegmentWindow.
+
+    Both ends in the same form; ParameterError when it does not parse.
+    """
     if text is None:
         return None
-    parts = str(text).split(",")
+    parts = [p.strip() for p in str(text).split(",")]
+    signs = {p.startswith("+") for p in parts}
+    if len(parts) != 2 or len(signs) != 1 or any(p in ("", "+") for p in parts):
+        raise ParameterError(f"--segment expects {SEGMENT_FORMS}, got '{text}'")
     try:
         t0, t1 = (float(p) for p in parts)
     except ValueError:
-        raise ParameterError(f"--segment expects T0,T1 in seconds, got '{text}'") from None
-    if not t1 > t0:
-        raise ParameterError(f"--segment end {t1:g} must be after its start {t0:g}")
-    return t0, t1
+        raise ParameterError(f"--segment expects {SEGMENT_FORMS}, got '{text}'") from None
+    try:
+        return SegmentWindow(t0, t1, relative=signs == {True})
+    except ParameterError as exc:
+        raise ParameterError(f"--segment {text}: {exc}") from None
 
 
 def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,8 +59,8 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--kernel", default=d.kernel, choices=KERNELS,
                    help="kernel on m and η: liu-west (default; shrinks toward the mean so "
                    "the reported σ is honest) or paper (eq. 40 random walk)")
-    g.add_argument("--segment", metavar="T0,T1", help="climb segment, unix s or s since the "
-                   "aircraft's first report")
+    g.add_argument("--segment", metavar="T0,T1", help=f"climb segment: {SEGMENT_FORMS} "
+                   "(e.g. +60,+180); default: the automatic one")
 
 
 def run_estimate(args: argparse.Namespace, flight: Flight,
