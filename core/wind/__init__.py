@@ -7,6 +7,9 @@ A flight's winds in, a profile with its covariance out::
 
     est = estimate_wind(load_flight("sample_flights/sample.csv"), WindSettings(alpha=1.0))
     snap = est.runs["speed"].snapshot(600)  # second 600: x, P, C, y, e, S, K (WindSnapshot)
+
+One second at a time, by hand: :func:`start_state`, then :func:`predict` and :func:`update`
+(``core.wind.step``), equal to the batch run.
 """
 
 from core.wind.bins import AltitudeBins
@@ -31,12 +34,15 @@ from core.wind.kalman import (
 )
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, airborne, ground_station
+from core.wind.step import WindFilterState, predict, run_by_steps, start_state, update
 from core.wind.truth import WindTruthTable, truth_beside, truth_path
 
 __all__ = [
     "DIRECTION_SCALE", "METHODS", "MIN_REFERENCE_FT", "POWER_LAW_P", "VARIANTS", "AltitudeBins",
     "HoldoutResult", "JointRun", "OwnTrack", "ProfileAt", "WindEstimate", "WindFilterParams",
-    "WindFilterRun", "WindObservations", "WindSettings", "WindSnapshot", "WindTruthTable",
+    "WindFilterRun", "WindFilterState", "WindObservations", "WindSettings", "WindSnapshot",
+    "WindTruthTable",
     "airborne", "estimate_wind", "ground_station", "holdout", "initial_state", "power_law",
-    "truth_beside", "truth_path", "wind_observations",
+    "predict", "run_by_steps", "start_state", "truth_beside", "truth_path", "update",
+    "wind_observations",
 ]
