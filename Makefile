@@ -17,8 +17,14 @@ $(BIN)/viz-app: pyproject.toml
 run: $(BIN)/viz-app
 	$(BIN)/viz-app --flight $(FLIGHT)
 
-test: $(BIN)/viz-app
+# ruff's formatter is not part of lint: the code keeps its aligned continuation lines, which
+# `ruff format` would rewrite in most files (README, "Development").
+lint: $(BIN)/viz-app
 	$(BIN)/ruff check core viz_app tests benchmarks scripts
+	$(BIN)/mypy --strict core
+	$(BIN)/mypy viz_app
+
+test: lint
 	$(BIN)/python -m pytest
 
 bench: $(BIN)/viz-app

@@ -24,6 +24,7 @@ import statistics
 import time
 from typing import Any
 
+from benchmarks.report import record
 from tests.viz_app.browser import CANVAS_COLOURS_JS, CHROMIUM, chromium_page, element, wait_until
 from viz_app.server import build_app
 from viz_app.session import Session
@@ -111,6 +112,7 @@ def main() -> None:
     if not CHROMIUM.exists():
         raise SystemExit(f"{CHROMIUM} missing (apt-get install chromium)")
     rows: list[tuple[str, str]] = []
+    figures: list[tuple[str, float, str]] = []
     for particles in (10_000, 100_000):
         app = open_app(particles)
         try:
@@ -119,10 +121,14 @@ def main() -> None:
                 if particles == 10_000:
                     for name, handle, attr in (("α", s.alpha, "alpha"), ("Q", s.q, "q")):
                         lat = slider_latency(page, s, handle, attr)
+                        figures.append((f"{name} slider → profile redraw (median)",
+                                        1000 * statistics.median(lat), "ms"))
                         rows.append((f"{name} slider → profile redraw, median of {len(lat)}",
                                      f"{1000 * statistics.median(lat):.0f} ms (min "
                                      f"{1000 * min(lat):.0f}, max {1000 * max(lat):.0f})"))
                 p = playback(page, s)
+                figures.append((f"playback 10×, {particles:,} particles: page sim s per s",
+                                p["page_sim_s_per_s"], "s/s"))
                 rows.append((f"playback 10×, {particles:,} particles, Mass tab: server steps/s",
                              f"{p['server_steps_per_s']:.1f}"))
                 rows.append(("  server time, simulated s per wall s",
@@ -139,6 +145,8 @@ def main() -> None:
           f"{os.cpu_count()} CPUs, load average {load}")
     for k, v in rows:
         print(f"{k:<{w}}  {v}")
+    for name, value, unit in figures:
+        record("browser", name, value, unit)
 
 
 if __name__ == "__main__":

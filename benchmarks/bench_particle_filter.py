@@ -5,7 +5,7 @@ in-place arithmetic, ``rng.choice``-style multinomial resampling, openap-free bu
 same equations) and with filterpy's resamplers. Prints particle-steps/s and the peak memory of
 the 1M-particle filter (tracemalloc: numpy allocations).
 
-    .venv/bin/python benchmarks/bench_particle_filter.py
+    .venv/bin/python -m benchmarks.bench_particle_filter
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import tracemalloc
 
 import numpy as np
 
+from benchmarks.report import record
 from core.mass.filter import FilterParams, initialise, step
 from core.mass.noise import NOISE_MODELS
 from core.mass.performance import isa_density, performance
@@ -115,6 +116,8 @@ def main() -> None:
         t_med, t_mean, t_naive = bench(n, obs)
         print(f"{n:>9} {1e3 * t_med:>10.1f} {1e3 * t_mean:>8.1f} {n / t_med / 1e6:>12.2f} "
               f"{1e3 * t_naive:>9.1f} {n / t_naive / 1e6:>12.2f} {t_naive / t_med:>7.1f}x")
+        record("particle_filter", f"one step, {n:,} particles (median)", 1e3 * t_med, "ms",
+               baseline="naive numpy step", ratio=t_naive / t_med)
 
     print("\nresampling 1M weights (ms)")
     rng = np.random.default_rng(1)
@@ -141,6 +144,7 @@ def main() -> None:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     print(f"\npeak numpy memory, 1M particles, 5 steps: {peak / 2**20:.0f} MiB (tracemalloc)")
+    record("particle_filter", "peak numpy memory, 1M particles", peak / 2**20, "MiB")
 
 
 if __name__ == "__main__":

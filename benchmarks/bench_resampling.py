@@ -1,6 +1,6 @@
 """Resampling speed: core.resampling against filterpy.monte_carlo, same weights, same run.
 
-    .venv/bin/python benchmarks/bench_resampling.py [--sizes 10000,100000,1000000] [--repeats 5]
+    .venv/bin/python -m benchmarks.bench_resampling [--sizes 10000,100000,1000000] [--repeats 5]
 
 Weights are a particle filter's typical after an informative observation: exp(−½ z²) with
 z ~ N(0, 3²), normalised (ESS ≈ 0.43 N). Times are the best of ``--repeats`` runs (filterpy at 10⁶:
@@ -20,6 +20,7 @@ from filterpy import monte_carlo as fp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from benchmarks.report import record
 from core.resampling import RESAMPLERS, effective_sample_size
 
 FILTERPY = {
@@ -59,6 +60,8 @@ def main(argv: list[str] | None = None) -> None:
                 theirs = best_time_s(lambda f=FILTERPY[name], w=w: f(w), reps)
                 print(f"{N:>9,} {name:<20} {ours * 1e3:>9.2f} {theirs * 1e3:>12.1f} "
                       f"{theirs / ours:>8.1f}x")
+                record("resampling", f"{name}, {N:,} weights", ours * 1e3, "ms",
+                       baseline="filterpy", ratio=theirs / ours)
             else:
                 print(f"{N:>9,} {name:<20} {ours * 1e3:>9.2f} {'-':>12} {'-':>9}")
 

@@ -16,6 +16,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from threadpoolctl import threadpool_info, threadpool_limits
 
+from benchmarks.report import record
 from core.flight import load_flight
 from core.wind.estimate import DIRECTION_SCALE, WindSettings, initial_state
 from core.wind.kalman import JointRun, WindFilterRun
@@ -86,6 +87,8 @@ def compare(label: str, t, alt, speed, direction, d, x0s: dict, settings: WindSe
     for name in ("speed", "direction"):
         print(f"  {name:<9} alone: ours {single[name] * 1e3:7.1f} ms   filterpy loop "
               f"{ref[name] * 1e3:7.1f} ms   speed-up {ref[name] / single[name]:5.1f}x")
+    record("wind", f"{label}: both filters", both * 1e3, "ms",
+           baseline="filterpy loops", ratio=ref_both / both)
 
 
 def main() -> None:

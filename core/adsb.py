@@ -65,6 +65,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -225,8 +226,8 @@ def _decode(frames: pd.DataFrame, dropped: dict[str, int],
     return out
 
 
-def _adsb(r: dict, i: int, col: dict[str, np.ndarray], cpr: np.ndarray,
-          callsign: np.ndarray, local_cpr) -> None:
+def _adsb(r: dict[str, Any], i: int, col: dict[str, np.ndarray], cpr: np.ndarray,
+          callsign: np.ndarray, local_cpr: Callable[..., tuple[float, float]]) -> None:
     bds, tc = r.get("bds"), r.get("typecode") or 0
     if bds == "0,5":
         if 9 <= tc <= 18 and r.get("altitude") is not None and not r.get("altitude_mismatch"):
@@ -257,7 +258,7 @@ def _adsb(r: dict, i: int, col: dict[str, np.ndarray], cpr: np.ndarray,
         callsign[i] = _callsign(r.get("callsign"))
 
 
-def _commb(r: dict, i: int, col: dict[str, np.ndarray], commb: np.ndarray,
+def _commb(r: dict[str, Any], i: int, col: dict[str, np.ndarray], commb: np.ndarray,
            callsign: np.ndarray) -> None:
     bds = r.get("bds")
     candidates = set(r.get("bds_candidates") or ([bds] if bds else []))

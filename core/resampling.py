@@ -60,7 +60,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from core.errors import ParameterError
 
-Resampler = Callable[[NDArray[np.floating], np.random.Generator], NDArray[np.int64]]
+Resampler = Callable[[ArrayLike, np.random.Generator], NDArray[np.int64]]
 
 _EPS = float(np.finfo(np.float64).eps)
 _CHUNK = 4096  # keys per searchsorted call in _search_sorted: keeps each sub-array in cache

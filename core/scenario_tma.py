@@ -154,6 +154,10 @@ class _Plan:
     stop_alt_ft: float | None = None  # departure: stop at this altitude (the target's lead-in)
 
 
+def _floats(uv: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+    return float(uv[0]), float(uv[1])
+
+
 def _bearing(dx: float, dy: float) -> float:
     return float(course_deg(dx, dy))
 
@@ -367,7 +371,7 @@ def _target(typecode: str, mass_kg: float, eta: float, noise: str, rng: np.rando
         start_alt_ft=float(last["alt_ft"]), start_tas_kt=float(np.hypot(ax, ay)) / KT,
         climb_rate_fpm=2500.0, heading_deg=_bearing(ax, ay),
         origin=(float(hand_lat), float(hand_lon)),
-        wind=lambda t, z: tuple(float(c) for c in truth_uv(t_hand + t, z / FT)),
+        wind=lambda t, z: _floats(truth_uv(t_hand + t, z / FT)),
         icao24=TARGET_ICAO24, callsign=TARGET_CALLSIGN, t_start=T0 + t_hand)
     out = pd.concat([lead_rep, climb], ignore_index=True)
     out["typecode"] = climb["typecode"].iloc[0]

@@ -195,6 +195,6 @@ def propagate(state: PointMassState, perf: Performance, ar: ARParams, dt: float,
     return ar1_step(moved, ar, dt, eps_vz, eps_wx, eps_wy)
 
 
-def eta_min(mass_kg: np.ndarray, perf: Performance) -> np.ndarray:
+def eta_min(mass_kg: np.ndarray | float, perf: Performance) -> np.ndarray:
     """Lowest thrust setting a mass allows, eq. 27: 1 − 0.2 (m_max − m)/(m_max − m_min)."""
-    return 1.0 - 0.20 * (perf.mtow_kg - mass_kg) / (perf.mtow_kg - perf.oew_kg)  # eq. 27
+    return 1.0 - 0.20 * (perf.mtow_kg - np.asarray(mass_kg)) / (perf.mtow_kg - perf.oew_kg)  # 27

@@ -56,7 +56,7 @@ class MassEstimate:
     truth_mass_kg: float | None = None
     truth_eta: float | None = None
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, object]:
         return {
             "icao24": self.icao24, "typecode": self.typecode, "noise_model": self.noise_model,
             "particles": self.particles, "seed": self.seed,

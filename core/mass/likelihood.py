@@ -30,7 +30,9 @@ def log_likelihood(p: PointMassState, y: np.ndarray, var: np.ndarray) -> np.ndar
             r -= DTYPE(y[j])
             r *= scale
         else:  # eq. 32, 33, 35, 36
-            np.multiply(predictions[j], scale, out=r)
+            predicted = predictions[j]
+            assert predicted is not None
+            np.multiply(predicted, scale, out=r)
             r -= DTYPE(y[j] * scale)
         np.square(r, out=r)
         out -= r

@@ -43,7 +43,7 @@ from core.errors import ParameterError
 from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
-from core.mass.noise import summarise_category
+from core.mass.noise import OBSERVABLES, Observable, summarise_category
 from core.mass.window import SegmentWindow
 from core.timegrid import interpolate_reports, whole_seconds
 from core.units import FPM, FT, KT
@@ -84,11 +84,12 @@ class ClimbSegment:
     @property
     def observations(self) -> list[Observation]:
         tb = self.table
-        cols = [tb[c].to_numpy(dtype=float) for c in ("t", "x_m", "y_m", "z_m", "vgx_ms",
-                                                      "vgy_ms", "vz_ms", "vwx_ms", "vwy_ms")]
-        ve, vn = tb["var_vwx"].to_numpy(dtype=float), tb["var_vwy"].to_numpy(dtype=float)
-        return [Observation(*(float(c[k]) for c in cols),
-                            extra_var=(0.0,) * 6 + (float(ve[k]), float(vn[k])))
+        cols = {c: tb[c].to_numpy(dtype=float) for c in ("t", *OBSERVABLES)}
+        extra = np.zeros((len(tb), len(OBSERVABLES)))
+        extra[:, Observable.VWX] = tb["var_vwx"].to_numpy(dtype=float)  # the profile's
+        extra[:, Observable.VWY] = tb["var_vwy"].to_numpy(dtype=float)
+        return [Observation(**{c: float(v[k]) for c, v in cols.items()},
+                            extra_var=tuple(float(e) for e in extra[k]))
                 for k in range(len(tb))]
 
 
@@ -105,7 +106,10 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
                              + ", ".join(flight.aircraft[:20]))
     t = rep["timestamp"].to_numpy(dtype=float)
     grid = whole_seconds(t.min(), t.max())
-    col = lambda c: rep[c].to_numpy(dtype=float)  # noqa: E731
+
+    def col(name: str) -> np.ndarray:
+        return rep[name].to_numpy(dtype=float)
+
     out = pd.DataFrame({"t": grid})
     out["lat"] = _interp(t, col("latitude"), grid)
     lon = np.degrees(np.unwrap(np.radians(np.nan_to_num(col("longitude")))))
@@ -145,8 +149,8 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
         code[fill] = 3
     out["vwx_ms"], out["vwy_ms"], out["var_vwx"], out["var_vwy"] = e, n, ve, vn
     out["wind_code"] = code
-    for c in ("nacp", "nacv", "mass", "thrust_setting"):
-        out[c] = _interp(t, col(c), grid) if np.isfinite(col(c)).any() else np.nan
+    for name in ("nacp", "nacv", "mass", "thrust_setting"):
+        out[name] = _interp(t, col(name), grid) if np.isfinite(col(name)).any() else np.nan
     return out, wind_source(code)
 
 
@@ -213,13 +217,13 @@ def climb_segment(flight: Flight, icao24: str,
     """
     sec, _ = per_second(flight, icao24, wind_profile)
     if segment is not None:
-        window = (segment if isinstance(segment, SegmentWindow)
-                  else SegmentWindow(float(segment[0]), float(segment[1])))
-        t0, t1 = window.absolute(float(sec["t"].iloc[0]))
+        span = (segment if isinstance(segment, SegmentWindow)
+                else SegmentWindow(float(segment[0]), float(segment[1])))
+        t0, t1 = span.absolute(float(sec["t"].iloc[0]))
         inside = ((sec["t"] >= t0) & (sec["t"] <= t1)).to_numpy()
         rows = np.flatnonzero(inside & observed(sec))
         if rows.size < 2:
-            raise NotApplicable(f"segment {window} holds fewer than 2 seconds with position, "
+            raise NotApplicable(f"segment {span} holds fewer than 2 seconds with position, "
                                 f"altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
     else:

@@ -59,7 +59,10 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     n = int(duration_s) + 1
     psi = np.radians(heading_deg)
     tas = start_tas_kt * KT
-    one = lambda v: np.array([v], dtype=np.float64)  # noqa: E731
+
+    def one(v: float) -> np.ndarray:
+        return np.array([v], dtype=np.float64)
+
     w0 = wind_at(0.0, start_alt_ft * FT)
     s = PointMassState(mass_kg=one(mass_kg), eta=one(eta), x_m=one(0.0), y_m=one(0.0),
                        z_m=one(start_alt_ft * FT), vax_ms=one(tas * np.sin(psi)),

@@ -27,7 +27,7 @@ class MassSnapshot:
     eta_std: float
     predicted: np.ndarray  # E[h(x_t)] of the prior, (8,) indexed by noise.Observable
     observed: np.ndarray  # y_t (8,)
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, object] = field(default_factory=dict)
 
 
 def weighted_mean_std(w32: np.ndarray, values: np.ndarray) -> tuple[float, float]:
@@ -40,10 +40,9 @@ def weighted_mean_std(w32: np.ndarray, values: np.ndarray) -> tuple[float, float
 
 def predicted_observation(p: PointMassState, w: np.ndarray | None = None) -> np.ndarray:
     """E[h(x_t)] over the prior (before y_t is weighed; weights w_{t−1}, None: equal), eq. 8."""
-    if w is None:
-        mean = lambda a: float(a.mean(dtype=np.float64))  # noqa: E731
-    else:
-        mean = lambda a: float(np.dot(w, a))  # noqa: E731
+    def mean(a: np.ndarray) -> float:
+        return float(a.mean(dtype=np.float64)) if w is None else float(np.dot(w, a))
+
     vwx, vwy = mean(p.vwx_ms), mean(p.vwy_ms)
     return np.array([mean(p.x_m), mean(p.y_m), mean(p.z_m), mean(p.vax_ms) + vwx,
                      mean(p.vay_ms) + vwy, mean(p.vz_ms), vwx, vwy])

@@ -19,14 +19,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.flight import Flight
+from core.vectors import speed_direction_from_uv, uv_from_speed_direction
 from core.wind.bins import AltitudeBins
 from core.wind.kalman import JointRun, WindFilterParams, WindFilterRun, power_law
-from core.wind.observations import (
-    WindObservations,
-    speed_direction_from_uv,
-    uv_from_speed_direction,
-    wind_observations,
-)
+from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, ground_station
 
 DIRECTION_SCALE = 36.0  # (deg per m/s)², see module docstring
@@ -125,7 +121,8 @@ class WindEstimate:
         return ProfileAt(t, s, s_var, d, d_var, u, v, u_var, v_var)
 
     def vector_at(self, t: ArrayLike, alt_ft: ArrayLike
-                  ) -> tuple[NDArray[np.float64], ...]:
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                             NDArray[np.float64]]:
         """East, north wind (m/s) and their variances at times ``t`` and altitudes ``alt_ft``.
 
         III.B: linear interpolation between bins at the altitude; in time, the estimate of that

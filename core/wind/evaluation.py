@@ -22,14 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.flight import Flight
-from core.vectors import wrap_deg
+from core.vectors import speed_direction_from_uv, uv_from_speed_direction, wrap_deg
 from core.wind.estimate import WindSettings, estimate_wind, initial_state
-from core.wind.observations import (
-    WindObservations,
-    speed_direction_from_uv,
-    uv_from_speed_direction,
-    wind_observations,
-)
+from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import ground_station
 
 METHODS = ("filter", "power law", "persistence", "bin mean 10 min")

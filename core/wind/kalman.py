@@ -31,6 +31,7 @@ innovation e is wrapped to [-180, 180) (eq. 9). Reported directions are reduced 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,10 +96,10 @@ class WindSnapshot:
     K: NDArray[np.float64]  # eq. (14)
 
 
-def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    a = np.array(a)
-    a.setflags(write=False)
-    return a
+def _frozen(a: NDArray[np.floating]) -> NDArray[np.float64]:
+    out = np.array(a, dtype=np.float64)
+    out.setflags(write=False)
+    return out
 
 
 class JointRun:
@@ -276,7 +277,7 @@ class WindFilterRun:
             e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
             S=_frozen(S * self.scale), K=_frozen(K))
 
-    def snapshots(self, k_end: int | None = None):  # -> Iterator[WindSnapshot]
+    def snapshots(self, k_end: int | None = None) -> Iterator[WindSnapshot]:
         """Every second from 0 to ``k_end`` (default: the last second with data)."""
         last = self.n_steps - 1 if k_end is None else k_end
         for k in range(last + 1):

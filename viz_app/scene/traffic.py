@@ -54,11 +54,11 @@ class Traffic:
         if not rows:
             z = np.zeros(0)
             return TrafficAt(np.zeros(0, dtype=object), z, z, z, z)
-        j, j2, w = (np.array(c) for c in zip(*rows, strict=True))
-        idx = np.array([np.searchsorted(self.bounds, jj, side="right") - 1 for jj in j])
+        ja, j2a, wa = (np.array(c) for c in zip(*rows, strict=True))
+        idx = np.array([np.searchsorted(self.bounds, jj, side="right") - 1 for jj in ja])
 
         def lerp(a: NDArray[np.float64]) -> NDArray[np.float64]:
-            return a[j] * (1 - w) + a[j2] * w
+            return np.asarray(a[ja] * (1 - wa) + a[j2a] * wa, dtype=np.float64)
 
         trk = self.trk[j]
         if not np.isfinite(trk).all():  # no track column: from the motion
