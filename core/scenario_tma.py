@@ -53,10 +53,7 @@ direction σ :data:`WIND_DIRECTION_SIGMA_DEG` = 5°, white per report (the targe
 air + reported wind holds on every row to the rounding: a wind derived from the air vector is
 the reported one.
 
-Truth profile (``t`` s since :data:`T0`, ``h`` ft, clipped at 0):
-speed = (16 + 4 t/3600) ((h + 1000)/11000)^0.35 + 3 (1 − t/7200) exp(−((h − 2500)/1200)²) m/s
-(power law plus a low-level jet that weakens), direction FROM = 225 + 4.5 h/1000 + 15 t/3600
-deg (veering 45° over 10,000 ft and 15° over the hour).
+Truth profile: :mod:`core.scenario_wind`.
 
 Rounding (keeps the file small; ground = air + wind within ~0.03 kt): lat/lon 6 decimals,
 altitude 1, speeds 2, angles 3, vertical rate 0 decimals.
@@ -74,6 +71,7 @@ from core.errors import ParameterError
 from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
+from core.scenario_wind import T0, truth_profile, truth_uv
 from core.units import FPM, FT, KT, NM
 from core.vectors import (
     components,
@@ -84,7 +82,6 @@ from core.vectors import (
 )
 from core.wind.truth import truth_path
 
-T0 = 1_717_243_200.0  # s, 2024-06-01 12:00:00 UTC
 SCHIPHOL_ARP = (52.3086, 4.7639)
 THRESHOLD_27_ENU_M = (2294.0, 890.0)
 THRESHOLD_09_ENU_M = (-1171.0, 879.0)
@@ -97,44 +94,10 @@ WIND_DIRECTION_SIGMA_DEG = 5.0
 GLIDE_FT_PER_NM = np.tan(np.radians(3.0)) * NM / FT  # 3° path: ≈ 318 ft per NM
 MAX_TURN_DEG_S = 3.0
 REPORT_EVERY_S = 2
-TRUTH_EVERY_S = 60
-TRUTH_STEP_FT = 500.0
-TRUTH_TOP_FT = 20000.0
-TRUTH_COLUMNS = ("timestamp", "altitude_ft", "wind_speed_ms", "wind_direction_deg")
 KINEMATIC_TYPES = ("A320", "B738", "E190", "A319", "B739", "E175", "A321", "A20N")
 AIRLINES = ("KLM", "TRA", "EZY", "BAW", "DLH", "AFR", "KLC", "SAS")
 ROUND = {"latitude": 6, "longitude": 6, "altitude": 1, "groundspeed": 2, "track": 3,
          "vertical_rate": 0, "tas": 2, "heading": 3, "wind_speed": 2, "wind_direction": 3}
-
-
-# --- the truth wind ------------------------------------------------------------------------
-
-def truth_speed_direction(t_s: np.ndarray | float, alt_ft: np.ndarray | float
-                          ) -> tuple[np.ndarray, np.ndarray]:
-    """Truth wind speed (m/s) and FROM direction (deg, [0, 360)) at ``t_s`` s since T0."""
-    t = np.asarray(t_s, dtype=float)
-    h = np.maximum(np.asarray(alt_ft, dtype=float), 0.0)
-    speed = ((16.0 + 4.0 * t / 3600.0) * ((h + 1000.0) / 11000.0) ** 0.35
-             + 3.0 * (1.0 - t / 7200.0) * np.exp(-(((h - 2500.0) / 1200.0) ** 2)))
-    direction = (225.0 + 4.5 * h / 1000.0 + 15.0 * t / 3600.0) % 360.0
-    return speed, direction
-
-
-def truth_uv(t_s: np.ndarray | float, alt_ft: np.ndarray | float
-             ) -> tuple[np.ndarray, np.ndarray]:
-    """East, north components (m/s, the direction the air moves TOWARD) of the truth wind."""
-    s, d = truth_speed_direction(t_s, alt_ft)
-    return uv_from_speed_direction(s, d)
-
-
-def truth_profile(duration_s: int = 3600, t0: float = T0) -> pd.DataFrame:
-    """The truth profile table: every 60 s (0..duration), every 500 ft (0..20,000 ft)."""
-    times = np.arange(0.0, duration_s + 1.0, TRUTH_EVERY_S)
-    alts = np.arange(0.0, TRUTH_TOP_FT + 1.0, TRUTH_STEP_FT)
-    tt, hh = np.meshgrid(times, alts, indexing="ij")
-    s, d = truth_speed_direction(tt.ravel(), hh.ravel())
-    return pd.DataFrame({"timestamp": t0 + tt.ravel(), "altitude_ft": hh.ravel(),
-                         "wind_speed_ms": np.round(s, 3), "wind_direction_deg": np.round(d, 2)})
 
 
 # --- kinematic flight along a route --------------------------------------------------------

@@ -152,7 +152,7 @@ def test_truth_speed_units_consistent_with_reports(sample) -> None:
     """Reported winds scatter around the truth file with about the stated noise (2 m/s)."""
     f = sample.frame
     f = f[f["icao24"] != TARGET_ICAO24]
-    from core.scenario_tma import truth_speed_direction
+    from core.scenario_wind import truth_speed_direction
 
     s, _ = truth_speed_direction(f["timestamp"] - T0, f["altitude"])
     resid = f["wind_speed"].to_numpy() * KT - s
