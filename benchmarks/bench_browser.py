@@ -74,9 +74,9 @@ def slider_latency(page: Any, s: Session, handle: Any, attr: str) -> list[float]
     thumb.focus()
     out = []
     for _ in range(PRESSES):
-        before = getattr(s.settings, attr)
+        before = getattr(s.wind.settings, attr)
         thumb.press("ArrowRight")
-        wait_until(lambda b=before: getattr(s.settings, attr) != b, timeout=30)
+        wait_until(lambda b=before: getattr(s.wind.settings, attr) != b, timeout=30)
         wait_until(lambda: page.evaluate("window.__mut !== null"), timeout=30)
         out.append(page.evaluate("(window.__mut - window.__kd) / 1000"))
         time.sleep(GAP_S)
@@ -85,23 +85,24 @@ def slider_latency(page: Any, s: Session, handle: Any, attr: str) -> list[float]
 
 def playback(page: Any, s: Session) -> dict[str, float]:
     page.get_by_role("tab", name="Mass", exact=True).click()
-    wait_until(lambda: s.progress.value >= 100.0, timeout=300)  # the filter has run through
+    # the filter has run through
+    wait_until(lambda: s.mass.controls.progress.value >= 100.0, timeout=300)
     page.get_by_role("button", name="Go to the target's climb", exact=True).click()
-    wait_until(lambda: s.time_s > 0, timeout=30)
+    wait_until(lambda: s.playback.time_s > 0, timeout=30)
     time.sleep(1.0)
-    slider = element(page, s.time_slider).get_by_role("slider")
+    slider = element(page, s.playback.controls.time_slider).get_by_role("slider")
     v0, r0, c0 = float(slider.get_attribute("aria-valuenow")), s.redraws, page.evaluate(
         "window.__clock")
-    s0 = s.time_s
+    s0 = s.playback.time_s
     t0 = time.perf_counter()
     page.get_by_role("button", name="Play", exact=True).click()
     time.sleep(PLAY_S)
-    s1 = s.time_s
+    s1 = s.playback.time_s
     v1, r1, c1 = float(slider.get_attribute("aria-valuenow")), s.redraws, page.evaluate(
         "window.__clock")
     dt = time.perf_counter() - t0
     page.get_by_role("button", name="Pause", exact=True).click()
-    wait_until(lambda: not s.playing, timeout=60)
+    wait_until(lambda: not s.playback.playing, timeout=60)
     return {"server_steps_per_s": (r1 - r0) / dt, "server_sim_s_per_s": (s1 - s0) / dt,
             "page_clock_updates_per_s": (c1 - c0) / dt,
             "page_sim_s_per_s": (v1 - v0) / dt, "wall_s": dt}
@@ -117,7 +118,8 @@ def main() -> None:
             with chromium_page(f"http://127.0.0.1:{app.port}") as page:
                 s = ready(app, page)
                 if particles == 10_000:
-                    for name, handle, attr in (("α", s.alpha, "alpha"), ("Q", s.q, "q")):
+                    wc = s.wind.controls
+                    for name, handle, attr in (("α", wc.alpha, "alpha"), ("Q", wc.q, "q")):
                         lat = slider_latency(page, s, handle, attr)
                         rows.append((f"{name} slider → profile redraw, median of {len(lat)}",
                                      f"{1000 * statistics.median(lat):.0f} ms (min "

@@ -17,15 +17,34 @@ from __future__ import annotations
 
 import io
 import json
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from core.flight import Flight
+from core.mass.filter import MassSnapshot
+from core.wind.estimate import WindEstimate, WindSettings
+
 WIND_COLUMNS = ["t", "k", "altitude_ft", "speed_ms", "speed_var", "direction_deg",
                 "direction_var", "u_ms", "v_ms"]
 MASS_COLUMNS = ["t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess"]
 CSV_COLUMNS = ["section", *dict.fromkeys(WIND_COLUMNS + MASS_COLUMNS)]
+
+
+@dataclass
+class SessionState:
+    """What a tab's export buttons write: a copy taken under the tab's lock."""
+
+    flight: Flight
+    wind: WindEstimate | None
+    wind_settings: WindSettings
+    time_s: float  # unix s of the current time
+    mass_snapshots: list[MassSnapshot] = field(default_factory=list)
+    mass_settings: dict[str, object] = field(default_factory=dict)  # MassSettings' fields
+    mass_truth: dict[str, Any] | None = None
+    target: str | None = None
 
 
 def wind_frame(est: Any, every_s: float = 60.0) -> pd.DataFrame:
@@ -104,12 +123,12 @@ def mass_json(snapshots: list, t0: float | None = None, **info: object) -> dict[
             "eta": float(last["eta"]), "eta_std": float(last["eta_std"]), "history": hist}
 
 
-def export_csv(state: Any) -> bytes:
-    """:func:`estimates_csv` of a session's state (``viz_app.session.SessionState``)."""
+def export_csv(state: SessionState) -> bytes:
+    """:func:`estimates_csv` of a tab's state."""
     return estimates_csv(state.wind, state.mass_snapshots or None)
 
 
-def export_json(state: Any) -> bytes:
+def export_json(state: SessionState) -> bytes:
     """:func:`estimates_json` of a session's state: the wind estimate and the mass steps so far."""
     mass = None
     if state.mass_snapshots:
@@ -117,5 +136,5 @@ def export_json(state: Any) -> bytes:
     return estimates_json(state.wind, mass)
 
 
-__all__ = ["CSV_COLUMNS", "estimates_csv", "estimates_json", "export_csv", "export_json",
-           "mass_frame", "mass_json", "wind_frame"]
+__all__ = ["CSV_COLUMNS", "SessionState", "estimates_csv", "estimates_json", "export_csv",
+           "export_json", "mass_frame", "mass_json", "wind_frame"]

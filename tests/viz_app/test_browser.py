@@ -60,37 +60,37 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             plot.wait_for(timeout=20_000)
             wait_until(lambda: "profile at" in plot.inner_html())
             before = plot.inner_html()
-            thumb = element(page, s.alpha).get_by_role("slider")
+            thumb = element(page, s.wind.controls.alpha).get_by_role("slider")
             thumb.focus()
             # one key, one rerun: each press waits on the software-rendered page (~0.5 s/frame)
             thumb.press("End")
-            wait_until(lambda: s.settings.alpha > 0.5)
+            wait_until(lambda: s.wind.settings.alpha > 0.5)
             wait_until(lambda: plot.inner_html() != before)
             assert float(thumb.get_attribute("aria-valuenow")) > 0.5
 
             # Play → time advances on the server and in the page's clock
             clock_el = page.get_by_text(" aircraft in the air").first
             clock = clock_el.inner_text()
-            t0 = s.time_s
+            t0 = s.playback.time_s
             time.sleep(0.1)
             page.get_by_role("button", name="Play", exact=True).click()
-            wait_until(lambda: s.time_s > t0 + 5)
+            wait_until(lambda: s.playback.time_s > t0 + 5)
             wait_until(lambda: clock_el.inner_text() != clock)
             page.get_by_role("button", name="Pause", exact=True).click()
-            wait_until(lambda: not s.playing)
+            wait_until(lambda: not s.playback.playing)
 
             # noise model → the particle filter reruns from the start
             page.get_by_role("tab", name="Mass", exact=True).click()
-            if s.mass_panel is None:
+            if s.mass.panel is None:
                 pytest.skip("viz_app.panels.mass.MassPanel not available: mass part skipped")
-            wait_until(lambda: s.mass_snapshots, timeout=30)
-            gen = s.mass_generation
+            wait_until(lambda: s.mass.runner.snapshots, timeout=30)
+            gen = s.mass.runner.generation
             time.sleep(0.1)
             page.get_by_role("combobox", name="Noise model", exact=True).click()
             page.get_by_role("option", name="n4", exact=True).click()
-            wait_until(lambda: s.mass_generation > gen)
-            wait_until(lambda: len(s.mass_snapshots) > 5, timeout=30)
-            assert s.mass_params.noise.name == "n4"
+            wait_until(lambda: s.mass.runner.generation > gen)
+            wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=30)
+            assert s.mass.runner.params.noise.name == "n4"
 
             page.get_by_role("tab", name="Wind", exact=True).click()
             time.sleep(1.0)

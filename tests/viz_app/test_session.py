@@ -97,11 +97,11 @@ def profile_tips(session: Session) -> np.ndarray:
 
 def test_alpha_reruns_wind_filter_and_redraws(schiphol_app: App) -> None:
     with tab(schiphol_app) as s:
-        s.time_slider.value = 1800
+        s.playback.controls.time_slider.value = 1800
         tips0 = profile_tips(s)
-        rev0, sigma0 = s.wind_panel.revision, [a.copy() for a in s.wind_panel.sigma.data]
-        s.alpha.value = 3.0
-        assert s.settings.alpha == 3.0 and s.wind is not None
+        rev0, sigma0 = s.wind.panel.revision, [a.copy() for a in s.wind.panel.sigma.data]
+        s.wind.controls.alpha.value = 3.0
+        assert s.wind.settings.alpha == 3.0 and s.wind.estimate is not None
         # oracle: the core run on its own with the same settings, at the same second
         ref = estimate_wind(s.app.flight, WindSettings(alpha=3.0), s.app.own)
         k = int(np.floor(s.now - ref.t0))
@@ -110,8 +110,8 @@ def test_alpha_reruns_wind_filter_and_redraws(schiphol_app: App) -> None:
         np.testing.assert_allclose(np.hypot(*tips.T), p.speed_ms[0] * ARROW_NM_PER_MS,
                                    rtol=1e-4, atol=1e-5)
         assert not np.allclose(tips, tips0)  # the scene changed
-        assert s.wind_panel.revision > rev0  # the profile plot was redrawn
-        sigma = s.wind_panel.sigma.data  # √P over time follows the new α
+        assert s.wind.panel.revision > rev0  # the profile plot was redrawn
+        sigma = s.wind.panel.sigma.data  # √P over time follows the new α
         assert any(not np.allclose(a, b) for a, b in zip(sigma[1:], sigma0[1:], strict=True))
         _, var = ref.runs["speed"].states_at(np.rint(sigma[0] * 60.0).astype(np.int64))
         np.testing.assert_allclose(np.vstack(sigma[1:]).T, np.sqrt(var), rtol=1e-6)
@@ -119,25 +119,49 @@ def test_alpha_reruns_wind_filter_and_redraws(schiphol_app: App) -> None:
 
 def test_q_and_bin_width_rerun(schiphol_app: App) -> None:
     with tab(schiphol_app) as s:
-        s.q.value = 0.05
-        assert s.wind.settings.q == 0.05
-        s.bin_ft.value = "1000"
-        assert s.wind.bins.n == 11 and len(profile_tips(s)) == 11
-        assert s.wind_panel.bin.options[1] == "1000"
-        s.reset_wind()
-        assert s.settings == WindSettings() and s.wind.bins.n == 21
+        s.wind.controls.q.value = 0.05
+        assert s.wind.estimate.settings.q == 0.05
+        s.wind.controls.bin_ft.value = "1000"
+        assert s.wind.estimate.bins.n == 11 and len(profile_tips(s)) == 11
+        assert s.wind.panel.bin.options[1] == "1000"
+        s.wind.reset()
+        assert s.wind.settings == WindSettings() and s.wind.estimate.bins.n == 21
+
+
+def click(button: object) -> None:
+    """Press a viser button as the browser would: its callbacks run synchronously."""
+    button.value = True  # type: ignore[attr-defined]
+
+
+def test_one_wind_rerun_per_user_action(schiphol_app: App) -> None:
+    with tab(schiphol_app) as s:
+        w, c = s.wind, s.wind.controls
+        n, r = w.reruns, s.redraws
+        c.alpha.value = 2.0  # one slider change: one rerun, one redraw
+        assert (w.reruns, s.redraws) == (n + 1, r + 1) and w.settings.alpha == 2.0
+        c.q.value, c.r_alt.value, c.bin_ft.value = 0.02, 10.0, "1000"
+        assert w.reruns == n + 4
+        assert w.settings == WindSettings(alpha=2.0, q=0.02, r_alt=10.0, bin_ft=1000.0)
+        r = s.redraws
+        click(c.reset)  # four handles back to the defaults: still one rerun
+        assert (w.reruns, s.redraws) == (n + 5, r + 1)
+        assert w.settings == WindSettings() == w.estimate.settings
+        assert (c.alpha.value, c.q.value, c.r_alt.value, c.bin_ft.value) == (
+            WindSettings().alpha, WindSettings().q, WindSettings().r_alt, "500")
+        c.alpha.value = -1.0  # refused: no rerun, the handle back to the settings
+        assert w.reruns == n + 5 and c.alpha.value == WindSettings().alpha
 
 
 def test_two_clients_are_independent(schiphol_app: App) -> None:
     (c1, s1), (c2, s2) = connect(schiphol_app), connect(schiphol_app)
     try:
         assert s1 is not s2 and s1.client.client_id != s2.client.client_id
-        s2.time_slider.value = s1.time_s = int(s1.time_slider.value)
+        s2.playback.seek(s1.playback.time_s)
         tips2 = profile_tips(s2)
-        s1.alpha.value = 4.0
-        s1.time_slider.value = 100
-        assert s2.settings.alpha == WindSettings().alpha and s2.alpha.value == 0.5
-        assert s2.time_s != 100
+        s1.wind.controls.alpha.value = 4.0
+        s1.playback.controls.time_slider.value = 100
+        assert s2.wind.settings.alpha == WindSettings().alpha == s2.wind.controls.alpha.value
+        assert s2.playback.time_s != 100
         np.testing.assert_array_equal(profile_tips(s2), tips2)
     finally:
         c1.close()
@@ -146,35 +170,40 @@ def test_two_clients_are_independent(schiphol_app: App) -> None:
 
 def test_bad_actions_do_not_kill_the_server(schiphol_app: App) -> None:
     with tab(schiphol_app) as s:
-        est = s.wind
-        s.alpha.value = -3.0  # out of range: refused, handle put back
-        assert s.settings.alpha == 0.5 and s.alpha.value == 0.5 and s.wind is est
-        s.q.value = float("nan")
-        assert s.settings.q == WindSettings().q
-        s.bin_ft.value = "1"  # a forged choice (the browser can send any value): refused
-        assert s.settings.bin_ft == 500.0 and s.wind is est and s.bin_ft.value == "500"
-        s.time_slider.value = 10**9  # far past the end: clipped when stepping
-        s.step(+5)
-        assert s.time_s == s.app.duration_s
+        est = s.wind.estimate
+        s.wind.controls.alpha.value = -3.0  # out of range: refused, handle put back
+        assert s.wind.settings.alpha == 0.5 == s.wind.controls.alpha.value
+        assert s.wind.estimate is est
+        s.wind.controls.q.value = float("nan")
+        assert s.wind.settings.q == WindSettings().q
+        s.wind.controls.bin_ft.value = "1"  # a forged choice (a browser can send any value)
+        assert s.wind.settings.bin_ft == 500.0 and s.wind.estimate is est
+        assert s.wind.controls.bin_ft.value == "500"  # refused: put back
+        s.playback.controls.time_slider.value = 10**9  # far past the end: clipped
+        assert s.playback.time_s == s.app.duration_s
+        s.playback.step(+5)
+        assert s.playback.time_s == s.app.duration_s
+        s.playback.controls.time_slider.value = -5000
+        assert s.playback.time_s == 0 == s.playback.controls.time_slider.value
     c2, s2 = connect(schiphol_app)  # the server still takes new tabs
     c2.close()
-    assert s2.wind is not None
+    assert s2.wind.estimate is not None
 
 
 def test_playback_advances_time(schiphol_app: App) -> None:
     with tab(schiphol_app) as s:
-        s.time_slider.value = 600
-        s.step(+1)
-        assert s.time_s == 601
-        s.step(-1)
-        assert s.time_s == 600
-        s.speed_dd.value = "60×"
+        s.playback.controls.time_slider.value = 600
+        s.playback.step(+1)
+        assert s.playback.time_s == 601
+        s.playback.step(-1)
+        assert s.playback.time_s == 600
+        s.playback.controls.speed.value = "60×"
         r0 = s.redraws
-        s.toggle_play()
-        assert s.play_button.label == "Pause"
-        wait_for(lambda: s.time_s >= 630, timeout=5.0)
-        s.toggle_play()
-        assert s.redraws > r0 and s.play_button.label == "Play"
+        s.playback.toggle()
+        assert s.playback.controls.play.label == "Pause"
+        wait_for(lambda: s.playback.time_s >= 630, timeout=5.0)
+        s.playback.toggle()
+        assert s.redraws > r0 and s.playback.controls.play.label == "Play"
 
 
 def test_scene_content(schiphol_app: App) -> None:
@@ -183,7 +212,7 @@ def test_scene_content(schiphol_app: App) -> None:
         for name in ("/tracks/all", "/ground/grid", "/airport/marker", "/wind/profile",
                      "/wind/profile_sigma", "/tracks/target", "/own/pole"):
             assert sc.get_handle_by_name(name) is not None, name
-        s.time_slider.value = 1800
+        s.playback.controls.time_slider.value = 1800
         now = s.app.traffic.at(s.now)
         assert len(now.icao24) > 5
         h = sc.get_handle_by_name("/aircraft")
@@ -216,20 +245,20 @@ def test_bad_file_raises_before_any_server(tmp_path: Path) -> None:
 
 
 def done(s: Session) -> bool:
-    th = s.mass_thread
-    return th is not None and not th.is_alive() and s.progress.value == 100.0
+    r = s.mass.runner
+    return r.done and not r.running and s.mass.controls.progress.value == 100.0
 
 
 def test_forged_mass_values_are_refused(climb_file: Path) -> None:
     app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
     try:
         with tab(app) as s:
-            wait_for(lambda: s.mass_snapshots and s.progress.value >= 100.0)
-            gen = s.mass_generation
-            s.particles.value = "100000000"  # not one of the choices: no new run
-            assert s.mass_generation == gen and len(s.mass_snapshots) > 0
-            s.seed.value = -7
-            assert s.mass_generation == gen
+            wait_for(lambda: done(s))
+            gen = s.mass.runner.generation
+            s.mass.controls.particles.value = "100000000"  # not one of the choices: no new run
+            assert s.mass.runner.generation == gen and len(s.mass.runner.snapshots) > 0
+            s.mass.controls.seed.value = -7
+            assert s.mass.runner.generation == gen
     finally:
         app.stop()
 
@@ -238,21 +267,52 @@ def test_mass_filter_reruns_on_noise_model(climb_file: Path) -> None:
     app = build_app(args_for(climb_file))
     try:
         with tab(app) as s:
-            assert s.mass_available and app.data.target == "5ab737"
-            s.particles.value = "1000"
+            assert s.mass.available and app.data.target == "5ab737"
+            s.mass.controls.particles.value = "1000"
             wait_for(lambda: done(s))
-            first = [x.mass_mean_kg for x in s.mass_snapshots]
-            assert len(first) > 30 and s.mass_error == ""
-            gen = s.mass_generation
-            s.noise.value = "n4"
-            assert s.mass_generation == gen + 1
+            first = [x.mass_mean_kg for x in s.mass.runner.snapshots]
+            assert len(first) > 30 and s.mass.runner.error == ""
+            gen = s.mass.runner.generation
+            s.mass.controls.noise.value = "n4"
+            assert s.mass.runner.generation == gen + 1
             wait_for(lambda: done(s))
-            n4 = [x.mass_mean_kg for x in s.mass_snapshots]
+            n4 = [x.mass_mean_kg for x in s.mass.runner.snapshots]
             assert n4 != first
-            s.noise.value = "auto"  # same seed, same settings: the same run again
+            s.mass.controls.noise.value = "auto"  # same seed, same settings: the same run again
             wait_for(lambda: done(s))
-            assert [x.mass_mean_kg for x in s.mass_snapshots] == first
-            assert s.mass_truth == {"mass_kg": 65000.0, "eta": 0.96}
+            assert [x.mass_mean_kg for x in s.mass.runner.snapshots] == first
+            assert s.mass.runner.truth == {"mass_kg": 65000.0, "eta": 0.96}
+    finally:
+        app.stop()
+
+
+def test_one_mass_run_per_user_action(climb_file: Path) -> None:
+    from core.mass.settings import MassSettings
+
+    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
+    try:
+        with tab(app) as s:
+            m, c = s.mass, s.mass.controls
+            wait_for(lambda: done(s))
+            g = m.runner.generation
+            c.noise.value = "n2"  # one change: one run
+            assert m.runner.generation == g + 1
+            c.kernel.value, c.kernel_sigma.value, c.resampling.value = "paper", 200.0, "systematic"
+            c.seed.value = 5
+            assert m.runner.generation == g + 5
+            assert m.settings == MassSettings(particles=1000, noise_model="n2", kernel="paper",
+                                              sigma_kernel_mass_kg=200.0,
+                                              resampling="systematic", seed=5)
+            click(c.reset)  # five handles back to the defaults: one run
+            assert m.runner.generation == g + 6
+            assert m.settings == MassSettings(particles=1000) == m.runner.settings
+            assert (c.noise.value, c.kernel.value, c.kernel_sigma.value, c.resampling.value,
+                    c.seed.value, c.particles.value) == ("auto", "liu-west", 0.0, "residual", 0,
+                                                        "1000")
+            wait_for(lambda: done(s))
+            params = m.runner.params  # the run after Reset used the defaults
+            assert params is not None and params.kernel == "liu-west"
+            assert params.resampling == "residual" and params.particles == 1000
     finally:
         app.stop()
 
@@ -264,11 +324,11 @@ def test_truth_beside_a_simulated_file_is_drawn() -> None:
     try:
         assert app.data.wind_truth is not None
         with tab(app) as s:
-            truth = s._truth_at(s.now)
-            assert truth is not None and truth.alt_ft.max() <= s.settings.top_ft
-            names = [tr.name for tr in s.wind_panel.profile.figure.data]
+            truth = s.wind.truth_at(s.now)
+            assert truth is not None and truth.alt_ft.max() <= s.wind.settings.top_ft
+            names = [tr.name for tr in s.wind.panel.profile.figure.data]
             assert "truth" in names
-            drawn = next(tr for tr in s.wind_panel.profile.figure.data if tr.name == "truth")
+            drawn = next(tr for tr in s.wind.panel.profile.figure.data if tr.name == "truth")
             np.testing.assert_allclose(np.asarray(drawn.x), truth.speed_ms)
     finally:
         app.stop()
@@ -276,33 +336,34 @@ def test_truth_beside_a_simulated_file_is_drawn() -> None:
 
 def test_learn_tab_question_hides_then_reveals_the_answer(schiphol_app: App) -> None:
     with tab(schiphol_app) as s:
-        assert len(s.questions) >= 5
-        s.question.value = s.question.options[1]
-        q = s.questions[1]
-        assert q.prompt in s.question_text.content and s.feedback.content == ""
-        assert len(s.answer.options) == len(q.choices) + 1  # "?" and the choices
+        lc = s.learn.controls
+        assert len(s.learn.questions) >= 5
+        lc.question.value = lc.question.options[1]
+        q = s.learn.questions[1]
+        assert q.prompt in lc.question_text.content and lc.feedback.content == ""
+        assert len(lc.answer.options) == len(q.choices) + 1  # "?" and the choices
         wrong = (q.answer + 1) % len(q.choices)
-        s.answer.value = s.answer.options[1 + wrong]
-        s.reveal_answer()
-        assert s.feedback.content.startswith("Not quite")
-        s.answer.value = s.answer.options[1 + q.answer]
-        s.reveal_answer()
-        assert s.feedback.content.startswith("Right")
-        s.stage.value = s.stage.options[2]
-        assert "<math" in s.learn.content
+        lc.answer.value = lc.answer.options[1 + wrong]
+        s.learn.reveal()
+        assert lc.feedback.content.startswith("Not quite")
+        lc.answer.value = lc.answer.options[1 + q.answer]
+        s.learn.reveal()
+        assert lc.feedback.content.startswith("Right")
+        lc.stage.value = lc.stage.options[2]
+        assert "<math" in lc.text.content
 
 
 def test_playback_keeps_the_chosen_speed(schiphol_app: App) -> None:
     """60× plays 60 simulated seconds per wall second, however long a redraw takes."""
     with tab(schiphol_app) as s:
-        s.time_slider.value = 300
-        s.speed_dd.value = "60×"
-        start_s, start_wall = s.time_s, time.monotonic()
-        s.toggle_play()
+        s.playback.controls.time_slider.value = 300
+        s.playback.controls.speed.value = "60×"
+        start_s, start_wall = s.playback.time_s, time.monotonic()
+        s.playback.toggle()
         time.sleep(2.0)
-        s.toggle_play()
+        s.playback.toggle()
         wall = time.monotonic() - start_wall
-        advanced = s.time_s - start_s
+        advanced = s.playback.time_s - start_s
         assert 0.75 * 60 * (wall - 0.3) <= advanced <= 60 * wall + 6
 
 

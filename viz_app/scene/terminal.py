@@ -61,8 +61,10 @@ class TerminalScene:
     """Scene nodes of one tab; ``scene`` is that client's ``client.scene``."""
 
     def __init__(self, scene: viser.SceneApi, flight: Flight, own: OwnTrack,
-                 target: str | None, runways: list[Runway]) -> None:
+                 target: str | None, runways: list[Runway], own_icao24: str | None = None
+                 ) -> None:
         self.scene, self.flight, self.own, self.target = scene, flight, own, target
+        self.own_icao24 = own_icao24  # the aircraft of an airborne own track
         self.runways = runways
         self.mesh = load_aircraft_mesh()
         self.radius_nm = radius_nm(flight)
@@ -130,8 +132,8 @@ class TerminalScene:
 
     def _draw_own(self) -> None:
         own = self.own
-        if own.kind == "airborne" and own.alt_ft is not None:
-            icao = own.label.split()[-1]
+        if own.kind == "airborne" and self.own_icao24 is not None:
+            icao = self.own_icao24
             self._highlight("/tracks/own", icao, OWN_RGB, f"own track {icao}")
             return
         x, y = self.station[0] / NM, self.station[1] / NM
@@ -155,8 +157,7 @@ class TerminalScene:
         pos = to_scene(now.east_m, now.north_m, now.alt_ft)
         col = altitude_rgb(now.alt_ft)
         scale = np.full(n, AIRCRAFT_NM, dtype=np.float32)
-        own_icao = self.own.label.split()[-1] if self.own.kind == "airborne" else None
-        for icao, rgb in ((own_icao, OWN_RGB), (self.target, TARGET_RGB)):
+        for icao, rgb in ((self.own_icao24, OWN_RGB), (self.target, TARGET_RGB)):
             hit = now.icao24 == icao
             col[hit], scale[hit] = rgb, AIRCRAFT_NM * 1.6
         self.scene.add_batched_meshes_simple(

@@ -1,0 +1,283 @@
+"""The GUI handles of each tab, typed, and the one way settings travel between them and the app.
+
+Settings flow one way. A user's change of a handle runs its callback, which reads *all* of the
+tab's handles into a new frozen settings object (``dataclasses.replace`` of the current one; a
+value outside a widget's range or choices raises ValueError, since a browser can send anything)
+and hands it to the tab's owner, which reruns once when it differs from what it has.
+
+The program writes handles only inside :meth:`Guard.writing`. viser runs ``on_update``
+callbacks synchronously when Python assigns ``handle.value``; under the guard those callbacks
+return at once, so a Reset that writes six handles applies the defaults once, not six times.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import threading
+import traceback
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import viser
+
+from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
+from core.resampling import RESAMPLERS
+from core.wind.estimate import WindSettings
+
+log = logging.getLogger("viz_app")
+
+SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
+PARTICLES = ("1000", "10000", "100000")
+BIN_WIDTHS = ("250", "500", "1000")
+SEED_MAX = 2**31 - 1
+
+
+class Guard:
+    """The tab's lock, its "the program is writing handles" flag, and every callback's wrapper.
+
+    viser runs callbacks on a thread pool: each runs under ``lock`` (an RLock: the callbacks that
+    an assignment runs synchronously, in the same thread, enter it again and find ``writing``).
+    An error in a callback is shown to the tab, never raised into viser's pool.
+    """
+
+    def __init__(self, notify: Callable[[str, str], None]) -> None:
+        self.lock = threading.RLock()
+        self._notify = notify
+        self._depth = 0
+
+    @contextmanager
+    def writing(self) -> Iterator[None]:
+        """Handles written in this block do not run their callbacks' actions."""
+        with self.lock:
+            self._depth += 1
+            try:
+                yield
+            finally:
+                self._depth -= 1
+
+    @property
+    def is_writing(self) -> bool:
+        return self._depth > 0
+
+    def callback(self, action: Callable[[], None], *, locked: bool = True
+                 ) -> Callable[[Any], None]:
+        """A viser callback running ``action`` once per user action (``locked``: under the lock;
+        False for an action that waits on the browser and must not block the tab meanwhile)."""
+
+        def run(_event: Any) -> None:
+            try:
+                if not locked:
+                    action()
+                    return
+                with self.lock:
+                    if self._depth:
+                        return  # the program's own write, not the user's
+                    action()
+            except Exception as exc:
+                log.warning("callback failed: %s\n%s", exc, traceback.format_exc())
+                self._notify("Not applied", str(exc))
+
+        return run
+
+
+def _check_range(name: str, handle: Any) -> float:
+    v = float(handle.value)
+    if not handle.min <= v <= handle.max:  # also refuses NaN
+        raise ValueError(f"{name} = {handle.value} is outside {handle.min}..{handle.max}")
+    return v
+
+
+def _check_choice(name: str, handle: Any) -> str:
+    v = str(handle.value)
+    if v not in handle.options:
+        raise ValueError(f"{name} = {handle.value!r} is not one of {', '.join(handle.options)}")
+    return v
+
+
+# --- playback ---------------------------------------------------------------------------------
+
+
+@dataclass
+class PlaybackControls:
+    clock: viser.GuiMarkdownHandle
+    time_slider: viser.GuiSliderHandle[int]
+    play: viser.GuiButtonHandle
+    back: viser.GuiButtonHandle
+    forward: viser.GuiButtonHandle
+    speed: viser.GuiDropdownHandle[str]
+
+    @classmethod
+    def build(cls, gui: viser.GuiApi, duration_s: int, speed: str = "10×") -> PlaybackControls:
+        with gui.add_folder("Playback"):
+            clock = gui.add_markdown("")
+            time_slider = gui.add_slider("Time (s)", 0, max(duration_s, 1), 1, 0)
+            play = gui.add_button("Play", hint="Play / pause the time")
+            with gui.add_folder("Step", expand_by_default=True):
+                back = gui.add_button("◀ Step back", hint="One second back")
+                forward = gui.add_button("Step forward ▶", hint="One second on")
+            speed_dd = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=speed)
+        return cls(clock, time_slider, play, back, forward, speed_dd)
+
+
+# --- wind -------------------------------------------------------------------------------------
+
+
+@dataclass
+class WindControls:
+    alpha: viser.GuiSliderHandle[float]
+    q: viser.GuiSliderHandle[float]
+    r_alt: viser.GuiSliderHandle[float]
+    bin_ft: viser.GuiDropdownHandle[str]
+    reset: viser.GuiButtonHandle
+    status: viser.GuiMarkdownHandle
+
+    @classmethod
+    def build(cls, gui: viser.GuiApi, s: WindSettings) -> WindControls:
+        return cls(
+            alpha=gui.add_slider("α (per NM)", 0.0, 5.0, 0.05, s.alpha,
+                                 hint="(m/s)² added to R per NM from the own track, eq. 10"),
+            q=gui.add_slider("Q", 0.0, 0.1, 0.001, s.q,
+                             hint="(m/s)² added to P every second, eq. 12"),
+            r_alt=gui.add_slider("R_alt", 0.0, 25.0, 0.25, s.r_alt,
+                                 hint="(m/s)² of a report on the own track, eq. 10"),
+            bin_ft=gui.add_dropdown("Bin width (ft)", BIN_WIDTHS,
+                                    initial_value=f"{s.bin_ft:.0f}"),
+            reset=gui.add_button("Reset", hint="Back to the default wind settings"),
+            status=gui.add_markdown(""))
+
+    @property
+    def inputs(self) -> tuple[Any, ...]:
+        """The handles a settings object is read from."""
+        return (self.alpha, self.q, self.r_alt, self.bin_ft)
+
+    def read(self, current: WindSettings) -> WindSettings:
+        """The handles' values over ``current``; ValueError when one is outside its control
+        (a forged bin width of 1 ft would make the filter's matrices huge)."""
+        new = dataclasses.replace(
+            current, alpha=_check_range("α", self.alpha), q=_check_range("Q", self.q),
+            r_alt=_check_range("R_alt", self.r_alt),
+            bin_ft=float(_check_choice("bin width", self.bin_ft)))
+        _ = new.speed_params, new.direction_params  # validates α, Q, R_alt together
+        return new
+
+    def show(self, s: WindSettings) -> None:
+        """Put the handles to ``s`` (call inside :meth:`Guard.writing`)."""
+        self.alpha.value, self.q.value, self.r_alt.value = s.alpha, s.q, s.r_alt
+        self.bin_ft.value = f"{s.bin_ft:.0f}"
+
+
+# --- mass -------------------------------------------------------------------------------------
+
+
+@dataclass
+class MassControls:
+    status: viser.GuiMarkdownHandle
+    noise: viser.GuiDropdownHandle[str]
+    particles: viser.GuiDropdownHandle[str]
+    kernel: viser.GuiDropdownHandle[str]
+    kernel_sigma: viser.GuiSliderHandle[float]
+    resampling: viser.GuiDropdownHandle[str]
+    seed: viser.GuiNumberHandle[int]
+    reset: viser.GuiButtonHandle
+    follow: viser.GuiCheckboxHandle
+    goto_climb: viser.GuiButtonHandle
+    progress: viser.GuiProgressBarHandle
+
+    @classmethod
+    def build(cls, gui: viser.GuiApi, s: MassSettings) -> MassControls:
+        options = tuple(sorted({*PARTICLES, str(s.particles)}, key=int))
+        return cls(
+            status=gui.add_markdown(""),
+            noise=gui.add_dropdown("Noise model", NOISE_CHOICES, initial_value=s.noise_model,
+                                   hint="Σn of Sun et al. eq. 28, or from NACp/NACv"),
+            particles=gui.add_dropdown("Particles", options, initial_value=str(s.particles)),
+            kernel=gui.add_dropdown(
+                "Kernel", KERNELS, initial_value=s.kernel,
+                hint="liu-west: shrinkage kernel keeping the cloud's spread (default); paper: "
+                     "the random walk of eq. 40"),
+            kernel_sigma=gui.add_slider(
+                "Kernel σ (kg)", 0.0, 1000.0, 10.0, s.sigma_kernel_mass_kg or 0.0,
+                hint="σ of the mass kernel, eq. 40 (paper kernel); 0: the paper's 0.4 % of "
+                     "MTOW − OEW"),
+            resampling=gui.add_dropdown("Resampling", tuple(RESAMPLERS),
+                                        initial_value=s.resampling),
+            seed=gui.add_number("Seed", s.seed, min=0, max=SEED_MAX, step=1),
+            reset=gui.add_button("Reset", hint="Back to the default mass settings"),
+            follow=gui.add_checkbox("Follow time", True,
+                                    hint="Show the step of the current time; off: the latest "
+                                         "step computed"),
+            goto_climb=gui.add_button("Go to the target's climb"),
+            progress=gui.add_progress_bar(0.0, animated=False))
+
+    @property
+    def inputs(self) -> tuple[Any, ...]:
+        """The handles a settings object is read from."""
+        return (self.noise, self.particles, self.kernel, self.kernel_sigma, self.resampling,
+                self.seed)
+
+    def read(self, current: MassSettings) -> MassSettings:
+        """The handles' values over ``current``; ValueError when one is not among the widget's
+        choices or outside its range."""
+        sigma = _check_range(self.kernel_sigma.label, self.kernel_sigma)
+        seed = _check_range(self.seed.label, self.seed)
+        return dataclasses.replace(
+            current, noise_model=_check_choice(self.noise.label, self.noise),
+            particles=int(_check_choice(self.particles.label, self.particles)),
+            kernel=_check_choice(self.kernel.label, self.kernel),
+            sigma_kernel_mass_kg=sigma or None,
+            resampling=_check_choice(self.resampling.label, self.resampling), seed=int(seed))
+
+    def show(self, s: MassSettings) -> None:
+        """Put the handles to ``s`` (call inside :meth:`Guard.writing`)."""
+        self.noise.value, self.particles.value = s.noise_model, str(s.particles)
+        self.kernel.value = s.kernel
+        self.kernel_sigma.value = s.sigma_kernel_mass_kg or 0.0
+        self.resampling.value, self.seed.value = s.resampling, s.seed
+
+    def disable(self, disabled: bool) -> None:
+        for h in (*self.inputs, self.reset, self.follow, self.goto_climb, self.progress):
+            h.disabled = disabled
+
+
+# --- learn and export -------------------------------------------------------------------------
+
+
+@dataclass
+class LearnControls:
+    stage: viser.GuiDropdownHandle[str]
+    text: viser.GuiMarkdownHandle
+    question: viser.GuiDropdownHandle[str]
+    question_text: viser.GuiMarkdownHandle
+    answer: viser.GuiDropdownHandle[str]
+    reveal: viser.GuiButtonHandle
+    feedback: viser.GuiMarkdownHandle
+
+    @classmethod
+    def build(cls, gui: viser.GuiApi, stages: list[str], questions: list[str]
+              ) -> LearnControls:
+        stage = gui.add_dropdown("Stage", tuple(stages), initial_value=stages[0])
+        text = gui.add_markdown("")
+        with gui.add_folder("Predict, then reveal", expand_by_default=True):
+            labels = tuple(f"{i + 1}. {q[:48]}" for i, q in enumerate(questions))
+            question = gui.add_dropdown("Question", labels, initial_value=labels[0])
+            question_text = gui.add_markdown("")
+            answer = gui.add_dropdown("Your answer", ("?",), initial_value="?")
+            reveal = gui.add_button("Reveal", hint="Check your prediction")
+            feedback = gui.add_markdown("")
+        return cls(stage, text, question, question_text, answer, reveal, feedback)
+
+
+@dataclass
+class ExportControls:
+    csv: viser.GuiButtonHandle
+    json: viser.GuiButtonHandle
+    screenshot: viser.GuiButtonHandle
+    recording: viser.GuiButtonHandle
+
+    @classmethod
+    def build(cls, gui: viser.GuiApi) -> ExportControls:
+        return cls(gui.add_button("Estimates (CSV)"), gui.add_button("Estimates (JSON)"),
+                   gui.add_button("Screenshot (PNG)"), gui.add_button("Scene recording (.viser)"))

@@ -1,0 +1,146 @@
+"""The particle filter of one tab, run in a background thread that the page never waits on.
+
+:meth:`MassRunner.start` runs the filter from the start (same seed, so the same settings give
+the same run) in a new thread; a run that was going on is abandoned: each run carries a
+generation number and stops at its next step once :attr:`MassRunner.generation` has moved on.
+The runner owns what the run produced (snapshots, truth, segment, filter parameters, error)
+and tells its listener, under the tab's lock, every ``UI_EVERY_S`` and when the run ends.
+The filter uses the wind profile given at the start for a target without an air vector
+(``core.mass.segment``).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from core.mass.estimate import prepare_mass_run
+from core.mass.filter import FilterParams, MassSnapshot, run_mass_filter
+from core.mass.segment import climb_segment
+from core.mass.settings import MassSettings
+from core.wind.estimate import WindEstimate
+from viz_app.app_data import AppData
+
+log = logging.getLogger("viz_app")
+
+UI_EVERY_S = 0.25  # the listener hears of a running filter at most this often
+
+
+class MassRunner:
+    """Background runs of the particle filter on the app's target; one at a time counts."""
+
+    def __init__(self, app: AppData, lock: threading.RLock,
+                 listener: Callable[[], None], name: str = "mass") -> None:
+        self.app, self.lock, self.listener, self.name = app, lock, listener, name
+        self.generation = 0  # bumped by every start and by close: older runs stop
+        self.snapshots: list[MassSnapshot] = []
+        self.total = 0  # steps of the current run (0: not known yet)
+        self.settings: MassSettings | None = None  # of the current run
+        self.params: FilterParams | None = None
+        self.truth: dict[str, Any] | None = None  # {"mass_kg", "eta"} of a simulated file
+        self.segment: tuple[float, float] | None = None  # the target's climb (unix s)
+        self.error = ""
+        self.thread: threading.Thread | None = None
+        self.closed = False
+
+    # --- runs ---------------------------------------------------------------------------------
+
+    def start(self, settings: MassSettings, wind: WindEstimate | None) -> None:
+        """Run the filter with ``settings`` from the start, abandoning the run going on."""
+        with self.lock:
+            if self.closed or self.app.target is None:
+                return
+            self.generation += 1
+            gen = self.generation
+            self.settings = settings
+            self.snapshots, self.total, self.error = [], 0, ""
+        th = threading.Thread(target=self._work, args=(gen, settings, wind), daemon=True,
+                              name=f"{self.name}-{gen}")
+        self.thread = th
+        th.start()
+
+    def close(self) -> None:
+        with self.lock:
+            self.closed = True
+            self.generation += 1
+
+    @property
+    def running(self) -> bool:
+        th = self.thread
+        return th is not None and th.is_alive()
+
+    @property
+    def done(self) -> bool:
+        """The current run went through every step."""
+        return bool(self.snapshots) and len(self.snapshots) == self.total
+
+    def _current(self, gen: int) -> bool:
+        return gen == self.generation
+
+    def _work(self, gen: int, settings: MassSettings, wind: WindEstimate | None) -> None:
+        try:
+            run = prepare_mass_run(self.app.flight, settings, target=self.app.target,
+                                   aircraft=self.app.aircraft, wind_profile=wind)
+            seg = run.segment
+            truth = None
+            if seg.truth_mass_kg is not None or seg.truth_eta is not None:
+                truth = {"mass_kg": seg.truth_mass_kg, "eta": seg.truth_eta}
+            obs = seg.observations
+            with self.lock:
+                if not self._current(gen):
+                    return
+                self.truth, self.segment = truth, (seg.t0, seg.t1)
+                self.params, self.total = run.params, len(obs)
+            last_ui = 0.0
+            for snap in run_mass_filter(obs, run.params, settings.seed):
+                if not self._current(gen):
+                    return
+                with self.lock:
+                    if not self._current(gen):
+                        return
+                    self.snapshots.append(snap)
+                    now = time.perf_counter()
+                    if now - last_ui > UI_EVERY_S or len(self.snapshots) == len(obs):
+                        last_ui = now
+                        self.listener()
+        except Exception as exc:
+            log.warning("mass filter failed: %s", exc)
+            with self.lock:
+                if self._current(gen):
+                    self.error = str(exc)
+                    self.listener()
+            return
+        with self.lock:
+            if self._current(gen):
+                self.listener()
+
+    # --- reading ------------------------------------------------------------------------------
+
+    def target_segment(self) -> tuple[float, float] | None:
+        """The target's climb (unix s): the run's, or found on its own before a run has one."""
+        with self.lock:
+            if self.segment is not None or self.app.target is None:
+                return self.segment
+        try:
+            seg = climb_segment(self.app.flight, self.app.target)
+        except Exception:  # no usable climb: nothing to go to
+            return None
+        with self.lock:
+            self.segment = self.segment or (seg.t0, seg.t1)
+            return self.segment
+
+    def step_at(self, t: float, follow: bool) -> int:
+        """Index of the snapshot to show at ``t`` (unix s; ``follow`` False: the latest one);
+        -1 when there is none yet."""
+        snaps = self.snapshots
+        if not snaps:
+            return -1
+        if not follow:
+            return len(snaps) - 1
+        times = np.array([s.t for s in snaps])
+        return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(snaps) - 1))

@@ -1,0 +1,144 @@
+"""The Mass tab: its settings, the background runner, and the panel that draws the runs.
+
+:class:`MassTab` owns the tab's :class:`MassSettings`. A mass control (noise model, particles,
+kernel, kernel σ, resampling, seed) restarts the particle filter once with the settings read
+from all the controls; Reset applies the defaults (the server's particle count) in one start.
+A refused value (a browser can send anything) is put back in its control at once and the last
+run stays. Without a target every control is disabled and the status says why.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import viser
+
+from core.mass.filter import MassSnapshot
+from core.mass.settings import MassSettings
+from core.wind.estimate import WindEstimate
+from viz_app.app_data import AppData
+from viz_app.controls import Guard, MassControls
+from viz_app.mass_runner import MassRunner
+from viz_app.panels.mass import MassPanel
+
+log = logging.getLogger("viz_app")
+
+
+class MassTab:
+    """Settings, runner, controls and panel of the particle filter of one tab."""
+
+    def __init__(self, app: AppData, gui: viser.GuiApi, scene: viser.SceneApi, guard: Guard,
+                 wind: Callable[[], WindEstimate | None], now: Callable[[], float],
+                 on_step: Callable[[], None], seek: Callable[[float], None],
+                 name: str = "mass") -> None:
+        self.app, self.guard = app, guard
+        self._wind, self._now, self._on_step, self._seek = wind, now, on_step, seek
+        self.defaults = MassSettings(particles=app.particles)
+        self.settings = self.defaults
+        self.runner = MassRunner(app, guard.lock, self._on_run, name=name)
+        self.controls = c = MassControls.build(gui, self.settings)
+        self.panel = MassPanel(gui, scene) if app.mass_available else None
+        for h in c.inputs:
+            h.on_update(guard.callback(self.on_control))
+        c.reset.on_click(guard.callback(self.reset))
+        c.goto_climb.on_click(guard.callback(self.goto_climb))
+        c.follow.on_update(guard.callback(self.show))
+        c.disable(not app.mass_available)
+        c.status.content = self.status()
+
+    @property
+    def available(self) -> bool:
+        return self.app.mass_available
+
+    # --- runs ---------------------------------------------------------------------------------
+
+    def on_control(self) -> None:
+        """A control changed: read them all, restart once if the settings differ."""
+        with self.guard.lock:
+            try:
+                new = self.controls.read(self.settings)
+            except ValueError as exc:
+                with self.guard.writing():
+                    self.controls.show(self.settings)
+                raise ValueError(f"mass settings: {exc}") from None
+            self.apply(new)
+
+    def reset(self) -> None:
+        """The default settings, in the handles and in one start."""
+        with self.guard.writing():
+            self.controls.show(self.defaults)
+        self.apply(self.defaults, force=True)
+
+    def apply(self, new: MassSettings, force: bool = False) -> None:
+        """Restart with ``new``; nothing when a run with these settings has gone well."""
+        with self.guard.lock:
+            if not force and new == self.settings and self.runner.generation and \
+                    not self.runner.error:
+                return
+            self.settings = new
+            self.restart()
+
+    def restart(self) -> None:
+        """Start the particle filter from the start with the current settings and wind."""
+        if not self.available:
+            return
+        with self.guard.lock:
+            self.runner.start(self.settings, self._wind())
+            self.controls.progress.value = 0.0
+            self.controls.status.content = "**Running the particle filter…**"
+
+    def close(self) -> None:
+        self.runner.close()
+
+    def _on_run(self) -> None:
+        """The runner's news (under the lock): progress, status and the step shown."""
+        r, c = self.runner, self.controls
+        if r.error:
+            c.progress.value = 0.0
+        else:
+            c.progress.value = 100.0 * len(r.snapshots) / max(r.total, 1)
+            if self.panel is not None:
+                self.panel.progress(len(r.snapshots), r.total)
+        c.status.content = self.status()
+        self.show()
+        self._on_step()
+
+    # --- views --------------------------------------------------------------------------------
+
+    def step_shown(self) -> int:
+        """Index of the snapshot shown now (-1: none yet)."""
+        return self.runner.step_at(self._now(), bool(self.controls.follow.value))
+
+    def snapshot_shown(self) -> MassSnapshot | None:
+        i = self.step_shown()
+        return self.runner.snapshots[i] if i >= 0 else None
+
+    def show(self) -> None:
+        """The panel at the step of the current time."""
+        with self.guard.lock:
+            if self.panel is None or not self.runner.snapshots:
+                return
+            try:
+                self.panel.show(self.runner.snapshots, self.step_shown(), self.runner.truth)
+            except Exception:
+                log.exception("mass panel failed")
+
+    def goto_climb(self) -> None:
+        seg = self.runner.target_segment()
+        if seg is not None:
+            self._seek(seg[0] - self.app.t_start)
+
+    def status(self) -> str:
+        app, r = self.app, self.runner
+        if app.target is None:
+            return f"**Mass filter not available:** {app.mass_note}"
+        if r.error:
+            return f"**Mass filter not run:** {r.error}"
+        n = len(r.snapshots)
+        if not n:
+            return f"Target **{app.target}**: starting…"
+        s = r.snapshots[-1]
+        return (f"Target **{app.target}**: step {n}, m = {s.mass_mean_kg:,.0f} ± "
+                f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
+                f"ESS {s.ess:,.0f} of {s.n:,}")
