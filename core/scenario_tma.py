@@ -64,7 +64,6 @@ altitude 1, speeds 2, angles 3, vertical rate 0 decimals.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,6 +75,7 @@ from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
 from core.units import FPM, FT, KT, NM
+from core.wind.truth import truth_path
 
 T0 = 1_717_243_200.0  # s, 2024-06-01 12:00:00 UTC
 SCHIPHOL_ARP = (52.3086, 4.7639)
@@ -407,11 +407,6 @@ def simulate_tma(seed: int = 0, origin: tuple[float, float] = SCHIPHOL_ARP,
     return frame, truth_profile(duration_s)
 
 
-def truth_path(out: Path) -> Path:
-    """Where the truth profile goes beside ``out``: ``F.csv`` → ``F_wind_truth.csv``."""
-    return out.with_name(out.stem + "_wind_truth.csv")
-
-
 def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: object
               ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Simulate (``simulate_tma(**kwargs)``) and write both CSV files."""
@@ -424,26 +419,3 @@ def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: ob
         except OSError as exc:
             raise ParameterError(f"{path}: cannot write ({exc.strerror})") from None
     return frame, truth
-
-
-def run_tma_command(args: argparse.Namespace) -> int:
-    """``viz-app simulate --scenario tma``: --seed, --out; --aircraft/--mass/--eta/--noise set
-    the target departure; --duration (a climb's length) does not apply: the scenario is an hour.
-    """
-    out = Path(args.out)
-    frame, _ = write_tma(out, seed=args.seed, target_type=args.aircraft, mass_kg=args.mass,
-                         eta=args.eta, noise=args.noise)
-    print(f"{out}: terminal-area hour, {len(frame)} reports of {frame['icao24'].nunique()} "
-          f"aircraft, target {TARGET_ICAO24} ({TARGET_CALLSIGN}) {args.aircraft} "
-          f"{args.mass:g} kg η {args.eta:g}; truth wind profile in {truth_path(out)}")
-    return 0
-
-
-def register() -> None:
-    """Put ``tma`` into ``core.mass.command.SCENARIOS``."""
-    from core.mass.command import SCENARIOS
-
-    SCENARIOS.setdefault("tma", run_tma_command)
-
-
-register()

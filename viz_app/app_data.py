@@ -10,22 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.flight import Flight
-from core.mass.segment import NO_CLIMB, pick_target
-from core.wind.observations import WindObservations, wind_observations
-from core.wind.own_track import OwnTrack
-from core.wind.truth import WindTruthTable, truth_beside
+from core import Flight
+from core.mass import NO_CLIMB, pick_target
+from core.wind import OwnTrack, WindObservations, WindTruthTable, truth_beside, wind_observations
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.traffic import Traffic
-
-
-def own_aircraft(flight: Flight, own: OwnTrack) -> str | None:
-    """The icao24 of an airborne own track, looked up by its label among the file's aircraft
-    (None for a ground station, or a label that names none of them)."""
-    if own.kind != "airborne":
-        return None
-    by_label = {f"aircraft {a.lower()}": a.lower() for a in flight.aircraft}
-    return by_label.get(own.label)
 
 
 @dataclass
@@ -45,7 +34,6 @@ class AppData:
     wind_truth: WindTruthTable | None = None  # a simulator's known profile beside the file
     mass_note: str = ""  # why the mass filter does not apply, when it does not
     particles: int = 10000  # the mass filter's particle count a new tab starts with
-    own_icao24: str | None = None  # the aircraft of an airborne own track
 
     @classmethod
     def load(cls, flight: Flight, own: OwnTrack, target: str | None = None,
@@ -66,8 +54,7 @@ class AppData:
                    traffic=Traffic(flight), runways=estimate_runways(flight),
                    t_start=float(np.floor(t.min())),
                    duration_s=int(np.ceil(t.max()) - np.floor(t.min())),
-                   mass_note=note, particles=particles, wind_truth=truth_beside(flight.path),
-                   own_icao24=own_aircraft(flight, own))
+                   mass_note=note, particles=particles, wind_truth=truth_beside(flight.path))
 
     @property
     def mass_available(self) -> bool:

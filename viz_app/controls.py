@@ -23,9 +23,8 @@ from typing import Any
 
 import viser
 
-from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
-from core.resampling import RESAMPLERS
-from core.wind.estimate import WindSettings
+from core.mass import KERNELS, NOISE_CHOICES, RESAMPLERS, MassSettings
+from core.wind import WindSettings
 
 log = logging.getLogger("viz_app")
 

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from core.flight import Flight
-from core.mass.filter import MassSnapshot
-from core.wind.estimate import WindEstimate, WindSettings
+from core import Flight
+from core.mass import MassSnapshot
+from core.wind import WindEstimate, WindSettings
 
 WIND_COLUMNS = ["t", "k", "altitude_ft", "speed_ms", "speed_var", "direction_deg",
                 "direction_var", "u_ms", "v_ms"]

@@ -13,9 +13,8 @@ from collections.abc import Callable
 
 import viser
 
-from core.mass.filter import FilterParams, MassSnapshot
-from core.wind.estimate import WindEstimate
-from core.wind.kalman import WindSnapshot
+from core.mass import FilterParams, MassSnapshot
+from core.wind import WindEstimate, WindSnapshot
 from viz_app.controls import Guard, LearnControls
 from viz_app.lessons import (
     MASS_STAGES,

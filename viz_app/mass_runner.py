@@ -19,11 +19,15 @@ from typing import Any
 
 import numpy as np
 
-from core.mass.estimate import prepare_mass_run
-from core.mass.filter import FilterParams, MassSnapshot, run_mass_filter
-from core.mass.segment import climb_segment
-from core.mass.settings import MassSettings
-from core.wind.estimate import WindEstimate
+from core.mass import (
+    FilterParams,
+    MassSettings,
+    MassSnapshot,
+    climb_segment,
+    prepare_mass_run,
+    run_mass_filter,
+)
+from core.wind import WindEstimate
 from viz_app.app_data import AppData
 
 log = logging.getLogger("viz_app")

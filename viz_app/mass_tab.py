@@ -14,9 +14,8 @@ from collections.abc import Callable
 
 import viser
 
-from core.mass.filter import MassSnapshot
-from core.mass.settings import MassSettings
-from core.wind.estimate import WindEstimate
+from core.mass import MassSettings, MassSnapshot
+from core.wind import WindEstimate
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, MassControls
 from viz_app.mass_runner import MassRunner

@@ -22,9 +22,8 @@ from collections.abc import Callable
 
 import viser
 
-from core.mass.filter import FilterParams, MassSnapshot
-from core.wind.estimate import WindEstimate
-from core.wind.kalman import WindSnapshot
+from core.mass import FilterParams, MassSnapshot
+from core.wind import WindEstimate, WindSnapshot
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, PlaybackControls
 from viz_app.export import SessionState
@@ -53,7 +52,7 @@ class Session:
         cid = client.client_id
         gui = client.gui
         self.terminal = TerminalScene(client.scene, app.flight, app.own, app.target,
-                                      app.runways, own_icao24=app.own_icao24)
+                                      app.runways)
         self.terminal.draw_static()
         self.playback = Playback(app, PlaybackControls.build(gui, app.duration_s), self.guard,
                                  self.redraw, name=f"play-{cid}")
@@ -144,8 +143,7 @@ class Session:
         app = self.app
 
         def draw(scene: viser.SceneApi, sleep: Callable[[float], None]) -> None:
-            terminal = TerminalScene(scene, app.flight, app.own, app.target, app.runways,
-                                     own_icao24=app.own_icao24)
+            terminal = TerminalScene(scene, app.flight, app.own, app.target, app.runways)
             terminal.draw_static()
             for i in range(frames):
                 t = t0 + i * speed * dt

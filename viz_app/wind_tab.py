@@ -15,8 +15,7 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
-from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
-from core.wind.kalman import WindSnapshot
+from core.wind import WindEstimate, WindSettings, WindSnapshot, estimate_wind
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, WindControls
 from viz_app.panels.wind import WindPanel, WindTruth

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from core.mass.filter import FilterParams, MassSnapshot
+from core.mass import FilterParams, MassSnapshot
 from viz_app.lessons.equations import ESS, MASS_EQUATIONS
 from viz_app.lessons.mathml import fmt, math, mi, mn, mo, mtext, row, sub
 from viz_app.lessons.templates import check_stage, stage_prose

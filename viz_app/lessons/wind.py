@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.wind.estimate import WindEstimate
-from core.wind.kalman import MIN_REFERENCE_FT, POWER_LAW_P, WindFilterRun, WindSnapshot
+from core.wind import MIN_REFERENCE_FT, POWER_LAW_P, WindEstimate, WindFilterRun, WindSnapshot
 from viz_app.lessons.equations import WIND_EQUATIONS
 from viz_app.lessons.mathml import (
     fmt,

@@ -22,10 +22,9 @@ import trimesh
 import viser
 from numpy.typing import NDArray
 
-from core.flight import Flight
+from core import Flight
 from core.units import NM
-from core.wind.estimate import WindEstimate
-from core.wind.own_track import OwnTrack
+from core.wind import OwnTrack, WindEstimate
 from viz_app.scene.geometry import altitude_rgb, ramp_rgb, to_scene, yaw_wxyz
 from viz_app.scene.runway import Runway
 from viz_app.scene.traffic import TrafficAt
@@ -61,10 +60,8 @@ class TerminalScene:
     """Scene nodes of one tab; ``scene`` is that client's ``client.scene``."""
 
     def __init__(self, scene: viser.SceneApi, flight: Flight, own: OwnTrack,
-                 target: str | None, runways: list[Runway], own_icao24: str | None = None
-                 ) -> None:
+                 target: str | None, runways: list[Runway]) -> None:
         self.scene, self.flight, self.own, self.target = scene, flight, own, target
-        self.own_icao24 = own_icao24  # the aircraft of an airborne own track
         self.runways = runways
         self.mesh = load_aircraft_mesh()
         self.radius_nm = radius_nm(flight)
@@ -132,8 +129,8 @@ class TerminalScene:
 
     def _draw_own(self) -> None:
         own = self.own
-        if own.kind == "airborne" and self.own_icao24 is not None:
-            icao = self.own_icao24
+        if own.icao24 is not None and own.alt_ft is not None:
+            icao = own.icao24
             self._highlight("/tracks/own", icao, OWN_RGB, f"own track {icao}")
             return
         x, y = self.station[0] / NM, self.station[1] / NM
@@ -157,7 +154,8 @@ class TerminalScene:
         pos = to_scene(now.east_m, now.north_m, now.alt_ft)
         col = altitude_rgb(now.alt_ft)
         scale = np.full(n, AIRCRAFT_NM, dtype=np.float32)
-        for icao, rgb in ((self.own_icao24, OWN_RGB), (self.target, TARGET_RGB)):
+        own_icao = self.own.icao24
+        for icao, rgb in ((own_icao, OWN_RGB), (self.target, TARGET_RGB)):
             hit = now.icao24 == icao
             col[hit], scale[hit] = rgb, AIRCRAFT_NM * 1.6
         self.scene.add_batched_meshes_simple(
