@@ -19,7 +19,7 @@ import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import viser
 
@@ -80,6 +80,13 @@ class Guard:
                 self._notify("Not applied", str(exc))
 
         return run
+
+
+class ProgressBar(Protocol):
+    """What the app uses of viser's progress bar (its handle class is not exported)."""
+
+    value: float
+    visible: bool
 
 
 def _check_range(name: str, handle: Any) -> float:
@@ -183,7 +190,7 @@ class MassControls:
     reset: viser.GuiButtonHandle
     follow: viser.GuiCheckboxHandle
     goto_climb: viser.GuiButtonHandle
-    progress: viser.GuiProgressBarHandle
+    progress: ProgressBar
 
     @classmethod
     def build(cls, gui: viser.GuiApi, s: MassSettings) -> MassControls:
@@ -237,7 +244,7 @@ class MassControls:
         self.resampling.value, self.seed.value = s.resampling, s.seed
 
     def disable(self, disabled: bool) -> None:
-        for h in (*self.inputs, self.reset, self.follow, self.goto_climb, self.progress):
+        for h in (*self.inputs, self.reset, self.follow, self.goto_climb):
             h.disabled = disabled
 
 

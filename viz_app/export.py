@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import io
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -108,7 +109,8 @@ def estimates_json(est: Any, mass_result: Any = None, every_s: float = 60.0) -> 
     return (json.dumps(out, allow_nan=False) + "\n").encode("utf-8")
 
 
-def mass_json(snapshots: list, t0: float | None = None, **info: object) -> dict[str, object]:
+def mass_json(snapshots: list[MassSnapshot], t0: float | None = None,
+              info: Mapping[str, object] | None = None) -> dict[str, object]:
     """The ``"mass"`` key from snapshots, with :class:`MassEstimate`'s field names.
 
     ``history.t`` is seconds from ``t0`` (default: the first snapshot); ``info`` (target,
@@ -119,7 +121,8 @@ def mass_json(snapshots: list, t0: float | None = None, **info: object) -> dict[
     last = frame.iloc[-1]
     hist = {c: frame[c].tolist() for c in MASS_COLUMNS}
     hist["t"] = (frame["t"] - start).tolist()
-    return {**info, "mass_kg": float(last["mass_kg"]), "mass_std_kg": float(last["mass_std_kg"]),
+    return {**(info or {}), "mass_kg": float(last["mass_kg"]),
+            "mass_std_kg": float(last["mass_std_kg"]),
             "eta": float(last["eta"]), "eta_std": float(last["eta_std"]), "history": hist}
 
 
@@ -132,7 +135,8 @@ def export_json(state: SessionState) -> bytes:
     """:func:`estimates_json` of a session's state: the wind estimate and the mass steps so far."""
     mass = None
     if state.mass_snapshots:
-        mass = mass_json(state.mass_snapshots, icao24=state.target, **dict(state.mass_settings))
+        mass = mass_json(state.mass_snapshots,
+                         info={"icao24": state.target, **state.mass_settings})
     return estimates_json(state.wind, mass)
 
 

@@ -187,7 +187,7 @@ class MassPanel:
                      truth: float | None, unit: str) -> None:
         mean, std = h[key], h[f"{key}_std"]
         known = truth is not None and bool(np.isfinite(truth))
-        line = np.full_like(mean, float(truth)) if known else mean.copy()
+        line = np.full_like(mean, truth) if truth is not None and known else mean.copy()
         plot.data = (h["t"], mean, mean - 2 * std, mean + 2 * std, h[f"{key}_min"],
                      h[f"{key}_max"], line)
         if plot.series[6].get("show") != known:

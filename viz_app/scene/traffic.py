@@ -54,14 +54,14 @@ class Traffic:
         if not rows:
             z = np.zeros(0)
             return TrafficAt(np.zeros(0, dtype=object), z, z, z, z)
-        j, j2, w = (np.array(c) for c in zip(*rows, strict=True))
-        idx = np.array([np.searchsorted(self.bounds, jj, side="right") - 1 for jj in j])
+        before, after, w = (np.array(c) for c in zip(*rows, strict=True))
+        idx = np.array([np.searchsorted(self.bounds, jj, side="right") - 1 for jj in before])
 
         def lerp(a: NDArray[np.float64]) -> NDArray[np.float64]:
-            return a[j] * (1 - w) + a[j2] * w
+            return a[before] * (1 - w) + a[after] * w
 
-        trk = self.trk[j]
+        trk = self.trk[before]
         if not np.isfinite(trk).all():  # no track column: from the motion
-            de, dn = self.e[j2] - self.e[j], self.n[j2] - self.n[j]
+            de, dn = self.e[after] - self.e[before], self.n[after] - self.n[before]
             trk = np.where(np.isfinite(trk), trk, np.degrees(np.arctan2(de, dn)) % 360.0)
         return TrafficAt(self.icao24[idx], lerp(self.e), lerp(self.n), lerp(self.h), trk)
