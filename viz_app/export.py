@@ -15,6 +15,7 @@ Cells of the other section are empty. Both functions accept None for a missing e
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 from collections.abc import Mapping
@@ -25,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from core import Flight
-from core.mass import MassSnapshot
+from core.mass import MassSettings, MassSnapshot
 from core.wind import WindEstimate, WindSettings
 
 WIND_COLUMNS = ["t", "k", "altitude_ft", "speed_ms", "speed_var", "direction_deg",
@@ -43,7 +44,7 @@ class SessionState:
     wind_settings: WindSettings
     time_s: float  # unix s of the current time
     mass_snapshots: list[MassSnapshot] = field(default_factory=list)
-    mass_settings: dict[str, object] = field(default_factory=dict)  # MassSettings' fields
+    mass_settings: MassSettings | None = None  # of the mass run exported
     mass_truth: dict[str, Any] | None = None
     target: str | None = None
 
@@ -135,8 +136,8 @@ def export_json(state: SessionState) -> bytes:
     """:func:`estimates_json` of a session's state: the wind estimate and the mass steps so far."""
     mass = None
     if state.mass_snapshots:
-        mass = mass_json(state.mass_snapshots,
-                         info={"icao24": state.target, **state.mass_settings})
+        settings = dataclasses.asdict(state.mass_settings) if state.mass_settings else {}
+        mass = mass_json(state.mass_snapshots, info={"icao24": state.target, **settings})
     return estimates_json(state.wind, mass)
 
 

@@ -67,13 +67,12 @@ class MassTab:
         """The default settings, in the handles and in one start."""
         with self.guard.writing():
             self.controls.show(self.defaults)
-        self.apply(self.defaults, force=True)
+        self.apply(self.defaults)
 
-    def apply(self, new: MassSettings, force: bool = False) -> None:
+    def apply(self, new: MassSettings) -> None:
         """Restart with ``new``; nothing when a run with these settings has gone well."""
         with self.guard.lock:
-            if not force and new == self.settings and self.runner.generation and \
-                    not self.runner.error:
+            if new == self.settings and self.runner.generation and not self.runner.error:
                 return
             self.settings = new
             self.restart()

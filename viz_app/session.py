@@ -16,7 +16,6 @@ estimate redraws the scene and the panels once (:meth:`Session.redraw`).
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 from collections.abc import Callable
 
@@ -131,7 +130,7 @@ class Session:
                 flight=self.app.flight, wind=self.wind.estimate,
                 wind_settings=self.wind.settings, time_s=self.now,
                 mass_snapshots=list(r.snapshots),
-                mass_settings=dataclasses.asdict(r.settings or self.mass.settings),
+                mass_settings=r.settings,
                 mass_truth=r.truth, target=self.app.target)
 
     def recording(self, frames: int = 30) -> bytes:

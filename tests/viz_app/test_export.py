@@ -97,18 +97,20 @@ def test_real_mass_estimate_round_trips(tmp_path) -> None:
 
 def test_session_adapters(est) -> None:
     """export_csv/export_json(state) as the session's buttons call them."""
+    from core.mass import MassSettings
     from viz_app.export import export_csv, export_json
 
     rng = np.random.default_rng(13)
     snaps = [fake_mass_snapshot(i == 0, rng, n_shown=20) for i in range(3)]
     state = SimpleNamespace(wind=est, mass_snapshots=snaps, target="abc123",
-                            mass_settings={"noise_model": "n2", "particles": 80})
+                            mass_settings=MassSettings(noise_model="n2", particles=80))
     out = json.loads(export_json(state))
     assert out["wind"] == json.loads(json.dumps(est.to_json()))
     assert out["mass"]["icao24"] == "abc123" and out["mass"]["noise_model"] == "n2"
+    assert out["mass"]["particles"] == 80 and out["mass"]["kernel"] == "liu-west"
     assert out["mass"]["mass_kg"] == snaps[-1].mass_mean_kg
     assert out["mass"]["history"]["t"] == [0.0, 0.0, 0.0]  # the fakes share one t
     frame = pd.read_csv(io.BytesIO(export_csv(state)))
     assert (frame["section"] == "mass").sum() == 3
-    empty = SimpleNamespace(wind=None, mass_snapshots=[], target=None, mass_settings={})
+    empty = SimpleNamespace(wind=None, mass_snapshots=[], target=None, mass_settings=None)
     assert json.loads(export_json(empty)) == {}

@@ -9,6 +9,7 @@ independently with the same settings.
 from __future__ import annotations
 
 import argparse
+import json
 import socket
 import time
 from collections.abc import Iterator
@@ -23,6 +24,7 @@ from core.units import NM
 from core.wind.estimate import WindSettings, estimate_wind
 from tests.conftest import SCHIPHOL
 from tests.viz_app.fake_client import FakeClient
+from viz_app.export import export_json
 from viz_app.scene.runway import estimate_runways
 from viz_app.scene.terminal import ARROW_NM_PER_MS
 from viz_app.server import App, build_app, serve
@@ -225,6 +227,19 @@ def test_scene_content(schiphol_app: App) -> None:
             assert np.min(np.abs(rep["east_m"] - e)) / NM < 1.0
 
 
+def test_airborne_own_track_is_drawn_from_its_aircraft() -> None:
+    app = build_app(args_for(SCHIPHOL, target="4851b3", own="4CA8EA"))
+    try:
+        assert app.data.own.icao24 == "4ca8ea"
+        with tab(app) as s:
+            sc = s.client.scene
+            assert sc.get_handle_by_name("/tracks/own") is not None
+            assert sc.get_handle_by_name("/own/pole") is None  # no ground station
+            assert s.wind.estimate is not None and "4ca8ea" in s.wind.status()
+    finally:
+        app.stop()
+
+
 def test_runway_of_schiphol_hour(schiphol_flight) -> None:
     # Schiphol's 09/27 (Buitenveldertbaan) is at 087° true; the hour's low reports are on it
     rws = estimate_runways(schiphol_flight)
@@ -257,8 +272,14 @@ def test_forged_mass_values_are_refused(climb_file: Path) -> None:
             gen = s.mass.runner.generation
             s.mass.controls.particles.value = "100000000"  # not one of the choices: no new run
             assert s.mass.runner.generation == gen and len(s.mass.runner.snapshots) > 0
+            assert s.mass.controls.particles.value == "1000"  # put back at once
             s.mass.controls.seed.value = -7
-            assert s.mass.runner.generation == gen
+            assert s.mass.runner.generation == gen and s.mass.controls.seed.value == 0
+            # the refusals block nothing: the export records the run's settings
+            out = json.loads(export_json(s.state()))["mass"]
+            assert (out["particles"], out["seed"], out["icao24"]) == (1000, 0, app.data.target)
+            s.mass.controls.seed.value = 4  # and the next change runs
+            assert s.mass.runner.generation == gen + 1
     finally:
         app.stop()
 
