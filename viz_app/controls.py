@@ -19,7 +19,7 @@ import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import viser
 
@@ -80,13 +80,6 @@ class Guard:
                 self._notify("Not applied", str(exc))
 
         return run
-
-
-class ProgressBar(Protocol):
-    """What the app uses of viser's progress bar (its handle class is not exported)."""
-
-    value: float
-    visible: bool
 
 
 def _check_range(name: str, handle: Any) -> float:
@@ -190,7 +183,7 @@ class MassControls:
     reset: viser.GuiButtonHandle
     follow: viser.GuiCheckboxHandle
     goto_climb: viser.GuiButtonHandle
-    progress: ProgressBar
+    progress: Any  # viser's GuiProgressBarHandle, which viser does not export
 
     @classmethod
     def build(cls, gui: viser.GuiApi, s: MassSettings) -> MassControls:

@@ -20,13 +20,12 @@ import io
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from core import Flight
-from core.mass import MassSettings, MassSnapshot
+from core.mass import MassEstimate, MassSettings, MassSnapshot
 from core.wind import WindEstimate, WindSettings
 
 WIND_COLUMNS = ["t", "k", "altitude_ft", "speed_ms", "speed_var", "direction_deg",
@@ -45,11 +44,11 @@ class SessionState:
     time_s: float  # unix s of the current time
     mass_snapshots: list[MassSnapshot] = field(default_factory=list)
     mass_settings: MassSettings | None = None  # of the mass run exported
-    mass_truth: dict[str, Any] | None = None
+    mass_truth: dict[str, float | None] | None = None
     target: str | None = None
 
 
-def wind_frame(est: Any, every_s: float = 60.0) -> pd.DataFrame:
+def wind_frame(est: WindEstimate, every_s: float = 60.0) -> pd.DataFrame:
     """The wind profile rows (module docstring) of a ``WindEstimate``."""
     k = est.report_times(every_s)
     p = est.at_seconds(k)
@@ -69,24 +68,26 @@ def wind_frame(est: Any, every_s: float = 60.0) -> pd.DataFrame:
     })
 
 
-def mass_frame(mass: Any) -> pd.DataFrame:
+def mass_frame(mass: MassEstimate | list[MassSnapshot]) -> pd.DataFrame:
     """Mass rows from a list of ``MassSnapshot`` or a ``MassEstimate`` (its ``history``)."""
-    hist = getattr(mass, "history", None)
-    if hist is not None:
-        cols = {"t": hist["t"], "mass_kg": hist["mass_kg"], "mass_std_kg": hist["mass_std_kg"],
-                "eta": hist["eta"], "eta_std": hist["eta_std"], "ess": hist["ess"]}
-    else:
+    if isinstance(mass, list | tuple):
         snaps = list(mass)
         cols = {"t": [s.t for s in snaps], "mass_kg": [s.mass_mean_kg for s in snaps],
                 "mass_std_kg": [s.mass_std_kg for s in snaps],
                 "eta": [s.eta_mean for s in snaps], "eta_std": [s.eta_std for s in snaps],
                 "ess": [s.ess for s in snaps]}
+    else:
+        hist = mass.history
+        cols = {"t": hist["t"], "mass_kg": hist["mass_kg"], "mass_std_kg": hist["mass_std_kg"],
+                "eta": hist["eta"], "eta_std": hist["eta_std"], "ess": hist["ess"]}
     frame = pd.DataFrame({k: np.asarray(v, dtype=float) for k, v in cols.items()})
     frame.insert(0, "section", "mass")
     return frame
 
 
-def estimates_csv(est: Any, mass_snapshots: Any = None, every_s: float = 60.0) -> bytes:
+def estimates_csv(est: WindEstimate | None,
+                  mass_snapshots: MassEstimate | list[MassSnapshot] | None = None,
+                  every_s: float = 60.0) -> bytes:
     """The wind profile (``est``, a ``WindEstimate`` or None) and mass history as CSV bytes."""
     parts = []
     if est is not None:
@@ -100,7 +101,9 @@ def estimates_csv(est: Any, mass_snapshots: Any = None, every_s: float = 60.0) -
     return buf.getvalue().encode("utf-8")
 
 
-def estimates_json(est: Any, mass_result: Any = None, every_s: float = 60.0) -> bytes:
+def estimates_json(est: WindEstimate | None,
+                   mass_result: MassEstimate | dict[str, object] | None = None,
+                   every_s: float = 60.0) -> bytes:
     """``{"wind": est.to_json(), "mass": mass_result.to_json()}``, as ``viz-app estimate``."""
     out: dict[str, object] = {}
     if est is not None:

@@ -15,7 +15,6 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -46,7 +45,7 @@ class MassRunner:
         self.total = 0  # steps of the current run (0: not known yet)
         self.settings: MassSettings | None = None  # of the current run
         self.params: FilterParams | None = None
-        self.truth: dict[str, Any] | None = None  # {"mass_kg", "eta"} of a simulated file
+        self.truth: dict[str, float | None] | None = None  # {"mass_kg", "eta"} of a simulated file
         self.segment: tuple[float, float] | None = None  # the target's climb (unix s)
         self.error = ""
         self.thread: threading.Thread | None = None

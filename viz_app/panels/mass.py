@@ -21,11 +21,13 @@ frame is the flight's local ENU frame; set it to whatever the scene uses). Reads
 from __future__ import annotations
 
 import threading
-from typing import Any
 
 import numpy as np
 import plotly.graph_objects as go
+import viser
 import viser.uplot as uplot
+
+from core.mass import MassSnapshot
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
 SCENE_CAP = 10_000  # particles drawn in the 3-D scene at most (~0.2 s in a software browser)
@@ -59,7 +61,7 @@ def viridis(v: np.ndarray) -> np.ndarray:
     return (stops[i] * (1 - f) + stops[i + 1] * f).astype(np.uint8)
 
 
-def history(snapshots: list, upto: int) -> dict[str, np.ndarray]:
+def history(snapshots: list[MassSnapshot], upto: int) -> dict[str, np.ndarray]:
     """Per-step summaries of ``snapshots[: upto + 1]`` (t from the first snapshot, s)."""
     snaps = snapshots[: upto + 1]
     t0 = float(snapshots[0].t)
@@ -73,8 +75,8 @@ def history(snapshots: list, upto: int) -> dict[str, np.ndarray]:
         out["eta_std"].append(float(s.eta_std))
         out["ess"].append(float(s.ess))
         out["n"].append(float(s.n))
-        p = getattr(s, "particles", None)
-        if p is not None and len(p):
+        p = s.particles
+        if len(p):
             m, e = np.asarray(p.mass_kg), np.asarray(p.eta)
             out["m_min"].append(float(m.min()))
             out["m_max"].append(float(m.max()))
@@ -90,7 +92,8 @@ def history(snapshots: list, upto: int) -> dict[str, np.ndarray]:
 class MassPanel:
     """Plots of the particle filter; :meth:`show` redraws for one step (thread-safe)."""
 
-    def __init__(self, gui: Any, scene: Any, *, scene_units_per_m: float | None = None) -> None:
+    def __init__(self, gui: viser.GuiApi, scene: viser.SceneApi | None, *,
+                 scene_units_per_m: float | None = None) -> None:
         self.gui, self.scene = gui, scene
         self.scene_units_per_m = scene_units_per_m  # None: no particle cloud in the 3-D scene
         self._lock = threading.Lock()
@@ -107,11 +110,11 @@ class MassPanel:
                     uplot.Series(label="N", stroke="#888888", dash=(4.0, 4.0))),
             title="Effective sample size 1/Σw²", scales={"x": uplot.Scale(time=False)},
             aspect=2.0)
-        self.scene_cloud = None
+        self.scene_cloud: viser.PointCloudHandle | None = None
 
     # --- widgets ------------------------------------------------------------------------------
 
-    def _series_plot(self, title: str, unit: str) -> Any:
+    def _series_plot(self, title: str, unit: str) -> viser.GuiUplotHandle:
         """Mean, ±2σ band, min–max envelope and truth of one quantity (7 series)."""
         z = np.zeros(1)
         return self.gui.add_uplot(
@@ -152,7 +155,8 @@ class MassPanel:
             self.status.content = (f"*Particle filter running: step {done} of {total}…*"
                                    if running else f"*Particle filter: {total} steps done.*")
 
-    def show(self, snapshots: list, upto: int, truth: dict | None) -> None:
+    def show(self, snapshots: list[MassSnapshot], upto: int,
+             truth: dict[str, float | None] | None) -> None:
         """Redraw every plot for step ``upto`` (clipped to the snapshots there are)."""
         with self._lock:
             if not snapshots:
@@ -176,14 +180,14 @@ class MassPanel:
 
     # --- drawing ------------------------------------------------------------------------------
 
-    def _history(self, snapshots: list, upto: int) -> dict[str, np.ndarray]:
+    def _history(self, snapshots: list[MassSnapshot], upto: int) -> dict[str, np.ndarray]:
         """Summaries of all snapshots, computed once per list and sliced per step."""
         key = (id(snapshots), len(snapshots))
         if self._cache is None or self._cache[:2] != key:
             self._cache = (*key, history(snapshots, len(snapshots) - 1))
         return {k: v[: upto + 1] for k, v in self._cache[2].items()}
 
-    def _draw_series(self, plot: Any, h: dict[str, np.ndarray], key: str,
+    def _draw_series(self, plot: viser.GuiUplotHandle, h: dict[str, np.ndarray], key: str,
                      truth: float | None, unit: str) -> None:
         mean, std = h[key], h[f"{key}_std"]
         known = truth is not None and bool(np.isfinite(truth))
@@ -193,14 +197,14 @@ class MassPanel:
         if plot.series[6].get("show") != known:
             plot.series = self._series(unit, truth=known)
 
-    def _cloud_figure(self, snap: Any, truth: dict) -> go.Figure:
+    def _cloud_figure(self, snap: MassSnapshot, truth: dict[str, float | None]) -> go.Figure:
         fig = self._empty_cloud()
-        p = getattr(snap, "particles", None)
-        if p is None or not len(p):
+        p = snap.particles
+        if not len(p):
             fig.add_annotation(text="no particles in this snapshot", showarrow=False)
             return fig
         m, e = np.asarray(p.mass_kg, dtype=float), np.asarray(p.eta, dtype=float)
-        w = relative_weights(getattr(snap, "log_weights", np.zeros(len(m))))
+        w = relative_weights(snap.log_weights)
         if len(m) > CLOUD_CAP:
             hist, xe, ye = np.histogram2d(m, e, bins=DENSITY_BINS, weights=w)
             fig.add_trace(go.Heatmap(z=hist.T, x=0.5 * (xe[1:] + xe[:-1]),
@@ -221,7 +225,7 @@ class MassPanel:
                                 "colour: weight")
         return fig
 
-    def _draw_scene(self, snap: Any) -> None:
+    def _draw_scene(self, snap: MassSnapshot) -> None:
         if self.scene_units_per_m is None or self.scene is None:
             return
         p = snap.particles
