@@ -57,10 +57,6 @@ class Guard:
             finally:
                 self._depth -= 1
 
-    @property
-    def is_writing(self) -> bool:
-        return self._depth > 0
-
     def callback(self, action: Callable[[], None], *, locked: bool = True
                  ) -> Callable[[Any], None]:
         """A viser callback running ``action`` once per user action (``locked``: under the lock;

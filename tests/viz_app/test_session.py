@@ -194,9 +194,12 @@ def test_bad_actions_do_not_kill_the_server(schiphol_app: App) -> None:
 
 def test_playback_advances_time(schiphol_app: App) -> None:
     with tab(schiphol_app) as s:
-        s.playback.controls.time_slider.value = 600
-        s.playback.step(+1)
-        assert s.playback.time_s == 601
+        r = s.redraws
+        s.playback.controls.time_slider.value = 600  # one move of the slider: one redraw
+        assert s.redraws == r + 1 and s.playback.time_s == 600
+        click(s.playback.controls.forward)
+        assert s.playback.time_s == 601 == s.playback.controls.time_slider.value
+        assert s.redraws == r + 2
         s.playback.step(-1)
         assert s.playback.time_s == 600
         s.playback.controls.speed.value = "60×"
@@ -399,7 +402,12 @@ def test_scene_recording_holds_this_tabs_scene(schiphol_app: App) -> None:
             n = int.from_bytes(raw[:8], "little")
             return msgspec.msgpack.decode(raw[8:8 + n])["messages"]
 
+        aircraft = s.client.scene.get_handle_by_name("/aircraft")
+        before, r = np.array(aircraft.batched_positions), s.redraws
         rec = messages(s.recording(frames=5))
+        # drawn into a recorder: the tab's own scene was neither changed nor redrawn
+        assert s.redraws == r
+        np.testing.assert_array_equal(aircraft.batched_positions, before)
         names = {m[1].get("name") for m in rec if isinstance(m[1], dict)}
         assert any(str(n).startswith("/") for n in names if n) and len(names) > 20
         times = [m[0] for m in rec]
