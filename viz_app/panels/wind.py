@@ -22,7 +22,7 @@ import viser
 import viser.uplot as up
 from plotly.subplots import make_subplots
 
-from core.wind.estimate import WindEstimate
+from core.wind import WindEstimate
 from viz_app.scene.geometry import altitude_rgb
 
 RECENT_S = 300.0
