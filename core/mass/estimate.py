@@ -143,8 +143,6 @@ def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
 
 def _with_changes(settings: MassSettings | None, changes: dict[str, Any]) -> MassSettings:
     settings = MassSettings() if settings is None else settings
-    if "sigma_kernel_m" in changes:  # the former name of sigma_kernel_mass_kg
-        changes["sigma_kernel_mass_kg"] = changes.pop("sigma_kernel_m")
     unknown = sorted(set(changes) - {f.name for f in fields(MassSettings)})
     if unknown:
         raise ParameterError("unknown mass setting " + ", ".join(unknown))
