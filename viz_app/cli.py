@@ -86,7 +86,7 @@ def cmd_simulate(argv: Sequence[str]) -> int:
 
 
 def cmd_reproduce(argv: Sequence[str]) -> int:
-    from viz_app.reproduce.command import add_reproduce_arguments, run_reproduce
+    from viz_app.commands.reproduce import add_reproduce_arguments, run_reproduce
 
     p = _Parser(prog="viz-app reproduce",
                 description="Rerun the papers' experiments and write a report beside their "

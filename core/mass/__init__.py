@@ -15,7 +15,13 @@ Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterP
 """
 
 from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState
-from core.mass.estimate import MassEstimate, MassRun, estimate_mass, prepare_mass_run
+from core.mass.estimate import (
+    MassEstimate,
+    MassRun,
+    converged_after,
+    estimate_mass,
+    prepare_mass_run,
+)
 from core.mass.filter import (
     FilterParams,
     FilterState,
@@ -45,7 +51,7 @@ __all__ = [
     "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
     "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
     "Observable", "Observation", "Performance", "PointMassState", "SegmentWindow", "WindProfile",
-    "climb_segment",
+    "climb_segment", "converged_after",
     "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
     "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
 ]

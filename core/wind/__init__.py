@@ -12,6 +12,7 @@ One second at a time, by hand: :func:`start_state`, then :func:`predict` and :fu
 (``core.wind.step``), equal to the batch run.
 """
 
+from core.vectors import speed_direction_from_uv, uv_from_speed_direction
 from core.wind.bins import AltitudeBins
 from core.wind.estimate import (
     DIRECTION_SCALE,
@@ -43,6 +44,6 @@ __all__ = [
     "WindFilterRun", "WindFilterState", "WindObservations", "WindSettings", "WindSnapshot",
     "WindTruthTable",
     "airborne", "estimate_wind", "ground_station", "holdout", "initial_state", "power_law",
-    "predict", "run_by_steps", "start_state", "truth_beside", "truth_path", "update",
-    "wind_observations",
+    "predict", "run_by_steps", "speed_direction_from_uv", "start_state", "truth_beside",
+    "truth_path", "update", "uv_from_speed_direction", "wind_observations",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -123,7 +124,7 @@ def fig9(ridge: dict[str, Any], path: Path) -> str:
     return _save(fig, path)
 
 
-def table_v(summary: dict[str, Any], paper: dict[str, tuple[float, ...]], path: Path) -> str:
+def table_v(summary: dict[str, Any], paper: Mapping[str, tuple[float, ...]], path: Path) -> str:
     models = sorted(summary)
     x = np.arange(len(models))
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.5))

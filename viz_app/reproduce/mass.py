@@ -24,16 +24,20 @@ from typing import Any
 
 import numpy as np
 
-from core.flight import Flight, load_flight
-from core.mass.estimate import converged_after, prepare_mass_run
-from core.mass.filter import run_mass_filter
-from core.mass.noise import NOISE_MODELS
-from core.mass.performance import performance
-from core.mass.simulate import simulate_climb
+from core import Flight, load_flight
+from core.mass import (
+    NOISE_MODELS,
+    MassSettings,
+    converged_after,
+    performance,
+    prepare_mass_run,
+    run_mass_filter,
+    simulate_climb,
+)
 from viz_app.reproduce.runner import Round
 
 MODELS = tuple(NOISE_MODELS)  # n1..n4
-VA = {"typecode": "B737", "mass_kg": 60000.0, "eta": 0.96, "noise": "n2"}
+VA_TYPE, VA_MASS_KG, VA_ETA, VA_NOISE = "B737", 60000.0, 0.96, "n2"  # V.A's aircraft
 TABLE_V_SIM_SCALE = 0.25  # Σn1/4²: each σ of Σn1 divided by 4
 SIM_SEED = 0
 HIST_BINS = 40
@@ -55,7 +59,7 @@ REAL_FLIGHTS = ("climb_fuelflow_a320.csv",)
 @functools.lru_cache(maxsize=8)
 def simulated_flight(noise: str, noise_scale: float) -> Flight:
     """The V.A aircraft simulated once per worker process (deterministic: ``SIM_SEED``)."""
-    frame = simulate_climb(VA["typecode"], VA["mass_kg"], VA["eta"], noise=noise, seed=SIM_SEED,
+    frame = simulate_climb(VA_TYPE, VA_MASS_KG, VA_ETA, noise=noise, seed=SIM_SEED,
                            noise_scale=noise_scale)
     path = Path(tempfile.mkdtemp(prefix="viz-app-reproduce-")) / f"va_{noise}_{noise_scale}.csv"
     frame.to_csv(path, index=False)
@@ -75,7 +79,8 @@ def _weighted_hist(values: np.ndarray, w: np.ndarray, lo: float, hi: float) -> l
 def filter_round(flight: Flight, *, seed: int, noise_model: str, particles: int, kernel: str,
                  histograms: bool = False) -> dict[str, Any]:
     """One filter run: final m, η and their particle σ, convergence, truth, and histograms."""
-    run = prepare_mass_run(flight, particles=particles, noise_model=noise_model, kernel=kernel)
+    run = prepare_mass_run(flight, MassSettings(particles=particles, noise_model=noise_model,
+                                                kernel=kernel))
     seg, params = run.segment, run.params
     t, m, s = [], [], []
     last = None
@@ -107,7 +112,7 @@ def filter_round(flight: Flight, *, seed: int, noise_model: str, particles: int,
 
 
 def va_round(*, seed: int, noise_model: str, particles: int, kernel: str) -> dict[str, Any]:
-    flight = simulated_flight(VA["noise"], 1.0)
+    flight = simulated_flight(VA_NOISE, 1.0)
     return filter_round(flight, seed=seed, noise_model=noise_model, particles=particles,
                         kernel=kernel, histograms=True)
 
@@ -139,12 +144,12 @@ def mass_rounds(sizes: dict[str, int], particles: int, kernel: str,
 
 def ridge_profiles(n_eta: int = 7, n_mass: int = 7, duration_s: int = 120) -> dict[str, Any]:
     """VII.A, Fig. 9: noise-free climbs varying η at mid mass and mass at η 0.9."""
-    perf = performance(VA["typecode"])
+    perf = performance(VA_TYPE)
     mid = (perf.oew_kg + perf.mtow_kg) / 2
 
     def track(mass: float, eta: float) -> dict[str, list[float]] | None:
         try:
-            f = simulate_climb(VA["typecode"], mass, eta, noise="n1", seed=0,
+            f = simulate_climb(VA_TYPE, mass, eta, noise="n1", seed=0,
                                duration_s=duration_s, noise_scale=0.0)
         except ValueError:  # η below eq. 27's minimum at this mass
             return None
@@ -174,14 +179,15 @@ def summarise(records: list[dict[str, Any]]) -> dict[str, Any]:
         se = np.array([r["eta_std"] for r in res])
         conv = [r["converged_after_s"] for r in res]
         mtow = res[0]["mtow_kg"]
-        row = {"rounds": len(res), "mass_mean_kg": float(m.mean()),
-               "mass_spread_kg": float(m.std(ddof=1)) if len(m) > 1 else 0.0,
-               "two_sigma_m_kg": float(2 * sm.mean()),
-               "two_sigma_m_pct_mtow": float(200 * sm.mean() / mtow),
-               "eta_mean": float(eta.mean()), "two_sigma_eta": float(2 * se.mean()),
-               "converged": int(sum(c is not None for c in conv)),
-               "converged_after_s_median": (float(np.median([c for c in conv if c is not None]))
-                                            if any(c is not None for c in conv) else None)}
+        row: dict[str, Any] = {
+            "rounds": len(res), "mass_mean_kg": float(m.mean()),
+            "mass_spread_kg": float(m.std(ddof=1)) if len(m) > 1 else 0.0,
+            "two_sigma_m_kg": float(2 * sm.mean()),
+            "two_sigma_m_pct_mtow": float(200 * sm.mean() / mtow),
+            "eta_mean": float(eta.mean()), "two_sigma_eta": float(2 * se.mean()),
+            "converged": int(sum(c is not None for c in conv)),
+            "converged_after_s_median": (float(np.median([c for c in conv if c is not None]))
+                                         if any(c is not None for c in conv) else None)}
         truth = res[0]["truth_mass_kg"]
         if truth:
             err = 100 * (m - truth) / truth

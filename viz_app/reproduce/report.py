@@ -47,7 +47,7 @@ def wind_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str,
     lines += ["", "± is the bootstrap spread over the reports (mean over rounds). *defaults*: "
               "the project's R_alt 25 (m/s)², α 0.5, Q 0.001; *true R*: R_alt = 1.5² = 2.25.",
               ""]
-    first = next(iter(summary["noise"].values()), {})
+    first: dict[str, Any] = next(iter(summary["noise"].values()), {})
     if "filtered_vs_profile" in first:
         lines += ["Against the known profile beside the file (a simulated file):", "",
                   "| filter settings | filtered − profile RMS (m/s) | "

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from core.errors import ParameterError
+from core import ParameterError
 
 CONNECT_TIMEOUT_S = 5.0
 SCHEMES = ("tcp://", "tls://", "inproc://", "ws://", "wss://")

@@ -28,16 +28,18 @@ from typing import Any
 
 import numpy as np
 
-from core.flight import Flight, load_flight
-from core.wind.estimate import WindSettings, estimate_wind
-from core.wind.evaluation import holdout
-from core.wind.observations import (
+from core import Flight, load_flight
+from core.wind import (
     WindObservations,
+    WindSettings,
+    WindTruthTable,
+    estimate_wind,
+    ground_station,
+    holdout,
     speed_direction_from_uv,
+    truth_beside,
     wind_observations,
 )
-from core.wind.own_track import ground_station
-from core.wind.truth import WindTruthTable, truth_beside
 from viz_app.reproduce.runner import Round
 
 NOISE_MS = 1.5  # IV.B: "std: 1.5 m/s (3 kts, representing the average FMS noise)"

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from core.errors import ParameterError
+from core import ParameterError
 from viz_app.reproduce import figures, report
 from viz_app.reproduce.runner import dask_client, run_rounds, write_atomic
 
@@ -104,8 +104,8 @@ def _finite(x: Any) -> Any:
 
 
 def _reproduce_wind(args: argparse.Namespace) -> int:
-    from core.flight import load_flight
-    from core.wind.observations import wind_observations
+    from core import load_flight
+    from core.wind import wind_observations
     from viz_app.reproduce import wind
 
     path = args.flight or DEFAULT_WIND_FLIGHT
@@ -160,13 +160,13 @@ def _reproduce_mass(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t
     summary = mass.summarise(records)
     ridge = mass.ridge_profiles()
-    va = {}
+    va: dict[str, list[dict[str, Any]]] = {}
     for rec in records:
         if rec["experiment"] == "va":
             va.setdefault(rec["model"], []).append(rec["result"])
     out = args.out
     figs = {"Fig. 3": figures.fig3(va, out / "fig3_va_distributions.png",
-                                   (mass.VA["mass_kg"], mass.VA["eta"])),
+                                   (mass.VA_MASS_KG, mass.VA_ETA)),
             "Table V": figures.table_v(summary["table_v"], mass.PAPER_TABLE_V,
                                        out / "table_v_uncertainty.png"),
             "Fig. 9": figures.fig9(ridge, out / "fig9_eta_vs_mass.png"),
