@@ -12,6 +12,10 @@ from pathlib import Path
 from typing import Any
 
 CHROMIUM = Path("/usr/bin/chromium")
+# Software WebGL on a shared 2-core machine: at a load average of 15 the page took over 30 s to
+# connect and to take a click (the app's and the previous version alike), at 1-3 a few seconds.
+# The browser test checks what happens, not how fast: every wait on the page may take this long.
+PAGE_TIMEOUT_MS = 180_000
 FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
@@ -38,15 +42,16 @@ def chromium_page(url: str, width: int = 1600, height: int = 1000) -> Iterator[A
             profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
             viewport={"width": width, "height": height})
         try:
+            ctx.set_default_timeout(PAGE_TIMEOUT_MS)
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
             page.goto(url)
-            page.get_by_text("Connected", exact=True).wait_for(timeout=30_000)
+            page.get_by_text("Connected", exact=True).wait_for(timeout=PAGE_TIMEOUT_MS)
             yield page
         finally:
             ctx.close()
 
 
-def wait_until(pred: Callable[[], object], timeout: float = 15.0, every: float = 0.02) -> float:
+def wait_until(pred: Callable[[], object], timeout: float = 60.0, every: float = 0.02) -> float:
     """Seconds until ``pred()`` is true; AssertionError after ``timeout``."""
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < timeout:

@@ -50,14 +50,14 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
     app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
     try:
         with chromium_page(f"http://127.0.0.1:{app.port}") as page:
-            wait_until(lambda: app.sessions, timeout=20)
+            wait_until(lambda: app.sessions)
             (s,) = app.sessions.values()
             # the 3-D canvas has drawn: many colours, not one blank fill
-            wait_until(lambda: page.evaluate(CANVAS_COLOURS_JS) > 20, timeout=20)
+            wait_until(lambda: page.evaluate(CANVAS_COLOURS_JS) > 20)
 
             # α slider → the wind filter reruns and the profile plot changes in the page
             plot = page.locator(".js-plotly-plot").first  # the wind profile: first plotly plot
-            plot.wait_for(timeout=20_000)
+            plot.wait_for()
             wait_until(lambda: "profile at" in plot.inner_html())
             before = plot.inner_html()
             thumb = element(page, s.wind.controls.alpha).get_by_role("slider")
@@ -83,13 +83,13 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             page.get_by_role("tab", name="Mass", exact=True).click()
             if s.mass.panel is None:
                 pytest.skip("viz_app.panels.mass.MassPanel not available: mass part skipped")
-            wait_until(lambda: s.mass.runner.snapshots, timeout=30)
+            wait_until(lambda: s.mass.runner.snapshots)
             gen = s.mass.runner.generation
             time.sleep(0.1)
             page.get_by_role("combobox", name="Noise model", exact=True).click()
             page.get_by_role("option", name="n4", exact=True).click()
             wait_until(lambda: s.mass.runner.generation > gen)
-            wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=30)
+            wait_until(lambda: len(s.mass.runner.snapshots) > 5)
             assert s.mass.runner.params.noise.name == "n4"
 
             page.get_by_role("tab", name="Wind", exact=True).click()
