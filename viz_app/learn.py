@@ -28,7 +28,7 @@ from viz_app.lessons import (
 
 log = logging.getLogger("viz_app")
 
-WIND_PREFIX, MASS_PREFIX = "wind: ", "mass: "
+WIND, MASS = "wind", "mass"
 
 
 class LearnTab:
@@ -38,12 +38,16 @@ class LearnTab:
                  wind: Callable[[], tuple[WindSnapshot | None, WindEstimate | None]],
                  mass: Callable[[], tuple[MassSnapshot | None, FilterParams | None]]) -> None:
         self.guard, self._wind, self._mass = guard, wind, mass
-        stages = [WIND_PREFIX + s for s in WIND_STAGES]
+        # what each label shown stands for: labels are for reading, never parsed
+        self._stage_of = {f"wind: {s}": (WIND, s) for s in WIND_STAGES}
         if with_mass:
-            stages += [MASS_PREFIX + s for s in MASS_STAGES]
+            self._stage_of |= {f"mass: {s}": (MASS, s) for s in MASS_STAGES}
         self.questions: list[Question] = wind_questions() + (mass_questions() if with_mass
                                                              else [])
-        self.controls = c = LearnControls.build(gui, stages, [q.prompt for q in self.questions])
+        self.controls = c = LearnControls.build(gui, list(self._stage_of),
+                                                [q.prompt for q in self.questions])
+        self._question_of = dict(zip(c.question.options, self.questions, strict=True))
+        self._choice_of: dict[str, int | None] = {}
         c.stage.on_update(guard.callback(self.show))
         c.question.on_update(guard.callback(self.show_question))
         c.reveal.on_click(guard.callback(self.reveal))
@@ -51,40 +55,48 @@ class LearnTab:
 
     @property
     def mass_stage(self) -> bool:
-        return str(self.controls.stage.value).startswith(MASS_PREFIX)
+        return self._stage_of.get(str(self.controls.stage.value), ("", ""))[0] == MASS
 
     def _question(self) -> Question:
-        return self.questions[int(str(self.controls.question.value).split(".", 1)[0]) - 1]
+        label = str(self.controls.question.value)
+        if label not in self._question_of:
+            raise ValueError(f"question {label!r} is not one of the choices")
+        return self._question_of[label]
 
     def show_question(self) -> None:
         """The chosen question and its choices; the answer stays hidden until Reveal."""
         with self.guard.writing():
             q, c = self._question(), self.controls
             c.question_text.content = f"**{q.prompt}**"
-            c.answer.options = ("?", *(f"{chr(65 + i)}. {ch}" for i, ch in enumerate(q.choices)))
+            self._choice_of = {"?": None} | {f"{chr(65 + i)}. {ch}": i
+                                             for i, ch in enumerate(q.choices)}
+            c.answer.options = tuple(self._choice_of)
             c.answer.value = "?"
             c.feedback.content = ""
 
     def reveal(self) -> None:
         picked = str(self.controls.answer.value)
-        index = None if picked == "?" else ord(picked[0]) - 65
-        self.controls.feedback.content = self._question().reveal(index)
+        if picked not in self._choice_of:
+            raise ValueError(f"answer {picked!r} is not one of the choices")
+        self.controls.feedback.content = self._question().reveal(self._choice_of[picked])
 
     def show(self) -> None:
         """The chosen stage at the current step."""
         with self.guard.lock:
-            stage = str(self.controls.stage.value)
+            label = str(self.controls.stage.value)
             try:
-                self.controls.text.content = self._text(stage)
+                if label not in self._stage_of:
+                    raise ValueError(f"stage {label!r} is not one of the choices")
+                self.controls.text.content = self._text(*self._stage_of[label])
             except Exception as exc:
                 log.exception("lesson failed")
                 self.controls.text.content = f"(lesson not available: {exc})"
 
-    def _text(self, stage: str) -> str:
-        if stage.startswith(WIND_PREFIX):
+    def _text(self, filter_name: str, stage: str) -> str:
+        if filter_name == WIND:
             snap, est = self._wind()
-            return wind_lesson(snap, est, stage[len(WIND_PREFIX):])
+            return wind_lesson(snap, est, stage)
         snap_m, params = self._mass()
         if snap_m is None:
             return "The particle filter has not produced a step yet."
-        return mass_lesson(snap_m, stage[len(MASS_PREFIX):], params)
+        return mass_lesson(snap_m, stage, params)

@@ -375,6 +375,12 @@ def test_learn_tab_question_hides_then_reveals_the_answer(schiphol_app: App) -> 
         assert lc.feedback.content.startswith("Right")
         lc.stage.value = lc.stage.options[2]
         assert "<math" in lc.text.content
+        lc.answer.value = "Z. forged"  # a browser can send any value: refused, nothing breaks
+        feedback = lc.feedback.content
+        click(lc.reveal)
+        assert lc.feedback.content == feedback
+        lc.question.value = "99. forged"
+        assert lc.question_text.content == f"**{q.prompt}**"
 
 
 def test_playback_keeps_the_chosen_speed(schiphol_app: App) -> None:
