@@ -1,7 +1,8 @@
 """Point-mass climb dynamics of Sun et al. (eq. 13–26), as pure vectorised functions.
 
-One function set serves both the particle filter (one array element per particle) and the
-simulator (arrays of length 1), so a simulated flight is estimated without model mismatch.
+The particle filter's process model (one array element per particle). The simulator
+(``simulate.py``) does not use it: it flies openap's own thrust and drag, so that a simulated
+flight can reveal the error of these tables.
 
 Symbols (SI units; x east, y north, z up):
 
@@ -33,7 +34,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from core.mass.performance import Performance, isa_density
+from core.mass.performance import DragPolar, Performance, air_density
 from core.units import G0
 
 STATE_FIELDS = ("mass_kg", "eta", "x_m", "y_m", "z_m", "vax_ms", "vay_ms", "vz_ms",
@@ -117,8 +118,32 @@ def fit_ar_params(vz_ms: np.ndarray, vwx_ms: np.ndarray, vwy_ms: np.ndarray,
     return ARParams(**out)
 
 
-def acceleration(state: PointMassState, perf: Performance) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal acceleration (a_x, a_y) in m/s², eq. 20–26 (in-place arithmetic, for speed)."""
+@dataclass(frozen=True)
+class Conditions:
+    """What the point-mass model takes from outside the state at one step.
+
+    ``dT_k``: temperature deviation from ISA (K) of the observation, the same for every
+    particle (density, eq. 24, and the thrust table); ``polar``: drag polar of the segment's
+    configuration (None: clean); ``takeoff``: take-off instead of climb thrust (the segment
+    right after lift-off).
+    """
+
+    dT_k: float = 0.0
+    polar: DragPolar | None = None
+    takeoff: bool = False
+
+
+CLEAN_ISA = Conditions()
+
+
+def acceleration(state: PointMassState, perf: Performance,
+                 cond: Conditions = CLEAN_ISA) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal acceleration (a_x, a_y) in m/s², eq. 20–26 (in-place arithmetic, for speed).
+
+    The thrust is read at the particle's own altitude, airspeed and vertical rate (openap's
+    climb thrust, ``performance.py``); density and thrust at the conditions' temperature.
+    """
+    polar = cond.polar or DragPolar(perf.cd0, perf.k)
     m, z = state.mass_kg, state.z_m
     vax, vay, vz = state.vax_ms, state.vay_ms, state.vz_ms
     dtype = np.asarray(z).dtype.type
@@ -127,17 +152,18 @@ def acceleration(state: PointMassState, perf: Performance) -> tuple[np.ndarray, 
     va2 += tmp
     np.multiply(vz, vz, out=tmp)
     tmp += va2  # v², eq. 26
-    qs = isa_density(z)
+    qs = air_density(z, cond.dT_k)
     qs *= dtype(0.5 * perf.wing_area_m2)
     qs *= tmp  # ½ ρ v² S
     v = np.sqrt(tmp, out=tmp)  # eq. 26
-    thrust = perf.climb_thrust(z, v)  # stands in for eq. 23 (see performance.py)
+    # stands in for eq. 23 (see performance.py)
+    thrust = perf.climb_thrust(z, v, vz, cond.dT_k, takeoff=cond.takeoff)
     thrust *= state.eta
     lift = m * dtype(G0)  # eq. 25
     np.square(lift, out=lift)
-    lift *= dtype(perf.k)
+    lift *= dtype(polar.k)
     lift /= qs  # induced drag k L² / (½ ρ v² S)
-    qs *= dtype(perf.cd0)
+    qs *= dtype(polar.cd0)
     qs += lift  # D, eq. 24
     thrust -= qs
     thrust /= m
@@ -149,14 +175,15 @@ def acceleration(state: PointMassState, perf: Performance) -> tuple[np.ndarray, 
     return thrust * vax, thrust * vay
 
 
-def advance(state: PointMassState, perf: Performance, dt: float) -> PointMassState:
+def advance(state: PointMassState, perf: Performance, dt: float,
+            cond: Conditions = CLEAN_ISA) -> PointMassState:
     """Deterministic part of one step: eq. 13–17 (m, η constant; s, z, v_a integrated).
 
     Keeps v_z and the wind as they are (the AR(1) models, eq. 18–19, are :func:`ar1_step`).
     """
     dtype = np.asarray(state.z_m).dtype.type
     dt_ = dtype(dt)
-    ax, ay = acceleration(state, perf)
+    ax, ay = acceleration(state, perf, cond)
     return state.replace(
         x_m=state.x_m + (state.vax_ms + state.vwx_ms) * dt_,  # eq. 15
         y_m=state.y_m + (state.vay_ms + state.vwy_ms) * dt_,  # eq. 15
@@ -188,9 +215,10 @@ def ar1_step(state: PointMassState, ar: ARParams, dt: float,
 
 def propagate(state: PointMassState, perf: Performance, ar: ARParams, dt: float,
               eps_vz: np.ndarray | None = None, eps_wx: np.ndarray | None = None,
-              eps_wy: np.ndarray | None = None) -> PointMassState:
+              eps_wy: np.ndarray | None = None,
+              cond: Conditions = CLEAN_ISA) -> PointMassState:
     """One full process step x_t = f(x_{t−1}) + ν (eq. 13–19 with eq. 20–26)."""
-    moved = advance(state, perf, dt)
+    moved = advance(state, perf, dt, cond)
     # eq. 18–19 take v_z and the wind at t−1: advance() left them unchanged
     return ar1_step(moved, ar, dt, eps_vz, eps_wx, eps_wy)
 

@@ -1,23 +1,34 @@
 """Aircraft performance for the point-mass model of Sun et al. (eq. 21–25), from openap 2.6.
 
 The paper takes its performance from BADA 3 (licensed); this module takes the open openap data:
-OEW and MTOW (kg), wing area S (m²), the clean drag polar C_d0, k (eq. 24) and the maximum
-climb thrust of the type's default engine.
+OEW and MTOW (kg), wing area S (m²), the drag polar C_d0, k (eq. 24, clean or with flaps and
+gear) and the maximum thrust of the type's default engine.
 
 Thrust model (where it differs from eq. 23). BADA's climb thrust is a polynomial in altitude
 only, T = c1 (1 − z/c2 + c3 z²). openap has no such coefficients: its ``Thrust(ac).climb(tas,
-alt, roc)`` is Bartel & Young's two-shaft turbofan model, which also falls with speed (~20 %
-from 150 to 300 kt at sea level) and is piecewise in altitude (kinks at 10,000 and 30,000 ft).
-A 3rd-degree polynomial in (z, v) misses it by up to 8.5 % in the climb envelope, and calling
-openap per particle costs ~150 ms per step at 1M particles. So the thrust is tabulated once per
-type on a grid of altitude (every 500 ft, 0–45,000 ft) and true airspeed (every 10 kt,
-60–600 kt) at a nominal vertical rate of 1,500 ft/min, and read by bilinear interpolation
-(``climb_thrust``); outside the grid the nearest edge value is used. openap's thrust rises by
-~3 % per 1,000 ft/min of climb rate; that dependence is left out (the table is at 1,500 ft/min),
-so the thrust setting η estimated here is relative to openap's climb thrust at 1,500 ft/min.
-The filter and the simulator both use this table, so a simulated flight has no model mismatch.
+alt, roc, dT)`` is Bartel & Young's two-shaft turbofan model, which falls with speed (~20 %
+from 150 to 300 kt at sea level), rises with the climb rate (~4 % from 1,500 to 3,000 ft/min),
+falls with temperature (~2.5 % at ISA+15) and is piecewise in altitude (a kink at 10,000 ft and
+a 4 % jump at 30,000 ft). Calling openap for every particle costs ~150 ms a step at 1M
+particles, so the thrust is tabulated once per type on a regular grid
 
-Atmosphere: ISA (ISO 2533) troposphere and lower stratosphere, ``isa_density``.
+    altitude  0–45,000 ft every 500 ft  (the 30,000 ft node twice: below and above the jump)
+    TAS       60–600 kt every 10 kt
+    |roc|     0–6,000 ft/min every 500 ft/min   (openap uses the absolute climb rate)
+    dT        −25…+15 K every 5 K               (openap clips dT to this range)
+
+and read by multilinear interpolation (:func:`interpolate_table`, pure numpy, no openap call).
+Off-grid it stays within 1 % of openap over the climb envelope (``tests/core/test_mass_model``
+checks random points); outside the grid the nearest edge value is used. The take-off thrust
+(``Thrust(ac).takeoff(tas, alt, dT)``, no climb-rate term) has its own table on the same grid
+(its roc axis is flat), used for the segment right after lift-off.
+
+The table is read at the particle's own altitude, airspeed and vertical rate, and at the
+temperature deviation of the observation (the same for every particle at a step).
+
+Atmosphere. Altitudes are barometric (pressure altitude, ISA). With a known static air
+temperature T the density is ρ = p_ISA(z) / (R T) (:func:`air_density`), else ISA.
+``isa_density`` is the ISA special case (dT = 0).
 """
 
 from __future__ import annotations
@@ -28,19 +39,30 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import ParameterError
-from core.units import FT, G0, KT
+from core.units import FPM, FT, G0, KT
 
 # ISA constants (ISO 2533)
 RHO0 = 1.225  # kg/m³, sea-level density
+P0 = 101325.0  # Pa, sea-level pressure
 T0_ISA = 288.15  # K, sea-level temperature
 LAPSE = 0.0065  # K/m, troposphere lapse rate
 R_AIR = 287.05287  # J/(kg K), specific gas constant of dry air
 H_TROPO = 11000.0  # m, tropopause
 T_TROPO = T0_ISA - LAPSE * H_TROPO  # K, 216.65
 RHO_TROPO = RHO0 * (T_TROPO / T0_ISA) ** (G0 / (R_AIR * LAPSE) - 1.0)
-THRUST_ROC_FPM = 1500.0  # ft/min, nominal climb rate of the thrust table
-TABLE_ALT_FT = np.arange(0.0, 45000.0 + 1.0, 500.0)
-TABLE_TAS_KT = np.arange(60.0, 600.0 + 1.0, 10.0)
+
+# Thrust grid (see the module docstring)
+ALT_STEP_FT, ALT_MAX_FT = 500.0, 45000.0
+ALT_BREAK_FT = 30000.0  # openap's thrust jumps here: the node is stored twice
+TAS_MIN_KT, TAS_STEP_KT, TAS_MAX_KT = 60.0, 10.0, 600.0
+ROC_STEP_FPM, ROC_MAX_FPM = 500.0, 6000.0
+DT_MIN_K, DT_STEP_K, DT_MAX_K = -25.0, 5.0, 15.0
+TABLE_ALT_FT = np.arange(0.0, ALT_MAX_FT + 1.0, ALT_STEP_FT)
+TABLE_TAS_KT = np.arange(TAS_MIN_KT, TAS_MAX_KT + 1.0, TAS_STEP_KT)
+TABLE_ROC_FPM = np.arange(0.0, ROC_MAX_FPM + 1.0, ROC_STEP_FPM)
+TABLE_DT_K = np.arange(DT_MIN_K, DT_MAX_K + 0.1, DT_STEP_K)
+_BREAK_INDEX = round(ALT_BREAK_FT / ALT_STEP_FT)  # 60
+THRUST_ROC_FPM = 1500.0  # ft/min, climb rate assumed where a caller gives none
 
 
 def isa_density(z_m: np.ndarray) -> np.ndarray:
@@ -62,6 +84,162 @@ def isa_density(z_m: np.ndarray) -> np.ndarray:
     return rho
 
 
+def isa_temperature(z_m: np.ndarray | float) -> np.ndarray:
+    """ISA static temperature (K) at pressure altitude ``z_m`` (m)."""
+    return T0_ISA - LAPSE * np.minimum(np.asarray(z_m, dtype=np.float64), H_TROPO)
+
+
+def air_density(z_m: np.ndarray, dT_k: float = 0.0) -> np.ndarray:
+    """Density (kg/m³) at pressure altitude ``z_m`` (m) with the temperature ISA + ``dT_k``.
+
+    ρ = p_ISA(z) / (R (T_ISA(z) + dT)) = ρ_ISA(z) · T_ISA(z) / (T_ISA(z) + dT): the pressure is
+    fixed by the barometric altitude, the temperature is the real one. Keeps the dtype.
+    """
+    rho = isa_density(z_m)
+    if dT_k:
+        t_isa = isa_temperature(z_m).astype(rho.dtype, copy=False)
+        rho *= t_isa / (t_isa + rho.dtype.type(dT_k))
+    return rho
+
+
+@dataclass(frozen=True, eq=False)
+class ThrustTable:
+    """Thrust (N) on the regular grid of the module docstring, axes (alt, tas, |roc|, dT).
+
+    ``values[i, j, k, l]``: altitude node i (the 30,000 ft node twice, at ``_BREAK_INDEX`` for
+    the segment below and ``_BREAK_INDEX + 1`` above), TAS node j, climb-rate node k, dT node
+    l. :meth:`at` reads it; :meth:`slice_dT` gives the 3-D table at one temperature deviation
+    for a kernel that reads (alt, tas, roc) itself.
+    """
+
+    values: np.ndarray  # float64 (len(TABLE_ALT_FT) + 1, len(TABLE_TAS_KT), len(ROC), len(DT))
+
+    def slice_dT(self, dT_k: float, dtype: type = np.float64) -> np.ndarray:
+        """The (alt, tas, roc) table at ``dT_k`` (K, linear between dT nodes, clipped)."""
+        return _slice_dT(self, float(dT_k), np.dtype(dtype).str)
+
+    def at(self, z_m: np.ndarray, v_ms: np.ndarray, vz_ms: np.ndarray | float,
+           dT_k: float = 0.0) -> np.ndarray:
+        """Thrust (N) at altitude ``z_m`` (m), TAS ``v_ms`` (m/s), vertical rate ``vz_ms``
+        (m/s) and temperature deviation ``dT_k`` (K, one value for all points).
+
+        Keeps the dtype of ``z_m`` (float32 or float64).
+        """
+        z = np.asarray(z_m)
+        dtype = z.dtype if z.dtype in (np.float32, np.float64) else np.dtype(np.float64)
+        return interpolate_table(self.slice_dT(dT_k, dtype), z.astype(dtype, copy=False),
+                                 np.asarray(v_ms, dtype=dtype),
+                                 np.broadcast_to(np.asarray(vz_ms, dtype=dtype), z.shape))
+
+
+@functools.lru_cache(maxsize=512)
+def _slice_dT(table: ThrustTable, dT_k: float, dtype: str) -> np.ndarray:
+    f = (min(max(dT_k, DT_MIN_K), DT_MAX_K) - DT_MIN_K) / DT_STEP_K
+    i = min(int(f), len(TABLE_DT_K) - 2)
+    f -= i
+    v = table.values
+    return np.ascontiguousarray((1.0 - f) * v[..., i] + f * v[..., i + 1]).astype(dtype)
+
+
+def grid_coordinates(z_m: np.ndarray, v_ms: np.ndarray, vz_ms: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fractional indices (alt, tas, roc) into a 3-D thrust table, clipped to the grid.
+
+    Altitude above the 30,000 ft break is shifted by one node (the break is stored twice).
+    Keeps the dtype of ``z_m``; new arrays.
+    """
+    dtype = z_m.dtype.type
+    n_alt, n_tas, n_roc = len(TABLE_ALT_FT) + 1, len(TABLE_TAS_KT), len(TABLE_ROC_FPM)
+    fz = z_m * dtype(1.0 / (ALT_STEP_FT * FT))
+    fz += (fz > dtype(_BREAK_INDEX)).astype(dtype)
+    fv = v_ms - dtype(TAS_MIN_KT * KT)
+    fv *= dtype(1.0 / (TAS_STEP_KT * KT))
+    fr = np.abs(vz_ms) * dtype(1.0 / (ROC_STEP_FPM * FPM))
+    np.clip(fz, 0.0, n_alt - 1.0001, out=fz)
+    np.clip(fv, 0.0, n_tas - 1.0001, out=fv)
+    np.clip(fr, 0.0, n_roc - 1.0001, out=fr)
+    return fz, fv, fr
+
+
+def interpolate_table(table3: np.ndarray, z_m: np.ndarray, v_ms: np.ndarray,
+                      vz_ms: np.ndarray) -> np.ndarray:
+    """Trilinear interpolation of a 3-D (alt, tas, roc) thrust table at SI points.
+
+    ``table3`` from :meth:`ThrustTable.slice_dT` (its dtype is the result's); ``z_m``,
+    ``v_ms``, ``vz_ms`` arrays of one shape and the same dtype. Pure numpy, no openap call:
+    the reference a compiled kernel is tested against. When every point lies in one grid cell
+    it uses that cell's eight scalars, else eight gathers.
+    """
+    dtype = table3.dtype.type
+    fz, fv, fr = grid_coordinates(z_m, v_ms, vz_ms)
+    iz0, iv0, ir0 = int(fz.min()), int(fv.min()), int(fr.min())
+    one_cell = iz0 == int(fz.max()) and iv0 == int(fv.max()) and ir0 == int(fr.max())
+    if one_cell:
+        c = table3[iz0:iz0 + 2, iv0:iv0 + 2, ir0:ir0 + 2]
+        fz -= dtype(iz0)
+        fv -= dtype(iv0)
+        fr -= dtype(ir0)
+
+        def corner(a: int, b: int) -> np.ndarray:  # linear in roc at one (alt, tas) corner
+            out = fr * dtype(c[a, b, 1] - c[a, b, 0])
+            out += dtype(c[a, b, 0])
+            return out
+
+        low, low1 = corner(0, 0), corner(0, 1)
+        low1 -= low
+        low1 *= fv
+        low += low1
+        high, high1 = corner(1, 0), corner(1, 1)
+        high1 -= high
+        high1 *= fv
+        high += high1
+        high -= low
+        high *= fz
+        high += low
+        return high
+    n_tas, n_roc = table3.shape[1], table3.shape[2]
+    iz, iv, ir = fz.astype(np.intp), fv.astype(np.intp), fr.astype(np.intp)
+    fz -= iz
+    fv -= iv
+    fr -= ir
+    flat = table3.ravel()
+    base = iz * (n_tas * n_roc)
+    base += iv * n_roc
+    base += ir
+
+    def edge(offset: int) -> np.ndarray:  # linear in roc at one (alt, tas) corner
+        lo = flat.take(base + offset)
+        hi = flat.take(base + (offset + 1))
+        hi -= lo
+        hi *= fr
+        hi += lo
+        return hi
+
+    s_tas, s_alt = n_roc, n_tas * n_roc
+    c00, c01 = edge(0), edge(s_tas)
+    c10, c11 = edge(s_alt), edge(s_alt + s_tas)
+    c01 -= c00
+    c01 *= fv
+    c00 += c01  # low altitude edge
+    c11 -= c10
+    c11 *= fv
+    c10 += c11  # high altitude edge
+    c10 -= c00
+    c10 *= fz
+    c00 += c10
+    return c00
+
+
+@dataclass(frozen=True)
+class DragPolar:
+    """C_d0 and k of eq. 24 in one configuration (openap's clean or ``nonclean`` polar)."""
+
+    cd0: float
+    k: float
+    flap_deg: float = 0.0
+    gear_down: bool = False
+
+
 @dataclass(frozen=True, eq=False)
 class Performance:
     """What the point-mass model needs to know about one aircraft type (SI units)."""
@@ -74,117 +252,51 @@ class Performance:
     cd0: float  # clean zero-lift drag coefficient, eq. 24
     k: float  # induced drag factor, eq. 24
     engine: str  # openap's default engine
-    thrust_table_n: np.ndarray  # (len(TABLE_ALT_FT), len(TABLE_TAS_KT)) max climb thrust (N)
+    climb_table: ThrustTable  # openap Thrust.climb(tas, alt, roc, dT)
+    takeoff_table: ThrustTable  # openap Thrust.takeoff(tas, alt, dT), flat in roc
 
-    def climb_thrust(self, z_m: np.ndarray, v_ms: np.ndarray) -> np.ndarray:
-        """Maximum climb thrust T (N) at altitude ``z_m`` (m) and true airspeed ``v_ms`` (m/s).
+    def climb_thrust(self, z_m: np.ndarray, v_ms: np.ndarray,
+                     vz_ms: np.ndarray | float | None = None, dT_k: float = 0.0,
+                     takeoff: bool = False) -> np.ndarray:
+        """Maximum thrust T (N) at altitude ``z_m`` (m), TAS ``v_ms`` (m/s), vertical rate
+        ``vz_ms`` (m/s; None: 1,500 ft/min) and temperature deviation ``dT_k`` (K).
 
-        Bilinear interpolation in the openap table; stands in for eq. 23 (module docstring).
-        Keeps the dtype of ``z_m``.
+        The climb table, or the take-off table with ``takeoff``; stands in for eq. 23
+        (module docstring). Keeps the dtype of ``z_m``.
         """
-        return _bilinear(self._table32 if np.asarray(z_m).dtype == np.float32
-                         else self.thrust_table_n, z_m, v_ms)
+        vz = THRUST_ROC_FPM * FPM if vz_ms is None else vz_ms
+        table = self.takeoff_table if takeoff else self.climb_table
+        return table.at(z_m, v_ms, vz, dT_k)
 
-    @functools.cached_property
-    def _table32(self) -> np.ndarray:
-        return self.thrust_table_n.astype(np.float32)
-
-
-_HINGE_MAX_CELLS = 4  # a cloud over at most this many cells: hinge form, no gathers
+    def polar(self, flap_deg: float = 0.0, gear_down: bool = False) -> DragPolar:
+        """Drag polar (C_d0, k) with flaps at ``flap_deg`` and the gear up or down."""
+        return _polar(self.typecode, round(float(flap_deg), 3), bool(gear_down))
 
 
-def _hinge_matrix(k: int) -> np.ndarray:
-    """D with f(x) = Σ_i (D t)_i b_i(x) for nodes t_0..t_k, b = (1, x, (x−1)⁺, …, (x−k+1)⁺).
+@functools.lru_cache(maxsize=256)
+def _polar(code: str, flap_deg: float, gear_down: bool) -> DragPolar:
+    """openap's ``Drag.nonclean`` polar, read back from two openap calls at one q S.
 
-    The piecewise-linear interpolant through k + 1 nodes at 0..k: t_0, the first slope, then
-    each slope change (a second difference) at the interior nodes.
+    D = q S (C_d0 + k C_L²) is linear in C_L²: two masses at the same speed and altitude give
+    C_d0 and k exactly, whatever openap's formulas for the flap and gear increments.
     """
-    D = np.zeros((k + 1, k + 1))
-    D[0, 0] = 1.0
-    if k >= 1:
-        D[1, :2] = (-1.0, 1.0)
-    for i in range(2, k + 1):
-        D[i, i - 2:i + 1] = (1.0, -2.0, 1.0)
-    return D
+    import openap
 
-
-def _bilinear_hinges(table: np.ndarray, fz: np.ndarray, fv: np.ndarray,
-                     iz0: int, iz1: int, iv0: int, iv1: int) -> np.ndarray:
-    """Bilinear interpolation over the cells [iz0, iz1] × [iv0, iv1] without gathers.
-
-    Bilinear interpolation is the tensor product of two 1-D piecewise-linear interpolants;
-    each is written in the hinge basis (1, x, (x−1)⁺, …), so T = Σ_ij C_ij b_i(z) b_j(v) with
-    C = D_z T_patch D_vᵀ: a few element-wise products instead of four index gathers.
-    ``fz``, ``fv`` are overwritten.
-    """
-    dtype = table.dtype.type
-    kz, kv = iz1 - iz0 + 1, iv1 - iv0 + 1
-    patch = np.asarray(table[iz0:iz1 + 2, iv0:iv1 + 2], dtype=np.float64)
-    C = _hinge_matrix(kz) @ patch @ _hinge_matrix(kv).T
-    fz -= dtype(iz0)
-    fv -= dtype(iv0)
-    bz = [None, fz] + [np.maximum(fz - dtype(i), dtype(0.0)) for i in range(1, kz)]
-    bv = [None, fv] + [np.maximum(fv - dtype(j), dtype(0.0)) for j in range(1, kv)]
-    out = np.full(fz.shape, dtype(C[0, 0]), dtype=table.dtype)
-    tmp = np.empty_like(out)
-    for i, b_i in enumerate(bz):
-        row = np.full(fz.shape, dtype(C[i, 0]), dtype=table.dtype) if i else out
-        for j in range(1, kv + 1):  # Σ_j C_ij b_j(v)
-            np.multiply(bv[j], dtype(C[i, j]), out=tmp)
-            row += tmp
-        if i:
-            row *= b_i
-            out += row
-    return out
-
-
-def _bilinear(table: np.ndarray, z_m: np.ndarray, v_ms: np.ndarray) -> np.ndarray:
-    """Bilinear interpolation; when every point lies in one cell, with that cell's scalars."""
-    dtype = table.dtype.type
-    nz, nv = table.shape
-    fz = np.asarray(z_m, dtype=dtype) * dtype(1.0 / (500.0 * FT))
-    fv = np.asarray(v_ms, dtype=dtype) - dtype(60.0 * KT)
-    fv *= dtype(1.0 / (10.0 * KT))
-    np.clip(fz, 0.0, nz - 1.000001, out=fz)
-    np.clip(fv, 0.0, nv - 1.000001, out=fv)
-    iz0, iz1 = int(fz.min()), int(fz.max())
-    iv0, iv1 = int(fv.min()), int(fv.max())
-    if iz0 == iz1 and iv0 == iv1:  # fast path, same interpolant
-        t00, t01 = dtype(table[iz0, iv0]), dtype(table[iz0, iv0 + 1])
-        t10, t11 = dtype(table[iz0 + 1, iv0]), dtype(table[iz0 + 1, iv0 + 1])
-        fz -= dtype(iz0)
-        fv -= dtype(iv0)
-        out = fv * (t11 - t10 - t01 + t00)
-        out += t10 - t00
-        out *= fz
-        fv *= t01 - t00
-        out += fv
-        out += t00
-        return out
-    if (iz1 - iz0 + 1) * (iv1 - iv0 + 1) <= _HINGE_MAX_CELLS:
-        return _bilinear_hinges(table, fz, fv, iz0, iz1, iv0, iv1)
-    iz = fz.astype(np.intp)
-    iv = fv.astype(np.intp)
-    fz -= iz
-    fv -= iv
-    flat = table.ravel()
-    idx = iz * nv
-    idx += iv
-    t00 = flat.take(idx)
-    t01 = flat.take(idx + 1)
-    idx += nv
-    t10 = flat.take(idx)
-    t11 = flat.take(idx + 1)
-    t01 -= t00
-    t01 *= fv
-    t00 += t01  # low edge
-    t11 -= t10
-    t11 *= fv
-    t10 += t11  # high edge
-    t10 -= t00
-    t10 *= fz
-    t00 += t10
-    return t00
+    if flap_deg == 0.0 and not gear_down:
+        d = openap.prop.aircraft(code.lower())["drag"]
+        return DragPolar(float(d["cd0"]), float(d["k"]))
+    drag = openap.Drag(code.lower())
+    tas_kt, alt_ft = 150.0, 0.0
+    masses = np.array([20000.0, 60000.0])
+    d = np.asarray(drag.nonclean(mass=masses, tas=np.full(2, tas_kt), alt=np.full(2, alt_ft),
+                                 flap_angle=np.full(2, flap_deg), vs=np.zeros(2),
+                                 landing_gear=gear_down), dtype=float)
+    qs_openap = 0.5 * float(openap.aero.density(0.0)) * (tas_kt * KT) ** 2 \
+        * float(drag.aircraft["wing"]["area"])
+    cl2 = (masses * openap.aero.g0 / qs_openap) ** 2
+    cd = d / qs_openap
+    k = (cd[1] - cd[0]) / (cl2[1] - cl2[0])
+    return DragPolar(float(cd[0] - k * cl2[0]), float(k), flap_deg, gear_down)
 
 
 def known_types() -> list[str]:
@@ -207,17 +319,38 @@ def performance(typecode: str) -> Performance:
     return _performance(code)
 
 
+def table_altitudes_ft() -> np.ndarray:
+    """Altitude of each row of a thrust table (ft): the grid with the break node twice."""
+    return np.insert(TABLE_ALT_FT, _BREAK_INDEX + 1, ALT_BREAK_FT)
+
+
+def build_thrust_tables(code: str) -> tuple[ThrustTable, ThrustTable]:
+    """openap's climb and take-off thrust of a type on the grid (~0.2 s): (climb, take-off)."""
+    import openap
+
+    thrust = openap.Thrust(code.lower())
+    alt_rows = table_altitudes_ft()
+    # the row just above the break: openap switches at alt > 30,000 ft
+    alt_eval = alt_rows.copy()
+    alt_eval[_BREAK_INDEX + 1] = ALT_BREAK_FT + 1e-6
+    alt, tas, roc, dT = np.meshgrid(alt_eval, TABLE_TAS_KT, TABLE_ROC_FPM, TABLE_DT_K,
+                                    indexing="ij")
+    climb = np.asarray(thrust.climb(tas=tas.ravel(), alt=alt.ravel(), roc=roc.ravel(),
+                                    dT=dT.ravel()), dtype=np.float64).reshape(alt.shape)
+    a2, t2, d2 = np.meshgrid(alt_eval, TABLE_TAS_KT, TABLE_DT_K, indexing="ij")
+    to = np.asarray(thrust.takeoff(tas=t2.ravel(), alt=a2.ravel(), dT=d2.ravel()),
+                    dtype=np.float64).reshape(a2.shape)
+    to = np.repeat(to[:, :, None, :], len(TABLE_ROC_FPM), axis=2)
+    return ThrustTable(climb), ThrustTable(np.ascontiguousarray(to))
+
+
 @functools.lru_cache(maxsize=64)
 def _performance(code: str) -> Performance:
-    import openap
     from openap import prop
 
     ac = prop.aircraft(code.lower())
     limits = ac.get("limits", ac)
-    thrust = openap.Thrust(code.lower())
-    alt, tas = np.meshgrid(TABLE_ALT_FT, TABLE_TAS_KT, indexing="ij")
-    table = np.asarray(thrust.climb(tas=tas.ravel(), alt=alt.ravel(),
-                                    roc=np.full(alt.size, THRUST_ROC_FPM)), dtype=np.float64)
+    climb, takeoff = build_thrust_tables(code)
     return Performance(
         typecode=code,
         name=str(ac.get("aircraft", code)),
@@ -227,8 +360,11 @@ def _performance(code: str) -> Performance:
         cd0=float(ac["drag"]["cd0"]),
         k=float(ac["drag"]["k"]),
         engine=str(ac.get("engine", {}).get("default", "")),
-        thrust_table_n=table.reshape(alt.shape),
+        climb_table=climb,
+        takeoff_table=takeoff,
     )
 
 
-__all__ = ["Performance", "isa_density", "known_types", "performance"]
+__all__ = ["DragPolar", "Performance", "ThrustTable", "air_density", "grid_coordinates",
+           "interpolate_table", "isa_density", "isa_temperature", "known_types",
+           "performance"]

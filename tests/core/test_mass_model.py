@@ -10,8 +10,8 @@ from core.errors import ParameterError
 from core.mass.dynamics import TABLE_IV as B737_AR_NO_NOISE
 from core.mass.dynamics import PointMassState, fit_ar1, propagate
 from core.mass.noise import NOISE_MODELS, auto_noise_name, noise_model
-from core.mass.performance import isa_density, performance
-from core.units import FT, G0, KT
+from core.mass.performance import air_density, isa_density, performance
+from core.units import FPM, FT, G0, KT
 
 B737 = performance("B737")
 
@@ -32,15 +32,16 @@ def test_one_step_by_hand() -> None:
     v = np.sqrt(va ** 2 + 12.0 ** 2)  # eq. 26
     q = 0.5 * rho * v ** 2 * B737.wing_area_m2
     drag = q * B737.cd0 + B737.k * (60000.0 * G0) ** 2 / q  # eq. 24–25
-    thrust = float(B737.climb_thrust(np.array([2000.0]), np.array([v]))[0])
+    thrust = float(openap.Thrust("b737").climb(tas=v / KT, alt=2000.0 / FT, roc=12.0 / FPM))
     a = (0.96 * thrust - drag) / 60000.0 - G0 * 12.0 / v  # eq. 21
     psi = np.arctan2(140.0, 10.0)  # eq. 22
     new = propagate(s, B737, B737_AR_NO_NOISE, dt)
     assert new.x_m[0] == pytest.approx(100.0 + (140.0 + 3.0) * dt)  # eq. 15
     assert new.y_m[0] == pytest.approx(-50.0 + (10.0 - 2.0) * dt)
     assert new.z_m[0] == pytest.approx(2000.0 + 12.0 * dt)  # eq. 16
-    assert new.vax_ms[0] == pytest.approx(140.0 + a * np.sin(psi) * dt, rel=1e-12)  # eq. 17
-    assert new.vay_ms[0] == pytest.approx(10.0 + a * np.cos(psi) * dt, rel=1e-12)
+    # the thrust table is within 0.1 % of openap: a to ~1e-5 m/s²
+    assert new.vax_ms[0] == pytest.approx(140.0 + a * np.sin(psi) * dt, abs=1e-4)  # eq. 17
+    assert new.vay_ms[0] == pytest.approx(10.0 + a * np.cos(psi) * dt, abs=1e-4)
     assert new.vz_ms[0] == pytest.approx(0.9989 * 12.0)  # eq. 18, no noise
     assert new.vwx_ms[0] == pytest.approx(1.0005 * 3.0)  # eq. 19
     assert new.vwy_ms[0] == pytest.approx(1.0009 * -2.0)
@@ -65,28 +66,82 @@ def test_float32_matches_float64() -> None:
     assert b.vax_ms[0] == pytest.approx(a.vax_ms[0], abs=1e-4)
 
 
-def test_thrust_table_follows_openap() -> None:
+@pytest.mark.parametrize("typecode", ["B737", "A320", "C550"])
+def test_thrust_table_within_one_percent_of_openap_off_grid(typecode: str) -> None:
+    """Random (alt, TAS, roc, dT) points, none on the grid, against openap's own calls."""
+    perf, thrust = performance(typecode), openap.Thrust(typecode.lower())
     rng = np.random.default_rng(1)
-    alt_ft = rng.uniform(2000, 38000, 300)
-    tas_kt = rng.uniform(150, 480, 300)
-    ref = openap.Thrust("b737").climb(tas=tas_kt, alt=alt_ft, roc=1500)
-    mine = B737.climb_thrust(alt_ft * FT, tas_kt * KT)
-    assert np.max(np.abs(mine / ref - 1)) < 0.03
+    n = 400
+    alt_ft = rng.uniform(0, 41000, n)
+    tas_kt = rng.uniform(120, 500, n)
+    roc_fpm = rng.uniform(0, 5000, n)
+    dT = rng.uniform(-20, 15, n)
+    ref = thrust.climb(tas=tas_kt, alt=alt_ft, roc=roc_fpm, dT=dT)
+    mine = np.array([perf.climb_thrust(np.array([a * FT]), np.array([v * KT]),
+                                       np.array([r * FPM]), d)[0]
+                     for a, v, r, d in zip(alt_ft, tas_kt, roc_fpm, dT, strict=True)])
+    assert np.max(np.abs(mine / ref - 1)) < 0.01
+    # one temperature for a whole cloud, float32 as in the filter
+    cloud = perf.climb_thrust((alt_ft * FT).astype(np.float32),
+                              (tas_kt * KT).astype(np.float32),
+                              (roc_fpm * FPM).astype(np.float32), 7.0)
+    assert cloud.dtype == np.float32
+    assert np.max(np.abs(cloud / thrust.climb(tas=tas_kt, alt=alt_ft, roc=roc_fpm, dT=7.0)
+                         - 1)) < 0.01
+    low_alt, low_tas = rng.uniform(0, 5000, n), rng.uniform(60, 220, n)
+    takeoff = perf.climb_thrust(low_alt * FT, low_tas * KT, 0.0, 5.0, takeoff=True)
+    assert np.max(np.abs(takeoff / thrust.takeoff(tas=low_tas, alt=low_alt, dT=5.0) - 1)) < 0.01
 
 
-def test_isa_density_against_openap() -> None:
+def test_thrust_jump_at_30000_ft_is_kept() -> None:
+    """openap's thrust jumps by ~4 % at 30,000 ft: the table's double node keeps it."""
+    thrust = openap.Thrust("b737")
+    alt_ft = np.array([29990.0, 30000.0, 30010.0, 30250.0])
+    ref = thrust.climb(tas=np.full(4, 450.0), alt=alt_ft, roc=np.full(4, 1500.0))
+    mine = B737.climb_thrust(alt_ft * FT, np.full(4, 450.0 * KT), 1500.0 * FPM)
+    assert abs(ref[2] / ref[1] - 1) > 0.03
+    assert np.allclose(mine, ref, rtol=2e-3)
+
+
+def test_thrust_rises_with_climb_rate_and_falls_with_heat() -> None:
+    z, v = np.array([1500.0]), np.array([140.0])
+    slow, fast = B737.climb_thrust(z, v, 1500 * FPM), B737.climb_thrust(z, v, 3000 * FPM)
+    hot = B737.climb_thrust(z, v, 1500 * FPM, 15.0)
+    assert 1.02 < fast[0] / slow[0] < 1.06
+    assert hot[0] < slow[0]
+
+
+def test_air_density_from_the_real_temperature() -> None:
     z = np.array([0.0, 1000.0, 5000.0, 11000.0, 13000.0])
     # openap's gas constant differs in the 5th digit: 3e-4 at 13 km
     assert np.allclose(isa_density(z), openap.aero.density(z), rtol=5e-4)
+    # at the pressure of the barometric altitude: p / (R T) with T = ISA + 15 K
+    p = openap.aero.pressure(z)
+    t = openap.aero.temperature(z) + 15.0
+    assert np.allclose(air_density(z, 15.0), p / (287.05287 * t), rtol=5e-4)
 
 
-def test_fast_and_general_thrust_paths_agree() -> None:
+def test_one_cell_and_gathered_thrust_paths_agree() -> None:
     z = np.full(1000, 1000.0, dtype=np.float32) + np.linspace(0, 5, 1000, dtype=np.float32)
     v = np.full(1000, 150.0, dtype=np.float32)
-    one_cell = B737.climb_thrust(z, v)
-    wide = B737.climb_thrust(np.append(z, 9000.0).astype(np.float32), np.append(v, 150.0)
-                             .astype(np.float32))[:-1]
+    vz = np.full(1000, 11.0, dtype=np.float32)
+    one_cell = B737.climb_thrust(z, v, vz, 3.0)
+    wide = B737.climb_thrust(np.append(z, 9000.0).astype(np.float32),
+                             np.append(v, 150.0).astype(np.float32),
+                             np.append(vz, 2.0).astype(np.float32), 3.0)[:-1]
     assert np.allclose(one_cell, wide, rtol=1e-5)
+
+
+@pytest.mark.parametrize("flap, gear", [(0.0, False), (10.0, False), (15.0, True)])
+def test_drag_polar_matches_openap_nonclean(flap: float, gear: bool) -> None:
+    polar = B737.polar(flap, gear)
+    m, tas_kt, alt_ft = 55000.0, 170.0, 2000.0
+    rho = float(isa_density(np.array([alt_ft * FT]))[0])
+    qs = 0.5 * rho * (tas_kt * KT) ** 2 * B737.wing_area_m2
+    mine = qs * polar.cd0 + polar.k * (m * G0) ** 2 / qs
+    ref = openap.Drag("b737").nonclean(mass=m, tas=tas_kt, alt=alt_ft, flap_angle=flap,
+                                       landing_gear=gear)
+    assert mine == pytest.approx(float(ref), rel=2e-3)
 
 
 def test_types_any_case_and_unknown() -> None:
@@ -129,23 +184,3 @@ def test_fit_ar1_recovers_parameters() -> None:
     alpha, sigma = fit_ar1(chi)
     assert alpha == pytest.approx(0.99, abs=0.003)
     assert sigma == pytest.approx(0.3, rel=0.03)
-
-
-@pytest.mark.parametrize("dtype", [np.float32, np.float64])
-def test_hinge_thrust_path_equals_gathered_bilinear(dtype) -> None:
-    """A cloud over 2×2 cells (hinge form, no gathers) against the table read cell by cell."""
-    rng = np.random.default_rng(11)
-    # 1981 m and 143.9 m/s sit near the 6,500 ft and 250 kt nodes: 2 × 2 cells
-    z = (1981.0 + 8.0 * rng.uniform(-1, 1, 5000)).astype(dtype)
-    v = (143.9 + 1.0 * rng.uniform(-1, 1, 5000)).astype(dtype)
-    fz = z.astype(float) / (500.0 * FT)
-    fv = (v.astype(float) - 60.0 * KT) / (10.0 * KT)
-    assert np.unique(fz.astype(int)).size == 2 and np.unique(fv.astype(int)).size == 2
-    iz, iv = fz.astype(int), fv.astype(int)
-    dz, dv = fz - iz, fv - iv
-    t = B737.thrust_table_n
-    ref = ((1 - dz) * (1 - dv) * t[iz, iv] + (1 - dz) * dv * t[iz, iv + 1]
-           + dz * (1 - dv) * t[iz + 1, iv] + dz * dv * t[iz + 1, iv + 1])
-    got = B737.climb_thrust(z, v)
-    assert got.dtype == dtype
-    assert np.allclose(got, ref, rtol=2e-6 if dtype == np.float32 else 1e-12)
