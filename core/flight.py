@@ -27,7 +27,10 @@ wind_speed     kt     optional reported wind
 wind_direction deg    optional, direction the wind comes FROM
 mass           kg     optional truth written by a simulator
 thrust_setting -      optional truth written by a simulator
+temperature    °C     optional static air temperature (BDS 4,4, or Mach and TAS)
 ============== ====== ==========================================================
+
+``temperature_source`` (text) says where a decoded temperature came from.
 
 Added by the loader: ``east_m``, ``north_m`` (local ENU around :attr:`Flight.origin`) and
 ``up_m`` (barometric altitude in metres).
@@ -50,10 +53,10 @@ from core.geo import to_enu
 from core.units import FPM, FT, KT
 
 REQUIRED = ("timestamp", "icao24", "latitude", "longitude", "altitude")
-OPTIONAL_TEXT = ("callsign", "typecode")
+OPTIONAL_TEXT = ("callsign", "typecode", "temperature_source")
 OPTIONAL_NUMERIC = (
     "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
-    "wind_speed", "wind_direction", "mass", "thrust_setting",
+    "wind_speed", "wind_direction", "mass", "thrust_setting", "temperature",
 )
 CANONICAL = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
 
@@ -71,6 +74,7 @@ LIMITS: dict[str, tuple[float, float]] = {
     "wind_direction": (-360.0, 360.0),
     "nacp": (0.0, 11.0),
     "nacv": (0.0, 4.0),
+    "temperature": (-100.0, 60.0),  # °C, static air temperature
 }
 
 # OpenSky state-vector columns -> (canonical column, factor to the canonical unit).

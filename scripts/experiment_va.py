@@ -26,6 +26,9 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=1_000_000)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--sim-seed", type=int, default=0)
+    ap.add_argument("--thrust-error", type=float, default=0.0, help="σ_T of the filter "
+                    "(default 0: V.A's simulator flies openap's physics, which the filter's "
+                    "tables follow to 0.1 %%)")
     args = ap.parse_args()
     path = Path(tempfile.mkdtemp()) / "va.csv"
     simulate_climb("B737", 60000.0, 0.96, noise="n2", seed=args.sim_seed).to_csv(path,
@@ -38,7 +41,8 @@ def main() -> None:
         masses, etas, stds = [], [], []
         for seed in range(args.seeds):
             t = time.perf_counter()
-            e = estimate_mass(flight, particles=args.particles, noise_model=noise, seed=seed)
+            e = estimate_mass(flight, particles=args.particles, noise_model=noise, seed=seed,
+                              thrust_error=args.thrust_error)
             dt = time.perf_counter() - t
             conv = "-" if e.converged_after_s is None else f"{e.converged_after_s:.0f}"
             print(f"{noise:>7} {seed:>4} {e.mass_kg:>9.0f} {e.mass_std_kg:>6.0f} "

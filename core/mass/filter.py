@@ -36,10 +36,19 @@ Algorithm 1 weighs at t = 0 first; here the initial particles (lines 1–11) are
 from N(y_0, Σ_n), so weighing them again against y_0 would count y_0 twice: the first weighing
 is at y_1. The loop is otherwise Algorithm 1's, rotated to start at the evolution.
 
+Thrust-model error (``FilterParams.thrust_error`` = σ_T, a documented deviation). m and η are
+nearly unidentifiable from one climb: a heavier aircraft with more thrust climbs alike (the
+m–η ridge), so any error of the thrust model moves the mass along the ridge, by 1.3–2.2 times
+the thrust error. The state η is therefore the *effective* thrust setting η τ, the pilot's
+setting times the model's error τ ~ N(1, σ_T²) (cut at ±2.5 σ_T): at initialisation
+η = U(η_min(m), 1) · τ, and the bounds kept after each kernel step are eq. 27's widened by
+2.5 σ_T, [η_min(m) (1 − 2.5 σ_T), 1 + 2.5 σ_T]. With σ_T = 0 it is eq. 27 exactly. The
+reported ±2σ then includes what the thrust model does not know.
+
 Choices where the paper is silent (documented and tested):
 
-- Eq. 27 holds at initialisation (lines 6–8). After each kernel step m is clipped to
-  [OEW, MTOW] and η to [η_min(m), 1], so eq. 27 holds for every particle at every step.
+- Eq. 27 (widened by σ_T, above) holds at initialisation (lines 6–8). After each kernel step
+  m is clipped to [OEW, MTOW] and η to those bounds, so they hold at every step.
 - Observations missing at a step (NaN) are left out of eq. 39 for that step. An observation may
   carry extra variance (``extra_var``, e.g. the wind profile's) added to Σ_n's diagonal.
 - Kernel on heading (line 27): the airspeed vector is rotated by dψ, its magnitude kept.
@@ -65,6 +74,7 @@ from core.mass.dynamics import (
     STATE_FIELDS,
     TABLE_IV,
     ARParams,
+    Conditions,
     PointMassState,
     eta_min,
     propagate,
@@ -75,6 +85,8 @@ from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_wei
 
 DTYPE = np.float32
 KERNELS = ("paper", "liu-west")
+THRUST_ERROR = 0.06  # σ_T default: relative error of openap's thrust (README, measured)
+ETA_ALLOWANCE_SIGMAS = 2.5  # effective η may reach 1 + 2.5 σ_T
 
 
 @dataclass(frozen=True)
@@ -91,6 +103,7 @@ class Observation:
     vwx_ms: float
     vwy_ms: float
     extra_var: tuple[float, ...] = (0.0,) * 8  # added to Σ_n's diagonal, same order
+    dT_k: float = 0.0  # temperature deviation from ISA (K) at this second: density, thrust
 
     @property
     def vector(self) -> np.ndarray:
@@ -114,6 +127,21 @@ class FilterParams:
     resample_below: float = 1.0  # resample when ESS < resample_below · N; ≥ 1: every step
     kernel: str = "paper"  # "paper": eq. 40 random walk; "liu-west": shrinkage (docstring)
     liu_west_delta: float = 0.8  # discount δ of the Liu–West kernel on (m, η) (docstring)
+    thrust_error: float = THRUST_ERROR  # σ_T: relative error of the thrust model (docstring)
+    flap_deg: float = 0.0  # flap angle of the segment (drag polar, openap nonclean)
+    gear_down: bool = False
+    takeoff_thrust: bool = False  # take-off thrust table instead of the climb table
+
+    def eta_bounds(self, mass_kg: np.ndarray) -> tuple[np.ndarray, float]:
+        """(lowest, highest) effective η a mass allows: eq. 27 widened by the thrust error."""
+        widen = ETA_ALLOWANCE_SIGMAS * self.thrust_error
+        return eta_min(mass_kg, self.perf) * (1.0 - widen), 1.0 + widen
+
+    def conditions(self, obs: Observation) -> Conditions:
+        """Temperature and configuration the process model takes at ``obs`` (dynamics)."""
+        polar = (self.perf.polar(self.flap_deg, self.gear_down)
+                 if self.flap_deg or self.gear_down else None)
+        return Conditions(dT_k=obs.dT_k, polar=polar, takeoff=self.takeoff_thrust)
 
     def resamples(self, ess: float) -> bool:
         return self.resample_below >= 1.0 or ess < self.resample_below * self.particles
@@ -200,6 +228,10 @@ def initialise(y0: Observation, params: FilterParams, rng: np.random.Generator) 
         raise ValueError("the first observation needs position, altitude and ground velocity")
     mass = rng.uniform(perf.oew_kg, perf.mtow_kg, n)  # line 6
     eta = rng.uniform(eta_min(mass, perf), 1.0)  # lines 7–8, eq. 27
+    if params.thrust_error > 0.0:  # effective η = η τ, τ ~ N(1, σ_T²) (module docstring)
+        tau = 1.0 + params.thrust_error * np.clip(rng.standard_normal(n),
+                                                  -ETA_ALLOWANCE_SIGMAS, ETA_ALLOWANCE_SIGMAS)
+        eta *= tau
     z = gaussian(rng, 8 * n).reshape(8, n)
     draw = [DTYPE(y[j] - (y0.x_m if j == 0 else y0.y_m if j == 1 else 0.0))
             + DTYPE(sig[j]) * z[j] for j in range(8)]  # line 9
@@ -295,7 +327,8 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
     else:
         raise ValueError(f"unknown kernel {params.kernel!r}: paper or liu-west")
     np.clip(mass, perf.oew_kg, perf.mtow_kg, out=mass)
-    np.clip(eta, eta_min(mass, perf).astype(DTYPE), DTYPE(1.0), out=eta)
+    low, high = params.eta_bounds(mass)
+    np.clip(eta, low.astype(DTYPE), DTYPE(high), out=eta)
     dpsi = z[2 * n:]
     dpsi *= DTYPE(np.deg2rad(params.sigma_kernel_psi_deg))  # line 26
     c, s = np.cos(dpsi), np.sin(dpsi)
@@ -333,7 +366,8 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
         raise ValueError(f"observations must move forward in time (dt = {dt} s)")
     eps = gaussian(rng, 6 * n)
     prior = propagate(state.particles, params.perf, params.ar, dt,
-                      eps[:n], eps[n:2 * n], eps[2 * n:3 * n])  # eq. 13–26, lines 18–20
+                      eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
+                      params.conditions(obs))  # eq. 13–26, lines 18–20
     prev_w = None if state.log_weights is None else np.exp(state.log_weights)
     prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28
     y = obs.vector

@@ -7,6 +7,8 @@ Per second (linear interpolation between reports at most ``MAX_GAP_S`` apart, Na
 - altitude z (m, barometric, as the loader's ``up_m``);
 - ground velocity from groundspeed and track (interpolated as east/north components);
 - vertical rate from ``vertical_rate``, else differentiated altitude (central difference);
+- temperature deviation from ISA from the ``temperature`` column (static air temperature, °C)
+  where known, else 0 (ISA); the segment names its source (``temperature_source``);
 - wind, per second the first known of: ground − air vector (``tas`` and TRUE ``heading``, as in
   ``core.wind.observations``), the reported ``wind_speed``/``wind_direction`` (FROM), the wind
   profile given by the caller (its variance is added to σ_vw² of that observation, see
@@ -44,6 +46,7 @@ from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
 from core.mass.noise import summarise_category
+from core.mass.performance import isa_temperature
 from core.units import FPM, FT, KT
 from core.wind.observations import uv_from_speed_direction
 
@@ -78,6 +81,7 @@ class ClimbSegment:
     typecode: str | None
     truth_mass_kg: float | None
     truth_eta: float | None
+    temperature_source: str = "ISA"  # "temperature column", "BDS 4,4", "Mach and TAS", "ISA"
 
     @property
     def observations(self) -> list[Observation]:
@@ -85,8 +89,10 @@ class ClimbSegment:
         cols = [tb[c].to_numpy(dtype=float) for c in ("t", "x_m", "y_m", "z_m", "vgx_ms",
                                                       "vgy_ms", "vz_ms", "vwx_ms", "vwy_ms")]
         ve, vn = tb["var_vwx"].to_numpy(dtype=float), tb["var_vwy"].to_numpy(dtype=float)
+        dT = tb["dT_k"].to_numpy(dtype=float) if "dT_k" in tb else np.zeros(len(tb))
         return [Observation(*(float(c[k]) for c in cols),
-                            extra_var=(0.0,) * 6 + (float(ve[k]), float(vn[k])))
+                            extra_var=(0.0,) * 6 + (float(ve[k]), float(vn[k])),
+                            dT_k=float(dT[k]))
                 for k in range(len(tb))]
 
 
@@ -161,10 +167,51 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     out["wind_code"] = code
     for c in ("nacp", "nacv", "mass", "thrust_setting"):
         out[c] = _interp(t, col(c), grid) if np.isfinite(col(c)).any() else np.nan
+    out["dT_k"], out["temperature_code"] = _temperature_deviation(rep, t, grid, out["z_m"])
     return out, wind_source(code)
 
 
 WIND_SOURCES = ("none", "air vector", "reported wind", "wind profile")
+TEMPERATURE_SOURCES = ("ISA", "temperature column", "BDS 4,4", "Mach and TAS")
+TEMPERATURE_SMOOTH_S = 31  # s, running median of the per-second temperature deviation
+
+
+def _temperature_deviation(rep: pd.DataFrame, t: np.ndarray, grid: np.ndarray,
+                           z_m: pd.Series) -> tuple[np.ndarray, np.ndarray]:
+    """Per second: temperature deviation from ISA (K; 0 where unknown) and its source code.
+
+    From the ``temperature`` column (°C, static air temperature) at the barometric altitude,
+    smoothed by a running median over ``TEMPERATURE_SMOOTH_S`` (a temperature from Mach and
+    TAS is quantised to ~3 K per report). The code indexes ``TEMPERATURE_SOURCES``: a decoded
+    file names its source per row (``temperature_source``), a project CSV is "temperature
+    column".
+    """
+    code = np.zeros(len(grid), dtype=np.int8)
+    if "temperature" not in rep or not np.isfinite(rep["temperature"].to_numpy(float)).any():
+        return np.zeros(len(grid)), code
+    temp_c = _interp(t, rep["temperature"].to_numpy(dtype=float), grid)
+    dT = temp_c + 273.15 - isa_temperature(z_m.to_numpy(dtype=float))
+    dT = pd.Series(dT).rolling(TEMPERATURE_SMOOTH_S, center=True, min_periods=1).median()
+    dT = dT.to_numpy()
+    known = np.isfinite(dT)
+    code[known] = 1
+    if "temperature_source" in rep:
+        named = rep["temperature_source"].astype("string")
+        for c, name in enumerate(TEMPERATURE_SOURCES[2:], start=2):
+            times = t[(named == name).fillna(False).to_numpy(bool)]
+            if times.size:
+                near = np.searchsorted(times, grid)
+                lo = np.abs(grid - times[np.clip(near - 1, 0, times.size - 1)])
+                hi = np.abs(times[np.clip(near, 0, times.size - 1)] - grid)
+                code[known & (np.minimum(lo, hi) <= MAX_GAP_S)] = c
+    return np.where(known, dT, 0.0), code
+
+
+def temperature_source(codes: np.ndarray) -> str:
+    """The temperature sources of some seconds, the most used first: "BDS 4,4 + ISA"."""
+    counts = np.bincount(np.asarray(codes, dtype=np.int64), minlength=len(TEMPERATURE_SOURCES))
+    used = [TEMPERATURE_SOURCES[c] for c in np.argsort(-counts, kind="stable") if counts[c]]
+    return " + ".join(used) or "ISA"
 
 
 def wind_source(codes: np.ndarray) -> str:
@@ -254,7 +301,8 @@ def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | No
         nacp=summarise_category(part["nacp"].to_numpy()),
         nacv=summarise_category(part["nacv"].to_numpy()), typecode=typecode,
         truth_mass_kg=float(np.nanmedian(mass)) if np.isfinite(mass).any() else None,
-        truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None)
+        truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None,
+        temperature_source=temperature_source(part["temperature_code"].to_numpy()))
 
 
 def usable_climb_length(flight: Flight, icao24: str) -> int:

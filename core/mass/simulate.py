@@ -1,15 +1,35 @@
 """A straight climb with a known mass and thrust setting, in the project CSV schema (1 Hz).
 
-The truth is integrated with the filter's own physics (``dynamics.advance``: eq. 15–17 with
-eq. 20–26), so a simulated flight is estimated without model mismatch. As in the paper's V.A,
-by default the wind is zero and the climb rate constant (v_z is held, not an AR(1) process).
+The truth is flown with openap's own physics, not with the filter's tables, so that a
+simulated flight can reveal the filter's model error:
+
+- thrust η · ``openap.Thrust(ac).climb(tas, alt, roc, dT)`` at the aircraft's actual climb
+  rate and temperature (or ``Thrust.takeoff`` right after lift-off), an openap call per second;
+- drag ``openap.Drag(ac).clean`` (or ``nonclean`` with flaps and gear) with lift m g cos γ. The
+  altitude is barometric (pressure altitude); on a day ISA + dT the density is
+  p_ISA / (R T), which openap's own dT convention does not give (it keeps the sea-level
+  density), so openap's drag is called at dT = 0 with the TAS scaled by √(T_ISA / T): the same
+  dynamic pressure and lift coefficient, hence openap's drag at the real density;
+- point-mass equation of motion m dv/dt = η T − D − m g v_z / v (eq. 21 with openap's forces).
+
+Two ways to fly it (``hold``):
+
+- ``"climb_rate"`` (the paper's V.A, the default): v_z held at ``climb_rate_fpm``, the
+  airspeed follows from the equation of motion;
+- ``"speed"``: the calibrated airspeed held as pilots do (CAS of the start), so the TAS grows
+  with altitude and the climb rate follows from the energy balance
+  v_z = (η T − D) v / (m (g + v dv/dz)).
+
+Mass is constant (fuel burnt over a few minutes is ~0.3 %, left out as in eq. 13). ``dT_k``
+sets the day's temperature: ISA + dT; ``temperature_column`` writes the static air temperature
+(°C) the filter may use. Wind: constant (east, north) m/s or a function of (t_s, z_m).
 
 Noise: the observables get independent Gaussian noise of the chosen model's σ (eq. 28):
 position east/north (σ_x, σ_y), altitude (σ_z), ground velocity east/north (σ_vg), vertical
 rate (σ_vz), wind (σ_vw). The wind noise is put on the air vector (tas, heading) so that
 ground − air, the way a loader derives the wind, carries exactly n_vw; ``wind_speed`` and
 ``wind_direction`` (FROM) report that same noisy wind. ``nacp``/``nacv`` are Table III's for the
-model. Truth columns: ``mass`` (kg) and ``thrust_setting``.
+model (NaN with ``nac=False``). Truth columns: ``mass`` (kg) and ``thrust_setting``.
 """
 
 from __future__ import annotations
@@ -21,13 +41,55 @@ import pandas as pd
 
 from core.errors import ParameterError
 from core.geo import from_enu
-from core.mass.dynamics import PointMassState, advance, eta_min
+from core.mass.dynamics import eta_min
 from core.mass.noise import NOISE_MODELS, TABLE_III
-from core.mass.performance import performance
-from core.units import FPM, FT, KT
+from core.mass.performance import isa_temperature, performance
+from core.units import FPM, FT, G0, KT
 
 WindFunction = Callable[[float, float], tuple[float, float]]  # (t_s, z_m) -> east, north m/s
 T_START = 1_500_000_000.0  # s, unix time of the first report
+HOLDS = ("climb_rate", "speed")
+
+
+class OpenapPhysics:
+    """openap's thrust and drag for one type, at pressure altitude and ISA + dT (docstring)."""
+
+    def __init__(self, typecode: str, flap_deg: float = 0.0, gear_down: bool = False,
+                 takeoff: bool = False) -> None:
+        import openap
+
+        self.thrust = openap.Thrust(typecode.lower())
+        self.drag = openap.Drag(typecode.lower())
+        self.flap_deg, self.gear_down, self.takeoff = flap_deg, gear_down, takeoff
+
+    def max_thrust(self, tas_ms: float, z_m: float, vz_ms: float, dT_k: float) -> float:
+        if self.takeoff:
+            return float(self.thrust.takeoff(tas=tas_ms / KT, alt=z_m / FT, dT=dT_k))
+        return float(self.thrust.climb(tas=tas_ms / KT, alt=z_m / FT, roc=vz_ms / FPM,
+                                       dT=dT_k))
+
+    def drag_force(self, mass_kg: float, tas_ms: float, z_m: float, vz_ms: float,
+                   dT_k: float) -> float:
+        t_isa = float(isa_temperature(z_m))
+        scale = np.sqrt(t_isa / (t_isa + dT_k))  # same q S at ISA density (docstring)
+        tas_kt, vs_fpm = tas_ms * scale / KT, vz_ms * scale / FPM
+        if self.flap_deg or self.gear_down:
+            return float(self.drag.nonclean(mass=mass_kg, tas=tas_kt, alt=z_m / FT,
+                                            flap_angle=self.flap_deg, vs=vs_fpm,
+                                            landing_gear=self.gear_down))
+        return float(self.drag.clean(mass=mass_kg, tas=tas_kt, alt=z_m / FT, vs=vs_fpm))
+
+
+def tas_from_cas(cas_ms: float, z_m: float, dT_k: float) -> float:
+    """TAS (m/s) of a CAS at pressure altitude ``z_m`` on a day ISA + dT.
+
+    CAS → Mach depends on the pressure only; TAS = M a(T), so it is the ISA TAS times
+    √(T / T_ISA).
+    """
+    import openap
+
+    t_isa = float(isa_temperature(z_m))
+    return float(openap.aero.cas2tas(cas_ms, z_m)) * np.sqrt((t_isa + dT_k) / t_isa)
 
 
 def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2", seed: int = 0,
@@ -36,11 +98,13 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
                    heading_deg: float = 90.0, origin: tuple[float, float] = (52.3, 4.76),
                    wind: WindFunction | tuple[float, float] = (0.0, 0.0),
                    icao24: str = "5ab737", callsign: str = "SIM001",
-                   t_start: float = T_START) -> pd.DataFrame:
+                   t_start: float = T_START, *, hold: str = "climb_rate", dT_k: float = 0.0,
+                   temperature_column: bool = False, nac: bool = True, flap_deg: float = 0.0,
+                   gear_down: bool = False, takeoff: bool = False) -> pd.DataFrame:
     """Simulate a straight climb (module docstring); one row per second, ``duration_s + 1``.
 
     ``wind`` is (east, north) in m/s or a function of (t_s, z_m). Raises ParameterError for a
-    mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27) or an unknown noise model.
+    mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27), an unknown noise model or hold.
     """
     perf = performance(typecode)
     if not perf.oew_kg <= mass_kg <= perf.mtow_kg:
@@ -53,24 +117,43 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     key = str(noise).lower()
     if key not in NOISE_MODELS:
         raise ParameterError(f"unknown noise model '{noise}'; choose " + ", ".join(NOISE_MODELS))
+    if hold not in HOLDS:
+        raise ParameterError(f"unknown hold '{hold}'; choose " + ", ".join(HOLDS))
     if duration_s < 1:
         raise ParameterError(f"duration must be at least 1 s, got {duration_s}")
     wind_at = wind if callable(wind) else (lambda _t, _z, w=wind: (float(w[0]), float(w[1])))
+    physics = OpenapPhysics(perf.typecode, flap_deg, gear_down, takeoff)
     n = int(duration_s) + 1
     psi = np.radians(heading_deg)
-    tas = start_tas_kt * KT
-    one = lambda v: np.array([v], dtype=np.float64)  # noqa: E731
-    w0 = wind_at(0.0, start_alt_ft * FT)
-    s = PointMassState(mass_kg=one(mass_kg), eta=one(eta), x_m=one(0.0), y_m=one(0.0),
-                       z_m=one(start_alt_ft * FT), vax_ms=one(tas * np.sin(psi)),
-                       vay_ms=one(tas * np.cos(psi)), vz_ms=one(climb_rate_fpm * FPM),
-                       vwx_ms=one(w0[0]), vwy_ms=one(w0[1]))
+    z, va = start_alt_ft * FT, start_tas_kt * KT  # pressure altitude, horizontal TAS
+    vz = climb_rate_fpm * FPM
+    x = y = 0.0
+    cas = None
+    if hold == "speed":
+        import openap
+
+        t_isa = float(isa_temperature(z))
+        cas = float(openap.aero.tas2cas(va * np.sqrt(t_isa / (t_isa + dT_k)), z))
     truth = np.empty((n, 8))
     for k in range(n):  # one aircraft, 1 Hz: a loop over time steps, not particles
-        wx, wy = wind_at(float(k), float(s.z_m[0]))
-        s = s.replace(vwx_ms=one(wx), vwy_ms=one(wy))
-        truth[k] = [s.x_m[0], s.y_m[0], s.z_m[0], s.vax_ms[0], s.vay_ms[0], s.vz_ms[0], wx, wy]
-        s = advance(s, perf, 1.0)  # eq. 15–17; v_z held constant (V.A)
+        wx, wy = wind_at(float(k), z)
+        if hold == "speed":
+            va = tas_from_cas(cas, z, dT_k)
+            dvdz = (tas_from_cas(cas, z + 50.0, dT_k) - tas_from_cas(cas, z - 50.0, dT_k)) / 100.0
+            for _ in range(4):  # the thrust depends a little on v_z: fixed point
+                v = float(np.hypot(va, vz))
+                excess = eta * physics.max_thrust(v, z, vz, dT_k) - physics.drag_force(
+                    mass_kg, v, z, vz, dT_k)
+                vz = excess * v / (mass_kg * (G0 + v * dvdz))
+        truth[k] = [x, y, z, va * np.sin(psi), va * np.cos(psi), vz, wx, wy]
+        v = float(np.hypot(va, vz))
+        x += (va * np.sin(psi) + wx)
+        y += (va * np.cos(psi) + wy)
+        if hold == "climb_rate":  # eq. 21 with openap's forces
+            a = ((eta * physics.max_thrust(v, z, vz, dT_k)
+                  - physics.drag_force(mass_kg, v, z, vz, dT_k)) / mass_kg - G0 * vz / v)
+            va += a
+        z += vz
     model = NOISE_MODELS[key]
     rng = np.random.default_rng(seed)
     sig = model.sigmas
@@ -80,8 +163,8 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     noisy["vgy"] = truth[:, 4] + truth[:, 7] + sig[4] * rng.standard_normal(n)
     air_x, air_y = noisy["vgx"] - noisy["vwx"], noisy["vgy"] - noisy["vwy"]
     lat, lon, _ = from_enu(noisy["x"], noisy["y"], noisy["z"], *origin)
-    nacp, nacv = TABLE_III[key]
-    return pd.DataFrame({
+    nacp, nacv = TABLE_III[key] if nac else (np.nan, np.nan)
+    out = pd.DataFrame({
         "timestamp": t_start + np.arange(n, dtype=float),
         "icao24": icao24,
         "latitude": lat,
@@ -101,3 +184,6 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
         "mass": mass_kg,
         "thrust_setting": eta,
     })
+    if temperature_column:
+        out["temperature"] = isa_temperature(truth[:, 2]) + dT_k - 273.15  # °C
+    return out

@@ -36,7 +36,7 @@ def sim_obs(sim_flight):
 
 
 def test_initial_particles_obey_eq_27(sim_obs) -> None:
-    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=50_000)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=50_000, thrust_error=0.0)
     st = initialise(sim_obs[0], p, np.random.default_rng(0))
     m, eta = st.particles.mass_kg.astype(float), st.particles.eta.astype(float)
     assert m.min() >= B737.oew_kg - 0.01 and m.max() <= B737.mtow_kg + 0.01
@@ -47,13 +47,27 @@ def test_initial_particles_obey_eq_27(sim_obs) -> None:
 
 
 def test_eq_27_holds_after_steps(sim_obs) -> None:
-    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=5_000)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=5_000, thrust_error=0.0)
     rng = np.random.default_rng(1)
     st = initialise(sim_obs[0], p, rng)
     for obs in sim_obs[1:6]:
         st, _ = step(st, obs, p, rng)
     m, eta = st.particles.mass_kg.astype(float), st.particles.eta.astype(float)
     assert np.all(eta >= eta_min(m, B737) - 1e-5) and np.all(eta <= 1.0)
+
+
+def test_thrust_error_widens_eq_27_by_its_allowance(sim_obs) -> None:
+    """σ_T = 0.08: effective η = η τ, inside [η_min(m) (1 − 0.2), 1.2] (2.5 σ_T) at every step."""
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=20_000, thrust_error=0.08)
+    rng = np.random.default_rng(1)
+    st = initialise(sim_obs[0], p, rng)
+    eta0 = st.particles.eta.astype(float)
+    assert 0.1 < np.mean(eta0 > 1.0) < 0.4  # a model error allowance above 1, not a wall
+    assert eta0.std() > 1.5 * np.std(rng.uniform(eta_min(np.full(20_000, 55_000.0), B737), 1.0))
+    for obs in sim_obs[1:6]:
+        st, _ = step(st, obs, p, rng)
+    m, eta = st.particles.mass_kg.astype(float), st.particles.eta.astype(float)
+    assert np.all(eta <= 1.2 + 1e-5) and np.all(eta >= eta_min(m, B737) * 0.8 - 1e-5)
 
 
 def test_log_weights_survive_linear_underflow(sim_obs) -> None:
@@ -109,8 +123,8 @@ def test_experiment_va_assumed_n2(sim_flight) -> None:
     With the Liu–West kernel (estimate_mass's default) every run is within 3 % (η within
     0.02), the runs agree within their reported ±2σ, and ±2σ covers the truth in ≥ 3 of 4.
     """
-    runs = [estimate_mass(sim_flight, particles=50_000, noise_model="n2", seed=s)
-            for s in range(4)]
+    runs = [estimate_mass(sim_flight, particles=50_000, noise_model="n2", seed=s,
+                          thrust_error=0.0) for s in range(4)]
     masses = np.array([e.mass_kg for e in runs])
     stds = np.array([e.mass_std_kg for e in runs])
     etas = np.array([e.eta for e in runs])
