@@ -16,6 +16,9 @@ vertical_rate  TC 19 (barometric or GNSS source)            ft/min, up positive
 tas            BDS 5,0 true airspeed; TC 19 subtype 3/4     kt
                when its airspeed is TAS
 heading        BDS 6,0 magnetic heading + WMM declination   TRUE heading (core.magnetic)
+temperature    BDS 4,4 static air temperature; else Mach    °C; ``temperature_source`` says
+               (BDS 6,0) and TAS of the same second:        which ("BDS 4,4", "Mach and
+               T = T0 (TAS / (M a0))²                       TAS"); NaN: neither (ISA)
 nacp           TC 29 (target state) / TC 31 (op. status)    last known value of the aircraft
 nacv           TC 19                                        last known value of the aircraft
 callsign       TC 1-4 identification; BDS 2,0               last known value of the aircraft
@@ -81,10 +84,14 @@ TRACK_TOL_DEG = 20.0  # BDS 5,0 true track vs ADS-B track
 TAS_GS_TOL_KT = 200.0  # |TAS - groundspeed| above this: no such wind
 HEADING_TOL_DEG = 45.0  # BDS 6,0 heading vs ADS-B track (drift angle)
 
-PER_SECOND = ("groundspeed", "track", "vertical_rate", "tas", "heading_mag")
+PER_SECOND = ("groundspeed", "track", "vertical_rate", "tas", "heading_mag", "mach", "sat44")
 PER_AIRCRAFT = ("nacp", "nacv", "callsign")
 OUT_COLUMNS = ("timestamp", "icao24", "latitude", "longitude", "altitude", "callsign",
-               "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv")
+               "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
+               "temperature", "temperature_source")
+T0_K, A0_MS = 288.15, 340.294  # ISA sea-level temperature and speed of sound
+TEMPERATURE_TOL_K = 40.0  # |T − T_ISA(altitude)| above this: not a temperature
+SAME_SECOND_S = 1.0  # Mach and TAS at most this far apart give a temperature
 
 BAD_HEX = "frame not hexadecimal"
 BAD_LENGTH = "frame length not 14 or 28 hex digits"
@@ -183,7 +190,8 @@ def _decode(frames: pd.DataFrame, dropped: dict[str, int],
     nan = np.full(n, np.nan)
     col = {k: nan.copy() for k in ("latitude", "longitude", "altitude", "groundspeed", "track",
                                    "vertical_rate", "tas", "heading_mag", "nacp", "nacv",
-                                   "gs50", "track50", "tas50", "heading60")}
+                                   "gs50", "track50", "tas50", "heading60", "mach60",
+                                   "mach", "sat44")}
     cpr = np.full((n, 3), -1, dtype=np.int64)  # surface CPR: format, lat, lon
     commb = np.zeros(n, dtype=np.int8)  # 1: BDS 5,0, 2: BDS 6,0, 3: either
     callsign = np.full(n, None, dtype=object)
@@ -218,6 +226,8 @@ def _decode(frames: pd.DataFrame, dropped: dict[str, int],
             if df == 20 and r.get("altitude") is not None:
                 col["altitude"][i] = r["altitude"]
             _commb(r, i, col, commb, callsign)
+            if r.get("bds") is None and not r.get("bds_candidates"):
+                _meteo(hexes[i], i, col)
     for why, k in counts.items():
         _add(dropped, why, k)
     out = pd.DataFrame({"timestamp": frames["timestamp"].to_numpy(float), "icao24": icao,
@@ -274,6 +284,20 @@ def _commb(r: dict, i: int, col: dict[str, np.ndarray], commb: np.ndarray,
     elif bds == "6,0":
         commb[i] = 2
         col["heading60"][i] = _num(r.get("magnetic_heading"))
+        col["mach60"][i] = _num(r.get("mach"))
+
+
+def _meteo(hexstr: str, i: int, col: dict[str, np.ndarray]) -> None:
+    """A Comm-B frame no standard register fits: BDS 4,4 (MRAR) static air temperature, °C.
+
+    pyModeS tries 4,4 only on request (its test is heuristic); it is tried here only on
+    frames that nothing else claimed, so the 5,0 / 6,0 readings stay as they are.
+    """
+    from pyModeS.decoder.bds import bds44
+
+    payload = int(hexstr[8:22], 16)
+    if bds44.is_bds44(payload):
+        col["sat44"][i] = _num(bds44.decode_bds44(payload).get("static_air_temperature"))
 
 
 def _num(value: object) -> float:
@@ -305,9 +329,10 @@ def _resolve_commb(reports: pd.DataFrame, hexes: np.ndarray, dropped: dict[str, 
 
         payload = int(hexes[i][8:22], 16)
         r50, r60 = bds50.decode_bds50(payload), bds60.decode_bds60(payload)
-        reports.loc[i, ["gs50", "track50", "tas50", "heading60"]] = [
+        reports.loc[i, ["gs50", "track50", "tas50", "heading60", "mach60"]] = [
             _num(r50.get("groundspeed")), _num(r50.get("true_track")),
-            _num(r50.get("true_airspeed")), _num(r60.get("magnetic_heading"))]
+            _num(r50.get("true_airspeed")), _num(r60.get("magnetic_heading")),
+            _num(r60.get("mach"))]
     ref = _nearest_adsb_velocity(reports, rows)
     gs_ref, trk_ref = ref["groundspeed"].to_numpy(), ref["track"].to_numpy()
     has_ref = np.isfinite(gs_ref) & np.isfinite(trk_ref)
@@ -329,7 +354,9 @@ def _resolve_commb(reports: pd.DataFrame, hexes: np.ndarray, dropped: dict[str, 
     heading = reports["heading_mag"].to_numpy().copy()
     tas[rows[use50]] = tas50[use50]
     heading[rows[use60]] = hdg60[use60]
-    reports["tas"], reports["heading_mag"] = tas, heading
+    mach = reports["mach"].to_numpy().copy()
+    mach[rows[use60]] = sub["mach60"].to_numpy()[use60]
+    reports["tas"], reports["heading_mag"], reports["mach"] = tas, heading, mach
 
 
 def _nearest_adsb_velocity(reports: pd.DataFrame, rows: np.ndarray) -> pd.DataFrame:
@@ -430,9 +457,33 @@ def _merge_1hz(reports: pd.DataFrame, hold_s: float, max_gap_s: float,
         first = _asof(table, reports, column, tolerance=None, direction="forward")
         table[column] = last.where(last.notna(), first)
     table["heading"] = _true_heading(table.pop("heading_mag").to_numpy(), table)
+    _temperature(table, reports)
     table["callsign"] = table["callsign"].astype("string")
     _count_unplaced(reports, table, dropped)
     return table[list(OUT_COLUMNS)]
+
+
+def _temperature(table: pd.DataFrame, reports: pd.DataFrame) -> None:
+    """Static air temperature (°C) per second and its source (in place; module docstring).
+
+    BDS 4,4 where present; else from Mach (BDS 6,0) and TAS of the same second,
+    T = T0 (TAS / (M a0))²; a value more than ``TEMPERATURE_TOL_K`` from ISA at the row's
+    altitude is left out (a misread register). Neither: NaN (the mass filter then takes ISA).
+    """
+    sat44 = table.pop("sat44").to_numpy(dtype=float)
+    table.pop("mach")
+    mach = _asof(table, reports, "mach", tolerance=SAME_SECOND_S).to_numpy(dtype=float)
+    tas = _asof(table, reports, "tas", tolerance=SAME_SECOND_S).to_numpy(dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        from_mach = T0_K * (tas * 0.514444 / (mach * A0_MS)) ** 2 - 273.15
+    alt_m = np.minimum(table["altitude"].to_numpy(dtype=float) * 0.3048, 11000.0)
+    isa_c = T0_K - 0.0065 * alt_m - 273.15
+    ok44 = np.abs(sat44 - isa_c) <= TEMPERATURE_TOL_K
+    okm = (mach > 0.1) & (np.abs(from_mach - isa_c) <= TEMPERATURE_TOL_K) & ~ok44
+    table["temperature"] = np.where(ok44, sat44, np.where(okm, from_mach, np.nan))
+    source = np.full(len(table), None, dtype=object)
+    source[ok44], source[okm] = "BDS 4,4", "Mach and TAS"
+    table["temperature_source"] = pd.Series(source, index=table.index, dtype="string")
 
 
 def _true_heading(heading_mag_deg: np.ndarray, table: pd.DataFrame) -> np.ndarray:

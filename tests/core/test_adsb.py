@@ -275,3 +275,52 @@ def test_afr34zg_decodes_with_nacv2_and_no_nacp() -> None:
     assert (table["nacv"] == 2).all() and table["nacp"].isna().all()
     assert 34000 <= table["altitude"].max() <= 36000
     assert table["heading"].notna().mean() > 0.5
+
+
+def _bds60(heading_deg: float, ias_kt: int, mach_raw: int) -> str:
+    """BDS 6,0 ME by the bit layout of ICAO Doc 9871 (vertical rates 0, status bits set)."""
+    me = 1 << 1 | 0  # heading status, sign (east)
+    me = me << 10 | round(heading_deg / (90.0 / 512.0))
+    me = me << 1 | 1
+    me = me << 10 | ias_kt
+    me = me << 1 | 1
+    me = me << 10 | mach_raw  # Mach = raw · 2.048 / 512
+    me = me << 1 | 1
+    me = me << 1 | 0
+    me = me << 9  # baro vertical rate 0
+    me = me << 1 | 1
+    me = me << 1 | 0
+    me = me << 9  # inertial vertical rate 0
+    return _frame(21, 0, ICAO, me)
+
+
+def test_temperature_from_mach_and_tas_of_the_same_second() -> None:
+    """T = T0 (TAS / (M a0))²: TAS 424 kt (BDS 5,0) and Mach 185·2.048/512 at FL380."""
+    mach = 185 * 2.048 / 512.0
+    expect_c = 288.15 * (424 * 1852 / 3600 / (mach * 340.294)) ** 2 - 273.15  # −56.9 °C
+    table, _ = decode_frames(_frames([
+        (T0, ODD), (T0 + 0.5, _velocity(400, -180)), (T0 + 1.0, _readdress(BDS50, df=21)),
+        (T0 + 1.2, _bds60(114.0, 250, 185)), (T0 + 2.0, EVEN)]), Path("temp"))
+    row = _row(table, T0 + 2)  # Mach 0.8 s and TAS 1.0 s old: the same second
+    assert -60.0 < expect_c < -54.0  # near ISA at 38,000 ft (−56.5 °C)
+    assert row["temperature"] == pytest.approx(expect_c, abs=0.05)  # Mach to 0.001
+    assert row["temperature_source"] == "Mach and TAS"
+    assert np.isnan(_row(table, T0 + 1)["temperature"])  # no Mach yet: ISA downstream
+
+
+def test_temperature_far_from_isa_is_not_taken() -> None:
+    """pyModeS' documented BDS 6,0 (Mach 0.42) with a 424 kt TAS would be 670 K: left out."""
+    table, _ = decode_frames(_frames([
+        (T0, ODD), (T0 + 0.5, _velocity(400, -180)), (T0 + 1.0, _readdress(BDS50, df=21)),
+        (T0 + 1.3, _readdress(BDS60, df=21)), (T0 + 2.0, EVEN)]), Path("temp"))
+    assert table["temperature"].isna().all()
+
+
+@needs_data
+def test_baw3ak_temperature_from_mach_and_tas_near_isa(baw3ak) -> None:
+    table, _ = baw3ak
+    known = table[table["temperature"].notna()]
+    assert len(known) > 0.5 * len(table)
+    assert set(known["temperature_source"]) == {"Mach and TAS"}  # no BDS 4,4 in the file
+    isa_c = 15.0 - 0.0065 * np.minimum(known["altitude"] * 0.3048, 11000.0)
+    assert abs(float((known["temperature"] - isa_c).median())) < 5.0  # June, Toulouse
