@@ -30,6 +30,7 @@ from core.mass.segment import (
 from core.resampling import RESAMPLERS
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
+TAKEOFF_FLAP_DEG = 10.0  # flap angle of the take-off segment (openap nonclean polar)
 CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
 
 
@@ -53,6 +54,9 @@ class MassEstimate:
     perf: Performance
     truth_mass_kg: float | None = None
     truth_eta: float | None = None
+    segment_choice: str = "longest"
+    temperature_source: str = "ISA"
+    thrust_error: float = 0.0
 
     def to_json(self) -> dict:
         return {
@@ -61,7 +65,8 @@ class MassEstimate:
             "segment": [self.segment[0], self.segment[1]],
             "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
             "eta_std": self.eta_std, "converged_after_s": self.converged_after_s,
-            "history": self.history,
+            "history": self.history, "segment_choice": self.segment_choice,
+            "temperature_source": self.temperature_source, "thrust_error": self.thrust_error,
         }
 
     def summary_lines(self) -> list[str]:
@@ -70,7 +75,9 @@ class MassEstimate:
         lines = [
             f"mass: {self.icao24} ({self.typecode}, {self.perf.name}), segment "
             f"{self.segment[1] - self.segment[0]:.0f} s, noise {self.noise_model}, "
-            f"{self.particles} particles, seed {self.seed}, wind from {self.wind_source}",
+            f"{self.particles} particles, seed {self.seed}, wind from {self.wind_source}, "
+            f"temperature from {self.temperature_source}, {self.segment_choice} segment, "
+            f"thrust-model error σ_T {100 * self.thrust_error:.0f} %",
             f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
             f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
             f"η = {self.eta:.3f} ± {self.eta_std:.3f}, {conv}",
@@ -107,14 +114,17 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
                      particles: int = 100_000, noise_model: str = "auto",
                      resampling: str = "residual", segment: tuple[float, float] | None = None,
                      wind_profile: WindProfile | None = None, fit_ar: bool = False,
-                     kernel: str = "liu-west", **filter_options: float) -> MassRun:
+                     kernel: str = "liu-west", segment_choice: str = "longest",
+                     **filter_options: float) -> MassRun:
     """Validate the settings, pick the target and its climb, and build the filter parameters.
 
     ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
     typecode. ``noise_model``: auto|n1..n4. ``fit_ar``: fit eq. 30 on the segment instead
     of Table IV. ``kernel``: "liu-west" (default here, a documented deviation: see
-    ``core.mass.filter``) or "paper" (eq. 40 as written). Raises NotApplicable (no usable
-    climb, no type) or ParameterError.
+    ``core.mass.filter``) or "paper" (eq. 40 as written). ``segment_choice``: "longest" or
+    "takeoff" (take-off thrust and ``TAKEOFF_FLAP_DEG`` flaps; with ``segment`` given, that
+    segment is flown in take-off configuration). Raises NotApplicable (no usable climb, no
+    type) or ParameterError.
     """
     if kernel not in KERNELS:
         raise ParameterError(f"unknown kernel '{kernel}'; known: " + ", ".join(KERNELS))
@@ -131,7 +141,8 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
     if target not in flight.aircraft:
         raise ParameterError(f"--target {target} not in the file; aircraft there: "
                              + ", ".join(flight.aircraft[:20]))
-    seg = climb_segment(flight, target, segment=segment, wind_profile=wind_profile)
+    seg = climb_segment(flight, target, segment=segment, wind_profile=wind_profile,
+                        choice=segment_choice)
     typecode = aircraft or seg.typecode
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
@@ -142,6 +153,9 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
         tb = seg.table
         ar = fit_ar_params(tb["vz_ms"].to_numpy(), tb["vwx_ms"].to_numpy(),
                            tb["vwy_ms"].to_numpy())
+    if segment_choice == "takeoff":
+        filter_options = {"takeoff_thrust": True, "flap_deg": TAKEOFF_FLAP_DEG,
+                          **filter_options}
     params = FilterParams(perf=perf, noise=noise, particles=int(particles),
                           resampling=resampling, ar=ar, kernel=kernel, **filter_options)
     return MassRun(seg, params)
@@ -153,13 +167,13 @@ def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | 
                   segment: tuple[float, float] | None = None,
                   wind_profile: WindProfile | None = None, fit_ar: bool = False,
                   progress: Callable[[int, int], None] | None = None,
-                  kernel: str = "liu-west",
+                  kernel: str = "liu-west", segment_choice: str = "longest",
                   **filter_options: float) -> MassEstimate:
     """Run the particle filter on one aircraft's climb (settings: :func:`prepare_mass_run`)."""
     run = prepare_mass_run(flight, target=target, aircraft=aircraft, particles=particles,
                            noise_model=noise_model, resampling=resampling, segment=segment,
                            wind_profile=wind_profile, fit_ar=fit_ar, kernel=kernel,
-                           **filter_options)
+                           segment_choice=segment_choice, **filter_options)
     seg, params = run.segment, run.params
     perf, noise, target = params.perf, params.noise, seg.icao24
     hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",
@@ -179,4 +193,6 @@ def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | 
         seed=int(seed), segment=(seg.t0, seg.t1), mass_kg=hist["mass_kg"][-1],
         mass_std_kg=hist["mass_std_kg"][-1], eta=hist["eta"][-1], eta_std=hist["eta_std"][-1],
         converged_after_s=conv, history=hist, wind_source=seg.wind_source, perf=perf,
-        truth_mass_kg=seg.truth_mass_kg, truth_eta=seg.truth_eta)
+        truth_mass_kg=seg.truth_mass_kg, truth_eta=seg.truth_eta,
+        segment_choice=segment_choice, temperature_source=seg.temperature_source,
+        thrust_error=params.thrust_error)

@@ -85,7 +85,7 @@ from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_wei
 
 DTYPE = np.float32
 KERNELS = ("paper", "liu-west")
-THRUST_ERROR = 0.06  # σ_T default: relative error of openap's thrust (README, measured)
+THRUST_ERROR = 0.10  # σ_T default: relative error of openap's thrust (README, measured)
 ETA_ALLOWANCE_SIGMAS = 2.5  # effective η may reach 1 + 2.5 σ_T
 
 

@@ -29,7 +29,11 @@ a second is usable when
 - it flies straight: the track changes by at most ``MAX_TURN_DEG_S`` = 0.5°/s over ±5 s;
 - position, altitude and ground velocity are all known.
 The longest run of usable seconds is taken if it lasts at least ``MIN_LENGTH_S`` = 30 s, and
-cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment (t0, t1) is taken as given: unix
+cut to its first ``MAX_LENGTH_S`` = 120 s (choice "longest"). Other choices: "takeoff", the
+first straight climb after lift-off, from ``TAKEOFF_MIN_AGL_FT`` = 100 ft to 1,500 ft above the
+lowest report (take-off thrust and flap drag, ``TAKEOFF_MIN_LENGTH_S`` = 15 s at least); and
+the whole climb in successive pieces (:func:`successive_windows`, combined into one take-off
+mass by ``core.mass.whole_climb``). A user segment (t0, t1) is taken as given: unix
 seconds, or seconds since the aircraft's first report when both are below 10⁸.
 """
 
@@ -56,6 +60,8 @@ MIN_CLIMB_FPM = 500.0
 MAX_TURN_DEG_S = 0.5
 MIN_LENGTH_S = 30
 MAX_LENGTH_S = 120
+TAKEOFF_MIN_AGL_FT = 100.0  # ft above the lowest report: airborne, off the runway
+TAKEOFF_MIN_LENGTH_S = 15
 
 
 class WindProfile(Protocol):
@@ -226,12 +232,17 @@ def observed(sec: pd.DataFrame) -> np.ndarray:
     return np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(axis=1)
 
 
-def usable_seconds(sec: pd.DataFrame) -> np.ndarray:
-    """Boolean per second: the automatic rule of the module docstring."""
+def usable_seconds(sec: pd.DataFrame, min_agl_ft: float = MIN_AGL_FT,
+                   max_agl_ft: float = np.inf) -> np.ndarray:
+    """Boolean per second: the automatic rule of the module docstring.
+
+    ``min_agl_ft``/``max_agl_ft``: the height band above the lowest report (the take-off
+    segment uses [``TAKEOFF_MIN_AGL_FT``, ``MIN_AGL_FT``)).
+    """
     alt = sec["alt_ft"].to_numpy()
     lowest = np.nanmin(alt) if np.isfinite(alt).any() else np.nan
     ground = lowest if lowest < 5000.0 else 0.0
-    high = alt >= ground + MIN_AGL_FT
+    high = (alt >= ground + min_agl_ft) & (alt < ground + max_agl_ft)
     vz_fpm = pd.Series(sec["vz_ms"].to_numpy() / FPM).rolling(11, center=True,
                                                               min_periods=5).median()
     climbing = vz_fpm.to_numpy() >= MIN_CLIMB_FPM
@@ -265,9 +276,54 @@ def auto_window(sec: pd.DataFrame) -> tuple[int, int] | None:
     return start, min(stop, start + MAX_LENGTH_S)
 
 
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Every run of True as (start, stop), stop exclusive, in time order."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
+                    strict=True))
+
+
+def takeoff_window(sec: pd.DataFrame) -> tuple[int, int] | None:
+    """Rows of the first straight climb after lift-off, up to ``MIN_AGL_FT`` (None: none).
+
+    Only for an aircraft seen below 5,000 ft (its lowest report is taken as the runway): the
+    first run of climbing, straight, observed seconds between ``TAKEOFF_MIN_AGL_FT`` and
+    ``MIN_AGL_FT`` above it, at least ``TAKEOFF_MIN_LENGTH_S`` long.
+    """
+    alt = sec["alt_ft"].to_numpy()
+    if not np.isfinite(alt).any() or np.nanmin(alt) >= 5000.0:
+        return None
+    for start, stop in runs(usable_seconds(sec, TAKEOFF_MIN_AGL_FT, MIN_AGL_FT)):
+        if stop - start >= TAKEOFF_MIN_LENGTH_S:
+            return start, min(stop, start + MAX_LENGTH_S)
+    return None
+
+
+def successive_windows(sec: pd.DataFrame) -> list[tuple[int, int]]:
+    """The whole climb above ``MIN_AGL_FT`` in pieces: every straight-climb run cut into
+    consecutive pieces of ``MAX_LENGTH_S`` (a last piece under ``MIN_LENGTH_S`` is left out).
+    """
+    out = []
+    for start, stop in runs(usable_seconds(sec)):
+        for a in range(start, stop, MAX_LENGTH_S):
+            b = min(a + MAX_LENGTH_S, stop)
+            if b - a >= MIN_LENGTH_S:
+                out.append((a, b))
+    return out
+
+
 def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | None = None,
-                  wind_profile: WindProfile | None = None) -> ClimbSegment:
-    """The observations of ``icao24`` over its climb segment (automatic or given)."""
+                  wind_profile: WindProfile | None = None,
+                  choice: str = "longest") -> ClimbSegment:
+    """The observations of ``icao24`` over its climb segment (automatic or given).
+
+    ``choice`` of the automatic segment: "longest" (the longest straight climb above
+    ``MIN_AGL_FT``, its first ``MAX_LENGTH_S``) or "takeoff" (:func:`takeoff_window`).
+    """
+    if choice not in ("longest", "takeoff"):
+        raise ParameterError(f"unknown segment choice '{choice}'; choose longest or takeoff "
+                             f"(the whole climb: core.mass.whole_climb)")
     sec, _ = per_second(flight, icao24, wind_profile)
     if segment is not None:
         t0, t1 = float(segment[0]), float(segment[1])
@@ -281,12 +337,26 @@ def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | No
             raise NotApplicable(f"segment {segment[0]},{segment[1]} holds fewer than 2 seconds "
                                 f"with position, altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
+    elif choice == "takeoff":
+        window = takeoff_window(sec)
+        if window is None:
+            raise NotApplicable(f"{icao24} has no straight climb of at least "
+                                f"{TAKEOFF_MIN_LENGTH_S} s right after lift-off (below "
+                                f"{MIN_AGL_FT:.0f} ft above its lowest report, seen below "
+                                f"5,000 ft)")
+        start, stop = window
     else:
         window = auto_window(sec)
         if window is None:
             raise NotApplicable(f"{icao24} has no straight climb of at least {MIN_LENGTH_S} s "
                                 f"above {MIN_AGL_FT:.0f} ft")
         start, stop = window
+    return segment_of_rows(flight, icao24, sec, start, stop)
+
+
+def segment_of_rows(flight: Flight, icao24: str, sec: pd.DataFrame, start: int,
+                    stop: int) -> ClimbSegment:
+    """The :class:`ClimbSegment` of rows [start, stop) of :func:`per_second`'s table."""
     part = sec.iloc[start:stop].reset_index(drop=True)
     lat0, lon0 = float(part["lat"].iloc[0]), float(part["lon"].iloc[0])
     enu = to_enu(part["lat"].to_numpy(), part["lon"].to_numpy(), part["z_m"].to_numpy(),

@@ -20,7 +20,8 @@ Two ways to fly it (``hold``):
   with altitude and the climb rate follows from the energy balance
   v_z = (η T − D) v / (m (g + v dv/dz)).
 
-Mass is constant (fuel burnt over a few minutes is ~0.3 %, left out as in eq. 13). ``dT_k``
+Mass is constant by default (as eq. 13; ``fuel_burn`` lets it fall by openap's fuel flow).
+``dT_k``
 sets the day's temperature: ISA + dT; ``temperature_column`` writes the static air temperature
 (°C) the filter may use. Wind: constant (east, north) m/s or a function of (t_s, z_m).
 
@@ -100,10 +101,15 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
                    icao24: str = "5ab737", callsign: str = "SIM001",
                    t_start: float = T_START, *, hold: str = "climb_rate", dT_k: float = 0.0,
                    temperature_column: bool = False, nac: bool = True, flap_deg: float = 0.0,
-                   gear_down: bool = False, takeoff: bool = False) -> pd.DataFrame:
+                   gear_down: bool = False, takeoff: bool = False,
+                   thrust_factor: float = 1.0, fuel_burn: bool = False) -> pd.DataFrame:
     """Simulate a straight climb (module docstring); one row per second, ``duration_s + 1``.
 
-    ``wind`` is (east, north) in m/s or a function of (t_s, z_m). Raises ParameterError for a
+    ``wind`` is (east, north) in m/s or a function of (t_s, z_m). ``thrust_factor`` τ makes
+    the engines deliver τ times openap's thrust: a thrust-model error on purpose (the file's
+    ``thrust_setting`` stays η). ``fuel_burn``: the mass falls by openap's
+    ``FuelFlow.at_thrust`` of the thrust delivered (the ``mass`` column then varies per row).
+    Raises ParameterError for a
     mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27), an unknown noise model or hold.
     """
     perf = performance(typecode)
@@ -123,7 +129,14 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
         raise ParameterError(f"duration must be at least 1 s, got {duration_s}")
     wind_at = wind if callable(wind) else (lambda _t, _z, w=wind: (float(w[0]), float(w[1])))
     physics = OpenapPhysics(perf.typecode, flap_deg, gear_down, takeoff)
+    eta_true = eta * thrust_factor
+    fuel_flow = None
+    if fuel_burn:
+        import openap
+
+        fuel_flow = openap.FuelFlow(perf.typecode.lower())
     n = int(duration_s) + 1
+    masses = np.empty(n)
     psi = np.radians(heading_deg)
     z, va = start_alt_ft * FT, start_tas_kt * KT  # pressure altitude, horizontal TAS
     vz = climb_rate_fpm * FPM
@@ -142,15 +155,18 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
             dvdz = (tas_from_cas(cas, z + 50.0, dT_k) - tas_from_cas(cas, z - 50.0, dT_k)) / 100.0
             for _ in range(4):  # the thrust depends a little on v_z: fixed point
                 v = float(np.hypot(va, vz))
-                excess = eta * physics.max_thrust(v, z, vz, dT_k) - physics.drag_force(
+                excess = eta_true * physics.max_thrust(v, z, vz, dT_k) - physics.drag_force(
                     mass_kg, v, z, vz, dT_k)
                 vz = excess * v / (mass_kg * (G0 + v * dvdz))
         truth[k] = [x, y, z, va * np.sin(psi), va * np.cos(psi), vz, wx, wy]
+        masses[k] = mass_kg
         v = float(np.hypot(va, vz))
+        if fuel_flow is not None:
+            mass_kg -= float(fuel_flow.at_thrust(eta_true * physics.max_thrust(v, z, vz, dT_k)))
         x += (va * np.sin(psi) + wx)
         y += (va * np.cos(psi) + wy)
         if hold == "climb_rate":  # eq. 21 with openap's forces
-            a = ((eta * physics.max_thrust(v, z, vz, dT_k)
+            a = ((eta_true * physics.max_thrust(v, z, vz, dT_k)
                   - physics.drag_force(mass_kg, v, z, vz, dT_k)) / mass_kg - G0 * vz / v)
             va += a
         z += vz
@@ -181,7 +197,7 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
         "nacv": nacv,
         "wind_speed": np.hypot(noisy["vwx"], noisy["vwy"]) / KT,
         "wind_direction": (np.degrees(np.arctan2(noisy["vwx"], noisy["vwy"])) + 180.0) % 360.0,
-        "mass": mass_kg,
+        "mass": masses,
         "thrust_setting": eta,
     })
     if temperature_column:

@@ -1,0 +1,172 @@
+"""One take-off mass from the whole climb: the filter on successive segments, fuel in between.
+
+Neither paper does this. The climb is cut into pieces (``segment.successive_windows``: every
+straight climb above 1,500 ft in consecutive pieces of at most 120 s, plus the take-off segment
+when the aircraft is seen from lift-off). The particle filter runs on each piece and gives a
+mass m_k ± σ_k at the piece's middle t_k. The fuel burnt from the reference time t_ref to t_k,
+F_k = ∫ FuelFlow dt with openap's ``FuelFlow(ac).enroute(mass, tas, alt, vs, dT)`` along the
+observed seconds (at the mass m_k; TAS from the air vector, else the ground speed), turns it into
+a take-off mass M_k = m_k + F_k.
+
+t_ref is the lift-off (the first second 100 ft above the lowest report) for an aircraft seen
+below 5,000 ft, else its first report: the mass reported is the mass at t_ref.
+
+Combination: the inverse-variance weighted mean M = Σ w_k M_k, w_k ∝ 1/σ_k². The pieces share
+the thrust model, whose error (σ_T) is in every σ_k and does not average out; the spread is
+therefore taken as fully correlated, σ = Σ w_k σ_k (never smaller than the best piece's σ
+would give alone when the pieces agree), a conservative choice that a test on simulated
+flights checks for coverage.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from core.errors import ParameterError
+from core.flight import Flight
+from core.mass.estimate import MassEstimate, estimate_mass
+from core.mass.segment import (
+    NO_CLIMB,
+    TAKEOFF_MIN_AGL_FT,
+    NotApplicable,
+    WindProfile,
+    per_second,
+    pick_target,
+    successive_windows,
+    takeoff_window,
+)
+from core.units import FPM, FT, KT
+
+SEGMENT_CHOICES = ("longest", "takeoff", "whole")
+
+
+@dataclass(frozen=True)
+class WholeClimbEstimate:
+    """The take-off mass from every piece of the climb (module docstring)."""
+
+    icao24: str
+    typecode: str
+    t_ref: float  # s, unix: lift-off or first report
+    mass_kg: float  # at t_ref
+    mass_std_kg: float
+    pieces: list[MassEstimate]
+    fuel_kg: list[float]  # burnt from t_ref to each piece's middle
+    truth_mass_kg: float | None  # truth at t_ref when the file has it
+
+    @property
+    def eta(self) -> float:
+        """The pieces' η, weighted as the masses."""
+        w = self._weights()
+        return float(np.dot(w, [p.eta for p in self.pieces]))
+
+    def _weights(self) -> np.ndarray:
+        inv = np.array([1.0 / max(p.mass_std_kg, 1.0) ** 2 for p in self.pieces])
+        return inv / inv.sum()
+
+    def to_json(self) -> dict:
+        return {"icao24": self.icao24, "typecode": self.typecode, "t_ref": self.t_ref,
+                "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
+                "pieces": [{"segment": list(p.segment), "mass_kg": p.mass_kg,
+                            "mass_std_kg": p.mass_std_kg, "eta": p.eta, "fuel_kg": f,
+                            "takeoff_config": p.segment_choice == "takeoff"}
+                           for p, f in zip(self.pieces, self.fuel_kg, strict=True)]}
+
+
+def true_airspeed_ms(sec: pd.DataFrame) -> np.ndarray:
+    """Per second: |ground − wind| where the wind is known, else the ground speed (m/s)."""
+    gx, gy = sec["vgx_ms"].to_numpy(), sec["vgy_ms"].to_numpy()
+    wx, wy = sec["vwx_ms"].to_numpy(), sec["vwy_ms"].to_numpy()
+    air = np.hypot(gx - wx, gy - wy)
+    return np.where(np.isfinite(air), air, np.hypot(gx, gy))
+
+
+def fuel_burnt_kg(typecode: str, sec: pd.DataFrame, i_from: int, i_to: int,
+                  mass_kg: float) -> float:
+    """Fuel (kg) burnt over rows [i_from, i_to) of a per-second table, openap ``FuelFlow``.
+
+    Gaps (NaN speed or altitude) take the value of the neighbouring seconds (linear).
+    """
+    if i_to <= i_from:
+        return 0.0
+    import openap
+
+    part = sec.iloc[i_from:i_to]
+    tas = pd.Series(true_airspeed_ms(part)).interpolate(limit_direction="both").to_numpy()
+    alt = part["z_m"].interpolate(limit_direction="both").to_numpy()
+    vz = part["vz_ms"].interpolate(limit_direction="both").fillna(0.0).to_numpy()
+    dT = part["dT_k"].to_numpy() if "dT_k" in part else np.zeros(len(part))
+    if not (np.isfinite(tas).any() and np.isfinite(alt).any()):
+        return float("nan")
+    flow = openap.FuelFlow(typecode.lower()).enroute(
+        mass=np.full(len(part), mass_kg), tas=tas / KT, alt=alt / FT, vs=vz / FPM, dT=dT)
+    return float(np.nansum(np.asarray(flow, dtype=float)))  # kg/s over 1-s rows
+
+
+def reference_row(sec: pd.DataFrame) -> int:
+    """Row of t_ref: lift-off for an aircraft seen below 5,000 ft, else the first report."""
+    alt = sec["alt_ft"].to_numpy()
+    if np.isfinite(alt).any() and np.nanmin(alt) < 5000.0:
+        above = np.flatnonzero(alt >= np.nanmin(alt) + TAKEOFF_MIN_AGL_FT)
+        if above.size:
+            return int(above[0])
+    return int(np.flatnonzero(np.isfinite(alt))[0])
+
+
+def combine(masses: np.ndarray, stds: np.ndarray) -> tuple[float, float]:
+    """Inverse-variance mean and the fully correlated spread Σ w σ (module docstring)."""
+    stds = np.maximum(np.asarray(stds, dtype=float), 1.0)
+    w = 1.0 / stds ** 2
+    w /= w.sum()
+    return float(np.dot(w, masses)), float(np.dot(w, stds))
+
+
+def estimate_whole_climb(flight: Flight, *, target: str | None = None,
+                         aircraft: str | None = None, particles: int = 100_000,
+                         noise_model: str = "auto", seed: int = 0,
+                         wind_profile: WindProfile | None = None,
+                         max_pieces: int = 16,
+                         progress: Callable[[int, int], None] | None = None,
+                         **options: float) -> WholeClimbEstimate:
+    """The filter on each piece of the climb and one take-off mass (module docstring).
+
+    ``max_pieces`` bounds the work (the first pieces are kept). Other options go to
+    :func:`estimate_mass`. Raises NotApplicable when the climb has no usable piece.
+    """
+    if target is None:
+        target = pick_target(flight)
+        if target is None:
+            raise NotApplicable(NO_CLIMB)
+    target = target.strip().lower()
+    if target not in flight.aircraft:
+        raise ParameterError(f"--target {target} not in the file")
+    sec, _ = per_second(flight, target, wind_profile)
+    windows = [("takeoff", w) for w in [takeoff_window(sec)] if w is not None]
+    windows += [("longest", w) for w in successive_windows(sec)]
+    windows = windows[:max_pieces]
+    if not windows:
+        raise NotApplicable(f"{target} has no straight climb to cut into pieces")
+    ref = reference_row(sec)
+    t = sec["t"].to_numpy()
+    pieces, fuel, takeoff_masses = [], [], []
+    for k, (choice, (start, stop)) in enumerate(windows):
+        est = estimate_mass(flight, target=target, aircraft=aircraft, particles=particles,
+                            noise_model=noise_model, seed=seed + k,
+                            segment=(float(t[start]), float(t[stop - 1])),
+                            wind_profile=wind_profile, segment_choice=choice, **options)
+        middle = (start + stop) // 2
+        burnt = fuel_burnt_kg(est.typecode, sec, ref, middle, est.mass_kg)
+        pieces.append(est)
+        fuel.append(burnt)
+        takeoff_masses.append(est.mass_kg + (0.0 if not np.isfinite(burnt) else burnt))
+        if progress is not None:
+            progress(k + 1, len(windows))
+    mass, std = combine(np.array(takeoff_masses), np.array([p.mass_std_kg for p in pieces]))
+    truth = sec["mass"].to_numpy(dtype=float)
+    truth_ref = float(truth[ref]) if np.isfinite(truth[ref]) else None
+    return WholeClimbEstimate(icao24=target, typecode=pieces[0].typecode, t_ref=float(t[ref]),
+                              mass_kg=mass, mass_std_kg=std, pieces=pieces, fuel_kg=fuel,
+                              truth_mass_kg=truth_ref)
