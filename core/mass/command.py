@@ -11,10 +11,10 @@ from pathlib import Path
 
 from core.errors import ParameterError
 from core.flight import Flight
-from core.mass.estimate import estimate_mass
-from core.mass.filter import KERNELS
+from core.mass.filter import KERNELS, THRUST_ERROR
 from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NotApplicable, WindProfile
+from core.mass.whole_climb import DEFAULT_SEGMENT_CHOICE, SEGMENT_CHOICES, estimate_segments
 from core.progress import ProgressBar
 from core.resampling import RESAMPLERS
 
@@ -53,6 +53,15 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "the reported σ is honest) or paper (eq. 40 random walk)")
     g.add_argument("--segment", metavar="T0,T1", help="climb segment, unix s or s since the "
                    "aircraft's first report")
+    g.add_argument("--segment-choice", default=DEFAULT_SEGMENT_CHOICE, choices=SEGMENT_CHOICES,
+                   help="automatic segment: takeoff (first straight climb after lift-off, "
+                   "take-off thrust and flaps), longest (longest straight climb above "
+                   "1,500 ft) or whole (the whole climb in pieces, one take-off mass); default "
+                   f"{DEFAULT_SEGMENT_CHOICE}")
+    g.add_argument("--thrust-error", type=float, default=THRUST_ERROR, metavar="SIGMA",
+                   help="relative error σ_T of the thrust model (default "
+                   f"{THRUST_ERROR:g}, measured on recorded A320 climbs; 0.02 suits a flight "
+                   "simulated with openap's physics)")
 
 
 def run_estimate(args: argparse.Namespace, flight: Flight,
@@ -60,12 +69,17 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
     if args.particles < 2:
         raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    thrust_error = float(getattr(args, "thrust_error", THRUST_ERROR))
+    if not 0.0 <= thrust_error <= 0.5:
+        raise ParameterError(f"--thrust-error must be in [0, 0.5], got {thrust_error:g}")
     try:
-        est = estimate_mass(
-            flight, target=args.target, aircraft=args.aircraft, particles=args.particles,
+        est = estimate_segments(
+            flight, choice=getattr(args, "segment_choice", DEFAULT_SEGMENT_CHOICE),
+            target=args.target, aircraft=args.aircraft, particles=args.particles,
             noise_model=args.noise_model, resampling=args.resampling, seed=args.seed,
             segment=parse_segment(args.segment), wind_profile=wind_profile,
-            progress=ProgressBar(1, "mass filter"), kernel=getattr(args, "kernel", "liu-west"))
+            progress=ProgressBar(1, "mass filter"), kernel=getattr(args, "kernel", "liu-west"),
+            thrust_error=thrust_error)
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     return est.to_json(), est.summary_lines()

@@ -41,7 +41,8 @@ from core.mass.segment import (
 )
 from core.units import FPM, FT, KT
 
-SEGMENT_CHOICES = ("longest", "takeoff", "whole")
+SEGMENT_CHOICES = ("auto", "takeoff", "longest", "whole")
+DEFAULT_SEGMENT_CHOICE = "auto"  # take-off segment when seen from lift-off, else longest
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,22 @@ class WholeClimbEstimate:
         inv = np.array([1.0 / max(p.mass_std_kg, 1.0) ** 2 for p in self.pieces])
         return inv / inv.sum()
 
+    def summary_lines(self) -> list[str]:
+        lines = [f"mass: {self.icao24} ({self.typecode}), whole climb in {len(self.pieces)} "
+                 f"pieces, take-off mass {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg, "
+                 f"η {self.eta:.3f}"]
+        for p, f in zip(self.pieces, self.fuel_kg, strict=True):
+            lines.append(f"mass:   {p.segment[1] - p.segment[0]:4.0f} s piece "
+                         f"({p.segment_choice}): {p.mass_kg:,.0f} ± {p.mass_std_kg:,.0f} kg "
+                         f"+ {f:,.0f} kg fuel burnt before")
+        if self.truth_mass_kg is not None:
+            err = 100.0 * (self.mass_kg - self.truth_mass_kg) / self.truth_mass_kg
+            lines.append(f"mass: truth in file {self.truth_mass_kg:,.0f} kg ({err:+.1f} %)")
+        return lines
+
     def to_json(self) -> dict:
-        return {"icao24": self.icao24, "typecode": self.typecode, "t_ref": self.t_ref,
+        return {"icao24": self.icao24, "segment_choice": "whole", "typecode": self.typecode,
+                "t_ref": self.t_ref,
                 "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
                 "pieces": [{"segment": list(p.segment), "mass_kg": p.mass_kg,
                             "mass_std_kg": p.mass_std_kg, "eta": p.eta, "fuel_kg": f,
@@ -170,3 +185,30 @@ def estimate_whole_climb(flight: Flight, *, target: str | None = None,
     return WholeClimbEstimate(icao24=target, typecode=pieces[0].typecode, t_ref=float(t[ref]),
                               mass_kg=mass, mass_std_kg=std, pieces=pieces, fuel_kg=fuel,
                               truth_mass_kg=truth_ref)
+
+
+def estimate_segments(flight: Flight, *, choice: str = DEFAULT_SEGMENT_CHOICE,
+                      segment: tuple[float, float] | None = None,
+                      **options: object) -> MassEstimate | WholeClimbEstimate:
+    """The estimate for a segment choice (``SEGMENT_CHOICES``); ``segment`` given: that one.
+
+    "auto": the take-off segment when the aircraft is seen from lift-off, else the longest
+    straight climb above 1,500 ft (README: the take-off segment was the closest on the
+    recorded flights). Options go to :func:`estimate_mass` / :func:`estimate_whole_climb`.
+    """
+    if choice not in SEGMENT_CHOICES:
+        raise ParameterError(f"unknown segment choice '{choice}'; choose "
+                             + ", ".join(SEGMENT_CHOICES))
+    if segment is not None:
+        return estimate_mass(flight, segment=segment,
+                             segment_choice="takeoff" if choice == "takeoff" else "longest",
+                             **options)  # type: ignore[arg-type]
+    if choice == "whole":
+        return estimate_whole_climb(flight, **options)  # type: ignore[arg-type]
+    if choice == "auto":
+        try:
+            return estimate_mass(flight, segment_choice="takeoff",
+                                 **options)  # type: ignore[arg-type]
+        except NotApplicable:
+            choice = "longest"
+    return estimate_mass(flight, segment_choice=choice, **options)  # type: ignore[arg-type]

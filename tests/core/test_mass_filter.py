@@ -137,12 +137,15 @@ def test_experiment_va_assumed_n2(sim_flight) -> None:
 
 @pytest.mark.slow
 def test_experiment_va_n4_is_wider(sim_flight) -> None:
-    n2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0, kernel="paper")
-    n4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0, kernel="paper")
+    # V.A: the model is exact (σ_T = 0), as in the paper
+    n2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0, kernel="paper",
+                       thrust_error=0.0)
+    n4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0, kernel="paper",
+                       thrust_error=0.0)
     assert n4.mass_std_kg > 1.5 * n2.mass_std_kg
     assert B737.oew_kg <= n4.mass_kg <= B737.mtow_kg
-    lw2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0)
-    lw4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0)
+    lw2 = estimate_mass(sim_flight, particles=30_000, noise_model="n2", seed=0, thrust_error=0.0)
+    lw4 = estimate_mass(sim_flight, particles=30_000, noise_model="n4", seed=0, thrust_error=0.0)
     assert lw4.mass_std_kg > 1.5 * lw2.mass_std_kg
 
 
@@ -151,7 +154,7 @@ def test_estimate_json_and_auto_noise(sim_flight) -> None:
     j = est.to_json()
     assert set(j) == {"icao24", "typecode", "noise_model", "particles", "seed", "segment",
                       "mass_kg", "mass_std_kg", "eta", "eta_std", "converged_after_s",
-                      "history"}
+                      "history", "segment_choice", "temperature_source", "thrust_error"}
     assert set(j["history"]) == {"t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess"}
     assert j["noise_model"] == "n2"  # NACp 10 / NACv 3 in the simulated file
     assert j["typecode"] == "B737" and len(j["history"]["t"]) >= 30

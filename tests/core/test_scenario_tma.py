@@ -122,10 +122,11 @@ def test_wind_filter_recovers_the_truth_profile(sample) -> None:
 def test_mass_filter_finds_the_b737_at_60_t(sample) -> None:
     from core.mass.estimate import estimate_mass
 
-    est = estimate_mass(sample, particles=20_000, seed=0)
+    # flown with openap's own physics: the stated thrust-model error of a simulation
+    est = estimate_mass(sample, particles=20_000, seed=0, thrust_error=0.02)
     assert est.icao24 == TARGET_ICAO24 and est.truth_mass_kg == 60000.0
     assert abs(est.mass_kg - 60000.0) < 0.05 * 60000.0
-    assert abs(est.eta - 0.96) < 0.02
+    assert abs(est.eta - 0.96) < 0.03  # effective η = η τ, τ within σ_T
 
 
 def test_cli_simulate_scenario_tma_writes_both_files(tmp_path, capsys) -> None:
