@@ -25,7 +25,9 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     climb_segment,
+    per_second,
     pick_target,
+    takeoff_window,
 )
 from core.resampling import RESAMPLERS
 
@@ -135,6 +137,9 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
                              + ", ".join(RESAMPLERS))
     if target is None:
         target = pick_target(flight)
+        if target is None and segment_choice == "takeoff":  # seen only up to ~1,500 ft
+            target = next((a for a in flight.aircraft
+                           if takeoff_window(per_second(flight, a)[0]) is not None), None)
         if target is None:
             raise NotApplicable(NO_CLIMB)
     target = target.strip().lower()
