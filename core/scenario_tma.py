@@ -32,11 +32,11 @@ Traffic (``seed`` jitters times, routes, types and noise):
 - The target departure (documented, fixed identity): icao24 :data:`TARGET_ICAO24` ``48a737``,
   callsign :data:`TARGET_CALLSIGN` ``SIM737``, the paper's B737-700 (typecode ``B737``) at
   60,000 kg and η = 0.96 (truth columns ``mass`` and ``thrust_setting`` on all its rows),
-  lift-off at :data:`TARGET_LIFTOFF_S` = 900 s. A 24-s kinematic lead-in (lift-off to 1,000 ft,
-  160 → 200 kt) on runway heading, then ``core.mass.simulate.simulate_climb`` from 1,000 ft,
-  200 kt, 2,500 ft/min, constant heading, for 360 s (to 16,000 ft) with Σn2 noise and the
-  truth wind: the filter's own physics, straight, no turns. Its automatic segment (1,500 ft
-  above its lowest report onward) lies wholly in the point-mass part. 1 Hz.
+  lift-off at :data:`TARGET_LIFTOFF_S` = 900 s, flown by ``core.mass.simulate.simulate_climb``
+  (openap's thrust and drag) on runway heading with Σn2 noise and the truth wind, 1 Hz: 24 s
+  in take-off configuration (take-off thrust, 10° flaps, 160 kt CAS held, to ~1,450 ft), then
+  the clean climb at 2,000 ft/min, constant heading, for 360 s (to ~13,000 ft), straight, no
+  turns.
 
 Kinematic aircraft (all but the target's climb): ground track follows the route with a turn
 rate of at most 3°/s; TAS per the schedule above; the ground speed solves the wind triangle
@@ -85,6 +85,7 @@ TARGET_ICAO24 = "48a737"
 TARGET_CALLSIGN = "SIM737"
 TARGET_LIFTOFF_S = 900.0
 TARGET_CLIMB_S = 360
+TARGET_TAKEOFF_S = 24  # s of take-off configuration after lift-off (to ~1,450 ft)
 WIND_SPEED_SIGMA_MS = 2.0
 WIND_DIRECTION_SIGMA_DEG = 5.0
 GLIDE_FT_PER_NM = np.tan(np.radians(3.0)) * NM / FT  # 3° path: ≈ 318 ft per NM
@@ -342,31 +343,35 @@ def _plans(rng: np.random.Generator) -> list[_Plan]:
 
 def _target(typecode: str, mass_kg: float, eta: float, noise: str, rng: np.random.Generator,
             origin: tuple[float, float], seed: int) -> pd.DataFrame:
-    """The target departure: kinematic lead-in to 1,000 ft, then ``simulate_climb`` (1 Hz)."""
+    """The target departure, flown by ``simulate_climb`` from lift-off (1 Hz).
+
+    Take-off configuration (take-off thrust, 10° flaps, 160 kt CAS held) for
+    :data:`TARGET_TAKEOFF_S`, then the clean climb at 2,500 ft/min for :data:`TARGET_CLIMB_S`.
+    """
+    del rng  # the target's noise comes from simulate_climb's own seeds
     thr27, _, hdg = _runway()
     along = np.array([np.sin(np.radians(hdg)), np.cos(np.radians(hdg))])
     liftoff = thr27 + 1800.0 * along
-    nacp, nacv = TABLE_III[noise]
-    plan = _Plan(TARGET_ICAO24, TARGET_CALLSIGN, typecode, "departure", TARGET_LIFTOFF_S,
-                 (tuple(liftoff), tuple(liftoff + 30.0 * NM * along)), 0.0, 160.0, nacp, nacv,
-                 stop_alt_ft=1000.0)
-    lead = _fly(plan, np.inf)
-    last = lead.iloc[-1]
-    lead_rep = _reports(plan, lead.iloc[:-1], rng, origin, 1, NOISE_MODELS[noise].sigma_vwx)
-    wu, wv = float(last["wu"]), float(last["wv"])
-    trk = np.radians(float(last["track"]))
-    ax = float(last["gs_ms"]) * np.sin(trk) - wu
-    ay = float(last["gs_ms"]) * np.cos(trk) - wv
-    hand_lat, hand_lon, _ = from_enu(float(last["x"]), float(last["y"]), 0.0, *origin)
-    t_hand = float(last["t"])
+    lift_lat, lift_lon, _ = from_enu(float(liftoff[0]), float(liftoff[1]), 0.0, *origin)
+    t_lift = TARGET_LIFTOFF_S
+    common = dict(noise=noise, heading_deg=hdg, icao24=TARGET_ICAO24, callsign=TARGET_CALLSIGN)
+    lead = simulate_climb(
+        typecode, mass_kg, eta, seed=seed, duration_s=TARGET_TAKEOFF_S - 1, start_alt_ft=0.0,
+        start_tas_kt=160.0, hold="speed", takeoff=True, flap_deg=10.0,
+        origin=(float(lift_lat), float(lift_lon)),
+        wind=lambda t, z: tuple(float(c) for c in truth_uv(t_lift + t, z / FT)),
+        t_start=T0 + t_lift, **common)
+    end = lead.attrs["end_state"]
+    hand_lat, hand_lon, _ = from_enu(end["x_m"], end["y_m"], 0.0, float(lift_lat),
+                                     float(lift_lon))
+    t_hand = t_lift + TARGET_TAKEOFF_S
     climb = simulate_climb(
-        typecode, mass_kg, eta, noise=noise, seed=seed, duration_s=TARGET_CLIMB_S,
-        start_alt_ft=float(last["alt_ft"]), start_tas_kt=float(np.hypot(ax, ay)) / KT,
-        climb_rate_fpm=2500.0, heading_deg=_bearing(ax, ay),
+        typecode, mass_kg, eta, seed=seed + 1, duration_s=TARGET_CLIMB_S,
+        start_alt_ft=end["z_m"] / FT, start_tas_kt=end["tas_ms"] / KT, climb_rate_fpm=2000.0,
         origin=(float(hand_lat), float(hand_lon)),
         wind=lambda t, z: tuple(float(c) for c in truth_uv(t_hand + t, z / FT)),
-        icao24=TARGET_ICAO24, callsign=TARGET_CALLSIGN, t_start=T0 + t_hand)
-    out = pd.concat([lead_rep, climb], ignore_index=True)
+        t_start=T0 + t_hand, **common)
+    out = pd.concat([lead, climb], ignore_index=True)
     out["typecode"] = climb["typecode"].iloc[0]
     out["mass"], out["thrust_setting"] = mass_kg, eta
     return out

@@ -109,7 +109,8 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     the engines deliver τ times openap's thrust: a thrust-model error on purpose (the file's
     ``thrust_setting`` stays η). ``fuel_burn``: the mass falls by openap's
     ``FuelFlow.at_thrust`` of the thrust delivered (the ``mass`` column then varies per row).
-    Raises ParameterError for a
+    ``frame.attrs["end_state"]``: the true state one second after the last row (x_m, y_m from
+    the origin, z_m, tas_ms, vz_ms, mass_kg), to fly on from. Raises ParameterError for a
     mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27), an unknown noise model or hold.
     """
     perf = performance(typecode)
@@ -170,6 +171,7 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
                   - physics.drag_force(mass_kg, v, z, vz, dT_k)) / mass_kg - G0 * vz / v)
             va += a
         z += vz
+    end_state = {"x_m": x, "y_m": y, "z_m": z, "tas_ms": va, "vz_ms": vz, "mass_kg": mass_kg}
     model = NOISE_MODELS[key]
     rng = np.random.default_rng(seed)
     sig = model.sigmas
@@ -202,4 +204,5 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     })
     if temperature_column:
         out["temperature"] = isa_temperature(truth[:, 2]) + dT_k - 273.15  # °C
+    out.attrs["end_state"] = end_state  # true state one second after the last row
     return out

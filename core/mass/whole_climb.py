@@ -13,9 +13,9 @@ below 5,000 ft, else its first report: the mass reported is the mass at t_ref.
 
 Combination: the inverse-variance weighted mean M = Σ w_k M_k, w_k ∝ 1/σ_k². The pieces share
 the thrust model, whose error (σ_T) is in every σ_k and does not average out; the spread is
-therefore taken as fully correlated, σ = Σ w_k σ_k (never smaller than the best piece's σ
-would give alone when the pieces agree), a conservative choice that a test on simulated
-flights checks for coverage.
+therefore taken as fully correlated, Σ w_k σ_k, and the pieces' visible disagreement is added:
+σ² = (Σ w_k σ_k)² + Σ w_k (M_k − M)². A piece whose cloud collapsed (a σ far below its
+disagreement with the others) then cannot make the whole claim more than the data show.
 """
 
 from __future__ import annotations
@@ -132,11 +132,14 @@ def reference_row(sec: pd.DataFrame) -> int:
 
 
 def combine(masses: np.ndarray, stds: np.ndarray) -> tuple[float, float]:
-    """Inverse-variance mean and the fully correlated spread Σ w σ (module docstring)."""
+    """Inverse-variance mean M and the spread √((Σ w σ)² + Σ w (M_k − M)²) (docstring)."""
+    masses = np.asarray(masses, dtype=float)
     stds = np.maximum(np.asarray(stds, dtype=float), 1.0)
     w = 1.0 / stds ** 2
     w /= w.sum()
-    return float(np.dot(w, masses)), float(np.dot(w, stds))
+    mean = float(np.dot(w, masses))
+    scatter = float(np.dot(w, (masses - mean) ** 2))
+    return mean, float(np.sqrt(np.dot(w, stds) ** 2 + scatter))
 
 
 def estimate_whole_climb(flight: Flight, *, target: str | None = None,

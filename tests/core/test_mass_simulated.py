@@ -142,4 +142,6 @@ def test_whole_climb_fuel_against_the_recorded_a320() -> None:
 def test_combine_is_inverse_variance_with_a_correlated_spread() -> None:
     mean, std = combine(np.array([60000.0, 62000.0]), np.array([1000.0, 2000.0]))
     assert mean == pytest.approx((60000 / 1e6 + 62000 / 4e6) / (1 / 1e6 + 1 / 4e6))
-    assert std == pytest.approx(1000 * 0.8 + 2000 * 0.2)  # Σ w σ, not 1/√Σ(1/σ²)
+    scatter = 0.8 * (60000 - mean) ** 2 + 0.2 * (62000 - mean) ** 2
+    assert std == pytest.approx(np.hypot(1000 * 0.8 + 2000 * 0.2, np.sqrt(scatter)))
+    assert combine(np.array([60000.0, 60000.0]), np.array([1000.0, 1000.0]))[1] == 1000.0

@@ -22,6 +22,8 @@ def test_plain_adsb_target_uses_the_profile_built_by_the_other_aircraft(tmp_path
     run = prepare_mass_run(flight, target="48a737", wind_profile=wind, particles=2000)
     assert run.segment.wind_source == "wind profile"
     assert (run.segment.table["var_vwx"] > 0).all()  # the profile's variance is carried
-    est = estimate_mass(flight, target="48a737", wind_profile=wind, particles=5000, seed=0)
+    # the sample is flown with openap's physics: its stated thrust-model error is 0.02
+    est = estimate_mass(flight, target="48a737", wind_profile=wind, particles=5000, seed=0,
+                        thrust_error=0.02)
     assert abs(est.mass_kg - 60000.0) / 60000.0 < 0.03
-    assert abs(est.eta - 0.96) < 0.02
+    assert abs(est.eta - 0.96) < 0.03  # effective η = η τ
