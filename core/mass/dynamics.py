@@ -226,3 +226,20 @@ def propagate(state: PointMassState, perf: Performance, ar: ARParams, dt: float,
 def eta_min(mass_kg: np.ndarray, perf: Performance) -> np.ndarray:
     """Lowest thrust setting a mass allows, eq. 27: 1 − 0.2 (m_max − m)/(m_max − m_min)."""
     return 1.0 - 0.20 * (perf.mtow_kg - mass_kg) / (perf.mtow_kg - perf.oew_kg)  # eq. 27
+
+
+def ridge_eta(masses_kg: np.ndarray, perf: Performance, z_m: float, v_ms: float,
+              vz_ms: float, accel_ms2: float, cond: Conditions = CLEAN_ISA) -> np.ndarray:
+    """The m–η ridge: the effective η with which each mass flies the acceleration ``accel_ms2``
+    at one state (eq. 21 solved for η): η = (m (a + g v_z / v) + D(m)) / T.
+
+    Every (m, η) on it climbs alike at that moment; the particle cloud lies along it.
+    """
+    m = np.asarray(masses_kg, dtype=np.float64)
+    polar = cond.polar or DragPolar(perf.cd0, perf.k)
+    qs = 0.5 * float(air_density(np.array([z_m]), cond.dT_k)[0]) * v_ms ** 2 \
+        * perf.wing_area_m2
+    drag = qs * polar.cd0 + polar.k * (m * G0) ** 2 / qs  # eq. 24–25
+    thrust = float(perf.climb_thrust(np.array([z_m]), np.array([v_ms]), vz_ms, cond.dT_k,
+                                     takeoff=cond.takeoff)[0])
+    return (m * (accel_ms2 + G0 * vz_ms / v_ms) + drag) / thrust  # eq. 21

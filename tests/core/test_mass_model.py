@@ -184,3 +184,20 @@ def test_fit_ar1_recovers_parameters() -> None:
     alpha, sigma = fit_ar1(chi)
     assert alpha == pytest.approx(0.99, abs=0.003)
     assert sigma == pytest.approx(0.3, rel=0.03)
+
+
+def test_ridge_eta_flies_the_same_acceleration() -> None:
+    """Every (m, η) of the ridge gives the same eq. 21 acceleration at that state."""
+    from core.mass.dynamics import Conditions, PointMassState, acceleration, ridge_eta
+
+    masses = np.array([45000.0, 55000.0, 65000.0])
+    cond = Conditions(dT_k=10.0)
+    eta = ridge_eta(masses, B737, 2000.0, 150.0, 12.0, 0.2, cond)
+    assert np.all(np.diff(eta) > 0)  # heavier needs more thrust
+    n = masses.size
+    s = PointMassState(mass_kg=masses, eta=eta, x_m=np.zeros(n), y_m=np.zeros(n),
+                       z_m=np.full(n, 2000.0), vax_ms=np.zeros(n),
+                       vay_ms=np.full(n, np.sqrt(150.0 ** 2 - 12.0 ** 2)),
+                       vz_ms=np.full(n, 12.0), vwx_ms=np.zeros(n), vwy_ms=np.zeros(n))
+    _, ay = acceleration(s, B737, cond)
+    assert np.allclose(ay, 0.2, atol=1e-9)
