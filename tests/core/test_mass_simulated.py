@@ -145,3 +145,31 @@ def test_combine_is_inverse_variance_with_a_correlated_spread() -> None:
     scatter = 0.8 * (60000 - mean) ** 2 + 0.2 * (62000 - mean) ** 2
     assert std == pytest.approx(np.hypot(1000 * 0.8 + 2000 * 0.2, np.sqrt(scatter)))
     assert combine(np.array([60000.0, 60000.0]), np.array([1000.0, 1000.0]))[1] == 1000.0
+
+
+def test_temperature_column_reaches_the_filter(tmp_path) -> None:
+    """ISA+15 in the CSV's temperature column: dT ≈ 15 K per observation, source named;
+    a nonsense temperature row is dropped and counted."""
+    from core.flight import load_flight
+    from core.mass.segment import climb_segment
+
+    frame = simulate_climb("B737", 60000.0, 0.96, duration_s=60, dT_k=15.0,
+                           temperature_column=True)
+    frame.loc[3, "temperature"] = 400.0  # °C: not a temperature
+    path = tmp_path / "hot.csv"
+    frame.to_csv(path, index=False)
+    flight = load_flight(path)
+    assert sum(n for why, n in flight.dropped.items() if "temperature" in why) == 1
+    seg = climb_segment(flight, "5ab737")
+    assert seg.temperature_source == "temperature column"
+    dT = np.array([o.dT_k for o in seg.observations])
+    assert np.allclose(dT, 15.0, atol=0.2)  # σ_z 7.5 m of altitude noise: 0.05 K
+    isa = climb_segment(load_flight(_csv(tmp_path, frame.drop(columns="temperature"))),
+                        "5ab737")
+    assert isa.temperature_source == "ISA" and isa.observations[0].dT_k == 0.0
+
+
+def _csv(tmp_path, frame) -> object:
+    path = tmp_path / "isa.csv"
+    frame.to_csv(path, index=False)
+    return path
