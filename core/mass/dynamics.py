@@ -243,3 +243,26 @@ def ridge_eta(masses_kg: np.ndarray, perf: Performance, z_m: float, v_ms: float,
     thrust = float(perf.climb_thrust(np.array([z_m]), np.array([v_ms]), vz_ms, cond.dT_k,
                                      takeoff=cond.takeoff)[0])
     return (m * (accel_ms2 + G0 * vz_ms / v_ms) + drag) / thrust  # eq. 21
+
+
+def ridge_of_cloud(p: PointMassState, weights: np.ndarray, perf: Performance,
+                   cond: Conditions = CLEAN_ISA, n: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """The m–η ridge through a cloud's weighted mean: (masses OEW…MTOW, η of each).
+
+    The acceleration is eq. 21's at the mean particle; every point of the ridge flies it.
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    w = w / w.sum()
+
+    def mean(a: np.ndarray) -> float:
+        return float(np.dot(w, np.asarray(a, dtype=np.float64)))
+
+    one = {f: np.array([mean(getattr(p, f))]) for f in STATE_FIELDS}
+    centre = PointMassState(**one)
+    ax, ay = acceleration(centre, perf, cond)
+    va = float(np.hypot(one["vax_ms"][0], one["vay_ms"][0]))
+    a = float((ax[0] * one["vax_ms"][0] + ay[0] * one["vay_ms"][0]) / max(va, 1e-6))
+    v = float(np.hypot(va, one["vz_ms"][0]))
+    masses = np.linspace(perf.oew_kg, perf.mtow_kg, n)
+    return masses, ridge_eta(masses, perf, float(one["z_m"][0]), v, float(one["vz_ms"][0]), a,
+                             cond)

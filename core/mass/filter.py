@@ -404,7 +404,8 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
         t=obs.t, display_index=shown, particles=shown_particles, log_weights=logw_shown,
         ancestors=ancestors[shown], ess=ess, n=n, mass_mean_kg=m_mean, mass_std_kg=m_std,
         eta_mean=e_mean, eta_std=e_std, predicted=pred, observed=obs.vector,
-        extra={"resampled": resampled})
+        extra={"resampled": resampled, "perf": params.perf,
+               "conditions": params.conditions(obs)})
     return (FilterState(t=obs.t, particles=posterior, origin_xy=state.origin_xy,
                         log_weights=carried), snapshot)
 

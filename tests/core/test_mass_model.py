@@ -201,3 +201,17 @@ def test_ridge_eta_flies_the_same_acceleration() -> None:
                        vz_ms=np.full(n, 12.0), vwx_ms=np.zeros(n), vwy_ms=np.zeros(n))
     _, ay = acceleration(s, B737, cond)
     assert np.allclose(ay, 0.2, atol=1e-9)
+
+
+def test_ridge_of_cloud_passes_through_its_mean() -> None:
+    from core.mass.dynamics import ridge_of_cloud
+
+    rng = np.random.default_rng(0)
+    n = 500
+    p = PointMassState(mass_kg=rng.normal(60000, 2000, n), eta=rng.normal(0.96, 0.01, n),
+                       x_m=np.zeros(n), y_m=np.zeros(n), z_m=np.full(n, 2000.0),
+                       vax_ms=np.full(n, 140.0), vay_ms=np.zeros(n), vz_ms=np.full(n, 12.0),
+                       vwx_ms=np.zeros(n), vwy_ms=np.zeros(n))
+    m, eta = ridge_of_cloud(p, np.ones(n), B737)
+    assert m[0] == B737.oew_kg and m[-1] == B737.mtow_kg
+    assert np.interp(p.mass_kg.mean(), m, eta) == pytest.approx(p.eta.mean(), abs=2e-3)

@@ -75,7 +75,16 @@ def test_unknown_truth_hides_the_truth_series(server, real_snapshots) -> None:
     assert panel.mass_plot.series[6]["show"] is False
     assert len(panel.mass_plot.data) == 7
     assert all(len(a) == 11 for a in panel.mass_plot.data)
-    assert len(panel.cloud_plot.figure.data) == 1  # no truth marker
+    names = [tr.name for tr in panel.cloud_plot.figure.data]
+    assert len(names) == 2 and names[1] == "m–η ridge"  # no truth marker; the ridge drawn
+    ridge = panel.cloud_plot.figure.data[1]
+    snap = real_snapshots[10]
+    # the ridge passes through the cloud's weighted mean (every point climbs alike)
+    w = np.exp(snap.log_weights - snap.log_weights.max())
+    m_mean = float(np.dot(w, snap.particles.mass_kg) / w.sum())
+    e_mean = float(np.dot(w, snap.particles.eta) / w.sum())
+    assert np.interp(m_mean, ridge.x, ridge.y) == pytest.approx(e_mean, abs=0.01)
+    assert np.all(np.diff(ridge.y) > 0)  # heavier needs more thrust
     panel.show(real_snapshots, 10_000, None)  # clipped to the last step
     assert len(panel.mass_plot.data[0]) == len(real_snapshots)
 

@@ -212,6 +212,12 @@ class MassPanel:
             marker=dict(size=4, color=w[keep], colorscale="Viridis", cmin=0.0, cmax=1.0,
                         colorbar=dict(title="w / max w", thickness=10)),
             hovertemplate="m %{x:.0f} kg<br>η %{y:.3f}<extra></extra>"))
+        ridge = _ridge(snap, w)
+        if ridge is not None:
+            fig.add_trace(go.Scatter(
+                x=ridge[0], y=ridge[1], mode="lines", line=dict(color="#ff7f0e", dash="dash"),
+                name="m–η ridge", hovertemplate="ridge: m %{x:.0f} kg, η %{y:.3f}"
+                                                "<extra>same acceleration</extra>"))
         mt, et = truth.get("mass_kg"), truth.get("eta")
         if mt is not None and et is not None:
             fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers",
@@ -232,6 +238,23 @@ class MassPanel:
         colours = viridis(relative_weights(snap.log_weights)[keep])
         self.scene_cloud = self.scene.add_point_cloud(
             SCENE_NAME, points=pts, colors=colours, point_size=0.02, precision="float32")
+
+
+def _ridge(snap: Any, w: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The m–η ridge through the shown cloud's mean (every point climbs alike), clipped to
+    the cloud's η range widened by half; None without the model in the snapshot."""
+    extra = getattr(snap, "extra", None) or {}
+    if "perf" not in extra or not len(snap.particles) or not np.isfinite(w).all() \
+            or w.sum() <= 0:
+        return None
+    from core.mass.dynamics import ridge_of_cloud
+
+    m, eta = ridge_of_cloud(snap.particles, w, extra["perf"], extra["conditions"])
+    e = np.asarray(snap.particles.eta, dtype=float)
+    lo, hi = float(e.min()), float(e.max())
+    pad = 0.5 * max(hi - lo, 0.02)
+    keep = (eta >= lo - pad) & (eta <= hi + pad)
+    return (m[keep], eta[keep]) if keep.sum() >= 2 else None
 
 
 __all__ = ["CLOUD_CAP", "SCENE_CAP", "MassPanel", "history", "relative_weights",
