@@ -16,6 +16,8 @@ vertical_rate  TC 19 (barometric or GNSS source)            ft/min, up positive
 tas            BDS 5,0 true airspeed; TC 19 subtype 3/4     kt
                when its airspeed is TAS
 heading        BDS 6,0 magnetic heading + WMM declination   TRUE heading (core.magnetic)
+temperature    BDS 4,4; else Mach (BDS 6,0) and TAS of the  °C; NaN: neither; source in
+               same second (core.air_temperature)           ``temperature_source``
 nacp           TC 29 (target state) / TC 31 (op. status)    last known value of the aircraft
 nacv           TC 19                                        last known value of the aircraft
 callsign       TC 1-4 identification; BDS 2,0               last known value of the aircraft
@@ -31,13 +33,11 @@ Choices (documented in the README):
   frame's position; each frame is therefore decoded again with its own CPR bits, locally against
   that position (unambiguous within 180 NM airborne, 45 NM surface), so every frame carries the
   position it encodes at its own time (the difference reached ~1 km on the BAW3AK file).
-  Surface frames are decoded locally against the nearest-in-time airborne position of the same
-  aircraft (within 30 min); an aircraft never seen airborne gets no surface positions.
-- Heading: BDS 6,0 is MAGNETIC. TRUE heading = magnetic + declination of the World Magnetic
-  Model (``pygeomag``, the epoch holding the date) at the row's interpolated position and date,
-  via :func:`core.magnetic.declination_deg` (about +1.7° at Toulouse in June 2024). The
-  declination is applied per second after the merge, not per frame: it changes by far less
-  than the 0.35° heading resolution within a second.
+  Surface frames are decoded locally against the nearest airborne position in time (within
+  30 min); an aircraft never seen airborne gets no surface positions.
+- Heading: BDS 6,0 is MAGNETIC. TRUE heading = magnetic + World Magnetic Model declination
+  (:func:`core.magnetic.declination_deg`, +1.7° at Toulouse in June 2024) at the row's position
+  and date, per second after the merge (it changes far less than 0.35° within a second).
 - Comm-B BDS 5,0 / 6,0 (DF20/21) are used only when their address is confirmed by the
   aircraft's own ADS-B (pyModeS ``icao_verified``) and pass pyModeS' cross-checks. Each is then
   checked against the ADS-B velocity nearest in time (within 10 s): BDS 5,0 groundspeed within
@@ -55,8 +55,7 @@ Choices (documented in the README):
   in no emitted row are counted as dropped ("no position for that aircraft and second").
   Frames that carry nothing the table has a column for (squawk, all-call, selected altitude,
   capability reports, DF0/4/5/11/16) are merged away silently: they are not errors.
-- A file whose frames give no position at all (such as a Comm-B-only recording) raises
-  :class:`FlightDataError`: nothing can be placed or used by the filters.
+- A file whose frames give no position at all (a Comm-B-only recording) is a FlightDataError.
 
 ``dropped`` counts frames by reason; every count is a number of input frames.
 """
@@ -71,7 +70,9 @@ import numpy as np
 import pandas as pd
 
 from core.adsb_positions import aircraft_grid, surface_positions
-from core.errors import FlightDataError, count_dropped
+from core.air_temperature import SAME_SECOND_S, add_temperature, bds44_temperature
+from core.errors import FlightDataError
+from core.errors import count_dropped as _add
 from core.magnetic import declination_deg
 from core.vectors import angle_diff_deg
 
@@ -83,10 +84,11 @@ TRACK_TOL_DEG = 20.0  # BDS 5,0 true track vs ADS-B track
 TAS_GS_TOL_KT = 200.0  # |TAS - groundspeed| above this: no such wind
 HEADING_TOL_DEG = 45.0  # BDS 6,0 heading vs ADS-B track (drift angle)
 
-PER_SECOND = ("groundspeed", "track", "vertical_rate", "tas", "heading_mag")
+PER_SECOND = ("groundspeed", "track", "vertical_rate", "tas", "heading_mag", "mach", "sat44")
 PER_AIRCRAFT = ("nacp", "nacv", "callsign")
 OUT_COLUMNS = ("timestamp", "icao24", "latitude", "longitude", "altitude", "callsign",
-               "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv")
+               "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
+               "temperature", "temperature_source")
 
 BAD_HEX = "frame not hexadecimal"
 BAD_LENGTH = "frame length not 14 or 28 hex digits"
@@ -124,8 +126,6 @@ def decode_frames(frames: pd.DataFrame, path: Path, *, hold_s: float = HOLD_S,
     table = _merge_1hz(reports, hold_s, max_gap_s, dropped)
     return table, dropped
 
-
-# --- frame checks --------------------------------------------------------------------------
 
 
 PROGRESS_EVERY = 5000  # frames between progress reports
@@ -167,9 +167,6 @@ def _valid_frames(frames: pd.DataFrame, path: Path, dropped: dict[str, int]) -> 
 _DF17_18 = frozenset(f"{(df << 3) | low:02X}" for df in (17, 18) for low in range(8))
 
 
-_add = count_dropped
-
-
 # --- decoding ------------------------------------------------------------------------------
 
 
@@ -183,7 +180,8 @@ def _decode(frames: pd.DataFrame, dropped: dict[str, int],
     nan = np.full(n, np.nan)
     col = {k: nan.copy() for k in ("latitude", "longitude", "altitude", "groundspeed", "track",
                                    "vertical_rate", "tas", "heading_mag", "nacp", "nacv",
-                                   "gs50", "track50", "tas50", "heading60")}
+                                   "gs50", "track50", "tas50", "heading60", "mach60", "mach",
+                                   "sat44")}
     cpr = np.full((n, 3), -1, dtype=np.int64)  # surface CPR: format, lat, lon
     commb = np.zeros(n, dtype=np.int8)  # 1: BDS 5,0, 2: BDS 6,0, 3: either
     callsign = np.full(n, None, dtype=object)
@@ -218,6 +216,8 @@ def _decode(frames: pd.DataFrame, dropped: dict[str, int],
             if df == 20 and r.get("altitude") is not None:
                 col["altitude"][i] = r["altitude"]
             _commb(r, i, col, commb, callsign)
+            if r.get("bds") is None and not r.get("bds_candidates"):
+                col["sat44"][i] = bds44_temperature(hexes[i])
     for why, k in counts.items():
         _add(dropped, why, k)
     out = pd.DataFrame({"timestamp": frames["timestamp"].to_numpy(float), "icao24": icao,
@@ -274,6 +274,7 @@ def _commb(r: dict[str, Any], i: int, col: dict[str, np.ndarray], commb: np.ndar
     elif bds == "6,0":
         commb[i] = 2
         col["heading60"][i] = _num(r.get("magnetic_heading"))
+        col["mach60"][i] = _num(r.get("mach"))
 
 
 def _num(value: object) -> float:
@@ -300,9 +301,10 @@ def _resolve_commb(reports: pd.DataFrame, hexes: np.ndarray, dropped: dict[str, 
 
         payload = int(hexes[i][8:22], 16)
         r50, r60 = bds50.decode_bds50(payload), bds60.decode_bds60(payload)
-        reports.loc[i, ["gs50", "track50", "tas50", "heading60"]] = [
+        reports.loc[i, ["gs50", "track50", "tas50", "heading60", "mach60"]] = [
             _num(r50.get("groundspeed")), _num(r50.get("true_track")),
-            _num(r50.get("true_airspeed")), _num(r60.get("magnetic_heading"))]
+            _num(r50.get("true_airspeed")), _num(r60.get("magnetic_heading")),
+            _num(r60.get("mach"))]
     ref = _nearest_adsb_velocity(reports, rows)
     gs_ref, trk_ref = ref["groundspeed"].to_numpy(), ref["track"].to_numpy()
     has_ref = np.isfinite(gs_ref) & np.isfinite(trk_ref)
@@ -324,7 +326,9 @@ def _resolve_commb(reports: pd.DataFrame, hexes: np.ndarray, dropped: dict[str, 
     heading = reports["heading_mag"].to_numpy().copy()
     tas[rows[use50]] = tas50[use50]
     heading[rows[use60]] = hdg60[use60]
-    reports["tas"], reports["heading_mag"] = tas, heading
+    mach = reports["mach"].to_numpy().copy()
+    mach[rows[use60]] = sub["mach60"].to_numpy()[use60]
+    reports["tas"], reports["heading_mag"], reports["mach"] = tas, heading, mach
 
 
 def _nearest_adsb_velocity(reports: pd.DataFrame, rows: np.ndarray) -> pd.DataFrame:
@@ -359,6 +363,8 @@ def _merge_1hz(reports: pd.DataFrame, hold_s: float, max_gap_s: float,
         first = _asof(table, reports, column, tolerance=None, direction="forward")
         table[column] = last.where(last.notna(), first)
     table["heading"] = _true_heading(table.pop("heading_mag").to_numpy(), table)
+    add_temperature(table, _asof(table, reports, "mach", tolerance=SAME_SECOND_S),
+                    _asof(table, reports, "tas", tolerance=SAME_SECOND_S))
     table["callsign"] = table["callsign"].astype("string")
     _count_unplaced(reports, table, dropped)
     return table[list(OUT_COLUMNS)]

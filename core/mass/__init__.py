@@ -14,7 +14,7 @@ Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterP
 :func:`step` by hand).
 """
 
-from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState
+from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState, ridge_of_cloud
 from core.mass.estimate import (
     MassEstimate,
     MassRun,
@@ -41,17 +41,28 @@ from core.mass.segment import (
     climb_segment,
     pick_target,
 )
-from core.mass.settings import KERNELS, NOISE_CHOICES, MassSettings
+from core.mass.settings import (
+    DEFAULT_SEGMENT_CHOICE,
+    KERNELS,
+    MAX_THRUST_ERROR,
+    NOISE_CHOICES,
+    SEGMENT_CHOICES,
+    THRUST_ERROR,
+    MassSettings,
+)
 from core.mass.simulate import simulate_climb
+from core.mass.whole_climb import WholeClimbEstimate, estimate_segments, estimate_whole_climb
 from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
-    "KERNELS", "NOISE_CHOICES", "NOISE_MODELS", "NO_CLIMB", "OBSERVABLES", "RESAMPLERS",
-    "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
-    "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
-    "Observable", "Observation", "Performance", "PointMassState", "SegmentWindow", "WindProfile",
-    "climb_segment", "converged_after",
-    "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
-    "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
+    "DEFAULT_SEGMENT_CHOICE", "KERNELS", "MAX_THRUST_ERROR", "NOISE_CHOICES", "NOISE_MODELS",
+    "NO_CLIMB", "OBSERVABLES", "RESAMPLERS", "SEGMENT_CHOICES", "STATE_FIELDS", "TABLE_IV",
+    "THRUST_ERROR", "ARParams", "ClimbSegment", "FilterParams", "FilterState", "MassEstimate",
+    "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable", "Observable",
+    "Observation", "Performance", "PointMassState", "SegmentWindow", "WholeClimbEstimate",
+    "WindProfile", "climb_segment", "converged_after", "effective_sample_size", "estimate_mass",
+    "estimate_segments", "estimate_whole_climb", "initialise", "noise_model", "performance",
+    "pick_target", "prepare_mass_run", "resample", "ridge_of_cloud", "run_mass_filter",
+    "simulate_climb", "step",
 ]

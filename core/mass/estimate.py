@@ -26,12 +26,15 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     climb_segment,
+    per_second,
     pick_target,
+    takeoff_window,
 )
 from core.mass.settings import MassSettings
 from core.mass.window import SegmentWindow
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
+TAKEOFF_FLAP_DEG = 10.0  # flap angle of the take-off segment (openap nonclean polar)
 CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
 
 
@@ -55,6 +58,9 @@ class MassEstimate:
     perf: Performance
     truth_mass_kg: float | None = None
     truth_eta: float | None = None
+    segment_choice: str = "longest"
+    temperature_source: str = "ISA"
+    thrust_error: float = 0.0
 
     def to_json(self) -> dict[str, object]:
         return {
@@ -63,7 +69,8 @@ class MassEstimate:
             "segment": [self.segment[0], self.segment[1]],
             "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
             "eta_std": self.eta_std, "converged_after_s": self.converged_after_s,
-            "history": self.history,
+            "history": self.history, "segment_choice": self.segment_choice,
+            "temperature_source": self.temperature_source, "thrust_error": self.thrust_error,
         }
 
     def summary_lines(self) -> list[str]:
@@ -72,7 +79,9 @@ class MassEstimate:
         lines = [
             f"mass: {self.icao24} ({self.typecode}, {self.perf.name}), segment "
             f"{self.segment[1] - self.segment[0]:.0f} s, noise {self.noise_model}, "
-            f"{self.particles} particles, seed {self.seed}, wind from {self.wind_source}",
+            f"{self.particles} particles, seed {self.seed}, wind from {self.wind_source}, "
+            f"temperature from {self.temperature_source}, {self.segment_choice} segment, "
+            f"thrust-model error σ_T {100 * self.thrust_error:.0f} %",
             f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
             f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
             f"η = {self.eta:.3f} ± {self.eta_std:.3f}, {conv}",
@@ -104,6 +113,7 @@ class MassRun:
     segment: ClimbSegment
     params: FilterParams
     settings: MassSettings
+    segment_choice: str = "longest"  # the one flown: "longest" or "takeoff"
 
 
 def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
@@ -115,19 +125,42 @@ def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
     ``settings``: :class:`MassSettings` (None: the defaults), with ``changes`` (its field names,
     e.g. ``particles=5000``) applied on top. ``target``: icao24, else :func:`pick_target`.
     ``aircraft``: type, else the flight's typecode. ``segment``: the climb segment, a
-    :class:`SegmentWindow` or (t0, t1) unix s (None: the automatic one). Raises NotApplicable
-    (no usable climb, no type) or ParameterError.
+    :class:`SegmentWindow` or (t0, t1) unix s (None: the one ``settings.segment_choice``
+    picks). The segment choice "auto" (and "whole", which runs one piece here) is the take-off
+    segment (take-off thrust and ``TAKEOFF_FLAP_DEG`` flaps) when the aircraft is seen from
+    lift-off, else the longest straight climb; with ``segment`` given it is flown as "longest"
+    unless the choice is "takeoff". Raises NotApplicable (no usable climb, no type) or
+    ParameterError.
     """
     settings = _with_changes(settings, changes)
+    choice = settings.segment_choice
+    if choice in ("auto", "whole"):
+        if segment is None:
+            try:
+                return _prepare(flight, settings, "takeoff", target, aircraft, None,
+                                wind_profile)
+            except NotApplicable:
+                pass
+        choice = "longest"
+    return _prepare(flight, settings, choice, target, aircraft, segment, wind_profile)
+
+
+def _prepare(flight: Flight, settings: MassSettings, segment_choice: str, target: str | None,
+             aircraft: str | None, segment: SegmentWindow | tuple[float, float] | None,
+             wind_profile: WindProfile | None) -> MassRun:
     if target is None:
         target = pick_target(flight)
+        if target is None and segment_choice == "takeoff":  # seen only up to ~1,500 ft
+            target = next((a for a in flight.aircraft
+                           if takeoff_window(per_second(flight, a)[0]) is not None), None)
         if target is None:
             raise NotApplicable(NO_CLIMB)
     target = target.strip().lower()
     if target not in flight.aircraft:
         raise ParameterError(f"--target {target} not in the file; aircraft there: "
                              + ", ".join(flight.aircraft[:20]))
-    seg = climb_segment(flight, target, segment=segment, wind_profile=wind_profile)
+    seg = climb_segment(flight, target, segment=segment, wind_profile=wind_profile,
+                        choice=segment_choice)
     typecode = aircraft or seg.typecode
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
@@ -138,7 +171,10 @@ def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
         tb = seg.table
         ar = fit_ar_params(tb["vz_ms"].to_numpy(), tb["vwx_ms"].to_numpy(),
                            tb["vwy_ms"].to_numpy())
-    return MassRun(seg, FilterParams.from_settings(settings, perf, noise, ar), settings)
+    params = FilterParams.from_settings(settings, perf, noise, ar)
+    if segment_choice == "takeoff":
+        params = replace(params, takeoff_thrust=True, flap_deg=TAKEOFF_FLAP_DEG)
+    return MassRun(seg, params, settings, segment_choice)
 
 
 def _with_changes(settings: MassSettings | None, changes: dict[str, Any]) -> MassSettings:
@@ -178,4 +214,6 @@ def estimate_mass(flight: Flight, settings: MassSettings | None = None, *,
         seed=int(seed), segment=(seg.t0, seg.t1), mass_kg=hist["mass_kg"][-1],
         mass_std_kg=hist["mass_std_kg"][-1], eta=hist["eta"][-1], eta_std=hist["eta_std"][-1],
         converged_after_s=conv, history=hist, wind_source=seg.wind_source, perf=perf,
-        truth_mass_kg=seg.truth_mass_kg, truth_eta=seg.truth_eta)
+        truth_mass_kg=seg.truth_mass_kg, truth_eta=seg.truth_eta,
+        segment_choice=run.segment_choice, temperature_source=seg.temperature_source,
+        thrust_error=params.thrust_error)

@@ -7,6 +7,8 @@ Per second (linear interpolation between reports at most ``MAX_GAP_S`` apart, Na
 - altitude z (m, barometric, as the loader's ``up_m``);
 - ground velocity from groundspeed and track (interpolated as east/north components);
 - vertical rate from ``vertical_rate``, else differentiated altitude (central difference);
+- temperature deviation from ISA from the ``temperature`` column (static air temperature, °C)
+  where known, else 0 (ISA); the segment names its source (``temperature_source``);
 - wind, per second the first known of: ground − air vector (``tas`` and TRUE ``heading``, as in
   ``core.wind.observations``), the reported ``wind_speed``/``wind_direction`` (FROM), the wind
   profile given by the caller (its variance is added to σ_vw² of that observation, see
@@ -27,8 +29,13 @@ a second is usable when
 - it flies straight: the track changes by at most ``MAX_TURN_DEG_S`` = 0.5°/s over ±5 s;
 - position, altitude and ground velocity are all known.
 The longest run of usable seconds is taken if it lasts at least ``MIN_LENGTH_S`` = 30 s, and
-cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment is taken as given: unix seconds, or
-seconds since the aircraft's first report, as its :class:`core.mass.window.SegmentWindow` says.
+cut to its first ``MAX_LENGTH_S`` = 120 s (choice "longest"). Other choices: "takeoff", the
+first straight climb after lift-off, from ``TAKEOFF_MIN_AGL_FT`` = 100 ft to 1,500 ft above the
+lowest report (take-off thrust and flap drag, ``TAKEOFF_MIN_LENGTH_S`` = 15 s at least); and
+the whole climb in successive pieces (:func:`successive_windows`, combined into one take-off
+mass by ``core.mass.whole_climb``). A user segment is taken as given: unix
+seconds, or seconds since the aircraft's first report, as its
+:class:`core.mass.window.SegmentWindow` says.
 """
 
 from __future__ import annotations
@@ -44,6 +51,7 @@ from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
 from core.mass.noise import OBSERVABLES, Observable, summarise_category
+from core.mass.temperature import temperature_deviation, temperature_source
 from core.mass.window import SegmentWindow
 from core.timegrid import interpolate_reports, whole_seconds
 from core.units import FPM, FT, KT
@@ -55,6 +63,8 @@ MIN_CLIMB_FPM = 500.0
 MAX_TURN_DEG_S = 0.5
 MIN_LENGTH_S = 30
 MAX_LENGTH_S = 120
+TAKEOFF_MIN_AGL_FT = 100.0  # ft above the lowest report: airborne, off the runway
+TAKEOFF_MIN_LENGTH_S = 15
 
 
 class WindProfile(Protocol):
@@ -80,6 +90,7 @@ class ClimbSegment:
     typecode: str | None
     truth_mass_kg: float | None
     truth_eta: float | None
+    temperature_source: str = "ISA"  # "temperature column", "BDS 4,4", "Mach and TAS", "ISA"
 
     @property
     def observations(self) -> list[Observation]:
@@ -88,8 +99,10 @@ class ClimbSegment:
         extra = np.zeros((len(tb), len(OBSERVABLES)))
         extra[:, Observable.VWX] = tb["var_vwx"].to_numpy(dtype=float)  # the profile's
         extra[:, Observable.VWY] = tb["var_vwy"].to_numpy(dtype=float)
+        dT = tb["dT_k"].to_numpy(dtype=float) if "dT_k" in tb else np.zeros(len(tb))
         return [Observation(**{c: float(v[k]) for c, v in cols.items()},
-                            extra_var=tuple(float(e) for e in extra[k]))
+                            extra_var=tuple(float(e) for e in extra[k]),
+                            dT_k=float(dT[k]))
                 for k in range(len(tb))]
 
 
@@ -151,12 +164,11 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     out["wind_code"] = code
     for name in ("nacp", "nacv", "mass", "thrust_setting"):
         out[name] = _interp(t, col(name), grid) if np.isfinite(col(name)).any() else np.nan
+    out["dT_k"], out["temperature_code"] = temperature_deviation(rep, t, grid, out["z_m"])
     return out, wind_source(code)
 
 
 WIND_SOURCES = ("none", "air vector", "reported wind", "wind profile")
-
-
 def wind_source(codes: np.ndarray) -> str:
     """The wind sources of some seconds, the most used first: "air vector + wind profile"."""
     counts = np.bincount(np.asarray(codes, dtype=np.int64), minlength=len(WIND_SOURCES))
@@ -169,12 +181,17 @@ def observed(sec: pd.DataFrame) -> np.ndarray:
     return np.isfinite(sec[["lat", "lon", "z_m", "vgx_ms", "vgy_ms"]].to_numpy()).all(axis=1)
 
 
-def usable_seconds(sec: pd.DataFrame) -> np.ndarray:
-    """Boolean per second: the automatic rule of the module docstring."""
+def usable_seconds(sec: pd.DataFrame, min_agl_ft: float = MIN_AGL_FT,
+                   max_agl_ft: float = np.inf) -> np.ndarray:
+    """Boolean per second: the automatic rule of the module docstring.
+
+    ``min_agl_ft``/``max_agl_ft``: the height band above the lowest report (the take-off
+    segment uses [``TAKEOFF_MIN_AGL_FT``, ``MIN_AGL_FT``)).
+    """
     alt = sec["alt_ft"].to_numpy()
     lowest = np.nanmin(alt) if np.isfinite(alt).any() else np.nan
     ground = lowest if lowest < 5000.0 else 0.0
-    high = alt >= ground + MIN_AGL_FT
+    high = (alt >= ground + min_agl_ft) & (alt < ground + max_agl_ft)
     vz_fpm = pd.Series(sec["vz_ms"].to_numpy() / FPM).rolling(11, center=True,
                                                               min_periods=5).median()
     climbing = vz_fpm.to_numpy() >= MIN_CLIMB_FPM
@@ -208,13 +225,56 @@ def auto_window(sec: pd.DataFrame) -> tuple[int, int] | None:
     return start, min(stop, start + MAX_LENGTH_S)
 
 
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Every run of True as (start, stop), stop exclusive, in time order."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
+                    strict=True))
+
+
+def takeoff_window(sec: pd.DataFrame) -> tuple[int, int] | None:
+    """Rows of the first straight climb after lift-off, up to ``MIN_AGL_FT`` (None: none).
+
+    Only for an aircraft seen below 5,000 ft (its lowest report is taken as the runway): the
+    first run of climbing, straight, observed seconds between ``TAKEOFF_MIN_AGL_FT`` and
+    ``MIN_AGL_FT`` above it, at least ``TAKEOFF_MIN_LENGTH_S`` long.
+    """
+    alt = sec["alt_ft"].to_numpy()
+    if not np.isfinite(alt).any() or np.nanmin(alt) >= 5000.0:
+        return None
+    for start, stop in runs(usable_seconds(sec, TAKEOFF_MIN_AGL_FT, MIN_AGL_FT)):
+        if stop - start >= TAKEOFF_MIN_LENGTH_S:
+            return start, min(stop, start + MAX_LENGTH_S)
+    return None
+
+
+def successive_windows(sec: pd.DataFrame) -> list[tuple[int, int]]:
+    """The whole climb above ``MIN_AGL_FT`` in pieces: every straight-climb run cut into
+    consecutive pieces of ``MAX_LENGTH_S`` (a last piece under ``MIN_LENGTH_S`` is left out).
+    """
+    out = []
+    for start, stop in runs(usable_seconds(sec)):
+        for a in range(start, stop, MAX_LENGTH_S):
+            b = min(a + MAX_LENGTH_S, stop)
+            if b - a >= MIN_LENGTH_S:
+                out.append((a, b))
+    return out
+
+
 def climb_segment(flight: Flight, icao24: str,
                   segment: SegmentWindow | tuple[float, float] | None = None,
-                  wind_profile: WindProfile | None = None) -> ClimbSegment:
+                  wind_profile: WindProfile | None = None,
+                  choice: str = "longest") -> ClimbSegment:
     """The observations of ``icao24`` over its climb segment (automatic or given).
 
-    ``segment``: a :class:`SegmentWindow`, or (t0, t1) in unix seconds.
+    ``segment``: a :class:`SegmentWindow`, or (t0, t1) in unix seconds. ``choice`` of the
+    automatic segment: "longest" (the longest straight climb above ``MIN_AGL_FT``, its first
+    ``MAX_LENGTH_S``) or "takeoff" (:func:`takeoff_window`).
     """
+    if choice not in ("longest", "takeoff"):
+        raise ParameterError(f"unknown segment choice '{choice}'; choose longest or takeoff "
+                             f"(the whole climb: core.mass.whole_climb)")
     sec, _ = per_second(flight, icao24, wind_profile)
     if segment is not None:
         span = (segment if isinstance(segment, SegmentWindow)
@@ -226,12 +286,26 @@ def climb_segment(flight: Flight, icao24: str,
             raise NotApplicable(f"segment {span} holds fewer than 2 seconds with position, "
                                 f"altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
+    elif choice == "takeoff":
+        window = takeoff_window(sec)
+        if window is None:
+            raise NotApplicable(f"{icao24} has no straight climb of at least "
+                                f"{TAKEOFF_MIN_LENGTH_S} s right after lift-off (below "
+                                f"{MIN_AGL_FT:.0f} ft above its lowest report, seen below "
+                                f"5,000 ft)")
+        start, stop = window
     else:
         window = auto_window(sec)
         if window is None:
             raise NotApplicable(f"{icao24} has no straight climb of at least {MIN_LENGTH_S} s "
                                 f"above {MIN_AGL_FT:.0f} ft")
         start, stop = window
+    return segment_of_rows(flight, icao24, sec, start, stop)
+
+
+def segment_of_rows(flight: Flight, icao24: str, sec: pd.DataFrame, start: int,
+                    stop: int) -> ClimbSegment:
+    """The :class:`ClimbSegment` of rows [start, stop) of :func:`per_second`'s table."""
     part = sec.iloc[start:stop].reset_index(drop=True)
     lat0, lon0 = float(part["lat"].iloc[0]), float(part["lon"].iloc[0])
     enu = to_enu(part["lat"].to_numpy(), part["lon"].to_numpy(), part["z_m"].to_numpy(),
@@ -246,7 +320,8 @@ def climb_segment(flight: Flight, icao24: str,
         nacp=summarise_category(part["nacp"].to_numpy()),
         nacv=summarise_category(part["nacv"].to_numpy()), typecode=typecode,
         truth_mass_kg=float(np.nanmedian(mass)) if np.isfinite(mass).any() else None,
-        truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None)
+        truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None,
+        temperature_source=temperature_source(part["temperature_code"].to_numpy()))
 
 
 def usable_climb_length(flight: Flight, icao24: str) -> int:

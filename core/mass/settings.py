@@ -24,6 +24,10 @@ MIN_PARTICLES = 2
 PAPER_KERNEL_MASS_FRACTION = 0.004  # σ_m = 0.004 (MTOW − OEW), eq. 40, IV-A
 PAPER_KERNEL_ETA = 0.004 * 0.15  # σ_η, eq. 40
 PAPER_KERNEL_HEADING_DEG = 1.0  # σ_ψ, eq. 40
+THRUST_ERROR = 0.10  # σ_T default: relative error of openap's thrust (README, measured)
+MAX_THRUST_ERROR = 0.5
+SEGMENT_CHOICES = ("auto", "takeoff", "longest", "whole")
+DEFAULT_SEGMENT_CHOICE = "auto"  # take-off segment when seen from lift-off, else longest
 
 
 @dataclass(frozen=True)
@@ -37,6 +41,9 @@ class MassSettings:
     - ``sigma_kernel_eta``, ``sigma_kernel_psi_deg``: σ of the kernel on η and heading, eq. 40.
     - ``resample_below``: resample when ESS < resample_below · N; 1 or more: every step (the
       paper's Algorithm 1).
+    - ``thrust_error``: σ_T, the relative error of the thrust model in [0, 0.5]; it widens
+      eq. 27's bounds on η (``core.mass.filter``).
+    - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
     """
 
     noise_model: str = "auto"
@@ -51,11 +58,14 @@ class MassSettings:
     resample_below: float = 1.0
     fit_ar: bool = False  # fit the AR(1) models (eq. 30) on the segment instead of Table IV
     display_max: int = 20_000  # particles a snapshot keeps for display
+    thrust_error: float = THRUST_ERROR
+    segment_choice: str = DEFAULT_SEGMENT_CHOICE
 
     def __post_init__(self) -> None:
         _choice("noise model", self.noise_model, NOISE_CHOICES)
         _choice("resampling", self.resampling, tuple(RESAMPLERS))
         _choice("kernel", self.kernel, KERNELS)
+        _choice("segment choice", self.segment_choice, SEGMENT_CHOICES)
         _whole("particles", self.particles, MIN_PARTICLES)
         _whole("seed", self.seed, 0)
         _whole("display_max", self.display_max, 1)
@@ -64,6 +74,10 @@ class MassSettings:
         _number("sigma_kernel_eta", self.sigma_kernel_eta, positive=False)
         _number("sigma_kernel_psi_deg", self.sigma_kernel_psi_deg, positive=False)
         _number("resample_below", self.resample_below, positive=False)
+        _number("thrust_error", self.thrust_error, positive=False)
+        if self.thrust_error > MAX_THRUST_ERROR:
+            raise ParameterError(f"thrust_error must be in [0, {MAX_THRUST_ERROR:g}], got "
+                                 f"{self.thrust_error!r}")
         delta = self.liu_west_delta
         if not (isinstance(delta, numbers.Real) and 1.0 / 3.0 < float(delta) <= 1.0):
             raise ParameterError(f"liu_west_delta must be in (1/3, 1] (a = (3δ − 1)/(2δ) in "

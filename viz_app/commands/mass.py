@@ -11,13 +11,15 @@ import argparse
 from core import Flight, ParameterError, ProgressBar
 from core.mass import (
     KERNELS,
+    MAX_THRUST_ERROR,
     NOISE_CHOICES,
     RESAMPLERS,
+    SEGMENT_CHOICES,
     MassSettings,
     NotApplicable,
     SegmentWindow,
     WindProfile,
-    estimate_mass,
+    estimate_segments,
 )
 
 SEGMENT_FORMS = "T0,T1 in unix s, or +S0,+S1 in s since the aircraft's first report"
@@ -61,6 +63,15 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "the reported σ is honest) or paper (eq. 40 random walk)")
     g.add_argument("--segment", metavar="T0,T1", help=f"climb segment: {SEGMENT_FORMS} "
                    "(e.g. +60,+180); default: the automatic one")
+    g.add_argument("--segment-choice", default=d.segment_choice, choices=SEGMENT_CHOICES,
+                   help="automatic segment: takeoff (first straight climb after lift-off, "
+                   "take-off thrust and flaps), longest (longest straight climb above "
+                   "1,500 ft) or whole (the whole climb in pieces, one take-off mass); default "
+                   f"{d.segment_choice} (takeoff when seen from lift-off, else longest)")
+    g.add_argument("--thrust-error", type=float, default=d.thrust_error, metavar="SIGMA",
+                   help="relative error σ_T of the thrust model (default "
+                   f"{d.thrust_error:g}, measured on recorded A320 climbs; 0.02 suits a flight "
+                   "simulated with openap's physics)")
 
 
 def run_estimate(args: argparse.Namespace, flight: Flight,
@@ -68,10 +79,14 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
     if args.particles < 2:
         raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    if not 0.0 <= args.thrust_error <= MAX_THRUST_ERROR:
+        raise ParameterError(f"--thrust-error must be in [0, {MAX_THRUST_ERROR:g}], got "
+                             f"{args.thrust_error:g}")
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
-                            resampling=args.resampling, seed=args.seed, kernel=args.kernel)
+                            resampling=args.resampling, seed=args.seed, kernel=args.kernel,
+                            thrust_error=args.thrust_error, segment_choice=args.segment_choice)
     try:
-        est = estimate_mass(
+        est = estimate_segments(
             flight, settings, target=args.target, aircraft=args.aircraft,
             segment=parse_segment(args.segment), wind_profile=wind_profile,
             progress=ProgressBar(1, "mass filter"))
