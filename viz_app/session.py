@@ -39,7 +39,8 @@ from core.flight import Flight
 from core.mass.estimate import prepare_mass_run
 from core.mass.filter import KERNELS, run_mass_filter
 from core.mass.noise import NOISE_MODELS
-from core.mass.segment import NO_CLIMB, climb_segment, pick_target
+from core.mass.segment import NO_CLIMB, climb_segment
+from core.mass.target import pick_target
 from core.resampling import RESAMPLERS
 from core.wind.estimate import WindEstimate, WindSettings, estimate_wind
 from core.wind.observations import WindObservations, wind_observations

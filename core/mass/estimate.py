@@ -25,8 +25,8 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     climb_segment,
-    pick_target,
 )
+from core.mass.target import pick_target
 from core.resampling import RESAMPLERS
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean

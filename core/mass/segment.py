@@ -257,22 +257,5 @@ def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | No
         truth_eta=float(np.nanmedian(eta)) if np.isfinite(eta).any() else None)
 
 
-def usable_climb_length(flight: Flight, icao24: str) -> int:
-    """Seconds of the automatic segment of ``icao24`` before the MAX_LENGTH_S cut (0: none)."""
-    sec, _ = per_second(flight, icao24)
-    start, stop = longest_run(usable_seconds(sec))
-    return stop - start if stop - start >= MIN_LENGTH_S else 0
-
-
 NO_CLIMB = (f"no aircraft has a straight climb of at least {MIN_LENGTH_S} s above "
             f"{MIN_AGL_FT:,.0f} ft")
-
-
-def pick_target(flight: Flight) -> str | None:
-    """The aircraft with the longest usable climb (ties: first in the file); None if none."""
-    best, best_len = None, 0
-    for icao in flight.aircraft:
-        n = usable_climb_length(flight, icao)
-        if n > best_len:
-            best, best_len = icao, n
-    return best

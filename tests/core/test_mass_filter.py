@@ -15,8 +15,9 @@ from core.mass.estimate import converged_after, estimate_mass
 from core.mass.filter import FilterParams, initialise, log_likelihood, run_mass_filter, step
 from core.mass.noise import NOISE_MODELS
 from core.mass.performance import performance
-from core.mass.segment import NotApplicable, climb_segment, pick_target
+from core.mass.segment import NotApplicable, climb_segment
 from core.mass.simulate import simulate_climb
+from core.mass.target import pick_target
 from core.resampling import normalise_log_weights
 
 B737 = performance("B737")
