@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from core.errors import FlightDataError, ParameterError
+from core.threads import limit_blas_threads
 
 EXIT_BAD_INPUT = 2
 
@@ -100,6 +101,7 @@ COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    limit_blas_threads()  # before numpy loads OpenBLAS (core.threads)
     argv = list(sys.argv[1:] if argv is None else argv)
     command = COMMANDS.get(argv[0]) if argv else None
     try:
