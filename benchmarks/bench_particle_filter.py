@@ -1,6 +1,8 @@
 """One full mass-filter step (propagate, kernel, weight, resample) at 10k, 100k and 1M particles.
 
-Compared in the same run with a straightforward numpy step of the same model (float64, no
+The compiled step (``core.mass.fused``, numba) against the numpy step it is tested against
+(``FilterParams(compiled=False)``), in turn at every step of the same climb. Compared also
+with a straightforward numpy step of the same model (float64, no
 in-place arithmetic, ``rng.choice``-style multinomial resampling, openap-free but otherwise the
 same equations) and with filterpy's resamplers. Prints particle-steps/s and the peak memory of
 the 1M-particle filter (tracemalloc: numpy allocations).
@@ -10,12 +12,15 @@ the 1M-particle filter (tracemalloc: numpy allocations).
 
 from __future__ import annotations
 
+import os
 import time
 import tracemalloc
+from dataclasses import replace
 
 import numpy as np
 
-from core.mass.filter import FilterParams, initialise, step
+from core.mass import fused
+from core.mass.filter import FilterParams, initialise, run_mass_filter, step
 from core.mass.noise import NOISE_MODELS
 from core.mass.performance import isa_density, performance
 from core.mass.segment import climb_segment
@@ -78,12 +83,15 @@ def time_it(fn, repeat: int) -> float:
     return (time.perf_counter() - t) / repeat
 
 
-def bench(n: int, obs: list) -> tuple[float, float, float]:
-    """Seconds per step over the same climb from the same initial particles: this filter
-    (median, mean; the default Liu–West kernel) and the naive step (median)."""
+def bench(n: int, obs: list) -> tuple[float, float, float, float]:
+    """Seconds per step over the same climb from the same initial particles, the three in
+    turn at every step (so they share the machine's load): the compiled step (median, mean;
+    the default Liu–West kernel), the numpy step (median) and the naive step (median)."""
     p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=n, kernel="liu-west")
-    rng = np.random.default_rng(0)
+    p_numpy = replace(p, compiled=False)
+    rng, rng_numpy = np.random.default_rng(0), np.random.default_rng(0)
     state = initialise(obs[0], p, rng)
+    state_numpy = initialise(obs[0], p_numpy, rng_numpy)
     sp = state.particles
     x = {k: getattr(sp, f).astype(np.float64) for k, f in (
         ("m", "mass_kg"), ("eta", "eta"), ("x", "x_m"), ("y", "y_m"), ("z", "z_m"),
@@ -91,30 +99,42 @@ def bench(n: int, obs: list) -> tuple[float, float, float]:
         ("vwy", "vwy_ms"))}
     var = NOISE_MODELS["n2"].sigmas ** 2
     steps = range(1, len(obs)) if n < 1_000_000 else range(1, 40)
-    ours, naive = [], []
+    ours, numpy_path, naive = [], [], []
     for k in steps:
         t = time.perf_counter()
         state, _ = step(state, obs[k], p, rng)
         ours.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        state_numpy, _ = step(state_numpy, obs[k], p_numpy, rng_numpy)
+        numpy_path.append(time.perf_counter() - t)
         y = obs[k].vector
         y[:2] -= state.origin_xy
         t = time.perf_counter()
         x = naive_step(x, y, var, rng)
         naive.append(time.perf_counter() - t)
-    ours, naive = ours[3:], naive[3:]  # the first steps also pay for first allocations
-    return float(np.median(ours)), float(np.mean(ours)), float(np.median(naive))
+    ours, numpy_path, naive = ours[3:], numpy_path[3:], naive[3:]  # first allocations
+    return (float(np.median(ours)), float(np.mean(ours)), float(np.median(numpy_path)),
+            float(np.median(naive)))
 
 
 def main() -> None:
     obs = observations()
+    if fused.AVAILABLE:  # compile (or load the cache) before timing
+        list(run_mass_filter(obs[:3], FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
+                                                   particles=100, kernel="liu-west"), 0))
+    else:
+        print("numba not installed: the compiled column is the numpy step")
     print("one mass-filter step (propagate, kernel, weight, resample), B737, Σn2, residual, "
           "Liu-West kernel; median and mean over a climb (1M: its first 40 s)")
-    print(f"{'N':>9} {'median ms':>10} {'mean ms':>8} {'M p-steps/s':>12} {'naive ms':>9} "
-          f"{'M p-steps/s':>12} {'speed-up':>8}")
+    print(f"load average before: {os.getloadavg()[0]:.1f} (2 cores)")
+    print(f"{'N':>9} {'compiled ms':>11} {'mean ms':>8} {'M p-steps/s':>12} {'numpy ms':>9} "
+          f"{'speed-up':>8} {'naive ms':>9} {'speed-up':>8}")
     for n in (10_000, 100_000, 1_000_000):
-        t_med, t_mean, t_naive = bench(n, obs)
-        print(f"{n:>9} {1e3 * t_med:>10.1f} {1e3 * t_mean:>8.1f} {n / t_med / 1e6:>12.2f} "
-              f"{1e3 * t_naive:>9.1f} {n / t_naive / 1e6:>12.2f} {t_naive / t_med:>7.1f}x")
+        t_med, t_mean, t_numpy, t_naive = bench(n, obs)
+        print(f"{n:>9} {1e3 * t_med:>11.1f} {1e3 * t_mean:>8.1f} {n / t_med / 1e6:>12.2f} "
+              f"{1e3 * t_numpy:>9.1f} {t_numpy / t_med:>7.2f}x {1e3 * t_naive:>9.1f} "
+              f"{t_naive / t_med:>7.1f}x")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
 
     print("\nresampling 1M weights (ms)")
     rng = np.random.default_rng(1)

@@ -70,6 +70,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.mass import fused
 from core.mass.dynamics import (
     STATE_FIELDS,
     TABLE_IV,
@@ -131,6 +132,7 @@ class FilterParams:
     flap_deg: float = 0.0  # flap angle of the segment (drag polar, openap nonclean)
     gear_down: bool = False
     takeoff_thrust: bool = False  # take-off thrust table instead of the climb table
+    compiled: bool = True  # the compiled step (core.mass.fused) when numba is installed
 
     def eta_bounds(self, mass_kg: np.ndarray) -> tuple[np.ndarray, float]:
         """(lowest, highest) effective η a mass allows: eq. 27 widened by the thrust error."""
@@ -271,13 +273,13 @@ def log_likelihood(p: PointMassState, y: np.ndarray, var: np.ndarray) -> np.ndar
     return out
 
 
-def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
-              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (module docstring).
+def _liu_west_moments(p: PointMassState, params: FilterParams, w: np.ndarray | None
+                      ) -> tuple[float, float, float, np.ndarray, np.ndarray, np.ndarray]:
+    """a, θ̄_m, θ̄_η, the Cholesky factor L of h² V, and the centred m − θ̄_m, η − θ̄_η.
 
     Moments in float32 on centred values (mass σ ~ 10³ kg against a mean ~ 10⁴–10⁵ kg).
     """
-    n, delta = len(p), params.liu_west_delta
+    delta = params.liu_west_delta
     a = (3.0 * delta - 1.0) / (2.0 * delta)
     h2 = 1.0 - a * a
     w32 = None if w is None else w.astype(DTYPE)
@@ -298,6 +300,15 @@ def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
     V = np.array([[max(V00, 1e-2 * params.kernel_m ** 2), V01],
                   [V01, max(V11, 1e-2 * params.sigma_kernel_eta ** 2)]])
     L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
+    return a, mu_m, mu_e, L, dm, de
+
+
+def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
+              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (module docstring)."""
+    n = len(p)
+    a, mu_m, mu_e, L, dm, de = _liu_west_moments(p, params, w)
+    prod = np.empty_like(dm)
     # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
     dm *= DTYPE(a)
     dm += DTYPE(mu_m)
@@ -357,6 +368,35 @@ def predicted_observation(p: PointMassState, w: np.ndarray | None = None) -> np.
                      mean(p.vay_ms) + vwy, mean(p.vz_ms), vwx, vwy])
 
 
+def propagate_weigh(p: PointMassState, params: FilterParams, dt: float, cond: Conditions,
+                    eps: np.ndarray, y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None
+                    ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
+    """Lines 18–28 and 13 of Algorithm 1 with the 6N normals ``eps``: (prior after the kernel,
+    log p(y_t | x_t) float32, E[h(x_t)] under the previous weights ``prev_w``).
+
+    One compiled pass (``core.mass.fused``) when ``params.compiled`` and numba is installed,
+    else the numpy functions, which are its reference.
+    """
+    n = len(p)
+    if params.compiled and fused.AVAILABLE:
+        if params.kernel not in KERNELS:
+            raise ValueError(f"unknown kernel {params.kernel!r}: paper or liu-west")
+        moments = _liu_west_moments(p, params, prev_w)[:4] if params.kernel == "liu-west" \
+            else None
+        widen = ETA_ALLOWANCE_SIGMAS * params.thrust_error
+        return fused.propagate_weigh(
+            p, params.perf, params.ar, dt, cond, eps,
+            fused.kernel_coefficients(params.kernel, params.kernel_m, params.sigma_kernel_eta,
+                                      moments),
+            (1.0 - widen, 1.0 + widen), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var,
+            prev_w)
+    prior = propagate(p, params.perf, params.ar, dt, eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
+                      cond)  # eq. 13–26, lines 18–20
+    prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28 (eps changed)
+    pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
+    return prior, log_likelihood(prior, y, var), pred  # eq. 39, line 13
+
+
 def step(state: FilterState, obs: Observation, params: FilterParams,
          rng: np.random.Generator) -> tuple[FilterState, MassSnapshot]:
     """One SIR step of Algorithm 1 (module docstring); pure: ``state`` is not modified."""
@@ -365,16 +405,13 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     if dt <= 0.0:
         raise ValueError(f"observations must move forward in time (dt = {dt} s)")
     eps = gaussian(rng, 6 * n)
-    prior = propagate(state.particles, params.perf, params.ar, dt,
-                      eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
-                      params.conditions(obs))  # eq. 13–26, lines 18–20
     prev_w = None if state.log_weights is None else np.exp(state.log_weights)
-    prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28
     y = obs.vector
     y[0] -= state.origin_xy[0]
     y[1] -= state.origin_xy[1]
     var = params.noise.sigmas ** 2 + np.asarray(obs.extra_var)  # eq. 38 (+ profile variance)
-    logw = log_likelihood(prior, y, var)  # eq. 39, line 13
+    prior, logw, pred = propagate_weigh(state.particles, params, dt, params.conditions(obs),
+                                        eps, y, var, prev_w)
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
         logw = logw + state.log_weights
     w, _ = normalise_log_weights(logw)  # line 14, log-sum-exp
@@ -384,7 +421,10 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     e_mean, e_std = _weighted_mean_std(w32, prior.eta)
     resampled = params.resamples(ess)
     if resampled:
-        ancestors = resample(params.resampling, w, rng)  # lines 15–17
+        if params.compiled and fused.AVAILABLE and params.resampling == "residual":
+            ancestors = fused.residual(w, rng)  # lines 15–17, the same draws compiled
+        else:
+            ancestors = resample(params.resampling, w, rng)  # lines 15–17
         posterior, carried = prior.take(ancestors), None
     else:  # ESS high enough: keep the weighted cloud (module docstring)
         ancestors = np.arange(n, dtype=np.int64)
@@ -397,7 +437,6 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     shown_particles = shown_particles.replace(
         x_m=shown_particles.x_m + DTYPE(state.origin_xy[0]),
         y_m=shown_particles.y_m + DTYPE(state.origin_xy[1]))
-    pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
     pred[0] += state.origin_xy[0]
     pred[1] += state.origin_xy[1]
     snapshot = MassSnapshot(

@@ -1,0 +1,323 @@
+"""One compiled pass per particle-filter step: propagate, kernel, weigh (numba).
+
+The numpy step (``filter.py``) walks the 1M-particle arrays some forty times (each operation a
+pass over memory); this pass reads each particle's ten states once and writes its ten new
+states and its log-weight once. It computes what the numpy reference computes, in the same
+order and in float32, from the same standard normals (drawn by ``filter.gaussian`` before the
+pass): eq. 13–26 with the thrust table read at the particle's altitude, airspeed and vertical
+rate (trilinear, as ``performance.interpolate_table``), eq. 18–19, the kernel of eq. 40 (paper
+or Liu–West, whose moments are taken beforehand by the caller), eq. 27's bounds and eq. 39.
+``tests/core/test_mass_fused.py`` checks it against the numpy functions to float32 tolerance.
+
+It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,
+float64 sums), which the numpy step computes in eight more passes.
+
+numba is optional: :data:`AVAILABLE` is False without it and the filter runs the numpy path.
+The compiled code is cached on disk (``cache=True``): the first run on a machine compiles for
+some seconds, later processes load it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.mass.dynamics import STATE_FIELDS, ARParams, Conditions, PointMassState
+from core.mass.performance import (
+    _BREAK_INDEX,
+    ALT_STEP_FT,
+    H_TROPO,
+    LAPSE,
+    R_AIR,
+    RHO0,
+    ROC_STEP_FPM,
+    T0_ISA,
+    T_TROPO,
+    TAS_MIN_KT,
+    TAS_STEP_KT,
+    DragPolar,
+    Performance,
+)
+from core.units import FPM, FT, G0, KT
+
+try:  # optional: the numpy path is the reference and the fallback
+    import numba
+except ImportError:  # pragma: no cover - depends on the installation
+    numba = None
+
+AVAILABLE = numba is not None
+F32 = np.float32
+
+
+def _pass(state, eps, out, logw, pred_sum, prev_w, table, consts, kern, y, ys, scale, use):
+    """The loop (compiled by numba when available). Arrays float32 unless named otherwise.
+
+    state, out: tuples of the ten state arrays (n,); eps: (6, n) normals (v_z, w_x, w_y,
+    kernel m, kernel η, ψ); logw (n,); pred_sum (8,) float64, += Σ w_prev h(x); prev_w (n,)
+    float64, or (0,) for 1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see
+    ``propagate_weigh``); y, ys, scale (8,): the observation relative to the origin, y·scale
+    and √(½/σ²); use (8,) bool: observed.
+    """
+    m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
+    m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
+    n = m_.size
+    (dt, half_s, cd0, k, dT, a_vz, s_vz, a_wx, s_wx, a_wy, s_wy, oew, mtow,
+     low_widen, high, psi_scale, x_ref) = consts
+    c_m, a_m, l00, c_e, a_e, l10, l11 = kern
+    n_alt, n_tas, n_roc = table.shape
+    lim_z, lim_v, lim_r = F32(n_alt - 1.0001), F32(n_tas - 1.0001), F32(n_roc - 1.0001)
+    inv_alt, inv_tas, inv_roc = F32(1.0 / (ALT_STEP_FT * FT)), F32(1.0 / (TAS_STEP_KT * KT)), \
+        F32(1.0 / (ROC_STEP_FPM * FPM))
+    v0, brk = F32(TAS_MIN_KT * KT), F32(_BREAK_INDEX)
+    expo = F32(G0 / (R_AIR * LAPSE) - 1.0)
+    lapse_t0, rho0, htropo = F32(-LAPSE / T0_ISA), F32(RHO0), F32(H_TROPO)
+    strat = F32(-G0 / (R_AIR * T_TROPO))
+    g0, one, zero = F32(G0), F32(1.0), F32(0.0)
+    # ISA density ρ0 x^e, x = 1 − L z/T0: near x_ref (the cloud's) as x_ref^e (1 + u)^e
+    e64 = G0 / (R_AIR * LAPSE) - 1.0
+    x_ref_e, inv_ref = F32(float(x_ref) ** e64), F32(1.0 / float(x_ref))
+    c1, c2 = F32(e64), F32(e64 * (e64 - 1) / 2)
+    c3 = F32(e64 * (e64 - 1) * (e64 - 2) / 6)
+    c4 = F32(e64 * (e64 - 1) * (e64 - 2) * (e64 - 3) / 24)
+    c5 = F32(e64 * (e64 - 1) * (e64 - 2) * (e64 - 3) * (e64 - 4) / 120)
+    span = mtow - oew
+    equal = prev_w.size == 0
+    inv_n = 1.0 / n
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+    for i in range(n):
+        m, eta, x, yy, z = m_[i], e_[i], x_[i], y_[i], z_[i]
+        vax, vay, vz, vwx, vwy = vax_[i], vay_[i], vz_[i], vwx_[i], vwy_[i]
+        # eq. 20–26: acceleration at the state of t−1
+        va2 = vax * vax + vay * vay
+        v2 = vz * vz + va2
+        base = min(z, htropo) * lapse_t0 + one
+        u = (base - x_ref) * inv_ref
+        if abs(u) <= F32(0.02):  # (x_ref (1 + u))^e by its series: exact in float32 here
+            rho = x_ref_e * (one + u * (c1 + u * (c2 + u * (c3 + u * (c4 + u * c5))))) * rho0
+        else:
+            rho = base ** expo * rho0
+        if z > htropo:
+            rho *= np.exp(strat * (z - htropo))
+        if dT != zero:
+            t_isa = F32(T0_ISA - LAPSE * min(float(z), H_TROPO))
+            rho *= t_isa / (t_isa + dT)
+        qs = rho * half_s * v2
+        v = np.sqrt(v2)
+        # thrust table at (z, v, |v_z|): performance.grid_coordinates + interpolate_table
+        fz = z * inv_alt
+        if fz > brk:
+            fz += one
+        fv = (v - v0) * inv_tas
+        fr = abs(vz) * inv_roc
+        fz = min(max(fz, zero), lim_z)
+        fv = min(max(fv, zero), lim_v)
+        fr = min(max(fr, zero), lim_r)
+        iz, iv, ir = int(fz), int(fv), int(fr)
+        fz -= iz
+        fv -= iv
+        fr -= ir
+        c00 = table[iz, iv, ir] + (table[iz, iv, ir + 1] - table[iz, iv, ir]) * fr
+        c01 = table[iz, iv + 1, ir] + (table[iz, iv + 1, ir + 1] - table[iz, iv + 1, ir]) * fr
+        c10 = table[iz + 1, iv, ir] + (table[iz + 1, iv, ir + 1] - table[iz + 1, iv, ir]) * fr
+        c11 = table[iz + 1, iv + 1, ir] + (table[iz + 1, iv + 1, ir + 1]
+                                           - table[iz + 1, iv + 1, ir]) * fr
+        c00 += (c01 - c00) * fv
+        c10 += (c11 - c10) * fv
+        thrust = (c00 + (c10 - c00) * fz) * eta
+        lift = m * g0
+        drag = qs * cd0 + lift * lift * k / qs
+        acc = ((thrust - drag) / m - vz / v * g0) / np.sqrt(va2)
+        # eq. 15–17, then eq. 18–19 on v_z and the wind of t−1
+        x1 = x + (vax + vwx) * dt
+        y1 = yy + (vay + vwy) * dt
+        z1 = z + vz * dt
+        vax1 = vax + acc * vax * dt
+        vay1 = vay + acc * vay * dt
+        vz1 = vz * a_vz + s_vz * eps[0, i]
+        vwx1 = vwx * a_wx + s_wx * eps[1, i]
+        vwy1 = vwy * a_wy + s_wy * eps[2, i]
+        # eq. 40, lines 21–28: kernel on m and η, bounds of eq. 27, heading rotated by dψ
+        z0 = eps[3, i]
+        m1 = (m - c_m) * a_m + c_m + z0 * l00
+        m1 = min(max(m1, oew), mtow)
+        e1 = (eta - c_e) * a_e + c_e + z0 * l10 + eps[4, i] * l11
+        low = (one - F32(0.2) * (mtow - m1) / span) * low_widen
+        e1 = min(max(e1, low), high)
+        dpsi = eps[5, i] * psi_scale
+        if abs(dpsi) <= F32(0.5):  # Taylor series, within float32 rounding of cos and sin here
+            d2 = dpsi * dpsi
+            c = one - d2 * F32(0.5) * (one - d2 * F32(1 / 12) * (one - d2 * F32(1 / 30) * (
+                one - d2 * F32(1 / 56))))
+            s = dpsi * (one - d2 * F32(1 / 6) * (one - d2 * F32(1 / 20) * (
+                one - d2 * F32(1 / 42))))
+        else:
+            c, s = np.cos(dpsi), np.sin(dpsi)
+        vax2 = vax1 * c + vay1 * s
+        vay2 = vay1 * c - vax1 * s
+        m_o[i], e_o[i], x_o[i], y_o[i], z_o[i] = m1, e1, x1, y1, z1
+        vax_o[i], vay_o[i], vz_o[i], vwx_o[i], vwy_o[i] = vax2, vay2, vz1, vwx1, vwy1
+        # eq. 39 with diagonal Σ: −Σ_j ((h_j − y_j) √(½/σ_j²))², observed j only
+        lw = zero
+        if use[0]:
+            r = x1 * scale[0] - ys[0]
+            lw -= r * r
+        if use[1]:
+            r = y1 * scale[1] - ys[1]
+            lw -= r * r
+        if use[2]:
+            r = z1 * scale[2] - ys[2]
+            lw -= r * r
+        if use[3]:
+            r = (vax2 + vwx1 - y[3]) * scale[3]
+            lw -= r * r
+        if use[4]:
+            r = (vay2 + vwy1 - y[4]) * scale[4]
+            lw -= r * r
+        if use[5]:
+            r = vz1 * scale[5] - ys[5]
+            lw -= r * r
+        if use[6]:
+            r = vwx1 * scale[6] - ys[6]
+            lw -= r * r
+        if use[7]:
+            r = vwy1 * scale[7] - ys[7]
+            lw -= r * r
+        logw[i] = lw
+        w = inv_n if equal else prev_w[i]
+        s0 += w * x1
+        s1 += w * y1
+        s2 += w * z1
+        s3 += w * vax2
+        s4 += w * vay2
+        s5 += w * vz1
+        s6 += w * vwx1
+        s7 += w * vwy1
+    pred_sum[0] += s0
+    pred_sum[1] += s1
+    pred_sum[2] += s2
+    pred_sum[3] += s3 + s6
+    pred_sum[4] += s4 + s7
+    pred_sum[5] += s5
+    pred_sum[6] += s6
+    pred_sum[7] += s7
+
+
+def _residual_split(w, scale, tol, copies, resid):
+    """⌊N w_i / Σw + tol⌋ copies and the residuals, as ``resampling._residual_split``: R."""
+    n = w.size
+    total = 0
+    for i in range(n):
+        nw = w[i] * scale
+        c = int(nw + tol)
+        copies[i] = c
+        total += c
+    if total > n:  # the guard overshot: plain floor (resampling module docstring)
+        total = 0
+        for i in range(n):
+            copies[i] = int(w[i] * scale)
+            total += copies[i]
+    for i in range(n):
+        resid[i] = max(w[i] * scale - copies[i], 0.0)
+    return n - total
+
+
+def _residual_rest(resid, expo, copies, ancestors):
+    """The R remaining ancestors drawn from the residuals by the sorted uniforms of R + 1
+    exponentials (``resampling._sorted_uniforms``, ``_search_sorted``), then all ancestors."""
+    n, r = resid.size, expo.size - 1
+    if r > 0:
+        acc = 0.0
+        for i in range(n):  # cumulative residuals, normalised (c[-1] = 1 exactly)
+            acc += resid[i]
+            resid[i] = acc
+        last_c = resid[n - 1]
+        for i in range(n):
+            resid[i] /= last_c
+        last = 0  # first index with c ≥ 1: the last particle of positive residual
+        while resid[last] < 1.0:
+            last += 1
+        acc = 0.0
+        for k in range(r + 1):
+            acc += expo[k]
+            expo[k] = acc
+        j = 0
+        for k in range(r):  # sorted u: one merge instead of R binary searches
+            u = expo[k] / expo[r]
+            while j < n and resid[j] <= u:
+                j += 1
+            copies[min(j, last)] += 1
+    slot = 0
+    for i in range(n):
+        for _ in range(copies[i]):
+            ancestors[slot] = i
+            slot += 1
+
+
+if AVAILABLE:
+    _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+    _compiled = _jit(_pass)
+    _split, _rest = _jit(_residual_split), _jit(_residual_rest)
+
+
+def residual(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``core.resampling.residual`` compiled: the same ancestors from the same draws."""
+    w = np.ascontiguousarray(weights, dtype=np.float64)
+    n = w.size
+    total = float(np.sum(w, dtype=np.float64))
+    if not (np.isfinite(total) and total > 0.0) or float(w.min()) < 0.0:
+        raise ValueError(f"weights must be finite, non-negative, with a positive sum ({total})")
+    copies = np.empty(n, dtype=np.int64)
+    resid = np.empty(n)
+    r = _split(w, n / total, 4.0 * float(np.finfo(np.float64).eps) * n, copies, resid)
+    expo = rng.standard_exponential(r + 1) if r > 0 else np.zeros(1)
+    ancestors = np.empty(n, dtype=np.int64)
+    _rest(resid, expo, copies, ancestors)
+    return ancestors
+
+
+def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,
+                        liu_west: tuple[float, float, float, np.ndarray] | None
+                        ) -> tuple[float, ...]:
+    """(c_m, a_m, l00, c_e, a_e, l10, l11): m' = (m − c_m) a_m + c_m + l00 z0, η' likewise
+    + l10 z0 + l11 z1. Paper: a random walk; Liu–West: (a, θ̄_m, θ̄_η, L) from the caller."""
+    if kernel == "paper":
+        return 0.0, 1.0, kernel_m, 0.0, 1.0, 0.0, kernel_eta
+    a, mu_m, mu_e, L = liu_west  # type: ignore[misc]
+    return mu_m, a, L[0, 0], mu_e, a, L[1, 0], L[1, 1]
+
+
+def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: float,
+                    cond: Conditions, eps: np.ndarray, kern: tuple[float, ...],
+                    eta_bounds: tuple[float, float], sigma_psi_rad: float, y: np.ndarray,
+                    var: np.ndarray, prev_w: np.ndarray | None
+                    ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
+    """The compiled pass: (prior after the kernel, log p(y_t | x_t) float32, E_prev[h(x_t)]).
+
+    ``eps``: 6N standard normals in ``filter.step``'s order; ``kern`` from
+    :func:`kernel_coefficients`; ``eta_bounds``: (factor on η_min(m), upper bound), eq. 27 as
+    widened by the thrust-model error; ``y`` relative to the origin, NaN where not observed.
+    """
+    if not AVAILABLE:
+        raise RuntimeError("numba is not installed: use the numpy step")
+    n = len(p)
+    state = tuple(np.ascontiguousarray(getattr(p, f), dtype=F32) for f in STATE_FIELDS)
+    out = tuple(np.empty(n, dtype=F32) for _ in STATE_FIELDS)
+    logw = np.empty(n, dtype=F32)
+    pred = np.zeros(8)
+    polar = cond.polar or DragPolar(perf.cd0, perf.k)
+    table = (perf.takeoff_table if cond.takeoff else perf.climb_table).slice_dT(cond.dT_k, F32)
+    root = np.sqrt(dt)
+    z_ref = min(float(np.median(p.z_m[:: max(1, n // 1000)])), H_TROPO)
+    consts = tuple(F32(c) for c in (
+        dt, 0.5 * perf.wing_area_m2, polar.cd0, polar.k, cond.dT_k,
+        ar.alpha_vz ** dt, ar.sigma_vz * root, ar.alpha_wx ** dt, ar.sigma_wx * root,
+        ar.alpha_wy ** dt, ar.sigma_wy * root, perf.oew_kg, perf.mtow_kg, eta_bounds[0],
+        eta_bounds[1], sigma_psi_rad, 1.0 - LAPSE / T0_ISA * z_ref))
+    use = np.isfinite(y)
+    scale = np.sqrt(0.5 / var).astype(F32)
+    y0 = np.where(use, y, 0.0)
+    ys = np.array([F32(y0[j] * scale[j]) for j in range(8)], dtype=F32)  # as log_likelihood
+    _compiled(state, np.asarray(eps, dtype=F32).reshape(6, n), out, logw, pred,
+              np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
+              np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
+              y0.astype(F32), ys, scale, use)
+    return PointMassState(*out), logw, pred

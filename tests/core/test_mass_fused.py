@@ -1,0 +1,145 @@
+"""The compiled particle-filter pass (core.mass.fused) against the numpy step it replaces."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from core.mass import fused
+from core.mass.dynamics import STATE_FIELDS, Conditions, PointMassState
+from core.mass.filter import (
+    FilterParams,
+    Observation,
+    gaussian,
+    propagate_weigh,
+    run_mass_filter,
+)
+from core.mass.noise import NOISE_MODELS
+from core.mass.performance import performance
+from core.resampling import residual
+from tests.conftest import ROOT
+
+pytestmark = pytest.mark.skipif(not fused.AVAILABLE, reason="numba not installed")
+B737 = performance("B737")
+N = 4000
+
+
+def cloud(rng: np.random.Generator, z_spread_m: float = 30.0, z0_m: float = 2000.0
+          ) -> PointMassState:
+    """A cloud of N particles around a climbing B737, wider than a filter's to reach every
+    branch: far altitudes (the density series' edge, the stratosphere), odd speeds."""
+    f = np.float32
+    m = rng.uniform(B737.oew_kg, B737.mtow_kg, N)
+    z = z0_m + z_spread_m * rng.standard_normal(N)
+    z[:20] = rng.uniform(0.0, 13500.0, 20)  # series edge and beyond 11 km
+    return PointMassState(
+        mass_kg=m.astype(f), eta=rng.uniform(0.8, 1.1, N).astype(f),
+        x_m=rng.normal(0, 50, N).astype(f), y_m=rng.normal(0, 50, N).astype(f),
+        z_m=z.astype(f), vax_ms=rng.normal(140, 15, N).astype(f),
+        vay_ms=rng.normal(10, 15, N).astype(f), vz_ms=rng.normal(12, 4, N).astype(f),
+        vwx_ms=rng.normal(3, 2, N).astype(f), vwy_ms=rng.normal(-2, 2, N).astype(f))
+
+
+def both(params: FilterParams, p: PointMassState, cond: Conditions, y: np.ndarray,
+         prev_w: np.ndarray | None, seed: int = 0):
+    eps = gaussian(np.random.default_rng(seed), 6 * len(p))
+    var = params.noise.sigmas ** 2 + np.linspace(0.0, 2.0, 8)
+    ref = propagate_weigh(p, replace(params, compiled=False), 1.0, cond, eps.copy(), y, var,
+                          prev_w)
+    new = propagate_weigh(p, params, 1.0, cond, eps.copy(), y, var, prev_w)
+    return ref, new
+
+
+def assert_close(ref, new) -> None:
+    for f in STATE_FIELDS:
+        a, b = getattr(ref[0], f), getattr(new[0], f)
+        assert b.dtype == np.float32
+        scale = float(np.max(np.abs(a))) + 1.0
+        np.testing.assert_allclose(b, a, rtol=2e-6, atol=2e-6 * scale, err_msg=f)
+    np.testing.assert_allclose(new[1], ref[1], rtol=1e-5, atol=1e-5 * float(np.abs(ref[1]).max()))
+    np.testing.assert_allclose(new[2], ref[2], rtol=1e-5, atol=1e-4)
+
+
+@pytest.mark.parametrize("kernel", ["paper", "liu-west"])
+@pytest.mark.parametrize("case", ["clean ISA", "hot, flaps, take-off thrust, weighted"])
+def test_pass_equals_the_numpy_functions(kernel: str, case: str) -> None:
+    rng = np.random.default_rng(3)
+    p = cloud(rng)
+    params = FilterParams(perf=B737, noise=NOISE_MODELS["n3"], particles=N, kernel=kernel,
+                          sigma_kernel_psi_deg=20.0)  # ψ kernel beyond its series too
+    y = np.array([140.0, 12.0, 2013.0, 143.0, 8.0, 12.5, 3.5, -1.5])
+    prev_w = None
+    cond = Conditions()
+    if case != "clean ISA":
+        params = replace(params, flap_deg=5.0, takeoff_thrust=True, thrust_error=0.1)
+        cond = replace(params.conditions(Observation(0, *[0.0] * 8, dT_k=15.0)), dT_k=15.0)
+        y[[1, 6]] = np.nan  # not observed: left out of eq. 39
+        prev_w = rng.random(N) ** 4
+        prev_w /= prev_w.sum()
+    ref, new = both(params, p, cond, y, prev_w)
+    assert np.ptp(ref[1]) > 10.0  # the weights discriminate: a real comparison
+    assert_close(ref, new)
+
+
+def test_residual_resampling_draws_the_same_ancestors() -> None:
+    rng = np.random.default_rng(7)
+    cases = [rng.random(10_000) ** 8, rng.random(1000) ** 40, np.full(49, 1 / 49),
+             np.eye(1, 500, 17)[0], np.r_[rng.random(300), np.zeros(50)], np.ones(1)]
+    for w in cases:
+        w = w / w.sum()
+        for seed in range(3):
+            a = residual(w, np.random.default_rng(seed))
+            b = fused.residual(w, np.random.default_rng(seed))
+            np.testing.assert_array_equal(b, a)
+    with pytest.raises(ValueError, match="non-negative"):
+        fused.residual(np.array([0.5, -0.1, 0.6]), rng)
+
+
+def sim_observations(n: int = 25) -> list[Observation]:
+    rng = np.random.default_rng(11)
+    t = np.arange(n, dtype=float)
+    return [Observation(float(k), 140.0 * k + rng.normal(0, 3), 5.0 * k + rng.normal(0, 3),
+                        1800.0 + 12.7 * k + rng.normal(0, 5), 140.0 + rng.normal(0, 0.3),
+                        5.0 + rng.normal(0, 0.3), 12.7 + rng.normal(0, 0.5),
+                        rng.normal(0, 0.7), rng.normal(0, 0.7)) for k in t]
+
+
+@pytest.mark.parametrize("resample_below", [1.0, 0.05])
+def test_same_seed_same_estimate(resample_below: float) -> None:
+    """A whole run from the same draws. The first steps agree to rounding; then a weight whose
+    rounding crosses an integer of 1/N gets another copy in the resampling, and the runs
+    part like two seeds would: the estimates must still agree within the cloud's spread."""
+    obs = sim_observations()
+    params = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=20_000,
+                          kernel="liu-west", resample_below=resample_below)
+    runs = [list(run_mass_filter(obs, replace(params, compiled=c), seed=5)) for c in (True,
+                                                                                     False)]
+    sig = NOISE_MODELS["n2"].sigmas
+    for k, (a, b) in enumerate(zip(*runs, strict=True)):
+        close = 0.01 if k <= 2 else 1.0  # fractions of the cloud's σ and of Σn's σ
+        assert abs(a.mass_mean_kg - b.mass_mean_kg) <= close * b.mass_std_kg
+        assert abs(a.eta_mean - b.eta_mean) <= close * b.eta_std
+        assert np.all(np.abs(a.predicted - b.predicted) <= close * sig)
+        assert a.mass_std_kg == pytest.approx(b.mass_std_kg, rel=0.01 if k <= 2 else 0.5)
+    assert any(not s.extra["resampled"] for s in runs[0][1:]) == (resample_below < 1.0)
+    assert runs[0][-1].mass_std_kg < runs[0][0].mass_std_kg / 2  # the data were weighed
+
+
+def test_falls_back_to_numpy_without_numba() -> None:
+    code = ("import sys; sys.modules['numba'] = None\n"
+            "from core.mass import fused; assert not fused.AVAILABLE\n"
+            "from tests.core.test_mass_fused import sim_observations\n"
+            "from core.mass.filter import FilterParams, run_mass_filter\n"
+            "from core.mass.noise import NOISE_MODELS\n"
+            "from core.mass.performance import performance\n"
+            "p = FilterParams(perf=performance('B737'), noise=NOISE_MODELS['n2'], "
+            "particles=2000)\n"
+            "print(list(run_mass_filter(sim_observations(5), p, seed=1))[-1].mass_mean_kg)\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert 37_000 < float(out.stdout.split()[-1]) < 70_000
