@@ -35,10 +35,10 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     per_second,
-    pick_target,
     successive_windows,
     takeoff_window,
 )
+from core.mass.target import pick_target
 from core.units import FPM, FT, KT
 
 SEGMENT_CHOICES = ("longest", "takeoff", "whole")
