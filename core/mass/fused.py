@@ -2,12 +2,16 @@
 
 The numpy step (``filter.py``) walks the 1M-particle arrays some forty times (each operation a
 pass over memory); this pass reads each particle's ten states once and writes its ten new
-states and its log-weight once. It computes what the numpy reference computes, in the same
-order and in float32, from the same standard normals (drawn by ``filter.gaussian`` before the
-pass): eq. 13–26 with the thrust table read at the particle's altitude, airspeed and vertical
-rate (trilinear, as ``performance.interpolate_table``), eq. 18–19, the kernel of eq. 40 (paper
-or Liu–West, whose moments are taken beforehand by the caller), eq. 27's bounds and eq. 39.
-``tests/core/test_mass_fused.py`` checks it against the numpy functions to float32 tolerance.
+states and its log-weight once. It computes what the numpy reference computes, operation by
+operation in the same order and in float32, from the same standard normals (drawn by
+``filter.gaussian`` before the pass): eq. 13–26 with the thrust table read at the particle's
+altitude, airspeed and vertical rate (trilinear, as ``performance.interpolate_table``),
+eq. 18–19, the kernel of eq. 40 (paper or Liu–West, whose moments the caller takes
+beforehand), eq. 27's bounds and eq. 39. The transcendentals (the density's power, cos and sin
+of the heading kernel) are numpy's own, computed before the pass: numpy's SIMD versions are
+faster than numba's scalar ones, and so the pass gives the numpy step's results bit for bit
+(``tests/core/test_mass_fused.py``), and a seeded run the same estimates on either path.
+The compiled residual resampling draws the same ancestors from the same random numbers.
 
 It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,
 float64 sums), which the numpy step computes in eight more passes.
@@ -25,17 +29,12 @@ from core.mass.dynamics import STATE_FIELDS, ARParams, Conditions, PointMassStat
 from core.mass.performance import (
     _BREAK_INDEX,
     ALT_STEP_FT,
-    H_TROPO,
-    LAPSE,
-    R_AIR,
-    RHO0,
     ROC_STEP_FPM,
-    T0_ISA,
-    T_TROPO,
     TAS_MIN_KT,
     TAS_STEP_KT,
     DragPolar,
     Performance,
+    air_density,
 )
 from core.units import FPM, FT, G0, KT
 
@@ -48,38 +47,30 @@ AVAILABLE = numba is not None
 F32 = np.float32
 
 
-def _pass(state, eps, out, logw, pred_sum, prev_w, table, consts, kern, y, ys, scale, use):
+def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, consts, kern, y,
+          ys, scale, use):
     """The loop (compiled by numba when available). Arrays float32 unless named otherwise.
 
     state, out: tuples of the ten state arrays (n,); eps: (6, n) normals (v_z, w_x, w_y,
-    kernel m, kernel η, ψ); logw (n,); pred_sum (8,) float64, += Σ w_prev h(x); prev_w (n,)
-    float64, or (0,) for 1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see
+    kernel m, kernel η, ψ); rho_: density at the state's altitude; cos_, sin_: of the heading
+    kernel's dψ; logw (n,); pred_sum (8,) float64, += Σ w_prev h(x); prev_w (n,) float64, or
+    (0,) for 1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see
     ``propagate_weigh``); y, ys, scale (8,): the observation relative to the origin, y·scale
     and √(½/σ²); use (8,) bool: observed.
     """
     m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
     n = m_.size
-    (dt, half_s, cd0, k, dT, a_vz, s_vz, a_wx, s_wx, a_wy, s_wy, oew, mtow,
-     low_widen, high, psi_scale, x_ref) = consts
+    (dt, half_s, cd0, k, a_vz, s_vz, a_wx, s_wx, a_wy, s_wy, oew, mtow,
+     low_widen, high) = consts
     c_m, a_m, l00, c_e, a_e, l10, l11 = kern
     n_alt, n_tas, n_roc = table.shape
     lim_z, lim_v, lim_r = F32(n_alt - 1.0001), F32(n_tas - 1.0001), F32(n_roc - 1.0001)
     inv_alt, inv_tas, inv_roc = F32(1.0 / (ALT_STEP_FT * FT)), F32(1.0 / (TAS_STEP_KT * KT)), \
         F32(1.0 / (ROC_STEP_FPM * FPM))
     v0, brk = F32(TAS_MIN_KT * KT), F32(_BREAK_INDEX)
-    expo = F32(G0 / (R_AIR * LAPSE) - 1.0)
-    lapse_t0, rho0, htropo = F32(-LAPSE / T0_ISA), F32(RHO0), F32(H_TROPO)
-    strat = F32(-G0 / (R_AIR * T_TROPO))
     g0, one, zero = F32(G0), F32(1.0), F32(0.0)
-    # ISA density ρ0 x^e, x = 1 − L z/T0: near x_ref (the cloud's) as x_ref^e (1 + u)^e
-    e64 = G0 / (R_AIR * LAPSE) - 1.0
-    x_ref_e, inv_ref = F32(float(x_ref) ** e64), F32(1.0 / float(x_ref))
-    c1, c2 = F32(e64), F32(e64 * (e64 - 1) / 2)
-    c3 = F32(e64 * (e64 - 1) * (e64 - 2) / 6)
-    c4 = F32(e64 * (e64 - 1) * (e64 - 2) * (e64 - 3) / 24)
-    c5 = F32(e64 * (e64 - 1) * (e64 - 2) * (e64 - 3) * (e64 - 4) / 120)
-    span = mtow - oew
+    span = F32(float(mtow) - float(oew))
     equal = prev_w.size == 0
     inv_n = 1.0 / n
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
@@ -89,17 +80,7 @@ def _pass(state, eps, out, logw, pred_sum, prev_w, table, consts, kern, y, ys, s
         # eq. 20–26: acceleration at the state of t−1
         va2 = vax * vax + vay * vay
         v2 = vz * vz + va2
-        base = min(z, htropo) * lapse_t0 + one
-        u = (base - x_ref) * inv_ref
-        if abs(u) <= F32(0.02):  # (x_ref (1 + u))^e by its series: exact in float32 here
-            rho = x_ref_e * (one + u * (c1 + u * (c2 + u * (c3 + u * (c4 + u * c5))))) * rho0
-        else:
-            rho = base ** expo * rho0
-        if z > htropo:
-            rho *= np.exp(strat * (z - htropo))
-        if dT != zero:
-            t_isa = F32(T0_ISA - LAPSE * min(float(z), H_TROPO))
-            rho *= t_isa / (t_isa + dT)
+        rho = rho_[i]
         qs = rho * half_s * v2
         v = np.sqrt(v2)
         # thrust table at (z, v, |v_z|): performance.grid_coordinates + interpolate_table
@@ -112,9 +93,9 @@ def _pass(state, eps, out, logw, pred_sum, prev_w, table, consts, kern, y, ys, s
         fv = min(max(fv, zero), lim_v)
         fr = min(max(fr, zero), lim_r)
         iz, iv, ir = int(fz), int(fv), int(fr)
-        fz -= iz
-        fv -= iv
-        fr -= ir
+        fz -= F32(iz)  # float32, as numpy's in-place arithmetic (an int would promote)
+        fv -= F32(iv)
+        fr -= F32(ir)
         c00 = table[iz, iv, ir] + (table[iz, iv, ir + 1] - table[iz, iv, ir]) * fr
         c01 = table[iz, iv + 1, ir] + (table[iz, iv + 1, ir + 1] - table[iz, iv + 1, ir]) * fr
         c10 = table[iz + 1, iv, ir] + (table[iz + 1, iv, ir + 1] - table[iz + 1, iv, ir]) * fr
@@ -142,15 +123,7 @@ def _pass(state, eps, out, logw, pred_sum, prev_w, table, consts, kern, y, ys, s
         e1 = (eta - c_e) * a_e + c_e + z0 * l10 + eps[4, i] * l11
         low = (one - F32(0.2) * (mtow - m1) / span) * low_widen
         e1 = min(max(e1, low), high)
-        dpsi = eps[5, i] * psi_scale
-        if abs(dpsi) <= F32(0.5):  # Taylor series, within float32 rounding of cos and sin here
-            d2 = dpsi * dpsi
-            c = one - d2 * F32(0.5) * (one - d2 * F32(1 / 12) * (one - d2 * F32(1 / 30) * (
-                one - d2 * F32(1 / 56))))
-            s = dpsi * (one - d2 * F32(1 / 6) * (one - d2 * F32(1 / 20) * (
-                one - d2 * F32(1 / 42))))
-        else:
-            c, s = np.cos(dpsi), np.sin(dpsi)
+        c, s = cos_[i], sin_[i]
         vax2 = vax1 * c + vay1 * s
         vay2 = vay1 * c - vax1 * s
         m_o[i], e_o[i], x_o[i], y_o[i], z_o[i] = m1, e1, x1, y1, z1
@@ -306,17 +279,21 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     polar = cond.polar or DragPolar(perf.cd0, perf.k)
     table = (perf.takeoff_table if cond.takeoff else perf.climb_table).slice_dT(cond.dT_k, F32)
     root = np.sqrt(dt)
-    z_ref = min(float(np.median(p.z_m[:: max(1, n // 1000)])), H_TROPO)
     consts = tuple(F32(c) for c in (
-        dt, 0.5 * perf.wing_area_m2, polar.cd0, polar.k, cond.dT_k,
+        dt, 0.5 * perf.wing_area_m2, polar.cd0, polar.k,
         ar.alpha_vz ** dt, ar.sigma_vz * root, ar.alpha_wx ** dt, ar.sigma_wx * root,
         ar.alpha_wy ** dt, ar.sigma_wy * root, perf.oew_kg, perf.mtow_kg, eta_bounds[0],
-        eta_bounds[1], sigma_psi_rad, 1.0 - LAPSE / T0_ISA * z_ref))
+        eta_bounds[1]))
     use = np.isfinite(y)
     scale = np.sqrt(0.5 / var).astype(F32)
     y0 = np.where(use, y, 0.0)
     ys = np.array([F32(y0[j] * scale[j]) for j in range(8)], dtype=F32)  # as log_likelihood
-    _compiled(state, np.asarray(eps, dtype=F32).reshape(6, n), out, logw, pred,
+    eps = np.asarray(eps, dtype=F32).reshape(6, n)
+    # the numpy step's own density and rotation (SIMD transcendentals; identical bits)
+    rho = air_density(state[4], cond.dT_k)
+    dpsi = eps[5]
+    dpsi *= F32(sigma_psi_rad)  # in place, as filter._kernel does
+    _compiled(state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw, pred,
               np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
               np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
               y0.astype(F32), ys, scale, use)

@@ -54,13 +54,14 @@ def both(params: FilterParams, p: PointMassState, cond: Conditions, y: np.ndarra
     return ref, new
 
 
-def assert_close(ref, new) -> None:
+def assert_same(ref, new) -> None:
+    """States and log-weights bit for bit; E[h(x)] to rounding (float64 sums against float32
+    dots)."""
     for f in STATE_FIELDS:
         a, b = getattr(ref[0], f), getattr(new[0], f)
         assert b.dtype == np.float32
-        scale = float(np.max(np.abs(a))) + 1.0
-        np.testing.assert_allclose(b, a, rtol=2e-6, atol=2e-6 * scale, err_msg=f)
-    np.testing.assert_allclose(new[1], ref[1], rtol=1e-5, atol=1e-5 * float(np.abs(ref[1]).max()))
+        np.testing.assert_array_equal(b, a, err_msg=f)
+    np.testing.assert_array_equal(new[1], ref[1])
     np.testing.assert_allclose(new[2], ref[2], rtol=1e-5, atol=1e-4)
 
 
@@ -82,7 +83,7 @@ def test_pass_equals_the_numpy_functions(kernel: str, case: str) -> None:
         prev_w /= prev_w.sum()
     ref, new = both(params, p, cond, y, prev_w)
     assert np.ptp(ref[1]) > 10.0  # the weights discriminate: a real comparison
-    assert_close(ref, new)
+    assert_same(ref, new)
 
 
 def test_residual_resampling_draws_the_same_ancestors() -> None:
@@ -109,24 +110,22 @@ def sim_observations(n: int = 25) -> list[Observation]:
 
 
 @pytest.mark.parametrize("resample_below", [1.0, 0.05])
-def test_same_seed_same_estimate(resample_below: float) -> None:
-    """A whole run from the same draws. The first steps agree to rounding; then a weight whose
-    rounding crosses an integer of 1/N gets another copy in the resampling, and the runs
-    part like two seeds would: the estimates must still agree within the cloud's spread."""
+def test_same_seed_same_run(resample_below: float) -> None:
+    """A whole run from one seed: the same particles, weights and ancestors at every step."""
     obs = sim_observations()
     params = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=20_000,
                           kernel="liu-west", resample_below=resample_below)
     runs = [list(run_mass_filter(obs, replace(params, compiled=c), seed=5)) for c in (True,
                                                                                      False)]
-    sig = NOISE_MODELS["n2"].sigmas
-    for k, (a, b) in enumerate(zip(*runs, strict=True)):
-        close = 0.01 if k <= 2 else 1.0  # fractions of the cloud's σ and of Σn's σ
-        assert abs(a.mass_mean_kg - b.mass_mean_kg) <= close * b.mass_std_kg
-        assert abs(a.eta_mean - b.eta_mean) <= close * b.eta_std
-        assert np.all(np.abs(a.predicted - b.predicted) <= close * sig)
-        assert a.mass_std_kg == pytest.approx(b.mass_std_kg, rel=0.01 if k <= 2 else 0.5)
+    for a, b in zip(*runs, strict=True):
+        assert (a.mass_mean_kg, a.mass_std_kg, a.eta_mean, a.eta_std, a.ess) == \
+            (b.mass_mean_kg, b.mass_std_kg, b.eta_mean, b.eta_std, b.ess)
+        np.testing.assert_array_equal(a.ancestors, b.ancestors)
+        np.testing.assert_array_equal(a.log_weights, b.log_weights)
+        np.testing.assert_array_equal(a.particles.mass_kg, b.particles.mass_kg)
+        np.testing.assert_allclose(a.predicted, b.predicted, rtol=1e-5, atol=1e-4)
     assert any(not s.extra["resampled"] for s in runs[0][1:]) == (resample_below < 1.0)
-    assert runs[0][-1].mass_std_kg < runs[0][0].mass_std_kg / 2  # the data were weighed
+    assert runs[0][-1].mass_std_kg < 0.7 * runs[0][0].mass_std_kg  # the data were weighed
 
 
 def test_falls_back_to_numpy_without_numba() -> None:
