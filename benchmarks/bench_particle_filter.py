@@ -83,10 +83,12 @@ def time_it(fn, repeat: int) -> float:
     return (time.perf_counter() - t) / repeat
 
 
-def bench(n: int, obs: list) -> tuple[float, float, float, float]:
+def bench(n: int, obs: list) -> tuple[float, ...]:
     """Seconds per step over the same climb from the same initial particles, the three in
     turn at every step (so they share the machine's load): the compiled step (median, mean;
-    the default Liu–West kernel), the numpy step (median) and the naive step (median)."""
+    the default Liu–West kernel), the numpy step (median), the naive step (median), and the
+    CPU time of the compiled and the numpy step (median; less sensitive to other processes
+    than wall time on a shared machine, all three being single-threaded)."""
     p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=n, kernel="liu-west")
     p_numpy = replace(p, compiled=False)
     rng, rng_numpy = np.random.default_rng(0), np.random.default_rng(0)
@@ -99,22 +101,24 @@ def bench(n: int, obs: list) -> tuple[float, float, float, float]:
         ("vwy", "vwy_ms"))}
     var = NOISE_MODELS["n2"].sigmas ** 2
     steps = range(1, len(obs)) if n < 1_000_000 else range(1, 40)
-    ours, numpy_path, naive = [], [], []
+    ours, numpy_path, naive, cpu, cpu_numpy = [], [], [], [], []
     for k in steps:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         state, _ = step(state, obs[k], p, rng)
         ours.append(time.perf_counter() - t)
-        t = time.perf_counter()
+        cpu.append(time.process_time() - c)
+        t, c = time.perf_counter(), time.process_time()
         state_numpy, _ = step(state_numpy, obs[k], p_numpy, rng_numpy)
         numpy_path.append(time.perf_counter() - t)
+        cpu_numpy.append(time.process_time() - c)
         y = obs[k].vector
         y[:2] -= state.origin_xy
         t = time.perf_counter()
         x = naive_step(x, y, var, rng)
         naive.append(time.perf_counter() - t)
-    ours, numpy_path, naive = ours[3:], numpy_path[3:], naive[3:]  # first allocations
-    return (float(np.median(ours)), float(np.mean(ours)), float(np.median(numpy_path)),
-            float(np.median(naive)))
+    med = lambda x: float(np.median(x[3:]))  # noqa: E731  (first steps: first allocations)
+    return med(ours), float(np.mean(ours[3:])), med(numpy_path), med(naive), med(cpu), \
+        med(cpu_numpy)
 
 
 def main() -> None:
@@ -128,12 +132,14 @@ def main() -> None:
           "Liu-West kernel; median and mean over a climb (1M: its first 40 s)")
     print(f"load average before: {os.getloadavg()[0]:.1f} (2 cores)")
     print(f"{'N':>9} {'compiled ms':>11} {'mean ms':>8} {'M p-steps/s':>12} {'numpy ms':>9} "
-          f"{'speed-up':>8} {'naive ms':>9} {'speed-up':>8}")
+          f"{'speed-up':>8} {'naive ms':>9} {'speed-up':>8} {'CPU ms':>7} {'numpy CPU':>9} "
+          f"{'speed-up':>8}")
     for n in (10_000, 100_000, 1_000_000):
-        t_med, t_mean, t_numpy, t_naive = bench(n, obs)
+        t_med, t_mean, t_numpy, t_naive, c_med, c_numpy = bench(n, obs)
         print(f"{n:>9} {1e3 * t_med:>11.1f} {1e3 * t_mean:>8.1f} {n / t_med / 1e6:>12.2f} "
               f"{1e3 * t_numpy:>9.1f} {t_numpy / t_med:>7.2f}x {1e3 * t_naive:>9.1f} "
-              f"{t_naive / t_med:>7.1f}x")
+              f"{t_naive / t_med:>7.1f}x {1e3 * c_med:>7.1f} {1e3 * c_numpy:>9.1f} "
+              f"{c_numpy / c_med:>7.2f}x")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
     print("\nresampling 1M weights (ms)")
