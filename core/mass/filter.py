@@ -421,11 +421,13 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     e_mean, e_std = _weighted_mean_std(w32, prior.eta)
     resampled = params.resamples(ess)
     if resampled:
-        if params.compiled and fused.AVAILABLE and params.resampling == "residual":
+        compiled = params.compiled and fused.AVAILABLE
+        if compiled and params.resampling == "residual":
             ancestors = fused.residual(w, rng)  # lines 15–17, the same draws compiled
         else:
             ancestors = resample(params.resampling, w, rng)  # lines 15–17
-        posterior, carried = prior.take(ancestors), None
+        posterior = fused.take(prior, ancestors) if compiled else prior.take(ancestors)
+        carried = None
     else:  # ESS high enough: keep the weighted cloud (module docstring)
         ancestors = np.arange(n, dtype=np.int64)
         with np.errstate(divide="ignore"):
