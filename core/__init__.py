@@ -6,7 +6,8 @@ The public API (what the app and a user's script import; the rest is internal):
 
 - ``core``: :func:`load_flight` and :class:`Flight`, the user-facing errors, the progress bar,
   the local frame (:func:`to_enu`, :func:`from_enu`), the terminal-area scenario
-  (:func:`simulate_tma`, :func:`write_tma`, its target's :data:`TARGET_ICAO24`);
+  (:func:`simulate_tma`, :func:`write_tma`, its target's :data:`TARGET_ICAO24`), the BLAS
+  thread limit a command sets first (:func:`limit_blas_threads`);
 - ``core.wind``: the wind-profile Kalman filter (in 't Veld et al.);
 - ``core.mass``: the mass/thrust particle filter (Sun et al.);
 - ``core.units``: unit constants (NM, FT, KT, FPM, G0).
@@ -27,6 +28,7 @@ if TYPE_CHECKING:
     from core.magnetic import declination_deg
     from core.progress import ProgressBar
     from core.scenario_tma import TARGET_CALLSIGN, TARGET_ICAO24, simulate_tma, write_tma
+    from core.threads import limit_blas_threads
 
 _WHERE = {
     "FlightDataError": "core.errors", "ParameterError": "core.errors",
@@ -36,11 +38,12 @@ _WHERE = {
     "ProgressBar": "core.progress",
     "simulate_tma": "core.scenario_tma", "write_tma": "core.scenario_tma",
     "TARGET_ICAO24": "core.scenario_tma", "TARGET_CALLSIGN": "core.scenario_tma",
+    "limit_blas_threads": "core.threads",
 }
 
 __all__ = ["TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError", "ParameterError",
-           "ProgressBar", "declination_deg", "from_enu", "load_flight", "simulate_tma", "to_enu",
-           "write_tma"]
+           "ProgressBar", "declination_deg", "from_enu", "limit_blas_threads", "load_flight",
+           "simulate_tma", "to_enu", "write_tma"]
 
 
 def __getattr__(name: str) -> object:

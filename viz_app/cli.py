@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from core import FlightDataError, ParameterError
+from core import FlightDataError, ParameterError, limit_blas_threads
 
 EXIT_BAD_INPUT = 2
 
@@ -110,6 +110,7 @@ COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate, "reproduce": cmd
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    limit_blas_threads()  # before numpy loads OpenBLAS (core.threads)
     argv = list(sys.argv[1:] if argv is None else argv)
     command = COMMANDS.get(argv[0]) if argv else None
     try:

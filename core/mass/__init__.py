@@ -39,7 +39,6 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     climb_segment,
-    pick_target,
 )
 from core.mass.settings import (
     DEFAULT_SEGMENT_CHOICE,
@@ -51,6 +50,7 @@ from core.mass.settings import (
     MassSettings,
 )
 from core.mass.simulate import simulate_climb
+from core.mass.target import pick_target
 from core.mass.whole_climb import WholeClimbEstimate, estimate_segments, estimate_whole_climb
 from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample

@@ -27,10 +27,10 @@ from core.mass.segment import (
     WindProfile,
     climb_segment,
     per_second,
-    pick_target,
     takeoff_window,
 )
 from core.mass.settings import MassSettings
+from core.mass.target import pick_target
 from core.mass.window import SegmentWindow
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean

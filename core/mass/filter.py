@@ -70,6 +70,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import core.mass.fused as fused
 from core.mass.dynamics import (
     STATE_FIELDS,
     TABLE_IV,
@@ -79,7 +80,7 @@ from core.mass.dynamics import (
     eta_min,
     propagate,
 )
-from core.mass.kernel import DTYPE, gaussian, liu_west
+from core.mass.kernel import DTYPE, gaussian, liu_west, liu_west_moments
 from core.mass.likelihood import log_likelihood
 from core.mass.noise import NoiseModel, Observable
 from core.mass.performance import Performance
@@ -138,6 +139,7 @@ class FilterParams:
     flap_deg: float = 0.0  # flap angle of the segment (drag polar, openap nonclean)
     gear_down: bool = False
     takeoff_thrust: bool = False  # take-off thrust table instead of the climb table
+    compiled: bool = True  # the compiled step (core.mass.fused) when numba is installed
 
     @classmethod
     def from_settings(cls, settings: MassSettings, perf: Performance, noise: NoiseModel,
@@ -248,6 +250,35 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
     return p.replace(mass_kg=mass, eta=eta, vax_ms=vax, vay_ms=vay)
 
 
+def propagate_weigh(p: PointMassState, params: FilterParams, dt: float, cond: Conditions,
+                    eps: np.ndarray, y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None
+                    ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
+    """Lines 18–28 and 13 of Algorithm 1 with the 6N normals ``eps``: (prior after the kernel,
+    log p(y_t | x_t) float32, E[h(x_t)] under the previous weights ``prev_w``).
+
+    One compiled pass (``core.mass.fused``) when ``params.compiled`` and numba is installed,
+    else the numpy functions, which are its reference.
+    """
+    n = len(p)
+    if params.compiled and fused.AVAILABLE:
+        if params.kernel not in KERNELS:
+            raise ValueError(f"unknown kernel {params.kernel!r}: paper or liu-west")
+        moments = liu_west_moments(p, params, prev_w)[:4] if params.kernel == "liu-west" \
+            else None
+        widen = ETA_ALLOWANCE_SIGMAS * params.thrust_error
+        return fused.propagate_weigh(
+            p, params.perf, params.ar, dt, cond, eps,
+            fused.kernel_coefficients(params.kernel, params.kernel_m, params.sigma_kernel_eta,
+                                      moments),
+            (1.0 - widen, 1.0 + widen), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var,
+            prev_w)
+    prior = propagate(p, params.perf, params.ar, dt, eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
+                      cond)  # eq. 13–26, lines 18–20
+    prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28 (eps changed)
+    pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
+    return prior, log_likelihood(prior, y, var), pred  # eq. 39, line 13
+
+
 def step(state: FilterState, obs: Observation, params: FilterParams,
          rng: np.random.Generator) -> tuple[FilterState, MassSnapshot]:
     """One SIR step of Algorithm 1 (module docstring); pure: ``state`` is not modified."""
@@ -256,16 +287,13 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     if dt <= 0.0:
         raise ValueError(f"observations must move forward in time (dt = {dt} s)")
     eps = gaussian(rng, 6 * n)
-    prior = propagate(state.particles, params.perf, params.ar, dt,
-                      eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
-                      params.conditions(obs))  # eq. 13–26, lines 18–20
     prev_w = None if state.log_weights is None else np.exp(state.log_weights)
-    prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28
     y = obs.vector
     y[Observable.X] -= state.origin_xy[0]
     y[Observable.Y] -= state.origin_xy[1]
     var = params.noise.sigmas ** 2 + np.asarray(obs.extra_var)  # eq. 38 (+ profile variance)
-    logw = log_likelihood(prior, y, var)  # eq. 39, line 13
+    prior, logw, pred = propagate_weigh(state.particles, params, dt, params.conditions(obs),
+                                        eps, y, var, prev_w)
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
         logw = logw + state.log_weights
     w, _ = normalise_log_weights(logw)  # line 14, log-sum-exp
@@ -275,8 +303,13 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     e_mean, e_std = weighted_mean_std(w32, prior.eta)
     resampled = params.resamples(ess)
     if resampled:
-        ancestors = resample(params.resampling, w, rng)  # lines 15–17
-        posterior, carried = prior.take(ancestors), None
+        compiled = params.compiled and fused.AVAILABLE
+        if compiled and params.resampling == "residual":
+            ancestors = fused.residual(w, rng)  # lines 15–17, the same draws compiled
+        else:
+            ancestors = resample(params.resampling, w, rng)  # lines 15–17
+        posterior = fused.take(prior, ancestors) if compiled else prior.take(ancestors)
+        carried = None
     else:  # ESS high enough: keep the weighted cloud (module docstring)
         ancestors = np.arange(n, dtype=np.int64)
         with np.errstate(divide="ignore"):
@@ -288,7 +321,6 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     shown_particles = shown_particles.replace(
         x_m=shown_particles.x_m + DTYPE(state.origin_xy[0]),
         y_m=shown_particles.y_m + DTYPE(state.origin_xy[1]))
-    pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
     pred[Observable.X] += state.origin_xy[0]
     pred[Observable.Y] += state.origin_xy[1]
     snapshot = MassSnapshot(

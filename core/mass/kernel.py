@@ -37,13 +37,15 @@ def gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
     return out[:n]
 
 
-def liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
-              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (``core.mass.filter``).
+def liu_west_moments(p: PointMassState, params: FilterParams, w: np.ndarray | None
+                     ) -> tuple[float, float, float, np.ndarray, np.ndarray, np.ndarray]:
+    """a, θ̄_m, θ̄_η, the Cholesky factor L of h² V, and the centred m − θ̄_m, η − θ̄_η.
 
-    Moments in float32 on centred values (mass σ ~ 10³ kg against a mean ~ 10⁴–10⁵ kg).
+    The Liu–West step's moments, shared by :func:`liu_west` and the compiled step
+    (``core.mass.fused``). Moments in float32 on centred values (mass σ ~ 10³ kg against a
+    mean ~ 10⁴–10⁵ kg).
     """
-    n, delta = len(p), params.liu_west_delta
+    delta = params.liu_west_delta
     a = (3.0 * delta - 1.0) / (2.0 * delta)
     h2 = 1.0 - a * a
     w32 = None if w is None else w.astype(DTYPE)
@@ -54,19 +56,26 @@ def liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
     mu_m, mu_e = mean(p.mass_kg), mean(p.eta)
     dm = p.mass_kg - DTYPE(mu_m)
     de = p.eta - DTYPE(mu_e)
-    prod = dm * de
-    V01 = mean(prod)
-    np.square(dm, out=prod)
-    V00 = mean(prod)
-    np.square(de, out=prod)
-    V11 = mean(prod)
+    V01 = mean(dm * de)
+    V00 = mean(np.square(dm))
+    V11 = mean(np.square(de))
     # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
     V00 = max(V00, 1e-2 * params.kernel_m ** 2)
     V11 = max(V11, 1e-2 * params.sigma_kernel_eta ** 2)
     # float32 moments of a cloud collapsed onto the m–η ridge can give |ρ| ≥ 1: keep V PD
     bound = (1.0 - 1e-6) * float(np.sqrt(V00 * V11))
-    V = np.array([[V00, min(max(V01, -bound), bound)], [min(max(V01, -bound), bound), V11]])
+    V01 = min(max(V01, -bound), bound)
+    V = np.array([[V00, V01], [V01, V11]])
     L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
+    return a, mu_m, mu_e, L, dm, de
+
+
+def liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
+             w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (``core.mass.filter``)."""
+    n = len(p)
+    a, mu_m, mu_e, L, dm, de = liu_west_moments(p, params, w)
+    prod = np.empty_like(dm)
     # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
     dm *= DTYPE(a)
     dm += DTYPE(mu_m)

@@ -36,11 +36,11 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     per_second,
-    pick_target,
     successive_windows,
     takeoff_window,
 )
 from core.mass.settings import MassSettings
+from core.mass.target import pick_target
 from core.mass.window import SegmentWindow
 from core.units import FPM, FT, KT
 
