@@ -13,13 +13,14 @@ direction profile); components: the power law scales both components of the firs
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.flight import Flight
 from core.wind.bins import AltitudeBins
+from core.wind.consistency import Consistency
 from core.wind.kalman import JointRun, WindFilterParams, WindFilterRun, power_law
 from core.wind.observations import (
     WindObservations,
@@ -46,11 +47,23 @@ class WindSettings:
     variant: str = "speed_direction"
     max_distance_nm: float = 20.0  # reports farther from the own track are outside the area
     nominal: tuple[float, float, float] | None = None  # V0 (m/s), h0 (ft), direction FROM (deg)
+    direction_scale: float = DIRECTION_SCALE  # (deg per m/s)², direction variances / speed's
+    bias_var: float = 0.0  # (m/s)², per-aircraft bias (core.wind.aircraft_bias); 0: off
+    bias_tau_s: float = 600.0  # s, its correlation time
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant}")
+        if not self.direction_scale > 0:
+            raise ValueError(f"direction_scale must be > 0, got {self.direction_scale}")
         AltitudeBins(self.bin_ft, self.top_ft)  # validates
+        _ = self.speed_params  # validates the variances
+
+    def to_json(self) -> dict[str, object]:
+        """Every value a run uses (the ``"settings"`` of ``viz-app estimate --json``)."""
+        out = asdict(self)
+        out["nominal"] = list(self.nominal) if self.nominal is not None else None
+        return out
 
     @property
     def bins(self) -> AltitudeBins:
@@ -58,11 +71,12 @@ class WindSettings:
 
     @property
     def speed_params(self) -> WindFilterParams:
-        return WindFilterParams(self.r_alt, self.alpha, self.q, self.p0)
+        return WindFilterParams(self.r_alt, self.alpha, self.q, self.p0,
+                                bias_var=self.bias_var, bias_tau_s=self.bias_tau_s)
 
     @property
     def direction_params(self) -> WindFilterParams:
-        return self.speed_params.scaled(DIRECTION_SCALE, wrap=True)
+        return self.speed_params.scaled(self.direction_scale, wrap=True)
 
 
 @dataclass(frozen=True)
@@ -181,6 +195,15 @@ class WindEstimate:
         out["t"], out["alt_ft"] = self.own.t[later], self.own.alt_ft[later]
         return out
 
+    def consistency(self) -> dict[str, Consistency]:
+        """Per filter (speed/direction, or east/north): NIS mean, share inside 95 %, log-lik."""
+        return {name: run.consistency() for name, run in self.runs.items()}
+
+    @property
+    def log_likelihood(self) -> float:
+        """Innovation log-likelihood of both filters together (what ``--tune-wind`` maximises)."""
+        return float(sum(c.log_likelihood for c in self.consistency().values()))
+
     def report_times(self, every_s: float) -> NDArray[np.int64]:
         """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end."""
         last = self.n_steps - 1
@@ -201,6 +224,8 @@ class WindEstimate:
             "observations_used": len(self.observations),
             "variant": self.settings.variant,
             "own_track": self.own.label,
+            "settings": self.settings.to_json(),
+            "consistency": {name: c.to_json() for name, c in self.consistency().items()},
         }
 
     def summary_lines(self) -> list[str]:
@@ -211,6 +236,11 @@ class WindEstimate:
             f"wind: {len(obs)} observations of {len(set(obs.icao24))} aircraft over "
             f"{self.n_steps} s, own track: {self.own.label}, variant: {self.settings.variant}",
         ]
+        cons = self.consistency()
+        lines.append("  consistency (NIS/m ≈ 1 and 95 % inside when the noise settings fit): "
+                     + "; ".join(f"{name} NIS/m {c.nis_mean:.2f}, {100 * c.nis_inside_95:.0f} % "
+                                 f"inside, log-lik {c.log_likelihood:.0f}"
+                                 for name, c in cons.items()))
         if self.unused:
             lines.append("  not used: " + ", ".join(f"{n} {why}" for why, n in self.unused.items()))
         lines.append("  final profile   alt ft   speed m/s (±2σ)   from deg (±2σ)")
@@ -271,13 +301,14 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
     if settings.variant == "speed_direction":
         names, ys = ("speed", "direction"), (obs.speed_ms, obs.direction_deg)
         params = [settings.speed_params, settings.direction_params]
-        channels = ((1.0, False), (DIRECTION_SCALE, True))
+        channels = ((1.0, False), (settings.direction_scale, True))
     else:
         names, ys = ("east", "north"), (obs.u_ms, obs.v_ms)
         params = [settings.speed_params, settings.speed_params]
         channels = ((1.0, False), (1.0, False))
     # One pass for both: same C and d, variances in proportion, hence the same K (JointRun).
     joint = JointRun(bins, settings.speed_params, obs.t, obs.alt_ft, np.column_stack(ys), d,
-                     np.column_stack([x0[n] for n in names]), t0, channels=channels)
+                     np.column_stack([x0[n] for n in names]), t0, channels=channels,
+                     aircraft=obs.icao24 if settings.bias_var > 0 else None)
     runs = dict(zip(names, WindFilterRun.channels_of(joint, params), strict=True))
     return WindEstimate(settings, own, obs, d, runs, unused)

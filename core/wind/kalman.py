@@ -37,8 +37,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dpotrf, dtrtrs
 
+from core.wind.aircraft_bias import BiasSlots
 from core.wind.bins import AltitudeBins
+from core.wind.consistency import Consistency, Innovations, chi2_bounds
 
+LOG_2PI = float(np.log(2.0 * np.pi))
 POWER_LAW_P = 1.0 / 7.0  # eq. (1), neutral atmosphere
 MIN_REFERENCE_FT = 100.0  # eq. (1) needs h0 > 0; a lower first report is taken at 100 ft
 
@@ -52,9 +55,13 @@ class WindFilterParams:
     q: float = 0.001  # Q = q·I, eq. (12): variance added per second
     p0: float = 100.0  # initial P = p0·I ("set high", III.A)
     wrap: bool = False  # angles: wrap innovations to ±180°
+    bias_var: float = 0.0  # per-aircraft bias, stationary variance (0: off, the paper)
+    bias_tau_s: float = 600.0  # per-aircraft bias, correlation time (AR(1))
 
     def __post_init__(self) -> None:
-        for name in ("r_alt", "alpha", "q"):
+        if not self.bias_tau_s > 0:
+            raise ValueError(f"bias_tau_s must be > 0, got {self.bias_tau_s}")
+        for name in ("r_alt", "alpha", "q", "bias_var"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if not self.p0 > 0:
@@ -63,7 +70,7 @@ class WindFilterParams:
     def scaled(self, factor: float, *, wrap: bool) -> WindFilterParams:
         """The same parameters in another unit: every variance multiplied by ``factor``."""
         return WindFilterParams(self.r_alt * factor, self.alpha * factor, self.q * factor,
-                                self.p0 * factor, wrap)
+                                self.p0 * factor, wrap, self.bias_var * factor, self.bias_tau_s)
 
 
 def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
@@ -114,15 +121,23 @@ class JointRun:
     is done once and each filter only adds its own ``x + K e``. The speed and direction filters
     are such a pair (``core.wind.estimate.DIRECTION_SCALE``), and so are the two components.
 
-    The pass keeps ``M = [P | -X]`` (n × (n + F)) so that one product gives ``[C P | -C X]``.
+    The pass keeps ``M = [P | -X]`` (N × (N + F)) so that one product gives ``[C P | -C X]``.
     With S = L Lᵀ (Cholesky) and ``[W | z] = L⁻¹ [C P | e]``, eq. (15)-(16) are
     ``X ← X + Wᵀ z`` and ``P ← P − Wᵀ W``: (C P)ᵀ S⁻¹ [C P | e] without forming K.
+    The same factor gives each second's consistency for free: ``NIS = eᵀ S⁻¹ e = zᵀ z`` and
+    ``log det S = 2 Σ log diag L`` (see :mod:`core.wind.consistency`).
+
+    With ``aircraft`` given and ``params.bias_var > 0`` the state gains one bias per aircraft in
+    view (:mod:`core.wind.aircraft_bias`, not in the paper): N = n + B, the stored states and
+    covariances stay those of the n bins. ``keep=False`` stores no states (a likelihood-only pass
+    for tuning).
     """
 
     def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
                  alt_ft: NDArray[np.float64], Y: NDArray[np.float64], d_nm: NDArray[np.float64],
                  X0: NDArray[np.float64], t0: float | None = None,
-                 channels: tuple[tuple[float, bool], ...] = ((1.0, False),)) -> None:
+                 channels: tuple[tuple[float, bool], ...] = ((1.0, False),),
+                 aircraft: NDArray[np.object_] | None = None, keep: bool = True) -> None:
         if not len(t):
             raise ValueError("a wind filter run needs at least one observation")
         if np.any(np.diff(t) < 0):
@@ -138,52 +153,96 @@ class JointRun:
         self.k_steps, starts = np.unique(k_obs, return_index=True)
         self.bounds = np.append(starts, len(t))
         self.n_steps = int(self.k_steps[-1]) + 1
-        self.Ms = np.empty((len(self.k_steps), bins.n, bins.n + len(channels)))
-        self._E: list[NDArray[np.float64]] = []  # per update step: [C P | e]
+        self.m_steps = np.diff(self.bounds)  # reports per second with data
+        self.slots: BiasSlots | None = None
+        if aircraft is not None and params.bias_var > 0:
+            self.slots = BiasSlots.assign(np.asarray(aircraft), t, k_obs, self.k_steps)
+        self.keep = keep
+        F = len(channels)
+        if keep:
+            self.Ms = np.empty((len(self.k_steps), bins.n, bins.n + F))
+        # z = L⁻¹ e and diag L of every report (rows of its second), for NIS and log det S
+        self._z = np.empty((len(t), F))
+        self._diag_l = np.empty(len(t))
+        self.bias_prior = np.zeros((len(t), F))  # the prior bias of each report's aircraft
+        self._E: list[NDArray[np.float64]] = []  # per update step: [C P | e] of the bins
         self._S: list[NDArray[np.float64]] = []  # per update step: S, eq. (13)
         self._run()
+        scale = np.array([c for c, _ in channels])
+        m = self.m_steps.astype(float)
+        sq = np.add.reduceat(self._z**2, starts, axis=0)  # zᵀz per second, base unit
+        self.nis = sq / scale  # eᵀ (c S)⁻¹ e per channel
+        logdet = 2.0 * np.add.reduceat(np.log(self._diag_l), starts)
+        self.logdet = logdet[:, None] + m[:, None] * np.log(scale)  # log det (c S)
+        self.log_lik = -0.5 * (self.nis + self.logdet + m[:, None] * LOG_2PI)  # log N(e; 0, S)
 
     def _run(self) -> None:
-        n, q = self.bins.n, self.params.q
+        n, q, p = self.bins.n, self.params.q, self.params
         F = len(self.channels)
-        wrapped = [n + f for f, (_, w) in enumerate(self.channels) if w]
-        M = np.zeros((n, n + F))
-        M[:, :n] = np.eye(n) * self.params.p0
-        M[:, n:] = -self.X0
+        slots = self.slots
+        B = 0 if slots is None else slots.n_slots
+        N = n + B
+        wrapped = [N + f for f, (_, w) in enumerate(self.channels) if w]
+        M = np.zeros((N, N + F))
+        M[:n, :n] = np.eye(n) * p.p0
+        M[:n, N:] = -self.X0
+        if B:
+            M[n:N, n:N] = np.eye(B) * p.bias_var  # stationary prior of every bias slot
+            C = np.zeros((len(self.t), N))
+            C[:, :n] = self.C
+            C[np.arange(len(self.t)), n + slots.slot] = 1.0  # y = C x + b_aircraft + v
+        else:
+            C = self.C
         # A writable view of P's diagonal inside M, for eq. (12) without fancy indexing.
-        p_diag = np.lib.stride_tricks.as_strided(M, shape=(n,), strides=((n + F + 1) * 8,))
-        C, Y, r, bounds = self.C, self.Y, self.r, self.bounds.tolist()
-        Ms, E_list, S_list = self.Ms, self._E, self._S
+        p_diag = np.lib.stride_tricks.as_strided(M, shape=(n,), strides=((N + F + 1) * 8,))
+        Y, r, bounds = self.Y, self.r, self.bounds.tolist()
+        Z, diag_l = self._z, self._diag_l
+        keep = self.keep
+        Ms, E_list, S_list = (self.Ms if keep else None), self._E, self._S
         k_prev = -1
         for s, k in enumerate(self.k_steps.tolist()):
             p_diag += (k - k_prev) * q  # eq. (12), once per second since the last update
+            if B:
+                slots.predict(M, n, k - k_prev, s, p.bias_var, p.bias_tau_s)
             lo, hi = bounds[s], bounds[s + 1]
             Cs = C[lo:hi]
             T = np.dot(Cs, M)  # [C P | -C x]: eq. (8) with the sign of M
-            T[:, n:] += Y[lo:hi]  # e = y - C x, eq. (9)
+            if B:
+                self.bias_prior[lo:hi] = -np.dot(Cs[:, n:], M[n:N, N:])
+            T[:, N:] += Y[lo:hi]  # e = y - C x, eq. (9)
             for j in wrapped:  # direction: e to [-180, 180)
                 e = T[:, j]
                 np.remainder(e + 180.0, 360.0, out=e)
                 e -= 180.0
-            S = np.dot(T[:, :n], Cs.T)  # eq. (13): C P Cᵀ ...
+            S = np.dot(T[:, :N], Cs.T)  # eq. (13): C P Cᵀ ...
             if hi - lo == 1:
                 S += r[lo]  # ... + R(k)
-                WZ = T / np.sqrt(S[0, 0])
+                sd = np.sqrt(S[0, 0])
+                WZ = T / sd
+                diag_l[lo] = sd
             else:
                 S.flat[:: hi - lo + 1] += r[lo:hi]  # ... + R(k)
                 L, info = dpotrf(S, lower=1, clean=0)  # S = L Lᵀ
                 if info != 0:
                     raise np.linalg.LinAlgError("S is not positive definite")
                 WZ, _ = dtrtrs(L, T, lower=1)  # [W | z] = L⁻¹ [C P | e]
-            W = WZ[:, :n]
+                diag_l[lo:hi] = L.diagonal()
+            W = WZ[:, :N]
+            Z[lo:hi] = WZ[:, N:]
             # eq. (14)-(16) with K = P Cᵀ S⁻¹ = Wᵀ L⁻¹: (I - K C) P = P - Wᵀ W, whose product
             # numpy computes as a symmetric rank-m update (exactly symmetric P), and
             # x + K e = x + Wᵀ z
-            M[:, :n] -= W.T @ W
-            M[:, n:] -= np.dot(W.T, WZ[:, n:])
-            Ms[s] = M
-            E_list.append(T)
-            S_list.append(S)
+            M[:, :N] -= W.T @ W
+            M[:, N:] -= np.dot(W.T, WZ[:, N:])
+            if keep:
+                if B:
+                    Ms[s, :, :n] = M[:n, :n]
+                    Ms[s, :, n:] = M[:n, N:]
+                    E_list.append(np.hstack([T[:, :n], T[:, N:]]))
+                else:
+                    Ms[s] = M
+                    E_list.append(T)
+                S_list.append(S)
             k_prev = k
 
 
@@ -198,10 +257,11 @@ class WindFilterRun:
     def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
                  alt_ft: NDArray[np.float64], y: NDArray[np.float64], d_nm: NDArray[np.float64],
                  x0: NDArray[np.float64], t0: float | None = None, *,
-                 joint: JointRun | None = None, channel: int = 0) -> None:
+                 joint: JointRun | None = None, channel: int = 0,
+                 aircraft: NDArray[np.object_] | None = None) -> None:
         if joint is None:
             joint = JointRun(bins, params, t, alt_ft, y, d_nm, x0, t0,
-                             channels=((1.0, params.wrap),))
+                             channels=((1.0, params.wrap),), aircraft=aircraft)
         self.joint, self.channel = joint, channel
         self.scale = joint.channels[channel][0]
         self.bins, self.params = joint.bins, params
@@ -219,6 +279,19 @@ class WindFilterRun:
         return [cls(joint.bins, p, joint.t, joint.alt_ft, joint.Y[:, f], joint.d_nm,
                     joint.X0[:, f], joint.t0, joint=joint, channel=f)
                 for f, p in enumerate(params)]
+
+    # --- consistency (core.wind.consistency) ---------------------------------------------------
+
+    def innovations(self) -> Innovations:
+        """NIS, its 95 % χ² bounds and log N(e; 0, S) of every second with data."""
+        j = self.joint
+        lo, hi = chi2_bounds(j.m_steps)
+        return Innovations(self.k_steps, self.t0 + self.k_steps.astype(float), j.m_steps,
+                           j.nis[:, self.channel], lo, hi, j.log_lik[:, self.channel])
+
+    def consistency(self) -> Consistency:
+        """The run's mean NIS/m, share inside the 95 % bounds and total log-likelihood."""
+        return self.innovations().summary()
 
     def _P(self, s: int) -> NDArray[np.float64]:
         return self.joint.Ms[s, :, : self.bins.n] * self.scale
@@ -277,7 +350,8 @@ class WindFilterRun:
             k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
             x=_frozen(self.xs[s]), P=_frozen(self._P(s)), obs=np.arange(lo, hi),
             alt_ft=_frozen(self.alt_ft[lo:hi]), y=_frozen(self.y[lo:hi]),
-            d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(C), y_hat=_frozen(C @ x_prev),  # eq. (8)
+            d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(C),
+            y_hat=_frozen(C @ x_prev + self.joint.bias_prior[lo:hi, self.channel]),  # eq. (8)
             e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
             S=_frozen(S * self.scale), K=_frozen(K))
 

@@ -119,3 +119,20 @@ def test_given_distances_give_the_same_estimate(schiphol_flight):
     a = estimate_wind(schiphol_flight, settings, own).to_json(120)
     b = estimate_wind(schiphol_flight, settings, own, observations=obs, d_nm=d).to_json(120)
     assert a == b
+
+
+@pytest.mark.parametrize("variant, names", [("speed_direction", ("speed", "direction")),
+                                            ("components", ("east", "north"))])
+def test_json_has_settings_and_consistency(schiphol_flight, variant, names):
+    settings = WindSettings(variant=variant, r_alt=9.0, q=0.002)
+    j = estimate_wind(schiphol_flight, settings).to_json(600.0)
+    s = j["settings"]
+    for key in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm", "variant",
+                "bias_var", "bias_tau_s", "direction_scale", "p0"):
+        assert key in s
+    assert (s["r_alt"], s["q"], s["variant"]) == (9.0, 0.002, variant)
+    assert WindSettings(**{**s, "nominal": None}) == settings  # every value, nothing else
+    assert set(j["consistency"]) == set(names)
+    for c in j["consistency"].values():
+        assert c["nis_mean"] > 0 and 0 < c["nis_inside_95"] <= 1 and c["log_likelihood"] < 0
+        assert c["seconds"] > 2000
