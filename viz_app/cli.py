@@ -77,6 +77,28 @@ def _write_json(path: Path, data: dict[str, object]) -> None:
                              f"({exc})") from None
 
 
+def cmd_score(argv: Sequence[str]) -> int:
+    from core.flight import load_flight
+    from core.wind.command import add_score_arguments, run_score
+
+    p = _Parser(prog="viz-app score",
+                description="Score the wind filter on aircraft it has not seen: hold out a share "
+                            "of the aircraft, predict their reports from the profile of the "
+                            "others, compare with persistence, the 10-min bin mean and the "
+                            "power law.")
+    p.add_argument("--flight", required=True, type=Path, help="flight file (CSV, JSON lines)")
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the scores as JSON")
+    add_score_arguments(p)
+    args = p.parse_args(argv)
+    flight = load_flight(args.flight)
+    result = run_score(args, flight)
+    print(result.table())
+    if args.json:
+        _write_json(args.json, {"wind_score": result.to_json()})
+        print(f"wrote {args.json}")
+    return 0
+
+
 def cmd_simulate(argv: Sequence[str]) -> int:
     from core.mass.command import add_simulate_arguments, run_simulate
 
@@ -91,12 +113,13 @@ def cmd_serve(argv: Sequence[str]) -> int:
 
     p = _Parser(
         prog="viz-app", description="Browser tutor for the wind-profile Kalman filter and the "
-        "mass/thrust particle filter. Subcommands: estimate, simulate (see viz-app estimate -h).")
+        "mass/thrust particle filter. Subcommands: estimate, simulate, score (see viz-app "
+        "estimate -h).")
     add_serve_arguments(p)
     return serve(p.parse_args(argv))
 
 
-COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate}
+COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate, "score": cmd_score}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -9,19 +9,23 @@ import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
+from core.progress import ProgressBar
 from core.wind.estimate import VARIANTS, WindEstimate, WindSettings, estimate_wind
+from core.wind.evaluation import HoldoutScore, score
 from core.wind.own_track import OwnTrack, airborne, ground_station
 from core.wind.truth import truth_beside
+from core.wind.tuning import MAX_EVALUATIONS, TuneData, TuneResult, tune_wind
 
 
-def add_wind_arguments(parser: argparse.ArgumentParser) -> None:
+def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) -> None:
     g = parser.add_argument_group("wind-profile Kalman filter (in 't Veld et al.)")
-    own = g.add_mutually_exclusive_group()
-    own.add_argument("--ground", metavar="LAT,LON",
-                     help="ground-station mode: the own track is this point (default: the "
-                          "reference point the file implies)")
-    own.add_argument("--own", metavar="ICAO24",
-                     help="airborne mode: this aircraft's track is the own track")
+    if own_track:
+        own = g.add_mutually_exclusive_group()
+        own.add_argument("--ground", metavar="LAT,LON",
+                         help="ground-station mode: the own track is this point (default: the "
+                              "reference point the file implies)")
+        own.add_argument("--own", metavar="ICAO24",
+                         help="airborne mode: this aircraft's track is the own track")
     d = WindSettings()
     g.add_argument("--alpha", type=float, default=d.alpha,
                    help="α, (m/s)² added to R per NM from the own track, eq. 10 "
@@ -39,6 +43,17 @@ def add_wind_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--nominal", metavar="V0_MS,H0_FT,DIR_DEG",
                    help="start the power law (eq. 1) from this nominal wind instead of the "
                         "first observation")
+    g.add_argument("--direction-scale", type=float, default=d.direction_scale,
+                   help="direction filter variances = speed filter's times this, "
+                        "(deg per m/s)² (default %(default)s)")
+    g.add_argument("--bias-var", type=float, default=d.bias_var, metavar="VAR",
+                   help="per-aircraft bias (beyond the paper): its variance, (m/s)²; "
+                        "0 = off (default %(default)s)")
+    g.add_argument("--bias-tau-s", type=float, default=d.bias_tau_s, metavar="SECONDS",
+                   help="per-aircraft bias: correlation time (default %(default)s)")
+    g.add_argument("--tune-wind", action="store_true",
+                   help="choose R_alt, Q, α (and the direction scale, the bias settings when "
+                        "on) by maximising the innovation log-likelihood of the file")
     g.add_argument("--profile-every", type=float, default=60.0, metavar="SECONDS",
                    help="JSON: one profile row every SECONDS from the first observation")
 
@@ -60,13 +75,16 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
         nominal = (v0, h0, d0)
     if not (math.isfinite(args.profile_every) and args.profile_every > 0):
         raise ParameterError(f"--profile-every {args.profile_every}: must be a positive number")
-    for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm"):
+    for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm",
+                   "direction_scale", "bias_var", "bias_tau_s"):
         if not math.isfinite(getattr(args, option)):
             raise ParameterError(f"--{option.replace('_', '-')} must be a number")
     try:
         settings = WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=args.r_alt,
                                 alpha=args.alpha, q=args.q, variant=args.variant,
-                                max_distance_nm=args.max_distance_nm, nominal=nominal)
+                                max_distance_nm=args.max_distance_nm, nominal=nominal,
+                                direction_scale=args.direction_scale, bias_var=args.bias_var,
+                                bias_tau_s=args.bias_tau_s)
         _ = settings.speed_params, settings.direction_params  # α, Q, R_alt >= 0
     except ValueError as exc:
         raise ParameterError(str(exc)) from None
@@ -82,15 +100,32 @@ def own_track_from_args(args: argparse.Namespace, flight: Flight) -> OwnTrack:
     return ground_station(flight)
 
 
+def tune_from_args(settings: WindSettings, data: TuneData, label: str = "tuning the wind filter"
+                   ) -> TuneResult:
+    """``--tune-wind``: the fit, with a progress bar on stderr."""
+    return tune_wind(data, settings, progress=ProgressBar(MAX_EVALUATIONS, label))
+
+
 def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | None, list[str]]:
-    """The wind estimate, or None with the reason when the file has no usable winds."""
+    """The wind estimate, or None with the reason when the file has no usable winds.
+
+    With ``--tune-wind`` the settings are first fitted to the file (:mod:`core.wind.tuning`); the
+    estimate's settings are the chosen ones, and :attr:`WindEstimate.tuning` holds the fit.
+    """
     settings = settings_from_args(args)
     own = own_track_from_args(args, flight)
+    lines: list[str] = []
+    tuning = None
     try:
+        if getattr(args, "tune_wind", False):
+            tuning = tune_from_args(settings, TuneData.from_flight(flight, settings, own))
+            lines += tuning.lines()
+            settings = tuning.settings
         est = estimate_wind(flight, settings, own)
     except ValueError as exc:
-        return None, [f"wind: not estimated: {exc}"]
-    lines = est.summary_lines()
+        return None, [*lines, f"wind: not estimated: {exc}"]
+    est.tuning = tuning
+    lines += est.summary_lines()
     truth = truth_beside(flight.path)
     if truth is not None:
         k = est.n_steps - 1
@@ -103,3 +138,34 @@ def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | N
                          f"{np.median(err[dense]):.1f} m/s at the {int(dense.sum())} bins with "
                          f"100+ reports, {np.median(err):.1f} m/s at all bins")
     return est, lines
+
+
+def add_score_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("leave-aircraft-out scoring")
+    g.add_argument("--holdout-share", type=float, default=0.2, metavar="SHARE",
+                   help="share of the aircraft held out in each split (default %(default)s)")
+    g.add_argument("--splits", type=int, default=10, help="random splits (default %(default)s)")
+    g.add_argument("--seed", type=int, default=0,
+                   help="seed of the first split; split i uses SEED + i (default %(default)s)")
+    add_wind_arguments(parser, own_track=False)
+
+
+def run_score(args: argparse.Namespace, flight: Flight) -> HoldoutScore:
+    """``viz-app score``: the filter against the baselines on aircraft it has not seen.
+
+    With ``--tune-wind`` each split's settings are fitted to its training aircraft alone.
+    """
+    if not (math.isfinite(args.holdout_share) and 0 < args.holdout_share < 1):
+        raise ParameterError(f"--holdout-share {args.holdout_share}: must be between 0 and 1")
+    if not 1 <= args.splits <= 1000:
+        raise ParameterError(f"--splits {args.splits}: must be 1 to 1000")
+    settings = settings_from_args(args)
+    tune = None
+    if args.tune_wind:
+        def tune(s: WindSettings, data: TuneData) -> WindSettings:
+            return tune_wind(data, s).settings
+    try:
+        return score(flight, settings, args.holdout_share, args.splits, args.seed, tune,
+                     progress=ProgressBar(args.splits, "scoring splits"))
+    except ValueError as exc:
+        raise ParameterError(f"{flight.path.name}: cannot score: {exc}") from None

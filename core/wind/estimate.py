@@ -14,6 +14,7 @@ direction profile); components: the power law scales both components of the firs
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -104,6 +105,7 @@ class WindEstimate:
     d_nm: NDArray[np.float64]  # their distance to the own track
     runs: dict[str, WindFilterRun]
     unused: dict[str, int] = field(default_factory=dict)
+    tuning: Any = None  # core.wind.tuning.TuneResult when the settings were fitted to the file
 
     @property
     def bins(self) -> AltitudeBins:
@@ -224,7 +226,9 @@ class WindEstimate:
             "observations_used": len(self.observations),
             "variant": self.settings.variant,
             "own_track": self.own.label,
-            "settings": self.settings.to_json(),
+            "settings": {**self.settings.to_json(), "tuned": bool(self.tuning is not None
+                                                                  and self.tuning.ok)},
+            **({"tuning": self.tuning.to_json()} if self.tuning is not None else {}),
             "consistency": {name: c.to_json() for name, c in self.consistency().items()},
         }
 
@@ -267,17 +271,14 @@ def initial_state(settings: WindSettings, obs: WindObservations) -> dict[str, ND
     return {"east": speed * u0[0], "north": speed * v0c[0]}
 
 
-def estimate_wind(flight: Flight, settings: WindSettings | None = None,
-                  own: OwnTrack | None = None,
-                  observations: WindObservations | None = None,
-                  d_nm: NDArray[np.float64] | None = None) -> WindEstimate:
-    """Quality-control the flight's winds and run the filters (raises ValueError without data).
+def select_observations(flight: Flight, settings: WindSettings, own: OwnTrack,
+                        observations: WindObservations | None = None,
+                        d_nm: NDArray[np.float64] | None = None
+                        ) -> tuple[WindObservations, NDArray[np.float64], dict[str, int]]:
+    """The quality-controlled reports inside the bins and the area, their d, and what was not used.
 
-    ``observations`` and their distances ``d_nm`` to ``own`` may be given when already known:
-    neither depends on the settings, so a rerun with new settings need not compute them again.
+    Raises ValueError when none is left.
     """
-    settings = settings or WindSettings()
-    own = own or ground_station(flight)
     obs_all = observations if observations is not None else wind_observations(flight)
     bins = settings.bins
     unused: dict[str, int] = dict(obs_all.rejected)
@@ -291,24 +292,52 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
             (inside & ~near).sum())
     keep = inside & near
     obs = obs_all.subset(keep)
-    d = d_all[keep]
     if len(obs) == 0:
         raise ValueError("no wind observations within the profile's altitudes and area"
                          + (f" ({', '.join(f'{n} {w}' for w, n in unused.items())})"
                             if unused else " (the file has no wind or air-vector columns)"))
+    return obs, d_all[keep], unused
+
+
+def filter_names(settings: WindSettings) -> tuple[str, str]:
+    """The two filters of the variant: speed/direction or east/north."""
+    return ("speed", "direction") if settings.variant == "speed_direction" else ("east", "north")
+
+
+def run_filters(settings: WindSettings, obs: WindObservations, d: NDArray[np.float64],
+                keep: bool = True) -> tuple[JointRun, list[WindFilterParams]]:
+    """Both filters of the variant over the selected reports, in one shared-gain pass."""
     x0 = initial_state(settings, obs)
-    t0 = float(np.floor(obs.t[0]))
+    names = filter_names(settings)
     if settings.variant == "speed_direction":
-        names, ys = ("speed", "direction"), (obs.speed_ms, obs.direction_deg)
+        ys = (obs.speed_ms, obs.direction_deg)
         params = [settings.speed_params, settings.direction_params]
         channels = ((1.0, False), (settings.direction_scale, True))
     else:
-        names, ys = ("east", "north"), (obs.u_ms, obs.v_ms)
+        ys = (obs.u_ms, obs.v_ms)
         params = [settings.speed_params, settings.speed_params]
         channels = ((1.0, False), (1.0, False))
     # One pass for both: same C and d, variances in proportion, hence the same K (JointRun).
-    joint = JointRun(bins, settings.speed_params, obs.t, obs.alt_ft, np.column_stack(ys), d,
-                     np.column_stack([x0[n] for n in names]), t0, channels=channels,
-                     aircraft=obs.icao24 if settings.bias_var > 0 else None)
-    runs = dict(zip(names, WindFilterRun.channels_of(joint, params), strict=True))
+    joint = JointRun(settings.bins, settings.speed_params, obs.t, obs.alt_ft,
+                     np.column_stack(ys), d, np.column_stack([x0[n] for n in names]),
+                     float(np.floor(obs.t[0])), channels=channels,
+                     aircraft=obs.icao24 if settings.bias_var > 0 else None, keep=keep)
+    return joint, params
+
+
+def estimate_wind(flight: Flight, settings: WindSettings | None = None,
+                  own: OwnTrack | None = None,
+                  observations: WindObservations | None = None,
+                  d_nm: NDArray[np.float64] | None = None) -> WindEstimate:
+    """Quality-control the flight's winds and run the filters (raises ValueError without data).
+
+    ``observations`` and their distances ``d_nm`` to ``own`` may be given when already known:
+    neither depends on the settings, so a rerun with new settings need not compute them again.
+    """
+    settings = settings or WindSettings()
+    own = own or ground_station(flight)
+    obs, d, unused = select_observations(flight, settings, own, observations, d_nm)
+    joint, params = run_filters(settings, obs, d)
+    runs = dict(zip(filter_names(settings), WindFilterRun.channels_of(joint, params),
+                    strict=True))
     return WindEstimate(settings, own, obs, d, runs, unused)

@@ -16,6 +16,7 @@ RMS errors: speed (m/s), direction (deg, wrapped), vector (m/s, magnitude of the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ from core.wind.observations import (
     wind_observations,
 )
 from core.wind.own_track import ground_station
+from core.wind.tuning import TuneData
 
 METHODS = ("filter", "power law", "persistence", "bin mean 10 min")
 
@@ -41,6 +43,14 @@ class HoldoutResult:
     n_train_aircraft: int
     n_test_aircraft: int
     rms: dict[str, dict[str, float]]  # method -> {"speed", "direction", "vector"}
+    settings: WindSettings | None = None  # the filter's (tuned on the training aircraft or given)
+    seed: int = 0
+
+    def to_json(self) -> dict[str, object]:
+        return {"seed": self.seed, "reports": self.n_reports,
+                "train_aircraft": self.n_train_aircraft, "test_aircraft": self.n_test_aircraft,
+                "rms": {m: {k: round(v, 4) for k, v in r.items()} for m, r in self.rms.items()},
+                "settings": self.settings.to_json() if self.settings is not None else None}
 
     def table(self) -> str:
         lines = [f"{self.n_reports} held-out reports of {self.n_test_aircraft} aircraft "
@@ -73,16 +83,28 @@ def _window_baselines(train: WindObservations, t: NDArray[np.float64], h: NDArra
 
 
 def holdout(flight: Flight, settings: WindSettings | None = None, fraction: float = 0.2,
-            seed: int = 0) -> HoldoutResult:
+            seed: int = 0, observations: WindObservations | None = None,
+            tune: Callable[[WindSettings, TuneData], WindSettings] | None = None
+            ) -> HoldoutResult:
+    """One split: ``fraction`` of the aircraft (drawn with ``seed``) held out.
+
+    ``tune``, when given, chooses the filter's settings from the training aircraft alone
+    (e.g. :func:`core.wind.tuning.tune_wind`), so the held-out reports play no part in them.
+    """
     settings = settings or WindSettings()
-    obs = wind_observations(flight)
+    obs = observations if observations is not None else wind_observations(flight)
     aircraft = np.array(sorted(set(obs.icao24)), dtype=object)
+    if len(aircraft) < 2:
+        raise ValueError(f"leave-aircraft-out scoring needs at least 2 aircraft with winds, "
+                         f"the file has {len(aircraft)}")
     rng = np.random.default_rng(seed)
-    test_ac = set(rng.choice(aircraft, size=max(1, round(fraction * len(aircraft))),
-                             replace=False))
+    n_test = min(max(1, round(fraction * len(aircraft))), len(aircraft) - 1)
+    test_ac = set(rng.choice(aircraft, size=n_test, replace=False))
     is_test = np.array([a in test_ac for a in obs.icao24])
     train, test = obs.subset(~is_test), obs.subset(is_test)
     own = ground_station(flight)
+    if tune is not None:
+        settings = tune(settings, TuneData.from_flight(flight, settings, own, observations=train))
     est = estimate_wind(flight, settings, own, observations=train)
     inside = (settings.bins.contains(test.alt_ft)
               & (own.distance_nm(test.east_m, test.north_m) <= settings.max_distance_nm))
@@ -101,6 +123,9 @@ def holdout(flight: Flight, settings: WindSettings | None = None, fraction: floa
     preds = {"filter": (u_f, v_f), "power law": (u_p, v_p), "persistence": (pu, pv),
              "bin mean 10 min": (mu, mv)}
     ok = np.all([np.isfinite(u) for u, _ in preds.values()], axis=0)
+    if not ok.any():
+        raise ValueError(f"split {seed}: no held-out report has a prediction from every method "
+                         f"(too few reports in the area)")
     rms: dict[str, dict[str, float]] = {}
     s_true, d_true = test.speed_ms[ok], test.direction_deg[ok]
     for name, (u, v) in preds.items():
@@ -112,4 +137,73 @@ def holdout(flight: Flight, settings: WindSettings | None = None, fraction: floa
             "vector": float(np.sqrt(np.mean((u[ok] - test.u_ms[ok]) ** 2
                                             + (v[ok] - test.v_ms[ok]) ** 2))),
         }
-    return HoldoutResult(int(ok.sum()), len(aircraft) - len(test_ac), len(test_ac), rms)
+    return HoldoutResult(int(ok.sum()), len(aircraft) - len(test_ac), len(test_ac), rms,
+                         settings, seed)
+
+
+@dataclass(frozen=True)
+class HoldoutScore:
+    """Several leave-aircraft-out splits of one file: mean RMS per split (``viz-app score``)."""
+
+    flight: str
+    settings: WindSettings
+    share: float
+    seeds: tuple[int, ...]
+    tuned: bool
+    splits: tuple[HoldoutResult, ...]
+    skipped: tuple[str, ...] = ()  # one line per split that could not be scored
+
+    @property
+    def n_reports(self) -> int:
+        return sum(r.n_reports for r in self.splits)
+
+    def mean(self) -> dict[str, dict[str, float]]:
+        return {m: {k: float(np.mean([r.rms[m][k] for r in self.splits]))
+                    for k in ("speed", "direction", "vector")} for m in METHODS}
+
+    def table(self) -> str:
+        head = (f"{self.flight}: {len(self.splits)} split(s) holding out "
+                f"{100 * self.share:.0f} % of the aircraft (seeds {self.seeds[0]}-"
+                f"{self.seeds[-1]}), {self.n_reports} held-out reports in all; mean RMS per "
+                f"split; filter settings {'tuned on each split' if self.tuned else 'as given'}")
+        lines = [head, f"{'method':<18}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"]
+        best = min(METHODS, key=lambda m: self.mean()[m]["vector"])
+        for m, r in self.mean().items():
+            mark = "  <- best" if m == best else ""
+            lines.append(f"{m:<18}{r['speed']:>10.2f}{r['direction']:>10.1f}"
+                         f"{r['vector']:>12.2f}{mark}")
+        lines += [f"  skipped: {why}" for why in self.skipped]
+        return "\n".join(lines)
+
+    def to_json(self) -> dict[str, object]:
+        return {"flight": self.flight, "holdout_share": self.share, "seeds": list(self.seeds),
+                "tuned": self.tuned, "settings": self.settings.to_json(),
+                "reports": self.n_reports,
+                "mean_rms": {m: {k: round(v, 4) for k, v in r.items()}
+                             for m, r in self.mean().items()},
+                "splits": [r.to_json() for r in self.splits], "skipped": list(self.skipped)}
+
+
+def score(flight: Flight, settings: WindSettings | None = None, share: float = 0.2,
+          splits: int = 10, seed: int = 0,
+          tune: Callable[[WindSettings, TuneData], WindSettings] | None = None,
+          progress: Callable[[int, int], None] | None = None) -> HoldoutScore:
+    """``splits`` leave-aircraft-out splits with seeds ``seed``, ``seed + 1``, ...
+
+    Raises ValueError when no split could be scored.
+    """
+    settings = settings or WindSettings()
+    obs = wind_observations(flight)
+    results, skipped = [], []
+    seeds = tuple(range(seed, seed + splits))
+    for i, s in enumerate(seeds):
+        try:
+            results.append(holdout(flight, settings, share, s, observations=obs, tune=tune))
+        except ValueError as exc:
+            skipped.append(str(exc))
+        if progress is not None:
+            progress(i + 1, len(seeds))
+    if not results:
+        raise ValueError(f"no split could be scored: {skipped[0]}")
+    return HoldoutScore(flight.path.name, settings, share, seeds, tune is not None,
+                        tuple(results), tuple(skipped))

@@ -131,6 +131,7 @@ def test_json_has_settings_and_consistency(schiphol_flight, variant, names):
                 "bias_var", "bias_tau_s", "direction_scale", "p0"):
         assert key in s
     assert (s["r_alt"], s["q"], s["variant"]) == (9.0, 0.002, variant)
+    assert s.pop("tuned") is False
     assert WindSettings(**{**s, "nominal": None}) == settings  # every value, nothing else
     assert set(j["consistency"]) == set(names)
     for c in j["consistency"].values():
