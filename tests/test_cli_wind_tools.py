@@ -1,0 +1,70 @@
+"""``viz-app estimate --tune-wind`` and ``viz-app score`` end to end, and their bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from tests.conftest import SAMPLES, SCHIPHOL
+from viz_app.cli import main
+
+
+@pytest.mark.slow
+def test_tune_wind_finds_the_sample_noise(tmp_path, capsys):
+    """sample.csv's winds carry white noise of 2 m/s and 5° (core.scenario_tma): R_alt 4 (m/s)²
+    and a direction scale of 25/4 deg² per (m/s)²."""
+    frame = pd.read_csv(SAMPLES / "sample.csv")
+    half = tmp_path / "half.csv"  # the first 30 minutes: enough reports, half the time
+    frame[frame["timestamp"] < frame["timestamp"].min() + 1800].to_csv(half, index=False)
+    out = tmp_path / "tuned.json"
+    assert main(["estimate", "--flight", str(half), "--tune-wind", "--particles", "1000",
+                 "--json", str(out)]) == 0
+    wind = json.loads(out.read_text())["wind"]
+    s = wind["settings"]
+    assert s["tuned"] is True and wind["tuning"]["ok"] is True
+    assert 2.0 < s["r_alt"] < 8.0
+    assert 6.25 / 2 < s["direction_scale"] < 6.25 * 2
+    for c in wind["consistency"].values():
+        assert 0.9 < c["nis_mean"] < 1.1 and c["nis_inside_95"] > 0.9
+    assert wind["tuning"]["log_likelihood"] > wind["tuning"]["start_log_likelihood"]
+    assert "wind tuning: r_alt" in capsys.readouterr().out
+
+
+def test_tune_wind_with_too_few_reports_keeps_the_defaults(tmp_path, capsys):
+    rows = pd.DataFrame({"timestamp": 1.7e9 + pd.Series(range(12)) * 2.0, "icao24": "abc123",
+                         "latitude": 52.3, "longitude": 4.76, "altitude": 3000.0,
+                         "wind_speed": 20.0, "wind_direction": 270.0})
+    path = tmp_path / "few.csv"
+    rows.to_csv(path, index=False)
+    out = tmp_path / "few.json"
+    assert main(["estimate", "--flight", str(path), "--tune-wind", "--json", str(out)]) == 0
+    wind = json.loads(out.read_text())["wind"]
+    assert wind["settings"]["tuned"] is False and wind["settings"]["r_alt"] == 25.0
+    assert "too few reports to tune" in capsys.readouterr().out
+
+
+def test_score_prints_a_table_and_writes_json(tmp_path, capsys):
+    out = tmp_path / "score.json"
+    assert main(["score", "--flight", str(SCHIPHOL), "--splits", "2", "--seed", "3",
+                 "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    for method in ("filter", "persistence", "bin mean 10 min", "power law"):
+        assert method in text
+    score = json.loads(out.read_text())["wind_score"]
+    assert score["seeds"] == [3, 4] and len(score["splits"]) == 2
+    assert score["holdout_share"] == 0.2 and score["settings"]["r_alt"] == 25.0
+    assert score["mean_rms"]["filter"]["vector"] < score["mean_rms"]["power law"]["vector"]
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--holdout-share", "1.5"], "--holdout-share 1.5"),
+    (["--splits", "0"], "--splits 0"),
+    (["--bias-var", "-1"], "bias_var must be >= 0"),
+    (["--bias-tau-s", "0"], "bias_tau_s must be > 0"),
+])
+def test_score_bad_input_exit_2_one_line(args, needle, capsys):
+    assert main(["score", "--flight", str(SCHIPHOL), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and err.startswith("viz-app: error:")
