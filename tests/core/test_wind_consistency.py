@@ -124,3 +124,16 @@ def test_chi2_bounds_cover_95_percent():
     x = rng.chisquare(m)
     lo, hi = chi2_bounds(m)
     assert np.mean((x >= lo) & (x <= hi)) == pytest.approx(0.95, abs=0.01)
+
+
+def test_running_means_over_a_window():
+    bins = AltitudeBins(500.0, 500.0)
+    t = np.array([0.5, 1.5, 2.5, 10.5])
+    run = WindFilterRun(bins, WindFilterParams(), t, np.full(4, 250.0),
+                        np.array([10.0, 12.0, 9.0, 11.0]), np.zeros(4), np.full(2, 10.0), t0=0.0)
+    inn = run.innovations()
+    mean, inside = inn.running(window_s=2.0)  # the seconds in (k − 2, k]
+    ratio = inn.nis / inn.m
+    np.testing.assert_allclose(mean, [ratio[0], ratio[:2].mean(), ratio[1:3].mean(), ratio[3]])
+    np.testing.assert_allclose(inside, [float(inn.inside[0]), inn.inside[:2].mean(),
+                                        inn.inside[1:3].mean(), float(inn.inside[3])])
