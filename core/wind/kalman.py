@@ -159,8 +159,7 @@ class JointRun:
             self.slots = BiasSlots.assign(np.asarray(aircraft), t, k_obs, self.k_steps)
         self.keep = keep
         F = len(channels)
-        if keep:
-            self.Ms = np.empty((len(self.k_steps), bins.n, bins.n + F))
+        self.Ms = np.empty((len(self.k_steps) if keep else 0, bins.n, bins.n + F))
         # z = L⁻¹ e and diag L of every report (rows of its second), for NIS and log det S
         self._z = np.empty((len(t), F))
         self._diag_l = np.empty(len(t))
@@ -186,7 +185,7 @@ class JointRun:
         M = np.zeros((N, N + F))
         M[:n, :n] = np.eye(n) * p.p0
         M[:n, N:] = -self.X0
-        if B:
+        if slots is not None:
             M[n:N, n:N] = np.eye(B) * p.bias_var  # stationary prior of every bias slot
             C = np.zeros((len(self.t), N))
             C[:, :n] = self.C
@@ -198,11 +197,11 @@ class JointRun:
         Y, r, bounds = self.Y, self.r, self.bounds.tolist()
         Z, diag_l = self._z, self._diag_l
         keep = self.keep
-        Ms, E_list, S_list = (self.Ms if keep else None), self._E, self._S
+        Ms, E_list, S_list = self.Ms, self._E, self._S
         k_prev = -1
         for s, k in enumerate(self.k_steps.tolist()):
             p_diag += (k - k_prev) * q  # eq. (12), once per second since the last update
-            if B:
+            if slots is not None:
                 slots.predict(M, n, k - k_prev, s, p.bias_var, p.bias_tau_s)
             lo, hi = bounds[s], bounds[s + 1]
             Cs = C[lo:hi]

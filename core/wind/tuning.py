@@ -33,6 +33,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -133,7 +134,8 @@ class TuneResult:
 
 
 def _with(settings: WindSettings, names: list[str], z: NDArray[np.float64]) -> WindSettings:
-    return replace(settings, **{name: float(10.0**v) for name, v in zip(names, z, strict=True)})
+    values: dict[str, Any] = {name: float(10.0**v) for name, v in zip(names, z, strict=True)}
+    return replace(settings, **values)
 
 
 def tune_wind(data: TuneData, start: WindSettings, progress: Progress | None = None,
@@ -228,8 +230,8 @@ def likelihood_surface(data: TuneData, settings: WindSettings, x_name: str = "r_
     for j, yv in enumerate(ys):
         for i, xv in enumerate(xs):
             try:
-                out[j, i] = data.log_likelihood(replace(settings, **{x_name: float(xv),
-                                                                     y_name: float(yv)}))
+                values: dict[str, Any] = {x_name: float(xv), y_name: float(yv)}
+                out[j, i] = data.log_likelihood(replace(settings, **values))
             except (np.linalg.LinAlgError, ValueError):
                 pass
             if progress is not None:
