@@ -53,9 +53,11 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
                    help="per-aircraft bias: correlation time (default %(default)s)")
     g.add_argument("--tune-wind", action="store_true",
                    help="choose R_alt, Q, α (and the direction scale, the bias settings when "
-                        "on) by maximising the innovation log-likelihood of the file")
-    g.add_argument("--profile-every", type=float, default=60.0, metavar="SECONDS",
-                   help="JSON: one profile row every SECONDS from the first observation")
+                        "on) by maximising the innovation log-likelihood of the file"
+                        + ("" if own_track else "; in each split, of its training aircraft"))
+    if own_track:
+        g.add_argument("--profile-every", type=float, default=60.0, metavar="SECONDS",
+                       help="JSON: one profile row every SECONDS from the first observation")
 
 
 def _floats(text: str, n: int, option: str) -> list[float]:
@@ -73,8 +75,9 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
     if args.nominal:
         v0, h0, d0 = _floats(args.nominal, 3, "--nominal")
         nominal = (v0, h0, d0)
-    if not (math.isfinite(args.profile_every) and args.profile_every > 0):
-        raise ParameterError(f"--profile-every {args.profile_every}: must be a positive number")
+    every = getattr(args, "profile_every", 60.0)
+    if not (math.isfinite(every) and every > 0):
+        raise ParameterError(f"--profile-every {every}: must be a positive number")
     for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm",
                    "direction_scale", "bias_var", "bias_tau_s"):
         if not math.isfinite(getattr(args, option)):
