@@ -105,8 +105,12 @@ def own_track_from_args(args: argparse.Namespace, flight: Flight) -> OwnTrack:
 
 def tune_from_args(settings: WindSettings, data: TuneData, label: str = "tuning the wind filter"
                    ) -> TuneResult:
-    """``--tune-wind``: the fit, with a progress bar on stderr."""
-    return tune_wind(data, settings, progress=ProgressBar(MAX_EVALUATIONS, label))
+    """``--tune-wind``: the fit, with a progress bar on stderr (of the most runs it may take)."""
+    bar = ProgressBar(MAX_EVALUATIONS, label)
+    try:
+        return tune_wind(data, settings, progress=bar)
+    finally:
+        bar.close()
 
 
 def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | None, list[str]]:
