@@ -53,10 +53,7 @@ direction σ :data:`WIND_DIRECTION_SIGMA_DEG` = 5°, white per report (the targe
 air + reported wind holds on every row to the rounding: a wind derived from the air vector is
 the reported one.
 
-Truth profile (``t`` s since :data:`T0`, ``h`` ft, clipped at 0):
-speed = (16 + 4 t/3600) ((h + 1000)/11000)^0.35 + 3 (1 − t/7200) exp(−((h − 2500)/1200)²) m/s
-(power law plus a low-level jet that weakens), direction FROM = 225 + 4.5 h/1000 + 15 t/3600
-deg (veering 45° over 10,000 ft and 15° over the hour).
+Truth profile: :mod:`core.scenario_wind`.
 
 Rounding (keeps the file small; ground = air + wind within ~0.03 kt): lat/lon 6 decimals,
 altitude 1, speeds 2, angles 3, vertical rate 0 decimals.
@@ -64,7 +61,6 @@ altitude 1, speeds 2, angles 3, vertical rate 0 decimals.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,9 +71,17 @@ from core.errors import ParameterError
 from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
+from core.scenario_wind import T0, truth_profile, truth_uv
 from core.units import FPM, FT, KT, NM
+from core.vectors import (
+    components,
+    course_deg,
+    speed_direction_from_uv,
+    uv_from_speed_direction,
+    wrap_deg,
+)
+from core.wind.truth import truth_path
 
-T0 = 1_717_243_200.0  # s, 2024-06-01 12:00:00 UTC
 SCHIPHOL_ARP = (52.3086, 4.7639)
 THRESHOLD_27_ENU_M = (2294.0, 890.0)
 THRESHOLD_09_ENU_M = (-1171.0, 879.0)
@@ -90,45 +94,10 @@ WIND_DIRECTION_SIGMA_DEG = 5.0
 GLIDE_FT_PER_NM = np.tan(np.radians(3.0)) * NM / FT  # 3° path: ≈ 318 ft per NM
 MAX_TURN_DEG_S = 3.0
 REPORT_EVERY_S = 2
-TRUTH_EVERY_S = 60
-TRUTH_STEP_FT = 500.0
-TRUTH_TOP_FT = 20000.0
-TRUTH_COLUMNS = ("timestamp", "altitude_ft", "wind_speed_ms", "wind_direction_deg")
 KINEMATIC_TYPES = ("A320", "B738", "E190", "A319", "B739", "E175", "A321", "A20N")
 AIRLINES = ("KLM", "TRA", "EZY", "BAW", "DLH", "AFR", "KLC", "SAS")
 ROUND = {"latitude": 6, "longitude": 6, "altitude": 1, "groundspeed": 2, "track": 3,
          "vertical_rate": 0, "tas": 2, "heading": 3, "wind_speed": 2, "wind_direction": 3}
-
-
-# --- the truth wind ------------------------------------------------------------------------
-
-def truth_speed_direction(t_s: np.ndarray | float, alt_ft: np.ndarray | float
-                          ) -> tuple[np.ndarray, np.ndarray]:
-    """Truth wind speed (m/s) and FROM direction (deg, [0, 360)) at ``t_s`` s since T0."""
-    t = np.asarray(t_s, dtype=float)
-    h = np.maximum(np.asarray(alt_ft, dtype=float), 0.0)
-    speed = ((16.0 + 4.0 * t / 3600.0) * ((h + 1000.0) / 11000.0) ** 0.35
-             + 3.0 * (1.0 - t / 7200.0) * np.exp(-(((h - 2500.0) / 1200.0) ** 2)))
-    direction = (225.0 + 4.5 * h / 1000.0 + 15.0 * t / 3600.0) % 360.0
-    return speed, direction
-
-
-def truth_uv(t_s: np.ndarray | float, alt_ft: np.ndarray | float
-             ) -> tuple[np.ndarray, np.ndarray]:
-    """East, north components (m/s, the direction the air moves TOWARD) of the truth wind."""
-    s, d = truth_speed_direction(t_s, alt_ft)
-    rad = np.radians(d)
-    return -s * np.sin(rad), -s * np.cos(rad)
-
-
-def truth_profile(duration_s: int = 3600, t0: float = T0) -> pd.DataFrame:
-    """The truth profile table: every 60 s (0..duration), every 500 ft (0..20,000 ft)."""
-    times = np.arange(0.0, duration_s + 1.0, TRUTH_EVERY_S)
-    alts = np.arange(0.0, TRUTH_TOP_FT + 1.0, TRUTH_STEP_FT)
-    tt, hh = np.meshgrid(times, alts, indexing="ij")
-    s, d = truth_speed_direction(tt.ravel(), hh.ravel())
-    return pd.DataFrame({"timestamp": t0 + tt.ravel(), "altitude_ft": hh.ravel(),
-                         "wind_speed_ms": np.round(s, 3), "wind_direction_deg": np.round(d, 2)})
 
 
 # --- kinematic flight along a route --------------------------------------------------------
@@ -148,12 +117,12 @@ class _Plan:
     stop_alt_ft: float | None = None  # departure: stop at this altitude (the target's lead-in)
 
 
+def _floats(uv: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+    return float(uv[0]), float(uv[1])
+
+
 def _bearing(dx: float, dy: float) -> float:
-    return float(np.degrees(np.arctan2(dx, dy)) % 360.0)
-
-
-def _wrap(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
+    return float(course_deg(dx, dy))
 
 
 def _ground_speed(track_deg: float, tas_ms: float, wu: float, wv: float) -> float:
@@ -209,15 +178,16 @@ def _fly(plan: _Plan, end_s: float) -> pd.DataFrame:
         dx, dy = wp[i] - (x, y)
         dist = float(np.hypot(dx, dy))
         if i < len(wp) - 1:
-            turn = abs(_wrap(_bearing(*(wp[i + 1] - wp[i])) - _bearing(*(wp[i] - wp[i - 1]))))
+            turn = abs(wrap_deg(_bearing(*(wp[i + 1] - wp[i])) - _bearing(*(wp[i] - wp[i - 1]))))
             radius = (tas_kt * KT) ** 2 / (9.80665 * np.tan(np.radians(25.0)))
             if dist < max(radius * np.tan(np.radians(turn / 2.0)), 100.0):
                 i += 1
                 dx, dy = wp[i] - (x, y)
                 dist = float(np.hypot(dx, dy))
-        elif plan.kind == "arrival" and (dist < 60.0 or abs(_wrap(_bearing(dx, dy) - track)) > 90):
+        elif plan.kind == "arrival" and (dist < 60.0
+                                         or abs(wrap_deg(_bearing(dx, dy) - track)) > 90):
             break  # over the threshold
-        track = (track + float(np.clip(_wrap(_bearing(dx, dy) - track), -MAX_TURN_DEG_S,
+        track = (track + float(np.clip(wrap_deg(_bearing(dx, dy) - track), -MAX_TURN_DEG_S,
                                        MAX_TURN_DEG_S))) % 360.0
         wu, wv = truth_uv(t, alt)
         gs = _ground_speed(track, tas_kt * KT, float(wu), float(wv))
@@ -257,20 +227,20 @@ def _reports(plan: _Plan, truth: pd.DataFrame, rng: np.random.Generator,
     sig = NOISE_MODELS[level]
     x = tr["x"].to_numpy() + sig.sigma_x * rng.standard_normal(n)
     y = tr["y"].to_numpy() + sig.sigma_y * rng.standard_normal(n)
-    trk = np.radians(tr["track"].to_numpy())
-    gx = tr["gs_ms"].to_numpy() * np.sin(trk) + sig.sigma_vgx * rng.standard_normal(n)
-    gy = tr["gs_ms"].to_numpy() * np.cos(trk) + sig.sigma_vgy * rng.standard_normal(n)
+    ge, gn = components(tr["gs_ms"].to_numpy(), tr["track"].to_numpy())
+    gx = ge + sig.sigma_vgx * rng.standard_normal(n)
+    gy = gn + sig.sigma_vgy * rng.standard_normal(n)
     vz = tr["vz_fpm"].to_numpy() + sig.sigma_vz / FPM * rng.standard_normal(n)
     wu, wv = tr["wu"].to_numpy(), tr["wv"].to_numpy()
     if wind_sigma_ms is None:  # AMDAR: speed and direction errors
-        s, d = np.hypot(wu, wv), np.degrees(np.arctan2(-wu, -wv))
+        s, d = speed_direction_from_uv(wu, wv)
         s = np.maximum(s + WIND_SPEED_SIGMA_MS * rng.standard_normal(n), 0.0)
-        d = np.radians(d + WIND_DIRECTION_SIGMA_DEG * rng.standard_normal(n))
-        wu, wv = -s * np.sin(d), -s * np.cos(d)
+        wu, wv = uv_from_speed_direction(s, d + WIND_DIRECTION_SIGMA_DEG * rng.standard_normal(n))
     else:
         wu = wu + wind_sigma_ms * rng.standard_normal(n)
         wv = wv + wind_sigma_ms * rng.standard_normal(n)
     ax, ay = gx - wu, gy - wv  # air = ground − wind
+    wind_speed, wind_from = speed_direction_from_uv(wu, wv)
     alt = tr["alt_ft"].to_numpy()
     lat, lon, _ = from_enu(x, y, alt * FT, *origin)
     return pd.DataFrame({
@@ -282,14 +252,14 @@ def _reports(plan: _Plan, truth: pd.DataFrame, rng: np.random.Generator,
         "callsign": plan.callsign,
         "typecode": plan.typecode,
         "groundspeed": np.hypot(gx, gy) / KT,
-        "track": np.degrees(np.arctan2(gx, gy)) % 360.0,
+        "track": course_deg(gx, gy),
         "vertical_rate": np.round(vz / 64.0) * 64.0,
         "tas": np.hypot(ax, ay) / KT,
-        "heading": np.degrees(np.arctan2(ax, ay)) % 360.0,
+        "heading": course_deg(ax, ay),
         "nacp": plan.nacp,
         "nacv": plan.nacv,
-        "wind_speed": np.hypot(wu, wv) / KT,
-        "wind_direction": np.degrees(np.arctan2(-wu, -wv)) % 360.0,
+        "wind_speed": wind_speed / KT,
+        "wind_direction": wind_from,
     })
 
 
@@ -364,7 +334,7 @@ def _target(typecode: str, mass_kg: float, eta: float, noise: str, rng: np.rando
         start_alt_ft=float(last["alt_ft"]), start_tas_kt=float(np.hypot(ax, ay)) / KT,
         climb_rate_fpm=2500.0, heading_deg=_bearing(ax, ay),
         origin=(float(hand_lat), float(hand_lon)),
-        wind=lambda t, z: tuple(float(c) for c in truth_uv(t_hand + t, z / FT)),
+        wind=lambda t, z: _floats(truth_uv(t_hand + t, z / FT)),
         icao24=TARGET_ICAO24, callsign=TARGET_CALLSIGN, t_start=T0 + t_hand)
     out = pd.concat([lead_rep, climb], ignore_index=True)
     out["typecode"] = climb["typecode"].iloc[0]
@@ -407,11 +377,6 @@ def simulate_tma(seed: int = 0, origin: tuple[float, float] = SCHIPHOL_ARP,
     return frame, truth_profile(duration_s)
 
 
-def truth_path(out: Path) -> Path:
-    """Where the truth profile goes beside ``out``: ``F.csv`` → ``F_wind_truth.csv``."""
-    return out.with_name(out.stem + "_wind_truth.csv")
-
-
 def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: object
               ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Simulate (``simulate_tma(**kwargs)``) and write both CSV files."""
@@ -424,26 +389,3 @@ def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: ob
         except OSError as exc:
             raise ParameterError(f"{path}: cannot write ({exc.strerror})") from None
     return frame, truth
-
-
-def run_tma_command(args: argparse.Namespace) -> int:
-    """``viz-app simulate --scenario tma``: --seed, --out; --aircraft/--mass/--eta/--noise set
-    the target departure; --duration (a climb's length) does not apply: the scenario is an hour.
-    """
-    out = Path(args.out)
-    frame, _ = write_tma(out, seed=args.seed, target_type=args.aircraft, mass_kg=args.mass,
-                         eta=args.eta, noise=args.noise)
-    print(f"{out}: terminal-area hour, {len(frame)} reports of {frame['icao24'].nunique()} "
-          f"aircraft, target {TARGET_ICAO24} ({TARGET_CALLSIGN}) {args.aircraft} "
-          f"{args.mass:g} kg η {args.eta:g}; truth wind profile in {truth_path(out)}")
-    return 0
-
-
-def register() -> None:
-    """Put ``tma`` into ``core.mass.command.SCENARIOS``."""
-    from core.mass.command import SCENARIOS
-
-    SCENARIOS.setdefault("tma", run_tma_command)
-
-
-register()

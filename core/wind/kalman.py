@@ -31,6 +31,7 @@ innovation e is wrapped to [-180, 180) (eq. 9). Reported directions are reduced 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,11 +81,6 @@ def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
     return v0 * (np.maximum(alt_ft, 0.0) / h0) ** p
 
 
-def wrap_deg(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angles to [-180, 180)."""
-    return (np.asarray(angle) + 180.0) % 360.0 - 180.0
-
-
 @dataclass(frozen=True)
 class WindSnapshot:
     """Everything of one second of one filter, for the tutor, the plots and the tests."""
@@ -107,10 +103,10 @@ class WindSnapshot:
     K: NDArray[np.float64]  # eq. (14)
 
 
-def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    a = np.array(a)
-    a.setflags(write=False)
-    return a
+def _frozen(a: NDArray[np.floating]) -> NDArray[np.float64]:
+    out = np.array(a, dtype=np.float64)
+    out.setflags(write=False)
+    return out
 
 
 class JointRun:
@@ -354,7 +350,7 @@ class WindFilterRun:
             e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
             S=_frozen(S * self.scale), K=_frozen(K))
 
-    def snapshots(self, k_end: int | None = None):  # -> Iterator[WindSnapshot]
+    def snapshots(self, k_end: int | None = None) -> Iterator[WindSnapshot]:
         """Every second from 0 to ``k_end`` (default: the last second with data)."""
         last = self.n_steps - 1 if k_end is None else k_end
         for k in range(last + 1):

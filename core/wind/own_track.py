@@ -23,9 +23,10 @@ from numpy.typing import NDArray
 from core.errors import ParameterError
 from core.flight import Flight
 from core.geo import to_enu
+from core.thinning import every_kth
 from core.units import NM
 
-MAX_VERTICES = 2000  # a long own track is thinned to this many vertices for the distances
+MAX_VERTICES = 2000  # a long own track is thinned to at most this many vertices (distances)
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,7 @@ class OwnTrack:
     north_m: NDArray[np.float64]
     t: NDArray[np.float64] | None = None  # airborne: time at each vertex (unix s)
     alt_ft: NDArray[np.float64] | None = None  # airborne: altitude at each vertex
+    icao24: str | None = None  # airborne: the aircraft whose track it is
 
     def distance_nm(self, east_m: NDArray[np.float64], north_m: NDArray[np.float64]
                     ) -> NDArray[np.float64]:
@@ -74,8 +76,8 @@ def airborne(flight: Flight, icao24: str) -> OwnTrack:
         known = ", ".join(flight.aircraft[:12])
         raise ParameterError(f"--own {icao24}: no such aircraft in {flight.path.name} "
                              f"(it has {known}{', ...' if len(flight.aircraft) > 12 else ''})")
-    step = max(1, len(tr) // MAX_VERTICES)
-    tr = tr.iloc[::step]
-    return OwnTrack("airborne", f"aircraft {icao24.lower()}", tr["east_m"].to_numpy(),
+    tr = tr.iloc[every_kth(len(tr), MAX_VERTICES)]
+    icao24 = icao24.lower()
+    return OwnTrack("airborne", f"aircraft {icao24}", tr["east_m"].to_numpy(),
                     tr["north_m"].to_numpy(), tr["timestamp"].to_numpy(),
-                    tr["altitude"].to_numpy())
+                    tr["altitude"].to_numpy(), icao24)

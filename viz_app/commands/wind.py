@@ -7,14 +7,23 @@ import math
 
 import numpy as np
 
-from core.errors import ParameterError
-from core.flight import Flight
-from core.progress import ProgressBar
-from core.wind.estimate import VARIANTS, WindEstimate, WindSettings, estimate_wind
-from core.wind.evaluation import HoldoutScore, score
-from core.wind.own_track import OwnTrack, airborne, ground_station
-from core.wind.truth import truth_beside
-from core.wind.tuning import MAX_EVALUATIONS, TuneData, TuneResult, tune_wind
+from core import Flight, ParameterError, ProgressBar
+from core.wind import (
+    MAX_EVALUATIONS,
+    VARIANTS,
+    HoldoutScore,
+    OwnTrack,
+    TuneData,
+    TuneResult,
+    WindEstimate,
+    WindSettings,
+    airborne,
+    estimate_wind,
+    ground_station,
+    score,
+    truth_beside,
+    tune_wind,
+)
 
 
 def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) -> None:
