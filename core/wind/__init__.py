@@ -13,7 +13,9 @@ One second at a time, by hand: :func:`start_state`, then :func:`predict` and :fu
 """
 
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction
+from core.wind.aircraft_bias import VISIT_GAP_S, BiasSlots
 from core.wind.bins import AltitudeBins
+from core.wind.consistency import Consistency, Innovations, chi2_bounds
 from core.wind.estimate import (
     DIRECTION_SCALE,
     VARIANTS,
@@ -22,8 +24,10 @@ from core.wind.estimate import (
     WindSettings,
     estimate_wind,
     initial_state,
+    run_filters,
+    select_observations,
 )
-from core.wind.evaluation import METHODS, HoldoutResult, holdout
+from core.wind.evaluation import METHODS, HoldoutResult, HoldoutScore, holdout, score
 from core.wind.kalman import (
     MIN_REFERENCE_FT,
     POWER_LAW_P,
@@ -37,13 +41,64 @@ from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, airborne, ground_station
 from core.wind.step import WindFilterState, predict, run_by_steps, start_state, update
 from core.wind.truth import WindTruthTable, truth_beside, truth_path
+from core.wind.tuning import (
+    BOUNDS,
+    MAX_EVALUATIONS,
+    LikelihoodSurface,
+    TuneData,
+    TuneResult,
+    likelihood_surface,
+    tune_wind,
+)
 
 __all__ = [
-    "DIRECTION_SCALE", "METHODS", "MIN_REFERENCE_FT", "POWER_LAW_P", "VARIANTS", "AltitudeBins",
-    "HoldoutResult", "JointRun", "OwnTrack", "ProfileAt", "WindEstimate", "WindFilterParams",
-    "WindFilterRun", "WindFilterState", "WindObservations", "WindSettings", "WindSnapshot",
+    "BOUNDS",
+    "DIRECTION_SCALE",
+    "MAX_EVALUATIONS",
+    "METHODS",
+    "MIN_REFERENCE_FT",
+    "POWER_LAW_P",
+    "VARIANTS",
+    "VISIT_GAP_S",
+    "AltitudeBins",
+    "BiasSlots",
+    "Consistency",
+    "HoldoutResult",
+    "HoldoutScore",
+    "Innovations",
+    "JointRun",
+    "LikelihoodSurface",
+    "OwnTrack",
+    "ProfileAt",
+    "TuneData",
+    "TuneResult",
+    "WindEstimate",
+    "WindFilterParams",
+    "WindFilterRun",
+    "WindFilterState",
+    "WindObservations",
+    "WindSettings",
+    "WindSnapshot",
     "WindTruthTable",
-    "airborne", "estimate_wind", "ground_station", "holdout", "initial_state", "power_law",
-    "predict", "run_by_steps", "speed_direction_from_uv", "start_state", "truth_beside",
-    "truth_path", "update", "uv_from_speed_direction", "wind_observations",
+    "airborne",
+    "chi2_bounds",
+    "estimate_wind",
+    "ground_station",
+    "holdout",
+    "initial_state",
+    "likelihood_surface",
+    "power_law",
+    "predict",
+    "run_by_steps",
+    "run_filters",
+    "score",
+    "select_observations",
+    "speed_direction_from_uv",
+    "start_state",
+    "truth_beside",
+    "truth_path",
+    "tune_wind",
+    "update",
+    "uv_from_speed_direction",
+    "wind_observations",
 ]
