@@ -18,7 +18,7 @@ from core.mass.segment import NotApplicable, WindProfile
 from core.progress import ProgressBar
 from core.resampling import RESAMPLERS
 
-NOISE_CHOICES = ("auto", *NOISE_MODELS)
+NOISE_CHOICES = ("auto", *NOISE_MODELS, "evidence")
 # hook for the terminal-area scenario: name -> function(args) -> int, filled in by its module
 SCENARIOS: dict[str, object] = {}
 
@@ -45,7 +45,9 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
                    "flight's typecode), e.g. B737, A320, C550")
     g.add_argument("--particles", type=int, default=100_000, metavar="N")
-    g.add_argument("--noise-model", default="auto", choices=NOISE_CHOICES)
+    g.add_argument("--noise-model", default="auto", choices=NOISE_CHOICES,
+                   help="auto: from NACp/NACv; evidence: run n1-n4 and keep the one of "
+                   "highest log evidence")
     g.add_argument("--resampling", default="residual", choices=tuple(RESAMPLERS))
     g.add_argument("--seed", type=int, default=0, metavar="S")
     g.add_argument("--kernel", default="liu-west", choices=KERNELS,

@@ -4,19 +4,27 @@
 every later step, the mass mean stays within ±2 % of its final value AND the mass standard
 deviation stays below half the prior's, (MTOW − OEW)/√12 / 2. None when that never happens
 (then the estimate should not be trusted as converged).
+
+``consistency`` (``core.mass.consistency``): the run's log evidence log p̂(y_1:T | y_0) and the
+share of observed components inside the predictive 95 % interval. ``noise_model="evidence"``
+runs n1–n4 on the same seed and data and keeps the run of highest log evidence (the Bayes
+choice between the four models under equal prior odds); the four runs' numbers are kept in
+``evidence``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
+from core.mass.consistency import coverage
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import KERNELS, FilterParams, run_mass_filter
+from core.mass.noise import NOISE_MODELS
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
 from core.mass.segment import (
@@ -31,6 +39,7 @@ from core.resampling import RESAMPLERS
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
 CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
+EVIDENCE = "evidence"  # noise_model that lets the data choose among n1–n4
 
 
 @dataclass(frozen=True)
@@ -53,16 +62,30 @@ class MassEstimate:
     perf: Performance
     truth_mass_kg: float | None = None
     truth_eta: float | None = None
+    log_evidence: float = float("nan")
+    predictive_inside_95: float | None = None
+    evidence: dict[str, dict[str, float | None]] | None = None  # per model, evidence mode only
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "icao24": self.icao24, "typecode": self.typecode, "noise_model": self.noise_model,
             "particles": self.particles, "seed": self.seed,
             "segment": [self.segment[0], self.segment[1]],
             "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
             "eta_std": self.eta_std, "converged_after_s": self.converged_after_s,
             "history": self.history,
+            "consistency": {"log_evidence": self.log_evidence,
+                            "predictive_inside_95": self.predictive_inside_95},
         }
+        if self.evidence is not None:
+            out["evidence"] = self.evidence
+        return out
+
+    def evidence_summary(self) -> dict[str, float | None]:
+        """This run's numbers as they appear per model under ``"evidence"``."""
+        return {"log_evidence": self.log_evidence,
+                "predictive_inside_95": self.predictive_inside_95, "mass_kg": self.mass_kg,
+                "mass_std_kg": self.mass_std_kg, "eta": self.eta, "eta_std": self.eta_std}
 
     def summary_lines(self) -> list[str]:
         conv = ("not converged" if self.converged_after_s is None
@@ -74,7 +97,15 @@ class MassEstimate:
             f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
             f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
             f"η = {self.eta:.3f} ± {self.eta_std:.3f}, {conv}",
+            f"mass: log evidence {self.log_evidence:,.1f}, "
+            + ("no observation inside a predictive interval" if self.predictive_inside_95 is None
+               else f"{100 * self.predictive_inside_95:.0f} % of observations inside the "
+               "predictive 95 % interval"),
         ]
+        if self.evidence is not None:
+            lines.append("mass: log evidence by noise model: " + ", ".join(
+                f"{k} {v['log_evidence']:,.1f}" for k, v in self.evidence.items())
+                + f" -> {self.noise_model}")
         if self.truth_mass_kg is not None:
             err = 100.0 * (self.mass_kg - self.truth_mass_kg) / self.truth_mass_kg
             lines.append(f"mass: truth in file {self.truth_mass_kg:,.0f} kg ({err:+.1f} %)"
@@ -111,7 +142,8 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
     """Validate the settings, pick the target and its climb, and build the filter parameters.
 
     ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
-    typecode. ``noise_model``: auto|n1..n4. ``fit_ar``: fit eq. 30 on the segment instead
+    typecode. ``noise_model``: auto|n1..n4 (``evidence`` builds n1's run: ``estimate_mass``
+    runs the four). ``fit_ar``: fit eq. 30 on the segment instead
     of Table IV. ``kernel``: "liu-west" (default here, a documented deviation: see
     ``core.mass.filter``) or "paper" (eq. 40 as written). Raises NotApplicable (no usable
     climb, no type) or ParameterError.
@@ -136,7 +168,8 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
     perf = performance(typecode)
-    noise = choose_noise_model(noise_model, seg.nacp, seg.nacv)
+    noise = (NOISE_MODELS["n1"] if str(noise_model).strip().lower() == EVIDENCE
+             else choose_noise_model(noise_model, seg.nacp, seg.nacv))
     ar = TABLE_IV
     if fit_ar:
         tb = seg.table
@@ -155,28 +188,68 @@ def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | 
                   progress: Callable[[int, int], None] | None = None,
                   kernel: str = "liu-west",
                   **filter_options: float) -> MassEstimate:
-    """Run the particle filter on one aircraft's climb (settings: :func:`prepare_mass_run`)."""
+    """Run the particle filter on one aircraft's climb (settings: :func:`prepare_mass_run`).
+
+    ``noise_model="evidence"``: n1–n4 in turn on the same seed and segment (``progress``
+    counts all four runs), the one of highest log evidence returned with all four in
+    ``evidence`` (module docstring).
+    """
     run = prepare_mass_run(flight, target=target, aircraft=aircraft, particles=particles,
                            noise_model=noise_model, resampling=resampling, segment=segment,
                            wind_profile=wind_profile, fit_ar=fit_ar, kernel=kernel,
                            **filter_options)
+    if str(noise_model).strip().lower() != EVIDENCE:
+        return run_prepared(run, seed, progress)
+    return choose_by_evidence(run, seed, progress)
+
+
+def choose_by_evidence(run: MassRun, seed: int,
+                       progress: Callable[[int, int], None] | None = None) -> MassEstimate:
+    """Run n1–n4 on ``run``'s segment with one seed; the highest log evidence wins."""
+    runs: dict[str, MassEstimate] = {}
+    names = list(NOISE_MODELS)
+    for k, name in enumerate(names):
+        def part(i: int, total: int, k: int = k) -> None:
+            if progress is not None:
+                progress(k * total + i, len(names) * total)
+
+        params = replace(run.params, noise=NOISE_MODELS[name])
+        runs[name] = run_prepared(MassRun(run.segment, params), seed, part)
+    finite = {k: v.log_evidence for k, v in runs.items() if np.isfinite(v.log_evidence)}
+    best = max(finite, key=finite.__getitem__) if finite else names[-1]
+    return replace(runs[best], evidence={k: v.evidence_summary() for k, v in runs.items()})
+
+
+def run_prepared(run: MassRun, seed: int,
+                 progress: Callable[[int, int], None] | None = None) -> MassEstimate:
+    """One filter run of a prepared segment and parameters, summarised."""
     seg, params = run.segment, run.params
     perf, noise, target = params.perf, params.noise, seg.icao24
     hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",
-                                                    "eta_std", "ess")}
+                                                    "eta_std", "ess", "log_evidence",
+                                                    "predictive_inside")}
+    steps = []
+    total_evidence = 0.0
     for snap in run_mass_filter(seg.observations, params, seed, progress):
+        c = snap.consistency
+        total_evidence += c.log_evidence
         hist["t"].append(float(snap.t - seg.t0))
         hist["mass_kg"].append(snap.mass_mean_kg)
         hist["mass_std_kg"].append(snap.mass_std_kg)
         hist["eta"].append(snap.eta_mean)
         hist["eta_std"].append(snap.eta_std)
         hist["ess"].append(snap.ess)
+        hist["log_evidence"].append(total_evidence)
+        hist["predictive_inside"].append(c.inside / c.observed if c.observed else None)
+        steps.append(c)
     prior_std = (perf.mtow_kg - perf.oew_kg) / np.sqrt(12.0)
     conv = converged_after(np.array(hist["t"]), np.array(hist["mass_kg"]),
                            np.array(hist["mass_std_kg"]), prior_std)
     return MassEstimate(
-        icao24=target, typecode=perf.typecode, noise_model=noise.name, particles=int(particles),
-        seed=int(seed), segment=(seg.t0, seg.t1), mass_kg=hist["mass_kg"][-1],
-        mass_std_kg=hist["mass_std_kg"][-1], eta=hist["eta"][-1], eta_std=hist["eta_std"][-1],
-        converged_after_s=conv, history=hist, wind_source=seg.wind_source, perf=perf,
-        truth_mass_kg=seg.truth_mass_kg, truth_eta=seg.truth_eta)
+        icao24=target, typecode=perf.typecode, noise_model=noise.name,
+        particles=int(params.particles), seed=int(seed), segment=(seg.t0, seg.t1),
+        mass_kg=hist["mass_kg"][-1], mass_std_kg=hist["mass_std_kg"][-1], eta=hist["eta"][-1],
+        eta_std=hist["eta_std"][-1], converged_after_s=conv, history=hist,
+        wind_source=seg.wind_source, perf=perf, truth_mass_kg=seg.truth_mass_kg,
+        truth_eta=seg.truth_eta, log_evidence=total_evidence,
+        predictive_inside_95=coverage(steps))

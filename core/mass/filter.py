@@ -9,6 +9,9 @@ One step, :func:`step`, takes the resampled particles of time t−1 and the obse
 4. the weighted mean and standard deviation of m and η (eq. 8),
 5. resampling by name (``core.resampling``; lines 15–17), weights back to 1/N.
 
+Before resampling the step also reports its share of the log evidence log p(y_t | y_1:t−1) and
+the predictive PIT of each observed component (``core.mass.consistency``).
+
 Resampling every step is the paper's (Algorithm 1). ``FilterParams.resample_below`` = r < 1
 resamples only when ESS < r·N and otherwise carries the normalised weights into the next
 step (w_t ∝ w_{t−1} p(y_t | x_t)); the kernel still moves every particle every step. A
@@ -61,6 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.mass.consistency import StepConsistency, evidence_increment, predictive_pit
 from core.mass.dynamics import (
     STATE_FIELDS,
     TABLE_IV,
@@ -157,6 +161,7 @@ class MassSnapshot:
     predicted: np.ndarray  # E[h(x_t)] of the prior, (8,) in noise.OBSERVABLES order
     observed: np.ndarray  # y_t (8,)
     extra: dict = field(default_factory=dict)
+    consistency: StepConsistency = field(default_factory=StepConsistency)  # core.mass.consistency
 
 
 def display_index(n: int, display_max: int) -> np.ndarray:
@@ -343,7 +348,10 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     logw = log_likelihood(prior, y, var)  # eq. 39, line 13
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
         logw = logw + state.log_weights
-    w, _ = normalise_log_weights(logw)  # line 14, log-sum-exp
+    w, log_sum = normalise_log_weights(logw)  # line 14, log-sum-exp
+    consistency = StepConsistency(
+        log_evidence=evidence_increment(log_sum, y, var, n, state.log_weights is not None),
+        pit=predictive_pit(prior, y, var, prev_w))
     ess = effective_sample_size(w)
     w32 = w.astype(DTYPE)
     m_mean, m_std = _weighted_mean_std(w32, prior.mass_kg)
@@ -370,7 +378,7 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
         t=obs.t, display_index=shown, particles=shown_particles, log_weights=logw_shown,
         ancestors=ancestors[shown], ess=ess, n=n, mass_mean_kg=m_mean, mass_std_kg=m_std,
         eta_mean=e_mean, eta_std=e_std, predicted=pred, observed=obs.vector,
-        extra={"resampled": resampled})
+        extra={"resampled": resampled}, consistency=consistency)
     return (FilterState(t=obs.t, particles=posterior, origin_xy=state.origin_xy,
                         log_weights=carried), snapshot)
 

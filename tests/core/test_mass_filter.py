@@ -137,8 +137,9 @@ def test_estimate_json_and_auto_noise(sim_flight) -> None:
     j = est.to_json()
     assert set(j) == {"icao24", "typecode", "noise_model", "particles", "seed", "segment",
                       "mass_kg", "mass_std_kg", "eta", "eta_std", "converged_after_s",
-                      "history"}
-    assert set(j["history"]) == {"t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess"}
+                      "history", "consistency"}
+    assert set(j["history"]) == {"t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess",
+                                 "log_evidence", "predictive_inside"}
     assert j["noise_model"] == "n2"  # NACp 10 / NACv 3 in the simulated file
     assert j["typecode"] == "B737" and len(j["history"]["t"]) >= 30
     assert any("truth" in line for line in est.summary_lines())
