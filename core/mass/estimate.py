@@ -15,7 +15,8 @@ choice between the four models under equal prior odds); the four runs' numbers a
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.consistency import coverage
 from core.mass.dynamics import TABLE_IV, fit_ar_params
-from core.mass.filter import KERNELS, FilterParams, run_mass_filter
+from core.mass.filter import FilterParams, run_mass_filter
 from core.mass.noise import NOISE_MODELS
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
@@ -35,7 +36,7 @@ from core.mass.segment import (
     climb_segment,
     pick_target,
 )
-from core.resampling import RESAMPLERS
+from core.mass.settings import MassSettings
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
 CONVERGED_STD_FRACTION = 0.5  # of the prior's standard deviation
@@ -132,29 +133,22 @@ class MassRun:
 
     segment: ClimbSegment
     params: FilterParams
+    settings: MassSettings
 
 
-def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
-                     particles: int = 100_000, noise_model: str = "auto",
-                     resampling: str = "residual", segment: tuple[float, float] | None = None,
-                     wind_profile: WindProfile | None = None, fit_ar: bool = False,
-                     kernel: str = "liu-west", **filter_options: float) -> MassRun:
-    """Validate the settings, pick the target and its climb, and build the filter parameters.
+def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
+                     target: str | None = None, aircraft: str | None = None,
+                     segment: tuple[float, float] | None = None,
+                     wind_profile: WindProfile | None = None, **changes: Any) -> MassRun:
+    """Pick the target and its climb, and build the filter parameters of ``settings``.
 
-    ``target``: icao24, else :func:`pick_target`. ``aircraft``: type, else the flight's
-    typecode. ``noise_model``: auto|n1..n4 (``evidence`` builds n1's run: ``estimate_mass``
-    runs the four). ``fit_ar``: fit eq. 30 on the segment instead
-    of Table IV. ``kernel``: "liu-west" (default here, a documented deviation: see
-    ``core.mass.filter``) or "paper" (eq. 40 as written). Raises NotApplicable (no usable
-    climb, no type) or ParameterError.
+    ``settings``: :class:`MassSettings` (None: the defaults), with ``changes`` (its field names,
+    e.g. ``particles=5000``) applied on top. ``target``: icao24, else :func:`pick_target`.
+    ``aircraft``: type, else the flight's typecode. Raises NotApplicable (no usable climb, no
+    type) or ParameterError. ``noise_model`` ``evidence`` builds n1's run (``estimate_mass``
+    runs the four).
     """
-    if kernel not in KERNELS:
-        raise ParameterError(f"unknown kernel '{kernel}'; known: " + ", ".join(KERNELS))
-    if particles < 2:
-        raise ParameterError(f"--particles must be at least 2, got {particles}")
-    if resampling not in RESAMPLERS:
-        raise ParameterError(f"unknown resampling '{resampling}'; known: "
-                             + ", ".join(RESAMPLERS))
+    settings = _with_changes(settings, changes)
     if target is None:
         target = pick_target(flight)
         if target is None:
@@ -168,44 +162,48 @@ def prepare_mass_run(flight: Flight, *, target: str | None = None, aircraft: str
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
     perf = performance(typecode)
-    noise = (NOISE_MODELS["n1"] if str(noise_model).strip().lower() == EVIDENCE
-             else choose_noise_model(noise_model, seg.nacp, seg.nacv))
+    noise = (NOISE_MODELS["n1"] if settings.noise_model == EVIDENCE
+             else choose_noise_model(settings.noise_model, seg.nacp, seg.nacv))
     ar = TABLE_IV
-    if fit_ar:
+    if settings.fit_ar:
         tb = seg.table
         ar = fit_ar_params(tb["vz_ms"].to_numpy(), tb["vwx_ms"].to_numpy(),
                            tb["vwy_ms"].to_numpy())
-    params = FilterParams(perf=perf, noise=noise, particles=int(particles),
-                          resampling=resampling, ar=ar, kernel=kernel, **filter_options)
-    return MassRun(seg, params)
+    return MassRun(seg, FilterParams.from_settings(settings, perf, noise, ar), settings)
 
 
-def estimate_mass(flight: Flight, *, target: str | None = None, aircraft: str | None = None,
-                  particles: int = 100_000, noise_model: str = "auto",
-                  resampling: str = "residual", seed: int = 0,
+def _with_changes(settings: MassSettings | None, changes: dict[str, Any]) -> MassSettings:
+    settings = MassSettings() if settings is None else settings
+    if "sigma_kernel_m" in changes:  # the former name of sigma_kernel_mass_kg
+        changes["sigma_kernel_mass_kg"] = changes.pop("sigma_kernel_m")
+    unknown = sorted(set(changes) - {f.name for f in fields(MassSettings)})
+    if unknown:
+        raise ParameterError("unknown mass setting " + ", ".join(unknown))
+    return replace(settings, **changes) if changes else settings
+
+
+def estimate_mass(flight: Flight, settings: MassSettings | None = None, *,
+                  target: str | None = None, aircraft: str | None = None,
                   segment: tuple[float, float] | None = None,
-                  wind_profile: WindProfile | None = None, fit_ar: bool = False,
+                  wind_profile: WindProfile | None = None,
                   progress: Callable[[int, int], None] | None = None,
-                  kernel: str = "liu-west",
-                  **filter_options: float) -> MassEstimate:
-    """Run the particle filter on one aircraft's climb (settings: :func:`prepare_mass_run`).
+                  **changes: Any) -> MassEstimate:
+    """Run the particle filter on one aircraft's climb (arguments: :func:`prepare_mass_run`).
 
     ``noise_model="evidence"``: n1–n4 in turn on the same seed and segment (``progress``
     counts all four runs), the one of highest log evidence returned with all four in
     ``evidence`` (module docstring).
     """
-    run = prepare_mass_run(flight, target=target, aircraft=aircraft, particles=particles,
-                           noise_model=noise_model, resampling=resampling, segment=segment,
-                           wind_profile=wind_profile, fit_ar=fit_ar, kernel=kernel,
-                           **filter_options)
-    if str(noise_model).strip().lower() != EVIDENCE:
-        return run_prepared(run, seed, progress)
-    return choose_by_evidence(run, seed, progress)
+    run = prepare_mass_run(flight, settings, target=target, aircraft=aircraft, segment=segment,
+                           wind_profile=wind_profile, **changes)
+    if run.settings.noise_model != EVIDENCE:
+        return run_prepared(run, progress)
+    return choose_by_evidence(run, progress)
 
 
-def choose_by_evidence(run: MassRun, seed: int,
+def choose_by_evidence(run: MassRun,
                        progress: Callable[[int, int], None] | None = None) -> MassEstimate:
-    """Run n1–n4 on ``run``'s segment with one seed; the highest log evidence wins."""
+    """Run n1–n4 on ``run``'s segment with its seed; the highest log evidence wins."""
     runs: dict[str, MassEstimate] = {}
     names = list(NOISE_MODELS)
     for k, name in enumerate(names):
@@ -213,16 +211,18 @@ def choose_by_evidence(run: MassRun, seed: int,
             if progress is not None:
                 progress(k * total + i, len(names) * total)
 
-        params = replace(run.params, noise=NOISE_MODELS[name])
-        runs[name] = run_prepared(MassRun(run.segment, params), seed, part)
+        one = MassRun(run.segment, replace(run.params, noise=NOISE_MODELS[name]),
+                      replace(run.settings, noise_model=name))
+        runs[name] = run_prepared(one, part)
     finite = {k: v.log_evidence for k, v in runs.items() if np.isfinite(v.log_evidence)}
     best = max(finite, key=finite.__getitem__) if finite else names[-1]
     return replace(runs[best], evidence={k: v.evidence_summary() for k, v in runs.items()})
 
 
-def run_prepared(run: MassRun, seed: int,
+def run_prepared(run: MassRun,
                  progress: Callable[[int, int], None] | None = None) -> MassEstimate:
-    """One filter run of a prepared segment and parameters, summarised."""
+    """One filter run of a prepared segment and parameters (seed: ``run.settings``)."""
+    seed = run.settings.seed
     seg, params = run.segment, run.params
     perf, noise, target = params.perf, params.noise, seg.icao24
     hist: dict[str, list[float]] = {k: [] for k in ("t", "mass_kg", "mass_std_kg", "eta",

@@ -44,7 +44,8 @@ def _direct_log_lik(snap, sigmas: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("noise", ["n2", "n4"])
 def test_evidence_of_two_steps_equals_direct_sum(obs, noise: str) -> None:
     """Resampling every step: log mean_i p(y_t | x_t^i) per step, five particles, by scipy."""
-    p = FilterParams(perf=B737, noise=NOISE_MODELS[noise], particles=5, display_max=10)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS[noise], particles=5, display_max=10,
+                     kernel="paper")
     rng = np.random.default_rng(3)
     st = initialise(obs[0], p, rng)
     st, s1 = step(st, obs[1], p, rng)
@@ -59,6 +60,7 @@ def test_evidence_of_two_steps_equals_direct_sum(obs, noise: str) -> None:
 def test_evidence_with_carried_weights_is_the_path_product(obs) -> None:
     """No resampling: log p̂(y_1, y_2) = log (1/N) Σ_i p(y_1 | x_1^i) p(y_2 | x_2^i)."""
     p = FilterParams(perf=B737, noise=NOISE_MODELS["n4"], particles=6, display_max=10,
+                     kernel="paper",
                      resample_below=1e-12)
     rng = np.random.default_rng(4)
     st = initialise(obs[0], p, rng)
@@ -78,7 +80,8 @@ def test_evidence_with_carried_weights_is_the_path_product(obs) -> None:
 
 
 def test_pit_is_the_mixture_cdf_at_the_observation(obs) -> None:
-    p = FilterParams(perf=B737, noise=NOISE_MODELS["n3"], particles=7, display_max=10)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n3"], particles=7, display_max=10,
+                     kernel="paper")
     rng = np.random.default_rng(5)
     st = initialise(obs[0], p, rng)
     _, s = step(st, obs[1], p, rng)
@@ -92,7 +95,8 @@ def test_pit_is_the_mixture_cdf_at_the_observation(obs) -> None:
 def test_missing_components_are_left_out(obs) -> None:
     from dataclasses import replace
 
-    p = FilterParams(perf=B737, noise=NOISE_MODELS["n3"], particles=5, display_max=10)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n3"], particles=5, display_max=10,
+                     kernel="paper")
     rng = np.random.default_rng(6)
     st = initialise(obs[0], p, rng)
     no_wind = replace(obs[1], vwx_ms=float("nan"), vwy_ms=float("nan"))
