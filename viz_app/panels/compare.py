@@ -61,6 +61,16 @@ def _fmt(v: float | None, spec: str) -> str:
     return "–" if v is None or not np.isfinite(v) else format(v, spec)
 
 
+def _mass_label(m: dict | None) -> str:
+    if m is None:
+        return "–"
+    parts = [str(m.get("noise_model", "auto"))]
+    if "particles" in m:
+        parts.append(f"{int(m['particles']):,} particles")
+    parts += [str(m[k]) for k in ("kernel", "resampling") if k in m]
+    return ", ".join(parts)
+
+
 def score_rows(a: Side, b: Side) -> list[tuple[str, str, str, bool | None]]:
     """(name, A, B, A better?) rows of the table; the last is None where no side is better."""
     rows: list[tuple[str, str, str, bool | None]] = []
@@ -85,9 +95,7 @@ def score_rows(a: Side, b: Side) -> list[tuple[str, str, str, bool | None]]:
             ".0f")
     ms = [s.mass_settings for s in (a, b)]
     if ms[0] is not None or ms[1] is not None:
-        rows.append(("mass settings", *("–" if m is None else
-                                        f"{m['noise_model']}, {m['particles']:,} particles, "
-                                        f"{m['kernel']}" for m in ms), None))
+        rows.append(("mass settings", *(_mass_label(m) for m in ms), None))
         runs = [s.mass for s in (a, b)]
         get = lambda r, f: None if r is None else getattr(r, f)  # noqa: E731
         rows.append(("noise model run", *(r.noise_model if r else "–" for r in runs), None))
@@ -306,8 +314,15 @@ class ComparePanel:
     def _start_mass_runs(self) -> None:
         if self.run_mass is None:
             return
-        todo = [s for s in (self.a, self.b) if s is not None and s.mass_settings is not None
-                and (s.mass is None or s.mass_key != self._key(s, s.mass))]
+        todo: list[Side] = []  # one run per distinct setting: B = A right after the pin
+        for s in (self.a, self.b):
+            if s is None or s.mass_settings is None:
+                continue
+            if s.mass is not None and s.mass_key == self._key(s, s.mass):
+                continue
+            if all(t.mass_settings != s.mass_settings or t.wind_settings != s.wind_settings
+                   for t in todo):
+                todo.append(s)
         if not todo:
             self.progress.visible = False
             return
@@ -333,8 +348,11 @@ class ComparePanel:
             with self._lock:
                 if gen != self.generation:
                     return
-                side.mass, side.mass_error = result, error
-                side.mass_key = self._key(side, result)
+                key = self._key(side, result)
+                for s in (self.a, self.b):
+                    if s is not None and s.mass_settings == side.mass_settings and \
+                            self._key(s, result) == key:
+                        s.mass, s.mass_error, s.mass_key = result, error, key
                 self.redraw()
         with self._lock:
             if gen == self.generation:
