@@ -36,7 +36,7 @@ import numpy as np
 import viser
 
 from core.flight import Flight
-from core.mass.estimate import prepare_mass_run
+from core.mass.estimate import EVIDENCE, prepare_mass_run
 from core.mass.filter import KERNELS, run_mass_filter
 from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NO_CLIMB, climb_segment, pick_target
@@ -54,6 +54,7 @@ from viz_app.lessons import (
     wind_lesson,
     wind_questions,
 )
+from viz_app.noise_debugging import NoiseDebugging
 from viz_app.panels.mass import MassPanel
 from viz_app.panels.wind import WindPanel, WindTruth
 from viz_app.scene.runway import Runway, estimate_runways
@@ -65,8 +66,17 @@ log = logging.getLogger("viz_app")
 FPS = 10.0
 SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
 PARTICLES = ("1000", "10000", "100000")
-NOISE_CHOICES = ("auto", *NOISE_MODELS)
+NOISE_CHOICES = ("auto", *NOISE_MODELS, EVIDENCE)
 BIN_WIDTHS = ("250", "500", "1000")
+CONSISTENCY_STAGE = "consistency: NIS and evidence"
+
+
+def _fit_slider(handle: Any, value: float) -> None:
+    """Widen a slider's range (and refine its step) so that ``value`` shows on it."""
+    if value > handle.max:
+        handle.max = float(f"{value * 1.2:.2g}")
+    if 0.0 < value < handle.step:
+        handle.step = float(10.0 ** np.floor(np.log10(value)))
 
 
 # --- shared, read-only data of the server ---------------------------------------------------
@@ -152,10 +162,15 @@ class Session:
         self.terminal = TerminalScene(scene, app.flight, app.own, app.target, app.runways)
         self.terminal.draw_static()
         self._rerun_wind(notify=False)
+        self.noise_tools = NoiseDebugging(
+            flight=app.flight, target=app.target, aircraft=app.aircraft, own=app.own,
+            observations=app.observations, d_nm=app.d_nm, apply_wind=self.apply_wind_settings,
+            current=self._current_settings, notify=self.notify, closed=self.closed)
         self._build_gui(gui)
         self.time_s = self._initial_time()
         self.time_slider.value = self.time_s
         self.wind_panel.set_estimate(self.wind) if self.wind is not None else None
+        self.noise_tools.wind_changed(self.wind, self.settings, self.now)
         self.redraw_time()
         self.player = threading.Thread(target=self._play_loop, daemon=True,
                                        name=f"play-{client.client_id}")
@@ -197,6 +212,8 @@ class Session:
             self.wind_status = gui.add_markdown(self._wind_status())
             bins = self.wind.bins.altitude_ft if self.wind is not None else s.bins.altitude_ft
             self.wind_panel = WindPanel(gui, bins)
+            with gui.add_folder("Consistency", expand_by_default=True):
+                self.noise_tools.build_wind(gui)
         for h in (self.alpha, self.q, self.r_alt, self.bin_ft):
             h.on_update(self._safe(lambda _: self.on_wind_control()))
         self.wind_reset.on_click(self._safe(lambda _: self.reset_wind()))
@@ -228,6 +245,8 @@ class Session:
             self.progress = gui.add_progress_bar(0.0, animated=False)
             if self.mass_available:
                 self.mass_panel = MassPanel(gui, self.client.scene)
+                with gui.add_folder("Evidence and coverage", expand_by_default=True):
+                    self.noise_tools.build_mass(gui)
         for h in (self.noise, self.particles, self.kernel_kind, self.kernel, self.resampling,
                   self.seed):
             h.on_update(self._safe(lambda _: self.restart_mass()))
@@ -238,15 +257,19 @@ class Session:
                   self.seed, self.mass_reset, self.follow, self.goto_climb, self.progress):
             h.disabled = not self.mass_available
 
+        with tabs.add_tab("Compare"):
+            self.noise_tools.build_compare(gui)
+
         with tabs.add_tab("Learn"):
             stages = [f"wind: {s}" for s in WIND_STAGES]
             if self.mass_available:
                 stages += [f"mass: {s}" for s in MASS_STAGES]
+            stages.append(CONSISTENCY_STAGE)
             self.stage = gui.add_dropdown("Stage", tuple(stages), initial_value=stages[0])
             self.learn = gui.add_markdown("")
             with gui.add_folder("Predict, then reveal", expand_by_default=True):
                 self.questions = wind_questions() + (mass_questions() if self.mass_available
-                                                     else [])
+                                                     else []) + self.noise_tools.questions()
                 labels = tuple(f"{i + 1}. {q.prompt[:48]}" for i, q in
                                enumerate(self.questions))
                 self.question = gui.add_dropdown("Question", labels, initial_value=labels[0])
@@ -343,6 +366,28 @@ class Session:
                 if new.bin_ft == old.bin_ft:
                     self.wind_panel.set_estimate(self.wind)
             self.wind_status.content = self._wind_status()
+            self.noise_tools.wind_changed(self.wind, self.settings, self.now)
+
+    def apply_wind_settings(self, settings: WindSettings) -> None:
+        """Run the wind filter with ``settings`` (e.g. tuned) and move the sliders there."""
+        with self.lock:
+            for h, v in ((self.alpha, settings.alpha), (self.q, settings.q),
+                         (self.r_alt, settings.r_alt)):
+                _fit_slider(h, v)
+            self.settings = dataclasses.replace(settings, bin_ft=self.settings.bin_ft)
+            self._rerun_wind()
+            self._show_gui_settings(self.settings)  # their callbacks find nothing to do
+            if self.wind is not None:
+                self.wind_panel.set_estimate(self.wind)
+                self.redraw_time()
+            self.wind_status.content = self._wind_status()
+            self.noise_tools.wind_changed(self.wind, self.settings, self.now)
+
+    def _current_settings(self) -> tuple[Any, WindSettings, dict | None]:
+        """The wind estimate, wind settings and mass settings now (None: no mass filter)."""
+        with self.lock:
+            mass = self.mass_settings() if self.mass_available else None
+            return self.wind, self.settings, mass
 
     def _show_gui_settings(self, s: WindSettings) -> None:
         """Put the handles back to ``s`` (their callbacks then find nothing to do)."""
@@ -409,6 +454,7 @@ class Session:
             stamp = datetime.fromtimestamp(t, UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
             self.clock.content = f"**{stamp}** · +{self.time_s} s · {n} aircraft in the air"
             self.show_mass()
+            self.noise_tools.time_changed(self.wind, t)
             self.show_lesson()
             self.redraws += 1
 
@@ -490,6 +536,7 @@ class Session:
             wind = self.wind
             self.progress.value = 0.0
             self.mass_status.content = "**Running the particle filter…**"
+            self.noise_tools.mass_started(settings)
         th = threading.Thread(target=self._mass_worker, args=(gen, settings, wind),
                               daemon=True, name=f"mass-{self.client.client_id}-{gen}")
         self.mass_thread = th
@@ -502,6 +549,10 @@ class Session:
                 particles=settings["particles"], noise_model=settings["noise_model"],
                 resampling=settings["resampling"], kernel=settings["kernel"],
                 wind_profile=wind, sigma_kernel_m=settings["sigma_kernel_m"])
+            if run.settings.noise_model == EVIDENCE:  # n1–n4 first, then the best is played
+                run = self.noise_tools.choose_model(
+                    run, lambda: gen == self.mass_generation,
+                    lambda k, n: setattr(self.progress, "value", 100.0 * k / max(n, 1)))
             seg, params = run.segment, run.params
             truth = None
             if seg.truth_mass_kg is not None or seg.truth_eta is not None:
@@ -541,6 +592,11 @@ class Session:
                 self.progress.value = 100.0
                 self.mass_status.content = self._mass_status()
                 self.show_mass()
+            snaps = list(self.mass_snapshots)
+        try:
+            self.noise_tools.mass_finished(run, snaps, lambda: gen == self.mass_generation)
+        except Exception as exc:
+            log.warning("evidence of n1-n4 failed: %s", exc)
 
     def mass_upto(self) -> int:
         snaps = self.mass_snapshots
@@ -558,6 +614,7 @@ class Session:
                 return
             try:
                 self.mass_panel.show(self.mass_snapshots, self.mass_upto(), self.mass_truth)
+                self.noise_tools.mass_shown(self.mass_snapshots, self.mass_upto())
             except Exception:
                 log.exception("mass panel failed")
 
@@ -627,7 +684,13 @@ class Session:
     def _show_lesson(self) -> None:
         stage = str(self.stage.value)
         try:
-            if stage.startswith("wind: ") and self.wind is not None:
+            if stage == CONSISTENCY_STAGE:
+                upto = self.mass_upto()
+                params = getattr(self, "mass_params", None)
+                self.learn.content = self.noise_tools.lesson(
+                    self.wind, self.now, self.mass_snapshots, upto,
+                    None if params is None else params.noise.name)
+            elif stage.startswith("wind: ") and self.wind is not None:
                 self.learn.content = wind_lesson(self.wind_snapshot(), self.wind,
                                                  stage[len("wind: "):])
             elif stage.startswith("mass: "):
@@ -693,5 +756,6 @@ class Session:
 
     def close(self) -> None:
         self.closed.set()
+        self.noise_tools.close()
         with self.lock:
             self.mass_generation += 1

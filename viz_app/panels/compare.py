@@ -36,6 +36,10 @@ STYLE = {"A": ("#ff7f0e", "rgba(255,127,14,0.18)", "dash"),
 MassRunner = Callable[[dict, Any, Callable[[int, int], None]], Any]
 
 
+class _Superseded(Exception):
+    """A newer request (or closing the tab) made the running mass run useless."""
+
+
 @dataclass
 class Side:
     """One side of the comparison: its settings and what the core computed for them."""
@@ -336,12 +340,15 @@ class ComparePanel:
     def _mass_worker(self, gen: int, todo: list[Side]) -> None:
         for n, side in enumerate(todo):
             def progress(k: int, total: int, n: int = n) -> None:
-                if gen == self.generation:
-                    self.progress.value = 100.0 * (n + k / max(total, 1)) / len(todo)
+                if gen != self.generation:
+                    raise _Superseded
+                self.progress.value = 100.0 * (n + k / max(total, 1)) / len(todo)
 
             try:
                 result = self.run_mass(dict(side.mass_settings), side.wind, progress)
                 error = ""
+            except _Superseded:
+                return
             except Exception as exc:  # one line in the table; the server goes on
                 log.warning("compare mass run failed: %s", exc)
                 result, error = None, str(exc)
@@ -357,6 +364,11 @@ class ComparePanel:
         with self._lock:
             if gen == self.generation:
                 self.progress.visible = False
+
+    def stop(self) -> None:
+        """Abandon any running mass run (the tab closes)."""
+        with self._lock:
+            self.generation += 1
 
     def wait(self, timeout: float = 60.0) -> bool:
         """Wait for the background mass runs (tests); True when none is left running."""

@@ -1,0 +1,101 @@
+"""The noise-model tools in a real session (headless viser server, websocket clients): the
+consistency panels follow the sliders, the evidence of n1–n4 after a run, the A/B compare tab.
+The oracle is the core run independently with the same settings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.flight import load_flight
+from core.mass.estimate import estimate_mass
+from core.wind.estimate import estimate_wind
+from tests.viz_app.test_session import args_for, tab, wait_for
+from viz_app.server import build_app
+from viz_app.session import CONSISTENCY_STAGE
+
+
+def click(handle) -> None:
+    """What a browser click does: the button's callbacks, in this thread."""
+    for cb in list(handle._impl.update_cb):
+        cb(None)
+
+
+@pytest.fixture(scope="module")
+def climb_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from core.mass.simulate import simulate_climb
+
+    df = simulate_climb("A320", 65000.0, 0.96, noise="n2", seed=3, duration_s=60,
+                        wind=(5.0, -3.0))
+    path = tmp_path_factory.mktemp("sim") / "climb.csv"
+    df.drop(columns=["nacp", "nacv"]).to_csv(path, index=False)  # auto: n3
+    return path
+
+
+@pytest.fixture(scope="module")
+def climb_app(climb_file: Path):
+    app = build_app(args_for(climb_file, particles=1000))
+    yield app
+    app.stop()
+
+
+def finished(s) -> bool:
+    th = s.mass_thread
+    return th is not None and not th.is_alive() and s.progress.value == 100.0
+
+
+def test_wind_consistency_follows_the_sliders(climb_app) -> None:
+    with tab(climb_app) as s:
+        s.alpha.value = 2.0
+        oracle = estimate_wind(climb_app.data.flight, s.settings, climb_app.data.own)
+        inn = oracle.runs["speed"].innovations()
+        panel = s.noise_tools.wind_panel
+        assert np.allclose(panel.nis.data[3], np.maximum(inn.nis / inn.m, 1e-4))
+        assert f"{oracle.log_likelihood:,.1f}" in panel.numbers.content
+
+
+def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path) -> None:
+    with tab(climb_app) as s:
+        wait_for(lambda: finished(s), timeout=60)
+        wait_for(lambda: s.noise_tools.evidence is not None, timeout=60)
+        ev = s.noise_tools.evidence
+        assert list(ev) == ["n1", "n2", "n3", "n4"] and s.mass_params.noise.name == "n3"
+        assert s.noise_tools.mass_panel.models_plot.visible
+        own = sum(x.consistency.log_evidence for x in s.mass_snapshots)
+        assert ev["n3"]["log_evidence"] == pytest.approx(own)
+        flight = load_flight(climb_file)
+        n2 = estimate_mass(flight, noise_model="n2", particles=1000, seed=0,
+                           wind_profile=s.wind)
+        assert ev["n2"]["log_evidence"] == n2.log_evidence  # same seed and data: same run
+        assert max(ev, key=lambda n: ev[n]["log_evidence"]) == "n2"  # the simulated noise
+        # "evidence" in the dropdown: the four first, then the best is played
+        s.noise.value = "evidence"
+        wait_for(lambda: finished(s) and s.noise_tools.evidence is not None, timeout=90)
+        assert s.mass_params.noise.name == "n2"
+        s.stage.value = CONSISTENCY_STAGE
+        assert "The data favour **n2**" in s.learn.content and "<math" in s.learn.content
+
+
+def test_compare_tab_pins_a_and_follows_b(climb_app) -> None:
+    with tab(climb_app) as s:
+        wait_for(lambda: finished(s), timeout=60)
+        cmp = s.noise_tools.compare
+        click(cmp.pin)
+        assert cmp.a is not None and cmp.a.wind is s.wind
+        a_wind = s.wind
+        s.r_alt.value = 5.0  # B: another R_alt ...
+        s.seed.value = 7  # ... and seed, which the comparison overrides with A's
+        s.noise.value = "n4"  # ... and noise model
+        assert cmp.b.wind is s.wind and cmp.b.wind is not a_wind
+        wait_for(lambda: cmp.wait(1) and cmp.b.mass is not None
+                 and cmp.b.mass.noise_model == "n4", timeout=90)
+        assert cmp.a.mass.noise_model == "n3" and cmp.b.mass.seed == 0  # A's seed
+        text = cmp.table.content
+        assert f"{a_wind.log_likelihood:,.1f}" in text and f"{s.wind.log_likelihood:,.1f}" in text
+        assert "R_alt 5" in text and "seed 0 (A's)" in text
+        assert [x["label"] for x in cmp.mass.series][1::3] == ["A", "B"]
+        assert {tr.name for tr in cmp.profiles.figure.data if tr.name} == {"A ±2σ", "B ±2σ"}
+        click(cmp.clear)
+        assert cmp.a is None
