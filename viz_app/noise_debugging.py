@@ -45,7 +45,7 @@ from viz_app.panels.consistency import (
 
 log = logging.getLogger("viz_app")
 
-SURFACE_POINTS = 7  # per axis of the likelihood surface
+SURFACE_POINTS = 5  # per axis of the likelihood surface
 SURFACE_SPAN = 10.0  # the surface covers value / span .. value · span on each axis
 TUNE_SHARE = 0.7  # of the progress bar for the fit; the surface takes the rest
 

@@ -99,3 +99,51 @@ def test_compare_tab_pins_a_and_follows_b(climb_app) -> None:
         assert {tr.name for tr in cmp.profiles.figure.data if tr.name} == {"A ±2σ", "B ±2σ"}
         click(cmp.clear)
         assert cmp.a is None
+
+
+def _schiphol_head(tmp_path: Path, seconds: float) -> Path:
+    import pandas as pd
+
+    from tests.conftest import SCHIPHOL
+
+    df = pd.read_csv(SCHIPHOL)
+    path = tmp_path / f"schiphol_{seconds:.0f}s.csv"
+    df[df.timestamp < df.timestamp.min() + seconds].to_csv(path, index=False)
+    return path
+
+
+def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
+    from core.wind.tuning import TuneData, tune_wind
+
+    app = build_app(args_for(_schiphol_head(tmp_path, 300.0)))
+    try:
+        with tab(app) as s:
+            start = s.settings
+            nt = s.noise_tools
+            click(nt.wind_panel.tune)
+            wait_for(lambda: not nt.tune_thread.is_alive(), timeout=120)
+            oracle = tune_wind(TuneData.from_flight(app.data.flight, start, app.data.own),
+                               start)
+            assert oracle.ok and nt.tune_result.settings == oracle.settings
+            assert s.settings.r_alt == oracle.settings.r_alt == s.r_alt.value
+            assert s.alpha.value == oracle.settings.alpha and s.q.value == oracle.settings.q
+            assert s.q.max >= s.q.value and s.alpha.step <= s.alpha.value  # it shows
+            assert s.wind.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
+            assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
+            assert not nt.wind_panel.tune.disabled
+    finally:
+        app.stop()
+
+
+def test_too_few_reports_to_tune_keep_the_settings(tmp_path: Path) -> None:
+    app = build_app(args_for(_schiphol_head(tmp_path, 20.0)))
+    try:
+        with tab(app) as s:
+            start = s.settings
+            click(s.noise_tools.wind_panel.tune)
+            wait_for(lambda: not s.noise_tools.tune_thread.is_alive(), timeout=60)
+            status = s.noise_tools.wind_panel.tune_status.content
+            assert status.startswith("**Not tuned:** too few reports") and "\n" not in status
+            assert s.settings == start
+    finally:
+        app.stop()
