@@ -100,3 +100,76 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             assert shot.stat().st_size > 50_000
     finally:
         app.stop()
+
+
+# The README's A/B picture: VIZ_APP_COMPARE_SHOT=docs/compare.png (and the consistency panels)
+COMPARE_ENV = "VIZ_APP_COMPARE_SHOT"
+
+
+def _show(page, text: str):
+    """The first element showing ``text``, scrolled into view and given time to draw.
+
+    viser gives markdown and plots no DOM id: they are found by what they show."""
+    loc = page.get_by_text(text).first
+    loc.wait_for(timeout=30_000)
+    loc.evaluate("e => e.scrollIntoView({block: 'start'})")  # no wait for a still page
+    time.sleep(0.8)  # the software renderer draws the plots
+    return loc
+
+
+def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
+    """NIS panel, evidence of n1–n4, and A/B compare: pin A, change R_alt and the noise model
+    (B) in the page, both runs overlaid in the Compare tab."""
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    out = Path(os.environ.get(COMPARE_ENV) or tmp_path / "compare.png")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}") as page:
+            wait_until(lambda: app.sessions, timeout=20)
+            (s,) = app.sessions.values()
+            nt = s.noise_tools
+            if s.mass_panel is None:
+                pytest.skip("no mass filter on the sample: the evidence part is skipped")
+            # Wind tab: the NIS plot and its numbers are in the page
+            numbers = _show(page, "Log-likelihood of these settings")
+            assert f"{s.wind.log_likelihood:,.1f}" in numbers.inner_text()
+            _show(page, "NIS/m per second (")
+            page.screenshot(path=str(out.with_name(out.stem + "_nis.png")))
+
+            # Mass tab: the evidence of n1–n4 after the run
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            wait_until(lambda: nt.evidence is not None, timeout=90)
+            _show(page, "Highest:")
+            _show(page, "fits best")
+            page.screenshot(path=str(out.with_name(out.stem + "_evidence.png")))
+
+            # Compare tab: pin A
+            page.get_by_role("tab", name="Compare", exact=True).click()
+            page.get_by_role("button", name="Pin current as A", exact=True).click()
+            wait_until(lambda: nt.compare.a is not None)
+            a_r_alt = s.settings.r_alt
+            # B: R_alt to its lowest, noise model n4, in the Wind and Mass tabs
+            page.get_by_role("tab", name="Wind", exact=True).click()
+            thumb = element(page, s.r_alt).get_by_role("slider")
+            thumb.focus()
+            thumb.press("Home")
+            wait_until(lambda: s.settings.r_alt < a_r_alt)
+            time.sleep(0.1)
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            page.get_by_role("combobox", name="Noise model", exact=True).click()
+            page.get_by_role("option", name="n4", exact=True).click()
+            cmp = nt.compare
+            wait_until(lambda: cmp.b is not None and cmp.b.mass is not None
+                       and cmp.b.mass.noise_model == "n4" and cmp.a.mass is not None,
+                       timeout=90)
+            page.get_by_role("tab", name="Compare", exact=True).click()
+            table = _show(page, "wind log-likelihood").locator("xpath=ancestor::table")
+            wait_until(lambda: "n4" in table.inner_text(), timeout=20)
+            assert f"R_alt {a_r_alt:g}" in table.inner_text()
+            _show(page, "profiles A and B")
+            page.screenshot(path=str(out))
+            assert out.stat().st_size > 50_000
+            _show(page, "Mass m (t) ±2σ")
+            page.screenshot(path=str(out.with_name(out.stem + "_mass.png")))
+    finally:
+        app.stop()

@@ -32,6 +32,7 @@ log = logging.getLogger("viz_app")
 
 STYLE = {"A": ("#ff7f0e", "rgba(255,127,14,0.18)", "dash"),
          "B": ("#1f77b4", "rgba(31,119,180,0.18)", "solid")}
+AXES = (up.Axis(label="t (s)"), up.Axis(size=62))  # room for "−3,000" and "60.5"
 # runs the mass filter: (settings, wind estimate, progress(k, total)) -> MassEstimate
 MassRunner = Callable[[dict, Any, Callable[[int, int], None]], Any]
 
@@ -152,9 +153,9 @@ def profile_figure(sides: list[Side], t: float) -> go.Figure:
                                      line=dict(color=line, width=2, dash=dash)), 1, col)
     fig.update_yaxes(title_text="altitude (ft)", row=1, col=1)
     title = "profiles A and B" + ("" if k_shown is None else f" at +{k_shown} s")
-    fig.update_layout(margin=dict(l=45, r=10, t=30, b=10), height=320, uirevision="compare",
+    fig.update_layout(margin=dict(l=45, r=10, t=45, b=10), height=330, uirevision="compare",
                       legend=dict(orientation="h", y=-0.12, font=dict(size=10)),
-                      title=dict(text=title, font=dict(size=12), x=0.5, y=0.99))
+                      title=dict(text=title, font=dict(size=12), x=0.5, y=0.985))
     return fig
 
 
@@ -184,9 +185,10 @@ def nis_columns(sides: list[Side]) -> tuple[tuple[np.ndarray, ...], tuple[up.Ser
     return tuple(cols), tuple(series)
 
 
-def mass_columns(sides: list[Side], key: str, std: str | None
+def mass_columns(sides: list[Side], key: str, std: str | None, scale: float = 1.0
                  ) -> tuple[tuple[np.ndarray, ...], tuple[up.Series, ...], tuple[up.Band, ...]]:
-    """One history quantity of both sides' mass runs (mean and ±2σ when ``std``), on one axis."""
+    """One history quantity of both sides' mass runs (mean and ±2σ when ``std``), on one axis,
+    multiplied by ``scale``."""
     runs = [(s.label, s.mass) for s in sides if s.mass is not None]
     if not runs:
         return (np.zeros(1), np.zeros(1)), (up.Series(label="t (s)"), up.Series(label=key)), ()
@@ -200,7 +202,7 @@ def mass_columns(sides: list[Side], key: str, std: str | None
 
         def on_x(v: Any, idx: np.ndarray = idx) -> np.ndarray:
             y = np.full(x.size, np.nan)
-            y[idx] = np.asarray(v, dtype=float)
+            y[idx] = scale * np.asarray(v, dtype=float)
             return y
 
         colour, fill, dash = STYLE[label]
@@ -243,17 +245,16 @@ class ComparePanel:
                                  (up.Series(label="min"), up.Series(label="NIS/m")),
                                  title="NIS/m, 5-minute running mean: A dashed, B solid",
                                  scales={"x": up.Scale(time=False), "y": up.Scale(distr=3)},
+                                 axes=(up.Axis(label="minutes"), up.Axis(size=62)),
                                  aspect=1.8)
         z = (np.zeros(1), np.zeros(1))
         s0 = (up.Series(label="t (s)"), up.Series(label="–"))
-        self.mass = gui.add_uplot(z, s0, title="Mass m (kg) ±2σ: A and B",
-                                  scales={"x": up.Scale(time=False)}, aspect=2.0)
-        self.eta = gui.add_uplot(z, s0, title="Thrust setting η ±2σ: A and B",
-                                 scales={"x": up.Scale(time=False)}, aspect=2.0)
-        self.ess = gui.add_uplot(z, s0, title="Effective sample size: A and B",
-                                 scales={"x": up.Scale(time=False)}, aspect=2.0)
+        common = dict(scales={"x": up.Scale(time=False)}, axes=AXES, aspect=1.8)
+        self.mass = gui.add_uplot(z, s0, title="Mass m (t) ±2σ: A dashed, B solid", **common)
+        self.eta = gui.add_uplot(z, s0, title="Thrust setting η ±2σ: A and B", **common)
+        self.ess = gui.add_uplot(z, s0, title="Effective sample size: A and B", **common)
         self.evidence = gui.add_uplot(z, s0, title="Log evidence log p̂(y₁:ₜ | y₀): A and B",
-                                      scales={"x": up.Scale(time=False)}, aspect=2.0)
+                                      **common)
 
     # --- actions ----------------------------------------------------------------------------
 
@@ -394,10 +395,11 @@ class ComparePanel:
             self.profiles.figure = profile_figure(sides, t)
             data, series = nis_columns(sides)
             self.nis.series, self.nis.data = series, data
-            for plot, key, std in ((self.mass, "mass_kg", "mass_std_kg"),
-                                   (self.eta, "eta", "eta_std"), (self.ess, "ess", None),
-                                   (self.evidence, "log_evidence", None)):
-                data, series, bands = mass_columns(sides, key, std)
+            for plot, key, std, scale in ((self.mass, "mass_kg", "mass_std_kg", 1e-3),
+                                          (self.eta, "eta", "eta_std", 1.0),
+                                          (self.ess, "ess", None, 1.0),
+                                          (self.evidence, "log_evidence", None, 1.0)):
+                data, series, bands = mass_columns(sides, key, std, scale)
                 plot.series, plot.bands, plot.data = series, bands, data
             self.revision += 1
 

@@ -111,7 +111,7 @@ class WindConsistencyPanel:
             (np.zeros(2),) * 4,
             (up.Series(label="min"), up.Series(label="95 % low"), up.Series(label="95 % high"),
              up.Series(label="NIS/m")),
-            title="NIS/m per second and its 95 % χ² band", aspect=1.6)
+            title="NIS/m per second and its 95 % χ² band", aspect=1.4)
         self.tune = gui.add_button("Tune from data", hint="Fit R_alt, α and Q by the innovation "
                                    "log-likelihood of this file, then move the sliders there")
         self.tune_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
@@ -145,7 +145,12 @@ class WindConsistencyPanel:
                 self.nis.series = tuple(series)
                 self.nis.bands = (up.Band(series=(2, 1), fill=BAND),)
                 self.nis.scales = {"x": up.Scale(time=False), "y": up.Scale(distr=3)}
-                self.nis.axes = (up.Axis(label="minutes"), up.Axis(label="NIS / m (log)"))
+                self.nis.axes = (up.Axis(label="minutes"),
+                                 up.Axis(label="NIS / m (log)", size=55))
+                self.nis.legend = up.Legend(show=False)
+                first, second = names[0], names[-1]
+                self.nis.title = (f"NIS/m per second ({first} blue, {second} orange dots), "
+                                  "5-min mean (lines), 95 % χ² band (green)")
             cols = [data["min"], data["lower"], data["upper"]]
             cols += [data[n] for n in names] + [data[f"{n}_running"] for n in names]
             cols.append(np.ones_like(data["min"]))
@@ -238,9 +243,9 @@ def evidence_figure(evidence: Mapping[str, Mapping[str, float | None]],
     best = names[int(np.nanargmax(ev))]
     gap = np.nanmax(ev) - ev
     cov = [evidence[n].get("predictive_inside_95") for n in names]
-    fig = make_subplots(rows=1, cols=2, horizontal_spacing=0.16, column_widths=(0.6, 0.4),
-                        subplot_titles=("log evidence below the best (+1)",
-                                        "inside predictive 95 %"))
+    fig = make_subplots(rows=2, cols=1, vertical_spacing=0.2,
+                        subplot_titles=("log evidence below the best, + 1 (log axis)",
+                                        "observations inside the predictive 95 % (%)"))
     colours = [MODEL_COLOURS.get(n, "#888888") for n in names]
     labels = [f"{n} ★" if n == best else n for n in names]
     fig.add_trace(go.Bar(
@@ -250,16 +255,17 @@ def evidence_figure(evidence: Mapping[str, Mapping[str, float | None]],
     fig.add_trace(go.Bar(
         x=[np.nan if c is None else 100.0 * c for c in cov], y=labels, orientation="h",
         marker_color=colours, text=["–" if c is None else f"{100 * c:.0f} %" for c in cov],
-        textposition="auto", hovertemplate="%{y}: %{x:.1f} % inside<extra></extra>"), 1, 2)
-    fig.add_vline(x=95.0, line=dict(color="#d62728", dash="dash", width=1), row=1, col=2)
-    fig.update_xaxes(type="log", row=1, col=1, title_text="Δ log evidence + 1")
-    fig.update_xaxes(range=[0, 100], row=1, col=2, title_text="%")
+        textposition="auto", hovertemplate="%{y}: %{x:.1f} % inside<extra></extra>"), 2, 1)
+    fig.add_vline(x=95.0, line=dict(color="#d62728", dash="dash", width=1), row=2, col=1)
+    fig.update_xaxes(type="log", row=1, col=1)
+    fig.update_xaxes(range=[0, 100], row=2, col=1)
     fig.update_yaxes(autorange="reversed")
-    title = f"Evidence for n1–n4 (same seed and data): {best} fits best"
+    fig.update_annotations(font_size=11)
+    title = f"n1–n4, same seed and data: {best} fits best"
     if running:
-        title += f"; this run: {running}"
-    fig.update_layout(showlegend=False, height=300, margin=dict(l=45, r=10, t=55, b=40),
-                      title=dict(text=title, font=dict(size=12)))
+        title += f" (this run: {running})"
+    fig.update_layout(showlegend=False, height=420, margin=dict(l=45, r=15, t=50, b=25),
+                      title=dict(text=title, font=dict(size=12), x=0.5))
     return fig
 
 
@@ -274,7 +280,8 @@ class MassConsistencyPanel:
             (up.Series(label="t (s)"),
              up.Series(label="log evidence", stroke="#6a3d9a", width=2)),
             title="Log evidence log p̂(y₁:ₜ | y₀) (higher: the data fit the model better)",
-            scales={"x": up.Scale(time=False)}, aspect=2.0)
+            scales={"x": up.Scale(time=False)},
+            axes=(up.Axis(label="t (s)"), up.Axis(size=62)), aspect=2.0)
         self.coverage_plot = gui.add_uplot(
             (np.zeros(1),) * 4,
             (up.Series(label="t (s)"),
@@ -286,7 +293,7 @@ class MassConsistencyPanel:
             scales={"x": up.Scale(time=False), "y": up.Scale(range=(0.0, 1.05))}, aspect=2.0)
         self.models_status = gui.add_markdown("*Evidence for n1–n4: after the run.*")
         self.models_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
-        self.models_plot = gui.add_plotly(go.Figure(), aspect=1.6,
+        self.models_plot = gui.add_plotly(go.Figure(), aspect=0.85,
                                           config={"displayModeBar": False}, visible=False)
         self.evidence: dict | None = None
 
