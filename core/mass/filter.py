@@ -286,8 +286,11 @@ def _liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
     np.square(de, out=prod)
     V11 = mean(prod)
     # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
-    V = np.array([[max(V00, 1e-2 * params.kernel_m ** 2), V01],
-                  [V01, max(V11, 1e-2 * params.sigma_kernel_eta ** 2)]])
+    V00 = max(V00, 1e-2 * params.kernel_m ** 2)
+    V11 = max(V11, 1e-2 * params.sigma_kernel_eta ** 2)
+    # a cloud on a line (few distinct ancestors) has |corr| = 1, above it in float32 round-off
+    V01 = float(np.clip(V01, -0.999 * np.sqrt(V00 * V11), 0.999 * np.sqrt(V00 * V11)))
+    V = np.array([[V00, V01], [V01, V11]])
     L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
     # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
     dm *= DTYPE(a)

@@ -165,3 +165,22 @@ def test_cli_noise_model_evidence_writes_all_four(tmp_path, capsys) -> None:
     assert mass["consistency"]["log_evidence"] == ev[mass["noise_model"]]["log_evidence"]
     assert 0.0 <= mass["consistency"]["predictive_inside_95"] <= 1.0
     assert "log evidence by noise model" in capsys.readouterr().out
+
+
+def test_liu_west_kernel_on_a_cloud_of_two_ancestors() -> None:
+    """A collapsed cloud (two distinct particles, |corr| = 1) still moves: no Cholesky error."""
+    from core.mass.dynamics import PointMassState
+    from core.mass.filter import _kernel, gaussian
+
+    n = 5000  # as found on a simulated n4 climb filtered with n1: 2,760 and 2,240 copies
+    first = np.arange(n) < 2760
+    m = np.where(first, 37_600.0, 40_780.688).astype(np.float32)
+    eta = np.where(first, 0.91909856, 0.97313112).astype(np.float32)
+    z = np.zeros(n, dtype=np.float32)
+    cloud = PointMassState(mass_kg=m, eta=eta, x_m=z, y_m=z, z_m=z + 3000, vax_ms=z + 100,
+                           vay_ms=z, vz_ms=z, vwx_ms=z, vwy_ms=z)
+    p = FilterParams(perf=B737, noise=NOISE_MODELS["n1"], particles=n, kernel="liu-west")
+    moved = _kernel(cloud, p, gaussian(np.random.default_rng(0), 3 * n))
+    assert np.isfinite(moved.mass_kg).all() and np.unique(moved.mass_kg).size > 2
+    # the mean is kept but for the particles the kernel pushes below OEW (clipped, eq. 27)
+    assert moved.mass_kg.mean() == pytest.approx(m.mean(), rel=0.01)
