@@ -2,7 +2,8 @@
 
 Simulated climbs (``core.mass.simulate``) with each of n1–n4 as the true noise, NACp/NACv
 columns removed (so ``auto`` would say n3), several seeds with different mass, thrust setting
-and a wind that turns with altitude; then the bundled real climbs. For each: the model of
+and a wind that grows (1.2 m/s per 1000 ft) and turns (up to ``--turn``, 5° per 1000 ft)
+with altitude; then the bundled real climbs. For each: the model of
 highest log evidence, the log evidence of the four, and the share of observations inside the
 predictive 95 % interval of the chosen model.
 
@@ -41,6 +42,8 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=5000)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--duration", type=int, default=80, help="seconds of simulated climb")
+    ap.add_argument("--turn", type=float, default=5.0,
+                    help="largest turn of the simulated wind, degrees per 1000 ft")
     args = ap.parse_args()
     clock = time.perf_counter()
     header = ("| flight | chosen | " + " | ".join(f"log ev. {n}" for n in NOISE_MODELS)
@@ -53,7 +56,8 @@ def main() -> None:
                 rng = np.random.default_rng(100 + seed)
                 mass = float(rng.uniform(45_000, 68_000))
                 eta = float(rng.uniform(1.0 - 0.2 * (70_000 - mass) / 32_400 + 0.01, 1.0))
-                turn = float(rng.uniform(-0.004, 0.004))  # rad per m of climb
+                top = np.radians(args.turn) / 304.8  # rad per m of climb
+                turn = float(rng.uniform(-top, top))
 
                 def wind(_t: float, z: float, turn: float = turn) -> tuple[float, float]:
                     speed = 5.0 + 0.004 * z
