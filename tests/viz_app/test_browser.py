@@ -104,6 +104,7 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
 
 # The README's A/B picture: VIZ_APP_COMPARE_SHOT=docs/compare.png (and the consistency panels)
 COMPARE_ENV = "VIZ_APP_COMPARE_SHOT"
+PANEL = {"x": 1190, "y": 0, "width": 410, "height": 1000}  # the control panel of a 1600 px page
 
 
 def _show(page, text: str):
@@ -134,14 +135,14 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             numbers = _show(page, "Log-likelihood of these settings")
             assert f"{s.wind.log_likelihood:,.1f}" in numbers.inner_text()
             _show(page, "NIS/m per second (")
-            page.screenshot(path=str(out.with_name(out.stem + "_nis.png")))
+            page.screenshot(path=str(out.with_name(out.stem + "_nis.png")), clip=PANEL)
 
             # Mass tab: the evidence of n1–n4 after the run
             page.get_by_role("tab", name="Mass", exact=True).click()
             wait_until(lambda: nt.evidence is not None, timeout=90)
             _show(page, "Highest:")
             _show(page, "fits best")
-            page.screenshot(path=str(out.with_name(out.stem + "_evidence.png")))
+            page.screenshot(path=str(out.with_name(out.stem + "_evidence.png")), clip=PANEL)
 
             # Compare tab: pin A
             page.get_by_role("tab", name="Compare", exact=True).click()
@@ -167,9 +168,9 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             wait_until(lambda: "n4" in table.inner_text(), timeout=20)
             assert f"R_alt {a_r_alt:g}" in table.inner_text()
             _show(page, "profiles A and B")
-            page.screenshot(path=str(out))
-            assert out.stat().st_size > 50_000
+            page.screenshot(path=str(out), clip=PANEL)
+            assert out.stat().st_size > 30_000
             _show(page, "Mass m (t) ±2σ")
-            page.screenshot(path=str(out.with_name(out.stem + "_mass.png")))
+            page.screenshot(path=str(out.with_name(out.stem + "_mass.png")), clip=PANEL)
     finally:
         app.stop()
