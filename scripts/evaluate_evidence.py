@@ -23,6 +23,7 @@ from core.flight import load_flight
 from core.mass.estimate import estimate_mass
 from core.mass.noise import NOISE_MODELS
 from core.mass.simulate import simulate_climb
+from core.mass.window import SegmentWindow
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = [("climb_BAW3AK_LFBO.csv", "A320"), ("climb_AFR34ZG_LFPG.csv", "A320"),
@@ -68,7 +69,8 @@ def main() -> None:
                 path = Path(tmp) / f"{true}_{seed}.csv"
                 frame.drop(columns=["nacp", "nacv"]).to_csv(path, index=False)
                 est = estimate_mass(load_flight(path), target="5ab737",
-                                    segment=(0, args.duration), particles=args.particles,
+                                    segment=SegmentWindow(0, args.duration,
+                                                          relative=True), particles=args.particles,
                                     noise_model="evidence", seed=seed)
                 right += est.noise_model == true
                 total += 1

@@ -26,15 +26,16 @@ from typing import Any
 
 import numpy as np
 
-from core.mass.consistency import coverage
-from core.mass.estimate import (
+from core.mass import (
     EVIDENCE,
+    NOISE_MODELS,
     MassRun,
     choose_by_evidence,
+    coverage,
     prepare_mass_run,
     run_prepared,
 )
-from core.mass.noise import NOISE_MODELS
+from core.wind import TuneData, likelihood_surface, tune_wind
 from viz_app.lessons.consistency import consistency_lesson, consistency_questions
 from viz_app.panels.compare import ComparePanel
 from viz_app.panels.consistency import (
@@ -94,6 +95,8 @@ class NoiseDebugging:
         self.evidence_model: str | None = None
         self.evidence_generation = 0
         self.evidence_thread: threading.Thread | None = None
+        self._run_seen = 0  # the mass runner's generation last heard of
+        self._evidence_started = 0  # the generation whose other models were started
 
     # --- widgets ----------------------------------------------------------------------------
 
@@ -146,34 +149,37 @@ class NoiseDebugging:
             wind, wind_settings, _ = self.current()
             self.compare.set_b(wind, wind_settings, settings_dict(mass_settings))
 
-    def choose_model(self, run: MassRun, still_current: Callable[[], bool],
-                     progress: Callable[[int, int], None] | None = None) -> MassRun:
-        """Noise model "evidence": run n1–n4 (progress), keep the four, return the best's run."""
-        def step(k: int, total: int) -> None:
-            if not still_current() or self.closed.is_set():
-                raise Superseded
-            if progress is not None:
-                progress(k, total)
-            if self.mass_panel is not None:
-                self.mass_panel.models_running(k, total)
-
-        est = choose_by_evidence(run, step)
-        with self.lock:
-            self.evidence, self.evidence_model = est.evidence, est.noise_model
-        if self.mass_panel is not None:
-            self.mass_panel.show_models(est.evidence, est.noise_model)
-        name = est.noise_model
-        return MassRun(run.segment, dataclasses.replace(run.params, noise=NOISE_MODELS[name]),
-                       dataclasses.replace(run.settings, noise_model=name))
+    def mass_progress(self, runner: Any, step: int) -> None:
+        """The session's mass runner has news (under the tab's lock): a new run voids the
+        evidence and moves B; a finished run starts the evidence of the other models."""
+        gen = runner.generation
+        if gen != self._run_seen:
+            self._run_seen = gen
+            if runner.settings is not None:
+                self.mass_started(runner.settings)
+        self.mass_shown(runner.snapshots, step)
+        if runner.done and gen != self._evidence_started and runner.run is not None:
+            self._evidence_started = gen
+            if runner.evidence is not None:  # noise model "evidence": the four ran first
+                chosen = runner.run.settings.noise_model
+                with self.lock:
+                    if self.mass_panel is not None:
+                        self.mass_panel.show_models(runner.evidence, chosen)
+                    self.evidence, self.evidence_model = runner.evidence, chosen
+                return
+            th = threading.Thread(
+                target=self.mass_finished,
+                args=(runner.run, list(runner.snapshots), lambda: runner.generation == gen),
+                daemon=True, name=f"evidence-{gen}")
+            self.evidence_thread = th
+            th.start()
 
     def mass_finished(self, run: MassRun, snapshots: list,
                       still_current: Callable[[], bool]) -> None:
-        """After a run (in the session's worker thread): the evidence of the other models."""
+        """After a run (in a thread of its own): the evidence of the other three models."""
         if self.mass_panel is None or not snapshots:
             return
         with self.lock:
-            if self.evidence is not None:  # "evidence" ran the four already
-                return
             gen = self.evidence_generation
         own = run.params.noise.name
         others = [n for n in NOISE_MODELS if n != own]
@@ -183,12 +189,13 @@ class NoiseDebugging:
             return still_current() and gen == self.evidence_generation and \
                 not self.closed.is_set()
 
+        panel = self.mass_panel
         try:
             for i, name in enumerate(others):
                 def step(k: int, total: int, i: int = i) -> None:
                     if not current():
                         raise Superseded
-                    self.mass_panel.models_running(i * total + k, len(others) * total)
+                    panel.models_running(i * total + k, len(others) * total)
 
                 one = MassRun(run.segment,
                               dataclasses.replace(run.params, noise=NOISE_MODELS[name]),
@@ -200,8 +207,8 @@ class NoiseDebugging:
         with self.lock:
             if not current():
                 return
+            panel.show_models(evidence, own)
             self.evidence, self.evidence_model = evidence, own
-        self.mass_panel.show_models(evidence, own)
 
     # --- Tune from data ---------------------------------------------------------------------
 
@@ -219,8 +226,6 @@ class NoiseDebugging:
         th.start()
 
     def _tune_worker(self, gen: int, start: Any) -> None:
-        from core.wind.tuning import TuneData, likelihood_surface, tune_wind
-
         panel = self.wind_panel
 
         def live() -> bool:

@@ -16,8 +16,12 @@ from core.mass.noise import NOISE_MODELS, auto_noise_name
 from core.mass.performance import performance
 from core.mass.segment import climb_segment
 from core.mass.simulate import simulate_climb
+from core.mass.window import SegmentWindow
 
 B737 = performance("B737")
+
+FIRST_40S = SegmentWindow(0, 40, relative=True)  # the first 40 s of the climb
+FIRST_60S = SegmentWindow(0, 60, relative=True)  # the first 60 s of the climb
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +29,7 @@ def obs(tmp_path_factory: pytest.TempPathFactory):
     path = tmp_path_factory.mktemp("consistency") / "sim.csv"
     simulate_climb("B737", 60000.0, 0.96, noise="n3", seed=1, duration_s=40).to_csv(
         path, index=False)
-    return climb_segment(load_flight(path), "5ab737", segment=(0, 40)).observations
+    return climb_segment(load_flight(path), "5ab737", segment=FIRST_40S).observations
 
 
 def _h(p) -> np.ndarray:
@@ -121,7 +125,7 @@ def test_noise_model_evidence_picks_the_true_model_without_nac(tmp_path) -> None
     picked = {}
     for k, true in enumerate(NOISE_MODELS):
         flight = _flight_without_nac(tmp_path, true, k)
-        est = estimate_mass(flight, target="5ab737", segment=(0, 60), particles=1500,
+        est = estimate_mass(flight, target="5ab737", segment=FIRST_60S, particles=1500,
                             noise_model="evidence", seed=0)
         assert set(est.evidence) == set(NOISE_MODELS)
         best = max(est.evidence, key=lambda m: est.evidence[m]["log_evidence"])
@@ -139,7 +143,7 @@ def test_noise_model_evidence_picks_the_true_model_without_nac(tmp_path) -> None
 
 def test_coverage_near_95_with_the_true_model_and_low_when_too_narrow(tmp_path) -> None:
     flight = _flight_without_nac(tmp_path, "n3", 0)
-    kw = dict(target="5ab737", segment=(0, 60), particles=1500, seed=1)
+    kw = dict(target="5ab737", segment=FIRST_60S, particles=1500, seed=1)
     right = estimate_mass(flight, noise_model="n3", **kw)
     narrow = estimate_mass(flight, noise_model="n1", **kw)
     assert 0.88 <= right.predictive_inside_95 <= 1.0

@@ -20,6 +20,7 @@ from core.mass.noise import NOISE_MODELS
 from core.mass.performance import performance
 from core.mass.segment import climb_segment
 from core.mass.simulate import simulate_climb
+from core.mass.window import SegmentWindow
 from core.wind.estimate import WindSettings, estimate_wind
 from viz_app.lessons.consistency import consistency_lesson, consistency_questions
 from viz_app.panels.compare import ComparePanel, score_rows
@@ -31,6 +32,8 @@ from viz_app.panels.consistency import (
 )
 
 MATH = re.compile(r"<math\b.*?</math>", re.S)
+
+FIRST_50S = SegmentWindow(0, 50, relative=True)  # the first 50 s of the climb
 
 
 def free_port() -> int:
@@ -64,7 +67,7 @@ def climb(tmp_path_factory: pytest.TempPathFactory):
 
 @pytest.fixture(scope="module")
 def snapshots(climb):
-    seg = climb_segment(climb, "5ab737", segment=(0, 50))
+    seg = climb_segment(climb, "5ab737", segment=FIRST_50S)
     params = FilterParams(perf=performance("B737"), noise=NOISE_MODELS["n3"], particles=1500,
                           display_max=500)
     return list(run_mass_filter(seg.observations, params, seed=2))
@@ -108,7 +111,7 @@ def test_mass_panel_reads_the_snapshots_evidence(server, snapshots) -> None:
 
 
 def test_evidence_bars_put_the_best_at_zero(server, climb) -> None:
-    est = estimate_mass(climb, target="5ab737", segment=(0, 50), particles=1500,
+    est = estimate_mass(climb, target="5ab737", segment=FIRST_50S, particles=1500,
                         noise_model="evidence")
     fig = evidence_figure(est.evidence, est.noise_model)
     gap = np.asarray(fig.data[0].x)
@@ -126,7 +129,7 @@ def test_compare_runs_both_sides_with_the_same_seed(server, climb, schiphol_flig
 
     def run_mass(settings, wind, progress):
         calls.append(settings)
-        run = prepare_mass_run(climb, target="5ab737", segment=(0, 50), **settings)
+        run = prepare_mass_run(climb, target="5ab737", segment=FIRST_50S, **settings)
         return run_prepared(run, progress)
 
     panel = ComparePanel(server.gui, run_mass)
@@ -139,7 +142,7 @@ def test_compare_runs_both_sides_with_the_same_seed(server, climb, schiphol_flig
     assert panel.wait(120)
     assert calls == [a_mass, {"noise_model": "n1", "particles": 800, "seed": 3}]  # A's seed
     a, b = panel.a, panel.b
-    oracle = estimate_mass(climb, target="5ab737", segment=(0, 50), noise_model="n1",
+    oracle = estimate_mass(climb, target="5ab737", segment=FIRST_50S, noise_model="n1",
                            particles=800, seed=3)
     assert b.mass.mass_kg == oracle.mass_kg and b.mass.log_evidence == oracle.log_evidence
     rows = {name: (va, vb, better) for name, va, vb, better in score_rows(a, b)}
@@ -186,7 +189,7 @@ def test_r_halved_question_is_answered_by_the_core(schiphol_flight, schiphol_win
 
 def test_mass_questions_are_answered_by_the_core(climb, tmp_path) -> None:
     narrow_q, evidence_q = consistency_questions()[1:]
-    kw = dict(target="5ab737", segment=(0, 50), particles=1000, seed=0)
+    kw = dict(target="5ab737", segment=FIRST_50S, particles=1000, seed=0)
     narrow = estimate_mass(climb, noise_model="n1", **kw)  # the climb has n3's noise
     share = narrow.predictive_inside_95
     expected = ("About 95 %" if 0.9 <= share <= 0.99 else "Nearly all" if share > 0.99

@@ -13,8 +13,8 @@ from core.flight import load_flight
 from core.mass.estimate import estimate_mass
 from core.wind.estimate import estimate_wind
 from tests.viz_app.test_session import args_for, tab, wait_for
+from viz_app.learn import CONSISTENCY_STAGE
 from viz_app.server import build_app
-from viz_app.session import CONSISTENCY_STAGE
 
 
 def click(handle) -> None:
@@ -42,14 +42,14 @@ def climb_app(climb_file: Path):
 
 
 def finished(s) -> bool:
-    th = s.mass_thread
-    return th is not None and not th.is_alive() and s.progress.value == 100.0
+    r = s.mass.runner
+    return not r.running and r.done
 
 
 def test_wind_consistency_follows_the_sliders(climb_app) -> None:
     with tab(climb_app) as s:
-        s.alpha.value = 2.0
-        oracle = estimate_wind(climb_app.data.flight, s.settings, climb_app.data.own)
+        s.wind.controls.alpha.value = 2.0
+        oracle = estimate_wind(climb_app.data.flight, s.wind.settings, climb_app.data.own)
         inn = oracle.runs["speed"].innovations()
         panel = s.noise_tools.wind_panel
         assert np.allclose(panel.nis.data[3], np.maximum(inn.nis / inn.m, 1e-4))
@@ -61,21 +61,22 @@ def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path) ->
         wait_for(lambda: finished(s), timeout=60)
         wait_for(lambda: s.noise_tools.evidence is not None, timeout=60)
         ev = s.noise_tools.evidence
-        assert list(ev) == ["n1", "n2", "n3", "n4"] and s.mass_params.noise.name == "n3"
+        assert list(ev) == ["n1", "n2", "n3", "n4"] and s.mass.runner.params.noise.name == "n3"
         assert s.noise_tools.mass_panel.models_plot.visible
-        own = sum(x.consistency.log_evidence for x in s.mass_snapshots)
+        own = sum(x.consistency.log_evidence for x in s.mass.runner.snapshots)
         assert ev["n3"]["log_evidence"] == pytest.approx(own)
         flight = load_flight(climb_file)
         n2 = estimate_mass(flight, noise_model="n2", particles=1000, seed=0,
-                           wind_profile=s.wind)
+                           wind_profile=s.wind.estimate)
         assert ev["n2"]["log_evidence"] == n2.log_evidence  # same seed and data: same run
         assert max(ev, key=lambda n: ev[n]["log_evidence"]) == "n2"  # the simulated noise
         # "evidence" in the dropdown: the four first, then the best is played
-        s.noise.value = "evidence"
+        s.mass.controls.noise.value = "evidence"
         wait_for(lambda: finished(s) and s.noise_tools.evidence is not None, timeout=90)
-        assert s.mass_params.noise.name == "n2"
-        s.stage.value = CONSISTENCY_STAGE
-        assert "The data favour **n2**" in s.learn.content and "<math" in s.learn.content
+        assert s.mass.runner.params.noise.name == "n2"
+        s.learn.controls.stage.value = CONSISTENCY_STAGE
+        text = s.learn.controls.text.content
+        assert "The data favour **n2**" in text and "<math" in text
 
 
 def test_compare_tab_pins_a_and_follows_b(climb_app) -> None:
@@ -83,17 +84,18 @@ def test_compare_tab_pins_a_and_follows_b(climb_app) -> None:
         wait_for(lambda: finished(s), timeout=60)
         cmp = s.noise_tools.compare
         click(cmp.pin)
-        assert cmp.a is not None and cmp.a.wind is s.wind
-        a_wind = s.wind
-        s.r_alt.value = 5.0  # B: another R_alt ...
-        s.seed.value = 7  # ... and seed, which the comparison overrides with A's
-        s.noise.value = "n4"  # ... and noise model
-        assert cmp.b.wind is s.wind and cmp.b.wind is not a_wind
+        assert cmp.a is not None and cmp.a.wind is s.wind.estimate
+        a_wind = s.wind.estimate
+        s.wind.controls.r_alt.value = 5.0  # B: another R_alt ...
+        s.mass.controls.seed.value = 7  # ... and seed, which the comparison overrides with A's
+        s.mass.controls.noise.value = "n4"  # ... and noise model
+        assert cmp.b.wind is s.wind.estimate and cmp.b.wind is not a_wind
         wait_for(lambda: cmp.wait(1) and cmp.b.mass is not None
                  and cmp.b.mass.noise_model == "n4", timeout=90)
         assert cmp.a.mass.noise_model == "n3" and cmp.b.mass.seed == 0  # A's seed
         text = cmp.table.content
-        assert f"{a_wind.log_likelihood:,.1f}" in text and f"{s.wind.log_likelihood:,.1f}" in text
+        assert f"{a_wind.log_likelihood:,.1f}" in text
+        assert f"{s.wind.estimate.log_likelihood:,.1f}" in text
         assert "R_alt 5" in text and "seed 0 (A's)" in text
         assert [x["label"] for x in cmp.mass.series][1::3] == ["A", "B"]
         assert {tr.name for tr in cmp.profiles.figure.data if tr.name} == {"A ±2σ", "B ±2σ"}
@@ -118,17 +120,18 @@ def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
     app = build_app(args_for(_schiphol_head(tmp_path, 300.0)))
     try:
         with tab(app) as s:
-            start = s.settings
+            start = s.wind.settings
             nt = s.noise_tools
             click(nt.wind_panel.tune)
             wait_for(lambda: not nt.tune_thread.is_alive(), timeout=120)
             oracle = tune_wind(TuneData.from_flight(app.data.flight, start, app.data.own),
                                start)
             assert oracle.ok and nt.tune_result.settings == oracle.settings
-            assert s.settings.r_alt == oracle.settings.r_alt == s.r_alt.value
-            assert s.alpha.value == oracle.settings.alpha and s.q.value == oracle.settings.q
-            assert s.q.max >= s.q.value and s.alpha.step <= s.alpha.value  # it shows
-            assert s.wind.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
+            assert s.wind.settings.r_alt == oracle.settings.r_alt == s.wind.controls.r_alt.value
+            c = s.wind.controls
+            assert c.alpha.value == oracle.settings.alpha and c.q.value == oracle.settings.q
+            assert c.q.max >= c.q.value and c.alpha.step <= c.alpha.value  # it shows
+            assert s.wind.estimate.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
             assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
             assert not nt.wind_panel.tune.disabled
     finally:
@@ -139,11 +142,11 @@ def test_too_few_reports_to_tune_keep_the_settings(tmp_path: Path) -> None:
     app = build_app(args_for(_schiphol_head(tmp_path, 20.0)))
     try:
         with tab(app) as s:
-            start = s.settings
+            start = s.wind.settings
             click(s.noise_tools.wind_panel.tune)
             wait_for(lambda: not s.noise_tools.tune_thread.is_alive(), timeout=60)
             status = s.noise_tools.wind_panel.tune_status.content
             assert status.startswith("**Not tuned:** too few reports") and "\n" not in status
-            assert s.settings == start
+            assert s.wind.settings == start
     finally:
         app.stop()

@@ -1,0 +1,82 @@
+"""The mass filter's options of ``viz-app estimate`` and its ``"mass"`` JSON key.
+
+``viz_app/cli.py`` wires these into ``viz-app``. Bad parameters raise
+:class:`core.errors.ParameterError` (one line for the user).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from core import Flight, ParameterError, ProgressBar
+from core.mass import (
+    KERNELS,
+    NOISE_CHOICES,
+    RESAMPLERS,
+    MassSettings,
+    NotApplicable,
+    SegmentWindow,
+    WindProfile,
+    estimate_mass,
+)
+
+SEGMENT_FORMS = "T0,T1 in unix s, or +S0,+S1 in s since the aircraft's first report"
+
+
+def parse_segment(text: str | None) -> SegmentWindow | None:
+    """``"T0,T1"`` (unix s) or ``"+S0,+S1"`` (s since the first report) -> SegmentWindow.
+
+    Both ends in the same form; ParameterError when it does not parse.
+    """
+    if text is None:
+        return None
+    parts = [p.strip() for p in str(text).split(",")]
+    signs = {p.startswith("+") for p in parts}
+    if len(parts) != 2 or len(signs) != 1 or any(p in ("", "+") for p in parts):
+        raise ParameterError(f"--segment expects {SEGMENT_FORMS}, got '{text}'")
+    try:
+        t0, t1 = (float(p) for p in parts)
+    except ValueError:
+        raise ParameterError(f"--segment expects {SEGMENT_FORMS}, got '{text}'") from None
+    try:
+        return SegmentWindow(t0, t1, relative=signs == {True})
+    except ParameterError as exc:
+        raise ParameterError(f"--segment {text}: {exc}") from None
+
+
+def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
+    """The mass filter's options of ``viz-app estimate``."""
+    d = MassSettings()
+    g = parser.add_argument_group("mass and thrust (particle filter)")
+    g.add_argument("--target", metavar="ICAO24", help="aircraft to estimate (default: the "
+                   "one with the longest straight climb)")
+    g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
+                   "flight's typecode), e.g. B737, A320, C550")
+    g.add_argument("--particles", type=int, default=d.particles, metavar="N")
+    g.add_argument("--noise-model", default=d.noise_model, choices=NOISE_CHOICES,
+                   help="auto: from NACp/NACv; evidence: run n1-n4 and keep the one of "
+                   "highest log evidence")
+    g.add_argument("--resampling", default=d.resampling, choices=tuple(RESAMPLERS))
+    g.add_argument("--seed", type=int, default=d.seed, metavar="S")
+    g.add_argument("--kernel", default=d.kernel, choices=KERNELS,
+                   help="kernel on m and η: liu-west (default; shrinks toward the mean so "
+                   "the reported σ is honest) or paper (eq. 40 random walk)")
+    g.add_argument("--segment", metavar="T0,T1", help=f"climb segment: {SEGMENT_FORMS} "
+                   "(e.g. +60,+180); default: the automatic one")
+
+
+def run_estimate(args: argparse.Namespace, flight: Flight,
+                 wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
+    """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
+    if args.particles < 2:
+        raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
+                            resampling=args.resampling, seed=args.seed, kernel=args.kernel)
+    try:
+        est = estimate_mass(
+            flight, settings, target=args.target, aircraft=args.aircraft,
+            segment=parse_segment(args.segment), wind_profile=wind_profile,
+            progress=ProgressBar(1, "mass filter"))
+    except NotApplicable as why:
+        return None, [f"mass: not estimated: {why}"]
+    return est.to_json(), est.summary_lines()
