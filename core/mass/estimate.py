@@ -14,6 +14,7 @@ choice between the four models under equal prior odds); the four runs' numbers a
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
@@ -75,7 +76,8 @@ class MassEstimate:
             "segment": [self.segment[0], self.segment[1]],
             "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
             "eta_std": self.eta_std, "converged_after_s": self.converged_after_s,
-            "history": self.history,
+            "history": {k: [None if math.isnan(v) else v for v in vals]  # JSON has no NaN
+                        for k, vals in self.history.items()},
             "consistency": {"log_evidence": self.log_evidence,
                             "predictive_inside_95": self.predictive_inside_95},
         }
@@ -242,7 +244,7 @@ def run_prepared(run: MassRun,
         hist["eta_std"].append(snap.eta_std)
         hist["ess"].append(snap.ess)
         hist["log_evidence"].append(total_evidence)
-        hist["predictive_inside"].append(c.inside / c.observed if c.observed else None)
+        hist["predictive_inside"].append(c.inside / c.observed if c.observed else float("nan"))
         steps.append(c)
     prior_std = (perf.mtow_kg - perf.oew_kg) / np.sqrt(12.0)
     conv = converged_after(np.array(hist["t"]), np.array(hist["mass_kg"]),

@@ -151,7 +151,8 @@ def test_coverage_near_95_with_the_true_model_and_low_when_too_narrow(tmp_path) 
     assert narrow.log_evidence < right.log_evidence
     h = right.history
     assert len(h["log_evidence"]) == len(h["t"]) and h["log_evidence"][0] == 0.0
-    assert h["predictive_inside"][0] is None and 0.0 <= h["predictive_inside"][-1] <= 1.0
+    assert np.isnan(h["predictive_inside"][0]) and 0.0 <= h["predictive_inside"][-1] <= 1.0
+    assert right.to_json()["history"]["predictive_inside"][0] is None  # JSON has no NaN
 
 
 def test_cli_noise_model_evidence_writes_all_four(tmp_path, capsys) -> None:

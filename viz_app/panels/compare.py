@@ -85,23 +85,27 @@ def score_rows(a: Side, b: Side) -> list[tuple[str, str, str, bool | None]]:
             better = va > vb
         rows.append((name, _fmt(va, spec), _fmt(vb, spec), better))
 
-    ws = [s.wind_settings for s in (a, b)]
-    rows.append(("wind settings", *(f"R_alt {w.r_alt:g}, α {w.alpha:g}, Q {w.q:g}, "
-                                    f"{w.bin_ft:g} ft" for w in ws), None))
+    def text(name: str, va: str, vb: str) -> None:
+        rows.append((name, va, vb, None))
+
+    wa, wb = (f"R_alt {w.r_alt:g}, α {w.alpha:g}, Q {w.q:g}, {w.bin_ft:g} ft"
+              for w in (a.wind_settings, b.wind_settings))
+    text("wind settings", wa, wb)
     inn = [innovations_of(s.wind) for s in (a, b)]
     ll = [sum(float(np.sum(i.log_lik)) for i in x.values()) if x else None for x in inn]
     add("wind log-likelihood", ll[0], ll[1], ",.1f", higher_better=True)
     for name in (inn[0] or inn[1]):
-        sums = [x[name].summary() if name in x else None for x in inn]
-        add(f"{name} NIS/m (≈ 1)", *(s.nis_mean if s else None for s in sums), ".2f")
-        add(f"{name} inside 95 %", *(100 * s.nis_inside_95 if s else None for s in sums),
-            ".0f")
+        sa, sb = (x[name].summary() if name in x else None for x in inn)
+        add(f"{name} NIS/m (≈ 1)", sa and sa.nis_mean, sb and sb.nis_mean, ".2f")
+        add(f"{name} inside 95 %", sa and 100 * sa.nis_inside_95,
+            sb and 100 * sb.nis_inside_95, ".0f")
     ms = [s.mass_settings for s in (a, b)]
     if ms[0] is not None or ms[1] is not None:
-        rows.append(("mass settings", *(_mass_label(m) for m in ms), None))
+        text("mass settings", _mass_label(ms[0]), _mass_label(ms[1]))
         runs = [s.mass for s in (a, b)]
         get = lambda r, f: None if r is None else getattr(r, f)  # noqa: E731
-        rows.append(("noise model run", *(r.noise_model if r else "–" for r in runs), None))
+        na, nb = (r.noise_model if r else "–" for r in runs)
+        text("noise model run", na, nb)
         add("mass (kg)", get(runs[0], "mass_kg"), get(runs[1], "mass_kg"), ",.0f")
         add("mass σ (kg)", get(runs[0], "mass_std_kg"), get(runs[1], "mass_std_kg"), ",.0f")
         add("η", get(runs[0], "eta"), get(runs[1], "eta"), ".3f")
@@ -253,7 +257,7 @@ class ComparePanel:
                 self.progress.value = 100.0 * (n + k / max(total, 1)) / len(todo)
 
             try:
-                result = self.run_mass(dict(side.mass_settings), side.wind, progress)
+                result = self.run_mass(dict(side.mass_settings or {}), side.wind, progress)
                 error = ""
             except _Superseded:
                 return

@@ -66,7 +66,7 @@ def nis_columns(sides: list[Any]) -> tuple[tuple[np.ndarray, ...], tuple[up.Seri
         colour, _, dash = STYLE[label]
         series.append(up.Series(label=f"{label} {name}", stroke=colour, width=2 if
                                 name in ("speed", "east") else 1,
-                                dash=(6.0, 3.0) if dash == "dash" else None, spanGaps=True))
+                                dash=(6.0, 3.0) if dash == "dash" else (), spanGaps=True))
     cols.append(np.ones(x.size))
     series.append(up.Series(label="1", stroke="#444444", width=1, dash=(2.0, 3.0)))
     return tuple(cols), tuple(series)
@@ -96,7 +96,7 @@ def mass_columns(sides: list[Any], key: str, std: str | None, scale: float = 1.0
         mean = on_x(r.history[key])
         cols.append(mean)
         series.append(up.Series(label=f"{label}", stroke=colour, width=2, spanGaps=True,
-                                dash=(6.0, 3.0) if dash == "dash" else None))
+                                dash=(6.0, 3.0) if dash == "dash" else ()))
         if std is not None:
             s2 = 2 * on_x(r.history[std])
             i = len(cols)

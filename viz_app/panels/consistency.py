@@ -239,7 +239,8 @@ def evidence_figure(evidence: Mapping[str, Mapping[str, float | None]],
     from plotly.subplots import make_subplots
 
     names = list(evidence)
-    ev = np.array([float(evidence[n]["log_evidence"]) for n in names])
+    raw = [evidence[n]["log_evidence"] for n in names]
+    ev = np.array([np.nan if v is None else float(v) for v in raw])
     best = names[int(np.nanargmax(ev))]
     gap = np.nanmax(ev) - ev
     cov = [evidence[n].get("predictive_inside_95") for n in names]
