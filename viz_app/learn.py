@@ -29,7 +29,7 @@ from viz_app.lessons.consistency import consistency_questions
 
 log = logging.getLogger("viz_app")
 
-WIND_PREFIX, MASS_PREFIX = "wind: ", "mass: "
+WIND, MASS, CONSISTENCY = "wind", "mass", "consistency"
 CONSISTENCY_STAGE = "consistency: NIS and evidence"  # viz_app.lessons.consistency
 
 
@@ -42,15 +42,19 @@ class LearnTab:
                  consistency: Callable[[], str] | None = None) -> None:
         self.guard, self._wind, self._mass = guard, wind, mass
         self._consistency = consistency
-        stages = [WIND_PREFIX + s for s in WIND_STAGES]
+        # what each label shown stands for: labels are for reading, never parsed
+        self._stage_of = {f"wind: {s}": (WIND, s) for s in WIND_STAGES}
         if with_mass:
-            stages += [MASS_PREFIX + s for s in MASS_STAGES]
+            self._stage_of |= {f"mass: {s}": (MASS, s) for s in MASS_STAGES}
         self.questions: list[Question] = wind_questions() + (mass_questions() if with_mass
                                                              else [])
         if consistency is not None:
-            stages.append(CONSISTENCY_STAGE)
+            self._stage_of[CONSISTENCY_STAGE] = (CONSISTENCY, CONSISTENCY_STAGE)
             self.questions += consistency_questions()
-        self.controls = c = LearnControls.build(gui, stages, [q.prompt for q in self.questions])
+        self.controls = c = LearnControls.build(gui, list(self._stage_of),
+                                                [q.prompt for q in self.questions])
+        self._question_of = dict(zip(c.question.options, self.questions, strict=True))
+        self._choice_of: dict[str, int | None] = {}
         c.stage.on_update(guard.callback(self.show))
         c.question.on_update(guard.callback(self.show_question))
         c.reveal.on_click(guard.callback(self.reveal))
@@ -58,43 +62,51 @@ class LearnTab:
 
     @property
     def mass_stage(self) -> bool:
-        stage = str(self.controls.stage.value)
-        return stage.startswith(MASS_PREFIX) or stage == CONSISTENCY_STAGE
+        kind = self._stage_of.get(str(self.controls.stage.value), ("", ""))[0]
+        return kind in (MASS, CONSISTENCY)
 
     def _question(self) -> Question:
-        return self.questions[int(str(self.controls.question.value).split(".", 1)[0]) - 1]
+        label = str(self.controls.question.value)
+        if label not in self._question_of:
+            raise ValueError(f"question {label!r} is not one of the choices")
+        return self._question_of[label]
 
     def show_question(self) -> None:
         """The chosen question and its choices; the answer stays hidden until Reveal."""
         with self.guard.writing():
             q, c = self._question(), self.controls
             c.question_text.content = f"**{q.prompt}**"
-            c.answer.options = ("?", *(f"{chr(65 + i)}. {ch}" for i, ch in enumerate(q.choices)))
+            self._choice_of = {"?": None} | {f"{chr(65 + i)}. {ch}": i
+                                             for i, ch in enumerate(q.choices)}
+            c.answer.options = tuple(self._choice_of)
             c.answer.value = "?"
             c.feedback.content = ""
 
     def reveal(self) -> None:
         picked = str(self.controls.answer.value)
-        index = None if picked == "?" else ord(picked[0]) - 65
-        self.controls.feedback.content = self._question().reveal(index)
+        if picked not in self._choice_of:
+            raise ValueError(f"answer {picked!r} is not one of the choices")
+        self.controls.feedback.content = self._question().reveal(self._choice_of[picked])
 
     def show(self) -> None:
         """The chosen stage at the current step."""
         with self.guard.lock:
-            stage = str(self.controls.stage.value)
+            label = str(self.controls.stage.value)
             try:
-                self.controls.text.content = self._text(stage)
+                if label not in self._stage_of:
+                    raise ValueError(f"stage {label!r} is not one of the choices")
+                self.controls.text.content = self._text(*self._stage_of[label])
             except Exception as exc:
                 log.exception("lesson failed")
                 self.controls.text.content = f"(lesson not available: {exc})"
 
-    def _text(self, stage: str) -> str:
-        if stage == CONSISTENCY_STAGE and self._consistency is not None:
+    def _text(self, filter_name: str, stage: str) -> str:
+        if filter_name == CONSISTENCY and self._consistency is not None:
             return self._consistency()
-        if stage.startswith(WIND_PREFIX):
+        if filter_name == WIND:
             snap, est = self._wind()
-            return wind_lesson(snap, est, stage[len(WIND_PREFIX):])
+            return wind_lesson(snap, est, stage)
         snap_m, params = self._mass()
         if snap_m is None:
             return "The particle filter has not produced a step yet."
-        return mass_lesson(snap_m, stage[len(MASS_PREFIX):], params)
+        return mass_lesson(snap_m, stage, params)

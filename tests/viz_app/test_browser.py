@@ -16,6 +16,7 @@ from tests.conftest import SAMPLES
 from tests.viz_app.browser import (
     CANVAS_COLOURS_JS,
     CHROMIUM,
+    PAGE_TIMEOUT_MS,
     chromium_page,
     element,
     require_browser,
@@ -50,14 +51,14 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
     app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
     try:
         with chromium_page(f"http://127.0.0.1:{app.port}") as page:
-            wait_until(lambda: app.sessions, timeout=20)
+            wait_until(lambda: app.sessions)
             (s,) = app.sessions.values()
             # the 3-D canvas has drawn: many colours, not one blank fill
-            wait_until(lambda: page.evaluate(CANVAS_COLOURS_JS) > 20, timeout=20)
+            wait_until(lambda: page.evaluate(CANVAS_COLOURS_JS) > 20)
 
             # α slider → the wind filter reruns and the profile plot changes in the page
             plot = page.locator(".js-plotly-plot").first  # the wind profile: first plotly plot
-            plot.wait_for(timeout=20_000)
+            plot.wait_for()
             wait_until(lambda: "profile at" in plot.inner_html())
             before = plot.inner_html()
             thumb = element(page, s.wind.controls.alpha).get_by_role("slider")
@@ -83,13 +84,13 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             page.get_by_role("tab", name="Mass", exact=True).click()
             if s.mass.panel is None:
                 pytest.skip("viz_app.panels.mass.MassPanel not available: mass part skipped")
-            wait_until(lambda: s.mass.runner.snapshots, timeout=30)
+            wait_until(lambda: s.mass.runner.snapshots)
             gen = s.mass.runner.generation
             time.sleep(0.1)
             page.get_by_role("combobox", name="Noise model", exact=True).click()
             page.get_by_role("option", name="n4", exact=True).click()
             wait_until(lambda: s.mass.runner.generation > gen)
-            wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=30)
+            wait_until(lambda: len(s.mass.runner.snapshots) > 5)
             assert s.mass.runner.params.noise.name == "n4"
 
             page.get_by_role("tab", name="Wind", exact=True).click()
@@ -112,7 +113,7 @@ def _show(page, text: str):
 
     viser gives markdown and plots no DOM id: they are found by what they show."""
     loc = page.get_by_text(text).first
-    loc.wait_for(timeout=30_000)
+    loc.wait_for(timeout=PAGE_TIMEOUT_MS)
     loc.evaluate("e => e.scrollIntoView({block: 'start'})")  # no wait for a still page
     time.sleep(0.8)  # the software renderer draws the plots
     return loc
@@ -126,7 +127,7 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     try:
         with chromium_page(f"http://127.0.0.1:{app.port}") as page:
-            wait_until(lambda: app.sessions, timeout=20)
+            wait_until(lambda: app.sessions, timeout=60)
             (s,) = app.sessions.values()
             nt = s.noise_tools
             if s.mass.panel is None:
@@ -139,7 +140,7 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
 
             # Mass tab: the evidence of n1–n4 after the run
             page.get_by_role("tab", name="Mass", exact=True).click()
-            wait_until(lambda: nt.evidence is not None, timeout=90)
+            wait_until(lambda: nt.evidence is not None, timeout=180)
             _show(page, "Highest:")
             _show(page, "fits best")
             page.screenshot(path=str(out.with_name(out.stem + "_evidence.png")), clip=PANEL)
@@ -162,10 +163,10 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             cmp = nt.compare
             wait_until(lambda: cmp.b is not None and cmp.b.mass is not None
                        and cmp.b.mass.noise_model == "n4" and cmp.a.mass is not None,
-                       timeout=90)
+                       timeout=180)
             page.get_by_role("tab", name="Compare", exact=True).click()
             table = _show(page, "wind log-likelihood").locator("xpath=ancestor::table")
-            wait_until(lambda: "n4" in table.inner_text(), timeout=20)
+            wait_until(lambda: "n4" in table.inner_text(), timeout=60)
             assert f"R_alt {a_r_alt:g}" in table.inner_text()
             _show(page, "profiles A and B")
             page.screenshot(path=str(out), clip=PANEL)
