@@ -19,11 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from core.flight import load_flight
-from core.mass.estimate import estimate_mass
-from core.mass.noise import NOISE_MODELS
-from core.mass.simulate import simulate_climb
-from core.mass.window import SegmentWindow
+from core import load_flight
+from core.mass import NOISE_MODELS, SegmentWindow, estimate_mass, simulate_climb
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = [("climb_BAW3AK_LFBO.csv", "A320"), ("climb_AFR34ZG_LFPG.csv", "A320"),

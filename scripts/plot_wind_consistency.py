@@ -14,9 +14,8 @@ from dataclasses import replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from core.flight import load_flight
-from core.wind.estimate import WindSettings, estimate_wind
-from core.wind.tuning import TuneData, likelihood_surface, tune_wind
+from core import load_flight
+from core.wind import TuneData, WindSettings, estimate_wind, likelihood_surface, tune_wind
 
 SCHIPHOL = "sample_flights/schiphol_20170111_1200-1300UTC.csv.gz"
 
