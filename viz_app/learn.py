@@ -25,10 +25,12 @@ from viz_app.lessons import (
     wind_lesson,
     wind_questions,
 )
+from viz_app.lessons.consistency import consistency_questions
 
 log = logging.getLogger("viz_app")
 
-WIND, MASS = "wind", "mass"
+WIND, MASS, CONSISTENCY = "wind", "mass", "consistency"
+CONSISTENCY_STAGE = "consistency: NIS and evidence"  # viz_app.lessons.consistency
 
 
 class LearnTab:
@@ -36,14 +38,19 @@ class LearnTab:
 
     def __init__(self, gui: viser.GuiApi, guard: Guard, with_mass: bool,
                  wind: Callable[[], tuple[WindSnapshot | None, WindEstimate | None]],
-                 mass: Callable[[], tuple[MassSnapshot | None, FilterParams | None]]) -> None:
+                 mass: Callable[[], tuple[MassSnapshot | None, FilterParams | None]],
+                 consistency: Callable[[], str] | None = None) -> None:
         self.guard, self._wind, self._mass = guard, wind, mass
+        self._consistency = consistency
         # what each label shown stands for: labels are for reading, never parsed
         self._stage_of = {f"wind: {s}": (WIND, s) for s in WIND_STAGES}
         if with_mass:
             self._stage_of |= {f"mass: {s}": (MASS, s) for s in MASS_STAGES}
         self.questions: list[Question] = wind_questions() + (mass_questions() if with_mass
                                                              else [])
+        if consistency is not None:
+            self._stage_of[CONSISTENCY_STAGE] = (CONSISTENCY, CONSISTENCY_STAGE)
+            self.questions += consistency_questions()
         self.controls = c = LearnControls.build(gui, list(self._stage_of),
                                                 [q.prompt for q in self.questions])
         self._question_of = dict(zip(c.question.options, self.questions, strict=True))
@@ -55,7 +62,8 @@ class LearnTab:
 
     @property
     def mass_stage(self) -> bool:
-        return self._stage_of.get(str(self.controls.stage.value), ("", ""))[0] == MASS
+        kind = self._stage_of.get(str(self.controls.stage.value), ("", ""))[0]
+        return kind in (MASS, CONSISTENCY)
 
     def _question(self) -> Question:
         label = str(self.controls.question.value)
@@ -93,6 +101,8 @@ class LearnTab:
                 self.controls.text.content = f"(lesson not available: {exc})"
 
     def _text(self, filter_name: str, stage: str) -> str:
+        if filter_name == CONSISTENCY and self._consistency is not None:
+            return self._consistency()
         if filter_name == WIND:
             snap, est = self._wind()
             return wind_lesson(snap, est, stage)

@@ -11,6 +11,7 @@ The filter uses the wind profile given at the start for a target without an air 
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -19,9 +20,13 @@ from collections.abc import Callable
 import numpy as np
 
 from core.mass import (
+    EVIDENCE,
+    NOISE_MODELS,
     FilterParams,
+    MassRun,
     MassSettings,
     MassSnapshot,
+    choose_by_evidence,
     climb_segment,
     prepare_mass_run,
     run_mass_filter,
@@ -32,6 +37,10 @@ from viz_app.app_data import AppData
 log = logging.getLogger("viz_app")
 
 UI_EVERY_S = 0.25  # the listener hears of a running filter at most this often
+
+
+class _Abandoned(Exception):
+    """A newer start made the running choice of the noise model useless."""
 
 
 class MassRunner:
@@ -48,6 +57,8 @@ class MassRunner:
         self.truth: dict[str, float | None] | None = None  # {"mass_kg", "eta"} of a simulated file
         self.segment: tuple[float, float] | None = None  # the target's climb (unix s)
         self.error = ""
+        self.run: MassRun | None = None  # what the current run runs (the chosen model's)
+        self.evidence: dict[str, dict[str, float | None]] | None = None  # noise "evidence"
         self.thread: threading.Thread | None = None
         self.closed = False
 
@@ -62,6 +73,7 @@ class MassRunner:
             gen = self.generation
             self.settings = settings
             self.snapshots, self.total, self.error = [], 0, ""
+            self.run, self.evidence = None, None
         th = threading.Thread(target=self._work, args=(gen, settings, wind), daemon=True,
                               name=f"{self.name}-{gen}")
         self.thread = th
@@ -89,6 +101,17 @@ class MassRunner:
         try:
             run = prepare_mass_run(self.app.flight, settings, target=self.app.target,
                                    aircraft=self.app.aircraft, wind_profile=wind)
+            evidence = None
+            if run.settings.noise_model == EVIDENCE:  # n1–n4 first, then the best is played
+                def still(_k: int, _n: int) -> None:
+                    if not self._current(gen):
+                        raise _Abandoned
+
+                est = choose_by_evidence(run, still)
+                evidence, best = est.evidence, est.noise_model
+                run = MassRun(run.segment,
+                              dataclasses.replace(run.params, noise=NOISE_MODELS[best]),
+                              dataclasses.replace(run.settings, noise_model=best))
             seg = run.segment
             truth = None
             if seg.truth_mass_kg is not None or seg.truth_eta is not None:
@@ -99,6 +122,7 @@ class MassRunner:
                     return
                 self.truth, self.segment = truth, (seg.t0, seg.t1)
                 self.params, self.total = run.params, len(obs)
+                self.run, self.evidence = run, evidence
             last_ui = 0.0
             for snap in run_mass_filter(obs, run.params, settings.seed):
                 if not self._current(gen):
@@ -111,6 +135,8 @@ class MassRunner:
                     if now - last_ui > UI_EVERY_S or len(self.snapshots) == len(obs):
                         last_ui = now
                         self.listener()
+        except _Abandoned:
+            return
         except Exception as exc:
             log.warning("mass filter failed: %s", exc)
             with self.lock:

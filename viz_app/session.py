@@ -7,7 +7,9 @@ A :class:`Session` is made for every client in ``server.on_client_connect``. It 
 - :class:`viz_app.wind_tab.WindTab`: wind settings, estimate, controls, panel;
 - :class:`viz_app.mass_tab.MassTab`: mass settings, the background runner, panel;
 - :class:`viz_app.learn.LearnTab`: the stage texts and questions;
-- :class:`viz_app.export_tab.ExportTab`: downloads, screenshot, recording.
+- :class:`viz_app.export_tab.ExportTab`: downloads, screenshot, recording;
+- :class:`viz_app.noise_debugging.NoiseDebugging`: consistency folders in the Wind and Mass
+  tabs, Tune from data, the evidence of n1–n4, the Compare tab, the consistency lesson.
 
 They share the tab's :class:`viz_app.controls.Guard` (one lock, callbacks that do not re-enter
 while the program writes handles). The session only connects them: a new time or a new wind
@@ -16,8 +18,12 @@ estimate redraws the scene and the panels once (:meth:`Session.redraw`).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import math
+import threading
 from collections.abc import Callable
+from typing import Any
 
 import viser
 
@@ -29,6 +35,7 @@ from viz_app.export import SessionState
 from viz_app.export_tab import ExportTab, record_scene
 from viz_app.learn import LearnTab
 from viz_app.mass_tab import MassTab
+from viz_app.noise_debugging import NoiseDebugging
 from viz_app.playback import FPS, Playback
 from viz_app.scene.terminal import TerminalScene
 from viz_app.wind_tab import WindTab
@@ -55,17 +62,31 @@ class Session:
         self.terminal.draw_static()
         self.playback = Playback(app, PlaybackControls.build(gui, app.duration_s), self.guard,
                                  self.redraw, name=f"play-{cid}")
+        self.noise_tools = NoiseDebugging(
+            flight=app.flight, target=app.target, aircraft=app.aircraft, own=app.own,
+            observations=app.observations, d_nm=app.d_nm, apply_wind=self.apply_wind_settings,
+            current=self._current_settings, notify=lambda t, b, _e: self.notify(t, b),
+            closed=threading.Event())
+        self._wind_seen: WindEstimate | None = None
         tabs = gui.add_tab_group()
         with tabs.add_tab("Wind"):
             self.wind = WindTab(app, gui, self.guard, self.redraw)
+            with gui.add_folder("Consistency", expand_by_default=True):
+                self.noise_tools.build_wind(gui)
         with tabs.add_tab("Mass"):
             self.mass = MassTab(app, gui, client.scene, self.guard,
                                 wind=lambda: self.wind.estimate, now=lambda: self.now,
                                 on_step=self._on_mass_step, seek=self.playback.seek,
                                 name=f"mass-{cid}")
+            if app.mass_available:
+                with gui.add_folder("Evidence and coverage", expand_by_default=True):
+                    self.noise_tools.build_mass(gui)
+        with tabs.add_tab("Compare"):
+            self.noise_tools.build_compare(gui)
         with tabs.add_tab("Learn"):
             self.learn = LearnTab(gui, self.guard, app.mass_available,
-                                  wind=self._wind_step, mass=self._mass_step)
+                                  wind=self._wind_step, mass=self._mass_step,
+                                  consistency=self._consistency_lesson)
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self.recording)
         self._ready = True
@@ -100,8 +121,34 @@ class Session:
         return self.mass.snapshot_shown(), self.mass.runner.params
 
     def _on_mass_step(self) -> None:
+        self.noise_tools.mass_progress(self.mass.runner, self.mass.step_shown())
         if self.learn.mass_stage:
             self.learn.show()
+
+    # --- noise-model tools --------------------------------------------------------------------
+
+    def _current_settings(self) -> tuple[WindEstimate | None, Any, Any]:
+        """The wind estimate, wind settings and mass settings now (None: no mass filter)."""
+        with self.lock:
+            mass = self.mass.settings if self.app.mass_available else None
+            return self.wind.estimate, self.wind.settings, mass
+
+    def apply_wind_settings(self, settings: Any) -> None:
+        """Run the wind filter with ``settings`` (e.g. tuned) and move the sliders there."""
+        with self.lock:
+            c = self.wind.controls
+            new = dataclasses.replace(settings, bin_ft=self.wind.settings.bin_ft)
+            with self.guard.writing():
+                for h, v in ((c.alpha, new.alpha), (c.q, new.q), (c.r_alt, new.r_alt)):
+                    _fit_slider(h, v)
+                c.show(new)
+            self.wind.apply(new)
+
+    def _consistency_lesson(self) -> str:
+        params = self.mass.runner.params
+        return self.noise_tools.lesson(self.wind.estimate, self.now, self.mass.runner.snapshots,
+                                       self.mass.step_shown(),
+                                       None if params is None else params.noise.name)
 
     # --- redraw -------------------------------------------------------------------------------
 
@@ -115,8 +162,13 @@ class Session:
                 n = self.terminal.show_traffic(self.app.traffic.at(t))
                 self.terminal.show_wind(self.wind.estimate, t)
             self.wind.show(t)
+            if self.wind.estimate is not self._wind_seen:
+                self._wind_seen = self.wind.estimate
+                self.noise_tools.wind_changed(self.wind.estimate, self.wind.settings, t)
+            self.noise_tools.time_changed(self.wind.estimate, t)
             self.playback.show_clock(n)
             self.mass.show()
+            self.noise_tools.mass_shown(self.mass.runner.snapshots, self.mass.step_shown())
             self.learn.show()
             self.redraws += 1
 
@@ -155,4 +207,13 @@ class Session:
     def close(self) -> None:
         self.playback.close()
         self.mass.close()
+        self.noise_tools.close()
+
+
+def _fit_slider(handle: Any, value: float) -> None:
+    """Widen a slider's range (and refine its step) so that ``value`` shows on it."""
+    if value > handle.max:
+        handle.max = float(f"{value * 1.2:.2g}")
+    if 0.0 < value < handle.step:
+        handle.step = float(10.0 ** math.floor(math.log10(value)))
 

@@ -14,13 +14,17 @@ Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterP
 :func:`step` by hand).
 """
 
+from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState
 from core.mass.estimate import (
+    EVIDENCE,
     MassEstimate,
     MassRun,
+    choose_by_evidence,
     converged_after,
     estimate_mass,
     prepare_mass_run,
+    run_prepared,
 )
 from core.mass.filter import (
     FilterParams,
@@ -47,11 +51,46 @@ from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
-    "KERNELS", "NOISE_CHOICES", "NOISE_MODELS", "NO_CLIMB", "OBSERVABLES", "RESAMPLERS",
-    "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
-    "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
-    "Observable", "Observation", "Performance", "PointMassState", "SegmentWindow", "WindProfile",
-    "climb_segment", "converged_after",
-    "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
-    "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
+    "EVIDENCE",
+    "KERNELS",
+    "NOISE_CHOICES",
+    "NOISE_MODELS",
+    "NO_CLIMB",
+    "OBSERVABLES",
+    "RESAMPLERS",
+    "STATE_FIELDS",
+    "TABLE_IV",
+    "ARParams",
+    "ClimbSegment",
+    "FilterParams",
+    "FilterState",
+    "MassEstimate",
+    "MassRun",
+    "MassSettings",
+    "MassSnapshot",
+    "NoiseModel",
+    "NotApplicable",
+    "Observable",
+    "Observation",
+    "Performance",
+    "PointMassState",
+    "SegmentWindow",
+    "StepConsistency",
+    "WindProfile",
+    "choose_by_evidence",
+    "climb_segment",
+    "converged_after",
+    "coverage",
+    "effective_sample_size",
+    "estimate_mass",
+    "initialise",
+    "noise_model",
+    "performance",
+    "pick_target",
+    "prepare_mass_run",
+    "resample",
+    "run_mass_filter",
+    "run_prepared",
+    "simulate_climb",
+    "step",
 ]

@@ -19,7 +19,7 @@ from core.mass.noise import NOISE_MODELS
 from core.resampling import RESAMPLERS
 
 KERNELS = ("paper", "liu-west")
-NOISE_CHOICES = ("auto", *NOISE_MODELS)
+NOISE_CHOICES = ("auto", *NOISE_MODELS, "evidence")
 MIN_PARTICLES = 2
 PAPER_KERNEL_MASS_FRACTION = 0.004  # σ_m = 0.004 (MTOW − OEW), eq. 40, IV-A
 PAPER_KERNEL_ETA = 0.004 * 0.15  # σ_η, eq. 40
@@ -30,7 +30,8 @@ PAPER_KERNEL_HEADING_DEG = 1.0  # σ_ψ, eq. 40
 class MassSettings:
     """What a user can change in the mass/thrust particle filter (defaults: the project's).
 
-    - ``noise_model``: ``auto`` (from NACp/NACv, ``core.mass.noise``) or n1..n4 (eq. 28).
+    - ``noise_model``: ``auto`` (from NACp/NACv, ``core.mass.noise``), n1..n4 (eq. 28) or
+      ``evidence`` (n1–n4 all run, the highest log evidence kept: ``core.mass.estimate``).
     - ``kernel``: ``liu-west`` (a documented deviation, ``core.mass.filter``) or ``paper``.
     - ``sigma_kernel_mass_kg``: σ of the paper kernel's random walk on the mass, kg; None: the
       paper's 0.004 (MTOW − OEW). Also sets the floor of the Liu–West covariance (σ²/100).

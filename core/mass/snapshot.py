@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.mass.consistency import StepConsistency
 from core.mass.dynamics import PointMassState
 from core.mass.kernel import DTYPE
 
@@ -28,6 +29,7 @@ class MassSnapshot:
     predicted: np.ndarray  # E[h(x_t)] of the prior, (8,) indexed by noise.Observable
     observed: np.ndarray  # y_t (8,)
     extra: dict[str, object] = field(default_factory=dict)
+    consistency: StepConsistency = field(default_factory=StepConsistency)  # core.mass.consistency
 
 
 def weighted_mean_std(w32: np.ndarray, values: np.ndarray) -> tuple[float, float]:

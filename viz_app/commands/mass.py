@@ -53,7 +53,9 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
                    "flight's typecode), e.g. B737, A320, C550")
     g.add_argument("--particles", type=int, default=d.particles, metavar="N")
-    g.add_argument("--noise-model", default=d.noise_model, choices=NOISE_CHOICES)
+    g.add_argument("--noise-model", default=d.noise_model, choices=NOISE_CHOICES,
+                   help="auto: from NACp/NACv; evidence: run n1-n4 and keep the one of "
+                   "highest log evidence")
     g.add_argument("--resampling", default=d.resampling, choices=tuple(RESAMPLERS))
     g.add_argument("--seed", type=int, default=d.seed, metavar="S")
     g.add_argument("--kernel", default=d.kernel, choices=KERNELS,
