@@ -35,9 +35,13 @@ Added by the loader: ``east_m``, ``north_m`` (local ENU around :attr:`Flight.ori
 
 from __future__ import annotations
 
-import gzip
+import csv
+import functools
 import io
+import os
 import re
+import stat
+import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +51,7 @@ import pandas as pd
 
 from core.errors import FlightDataError
 from core.geo import to_enu
+from core.limits import UNIX_S_MAX, file_cap
 from core.units import FPM, FT, KT
 
 REQUIRED = ("timestamp", "icao24", "latitude", "longitude", "altitude")
@@ -103,6 +108,7 @@ class Flight:
     rows_in: int
     dropped: Mapping[str, int] = field(default_factory=dict)
     origin: tuple[float, float] = (0.0, 0.0)  # lat, lon (deg) of the ENU frame
+    notes: tuple[str, ...] = ()  # how the file was read, when it was not the plain way
 
     @property
     def aircraft(self) -> list[str]:
@@ -111,7 +117,13 @@ class Flight:
 
     def track(self, icao24: str) -> pd.DataFrame:
         """Reports of one aircraft, in time order."""
-        return self.frame[self.frame["icao24"] == icao24.lower()]
+        rows = self._rows_of.get(str(icao24).lower())
+        return self.frame.iloc[rows if rows is not None else []]
+
+    @functools.cached_property
+    def _rows_of(self) -> dict[str, np.ndarray]:
+        # one pass over the file instead of a string comparison of every row per aircraft
+        return self.frame.groupby("icao24", sort=False).indices
 
     def has(self, column: str) -> bool:
         """Whether the column exists and holds at least one value."""
@@ -125,6 +137,8 @@ class Flight:
         if self.dropped:
             reasons = ", ".join(f"{n} {why}" for why, n in sorted(self.dropped.items()))
             text += f"; dropped {sum(self.dropped.values())} rows ({reasons})"
+        for note in self.notes:
+            text += f"; {note}"
         return text
 
 
@@ -137,14 +151,19 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     Raises :class:`FlightDataError` when nothing usable can be read.
     """
     path = Path(path)
-    text = _read_text(path)
-    first = text.lstrip()[:1]
-    if first in ("{", "["):
-        raw, line_of_row = _read_json_lines(path, text)
+    data = _read_bytes(path)
+    first = data.lstrip()[:1]
+    if first == b"[":
+        raise FlightDataError(path, "a JSON array; expected JSON lines (one object per line) "
+                                    "or CSV")
+    if first == b"{":
+        raw, line_of_row = _read_json_lines(path, data)
     else:
-        raw, line_of_row = _read_csv(path, text)
-    columns = {c.lower().strip(): c for c in raw.columns}
+        raw, line_of_row = _read_csv(path, data)
+    del data
+    columns = {str(c).lower().strip(): c for c in raw.columns}
     dropped: dict[str, int] = {}
+    notes: list[str] = []
     frame_col = next((columns[c] for c in FRAME_COLUMNS if c in columns), None)
     if frame_col is not None:
         from core.adsb import decode_frames  # pyModeS is only needed for raw frames
@@ -154,13 +173,19 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
             raise FlightDataError(path, f"raw frames in column '{frame_col}' but no timestamp "
                                         f"column (one of {', '.join(TIME_COLUMNS)})")
         frames = pd.DataFrame({
-            "timestamp": _parse_time(raw[time_col]),
+            "timestamp": _unix_seconds(_parse_time(raw[time_col]), notes),
             "frame": raw[frame_col].astype("string").str.strip(),
             "line": line_of_row,
         })
         bad_time = frames["timestamp"].isna()
         _count(dropped, "timestamp does not parse", bad_time, frames["line"], path, time_col)
         frames = frames[~bad_time]
+        t = frames["timestamp"].to_numpy(dtype=float)
+        out_of_range = pd.Series(~np.isfinite(t) | (t < 0.0) | (t >= UNIX_S_MAX),
+                                 index=frames.index)
+        _count(dropped, "timestamp out of range [1970, 2100)", out_of_range, frames["line"],
+               path, time_col)
+        frames = frames[~out_of_range]
         decoded, decode_dropped = decode_frames(frames, path, progress=progress)
         for why, n in decode_dropped.items():
             dropped[why] = dropped.get(why, 0) + n
@@ -181,7 +206,7 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
         table = pd.DataFrame({c: raw[columns[c]] for c in CANONICAL if c in columns})
         table["line"] = line_of_row
         fmt = "project"
-    table = _clean(table, path, dropped, fmt)
+    table = _clean(table, path, dropped, fmt, notes)
     if table.empty:
         raise FlightDataError(path, "no usable reports: every row was dropped ("
                               + ", ".join(f"{n} {why}" for why, n in dropped.items()) + ")")
@@ -192,7 +217,8 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     table["east_m"], table["north_m"] = enu[0], enu[1]
     table["up_m"] = table["altitude"].to_numpy() * FT
     return Flight(frame=table, path=path, fmt=fmt, rows_in=len(raw),
-                  dropped=dropped, origin=(float(origin[0]), float(origin[1])))
+                  dropped=dropped, origin=(float(origin[0]), float(origin[1])),
+                  notes=tuple(notes))
 
 
 def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
@@ -211,45 +237,140 @@ def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
 # --- reading -------------------------------------------------------------------------------
 
 
-def _read_text(path: Path) -> str:
-    if not path.exists():
-        raise FlightDataError(path, "file not found")
-    if path.is_dir():
-        raise FlightDataError(path, "is a folder, not a flight file")
+READ_CHUNK = 1 << 24
+
+
+def _read_bytes(path: Path) -> bytes:
+    """The file's bytes (gunzipped), refused before reading when it is not a regular file or
+    over the caps of :data:`core.limits.FILE_CAPS`."""
+    max_bytes = file_cap("VIZ_APP_MAX_BYTES")
     try:
-        data = path.read_bytes()
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
+    except FileNotFoundError:
+        raise FlightDataError(path, "file not found") from None
+    except IsADirectoryError:
+        raise FlightDataError(path, "is a folder, not a flight file") from None
     except OSError as exc:
         raise FlightDataError(path, f"cannot read ({exc.strerror})") from None
+    with os.fdopen(fd, "rb") as f:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise FlightDataError(path, "is a folder, not a flight file")
+        if not stat.S_ISREG(mode):
+            kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
+                    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
+                    if stat.S_ISSOCK(mode) else "not a regular file")
+            raise FlightDataError(path, f"is {kind}; give a regular flight file")
+        os.set_blocking(fd, True)
+        size = os.fstat(fd).st_size
+        if size > max_bytes:
+            raise FlightDataError(path, f"{size:,} bytes, over the limit of {max_bytes:,} "
+                                        f"(VIZ_APP_MAX_BYTES)")
+        try:
+            head = f.read(2)
+            data = _gunzip(path, f, max_bytes) if head == b"\x1f\x8b" else head + f.read()
+        except OSError as exc:
+            raise FlightDataError(path, f"cannot read ({exc.strerror or exc})") from None
     if not data.strip():
         raise FlightDataError(path, "file is empty")
-    if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError) as exc:
-            raise FlightDataError(path, f"broken gzip file ({exc})") from None
-    if b"\x00" in data[:65536]:
+    _check_text(path, data[:65536])
+    rows, max_rows = data.count(b"\n"), file_cap("VIZ_APP_MAX_ROWS")
+    if rows > max_rows:
+        raise FlightDataError(path, f"{rows:,} lines, over the limit of {max_rows:,} rows "
+                                    f"(VIZ_APP_MAX_ROWS)")
+    return data
+
+
+def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int) -> bytes:
+    """Decompress gzip member after member, refusing as soon as the output passes the cap."""
+    out = bytearray()
+    inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
+    pending = b"\x1f\x8b" + f.read(READ_CHUNK)
+    checked = False  # a binary file is refused after its first 64 KiB, not its whole size
+    try:
+        while pending:
+            out += inflate.decompress(pending, max_bytes + 1 - len(out))
+            if len(out) > max_bytes:
+                raise FlightDataError(path, f"decompresses to more than {max_bytes:,} bytes, "
+                                            f"the limit (VIZ_APP_MAX_BYTES)")
+            if not checked and len(out) >= 65536:
+                _check_text(path, bytes(out[:65536]))
+                checked = True
+            if inflate.unconsumed_tail:
+                pending = inflate.unconsumed_tail
+            elif inflate.eof:  # another member may follow
+                pending = inflate.unused_data or f.read(READ_CHUNK)
+                inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
+                if not pending.strip(b"\x00"):
+                    break
+            else:
+                pending = f.read(READ_CHUNK)
+                if not pending:
+                    raise FlightDataError(path, "broken gzip file (it ends early)")
+    except zlib.error as exc:
+        raise FlightDataError(path, f"broken gzip file ({exc})") from None
+    return bytes(out)
+
+
+def _check_text(path: Path, head: bytes) -> None:
+    if b"\x00" in head:
         raise FlightDataError(path, "binary file, expected CSV or JSON lines text")
     try:
-        return data.decode("utf-8-sig")
+        head.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
-                                    f"lines") from None
+        if exc.start < len(head) - 4:  # not only a character cut at the end of the sample
+            raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or "
+                                        f"JSON lines") from None
 
 
-def _read_csv(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
+TEXT_COLUMNS = ("icao24", "callsign", "typecode")
+
+
+def _header(path: Path, data: bytes) -> list[str]:
+    end = data.find(b"\n")
+    line = (data if end < 0 else data[:end]).decode("utf-8-sig", errors="replace")
+    names = next(csv.reader([line]), [])
+    max_columns = file_cap("VIZ_APP_MAX_COLUMNS")
+    if len(names) > max_columns:
+        raise FlightDataError(path, f"{len(names):,} columns, over the limit of {max_columns:,} "
+                                    f"(VIZ_APP_MAX_COLUMNS)", row=1)
+    return names
+
+
+def _read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
+    names = _header(path, data)
+    # Text columns as categories (one string per distinct value, not per row); raw frames as
+    # text; every other column as pandas infers it: numbers, or text where a cell is bad.
+    dtype: dict[str, str] = {}
+    for name in names:
+        key = name.lower().strip()
+        if key in TEXT_COLUMNS:
+            dtype[name] = "category"
+        elif key in FRAME_COLUMNS:
+            dtype[name] = "str"
     try:
-        raw = pd.read_csv(io.StringIO(text), dtype=str, skip_blank_lines=True,
-                          keep_default_na=False, na_values=[""])
+        raw = pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
+                          keep_default_na=False, na_values=[""], encoding="utf-8-sig",
+                          low_memory=False)
     except pd.errors.ParserError as exc:
         raise FlightDataError(path, f"CSV does not parse: {str(exc).strip().splitlines()[-1]}") \
             from None
     except pd.errors.EmptyDataError:
         raise FlightDataError(path, "file is empty") from None
+    except UnicodeDecodeError as exc:
+        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
+                                    f"lines") from None
     if raw.empty:
         raise FlightDataError(path, "header but no data rows")
+    for name in dtype:  # the categories back to text, sharing one string object per value
+        if dtype[name] == "category" and name in raw:
+            col = raw[name]
+            raw[name] = pd.Series(np.asarray(col.cat.categories, dtype=object).take(
+                col.cat.codes.to_numpy()), index=raw.index).where(col.notna())
     if all(_looks_like_number(c) or _HEX_FIELD.fullmatch(c) for c in map(str, raw.columns)):
         # A header-less frame file such as pyModeS' samples: ts, icao, hex
-        raw = pd.read_csv(io.StringIO(text), dtype=str, header=None)
+        raw = pd.read_csv(io.BytesIO(data), dtype=str, header=None, encoding="utf-8-sig")
         if raw.shape[1] == 3:
             raw.columns = ["timestamp", "icao24", "frame"]
         elif raw.shape[1] == 2:
@@ -261,10 +382,33 @@ def _read_csv(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
     return raw, np.arange(2, len(raw) + 2)  # line numbers, header is line 1
 
 
-def _read_json_lines(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
+_NOT_BRACKETS = bytes(sorted(set(range(256)) - set(b"[]{}")))
+
+
+def _json_depth(data: bytes) -> int:
+    """Deepest nesting of [ and { (an upper bound: brackets inside strings count too)."""
+    brackets = np.frombuffer(data.translate(None, _NOT_BRACKETS), dtype=np.uint8)
+    if not brackets.size:
+        return 0
+    step = np.where((brackets == ord("[")) | (brackets == ord("{")), 1, -1).astype(np.int32)
+    return int(np.cumsum(step).max())
+
+
+def _read_json_lines(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
+    max_depth = file_cap("VIZ_APP_MAX_JSON_DEPTH")
+    depth = _json_depth(data)
+    if depth > max_depth:
+        raise FlightDataError(path, f"JSON nested {depth} levels deep, over the limit of "
+                                    f"{max_depth} (VIZ_APP_MAX_JSON_DEPTH); expected one flat "
+                                    f"object per line")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
+                                    f"lines") from None
     try:
         raw = pd.read_json(io.StringIO(text), lines=True, dtype=False)
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:
         line = _first_bad_json_line(text)
         raise FlightDataError(path, f"JSON lines do not parse ({str(exc).splitlines()[0]})",
                               row=line) from None
@@ -334,7 +478,41 @@ def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series |
     dropped[why] = dropped.get(why, 0) + n
 
 
-def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -> pd.DataFrame:
+def _per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Series:
+    """``fn`` applied once per distinct value of a text column (a file has few aircraft and
+    many rows), as a ``string`` column of the same index."""
+    codes, uniques = pd.factorize(column, use_na_sentinel=True)
+    mapped = fn(pd.Series(uniques, dtype=object)).astype("string")
+    values = np.append(mapped.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
+    return pd.Series(pd.array(values[codes], dtype="string"), index=column.index)
+
+
+def _valid_icao24(icao: pd.Series) -> pd.Series:
+    """Whether each (cleaned) address is 6 hex digits, tested once per distinct address."""
+    codes, uniques = pd.factorize(icao, use_na_sentinel=True)
+    ok = pd.Series(uniques, dtype=object).astype("string").str.fullmatch(r"[0-9a-f]{6}")
+    values = np.append(ok.fillna(False).to_numpy(dtype=bool), False)
+    return pd.Series(values[codes], index=icao.index)
+
+
+def _unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
+    """Unix seconds; a file whose median time is too large for seconds since 1970-2100 but
+    fits as milliseconds, microseconds or nanoseconds is converted (and a note says so)."""
+    finite = t[np.isfinite(t.to_numpy(dtype=float))]
+    if finite.empty:
+        return t
+    median = float(finite.median())
+    if median < UNIX_S_MAX:
+        return t
+    for unit, factor in (("milliseconds", 1e3), ("microseconds", 1e6), ("nanoseconds", 1e9)):
+        if 0.0 <= median / factor < UNIX_S_MAX:
+            notes.append(f"timestamps read as unix {unit}")
+            return t / factor
+    return t
+
+
+def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
+           notes: list[str]) -> pd.DataFrame:
     table = table.copy()
     lines = table["line"]
     keep = pd.Series(True, index=table.index)
@@ -357,10 +535,15 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -
     if fmt != "modes":
         parsed = _parse_time(table["timestamp"])
         reject("timestamp does not parse", parsed.isna() & table["timestamp"].notna(), "timestamp")
+        parsed = _unix_seconds(parsed, notes)
         table["timestamp"] = parsed
-    icao = table["icao24"].astype("string").str.strip().str.lower()
-    reject("icao24 not 6 hex digits", ~icao.str.fullmatch(r"[0-9a-f]{6}").fillna(False),
-           "icao24")
+    t = table["timestamp"].to_numpy(dtype=float)
+    with np.errstate(invalid="ignore"):
+        reject("timestamp not finite", pd.Series(np.isinf(t), index=table.index), "timestamp")
+        reject("timestamp out of range [1970, 2100)",
+               pd.Series((t < 0.0) | (t >= UNIX_S_MAX), index=table.index), "timestamp")
+    icao = _per_value(table["icao24"], lambda v: v.astype("string").str.strip().str.lower())
+    reject("icao24 not 6 hex digits", ~_valid_icao24(icao), "icao24")
     table["icao24"] = icao
     for col in ("latitude", "longitude", "altitude", *OPTIONAL_NUMERIC):
         if col not in table:
@@ -375,15 +558,22 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -
             lo, hi = LIMITS[col]
             reject(f"{col} out of range [{lo:g}, {hi:g}]", (parsed < lo) | (parsed > hi), col)
     for col in OPTIONAL_TEXT:
-        table[col] = (table[col].astype("string").str.strip() if col in table
-                      else pd.Series(pd.NA, index=table.index, dtype="string"))
-    table["typecode"] = table["typecode"].str.upper()
+        table[col] = (_per_value(table[col], lambda v: v.astype("string").str.strip())
+                      if col in table else pd.Series(pd.NA, index=table.index, dtype="string"))
+    table["typecode"] = _per_value(table["typecode"], lambda v: v.str.upper())
     table = table[keep].drop(columns="line")
     table = table[list(CANONICAL)]
+    # Sort by time, then by every column, so a shuffled file gives the same table. When no
+    # two rows share a (time, aircraft), the first two keys decide and no row is a duplicate.
+    codes, _ = pd.factorize(table["icao24"], sort=True)
+    t = table["timestamp"].to_numpy(dtype=float)
+    order = np.lexsort((codes, t))
+    ties = (np.diff(t[order]) == 0) & (np.diff(codes[order]) == 0)
+    if not ties.any():
+        return table.iloc[order].reset_index(drop=True)
     before = len(table)
     table = table.drop_duplicates()
     if len(table) < before:
         dropped["exact duplicates"] = dropped.get("exact duplicates", 0) + before - len(table)
-    # Sort by time, then by every column, so a shuffled file gives the same table.
     table = table.sort_values(list(CANONICAL), kind="mergesort", na_position="last")
     return table.reset_index(drop=True)

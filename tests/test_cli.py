@@ -51,14 +51,14 @@ def test_estimate_decoded_climb_gives_both_keys(tmp_path):
     (["estimate", "--flight", "pyproject.toml"], "pyproject.toml"),
     (["estimate", "--flight", str(SCHIPHOL), "--ground", "95,4"], "out of range"),
     (["estimate", "--flight", str(SCHIPHOL), "--own", "ffffff"], "no such aircraft"),
-    (["estimate", "--flight", str(SCHIPHOL), "--bin-ft", "0"], "bin width"),
+    (["estimate", "--flight", str(SCHIPHOL), "--bin-ft", "0"], "--bin-ft: 0: out of range"),
     (["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"), "--aircraft", "XYZ1"],
      "unknown aircraft type"),
     (["estimate", "--flight", str(SCHIPHOL), "--profile-every", "nan", "--json", "x.json"],
-     "--profile-every nan"),
-    (["estimate", "--flight", str(SCHIPHOL), "--alpha", "-1"], "alpha must be >= 0"),
+     "--profile-every: nan: not a number"),
+    (["estimate", "--flight", str(SCHIPHOL), "--alpha", "-1"], "--alpha: -1: out of range"),
     (["estimate", "--flight", str(SCHIPHOL), "--nominal", "nan,1000,270"], "--nominal"),
-    (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "not a port number"),
+    (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "the port must be 1 to 65,535"),
     (["--flight", "no/such/file.csv"], "file not found"),
 ])
 def test_bad_input_exit_2_one_line_no_traceback(args, needle):

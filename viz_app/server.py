@@ -12,40 +12,38 @@ import argparse
 import logging
 import signal
 import socket
+import sys
 import threading
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import viser
 
 from core.errors import ParameterError
 from core.flight import load_flight
+from core.limits import LIMITS, check_particles
 from core.progress import ProgressBar
 from core.wind.command import own_track_from_args
+from viz_app.memory import limit_arenas, release_freed_memory
+from viz_app.origin import (
+    OriginPolicy,
+    checking_origin,
+    is_loopback,
+    normalise_origin,
+    primary_address,
+)
 from viz_app.scene.terminal import radius_nm
 from viz_app.session import AppData, Session
 
 log = logging.getLogger("viz_app")
 
 
-def _port(text: str) -> int:
+def _origin(text: str) -> str:
     try:
-        port = int(text)
-    except ValueError:
-        port = -1
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number (1-65535)")
-    return port
-
-
-def _particles(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if not 2 <= n <= 10_000_000:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number of 2 to 10,000,000")
-    return n
+        return normalise_origin(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _check_host(host: str) -> None:
@@ -61,8 +59,13 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
                         help="flight file (project CSV, OpenSky, raw Mode-S frames, JSON lines)")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to listen on (default %(default)s: this machine only)")
-    parser.add_argument("--port", type=_port, default=8080, help="port (default %(default)s)")
-    parser.add_argument("--particles", type=_particles, default=10000, metavar="N",
+    parser.add_argument("--allow-origin", type=_origin, action="append", default=[],
+                        metavar="URL", help="also accept the websocket of pages from this "
+                        "origin, e.g. http://proxy.example:80 (repeatable; default: only pages "
+                        "this server served)")
+    parser.add_argument("--port", type=LIMITS["port"], default=8080,
+                        help="port (default %(default)s)")
+    parser.add_argument("--particles", type=LIMITS["particles"], default=10000, metavar="N",
                         help="particles a new tab's mass filter starts with (default %(default)s)")
     parser.add_argument("--aircraft", metavar="TYPE",
                         help="aircraft type for the mass filter (default: the file's typecode)")
@@ -79,12 +82,16 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
 class App:
     """A running server and its sessions, one per connected client."""
 
-    def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080) -> None:
+    def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
+                 allow_origins: Sequence[str] = ()) -> None:
         self.data = data
         self.sessions: dict[int, Session] = {}
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
-        self.server = viser.ViserServer(host=host, port=port, label="viz-app", verbose=False)
+        self.origins = OriginPolicy(host, allow_origins)
+        with checking_origin(self.origins):
+            self.server = viser.ViserServer(host=host, port=port, label="viz-app",
+                                            verbose=False)
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
                                         show_logo=False, brand_color=(31, 119, 180))
         self._set_camera()
@@ -124,6 +131,8 @@ class App:
                 self._gone.add(client.client_id)
         if session is not None:
             session.close()
+        # glibc keeps the freed pages of a session's threads in their arenas: give them back
+        release_freed_memory()
 
     def stop(self) -> None:
         with self._lock:
@@ -136,21 +145,48 @@ class App:
 def build_app(args: argparse.Namespace) -> App:
     """Load the flight (errors before any server starts) and start the server."""
     _check_host(args.host)
+    check_particles(getattr(args, "particles", 10000))
     flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
     own = own_track_from_args(args, flight)
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
-    return App(data, host=args.host, port=args.port)
+    return App(data, host=args.host, port=args.port,
+               allow_origins=getattr(args, "allow_origin", ()) or ())
+
+
+def reachable_url(host: str, port: int) -> str:
+    """The address a browser opens: localhost, the host given, or (for a wildcard) this
+    machine's address on its network."""
+    if is_loopback(host):
+        return f"http://localhost:{port}"
+    if host in ("0.0.0.0", "::", ""):
+        host = primary_address() or socket.gethostname()
+    return f"http://[{host}]:{port}" if ":" in host else f"http://{host}:{port}"
+
+
+def exposure_warning(host: str, port: int) -> str | None:
+    """The warning printed when the server listens beyond this machine."""
+    if is_loopback(host):
+        return None
+    who = ("every machine that can reach this one on any of its networks" if host in
+           ("0.0.0.0", "::", "") else f"every machine that can reach {host}")
+    return (f"viz-app: warning: --host {host}: {who} can open the app at "
+            f"{reachable_url(host, port)}, see the flight file and use this machine's CPU; "
+            f"there is no password. Use --host 127.0.0.1 to keep it to this machine.")
 
 
 def serve(args: argparse.Namespace) -> int:
+    limit_arenas()  # before the server's threads start
     t0 = time.perf_counter()
     app = build_app(args)
-    host = "localhost" if args.host in ("127.0.0.1", "0.0.0.0", "::") else args.host
     d = app.data
     print(f"{d.flight.report()}")
-    print(f"viz-app: ready in {time.perf_counter() - t0:.1f} s at http://{host}:{app.port}"
+    warning = exposure_warning(args.host, app.port)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
+    print(f"viz-app: ready in {time.perf_counter() - t0:.1f} s at "
+          f"{reachable_url(args.host, app.port)}"
           + (f" (port {args.port} was busy)" if app.port != args.port else "")
           + (f"; mass target {d.target}" if d.target else f"; {d.mass_note}")
           + " — Ctrl-C to stop", flush=True)

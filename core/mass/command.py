@@ -11,6 +11,7 @@ from pathlib import Path
 
 from core.errors import ParameterError
 from core.flight import Flight
+from core.limits import LIMITS, check_particles
 from core.mass.estimate import estimate_mass
 from core.mass.filter import KERNELS
 from core.mass.noise import NOISE_MODELS
@@ -32,6 +33,7 @@ def parse_segment(text: str | None) -> tuple[float, float] | None:
         t0, t1 = (float(p) for p in parts)
     except ValueError:
         raise ParameterError(f"--segment expects T0,T1 in seconds, got '{text}'") from None
+    t0, t1 = (LIMITS["segment"].check(t, "--segment") for t in (t0, t1))
     if not t1 > t0:
         raise ParameterError(f"--segment end {t1:g} must be after its start {t0:g}")
     return t0, t1
@@ -44,10 +46,10 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "one with the longest straight climb)")
     g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
                    "flight's typecode), e.g. B737, A320, C550")
-    g.add_argument("--particles", type=int, default=100_000, metavar="N")
+    g.add_argument("--particles", type=LIMITS["particles"], default=100_000, metavar="N")
     g.add_argument("--noise-model", default="auto", choices=NOISE_CHOICES)
     g.add_argument("--resampling", default="residual", choices=tuple(RESAMPLERS))
-    g.add_argument("--seed", type=int, default=0, metavar="S")
+    g.add_argument("--seed", type=LIMITS["seed"], default=0, metavar="S")
     g.add_argument("--kernel", default="liu-west", choices=KERNELS,
                    help="kernel on m and η: liu-west (default; shrinks toward the mean so "
                    "the reported σ is honest) or paper (eq. 40 random walk)")
@@ -58,8 +60,8 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
 def run_estimate(args: argparse.Namespace, flight: Flight,
                  wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
-    if args.particles < 2:
-        raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    check_particles(args.particles)
+    LIMITS["seed"].check(args.seed)
     try:
         est = estimate_mass(
             flight, target=args.target, aircraft=args.aircraft, particles=args.particles,
@@ -74,11 +76,11 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``viz-app simulate``."""
     parser.add_argument("--aircraft", default="B737", metavar="TYPE")
-    parser.add_argument("--mass", type=float, default=60000.0, metavar="KG")
-    parser.add_argument("--eta", type=float, default=0.96, metavar="ETA")
+    parser.add_argument("--mass", type=LIMITS["mass"], default=60000.0, metavar="KG")
+    parser.add_argument("--eta", type=LIMITS["eta"], default=0.96, metavar="ETA")
     parser.add_argument("--noise", default="n2", choices=tuple(NOISE_MODELS))
-    parser.add_argument("--seed", type=int, default=0, metavar="S")
-    parser.add_argument("--duration", type=int, default=120, metavar="S",
+    parser.add_argument("--seed", type=LIMITS["seed"], default=0, metavar="S")
+    parser.add_argument("--duration", type=LIMITS["duration"], default=120, metavar="S",
                         help="seconds of climb")
     parser.add_argument("--scenario", default="climb", help="climb (default) or a registered "
                         "scenario such as tma")

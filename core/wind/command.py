@@ -9,6 +9,7 @@ import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
+from core.limits import LIMITS, check_bins
 from core.wind.estimate import VARIANTS, WindEstimate, WindSettings, estimate_wind
 from core.wind.own_track import OwnTrack, airborne, ground_station
 from core.wind.truth import truth_beside
@@ -23,23 +24,25 @@ def add_wind_arguments(parser: argparse.ArgumentParser) -> None:
     own.add_argument("--own", metavar="ICAO24",
                      help="airborne mode: this aircraft's track is the own track")
     d = WindSettings()
-    g.add_argument("--alpha", type=float, default=d.alpha,
+    g.add_argument("--alpha", type=LIMITS["alpha"], default=d.alpha,
                    help="α, (m/s)² added to R per NM from the own track, eq. 10 "
                         "(default %(default)s)")
-    g.add_argument("--q", type=float, default=d.q,
+    g.add_argument("--q", type=LIMITS["q"], default=d.q,
                    help="Q, (m/s)² added to P per second, eq. 12 (default %(default)s)")
-    g.add_argument("--r-alt", type=float, default=d.r_alt,
+    g.add_argument("--r-alt", type=LIMITS["r_alt"], default=d.r_alt,
                    help="R_alt, (m/s)² of a report on the own track, eq. 10 (default %(default)s)")
-    g.add_argument("--bin-ft", type=float, default=d.bin_ft, help="altitude bin width (ft)")
-    g.add_argument("--top-ft", type=float, default=d.top_ft, help="top of the profile (ft)")
-    g.add_argument("--max-distance-nm", type=float, default=d.max_distance_nm,
+    g.add_argument("--bin-ft", type=LIMITS["bin_ft"], default=d.bin_ft,
+                   help="altitude bin width (ft)")
+    g.add_argument("--top-ft", type=LIMITS["top_ft"], default=d.top_ft,
+                   help="top of the profile (ft)")
+    g.add_argument("--max-distance-nm", type=LIMITS["max_distance_nm"], default=d.max_distance_nm,
                    help="reports farther from the own track are not used (default %(default)s)")
     g.add_argument("--variant", choices=VARIANTS, default=d.variant,
                    help="filter speed and direction (the paper) or east/north components")
     g.add_argument("--nominal", metavar="V0_MS,H0_FT,DIR_DEG",
                    help="start the power law (eq. 1) from this nominal wind instead of the "
                         "first observation")
-    g.add_argument("--profile-every", type=float, default=60.0, metavar="SECONDS",
+    g.add_argument("--profile-every", type=LIMITS["profile_every"], default=60.0, metavar="SECONDS",
                    help="JSON: one profile row every SECONDS from the first observation")
 
 
@@ -57,12 +60,13 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
     nominal = None
     if args.nominal:
         v0, h0, d0 = _floats(args.nominal, 3, "--nominal")
-        nominal = (v0, h0, d0)
-    if not (math.isfinite(args.profile_every) and args.profile_every > 0):
-        raise ParameterError(f"--profile-every {args.profile_every}: must be a positive number")
-    for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm"):
-        if not math.isfinite(getattr(args, option)):
-            raise ParameterError(f"--{option.replace('_', '-')} must be a number")
+        nominal = (LIMITS["nominal_V0"].check(v0, "--nominal V0"),
+                   LIMITS["nominal_h0"].check(h0, "--nominal h0"),
+                   LIMITS["nominal_direction"].check(d0, "--nominal direction"))
+    for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm",
+                   "profile_every"):  # also when args come from elsewhere than the parser
+        LIMITS[option].check(getattr(args, option))
+    check_bins(args.bin_ft, args.top_ft)
     try:
         settings = WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=args.r_alt,
                                 alpha=args.alpha, q=args.q, variant=args.variant,
