@@ -4,8 +4,8 @@ The files are synthetic, in the project CSV schema with every column: a few hund
 over an hour (10⁶ rows: 280 aircraft with a report a second, the size of an OpenSky hour
 around a large airport), each flying a straight climb or descent through the area, with Mode-S
 winds on every row. Each run is a fresh process (``viz-app estimate`` as a user runs it, with
-``--particles`` as given); its wall time and peak resident memory (``ru_maxrss`` of the child)
-are printed. The 10⁷-row file takes about 1.4 GB of disk in the temporary folder.
+its default 100,000 particles); its wall time and peak resident memory (``ru_maxrss`` of the
+child) are printed. The 10⁷-row file takes about 1.1 GB of disk in the temporary folder.
 
     python -m benchmarks.bench_large_input            # 10⁶ rows
     python -m benchmarks.bench_large_input --rows 1e7 # also 10⁷
@@ -93,7 +93,8 @@ def run_estimate(path: Path, particles: int) -> tuple[float, float, int]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rows", type=float, action="append", help="default: 1e6")
-    p.add_argument("--particles", type=int, default=10_000)
+    p.add_argument("--particles", type=int, default=100_000,
+                   help="particles of the mass filter (default: viz-app estimate's)")
     args = p.parse_args()
     sizes = [int(r) for r in (args.rows or [1e6])]
     if 1_000_000 not in sizes:

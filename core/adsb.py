@@ -71,6 +71,7 @@ import pandas as pd
 
 from core.errors import FlightDataError
 from core.magnetic import declination_deg
+from core.time_grid import seconds_grid
 
 HOLD_S = 3.0  # s, oldest report carried into a second
 MAX_GAP_S = 5.0  # s, widest gap interpolated across for positions and altitude
@@ -395,7 +396,7 @@ def _aircraft_grid(rep: pd.DataFrame, max_gap_s: float) -> pd.DataFrame | None:
     if len(pos) < 2 or len(alt) < 1:
         return None
     pt = pos["timestamp"].to_numpy()
-    grid = np.arange(np.ceil(pt[0]), np.floor(pt[-1]) + 1.0)
+    grid = seconds_grid(pt, max_empty_s=max_gap_s)  # seconds farther from reports stay empty
     if grid.size == 0:
         return None
     lon_unwrapped = np.degrees(np.unwrap(np.radians(pos["longitude"].to_numpy())))

@@ -253,15 +253,16 @@ def _read_bytes(path: Path) -> bytes:
         raise FlightDataError(path, "is a folder, not a flight file") from None
     except OSError as exc:
         raise FlightDataError(path, f"cannot read ({exc.strerror})") from None
-    with os.fdopen(fd, "rb") as f:
-        mode = os.fstat(fd).st_mode
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
         if stat.S_ISDIR(mode):
             raise FlightDataError(path, "is a folder, not a flight file")
-        if not stat.S_ISREG(mode):
-            kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
-                    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
-                    if stat.S_ISSOCK(mode) else "not a regular file")
-            raise FlightDataError(path, f"is {kind}; give a regular flight file")
+        kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
+                if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
+                if stat.S_ISSOCK(mode) else "not a regular file")
+        raise FlightDataError(path, f"is {kind}; give a regular flight file")
+    with os.fdopen(fd, "rb") as f:
         os.set_blocking(fd, True)
         size = os.fstat(fd).st_size
         if size > max_bytes:

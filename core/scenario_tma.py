@@ -75,6 +75,7 @@ from core.errors import ParameterError
 from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
+from core.output_file import open_output
 from core.units import FPM, FT, KT, NM
 
 T0 = 1_717_243_200.0  # s, 2024-06-01 12:00:00 UTC
@@ -419,10 +420,8 @@ def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: ob
     truth_out = Path(truth_out) if truth_out is not None else truth_path(out)
     frame, truth = simulate_tma(**kwargs)  # type: ignore[arg-type]
     for df, path in ((frame, out), (truth, truth_out)):
-        try:
-            df.to_csv(path, index=False, float_format="%.10g")
-        except OSError as exc:
-            raise ParameterError(f"{path}: cannot write ({exc.strerror})") from None
+        with open_output(path, "--out", newline="") as f:
+            df.to_csv(f, index=False, float_format="%.10g")
     return frame, truth
 
 

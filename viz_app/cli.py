@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from core.errors import FlightDataError, ParameterError
+from core.output_file import write_output
 
 EXIT_BAD_INPUT = 2
 
@@ -63,18 +64,14 @@ def cmd_estimate(argv: Sequence[str]) -> int:
 
 
 def _write_json(path: Path, data: dict[str, object]) -> None:
-    """Write atomically, so an interrupted run never leaves half a file over the user's."""
-    tmp = path.with_name(path.name + ".part")
+    """Through a unique temporary file renamed over ``path`` (core.output_file): an
+    interrupted or failed run leaves the user's file as it was and no temporary file."""
     try:
-        tmp.write_text(json.dumps(data, allow_nan=False) + "\n")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise ParameterError(f"--json {path}: cannot write ({exc.strerror})") from None
+        text = json.dumps(data, allow_nan=False) + "\n"
     except ValueError as exc:  # a NaN or infinity: not JSON
-        tmp.unlink(missing_ok=True)
         raise ParameterError(f"--json {path}: the estimate holds a value JSON cannot hold "
                              f"({exc})") from None
+    write_output(path, text, "--json")
 
 
 def cmd_simulate(argv: Sequence[str]) -> int:

@@ -92,14 +92,16 @@ class OriginPolicy:
         self.allowed = {normalise_origin(o) for o in allowed}
         self.refused = 0
 
-    def accepts(self, headers: Headers) -> bool:
-        origin = headers.get("Origin")
-        if origin is None:
+    def accepts(self, headers: Headers | dict[str, str]) -> bool:
+        origins, hosts = _all(headers, "Origin"), _all(headers, "Host")
+        if not origins:
             return True
-        origin = origin.strip().lower().rstrip("/")
+        if len(origins) > 1 or len(hosts) != 1:
+            return False
+        origin = origins[0].strip().lower().rstrip("/")
         if origin in self.allowed:
             return True
-        host, port = _split_host(headers.get("Host", ""))
+        host, port = _split_host(hosts[0])
         if host not in self.names:
             return False
         parts = urlsplit(origin)
@@ -122,6 +124,12 @@ class OriginPolicy:
                                 b"viz-app: this page's origin may not connect\n")
             return inner(connection, request) if inner is not None else None
         return check
+
+
+def _all(headers: Headers | dict[str, str], name: str) -> list[str]:
+    if isinstance(headers, Headers):
+        return headers.get_all(name)
+    return [v for k, v in headers.items() if k.lower() == name.lower()]
 
 
 def normalise_origin(text: str) -> str:

@@ -16,6 +16,7 @@ from core.mass.estimate import estimate_mass
 from core.mass.filter import KERNELS
 from core.mass.noise import NOISE_MODELS
 from core.mass.segment import NotApplicable, WindProfile
+from core.output_file import open_output
 from core.progress import ProgressBar
 from core.resampling import RESAMPLERS
 
@@ -102,10 +103,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     frame = simulate_climb(args.aircraft, args.mass, args.eta, noise=args.noise,
                            seed=args.seed, duration_s=args.duration)
     out = Path(args.out)
-    try:
-        frame.to_csv(out, index=False)
-    except OSError as exc:
-        raise ParameterError(f"--out {out}: cannot write ({exc.strerror})") from None
+    with open_output(out, "--out", newline="") as f:
+        frame.to_csv(f, index=False)
     print(f"{out}: {len(frame)} s of {frame['typecode'].iloc[0]} climb, mass {args.mass:g} kg, "
           f"η {args.eta:g}, noise {args.noise}, seed {args.seed}")
     return 0

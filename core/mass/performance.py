@@ -203,8 +203,32 @@ def performance(typecode: str) -> Performance:
     types = known_types()
     if code not in types:
         raise ParameterError(f"unknown aircraft type '{typecode}'; known types: "
-                             + ", ".join(types))
-    return _performance(code)
+                             + ", ".join(usable_types()))
+    try:
+        return _performance(code)
+    except (KeyError, TypeError, ValueError, IndexError) as exc:  # openap lacks a table
+        missing = exc.args[0] if isinstance(exc, KeyError) and exc.args else "data"
+        raise ParameterError(f"aircraft type {code}: openap has no {missing} for it, so the "
+                             f"mass filter cannot model it; usable types: "
+                             + ", ".join(usable_types())) from None
+
+
+@functools.lru_cache(maxsize=1)
+def usable_types() -> tuple[str, ...]:
+    """The openap types with everything :func:`performance` reads (mass limits, wing, drag)."""
+    from openap import prop
+
+    usable = []
+    for code in known_types():
+        try:
+            ac = prop.aircraft(code.lower())
+            limits = ac.get("limits", ac)
+            [float(v) for v in (limits["OEW"], limits["MTOW"], ac["wing"]["area"],
+                                ac["drag"]["cd0"], ac["drag"]["k"])]
+        except (KeyError, TypeError, ValueError):
+            continue
+        usable.append(code)
+    return tuple(usable)
 
 
 @functools.lru_cache(maxsize=64)
@@ -231,4 +255,4 @@ def _performance(code: str) -> Performance:
     )
 
 
-__all__ = ["Performance", "isa_density", "known_types", "performance"]
+__all__ = ["Performance", "isa_density", "known_types", "performance", "usable_types"]

@@ -44,6 +44,7 @@ from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
 from core.mass.noise import summarise_category
+from core.time_grid import EMPTY_GAP_S, seconds_grid
 from core.units import FPM, FT, KT
 from core.wind.observations import uv_from_speed_direction
 
@@ -118,7 +119,7 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
         raise ParameterError(f"no aircraft {icao24} in {flight.path.name}; aircraft there: "
                              + ", ".join(flight.aircraft[:20]))
     t = rep["timestamp"].to_numpy(dtype=float)
-    grid = np.arange(np.ceil(t.min()), np.floor(t.max()) + 1.0)
+    grid = seconds_grid(t)
     col = lambda c: rep[c].to_numpy(dtype=float)  # noqa: E731
     out = pd.DataFrame({"t": grid})
     out["lat"] = _interp(t, col("latitude"), grid)
@@ -234,6 +235,10 @@ def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | No
             raise NotApplicable(f"segment {segment[0]},{segment[1]} holds fewer than 2 seconds "
                                 f"with position, altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
+        gaps = np.diff(sec["t"].to_numpy()[start:stop])
+        if gaps.size and gaps.max() > 1.0:
+            raise NotApplicable(f"segment {segment[0]},{segment[1]} spans more than "
+                                f"{EMPTY_GAP_S:.0f} s without reports of {icao24}")
     else:
         window = auto_window(sec)
         if window is None:

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.flight import Flight
+from core.time_grid import EMPTY_GAP_S
 from core.wind.bins import AltitudeBins
 from core.wind.kalman import JointRun, WindFilterParams, WindFilterRun, power_law
 from core.wind.observations import (
@@ -182,11 +183,21 @@ class WindEstimate:
         return out
 
     def report_times(self, every_s: float) -> NDArray[np.int64]:
-        """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end."""
+        """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end.
+
+        Stretches of more than ``EMPTY_GAP_S`` without observations get no rows (the first
+        second with observations after one gets a row): a stray report years away from the
+        others must not ask for a row per minute of those years.
+        """
         last = self.n_steps - 1
         step = max(1, round(every_s))
-        k = np.arange(0, last + 1, step, dtype=np.int64)
-        return k if k[-1] == last else np.append(k, last)
+        k_obs = np.unique(np.concatenate([r.k_steps for r in self.runs.values()]))
+        cut = np.flatnonzero(np.diff(k_obs) > EMPTY_GAP_S)
+        starts, stops = k_obs[np.r_[0, cut + 1]], k_obs[np.r_[cut, k_obs.size - 1]]
+        parts = [np.arange(-(-int(a) // step) * step, int(b) + 1, step, dtype=np.int64)
+                 for a, b in zip(starts, stops, strict=True)]
+        k = np.unique(np.concatenate([*parts, starts.astype(np.int64), [last]]))
+        return k
 
     def to_json(self, every_s: float = 60.0) -> dict[str, object]:
         """The ``"wind"`` key of ``viz-app estimate --json``."""

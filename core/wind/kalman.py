@@ -54,9 +54,17 @@ class WindFilterParams:
     wrap: bool = False  # angles: wrap innovations to ±180°
 
     def __post_init__(self) -> None:
-        for name in ("r_alt", "alpha", "q"):
+        for name in ("r_alt", "alpha", "q", "p0"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be a finite number, got {getattr(self, name)}")
+        for name in ("alpha", "q"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if not self.r_alt > 0:
+            # R = R_alt + α·d is 0 for a report on the own track (d = 0): two such reports in
+            # one second at one altitude, or one once P has shrunk, make S singular (eq. 13)
+            raise ValueError(f"R_alt must be above 0, got {self.r_alt:g}: a report on the own "
+                             f"track would have R = 0 and S = C P Cᵀ + R could be singular")
         if not self.p0 > 0:
             raise ValueError(f"p0 must be > 0, got {self.p0}")
 
