@@ -364,11 +364,6 @@ def _read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
                                     f"lines") from None
     if raw.empty:
         raise FlightDataError(path, "header but no data rows")
-    for name in dtype:  # the categories back to text, sharing one string object per value
-        if dtype[name] == "category" and name in raw:
-            col = raw[name]
-            raw[name] = pd.Series(np.asarray(col.cat.categories, dtype=object).take(
-                col.cat.codes.to_numpy()), index=raw.index).where(col.notna())
     if all(_looks_like_number(c) or _HEX_FIELD.fullmatch(c) for c in map(str, raw.columns)):
         # A header-less frame file such as pyModeS' samples: ts, icao, hex
         raw = pd.read_csv(io.BytesIO(data), dtype=str, header=None, encoding="utf-8-sig")
@@ -479,21 +474,32 @@ def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series |
     dropped[why] = dropped.get(why, 0) + n
 
 
+def _distinct(column: pd.Series) -> tuple[np.ndarray, pd.Series]:
+    """Codes (-1: missing) and distinct values of a text column; categories are used as read."""
+    if isinstance(column.dtype, pd.CategoricalDtype):
+        return column.cat.codes.to_numpy(), pd.Series(column.cat.categories, dtype=object)
+    codes, uniques = pd.factorize(column, use_na_sentinel=True)
+    return codes, pd.Series(uniques, dtype=object)
+
+
 def _per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Series:
     """``fn`` applied once per distinct value of a text column (a file has few aircraft and
     many rows), as a ``string`` column of the same index."""
-    codes, uniques = pd.factorize(column, use_na_sentinel=True)
-    mapped = fn(pd.Series(uniques, dtype=object)).astype("string")
+    codes, uniques = _distinct(column)
+    mapped = fn(uniques).astype("string")
     values = np.append(mapped.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
     return pd.Series(pd.array(values[codes], dtype="string"), index=column.index)
 
 
-def _valid_icao24(icao: pd.Series) -> pd.Series:
-    """Whether each (cleaned) address is 6 hex digits, tested once per distinct address."""
-    codes, uniques = pd.factorize(icao, use_na_sentinel=True)
-    ok = pd.Series(uniques, dtype=object).astype("string").str.fullmatch(r"[0-9a-f]{6}")
-    values = np.append(ok.fillna(False).to_numpy(dtype=bool), False)
-    return pd.Series(values[codes], index=icao.index)
+def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:
+    """Addresses stripped and in lower case, and whether each is 6 hex digits (tested once
+    per distinct address)."""
+    codes, uniques = _distinct(column)
+    clean = uniques.astype("string").str.strip().str.lower()
+    ok = clean.str.fullmatch(r"[0-9a-f]{6}").fillna(False).to_numpy(dtype=bool)
+    values = np.append(clean.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
+    return (pd.Series(pd.array(values[codes], dtype="string"), index=column.index),
+            pd.Series(np.append(ok, False)[codes], index=column.index))
 
 
 def _unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
@@ -543,8 +549,8 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
         reject("timestamp not finite", pd.Series(np.isinf(t), index=table.index), "timestamp")
         reject("timestamp out of range [1970, 2100)",
                pd.Series((t < 0.0) | (t >= UNIX_S_MAX), index=table.index), "timestamp")
-    icao = _per_value(table["icao24"], lambda v: v.astype("string").str.strip().str.lower())
-    reject("icao24 not 6 hex digits", ~_valid_icao24(icao), "icao24")
+    icao, valid = _clean_icao24(table["icao24"])
+    reject("icao24 not 6 hex digits", ~valid, "icao24")
     table["icao24"] = icao
     for col in ("latitude", "longitude", "altitude", *OPTIONAL_NUMERIC):
         if col not in table:
