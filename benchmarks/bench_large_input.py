@@ -93,6 +93,8 @@ def run_estimate(path: Path, particles: int) -> tuple[float, float, int]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rows", type=float, action="append", help="default: 1e6")
+    p.add_argument("--keep", type=Path, metavar="DIR",
+                   help="write the files here and reuse them on the next run")
     p.add_argument("--particles", type=int, default=100_000,
                    help="particles of the mass filter (default: viz-app estimate's)")
     args = p.parse_args()
@@ -101,15 +103,17 @@ def main() -> None:
         sizes.insert(0, 1_000_000)
     with tempfile.TemporaryDirectory() as tmp:
         for rows in sorted(sizes):
-            path = Path(tmp) / f"traffic_{rows}.csv"
-            t = time.perf_counter()
-            write_traffic(path, rows)
-            print(f"{rows:,} rows: generated {path.stat().st_size / 1e6:.0f} MB in "
-                  f"{time.perf_counter() - t:.0f} s", flush=True)
+            path = (args.keep or Path(tmp)) / f"traffic_{rows}.csv"
+            if not path.exists():
+                t = time.perf_counter()
+                write_traffic(path, rows)
+                print(f"{rows:,} rows: generated {path.stat().st_size / 1e6:.0f} MB in "
+                      f"{time.perf_counter() - t:.0f} s", flush=True)
             wall, peak_mb, rc = run_estimate(path, args.particles)
             print(f"{rows:,} rows: viz-app estimate --particles {args.particles}: {wall:.1f} s, "
                   f"peak {peak_mb:,.0f} MB, exit {rc}", flush=True)
-            path.unlink()
+            if args.keep is None:
+                path.unlink()
 
 
 if __name__ == "__main__":

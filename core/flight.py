@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from pandas.api.types import union_categoricals
 
 from core.errors import FlightDataError
 from core.geo import to_enu
@@ -206,6 +207,8 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
         table = pd.DataFrame({c: raw[columns[c]] for c in CANONICAL if c in columns})
         table["line"] = line_of_row
         fmt = "project"
+    rows_in = len(raw)
+    del raw  # the table holds what is needed of it
     table = _clean(table, path, dropped, fmt, notes)
     if table.empty:
         raise FlightDataError(path, "no usable reports: every row was dropped ("
@@ -216,7 +219,7 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
                  table["altitude"].to_numpy() * FT, *origin)
     table["east_m"], table["north_m"] = enu[0], enu[1]
     table["up_m"] = table["altitude"].to_numpy() * FT
-    return Flight(frame=table, path=path, fmt=fmt, rows_in=len(raw),
+    return Flight(frame=table, path=path, fmt=fmt, rows_in=rows_in,
                   dropped=dropped, origin=(float(origin[0]), float(origin[1])),
                   notes=tuple(notes))
 
@@ -351,9 +354,12 @@ def _read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
         elif key in FRAME_COLUMNS:
             dtype[name] = "str"
     try:
-        raw = pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
-                          keep_default_na=False, na_values=[""], encoding="utf-8-sig",
-                          low_memory=False)
+        # in pieces: the parser's own buffers then grow with a piece, not with the file
+        chunks = list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
+                                  keep_default_na=False, na_values=[""], encoding="utf-8-sig",
+                                  low_memory=False, chunksize=CSV_CHUNK_ROWS))
+        raw = _concat_chunks(chunks) if chunks else pd.DataFrame(columns=names)
+        del chunks
     except pd.errors.ParserError as exc:
         raise FlightDataError(path, f"CSV does not parse: {str(exc).strip().splitlines()[-1]}") \
             from None
@@ -379,6 +385,25 @@ def _read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
 
 
 _NOT_BRACKETS = bytes(sorted(set(range(256)) - set(b"[]{}")))
+
+
+CSV_CHUNK_ROWS = 1_000_000
+
+
+def _concat_chunks(chunks: list[pd.DataFrame]) -> pd.DataFrame:
+    """One table from the parser's pieces; category columns keep one set of categories."""
+    if len(chunks) == 1:
+        return chunks[0]
+    columns = list(chunks[0].columns)
+    categorical = [c for c in columns
+                   if all(isinstance(ch[c].dtype, pd.CategoricalDtype) for ch in chunks)]
+    merged = {c: union_categoricals([ch[c] for ch in chunks]) for c in categorical}
+    for ch in chunks:
+        ch.drop(columns=categorical, inplace=True)
+    raw = pd.concat(chunks, ignore_index=True)
+    for c in categorical:
+        raw[c] = pd.Categorical(merged[c])
+    return raw[columns]
 
 
 def _json_depth(data: bytes) -> int:
@@ -520,7 +545,7 @@ def _unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
 
 def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
            notes: list[str]) -> pd.DataFrame:
-    table = table.copy()
+    table = table.copy(deep=False)  # new columns replace, never overwrite, the caller's
     lines = table["line"]
     keep = pd.Series(True, index=table.index)
 

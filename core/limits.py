@@ -120,7 +120,8 @@ def check_bins(bin_ft: float, top_ft: float) -> None:
 
 
 # What each particle costs while the filter runs (states, weights, the resampled copy and the
-# proposals' temporaries; measured: 10⁶ particles peak at about 170 MB), with a margin.
+# proposals' temporaries). Measured with ``viz-app estimate`` on a 40 s climb: 10⁶ particles
+# peaked 161 MB above 10⁵ (about 180 bytes a particle); with a margin:
 BYTES_PER_PARTICLE = 220
 
 
