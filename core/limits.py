@@ -55,9 +55,9 @@ class Limit:
     def check(self, value: object, where: str | None = None) -> float:
         """``value`` when inside the range; else :class:`ParameterError` naming the range."""
         why = self.problem(value)
-        if why is not None:
+        if why is not None or not isinstance(value, (int, float)):
             raise ParameterError(f"{where or self.option} {why}")
-        return int(value) if self.integer else float(value)  # type: ignore[arg-type]
+        return int(value) if self.integer else float(value)
 
     def parse(self, text: str) -> float:
         """argparse ``type=``: the text as a number in range (whole numbers accept ``1e5``)."""

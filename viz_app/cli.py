@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from core.errors import FlightDataError, ParameterError
+from core import FlightDataError, ParameterError
 from core.output_file import write_output
 
 EXIT_BAD_INPUT = 2
@@ -27,8 +27,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _estimate_parser() -> argparse.ArgumentParser:
-    from core.mass.command import add_estimate_arguments
-    from core.wind.command import add_wind_arguments
+    from viz_app.commands.mass import add_estimate_arguments
+    from viz_app.commands.wind import add_wind_arguments
 
     p = _Parser(prog="viz-app estimate",
                                 description="Run both filters headless on a flight file.")
@@ -40,10 +40,9 @@ def _estimate_parser() -> argparse.ArgumentParser:
 
 
 def cmd_estimate(argv: Sequence[str]) -> int:
-    from core.flight import load_flight
-    from core.mass.command import run_estimate
-    from core.progress import ProgressBar
-    from core.wind.command import run_wind
+    from core import ProgressBar, load_flight
+    from viz_app.commands.mass import run_estimate
+    from viz_app.commands.wind import run_wind
 
     args = _estimate_parser().parse_args(argv)
     flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
@@ -75,7 +74,7 @@ def _write_json(path: Path, data: dict[str, object]) -> None:
 
 
 def cmd_simulate(argv: Sequence[str]) -> int:
-    from core.mass.command import add_simulate_arguments, run_simulate
+    from viz_app.commands.simulate import add_simulate_arguments, run_simulate
 
     p = _Parser(prog="viz-app simulate",
                                 description="Write a simulated flight with a known answer.")

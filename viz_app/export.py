@@ -15,12 +15,18 @@ Cells of the other section are empty. Both functions accept None for a missing e
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+
+from core import Flight
+from core.mass import MassEstimate, MassSettings, MassSnapshot
+from core.wind import WindEstimate, WindSettings
 
 WIND_COLUMNS = ["t", "k", "altitude_ft", "speed_ms", "speed_var", "direction_deg",
                 "direction_var", "u_ms", "v_ms"]
@@ -28,7 +34,21 @@ MASS_COLUMNS = ["t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess"]
 CSV_COLUMNS = ["section", *dict.fromkeys(WIND_COLUMNS + MASS_COLUMNS)]
 
 
-def wind_frame(est: Any, every_s: float = 60.0) -> pd.DataFrame:
+@dataclass
+class SessionState:
+    """What a tab's export buttons write: a copy taken under the tab's lock."""
+
+    flight: Flight
+    wind: WindEstimate | None
+    wind_settings: WindSettings
+    time_s: float  # unix s of the current time
+    mass_snapshots: list[MassSnapshot] = field(default_factory=list)
+    mass_settings: MassSettings | None = None  # of the mass run exported
+    mass_truth: dict[str, float | None] | None = None
+    target: str | None = None
+
+
+def wind_frame(est: WindEstimate, every_s: float = 60.0) -> pd.DataFrame:
     """The wind profile rows (module docstring) of a ``WindEstimate``."""
     k = est.report_times(every_s)
     p = est.at_seconds(k)
@@ -48,24 +68,26 @@ def wind_frame(est: Any, every_s: float = 60.0) -> pd.DataFrame:
     })
 
 
-def mass_frame(mass: Any) -> pd.DataFrame:
+def mass_frame(mass: MassEstimate | list[MassSnapshot]) -> pd.DataFrame:
     """Mass rows from a list of ``MassSnapshot`` or a ``MassEstimate`` (its ``history``)."""
-    hist = getattr(mass, "history", None)
-    if hist is not None:
-        cols = {"t": hist["t"], "mass_kg": hist["mass_kg"], "mass_std_kg": hist["mass_std_kg"],
-                "eta": hist["eta"], "eta_std": hist["eta_std"], "ess": hist["ess"]}
-    else:
+    if isinstance(mass, list | tuple):
         snaps = list(mass)
         cols = {"t": [s.t for s in snaps], "mass_kg": [s.mass_mean_kg for s in snaps],
                 "mass_std_kg": [s.mass_std_kg for s in snaps],
                 "eta": [s.eta_mean for s in snaps], "eta_std": [s.eta_std for s in snaps],
                 "ess": [s.ess for s in snaps]}
+    else:
+        hist = mass.history
+        cols = {"t": hist["t"], "mass_kg": hist["mass_kg"], "mass_std_kg": hist["mass_std_kg"],
+                "eta": hist["eta"], "eta_std": hist["eta_std"], "ess": hist["ess"]}
     frame = pd.DataFrame({k: np.asarray(v, dtype=float) for k, v in cols.items()})
     frame.insert(0, "section", "mass")
     return frame
 
 
-def estimates_csv(est: Any, mass_snapshots: Any = None, every_s: float = 60.0) -> bytes:
+def estimates_csv(est: WindEstimate | None,
+                  mass_snapshots: MassEstimate | list[MassSnapshot] | None = None,
+                  every_s: float = 60.0) -> bytes:
     """The wind profile (``est``, a ``WindEstimate`` or None) and mass history as CSV bytes."""
     parts = []
     if est is not None:
@@ -79,7 +101,9 @@ def estimates_csv(est: Any, mass_snapshots: Any = None, every_s: float = 60.0) -
     return buf.getvalue().encode("utf-8")
 
 
-def estimates_json(est: Any, mass_result: Any = None, every_s: float = 60.0) -> bytes:
+def estimates_json(est: WindEstimate | None,
+                   mass_result: MassEstimate | dict[str, object] | None = None,
+                   every_s: float = 60.0) -> bytes:
     """``{"wind": est.to_json(), "mass": mass_result.to_json()}``, as ``viz-app estimate``."""
     out: dict[str, object] = {}
     if est is not None:
@@ -89,7 +113,8 @@ def estimates_json(est: Any, mass_result: Any = None, every_s: float = 60.0) -> 
     return (json.dumps(out, allow_nan=False) + "\n").encode("utf-8")
 
 
-def mass_json(snapshots: list, t0: float | None = None, **info: object) -> dict[str, object]:
+def mass_json(snapshots: list[MassSnapshot], t0: float | None = None,
+              info: Mapping[str, object] | None = None) -> dict[str, object]:
     """The ``"mass"`` key from snapshots, with :class:`MassEstimate`'s field names.
 
     ``history.t`` is seconds from ``t0`` (default: the first snapshot); ``info`` (target,
@@ -100,22 +125,24 @@ def mass_json(snapshots: list, t0: float | None = None, **info: object) -> dict[
     last = frame.iloc[-1]
     hist = {c: frame[c].tolist() for c in MASS_COLUMNS}
     hist["t"] = (frame["t"] - start).tolist()
-    return {**info, "mass_kg": float(last["mass_kg"]), "mass_std_kg": float(last["mass_std_kg"]),
+    return {**(info or {}), "mass_kg": float(last["mass_kg"]),
+            "mass_std_kg": float(last["mass_std_kg"]),
             "eta": float(last["eta"]), "eta_std": float(last["eta_std"]), "history": hist}
 
 
-def export_csv(state: Any) -> bytes:
-    """:func:`estimates_csv` of a session's state (``viz_app.session.SessionState``)."""
+def export_csv(state: SessionState) -> bytes:
+    """:func:`estimates_csv` of a tab's state."""
     return estimates_csv(state.wind, state.mass_snapshots or None)
 
 
-def export_json(state: Any) -> bytes:
+def export_json(state: SessionState) -> bytes:
     """:func:`estimates_json` of a session's state: the wind estimate and the mass steps so far."""
     mass = None
     if state.mass_snapshots:
-        mass = mass_json(state.mass_snapshots, icao24=state.target, **dict(state.mass_settings))
+        settings = dataclasses.asdict(state.mass_settings) if state.mass_settings else {}
+        mass = mass_json(state.mass_snapshots, info={"icao24": state.target, **settings})
     return estimates_json(state.wind, mass)
 
 
-__all__ = ["CSV_COLUMNS", "estimates_csv", "estimates_json", "export_csv", "export_json",
-           "mass_frame", "mass_json", "wind_frame"]
+__all__ = ["CSV_COLUMNS", "SessionState", "estimates_csv", "estimates_json", "export_csv",
+           "export_json", "mass_frame", "mass_json", "wind_frame"]

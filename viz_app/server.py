@@ -20,11 +20,9 @@ from pathlib import Path
 
 import viser
 
-from core.errors import ParameterError
-from core.flight import load_flight
+from core import ParameterError, ProgressBar, load_flight
 from core.limits import LIMITS, check_particles
-from core.progress import ProgressBar
-from core.wind.command import own_track_from_args
+from viz_app.commands.wind import own_track_from_args
 from viz_app.memory import limit_arenas, release_freed_memory
 from viz_app.origin import (
     OriginPolicy,

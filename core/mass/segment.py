@@ -27,8 +27,8 @@ a second is usable when
 - it flies straight: the track changes by at most ``MAX_TURN_DEG_S`` = 0.5°/s over ±5 s;
 - position, altitude and ground velocity are all known.
 The longest run of usable seconds is taken if it lasts at least ``MIN_LENGTH_S`` = 30 s, and
-cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment (t0, t1) is taken as given: unix
-seconds, or seconds since the aircraft's first report when both are below 10⁸.
+cut to its first ``MAX_LENGTH_S`` = 120 s. A user segment is taken as given: unix seconds, or
+seconds since the aircraft's first report, as its :class:`core.mass.window.SegmentWindow` says.
 """
 
 from __future__ import annotations
@@ -43,10 +43,11 @@ from core.errors import ParameterError
 from core.flight import Flight
 from core.geo import to_enu
 from core.mass.filter import Observation
-from core.mass.noise import summarise_category
-from core.time_grid import EMPTY_GAP_S, seconds_grid
+from core.mass.noise import OBSERVABLES, Observable, summarise_category
+from core.mass.window import SegmentWindow
+from core.timegrid import EMPTY_GAP_S, interpolate_reports, seconds_grid
 from core.units import FPM, FT, KT
-from core.wind.observations import uv_from_speed_direction
+from core.vectors import components, uv_from_speed_direction
 
 MAX_GAP_S = 3.0
 MIN_AGL_FT = 1500.0
@@ -83,32 +84,17 @@ class ClimbSegment:
     @property
     def observations(self) -> list[Observation]:
         tb = self.table
-        cols = [tb[c].to_numpy(dtype=float) for c in ("t", "x_m", "y_m", "z_m", "vgx_ms",
-                                                      "vgy_ms", "vz_ms", "vwx_ms", "vwy_ms")]
-        ve, vn = tb["var_vwx"].to_numpy(dtype=float), tb["var_vwy"].to_numpy(dtype=float)
-        return [Observation(*(float(c[k]) for c in cols),
-                            extra_var=(0.0,) * 6 + (float(ve[k]), float(vn[k])))
+        cols = {c: tb[c].to_numpy(dtype=float) for c in ("t", *OBSERVABLES)}
+        extra = np.zeros((len(tb), len(OBSERVABLES)))
+        extra[:, Observable.VWX] = tb["var_vwx"].to_numpy(dtype=float)  # the profile's
+        extra[:, Observable.VWY] = tb["var_vwy"].to_numpy(dtype=float)
+        return [Observation(**{c: float(v[k]) for c, v in cols.items()},
+                            extra_var=tuple(float(e) for e in extra[k]))
                 for k in range(len(tb))]
 
 
 def _interp(t: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    ok = np.isfinite(t) & np.isfinite(v)
-    t, v = t[ok], v[ok]
-    out = np.full(grid.shape, np.nan)
-    if t.size == 0:
-        return out
-    t, first = np.unique(t, return_index=True)
-    v = v[first]
-    after = np.searchsorted(t, grid, side="left")
-    before = np.searchsorted(t, grid, side="right") - 1
-    good = (before >= 0) & (after < t.size)
-    b, a = before[good], after[good]
-    gap = t[a] - t[b]
-    w = np.where(gap > 0, (grid[good] - t[b]) / np.where(gap > 0, gap, 1.0), 0.0)
-    value = v[b] + w * (v[a] - v[b])
-    idx = np.flatnonzero(good)[gap <= MAX_GAP_S]
-    out[idx] = value[gap <= MAX_GAP_S]
-    return out
+    return interpolate_reports(t, v, grid, MAX_GAP_S)
 
 
 def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = None
@@ -120,7 +106,10 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
                              + ", ".join(flight.aircraft[:20]))
     t = rep["timestamp"].to_numpy(dtype=float)
     grid = seconds_grid(t)
-    col = lambda c: rep[c].to_numpy(dtype=float)  # noqa: E731
+
+    def col(name: str) -> np.ndarray:
+        return rep[name].to_numpy(dtype=float)
+
     out = pd.DataFrame({"t": grid})
     out["lat"] = _interp(t, col("latitude"), grid)
     lon = np.degrees(np.unwrap(np.radians(np.nan_to_num(col("longitude")))))
@@ -128,9 +117,9 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     out["lon"] = _interp(t, lon, grid)
     out["alt_ft"] = _interp(t, col("altitude"), grid)
     out["z_m"] = out["alt_ft"] * FT
-    gs, trk = col("groundspeed") * KT, np.radians(col("track"))
-    out["vgx_ms"] = _interp(t, gs * np.sin(trk), grid)
-    out["vgy_ms"] = _interp(t, gs * np.cos(trk), grid)
+    ge, gn = components(col("groundspeed") * KT, col("track"))
+    out["vgx_ms"] = _interp(t, ge, grid)
+    out["vgy_ms"] = _interp(t, gn, grid)
     out["track_deg"] = np.degrees(np.arctan2(out["vgx_ms"], out["vgy_ms"]))
     if np.isfinite(col("vertical_rate")).any():
         out["vz_ms"] = _interp(t, col("vertical_rate") * FPM, grid)
@@ -140,9 +129,9 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     out["var_vwy"] = 0.0
     # wind per second, first known of: air vector, reported wind, the profile (docstring)
     gs_e, gs_n = out["vgx_ms"].to_numpy(), out["vgy_ms"].to_numpy()
-    tas, hdg = col("tas") * KT, np.radians(col("heading"))
-    air_e = gs_e - _interp(t, tas * np.sin(hdg), grid)  # paper Fig. 1: ground − air
-    air_n = gs_n - _interp(t, tas * np.cos(hdg), grid)
+    ae, an = components(col("tas") * KT, col("heading"))
+    air_e = gs_e - _interp(t, ae, grid)  # paper Fig. 1: ground − air
+    air_n = gs_n - _interp(t, an, grid)
     rep_e, rep_n = uv_from_speed_direction(col("wind_speed") * KT, col("wind_direction"))
     rep_e, rep_n = _interp(t, rep_e, grid), _interp(t, rep_n, grid)
     e, n = np.full(len(grid), np.nan), np.full(len(grid), np.nan)
@@ -160,8 +149,8 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
         code[fill] = 3
     out["vwx_ms"], out["vwy_ms"], out["var_vwx"], out["var_vwy"] = e, n, ve, vn
     out["wind_code"] = code
-    for c in ("nacp", "nacv", "mass", "thrust_setting"):
-        out[c] = _interp(t, col(c), grid) if np.isfinite(col(c)).any() else np.nan
+    for name in ("nacp", "nacv", "mass", "thrust_setting"):
+        out[name] = _interp(t, col(name), grid) if np.isfinite(col(name)).any() else np.nan
     return out, wind_source(code)
 
 
@@ -219,26 +208,28 @@ def auto_window(sec: pd.DataFrame) -> tuple[int, int] | None:
     return start, min(stop, start + MAX_LENGTH_S)
 
 
-def climb_segment(flight: Flight, icao24: str, segment: tuple[float, float] | None = None,
+def climb_segment(flight: Flight, icao24: str,
+                  segment: SegmentWindow | tuple[float, float] | None = None,
                   wind_profile: WindProfile | None = None) -> ClimbSegment:
-    """The observations of ``icao24`` over its climb segment (automatic or given)."""
+    """The observations of ``icao24`` over its climb segment (automatic or given).
+
+    ``segment``: a :class:`SegmentWindow`, or (t0, t1) in unix seconds.
+    """
     sec, _ = per_second(flight, icao24, wind_profile)
     if segment is not None:
-        t0, t1 = float(segment[0]), float(segment[1])
-        if t0 < 1e8 and t1 < 1e8:
-            t0, t1 = t0 + sec["t"].iloc[0], t1 + sec["t"].iloc[0]
-        if not t1 > t0:
-            raise ParameterError(f"segment end {segment[1]} not after its start {segment[0]}")
+        span = (segment if isinstance(segment, SegmentWindow)
+                else SegmentWindow(float(segment[0]), float(segment[1])))
+        t0, t1 = span.absolute(float(sec["t"].iloc[0]))
         inside = ((sec["t"] >= t0) & (sec["t"] <= t1)).to_numpy()
         rows = np.flatnonzero(inside & observed(sec))
         if rows.size < 2:
-            raise NotApplicable(f"segment {segment[0]},{segment[1]} holds fewer than 2 seconds "
-                                f"with position, altitude and ground velocity of {icao24}")
+            raise NotApplicable(f"segment {span} holds fewer than 2 seconds with position, "
+                                f"altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
         gaps = np.diff(sec["t"].to_numpy()[start:stop])
         if gaps.size and gaps.max() > 1.0:
-            raise NotApplicable(f"segment {segment[0]},{segment[1]} spans more than "
-                                f"{EMPTY_GAP_S:.0f} s without reports of {icao24}")
+            raise NotApplicable(f"segment {span} spans more than {EMPTY_GAP_S:.0f} s without "
+                                f"reports of {icao24}")
     else:
         window = auto_window(sec)
         if window is None:

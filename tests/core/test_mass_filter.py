@@ -1,15 +1,12 @@
-"""SIR particle filter (Sun et al. Algorithm 1), segment selection, estimate, simulator, CLI."""
+"""SIR particle filter (Sun et al. Algorithm 1), segment selection, estimate, simulator."""
 
 from __future__ import annotations
-
-import argparse
 
 import numpy as np
 import pytest
 
 from core.errors import ParameterError
 from core.flight import load_flight
-from core.mass.command import add_estimate_arguments, parse_segment, run_estimate
 from core.mass.dynamics import eta_min
 from core.mass.estimate import converged_after, estimate_mass
 from core.mass.filter import FilterParams, initialise, log_likelihood, run_mass_filter, step
@@ -17,6 +14,7 @@ from core.mass.noise import NOISE_MODELS
 from core.mass.performance import performance
 from core.mass.segment import NotApplicable, climb_segment, pick_target
 from core.mass.simulate import simulate_climb
+from core.mass.window import SegmentWindow
 from core.resampling import normalise_log_weights
 
 B737 = performance("B737")
@@ -157,8 +155,13 @@ def test_segment_rule_and_pick_target(sim_flight) -> None:
     assert seg.wind_source == "air vector"
     assert 30 <= seg.t1 - seg.t0 <= 120
     assert pick_target(sim_flight) == "5ab737"
-    given = climb_segment(sim_flight, "5ab737", segment=(10, 40))
-    assert given.t1 - given.t0 == 30.0
+    given = climb_segment(sim_flight, "5ab737", segment=SegmentWindow(10, 40, relative=True))
+    first = float(sim_flight.track("5ab737")["timestamp"].min())
+    assert (given.t0, given.t1) == (first + 10, first + 40)
+    absolute = climb_segment(sim_flight, "5ab737", segment=(first + 10, first + 40))
+    assert (absolute.t0, absolute.t1) == (given.t0, given.t1)
+    with pytest.raises(NotApplicable, match="segment 10,40 holds fewer than 2 seconds"):
+        climb_segment(sim_flight, "5ab737", segment=(10, 40))  # unix 10 s: not in the file
 
 
 def test_level_flight_not_applicable(tmp_path) -> None:
@@ -168,10 +171,8 @@ def test_level_flight_not_applicable(tmp_path) -> None:
     flight = load_flight(path)
     with pytest.raises(NotApplicable, match="no straight climb"):
         climb_segment(flight, flight.aircraft[0])
-    ns = argparse.Namespace(target=None, aircraft=None, particles=1000, noise_model="auto",
-                            resampling="residual", seed=0, segment=None)
-    result, lines = run_estimate(ns, flight)
-    assert result is None and "not estimated" in lines[0]
+    with pytest.raises(NotApplicable, match="no aircraft has a straight climb"):
+        estimate_mass(flight, particles=1000)
 
 
 class _FakeProfile:
@@ -201,16 +202,9 @@ def test_wind_profile_fills_missing_wind(tmp_path) -> None:
     assert len(list(run_mass_filter(no_wind.observations[:5], p, seed=0))) == 5
 
 
-def test_cli_parameters() -> None:
-    parser = argparse.ArgumentParser()
-    add_estimate_arguments(parser)
-    args = parser.parse_args(["--particles", "500", "--segment", "0,60"])
-    assert args.noise_model == "auto" and args.resampling == "residual"
-    assert parse_segment(args.segment) == (0.0, 60.0)
+def test_simulator_refuses_what_the_aircraft_cannot_be() -> None:
     with pytest.raises(ParameterError):
-        parse_segment("60,0")
-    with pytest.raises(ParameterError):
-        simulate_climb("B737", 90000.0, 0.96)
+        simulate_climb("B737", 90000.0, 0.96)  # above MTOW
     with pytest.raises(ParameterError):
         simulate_climb("B737", 40000.0, 0.5)  # below η_min (eq. 27)
 
@@ -246,7 +240,7 @@ def test_liu_west_kernel_keeps_mean_and_covariance() -> None:
     a = (3 * 0.8 - 1) / (2 * 0.8)
     shift = (moved.mass_kg - cloud.mass_kg).astype(float)
     assert shift.std() == pytest.approx(2000.0 * np.sqrt(2 - 2 * a), rel=0.05)
-    paper = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n,
+    paper = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n, kernel="paper",
                          sigma_kernel_psi_deg=0.0)
     walked = _kernel(cloud, paper, std_normal(rng, 3 * n))  # eq. 40: σ_m = 0.004 (MTOW−OEW)
     assert (walked.mass_kg - cloud.mass_kg).std() == pytest.approx(paper.kernel_m, rel=0.02)
