@@ -23,6 +23,7 @@ from typing import Any
 
 import viser
 
+from core.limits import LIMITS
 from core.mass import KERNELS, NOISE_CHOICES, RESAMPLERS, MassSettings
 from core.wind import WindSettings
 
@@ -32,6 +33,7 @@ SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
 PARTICLES = ("1000", "10000", "100000")
 BIN_WIDTHS = ("250", "500", "1000")
 SEED_MAX = 2**31 - 1
+R_ALT_STEP = 0.25  # (m/s)²
 
 
 class Guard:
@@ -46,6 +48,10 @@ class Guard:
         self.lock = threading.RLock()
         self._notify = notify
         self._depth = 0
+
+    def notify(self, title: str, body: str) -> None:
+        """A notice in the tab (from any thread)."""
+        self._notify(title, body)
 
     @contextmanager
     def writing(self) -> Iterator[None]:
@@ -78,10 +84,14 @@ class Guard:
         return run
 
 
-def _check_range(name: str, handle: Any) -> float:
+def _check_range(name: str, handle: Any, limit: str | None = None) -> float:
+    """The handle's value when inside the widget's range and ``LIMITS[limit]`` (the table the
+    command line uses too); ValueError otherwise."""
     v = float(handle.value)
     if not handle.min <= v <= handle.max:  # also refuses NaN
         raise ValueError(f"{name} = {handle.value} is outside {handle.min}..{handle.max}")
+    if limit is not None:
+        LIMITS[limit].check(v, name)
     return v
 
 
@@ -136,7 +146,8 @@ class WindControls:
                                  hint="(m/s)² added to R per NM from the own track, eq. 10"),
             q=gui.add_slider("Q", 0.0, 0.1, 0.001, s.q,
                              hint="(m/s)² added to P every second, eq. 12"),
-            r_alt=gui.add_slider("R_alt", 0.0, 25.0, 0.25, s.r_alt,
+            # R_alt = 0 can make S singular (core.limits): the slider starts one step above
+            r_alt=gui.add_slider("R_alt", R_ALT_STEP, 25.0, R_ALT_STEP, s.r_alt,
                                  hint="(m/s)² of a report on the own track, eq. 10"),
             bin_ft=gui.add_dropdown("Bin width (ft)", BIN_WIDTHS,
                                     initial_value=f"{s.bin_ft:.0f}"),
@@ -152,8 +163,8 @@ class WindControls:
         """The handles' values over ``current``; ValueError when one is outside its control
         (a forged bin width of 1 ft would make the filter's matrices huge)."""
         new = dataclasses.replace(
-            current, alpha=_check_range("α", self.alpha), q=_check_range("Q", self.q),
-            r_alt=_check_range("R_alt", self.r_alt),
+            current, alpha=_check_range("α", self.alpha, "alpha"),
+            q=_check_range("Q", self.q, "q"), r_alt=_check_range("R_alt", self.r_alt, "r_alt"),
             bin_ft=float(_check_choice("bin width", self.bin_ft)))
         _ = new.speed_params, new.direction_params  # validates α, Q, R_alt together
         return new
@@ -216,8 +227,8 @@ class MassControls:
     def read(self, current: MassSettings) -> MassSettings:
         """The handles' values over ``current``; ValueError when one is not among the widget's
         choices or outside its range."""
-        sigma = _check_range(self.kernel_sigma.label, self.kernel_sigma)
-        seed = _check_range(self.seed.label, self.seed)
+        sigma = _check_range(self.kernel_sigma.label, self.kernel_sigma, "kernel_sigma")
+        seed = _check_range(self.seed.label, self.seed, "seed")
         return dataclasses.replace(
             current, noise_model=_check_choice(self.noise.label, self.noise),
             particles=int(_check_choice(self.particles.label, self.particles)),

@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterator
 
 import viser
 
+from viz_app.client_waits import SCREENSHOT_TIMEOUT_S, ClientWaits
 from viz_app.controls import ExportControls, Guard
 from viz_app.export import SessionState, export_csv, export_json
 
@@ -61,20 +62,36 @@ class ExportTab:
     def __init__(self, gui: viser.GuiApi, client: viser.ClientHandle, guard: Guard,
                  state: Callable[[], SessionState], recording: Callable[[], bytes]) -> None:
         self.client, self._state, self._recording = client, state, recording
+        self.guard = guard
         self.controls = c = ExportControls.build(gui)
         c.csv.on_click(guard.callback(lambda: self._download(export_csv, "csv")))
         c.json.on_click(guard.callback(lambda: self._download(export_json, "json")))
-        # waits on the browser: not under the tab's lock
-        c.screenshot.on_click(guard.callback(self.screenshot, locked=False))
+        # waits on the browser: not under the tab's lock, and not on viser's shared pool
+        self.waits = ClientWaits(f"screenshot-{client.client_id}")
+        c.screenshot.on_click(guard.callback(self.request_screenshot, locked=False))
         c.recording.on_click(guard.callback(self._send_recording, locked=False))
 
     def _download(self, fmt: Callable[[SessionState], bytes], ext: str) -> None:
         self.client.send_file_download(f"viz-app-estimates.{ext}", fmt(self._state()))
 
-    def screenshot(self) -> None:
+    def request_screenshot(self) -> None:
+        """Start a screenshot in the tab's own waiting thread; a click while one is pending
+        is answered at once."""
+        if not self.waits.start(self.screenshot, self._screenshot_failed):
+            self.guard.notify("Screenshot", "still waiting for the browser's picture")
+
+    def _screenshot_failed(self, exc: Exception) -> None:
+        if isinstance(exc, TimeoutError):
+            self.guard.notify("Screenshot", f"the browser sent no picture within "
+                                       f"{SCREENSHOT_TIMEOUT_S:.0f} s")
+        else:
+            self.guard.notify("Screenshot", f"not taken: {exc}")
+
+    def screenshot(self, timeout_s: float = SCREENSHOT_TIMEOUT_S) -> None:
         from PIL import Image
 
-        img = self.client.get_render(height=720, width=1280, transport_format="png")
+        img = self.client.get_render(height=720, width=1280, transport_format="png",
+                                     timeout=timeout_s)
         buf = io.BytesIO()
         Image.fromarray(img).save(buf, format="PNG")
         self.client.send_file_download("viz-app-screenshot.png", buf.getvalue())
