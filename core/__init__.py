@@ -5,6 +5,8 @@ Nothing in ``core`` imports viser or any GUI: the browser app reads the snapshot
 The public API (what the app and a user's script import; the rest is internal):
 
 - ``core``: :func:`load_flight` and :class:`Flight`, the user-facing errors, the progress bar,
+  the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`),
+  safe output files (:func:`open_output`, :func:`write_output`),
   the local frame (:func:`to_enu`, :func:`from_enu`), the terminal-area scenario
   (:func:`simulate_tma`, :func:`write_tma`, its target's :data:`TARGET_ICAO24`);
 - ``core.wind``: the wind-profile Kalman filter (in 't Veld et al.);
@@ -24,7 +26,9 @@ if TYPE_CHECKING:
     from core.errors import FlightDataError, ParameterError
     from core.flight import Flight, load_flight
     from core.geo import from_enu, to_enu
+    from core.limits import LIMITS, check_bins, check_particles
     from core.magnetic import declination_deg
+    from core.output_file import open_output, write_output
     from core.progress import ProgressBar
     from core.scenario_tma import TARGET_CALLSIGN, TARGET_ICAO24, simulate_tma, write_tma
 
@@ -33,13 +37,16 @@ _WHERE = {
     "Flight": "core.flight", "load_flight": "core.flight",
     "from_enu": "core.geo", "to_enu": "core.geo",
     "declination_deg": "core.magnetic",
+    "LIMITS": "core.limits", "check_bins": "core.limits", "check_particles": "core.limits",
+    "open_output": "core.output_file", "write_output": "core.output_file",
     "ProgressBar": "core.progress",
     "simulate_tma": "core.scenario_tma", "write_tma": "core.scenario_tma",
     "TARGET_ICAO24": "core.scenario_tma", "TARGET_CALLSIGN": "core.scenario_tma",
 }
 
-__all__ = ["TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError", "ParameterError",
-           "ProgressBar", "declination_deg", "from_enu", "load_flight", "simulate_tma", "to_enu",
+__all__ = ["LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError",
+           "ParameterError", "ProgressBar", "check_bins", "check_particles", "declination_deg",
+           "from_enu", "load_flight", "open_output", "simulate_tma", "to_enu", "write_output",
            "write_tma"]
 
 

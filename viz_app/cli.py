@@ -13,8 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from core import FlightDataError, ParameterError
-from core.output_file import write_output
+from core import FlightDataError, ParameterError, write_output
 
 EXIT_BAD_INPUT = 2
 

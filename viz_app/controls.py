@@ -23,7 +23,7 @@ from typing import Any
 
 import viser
 
-from core.limits import LIMITS
+from core import LIMITS
 from core.mass import KERNELS, NOISE_CHOICES, RESAMPLERS, MassSettings
 from core.wind import WindSettings
 

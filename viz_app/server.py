@@ -20,8 +20,7 @@ from pathlib import Path
 
 import viser
 
-from core import ParameterError, ProgressBar, load_flight
-from core.limits import LIMITS, check_particles
+from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
 from viz_app.commands.wind import own_track_from_args
 from viz_app.memory import limit_arenas, release_freed_memory
 from viz_app.origin import (

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from core import Flight, ParameterError, ProgressBar
-from core.limits import LIMITS, check_particles
+from core import LIMITS, Flight, ParameterError, ProgressBar, check_particles
 from core.mass import (
     KERNELS,
     NOISE_CHOICES,

@@ -10,10 +10,8 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from core import TARGET_CALLSIGN, TARGET_ICAO24, ParameterError, write_tma
-from core.limits import LIMITS
+from core import LIMITS, TARGET_CALLSIGN, TARGET_ICAO24, ParameterError, open_output, write_tma
 from core.mass import NOISE_MODELS, simulate_climb
-from core.output_file import open_output
 from core.wind import truth_path
 
 

@@ -7,8 +7,7 @@ import math
 
 import numpy as np
 
-from core import Flight, ParameterError
-from core.limits import LIMITS, check_bins
+from core import LIMITS, Flight, ParameterError, check_bins
 from core.wind import (
     VARIANTS,
     OwnTrack,
