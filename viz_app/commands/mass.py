@@ -38,11 +38,13 @@ def parse_segment(text: str | None) -> SegmentWindow | None:
         t0, t1 = (float(p) for p in parts)
     except ValueError:
         raise ParameterError(f"--segment expects {SEGMENT_FORMS}, got '{text}'") from None
-    t0, t1 = (LIMITS["segment"].check(t, "--segment") for t in (t0, t1))
     try:
-        return SegmentWindow(t0, t1, relative=signs == {True})
+        window = SegmentWindow(t0, t1, relative=signs == {True})
     except ParameterError as exc:
         raise ParameterError(f"--segment {text}: {exc}") from None
+    for t in (t0, t1):  # finite and in order (above); within the table's range
+        LIMITS["segment"].check(t, "--segment")
+    return window
 
 
 def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
