@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from core.timegrid import interpolate_gapped, whole_seconds
+from core.timegrid import interpolate_gapped, seconds_grid
 from core.vectors import wrap_deg
 
 SURFACE_REF_S = 1800.0  # s, airborne position used to resolve a surface frame
@@ -46,7 +46,7 @@ def aircraft_grid(rep: pd.DataFrame, max_gap_s: float) -> pd.DataFrame | None:
     if len(pos) < 2 or len(alt) < 1:
         return None
     pt = pos["timestamp"].to_numpy()
-    grid = whole_seconds(pt[0], pt[-1])
+    grid = seconds_grid(pt, max_empty_s=max_gap_s)  # seconds farther from reports stay empty
     if grid.size == 0:
         return None
     lon_unwrapped = np.degrees(np.unwrap(np.radians(pos["longitude"].to_numpy())))

@@ -71,6 +71,7 @@ from core.errors import ParameterError
 from core.geo import from_enu
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.simulate import simulate_climb
+from core.output_file import open_output
 from core.scenario_wind import T0, truth_profile, truth_uv
 from core.units import FPM, FT, KT, NM
 from core.vectors import (
@@ -384,8 +385,6 @@ def write_tma(out: str | Path, truth_out: str | Path | None = None, **kwargs: ob
     truth_out = Path(truth_out) if truth_out is not None else truth_path(out)
     frame, truth = simulate_tma(**kwargs)  # type: ignore[arg-type]
     for df, path in ((frame, out), (truth, truth_out)):
-        try:
-            df.to_csv(path, index=False, float_format="%.10g")
-        except OSError as exc:
-            raise ParameterError(f"{path}: cannot write ({exc.strerror})") from None
+        with open_output(path, "--out", newline="") as f:
+            df.to_csv(f, index=False, float_format="%.10g")
     return frame, truth

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from core import Flight, ParameterError, ProgressBar
+from core import LIMITS, Flight, ParameterError, ProgressBar, check_particles
 from core.mass import (
     KERNELS,
     NOISE_CHOICES,
@@ -39,9 +39,12 @@ def parse_segment(text: str | None) -> SegmentWindow | None:
     except ValueError:
         raise ParameterError(f"--segment expects {SEGMENT_FORMS}, got '{text}'") from None
     try:
-        return SegmentWindow(t0, t1, relative=signs == {True})
+        window = SegmentWindow(t0, t1, relative=signs == {True})
     except ParameterError as exc:
         raise ParameterError(f"--segment {text}: {exc}") from None
+    for t in (t0, t1):  # finite and in order (above); within the table's range
+        LIMITS["segment"].check(t, "--segment")
+    return window
 
 
 def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,12 +55,12 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "one with the longest straight climb)")
     g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
                    "flight's typecode), e.g. B737, A320, C550")
-    g.add_argument("--particles", type=int, default=d.particles, metavar="N")
+    g.add_argument("--particles", type=LIMITS["particles"], default=d.particles, metavar="N")
     g.add_argument("--noise-model", default=d.noise_model, choices=NOISE_CHOICES,
                    help="auto: from NACp/NACv; evidence: run n1-n4 and keep the one of "
                    "highest log evidence")
     g.add_argument("--resampling", default=d.resampling, choices=tuple(RESAMPLERS))
-    g.add_argument("--seed", type=int, default=d.seed, metavar="S")
+    g.add_argument("--seed", type=LIMITS["seed"], default=d.seed, metavar="S")
     g.add_argument("--kernel", default=d.kernel, choices=KERNELS,
                    help="kernel on m and η: liu-west (default; shrinks toward the mean so "
                    "the reported σ is honest) or paper (eq. 40 random walk)")
@@ -68,8 +71,8 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
 def run_estimate(args: argparse.Namespace, flight: Flight,
                  wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
-    if args.particles < 2:
-        raise ParameterError(f"--particles must be at least 2, got {args.particles}")
+    check_particles(args.particles)
+    LIMITS["seed"].check(args.seed)
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel)
     try:

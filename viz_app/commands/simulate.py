@@ -10,7 +10,7 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from core import TARGET_CALLSIGN, TARGET_ICAO24, ParameterError, write_tma
+from core import LIMITS, TARGET_CALLSIGN, TARGET_ICAO24, ParameterError, open_output, write_tma
 from core.mass import NOISE_MODELS, simulate_climb
 from core.wind import truth_path
 
@@ -18,11 +18,11 @@ from core.wind import truth_path
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``viz-app simulate``."""
     parser.add_argument("--aircraft", default="B737", metavar="TYPE")
-    parser.add_argument("--mass", type=float, default=60000.0, metavar="KG")
-    parser.add_argument("--eta", type=float, default=0.96, metavar="ETA")
+    parser.add_argument("--mass", type=LIMITS["mass"], default=60000.0, metavar="KG")
+    parser.add_argument("--eta", type=LIMITS["eta"], default=0.96, metavar="ETA")
     parser.add_argument("--noise", default="n2", choices=tuple(NOISE_MODELS))
-    parser.add_argument("--seed", type=int, default=0, metavar="S")
-    parser.add_argument("--duration", type=int, default=120, metavar="S",
+    parser.add_argument("--seed", type=LIMITS["seed"], default=0, metavar="S")
+    parser.add_argument("--duration", type=LIMITS["duration"], default=120, metavar="S",
                         help="seconds of climb")
     parser.add_argument("--scenario", default="climb",
                         help="climb (default) or tma (a terminal-area hour)")
@@ -34,10 +34,8 @@ def simulate_one_climb(args: argparse.Namespace) -> int:
     frame = simulate_climb(args.aircraft, args.mass, args.eta, noise=args.noise,
                            seed=args.seed, duration_s=args.duration)
     out = Path(args.out)
-    try:
-        frame.to_csv(out, index=False)
-    except OSError as exc:
-        raise ParameterError(f"--out {out}: cannot write ({exc.strerror})") from None
+    with open_output(out, "--out", newline="") as f:
+        frame.to_csv(f, index=False)
     print(f"{out}: {len(frame)} s of {frame['typecode'].iloc[0]} climb, mass {args.mass:g} kg, "
           f"η {args.eta:g}, noise {args.noise}, seed {args.seed}")
     return 0
