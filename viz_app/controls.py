@@ -32,6 +32,8 @@ SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
 PARTICLES = ("1000", "10000", "100000")
 BIN_WIDTHS = ("250", "500", "1000")
 SEED_MAX = 2**31 - 1
+KERNEL_NOTE = ("*Kernel σ is off: it sets the random walk of eq. 40 (the paper kernel); "
+               "Liu–West draws its spread from the cloud itself.*")
 
 
 class Guard:
@@ -178,6 +180,7 @@ class MassControls:
     particles: viser.GuiDropdownHandle[str]
     kernel: viser.GuiDropdownHandle[str]
     kernel_sigma: viser.GuiSliderHandle[float]
+    kernel_note: viser.GuiMarkdownHandle
     resampling: viser.GuiDropdownHandle[str]
     seed: viser.GuiNumberHandle[int]
     reset: viser.GuiButtonHandle
@@ -201,6 +204,7 @@ class MassControls:
                 "Kernel σ (kg)", 0.0, 1000.0, 10.0, s.sigma_kernel_mass_kg or 0.0,
                 hint="σ of the mass kernel, eq. 40 (paper kernel); 0: the paper's 0.4 % of "
                      "MTOW − OEW"),
+            kernel_note=gui.add_markdown(KERNEL_NOTE, visible=s.kernel != "paper"),
             resampling=gui.add_dropdown("Resampling", tuple(RESAMPLERS),
                                         initial_value=s.resampling),
             seed=gui.add_number("Seed", s.seed, min=0, max=SEED_MAX, step=1),
@@ -221,6 +225,8 @@ class MassControls:
         """The handles' values over ``current``; ValueError when one is not among the widget's
         choices or outside its range."""
         sigma = _check_range(self.kernel_sigma.label, self.kernel_sigma)
+        if _check_choice(self.kernel.label, self.kernel) != "paper":
+            sigma = current.sigma_kernel_mass_kg or 0.0  # acts on eq. 40 only: no rerun
         seed = _check_range(self.seed.label, self.seed)
         return dataclasses.replace(
             current, noise_model=_check_choice(self.noise.label, self.noise),
@@ -236,9 +242,13 @@ class MassControls:
         self.kernel_sigma.value = s.sigma_kernel_mass_kg or 0.0
         self.resampling.value, self.seed.value = s.resampling, s.seed
 
-    def disable(self, disabled: bool) -> None:
+    def disable(self, disabled: bool, kernel: str = "paper") -> None:
+        """All inputs off (``disabled``: nothing to run on), else the kernel σ only off
+        under a kernel it does not act on, with the note saying why."""
         for h in (*self.inputs, self.reset, self.follow, self.goto_climb):
             h.disabled = disabled
+        self.kernel_sigma.disabled = disabled or kernel != "paper"
+        self.kernel_note.visible = kernel != "paper"
 
 
 # --- learn and export -------------------------------------------------------------------------

@@ -40,6 +40,8 @@ class MassRunner:
     def __init__(self, app: AppData, lock: threading.RLock,
                  listener: Callable[[], None], name: str = "mass") -> None:
         self.app, self.lock, self.listener, self.name = app, lock, listener, name
+        self.target: str | None = app.target  # this tab's choice (the app's by default)
+        self.aircraft: str | None = app.aircraft  # type override; None: the file's typecode
         self.generation = 0  # bumped by every start and by close: older runs stop
         self.snapshots: list[MassSnapshot] = []
         self.total = 0  # steps of the current run (0: not known yet)
@@ -56,7 +58,7 @@ class MassRunner:
     def start(self, settings: MassSettings, wind: WindEstimate | None) -> None:
         """Run the filter with ``settings`` from the start, abandoning the run going on."""
         with self.lock:
-            if self.closed or self.app.target is None:
+            if self.closed or self.target is None or self.aircraft is None:
                 return
             self.generation += 1
             gen = self.generation
@@ -66,6 +68,14 @@ class MassRunner:
                               name=f"{self.name}-{gen}")
         self.thread = th
         th.start()
+
+    def choose(self, target: str | None, aircraft: str | None) -> None:
+        """Another target or type: what the last run produced no longer applies."""
+        with self.lock:
+            self.generation += 1
+            self.target, self.aircraft = target, aircraft
+            self.snapshots, self.total, self.error = [], 0, ""
+            self.segment = self.truth = self.params = None
 
     def close(self) -> None:
         with self.lock:
@@ -87,8 +97,8 @@ class MassRunner:
 
     def _work(self, gen: int, settings: MassSettings, wind: WindEstimate | None) -> None:
         try:
-            run = prepare_mass_run(self.app.flight, settings, target=self.app.target,
-                                   aircraft=self.app.aircraft, wind_profile=wind)
+            run = prepare_mass_run(self.app.flight, settings, target=self.target,
+                                   aircraft=self.aircraft, wind_profile=wind)
             seg = run.segment
             truth = None
             if seg.truth_mass_kg is not None or seg.truth_eta is not None:
@@ -127,10 +137,11 @@ class MassRunner:
     def target_segment(self) -> tuple[float, float] | None:
         """The target's climb (unix s): the run's, or found on its own before a run has one."""
         with self.lock:
-            if self.segment is not None or self.app.target is None:
+            if self.segment is not None or self.target is None:
                 return self.segment
+            target = self.target
         try:
-            seg = climb_segment(self.app.flight, self.app.target)
+            seg = climb_segment(self.app.flight, target)
         except Exception:  # no usable climb: nothing to go to
             return None
         with self.lock:

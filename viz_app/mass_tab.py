@@ -18,6 +18,7 @@ from core.mass import MassSettings, MassSnapshot
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, MassControls
+from viz_app.mass_choice import MassChoice, initial_type
 from viz_app.mass_runner import MassRunner
 from viz_app.panels.mass import MassPanel
 
@@ -36,19 +37,48 @@ class MassTab:
         self.defaults = MassSettings(particles=app.particles)
         self.settings = self.defaults
         self.runner = MassRunner(app, guard.lock, self._on_run, name=name)
+        self.runner.aircraft = initial_type(app.flight, app.target, app.aircraft)
+        self.choice = MassChoice(app.flight, gui, guard, app.target, self.runner.aircraft,
+                                 self.choose)
         self.controls = c = MassControls.build(gui, self.settings)
-        self.panel = MassPanel(gui, scene) if app.mass_available else None
+        self.panel = MassPanel(gui, scene)
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))
         c.reset.on_click(guard.callback(self.reset))
         c.goto_climb.on_click(guard.callback(self.goto_climb))
         c.follow.on_update(guard.callback(self.show))
-        c.disable(not app.mass_available)
-        c.status.content = self.status()
+        self._enable()
 
     @property
     def available(self) -> bool:
-        return self.app.mass_available
+        """A target and a type: the filter can run."""
+        return self.reason() == ""
+
+    def reason(self) -> str:
+        """Why the filter cannot run now ("" when it can)."""
+        r = self.runner
+        if r.target is None:
+            return (f"{self.app.mass_note}. Pick one under *Target aircraft*."
+                    if self.app.mass_note else "Pick an aircraft under *Target aircraft*.")
+        if r.aircraft is None:
+            return (f"the file does not give the type of {r.target} (or openap does not know "
+                    "it): pick it under *Aircraft type*.")
+        return ""
+
+    def _enable(self) -> None:
+        """Controls on or off (with the reason in the status) for the current choice."""
+        self.controls.disable(not self.available, self.settings.kernel)
+        self.controls.status.content = self.status()
+
+    def choose(self, target: str | None, aircraft: str | None) -> None:
+        """The user picked a target or a type: run on them (once both are known)."""
+        with self.guard.lock:
+            r = self.runner
+            if (target, aircraft) == (r.target, r.aircraft) and r.generation:
+                return
+            r.choose(target, aircraft)
+            self._enable()
+            self.restart()
 
     # --- runs ---------------------------------------------------------------------------------
 
@@ -62,6 +92,9 @@ class MassTab:
                     self.controls.show(self.settings)
                 raise ValueError(f"mass settings: {exc}") from None
             self.apply(new)
+            if self.controls.kernel_sigma.value != (new.sigma_kernel_mass_kg or 0.0):
+                with self.guard.writing():  # a σ the kernel ignores goes back
+                    self.controls.show(self.settings)
 
     def reset(self) -> None:
         """The default settings, in the handles and in one start."""
@@ -75,6 +108,7 @@ class MassTab:
             if new == self.settings and self.runner.generation and not self.runner.error:
                 return
             self.settings = new
+            self._enable()
             self.restart()
 
     def restart(self) -> None:
@@ -92,6 +126,10 @@ class MassTab:
     def _on_run(self) -> None:
         """The runner's news (under the lock): progress, status and the step shown."""
         r, c = self.runner, self.controls
+        if r.params is not None:
+            self.panel.set_limits(r.params.perf.oew_kg, r.params.perf.mtow_kg)
+        if r.segment is not None:
+            self.panel.set_span(r.segment[1] - r.segment[0])
         if r.error:
             c.progress.value = 0.0
         else:
@@ -128,15 +166,15 @@ class MassTab:
             self._seek(seg[0] - self.app.t_start)
 
     def status(self) -> str:
-        app, r = self.app, self.runner
-        if app.target is None:
-            return f"**Mass filter not available:** {app.mass_note}"
+        r = self.runner
+        if self.reason():
+            return f"**Mass filter waits:** {self.reason()}"
         if r.error:
             return f"**Mass filter not run:** {r.error}"
         n = len(r.snapshots)
         if not n:
-            return f"Target **{app.target}**: starting…"
+            return f"Target **{r.target}** ({r.aircraft}): starting…"
         s = r.snapshots[-1]
-        return (f"Target **{app.target}**: step {n}, m = {s.mass_mean_kg:,.0f} ± "
+        return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = {s.mass_mean_kg:,.0f} ± "
                 f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
                 f"ESS {s.ess:,.0f} of {s.n:,}")

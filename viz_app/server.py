@@ -66,6 +66,9 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
                         help="aircraft type for the mass filter (default: the file's typecode)")
     parser.add_argument("--target", metavar="ICAO24",
                         help="aircraft of the mass estimate (default: the longest usable climb)")
+    parser.add_argument("--share", action="store_true",
+                        help="show viser's Share button, which offers a public address through "
+                             "viser's relay (off: the server stays on --host)")
     own = parser.add_mutually_exclusive_group()
     own.add_argument("--own", metavar="ICAO24",
                      help="wind filter, airborne mode: this aircraft's track is the own track")
@@ -77,14 +80,16 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
 class App:
     """A running server and its sessions, one per connected client."""
 
-    def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080) -> None:
+    def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
+                 share: bool = False) -> None:
         self.data = data
         self.sessions: dict[int, Session] = {}
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
         self.server = viser.ViserServer(host=host, port=port, label="viz-app", verbose=False)
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
-                                        show_logo=False, brand_color=(31, 119, 180))
+                                        show_logo=False, show_share_button=share,
+                                        brand_color=(31, 119, 180))
         self._set_camera()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -139,7 +144,7 @@ def build_app(args: argparse.Namespace) -> App:
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
-    return App(data, host=args.host, port=args.port)
+    return App(data, host=args.host, port=args.port, share=bool(getattr(args, "share", False)))
 
 
 def serve(args: argparse.Namespace) -> int:

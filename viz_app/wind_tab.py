@@ -35,7 +35,7 @@ class WindTab:
         self._run()
         self.controls = WindControls.build(gui, self.settings)
         bins = (self.estimate.bins if self.estimate is not None else self.settings.bins)
-        self.panel = WindPanel(gui, bins.altitude_ft)
+        self.panel = WindPanel(gui, bins.altitude_ft, app.t_start, app.duration_s)
         c = self.controls
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))
@@ -121,14 +121,13 @@ class WindTab:
             self.panel.show(self.estimate, t, self.truth_at(t))
 
     def snapshot(self, t: float) -> WindSnapshot | None:
-        """The speed (or east) filter's snapshot of the last second with data up to ``t``."""
+        """The speed (or east) filter's snapshot of the second of ``t`` (one without reports
+        has no C, K or e: the lesson says so, rather than showing an earlier second)."""
         est = self.estimate
         if est is None:
             return None
         run = est.runs["speed" if "speed" in est.runs else "east"]
-        k = int(np.clip(np.floor(t - est.t0), 0, est.n_steps - 1))
-        s = int(np.searchsorted(run.k_steps, k, side="right")) - 1
-        return run.snapshot(int(run.k_steps[max(s, 0)]))
+        return run.snapshot(int(np.clip(np.floor(t - est.t0), 0, est.n_steps - 1)))
 
     def status(self) -> str:
         if self.estimate is None:

@@ -26,7 +26,7 @@ from core.mass.filter import (
     step,
 )
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
-from core.mass.performance import Performance, performance
+from core.mass.performance import Performance, known_types, performance
 from core.mass.segment import (
     NO_CLIMB,
     ClimbSegment,
@@ -41,11 +41,41 @@ from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
-    "KERNELS", "NOISE_CHOICES", "NOISE_MODELS", "NO_CLIMB", "OBSERVABLES", "RESAMPLERS",
-    "STATE_FIELDS", "TABLE_IV", "ARParams", "ClimbSegment", "FilterParams", "FilterState",
-    "MassEstimate", "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable",
-    "Observable", "Observation", "Performance", "PointMassState", "SegmentWindow", "WindProfile",
+    "KERNELS",
+    "NOISE_CHOICES",
+    "NOISE_MODELS",
+    "NO_CLIMB",
+    "OBSERVABLES",
+    "RESAMPLERS",
+    "STATE_FIELDS",
+    "TABLE_IV",
+    "ARParams",
+    "ClimbSegment",
+    "FilterParams",
+    "FilterState",
+    "MassEstimate",
+    "MassRun",
+    "MassSettings",
+    "MassSnapshot",
+    "NoiseModel",
+    "NotApplicable",
+    "Observable",
+    "Observation",
+    "Performance",
+    "PointMassState",
+    "SegmentWindow",
+    "WindProfile",
     "climb_segment",
-    "effective_sample_size", "estimate_mass", "initialise", "noise_model", "performance",
-    "pick_target", "prepare_mass_run", "resample", "run_mass_filter", "simulate_climb", "step",
+    "effective_sample_size",
+    "estimate_mass",
+    "initialise",
+    "known_types",
+    "noise_model",
+    "performance",
+    "pick_target",
+    "prepare_mass_run",
+    "resample",
+    "run_mass_filter",
+    "simulate_climb",
+    "step",
 ]

@@ -30,7 +30,8 @@ CANVAS_COLOURS_JS = """() => {
 
 
 @contextmanager
-def chromium_page(url: str, width: int = 1600, height: int = 1000) -> Iterator[Any]:
+def chromium_page(url: str, width: int = 1600, height: int = 1000,
+                  init_script: str | None = None, connect_s: float = 30.0) -> Iterator[Any]:
     from playwright.sync_api import sync_playwright
 
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
@@ -38,9 +39,11 @@ def chromium_page(url: str, width: int = 1600, height: int = 1000) -> Iterator[A
             profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
             viewport={"width": width, "height": height})
         try:
+            if init_script:
+                ctx.add_init_script(init_script)
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
             page.goto(url)
-            page.get_by_text("Connected", exact=True).wait_for(timeout=30_000)
+            page.get_by_text("Connected", exact=True).wait_for(timeout=connect_s * 1000)
             yield page
         finally:
             ctx.close()

@@ -86,7 +86,8 @@ def number_matrix(a: np.ndarray, digits: int = 3) -> str:
 
 def math(*parts: str, block: bool = False, label: str | None = None) -> str:
     """A ``<math>`` element; ``label`` (e.g. "(12)") is appended as the equation number."""
-    display = ' display="block"' if block else ""
+    # a block equation keeps a gap to the next one (two in a row touched in Chromium)
+    display = ' display="block" style="margin: 0.6em 0"' if block else ""
     tail = [mspace(), mtext(label)] if label else []
     return f'<math xmlns="{NS}"{display}>' + row(*parts, *tail) + "</math>"
 

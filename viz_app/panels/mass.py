@@ -13,6 +13,12 @@ Widgets (built in the current GUI folder/tab):
 - the effective sample size 1/Σw² against time, with N.
 - a progress bar while the filter runs.
 
+The time plots' x axis is fixed to the climb segment's span once a run knows it
+(:meth:`MassPanel.set_span`), never auto-ranged (see :mod:`viz_app.panels.wind`); their y axes
+are wide enough for "100,000". The cloud's axes are fixed to OEW–MTOW and the η range of eq. 27
+(:meth:`MassPanel.set_limits`) so a cloud collapsing under n1 shows as a collapse, unless the
+user ticks "Autoscale the cloud".
+
 Optionally the shown particles' positions are drawn in the 3-D scene as a point cloud
 (``SCENE_NAME``), coloured like the cloud plot, scaled by ``scene_units_per_m`` (the scene's
 frame is the flight's local ENU frame; set it to whatever the scene uses). Reads snapshots only.
@@ -35,6 +41,18 @@ DENSITY_BINS = 40
 SCENE_NAME = "/mass/particles"
 BAND = "rgba(31, 119, 180, 0.25)"
 ENVELOPE = "rgba(128, 128, 128, 0.18)"
+Y_AXIS_PX = 62  # room for "100,000" left of a time plot
+ETA_RANGE = (0.8, 1.0)  # η_min(m) of eq. 27 spans [0.8, 1]
+
+
+def time_axes() -> tuple[uplot.Axis, uplot.Axis]:
+    return (uplot.Axis(label="s since the segment's start", space=60),
+            uplot.Axis(size=Y_AXIS_PX))
+
+
+def segment_scale(span_s: float) -> dict[str, uplot.Scale]:
+    hi = max(float(span_s), 1.0)
+    return {"x": uplot.Scale(time=False, auto=False, range=(0.0, hi), min=0.0, max=hi)}
 
 
 def stride_subsample(n: int, cap: int) -> np.ndarray:
@@ -98,9 +116,16 @@ class MassPanel:
         self.scene_units_per_m = scene_units_per_m  # None: no particle cloud in the 3-D scene
         self._lock = threading.Lock()
         self._cache: tuple[int, int, dict[str, np.ndarray]] | None = None
+        self.span_s = 60.0  # the time plots' x range until a run knows its segment
+        self.limits: tuple[float, float] | None = None  # OEW, MTOW of the run (kg)
+        self._last: tuple[list[MassSnapshot], int, dict[str, float | None] | None] | None = None
         self.status = gui.add_markdown("*Mass filter: not run yet.*")
         self.progress_bar = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.cloud_plot = gui.add_plotly(self._empty_cloud(), aspect=1.1)
+        self.autoscale = gui.add_checkbox(
+            "Autoscale the cloud", False,
+            hint="Off: m on OEW–MTOW and η on [0.8, 1] (eq. 27), so a collapse shows")
+        self.autoscale.on_update(lambda _: self.redraw())
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
         self.ess_plot = gui.add_uplot(
@@ -108,8 +133,8 @@ class MassPanel:
             series=(uplot.Series(label="t (s)"),
                     uplot.Series(label="ESS", stroke="#1f77b4", width=2),
                     uplot.Series(label="N", stroke="#888888", dash=(4.0, 4.0))),
-            title="Effective sample size 1/Σw²", scales={"x": uplot.Scale(time=False)},
-            aspect=2.0)
+            title="Effective sample size 1/Σw²", scales=segment_scale(self.span_s),
+            axes=time_axes(), aspect=2.0)
         self.scene_cloud: viser.PointCloudHandle | None = None
 
     # --- widgets ------------------------------------------------------------------------------
@@ -121,7 +146,7 @@ class MassPanel:
             data=(z,) * 7,
             series=self._series(unit, truth=False),
             bands=(uplot.Band(series=(3, 2), fill=BAND), uplot.Band(series=(5, 4), fill=ENVELOPE)),
-            title=title, scales={"x": uplot.Scale(time=False)}, aspect=2.0)
+            title=title, scales=segment_scale(self.span_s), axes=time_axes(), aspect=2.0)
 
     @staticmethod
     def _series(unit: str, truth: bool) -> tuple[uplot.Series, ...]:
@@ -138,10 +163,30 @@ class MassPanel:
     @staticmethod
     def _empty_cloud() -> go.Figure:
         fig = go.Figure()
-        fig.update_layout(title="Particles (m, η), colour: weight", margin=dict(l=50, r=10, t=40,
-                                                                                    b=40),
+        fig.update_layout(title=dict(text="Particles (m, η)", font=dict(size=13), x=0.5,
+                                     xanchor="center"),
+                          margin=dict(l=55, r=10, t=60, b=45),
                           xaxis_title="m (kg)", yaxis_title="η", showlegend=False)
         return fig
+
+    def set_span(self, span_s: float) -> None:
+        """Fix the time plots' x range to a run's segment (s); nothing when unchanged."""
+        with self._lock:
+            if float(span_s) == self.span_s:
+                return
+            self.span_s = float(span_s)
+            for plot in (self.mass_plot, self.eta_plot, self.ess_plot):
+                plot.scales = segment_scale(self.span_s)
+
+    def set_limits(self, oew_kg: float, mtow_kg: float) -> None:
+        """The cloud's fixed mass axis (the run's aircraft)."""
+        self.limits = (float(oew_kg), float(mtow_kg))
+
+    def redraw(self) -> None:
+        """The last step shown, again (the autoscale toggle)."""
+        last = self._last
+        if last is not None:
+            self.show(*last)
 
     # --- public -------------------------------------------------------------------------------
 
@@ -163,6 +208,7 @@ class MassPanel:
                 self.status.content = "*Mass filter: not available (no snapshots: the file has " \
                                       "no usable climb, or the filter has not run).*"
                 return
+            self._last = (snapshots, upto, truth)
             upto = int(np.clip(upto, 0, len(snapshots) - 1))
             truth = truth or {}
             h = self._history(snapshots, upto)
@@ -221,8 +267,13 @@ class MassPanel:
             fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers",
                                      marker=dict(symbol="x", size=12, color="#d62728"),
                                      hovertemplate="truth<extra></extra>"))
-        fig.update_layout(title=f"Particles (m, η): {len(keep):,} of {snap.n:,} shown, "
-                                "colour: weight")
+        fig.update_layout(title_text=f"Particles (m, η)<br><sup>{len(keep):,} of {snap.n:,} "
+                                     "shown; colour: weight</sup>")
+        if self.limits is not None and not self.autoscale.value:
+            lo, hi = self.limits
+            pad = 0.02 * (hi - lo)
+            fig.update_xaxes(range=[lo - pad, hi + pad])
+            fig.update_yaxes(range=[ETA_RANGE[0] - 0.005, ETA_RANGE[1] + 0.005])
         return fig
 
     def _draw_scene(self, snap: MassSnapshot) -> None:

@@ -5,6 +5,13 @@ Reads only :class:`core.wind.estimate.WindEstimate` and its runs' snapshots.
 - Profile (plotly): speed and direction FROM against altitude at the current second, a ±2σ band
   from the diagonal of P, the power-law prior (the run's initial state x0, eq. 1), the
   observations of the last ``RECENT_S`` seconds, and the truth when the file has one.
+Both uPlots have the file's span as a fixed x range (minutes since its first report) and are
+built with their final series, scales and axes: later only their data change (and σ's series
+when the bins do). viser's client carries a plot's relative x zoom over from one chart to the
+next when options change; with an auto-ranged x scale a chart rebuilt while data were still
+arriving came up spanning 0 to ~86,400,000 (a degenerate range's fallback, proportionally
+carried over), so no time plot here relies on auto-ranging its x axis.
+
 - σ over time (uPlot): √P_jj of every bin against time, one trace per bin coloured by altitude
   (uncertainty grows by Q each second, eq. 12, and drops where reports arrive).
 - Fig. 12 (uPlot): for the chosen bin j, at every second with observations touching it, the
@@ -42,22 +49,51 @@ def _rgb(c: np.ndarray) -> str:
     return f"rgb({int(c[0])},{int(c[1])},{int(c[2])})"
 
 
-class WindPanel:
-    """Widgets of the wind panel in the current GUI container."""
+def time_scale(span_min: float) -> up.Scale:
+    """A fixed x range of ``span_min`` minutes (never auto-ranged: see the module's notes)."""
+    hi = max(float(span_min), 1.0 / 60.0)
+    return up.Scale(time=False, auto=False, range=(0.0, hi), min=0.0, max=hi)
 
-    def __init__(self, gui: viser.GuiApi, bins_ft: np.ndarray) -> None:
+
+def _sigma_series(alts: np.ndarray) -> tuple[up.Series, ...]:
+    return (up.Series(label="min"), *(
+        up.Series(label=f"{a:.0f} ft", stroke=_rgb(c), width=1.2)
+        for a, c in zip(alts, altitude_rgb(alts), strict=True)))
+
+
+class WindPanel:
+    """Widgets of the wind panel in the current GUI container; ``t_start`` and ``span_s``:
+    the file's first report (unix s) and its span (s), the time plots' fixed x range."""
+
+    def __init__(self, gui: viser.GuiApi, bins_ft: np.ndarray, t_start: float = 0.0,
+                 span_s: float = 3600.0) -> None:
         self.gui = gui
+        self.t_start, self.span_min = float(t_start), float(span_s) / 60.0
+        x = np.array([0.0, self.span_min])
+        nan = np.full(2, np.nan)
         self.profile = gui.add_plotly(go.Figure(), aspect=1.0,
                                       config={"displayModeBar": False})
-        self.sigma = gui.add_uplot((np.zeros(2), np.zeros(2)), (up.Series(label="t"),
-                                                                up.Series(label="σ")),
-                                   title="√P per bin over time (m/s)", aspect=1.6)
+        self._sigma_alts = np.asarray(bins_ft, dtype=float)
+        self.sigma = gui.add_uplot(
+            (x, *([nan] * len(bins_ft))), _sigma_series(self._sigma_alts),
+            title="√P per bin over time (m/s)", aspect=1.6,
+            scales={"x": time_scale(self.span_min)}, legend=up.Legend(show=False),
+            axes=(up.Axis(label="minutes since the first report", space=50),
+                  up.Axis(size=45)))
         self.bin = gui.add_dropdown("Bin for Fig. 12 (ft)", [f"{a:.0f}" for a in bins_ft],
                                     initial_value=f"{bins_ft[min(4, len(bins_ft) - 1)]:.0f}")
-        self.fig12 = gui.add_uplot((np.zeros(2), np.zeros(2), np.zeros(2)),
-                                   (up.Series(label="t"), up.Series(label="e"),
-                                    up.Series(label="K")),
-                                   title="Innovation e and gain K (Fig. 12)", aspect=1.6)
+        self.fig12 = gui.add_uplot(
+            (x, nan, nan),
+            (up.Series(label="min"),
+             up.Series(label="e (m/s)", stroke="#1f77b4", width=0,
+                       points=up.Series_Points(show=True, size=3, fill="#1f77b4")),
+             up.Series(label="K", stroke="#d62728", scale="K", width=1.5)),
+            title="Innovation e and gain K on the bin above (Fig. 12)", aspect=1.4,
+            scales={"x": time_scale(self.span_min), "K": up.Scale(auto=False, range=(0.0, 1.0))},
+            axes=(up.Axis(label="minutes since the first report", space=60),
+                  up.Axis(label="e (m/s)", size=45, space=40),
+                  up.Axis(scale="K", side=1, label="K", size=40, space=40,
+                          grid=up.Axis_Grid(show=False))))
         self.revision = 0  # bumped on every profile redraw (tests read it)
 
     # --- time-independent views of one estimate -------------------------------------------
@@ -68,16 +104,11 @@ class WindPanel:
         k = np.arange(0, est.n_steps, step, dtype=np.int64)
         key = "speed" if "speed" in est.runs else "east"
         _, var = est.runs[key].states_at(k)
-        minutes = k / 60.0
-        alts = est.bins.altitude_ft
-        cols = altitude_rgb(alts)
-        series = [up.Series(label="min")] + [
-            up.Series(label=f"{a:.0f} ft", stroke=_rgb(c), width=1.2)
-            for a, c in zip(alts, cols, strict=True)]
-        self.sigma.series = tuple(series)
-        self.sigma.scales = {"x": up.Scale(time=False)}
-        self.sigma.legend = up.Legend(show=False)
-        self.sigma.data = (minutes, *np.sqrt(var).T)
+        alts = np.asarray(est.bins.altitude_ft, dtype=float)
+        if not np.array_equal(alts, self._sigma_alts):  # a new bin width: new series
+            self._sigma_alts = alts
+            self.sigma.series = _sigma_series(alts)
+        self.sigma.data = (self.minutes(est, k), *np.sqrt(var).T)
         self.bin.options = [f"{a:.0f}" for a in alts]
         if self.bin.value not in self.bin.options:
             self.bin.value = self.bin.options[min(4, len(alts) - 1)]
@@ -94,21 +125,20 @@ class WindPanel:
             if not (w > 0).any():
                 continue
             i = int(np.argmax(w))
-            t.append(k / 60.0)
+            t.append(k)
             e.append(float(snap.e[i]))
             K.append(float(snap.K[j, i]))
-        if not t:
-            t, e, K = [0.0, 1.0], [np.nan, np.nan], [np.nan, np.nan]
-        self.fig12.series = (up.Series(label="min"),
-                             up.Series(label="e (m/s)", stroke="#1f77b4", width=0,
-                                       points=up.Series_Points(show=True, size=3,
-                                                               fill="#1f77b4")),
-                             up.Series(label="K", stroke="#d62728", scale="K", width=1.5))
-        self.fig12.scales = {"x": up.Scale(time=False), "K": up.Scale(range=(0.0, 1.0))}
-        self.fig12.axes = (up.Axis(), up.Axis(label="e (m/s)"),
-                           up.Axis(scale="K", side=1, label="K", grid=up.Axis_Grid(show=False)))
-        self.fig12.title = f"Innovation e and gain K at {est.bins.altitude_ft[j]:.0f} ft (Fig. 12)"
-        self.fig12.data = (np.array(t), np.array(e), np.array(K))
+        if not t:  # no report touches this bin: an empty plot over the file's span
+            self.fig12.data = (np.array([0.0, self.span_min]), np.full(2, np.nan),
+                               np.full(2, np.nan))
+            return
+        self.fig12.data = (self.minutes(est, np.array(t)), np.array(e), np.array(K))
+
+    def minutes(self, est: WindEstimate, k: np.ndarray) -> np.ndarray:
+        """Seconds ``k`` of the estimate as minutes since the file's first report, within
+        the plots' fixed x range."""
+        m = (est.t0 + np.asarray(k, dtype=float) - self.t_start) / 60.0
+        return np.clip(m, 0.0, self.span_min)
 
     # --- the profile at one second ----------------------------------------------------------
 
@@ -149,13 +179,20 @@ class WindPanel:
         fig.add_trace(go.Scatter(x=s, y=alt, name="estimate x", line=line), 1, 1)
         fig.add_trace(go.Scatter(x=d, y=alt, showlegend=False, line=line), 1, 2)
         fig.update_yaxes(title_text="altitude (ft)", row=1, col=1)
-        fig.update_layout(margin=dict(l=45, r=10, t=30, b=10), height=330,
+        fig.update_xaxes(range=[0.0, 360.0], tickvals=[0, 90, 180, 270, 360], row=1, col=2)
+        fig.update_annotations(font=dict(size=11))  # the subplot titles
+        fig.update_layout(margin=dict(l=50, r=10, t=60, b=10), height=350,
                           legend=dict(orientation="h", y=-0.12, font=dict(size=10)),
                           uirevision="profile",
-                          title=dict(text=f"profile at +{k} s", font=dict(size=12), x=0.5,
-                                     y=0.99))
+                          title=dict(text=f"profile at +{self.seconds(est, k)} s",
+                                     font=dict(size=12), x=0.5, xanchor="center", y=0.98,
+                                     yanchor="top"))
         self.profile.figure = fig
         self.revision += 1
+
+    def seconds(self, est: WindEstimate, k: int) -> int:
+        """Second ``k`` of the estimate as seconds since the file's first report."""
+        return round(est.t0 + k - self.t_start)
 
     @staticmethod
     def _prior(est: WindEstimate) -> tuple[np.ndarray, np.ndarray] | None:

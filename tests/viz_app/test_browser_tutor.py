@@ -1,0 +1,118 @@
+"""What a class sees in Chromium: every time plot's x axis within the file's span (the
+intermittent 0..80,000,000 axis), no tick label cut by its axis, and the Mass tab on a file
+without a typecode: its controls wait, with the reason, until the type is picked in the app.
+Screenshots go where VIZ_APP_SCREENSHOT_DIR says (else a temporary folder)."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import SAMPLES, SCHIPHOL
+from tests.viz_app.browser import chromium_page, element, wait_until
+from tests.viz_app.plot_probe import INIT_JS, PlotTexts, uplot_texts
+from tests.viz_app.test_browser import browser_ok  # noqa: F401  (fixture)
+from tests.viz_app.test_session import args_for
+from viz_app.server import App, build_app
+
+pytestmark = [pytest.mark.browser, pytest.mark.usefixtures("browser_ok")]
+
+SHOTS_ENV = "VIZ_APP_SCREENSHOT_DIR"
+WIND_TITLES = ("√P per bin over time", "Innovation e and gain K")
+MASS_TITLES = ("Mass m", "Thrust setting", "Effective sample size")
+
+
+def _shots(tmp_path: Path) -> Path:
+    d = Path(os.environ.get(SHOTS_ENV) or tmp_path)
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def _drawn(page, titles: tuple[str, ...]) -> list[PlotTexts]:
+    """The plots of ``titles``, once each has drawn x tick labels."""
+    def ready() -> list[PlotTexts] | None:
+        plots = [p for p in uplot_texts(page) if p.title.startswith(titles)]
+        return plots if len(plots) == len(titles) and all(p.x_ticks() for p in plots) else None
+    wait_until(ready, timeout=30, every=0.2)
+    time.sleep(1.0)  # a late redraw (a rebuilt chart) must not leave a wrong range either
+    return [p for p in uplot_texts(page) if p.title.startswith(titles)]
+
+
+def _check_axes(plots: list[PlotTexts], span: float, unit: str) -> None:
+    for p in plots:
+        ticks = p.x_ticks()
+        assert ticks, f"{p.title}: no x tick labels"
+        assert min(ticks) >= 0 and max(ticks) <= span + 1e-9, (
+            f"{p.title}: x ticks {ticks[0]:g}..{ticks[-1]:g} outside the span 0..{span:g} {unit}")
+        assert not p.clipped(), f"{p.title}: tick labels cut by the canvas: {p.clipped()}"
+
+
+def _plot_shots(page, shots: Path, name: str) -> None:
+    """Each plot of the open tab on its own (they lie below the panel's fold)."""
+    for kind, sel in (("uplot", ".uplot"), ("plotly", ".js-plotly-plot")):
+        loc = page.locator(sel)
+        for i in range(loc.count()):
+            if loc.nth(i).is_visible():
+                loc.nth(i).screenshot(path=str(shots / f"{name}-{kind}{i}.png"), timeout=60_000)
+
+
+def _time_axes_in_span(app: App, shots: Path, name: str) -> None:
+    with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768,
+                       init_script=INIT_JS, connect_s=90) as page:
+        wait_until(lambda: app.sessions, timeout=20)
+        (s,) = app.sessions.values()
+        assert page.get_by_role("button", name="Share", exact=True).count() == 0
+        _check_axes(_drawn(page, WIND_TITLES), app.data.duration_s / 60.0, "min")
+        page.screenshot(path=str(shots / f"{name}-wind.png"), timeout=120_000)
+        _plot_shots(page, shots, f"{name}-wind")
+        page.get_by_role("tab", name="Mass", exact=True).click()
+        if s.mass.available:
+            wait_until(lambda: s.mass.runner.done, timeout=60)
+        _check_axes(_drawn(page, MASS_TITLES), s.mass.panel.span_s, "s")
+        page.screenshot(path=str(shots / f"{name}-mass.png"), timeout=120_000)
+        _plot_shots(page, shots, f"{name}-mass")
+
+
+def test_time_axes_within_the_span_on_sample(tmp_path: Path) -> None:
+    # sample.csv has a mass truth: the mass panel's series change when the truth appears
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    try:
+        _time_axes_in_span(app, _shots(tmp_path), "sample")
+    finally:
+        app.stop()
+
+
+def test_time_axes_within_the_span_on_schiphol(tmp_path: Path) -> None:
+    app = build_app(args_for(SCHIPHOL, target="4851b3", particles=1000))
+    try:
+        _time_axes_in_span(app, _shots(tmp_path), "schiphol")
+    finally:
+        app.stop()
+
+
+def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
+    app = build_app(args_for(SAMPLES / "climb_BAW3AK_LFBO.csv", particles=1000))
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768) as page:
+            wait_until(lambda: app.sessions, timeout=20)
+            (s,) = app.sessions.values()
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            # no type in the file: the controls wait and say why
+            noise = page.get_by_role("combobox", name="Noise model", exact=True)
+            assert noise.is_disabled()
+            status = element(page, s.mass.controls.status)
+            wait_until(lambda: "Aircraft type" in status.inner_text())
+            assert s.mass.runner.generation == 0 and not s.mass.runner.snapshots
+            time.sleep(0.1)
+            page.get_by_role("combobox", name="Aircraft type", exact=True).click()
+            page.get_by_role("option", name="A320", exact=True).click()
+            wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=60)
+            assert s.mass.runner.params.perf.typecode == "A320"
+            wait_until(lambda: not noise.is_disabled())
+            wait_until(lambda: "A320" in status.inner_text())
+            page.screenshot(path=str(_shots(tmp_path) / "baw3ak-mass-typed.png"), timeout=120_000)
+    finally:
+        app.stop()
