@@ -1,7 +1,8 @@
 """What a class sees in Chromium: every time plot's x axis within the file's span (the
 intermittent 0..80,000,000 axis), no tick label cut by its axis, and the Mass tab on a file
 without a typecode: its controls wait, with the reason, until the type is picked in the app.
-Screenshots go where VIZ_APP_SCREENSHOT_DIR says (else a temporary folder)."""
+Screenshots of the page and of every plot go where VIZ_APP_SCREENSHOT_DIR says (none
+without it)."""
 
 from __future__ import annotations
 
@@ -25,8 +26,12 @@ WIND_TITLES = ("√P per bin over time", "Innovation e and gain K")
 MASS_TITLES = ("Mass m", "Thrust setting", "Effective sample size")
 
 
-def _shots(tmp_path: Path) -> Path:
-    d = Path(os.environ.get(SHOTS_ENV) or tmp_path)
+def _shots(tmp_path: Path) -> Path | None:
+    """Where screenshots go; None without VIZ_APP_SCREENSHOT_DIR (a software-rendered page
+    takes many seconds per picture on a loaded machine)."""
+    if not os.environ.get(SHOTS_ENV):
+        return None
+    d = Path(os.environ[SHOTS_ENV])
     d.mkdir(parents=True, exist_ok=True)
     return d
 
@@ -50,8 +55,11 @@ def _check_axes(plots: list[PlotTexts], span: float, unit: str) -> None:
         assert not p.clipped(), f"{p.title}: tick labels cut by the canvas: {p.clipped()}"
 
 
-def _plot_shots(page, shots: Path, name: str) -> None:
-    """Each plot of the open tab on its own (they lie below the panel's fold)."""
+def _plot_shots(page, shots: Path | None, name: str) -> None:
+    """The page, and each plot of the open tab on its own (they lie below the fold)."""
+    if shots is None:
+        return
+    page.screenshot(path=str(shots / f"{name}.png"), timeout=120_000)
     for kind, sel in (("uplot", ".uplot"), ("plotly", ".js-plotly-plot")):
         loc = page.locator(sel)
         for i in range(loc.count()):
@@ -59,20 +67,18 @@ def _plot_shots(page, shots: Path, name: str) -> None:
                 loc.nth(i).screenshot(path=str(shots / f"{name}-{kind}{i}.png"), timeout=60_000)
 
 
-def _time_axes_in_span(app: App, shots: Path, name: str) -> None:
+def _time_axes_in_span(app: App, shots: Path | None, name: str) -> None:
     with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768,
                        init_script=INIT_JS, connect_s=90) as page:
         wait_until(lambda: app.sessions, timeout=20)
         (s,) = app.sessions.values()
         assert page.get_by_role("button", name="Share", exact=True).count() == 0
         _check_axes(_drawn(page, WIND_TITLES), app.data.duration_s / 60.0, "min")
-        page.screenshot(path=str(shots / f"{name}-wind.png"), timeout=120_000)
         _plot_shots(page, shots, f"{name}-wind")
-        page.get_by_role("tab", name="Mass", exact=True).click()
+        page.get_by_role("tab", name="Mass", exact=True).click(timeout=90_000)
         if s.mass.available:
             wait_until(lambda: s.mass.runner.done, timeout=60)
         _check_axes(_drawn(page, MASS_TITLES), s.mass.panel.span_s, "s")
-        page.screenshot(path=str(shots / f"{name}-mass.png"), timeout=120_000)
         _plot_shots(page, shots, f"{name}-mass")
 
 
@@ -113,6 +119,6 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             assert s.mass.runner.params.perf.typecode == "A320"
             wait_until(lambda: not noise.is_disabled())
             wait_until(lambda: "A320" in status.inner_text())
-            page.screenshot(path=str(_shots(tmp_path) / "baw3ak-mass-typed.png"), timeout=120_000)
+            _plot_shots(page, _shots(tmp_path), "baw3ak-mass-typed")
     finally:
         app.stop()

@@ -1,0 +1,196 @@
+"""The measures a question file can name: each runs the core with the question's control at its
+values (over the current default settings) and says what happened, in the words of the
+question's ``effects`` (``rises``/``falls``/``same`` or an outcome). The tests run every
+question's measure and assert the effect its answer claims; an instructor's new question
+reuses one of these by name.
+
+Wind measures run the Kalman filter of in 't Veld on a few synthetic reports at a ground
+station; mass measures run the particle filter of Sun et al. on a simulated 120 s B737 climb
+(60 t, η 0.96) with 2,000 particles unless the question sets ``particles``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from core import load_flight
+from core.mass import (
+    FilterParams,
+    MassSettings,
+    climb_segment,
+    noise_model,
+    performance,
+    run_mass_filter,
+    simulate_climb,
+)
+from core.wind import WindFilterRun, WindSettings
+from viz_app.lessons.question_files import Question
+
+MASS_PARTICLES = 2000
+T0 = 1_700_000_000.0
+
+
+def trend(before: float, after: float, rtol: float = 1e-3) -> str:
+    """``rises``, ``falls`` or ``same`` (within ``rtol`` of the larger magnitude)."""
+    if abs(after - before) <= rtol * max(abs(before), abs(after), 1e-12):
+        return "same"
+    return "rises" if after > before else "falls"
+
+
+def _number(text: str) -> float | str:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+# --- wind -------------------------------------------------------------------------------------
+
+
+def _wind(control: str, value: str) -> WindSettings:
+    return dataclasses.replace(WindSettings(), **{control: _number(value)})
+
+
+def _run(s: WindSettings, t_s: list[float], alt_ft: float, d_nm: float,
+         speed_ms: float = 12.0) -> WindFilterRun:
+    n = len(t_s)
+    bins = s.bins
+    return WindFilterRun(bins, s.speed_params, T0 + np.asarray(t_s, dtype=float),
+                         np.full(n, alt_ft), np.full(n, speed_ms), np.full(n, d_nm),
+                         np.full(bins.n, 8.0), T0)
+
+
+def gain_far(q: Question) -> str:
+    """Largest K of one report 20 NM from the own track at 2,400 ft."""
+    k = [_run(_wind(q.control, v), [0.0], 2400.0, 20.0).snapshot(0).K[:, 0].max()
+         for v in q.values]
+    return trend(*k)
+
+
+def sigma_growth(q: Question) -> str:
+    """√P of the report's bin after 60 s without reports, minus right after the report."""
+    out = []
+    for v in q.values:
+        run = _run(_wind(q.control, v), [0.0], 2400.0, 0.0)
+        j = int(np.argmax(run.snapshot(0).C[0]))
+        out.append(float(np.sqrt(run.snapshot(60).P[j, j]) - np.sqrt(run.snapshot(0).P[j, j])))
+    return trend(*out)
+
+
+def c_of_report(q: Question) -> str:
+    """C's two weights of a report at ``report_alt_ft`` and their bins."""
+    s = _wind(q.control, q.values[0])
+    alt = float(q.extra.get("report_alt_ft", "1700"))
+    c = s.bins.c_matrix([alt])[0]
+    nz = np.flatnonzero(c)
+    a = s.bins.altitude_ft
+    return f"[{c[nz[0]]:.1f}, {c[nz[-1]]:.1f}] on {a[nz[0]]:.0f}/{a[nz[-1]]:.0f} ft"
+
+
+def step_towards_report(q: Question) -> str:
+    """|x − x_prior| at the report's bin, for a report on the own track 4 m/s off the prior."""
+    out = []
+    for v in q.values:
+        snap = _run(_wind(q.control, v), [0.0], 2000.0, 0.0, speed_ms=12.0).snapshot(0)
+        j = int(np.argmax(snap.C[0]))
+        out.append(abs(float(snap.x[j] - snap.x_prior[j])))
+    return trend(*out)
+
+
+def without_reports(q: Question) -> str:
+    """``same`` when x stays and P grows over 60 s without reports, else ``changes``."""
+    run = _run(_wind(q.control, q.values[0]), [0.0], 2400.0, 0.0)
+    a, b = run.snapshot(0), run.snapshot(60)
+    stays = np.allclose(a.x, b.x) and bool(np.all(np.diag(b.P) > np.diag(a.P)))
+    return "same" if stays else "changes"
+
+
+# --- mass -------------------------------------------------------------------------------------
+
+
+@functools.cache
+def _climb():  # the simulated segment, once
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "climb.csv"
+        simulate_climb("B737", 60_000.0, 0.96, duration_s=120, seed=2).to_csv(path, index=False)
+        flight = load_flight(path)
+    return climb_segment(flight, flight.aircraft[0])
+
+
+def _mass_runs(q: Question, value: str, seeds: tuple[int, ...] = (0,)) -> list[list]:
+    fields = {f.name for f in dataclasses.fields(MassSettings)}
+    changes: dict[str, object] = {"particles": MASS_PARTICLES}
+    changes.update({k: _number(v) for k, v in q.extra.items() if k in fields})
+    changes[q.control] = _number(value)
+    if "particles" in changes:
+        changes["particles"] = int(changes["particles"])  # type: ignore[call-overload]
+    s = dataclasses.replace(MassSettings(), **changes)
+    seg = _climb()
+    params = FilterParams.from_settings(s, performance("B737"), noise_model(
+        s.noise_model if s.noise_model in ("n1", "n2", "n3", "n4") else "n2"))
+    return [list(run_mass_filter(seg.observations, params, seed)) for seed in seeds]
+
+
+def mean_ess(q: Question) -> str:
+    return trend(*[float(np.mean([s.ess for s in _mass_runs(q, v)[0]])) for v in q.values])
+
+
+def final_sigma(q: Question) -> str:
+    return trend(*[_mass_runs(q, v)[0][-1].mass_std_kg for v in q.values])
+
+
+def final_estimate(q: Question) -> str:
+    """``same`` when the final mean and σ are identical, else the trend of σ."""
+    a, b = (_mass_runs(q, v)[0][-1] for v in q.values)
+    if (a.mass_mean_kg, a.mass_std_kg) == (b.mass_mean_kg, b.mass_std_kg):
+        return "same"
+    return trend(a.mass_std_kg, b.mass_std_kg)
+
+
+def against_seeds(q: Question) -> str:
+    """How far the final mean moves between the two values, against 3 seeds' spread."""
+    runs = _mass_runs(q, q.values[0], seeds=(0, 1, 2))
+    spread = float(np.std([r[-1].mass_mean_kg for r in runs]))
+    moved = abs(_mass_runs(q, q.values[1])[0][-1].mass_mean_kg - runs[0][-1].mass_mean_kg)
+    if moved == 0.0:
+        return "same"
+    return "within" if moved <= 3.0 * spread else "beyond"
+
+
+def eta_range(q: Question) -> str:
+    """[η_min, 1] of eq. 27 at the mass named (``mtow``, ``oew`` or kg) of a B737."""
+    perf = performance("B737")
+    v = q.values[0]
+    m = {"mtow": perf.mtow_kg, "oew": perf.oew_kg}.get(v) or float(v)
+    lo = 1.0 - 0.2 * (perf.mtow_kg - m) / (perf.mtow_kg - perf.oew_kg)
+    return f"[{lo:g}, 1]"
+
+
+MEASURES: dict[str, Callable[[Question], str]] = {
+    "gain of a report 20 NM away": gain_far,
+    "growth of √P over a minute without reports": sigma_growth,
+    "C of a report": c_of_report,
+    "step of the estimate towards a report on the own track": step_towards_report,
+    "estimate over a minute without reports": without_reports,
+    "mean effective sample size": mean_ess,
+    "final mass σ": final_sigma,
+    "final mass estimate and σ": final_estimate,
+    "final mass against the seed spread": against_seeds,
+    "η range at a mass": eta_range,
+}
+
+
+def observed_effect(q: Question) -> str:
+    """What the core does for question ``q`` (KeyError naming the measures for an unknown one)."""
+    try:
+        measure = MEASURES[q.measure]
+    except KeyError:
+        raise KeyError(f"{q.source}: unknown measure {q.measure!r}; measures: "
+                       + "; ".join(MEASURES)) from None
+    return measure(q)
