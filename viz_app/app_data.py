@@ -6,13 +6,14 @@ one-line error) and only read afterwards, by every tab's :class:`viz_app.session
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from core import Flight
 from core.mass import NO_CLIMB, pick_target
 from core.wind import OwnTrack, WindObservations, WindTruthTable, truth_beside, wind_observations
+from viz_app.run_cache import RunCache
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.traffic import Traffic
 
@@ -34,6 +35,7 @@ class AppData:
     wind_truth: WindTruthTable | None = None  # a simulator's known profile beside the file
     mass_note: str = ""  # why the mass filter does not apply, when it does not
     particles: int = 10000  # the mass filter's particle count a new tab starts with
+    cache: RunCache = field(default_factory=RunCache)  # runs the tabs share
 
     @classmethod
     def load(cls, flight: Flight, own: OwnTrack, target: str | None = None,

@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from core.mass import (
 )
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
+from viz_app.run_cache import SharedMassRun
 
 log = logging.getLogger("viz_app")
 
@@ -96,41 +97,70 @@ class MassRunner:
         return gen == self.generation
 
     def _work(self, gen: int, settings: MassSettings, wind: WindEstimate | None) -> None:
+        """Follow the shared run of these settings (computing it when no tab has yet)."""
+        cache = self.app.cache
+        key = (self.target, self.aircraft, settings, wind.settings if wind else None)
+        shared, compute = cache.mass(key)
         try:
-            run = prepare_mass_run(self.app.flight, settings, target=self.target,
-                                   aircraft=self.aircraft, wind_profile=wind)
+            if compute:
+                threading.Thread(target=self._compute, args=(shared, key, settings, wind),
+                                 daemon=True, name=f"{self.name}-compute-{gen}").start()
+            self._follow(gen, shared)
+        finally:
+            cache.leave(shared)
+
+    def _follow(self, gen: int, shared: SharedMassRun) -> None:
+        seen, last_ui = 0, 0.0
+        while True:
+            shared.wait(seen, UI_EVERY_S)
+            with shared.changed:
+                new = shared.snapshots[seen:]
+                finished, error = shared.finished, shared.error
+                meta = (shared.truth, shared.segment, shared.params, shared.total)
+            with self.lock:
+                if not self._current(gen):
+                    return
+                if error:
+                    self.error = error
+                    self.listener()
+                    return
+                if meta[2] is not None:
+                    self.truth, self.segment, self.params, self.total = meta
+                self.snapshots.extend(new)
+                seen += len(new)
+                now = time.perf_counter()
+                if finished or (new and now - last_ui > UI_EVERY_S):
+                    last_ui = now
+                    self.listener()
+                if finished:
+                    return
+
+    def _compute(self, shared: SharedMassRun, key: Hashable, settings: MassSettings,
+                 wind: WindEstimate | None) -> None:
+        """Run the filter into ``shared`` until done or no tab reads it any more."""
+        try:
+            run = prepare_mass_run(self.app.flight, settings, target=key[0],  # type: ignore[index]
+                                   aircraft=key[1], wind_profile=wind)  # type: ignore[index]
             seg = run.segment
             truth = None
             if seg.truth_mass_kg is not None or seg.truth_eta is not None:
                 truth = {"mass_kg": seg.truth_mass_kg, "eta": seg.truth_eta}
-            obs = seg.observations
-            with self.lock:
-                if not self._current(gen):
-                    return
-                self.truth, self.segment = truth, (seg.t0, seg.t1)
-                self.params, self.total = run.params, len(obs)
-            last_ui = 0.0
-            for snap in run_mass_filter(obs, run.params, settings.seed):
-                if not self._current(gen):
-                    return
-                with self.lock:
-                    if not self._current(gen):
-                        return
-                    self.snapshots.append(snap)
-                    now = time.perf_counter()
-                    if now - last_ui > UI_EVERY_S or len(self.snapshots) == len(obs):
-                        last_ui = now
-                        self.listener()
+            shared.publish(truth=truth, segment=(seg.t0, seg.t1), params=run.params,
+                           total=len(seg.observations))
+            for snap in run_mass_filter(seg.observations, run.params, settings.seed):
+                with shared.changed:
+                    if shared.followers <= 0:
+                        shared.error = "abandoned"  # nobody reads it: stop, compute anew later
+                        shared.finished = True
+                        break
+                shared.append(snap)
+            else:
+                shared.publish(finished=True)
+                return
         except Exception as exc:
             log.warning("mass filter failed: %s", exc)
-            with self.lock:
-                if self._current(gen):
-                    self.error = str(exc)
-                    self.listener()
-            return
-        with self.lock:
-            if self._current(gen):
-                self.listener()
+            shared.publish(error=str(exc), finished=True)
+        self.app.cache.forget(key, shared)
 
     # --- reading ------------------------------------------------------------------------------
 

@@ -52,9 +52,10 @@ class WindTab:
         t0 = time.perf_counter()
         self.reruns += 1
         try:
-            self.estimate = estimate_wind(self.app.flight, self.settings, self.app.own,
-                                          observations=self.app.observations,
-                                          d_nm=self.app.d_nm)
+            settings = self.settings
+            self.estimate = self.app.cache.wind(settings, lambda: estimate_wind(
+                self.app.flight, settings, self.app.own, observations=self.app.observations,
+                d_nm=self.app.d_nm))
             self.error = ""
         except ValueError as exc:
             self.estimate, self.error = None, str(exc)

@@ -4,6 +4,7 @@ benchmark and scripts/screenshot.py). Flags and locators: ../shared/notes (viser
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -12,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 CHROMIUM = Path("/usr/bin/chromium")
+READY = re.compile(r"^(Connected|viz-app)$")
 FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
@@ -43,7 +45,9 @@ def chromium_page(url: str, width: int = 1600, height: int = 1000,
                 ctx.add_init_script(init_script)
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
             page.goto(url)
-            page.get_by_text("Connected", exact=True).wait_for(timeout=connect_s * 1000)
+            # viser's panel says "Connected" until the server's theme gives its label
+            # ("viz-app"): a loaded machine can miss the first, so either will do
+            page.get_by_text(READY).first.wait_for(timeout=connect_s * 1000)
             yield page
         finally:
             ctx.close()

@@ -1,0 +1,89 @@
+"""Tabs on the same file and settings share their runs: the wind filter runs once for many tabs,
+a particle-filter run is computed once and followed by every tab that asks for it, and the
+cache stays within its bounds."""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+from core.wind import WindSettings
+from tests.viz_app.test_session import args_for, climb_file, connect, tab, wait_for  # noqa: F401
+from viz_app.run_cache import RunCache, SharedMassRun
+from viz_app.server import build_app
+
+
+def test_tabs_share_wind_and_mass_runs(climb_file: Path) -> None:  # noqa: F811
+    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
+    cache = app.data.cache
+    try:
+        (c1, s1), (c2, s2) = connect(app), connect(app)
+        try:
+            assert cache.wind_runs == 1 and s1.wind.estimate is s2.wind.estimate
+            wait_for(lambda: s1.mass.runner.done and s2.mass.runner.done)
+            assert cache.mass_runs == 1  # one computed, the other followed it
+            assert s1.mass.runner.snapshots == s2.mass.runner.snapshots
+            assert s1.mass.runner.snapshots[-1] is s2.mass.runner.snapshots[-1]
+            s2.wind.controls.alpha.value = 2.0  # another setting: its own run...
+            assert cache.wind_runs == 2 and s1.wind.settings.alpha != 2.0
+            s1.wind.controls.alpha.value = 2.0  # ...which the first tab then shares
+            assert cache.wind_runs == 2 and s1.wind.estimate is s2.wind.estimate
+            s2.mass.controls.seed.value = 3
+            wait_for(lambda: s2.mass.runner.done)
+            assert cache.mass_runs >= 2
+            assert [x.mass_mean_kg for x in s2.mass.runner.snapshots] != [
+                x.mass_mean_kg for x in s1.mass.runner.snapshots]
+        finally:
+            c1.close()
+            c2.close()
+    finally:
+        app.stop()
+
+
+def test_wind_computed_once_for_concurrent_asks() -> None:
+    cache, calls, gate = RunCache(), [], threading.Event()
+
+    def compute():
+        calls.append(1)
+        gate.wait(2)
+        return object()
+
+    out: list[object] = []
+    threads = [threading.Thread(target=lambda: out.append(cache.wind(WindSettings(), compute)))
+               for _ in range(8)]
+    for t in threads:
+        t.start()
+    gate.set()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and len({id(o) for o in out}) == 1
+
+
+def test_cache_bounds() -> None:
+    cache = RunCache(wind_entries=2, mass_bytes=1000)
+    for a in (0.1, 0.2, 0.3):
+        cache.wind(WindSettings(alpha=a), object)
+    assert cache.wind_runs == 3
+    cache.wind(WindSettings(alpha=0.1), object)  # the oldest went: computed again
+    assert cache.wind_runs == 4
+    runs = []
+    for k in range(3):
+        run, new = cache.mass(k)
+        assert new
+        run.nbytes = 600  # as if filled
+        runs.append(run)
+    assert cache.mass_nbytes <= 1200  # over the budget only by the newest entry
+    run, new = cache.mass(0)
+    assert new  # evicted, so computed again
+
+
+def test_a_run_nobody_follows_stops() -> None:
+    cache = RunCache()
+    run, new = cache.mass("k")
+    assert new and run.followers == 1
+    follower, again = cache.mass("k")
+    assert follower is run and not again and run.followers == 2
+    cache.leave(run)
+    cache.leave(run)
+    assert run.followers == 0
+    assert isinstance(run, SharedMassRun)
