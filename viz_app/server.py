@@ -25,6 +25,8 @@ from viz_app.session import AppData, Session
 
 log = logging.getLogger("viz_app")
 
+PANEL_PX = 480  # width of the docked control panel
+
 
 def _port(text: str) -> int:
     try:
@@ -90,6 +92,10 @@ class App:
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
                                         show_logo=False, show_share_button=share,
                                         brand_color=(31, 119, 180))
+        # the panel holds plots: docked on the right (the scene is not covered), wider than
+        # viser's "large" (400 px), still leaving most of a 1366 px screen to the scene
+        self.server.gui.main_panel.dock_right()
+        self.server.gui.main_panel.set_width(PANEL_PX)
         self._set_camera()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)

@@ -121,7 +121,8 @@ class MassPanel:
         self._last: tuple[list[MassSnapshot], int, dict[str, float | None] | None] | None = None
         self.status = gui.add_markdown("*Mass filter: not run yet.*")
         self.progress_bar = gui.add_progress_bar(0.0, visible=False, animated=True)
-        self.cloud_plot = gui.add_plotly(self._empty_cloud(), aspect=1.1)
+        self.cloud_plot = gui.add_plotly(self._empty_cloud(), aspect=1.1,
+                                         config={"displayModeBar": False})
         self.autoscale = gui.add_checkbox(
             "Autoscale the cloud", False,
             hint="Off: m on OEW–MTOW and η on [0.8, 1] (eq. 27), so a collapse shows")
