@@ -28,6 +28,7 @@ from viz_app.controls import Guard, PlaybackControls
 from viz_app.export import SessionState
 from viz_app.export_tab import ExportTab, record_scene
 from viz_app.learn import LearnTab
+from viz_app.legend import add_legend
 from viz_app.mass_tab import MassTab
 from viz_app.playback import FPS, Playback
 from viz_app.scene.terminal import TerminalScene
@@ -55,6 +56,7 @@ class Session:
         self.terminal.draw_static()
         self.playback = Playback(app, PlaybackControls.build(gui, app.duration_s), self.guard,
                                  self.redraw, name=f"play-{cid}")
+        self.legend = add_legend(gui)
         tabs = gui.add_tab_group()
         with tabs.add_tab("Wind"):
             self.wind = WindTab(app, gui, self.guard, self.redraw)

@@ -119,3 +119,15 @@ def test_share_button_only_when_asked(monkeypatch: pytest.MonkeyPatch) -> None:
         app = build_app(args_for(SAMPLES / "climb_BAW3AK_LFBO.csv", share=share))
         app.stop()
     assert asked == [False, True]
+
+
+def test_scene_legend_matches_the_scene(hour: App) -> None:
+    from viz_app.scene.geometry import altitude_rgb
+    from viz_app.scene.terminal import OWN_RGB
+
+    with tab(hour) as s:
+        html = s.legend.content
+        r, g, b = altitude_rgb(np.array([4000.0]))[0]
+        assert f"rgb({r},{g},{b})" in html and "4,000 ft" in html
+        assert "rgb({},{},{})".format(*OWN_RGB) in html
+        assert "<i>to</i>" in html and "<i>from</i>" in html and "Start here" in html
