@@ -32,6 +32,7 @@ from viz_app.legend import add_legend
 from viz_app.mass_tab import MassTab
 from viz_app.playback import FPS, Playback
 from viz_app.scene.terminal import TerminalScene
+from viz_app.tour import Tour
 from viz_app.wind_tab import WindTab
 
 log = logging.getLogger("viz_app")
@@ -70,6 +71,7 @@ class Session:
                                   wind=self._wind_step, mass=self._mass_step)
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self.recording)
+        self.tour = Tour(gui, self.guard, self)
         self._ready = True
         self.playback.seek(self._initial_time())
         self.playback.start()

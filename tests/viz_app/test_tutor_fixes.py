@@ -131,3 +131,26 @@ def test_scene_legend_matches_the_scene(hour: App) -> None:
         assert f"rgb({r},{g},{b})" in html and "4,000 ft" in html
         assert "rgb({},{},{})".format(*OWN_RGB) in html
         assert "<i>to</i>" in html and "<i>from</i>" in html and "Start here" in html
+
+
+def test_tour_first_steps_move_the_controls(hour: App) -> None:
+    from tests.viz_app.test_session import click
+
+    with tab(hour) as s:
+        t = s.tour
+        assert t.step == 0 and t.back.disabled and "1/" in t.text.content
+        click(t.next)
+        assert t.step == 1 and s.playback.playing and s.playback.speed == 60.0
+        click(t.next)  # paused at the second of the largest update, Learn on building C
+        assert not s.playback.playing and s.learn.controls.stage.value == "wind: building C"
+        snap = s.wind.snapshot(s.now)
+        assert len(snap.y) > 0  # a second with reports
+        moved = np.abs(np.asarray(snap.x) - np.asarray(snap.x_prior)).max()
+        assert moved > 0.5  # m/s: the update is visible
+        assert "observation at" in s.learn.controls.text.content
+        reruns = s.wind.reruns
+        click(t.next)
+        assert s.wind.settings.alpha == 3.0 and s.wind.reruns == reruns + 1
+        assert t.next.disabled
+        click(t.back)
+        assert t.step == 2

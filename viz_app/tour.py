@@ -1,0 +1,110 @@
+"""The guided tour: the README's learner walk-through as steps a user clicks through.
+
+Each step says what to look at and moves the controls itself (speed and Play, the time, the
+Learn stage, α), through the controls' own callbacks, so what the tour does is what a user's
+click would do. The tour does not move the camera (viser sets a tab's camera only once the
+browser has reported one).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser
+
+from viz_app.controls import Guard
+
+if TYPE_CHECKING:
+    from viz_app.session import Session
+
+
+@dataclass(frozen=True)
+class TourStep:
+    title: str
+    text: str
+    act: Callable[[Session], None]
+
+
+def _play_60(s: Session) -> None:
+    s.playback.controls.speed.value = "60×"  # runs its callback: the playback speed
+    if not s.playback.playing:
+        s.playback.toggle()
+
+
+def visible_update_second(s: Session) -> float | None:
+    """Seconds since the file's start of the second whose update moved the speed estimate
+    most (largest |K e| over the bins), or None without an estimate."""
+    est = s.wind.estimate
+    if est is None:
+        return None
+    run = est.runs["speed" if "speed" in est.runs else "east"]
+    best, best_k = -1.0, None
+    for k in run.k_steps[:: max(1, len(run.k_steps) // 400)].tolist():
+        snap = run.snapshot(int(k))
+        move = float(np.max(np.abs(np.asarray(snap.x) - np.asarray(snap.x_prior))))
+        if move > best:
+            best, best_k = move, int(k)
+    return None if best_k is None else est.t0 + best_k - s.app.t_start
+
+
+def _building_c(s: Session) -> None:
+    if s.playback.playing:
+        s.playback.toggle()
+    t = visible_update_second(s)
+    if t is not None:
+        s.playback.seek(t)
+    s.learn.controls.stage.value = "wind: building C"
+
+
+def _alpha(s: Session) -> None:
+    s.learn.controls.stage.value = "wind: S and K"
+    s.wind.controls.alpha.value = 3.0
+
+
+STEPS: tuple[TourStep, ...] = (
+    TourStep("The terminal area",
+             "Tracks coloured by altitude, aircraft in the air now, and over the station a "
+             "column of arrows: the estimated wind profile (open *Scene legend* for the "
+             "colours). Press **Next** to start the clock.", lambda s: None),
+    TourStep("Reports arrive",
+             "Playing at 60×: report arrows appear where aircraft fly, and the profile column "
+             "settles; its arrows turn green where reports are dense and stay red above the "
+             "traffic.", _play_60),
+    TourStep("One update, step by step",
+             "Paused at the second whose update moved the estimate most. The Learn tab shows "
+             "*building C*: each report's two weights on the bins around it (eq. 6–7).",
+             _building_c),
+    TourStep("Distance counts",
+             "α is now 3 per NM: R = R_alt + α·d (eq. 10) grows with the report's distance, so "
+             "far reports get a small gain (*S and K* in the Learn tab). Watch √P over time "
+             "in the Wind tab.", _alpha),
+)
+
+
+class Tour:
+    """The tour's folder: the step's text, Back and Next."""
+
+    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session) -> None:
+        self.session, self.step = session, 0
+        with gui.add_folder("Guided tour", expand_by_default=True):
+            self.text = gui.add_markdown("")
+            self.back = gui.add_button("◀ Back", hint="The previous step")
+            self.next = gui.add_button("Next ▶", hint="The next step: moves the controls")
+        self.back.on_click(guard.callback(lambda: self.go(self.step - 1)))
+        self.next.on_click(guard.callback(lambda: self.go(self.step + 1)))
+        self._show()
+
+    def go(self, step: int) -> None:
+        """Show step ``step`` (clipped) and do what it does."""
+        self.step = int(np.clip(step, 0, len(STEPS) - 1))
+        STEPS[self.step].act(self.session)
+        self._show()
+
+    def _show(self) -> None:
+        st = STEPS[self.step]
+        self.text.content = f"**{self.step + 1}/{len(STEPS)} · {st.title}.** {st.text}"
+        self.back.disabled = self.step == 0
+        self.next.disabled = self.step == len(STEPS) - 1
