@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import SAMPLES, SCHIPHOL
-from tests.viz_app.browser import chromium_page, element, wait_until
+from tests.viz_app.browser import chromium_page, wait_until
 from tests.viz_app.plot_probe import INIT_JS, PlotTexts, uplot_texts
 from tests.viz_app.test_browser import browser_ok  # noqa: F401  (fixture)
 from tests.viz_app.test_session import args_for
@@ -109,8 +109,8 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             # no type in the file: the controls wait and say why
             noise = page.get_by_role("combobox", name="Noise model", exact=True)
             assert noise.is_disabled()
-            status = element(page, s.mass.controls.status)
-            wait_until(lambda: "Aircraft type" in status.inner_text())
+            waits = page.get_by_text("Mass filter waits:", exact=False).first
+            waits.wait_for(timeout=30_000)  # the reason, shown in the page
             assert s.mass.runner.generation == 0 and not s.mass.runner.snapshots
             time.sleep(0.1)
             page.get_by_role("combobox", name="Aircraft type", exact=True).click()
@@ -118,7 +118,7 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=60)
             assert s.mass.runner.params.perf.typecode == "A320"
             wait_until(lambda: not noise.is_disabled())
-            wait_until(lambda: "A320" in status.inner_text())
+            page.get_by_text("(A320)", exact=False).first.wait_for(timeout=30_000)
             _plot_shots(page, _shots(tmp_path), "baw3ak-mass-typed")
     finally:
         app.stop()
