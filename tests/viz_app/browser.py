@@ -14,6 +14,10 @@ from typing import Any
 
 CHROMIUM = Path("/usr/bin/chromium")
 READY = re.compile(r"^(Connected|viz-app)$")
+# Software WebGL on a shared 2-core machine: at a load average of 15 the page took over 30 s to
+# connect and to take a click (the app's and the previous version alike), at 1-3 a few seconds.
+# The browser test checks what happens, not how fast: every wait on the page may take this long.
+PAGE_TIMEOUT_MS = 180_000
 FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
@@ -33,7 +37,7 @@ CANVAS_COLOURS_JS = """() => {
 
 @contextmanager
 def chromium_page(url: str, width: int = 1600, height: int = 1000,
-                  init_script: str | None = None, connect_s: float = 30.0) -> Iterator[Any]:
+                  init_script: str | None = None, connect_s: float | None = None) -> Iterator[Any]:
     from playwright.sync_api import sync_playwright
 
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
@@ -41,19 +45,21 @@ def chromium_page(url: str, width: int = 1600, height: int = 1000,
             profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
             viewport={"width": width, "height": height})
         try:
+            ctx.set_default_timeout(PAGE_TIMEOUT_MS)
             if init_script:
                 ctx.add_init_script(init_script)
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
             page.goto(url)
             # viser's panel says "Connected" until the server's theme gives its label
             # ("viz-app"): a loaded machine can miss the first, so either will do
-            page.get_by_text(READY).first.wait_for(timeout=connect_s * 1000)
+            page.get_by_text(READY).first.wait_for(
+                timeout=PAGE_TIMEOUT_MS if connect_s is None else connect_s * 1000)
             yield page
         finally:
             ctx.close()
 
 
-def wait_until(pred: Callable[[], object], timeout: float = 15.0, every: float = 0.02) -> float:
+def wait_until(pred: Callable[[], object], timeout: float = 60.0, every: float = 0.02) -> float:
     """Seconds until ``pred()`` is true; AssertionError after ``timeout``."""
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < timeout:

@@ -69,13 +69,13 @@ def _plot_shots(page, shots: Path | None, name: str) -> None:
 
 def _time_axes_in_span(app: App, shots: Path | None, name: str) -> None:
     with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768,
-                       init_script=INIT_JS, connect_s=90) as page:
+                       init_script=INIT_JS) as page:
         wait_until(lambda: app.sessions, timeout=20)
         (s,) = app.sessions.values()
         assert page.get_by_role("button", name="Share", exact=True).count() == 0
         _check_axes(_drawn(page, WIND_TITLES), app.data.duration_s / 60.0, "min")
         _plot_shots(page, shots, f"{name}-wind")
-        page.get_by_role("tab", name="Mass", exact=True).click(timeout=90_000)
+        page.get_by_role("tab", name="Mass", exact=True).click()
         if s.mass.available:
             wait_until(lambda: s.mass.runner.done, timeout=60)
         _check_axes(_drawn(page, MASS_TITLES), s.mass.panel.span_s, "s")
@@ -110,7 +110,7 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             noise = page.get_by_role("combobox", name="Noise model", exact=True)
             assert noise.is_disabled()
             waits = page.get_by_text("Mass filter waits:", exact=False).first
-            waits.wait_for(timeout=30_000)  # the reason, shown in the page
+            waits.wait_for()  # the reason, shown in the page
             assert s.mass.runner.generation == 0 and not s.mass.runner.snapshots
             time.sleep(0.1)
             page.get_by_role("combobox", name="Aircraft type", exact=True).click()
@@ -118,7 +118,7 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=60)
             assert s.mass.runner.params.perf.typecode == "A320"
             wait_until(lambda: not noise.is_disabled())
-            page.get_by_text("(A320)", exact=False).first.wait_for(timeout=30_000)
+            page.get_by_text("(A320)", exact=False).first.wait_for()
             _plot_shots(page, _shots(tmp_path), "baw3ak-mass-typed")
     finally:
         app.stop()
