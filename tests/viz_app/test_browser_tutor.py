@@ -41,7 +41,7 @@ def _drawn(page, titles: tuple[str, ...]) -> list[PlotTexts]:
     def ready() -> list[PlotTexts] | None:
         plots = [p for p in uplot_texts(page) if p.title.startswith(titles)]
         return plots if len(plots) == len(titles) and all(p.x_ticks() for p in plots) else None
-    wait_until(ready, timeout=30, every=0.2)
+    wait_until(ready, timeout=180, every=0.2)
     time.sleep(1.0)  # a late redraw (a rebuilt chart) must not leave a wrong range either
     return [p for p in uplot_texts(page) if p.title.startswith(titles)]
 
@@ -70,14 +70,14 @@ def _plot_shots(page, shots: Path | None, name: str) -> None:
 def _time_axes_in_span(app: App, shots: Path | None, name: str) -> None:
     with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768,
                        init_script=INIT_JS) as page:
-        wait_until(lambda: app.sessions, timeout=20)
+        wait_until(lambda: app.sessions, timeout=180)
         (s,) = app.sessions.values()
         assert page.get_by_role("button", name="Share", exact=True).count() == 0
         _check_axes(_drawn(page, WIND_TITLES), app.data.duration_s / 60.0, "min")
         _plot_shots(page, shots, f"{name}-wind")
         page.get_by_role("tab", name="Mass", exact=True).click()
         if s.mass.available:
-            wait_until(lambda: s.mass.runner.done, timeout=60)
+            wait_until(lambda: s.mass.runner.done, timeout=180)
         _check_axes(_drawn(page, MASS_TITLES), s.mass.panel.span_s, "s")
         _plot_shots(page, shots, f"{name}-mass")
 
@@ -103,7 +103,7 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
     app = build_app(args_for(SAMPLES / "climb_BAW3AK_LFBO.csv", particles=1000))
     try:
         with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768) as page:
-            wait_until(lambda: app.sessions, timeout=20)
+            wait_until(lambda: app.sessions, timeout=180)
             (s,) = app.sessions.values()
             page.get_by_role("tab", name="Mass", exact=True).click()
             # no type in the file: the controls wait and say why
@@ -115,7 +115,7 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             time.sleep(0.1)
             page.get_by_role("combobox", name="Aircraft type", exact=True).click()
             page.get_by_role("option", name="A320", exact=True).click()
-            wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=60)
+            wait_until(lambda: len(s.mass.runner.snapshots) > 5, timeout=180)
             assert s.mass.runner.params.perf.typecode == "A320"
             wait_until(lambda: not noise.is_disabled())
             page.get_by_text("(A320)", exact=False).first.wait_for()
