@@ -16,6 +16,7 @@ import functools
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,8 @@ def _number(text: str) -> float | str:
 
 
 def _wind(control: str, value: str) -> WindSettings:
-    return dataclasses.replace(WindSettings(), **{control: _number(value)})
+    changes: dict[str, Any] = {control: _number(value)}
+    return dataclasses.replace(WindSettings(), **changes)
 
 
 def _run(s: WindSettings, t_s: list[float], alt_ft: float, d_nm: float,
@@ -125,11 +127,11 @@ def _climb():  # the simulated segment, once
 
 def _mass_runs(q: Question, value: str, seeds: tuple[int, ...] = (0,)) -> list[list]:
     fields = {f.name for f in dataclasses.fields(MassSettings)}
-    changes: dict[str, object] = {"particles": MASS_PARTICLES}
+    changes: dict[str, Any] = {"particles": MASS_PARTICLES}
     changes.update({k: _number(v) for k, v in q.extra.items() if k in fields})
     changes[q.control] = _number(value)
     if "particles" in changes:
-        changes["particles"] = int(changes["particles"])  # type: ignore[call-overload]
+        changes["particles"] = int(changes["particles"])
     s = dataclasses.replace(MassSettings(), **changes)
     seg = _climb()
     params = FilterParams.from_settings(s, performance("B737"), noise_model(
