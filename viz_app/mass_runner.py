@@ -15,7 +15,7 @@ import dataclasses
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from core.mass import (
 )
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
+from viz_app.run_cache import SharedMassRun
 
 log = logging.getLogger("viz_app")
 
@@ -40,7 +41,7 @@ UI_EVERY_S = 0.25  # the listener hears of a running filter at most this often
 
 
 class _Abandoned(Exception):
-    """A newer start made the running choice of the noise model useless."""
+    """No tab reads the shared run any more: the running choice of the noise model stops."""
 
 
 class MassRunner:
@@ -49,6 +50,8 @@ class MassRunner:
     def __init__(self, app: AppData, lock: threading.RLock,
                  listener: Callable[[], None], name: str = "mass") -> None:
         self.app, self.lock, self.listener, self.name = app, lock, listener, name
+        self.target: str | None = app.target  # this tab's choice (the app's by default)
+        self.aircraft: str | None = app.aircraft  # type override; None: the file's typecode
         self.generation = 0  # bumped by every start and by close: older runs stop
         self.snapshots: list[MassSnapshot] = []
         self.total = 0  # steps of the current run (0: not known yet)
@@ -67,7 +70,7 @@ class MassRunner:
     def start(self, settings: MassSettings, wind: WindEstimate | None) -> None:
         """Run the filter with ``settings`` from the start, abandoning the run going on."""
         with self.lock:
-            if self.closed or self.app.target is None:
+            if self.closed or self.target is None or self.aircraft is None:
                 return
             self.generation += 1
             gen = self.generation
@@ -78,6 +81,15 @@ class MassRunner:
                               name=f"{self.name}-{gen}")
         self.thread = th
         th.start()
+
+    def choose(self, target: str | None, aircraft: str | None) -> None:
+        """Another target or type: what the last run produced no longer applies."""
+        with self.lock:
+            self.generation += 1
+            self.target, self.aircraft = target, aircraft
+            self.snapshots, self.total, self.error = [], 0, ""
+            self.segment = self.truth = self.params = None
+            self.run = self.evidence = None
 
     def close(self) -> None:
         with self.lock:
@@ -98,13 +110,56 @@ class MassRunner:
         return gen == self.generation
 
     def _work(self, gen: int, settings: MassSettings, wind: WindEstimate | None) -> None:
+        """Follow the shared run of these settings (computing it when no tab has yet)."""
+        cache = self.app.cache
+        key = (self.target, self.aircraft, settings, wind.settings if wind else None)
+        shared, compute = cache.mass(key)
         try:
-            run = prepare_mass_run(self.app.flight, settings, target=self.app.target,
-                                   aircraft=self.app.aircraft, wind_profile=wind)
+            if compute:
+                threading.Thread(target=self._compute, args=(shared, key, settings, wind),
+                                 daemon=True, name=f"{self.name}-compute-{gen}").start()
+            self._follow(gen, shared)
+        finally:
+            cache.leave(shared)
+
+    def _follow(self, gen: int, shared: SharedMassRun) -> None:
+        seen, last_ui = 0, 0.0
+        while True:
+            shared.wait(seen, UI_EVERY_S)
+            with shared.changed:
+                new = shared.snapshots[seen:]
+                finished, error = shared.finished, shared.error
+                meta = (shared.truth, shared.segment, shared.params, shared.total)
+                run, evidence = shared.run, shared.evidence
+            with self.lock:
+                if not self._current(gen):
+                    return
+                if error:
+                    self.error = error
+                    self.listener()
+                    return
+                if meta[2] is not None:
+                    self.truth, self.segment, self.params, self.total = meta
+                    self.run, self.evidence = run, evidence
+                self.snapshots.extend(new)
+                seen += len(new)
+                now = time.perf_counter()
+                if finished or (new and now - last_ui > UI_EVERY_S):
+                    last_ui = now
+                    self.listener()
+                if finished:
+                    return
+
+    def _compute(self, shared: SharedMassRun, key: Hashable, settings: MassSettings,
+                 wind: WindEstimate | None) -> None:
+        """Run the filter into ``shared`` until done or no tab reads it any more."""
+        try:
+            run = prepare_mass_run(self.app.flight, settings, target=key[0],  # type: ignore[index]
+                                   aircraft=key[1], wind_profile=wind)  # type: ignore[index]
             evidence = None
             if run.settings.noise_model == EVIDENCE:  # n1–n4 first, then the best is played
                 def still(_k: int, _n: int) -> None:
-                    if not self._current(gen):
+                    if shared.followers <= 0:
                         raise _Abandoned
 
                 est = choose_by_evidence(run, still)
@@ -116,47 +171,35 @@ class MassRunner:
             truth = None
             if seg.truth_mass_kg is not None or seg.truth_eta is not None:
                 truth = {"mass_kg": seg.truth_mass_kg, "eta": seg.truth_eta}
-            obs = seg.observations
-            with self.lock:
-                if not self._current(gen):
-                    return
-                self.truth, self.segment = truth, (seg.t0, seg.t1)
-                self.params, self.total = run.params, len(obs)
-                self.run, self.evidence = run, evidence
-            last_ui = 0.0
-            for snap in run_mass_filter(obs, run.params, settings.seed):
-                if not self._current(gen):
-                    return
-                with self.lock:
-                    if not self._current(gen):
-                        return
-                    self.snapshots.append(snap)
-                    now = time.perf_counter()
-                    if now - last_ui > UI_EVERY_S or len(self.snapshots) == len(obs):
-                        last_ui = now
-                        self.listener()
+            shared.publish(truth=truth, segment=(seg.t0, seg.t1), params=run.params,
+                           total=len(seg.observations), run=run, evidence=evidence)
+            for snap in run_mass_filter(seg.observations, run.params, settings.seed):
+                with shared.changed:
+                    if shared.followers <= 0:
+                        shared.error = "abandoned"  # nobody reads it: stop, compute anew later
+                        shared.finished = True
+                        break
+                shared.append(snap)
+            else:
+                shared.publish(finished=True)
+                return
         except _Abandoned:
-            return
+            shared.publish(error="abandoned", finished=True)
         except Exception as exc:
             log.warning("mass filter failed: %s", exc)
-            with self.lock:
-                if self._current(gen):
-                    self.error = str(exc)
-                    self.listener()
-            return
-        with self.lock:
-            if self._current(gen):
-                self.listener()
+            shared.publish(error=str(exc), finished=True)
+        self.app.cache.forget(key, shared)
 
     # --- reading ------------------------------------------------------------------------------
 
     def target_segment(self) -> tuple[float, float] | None:
         """The target's climb (unix s): the run's, or found on its own before a run has one."""
         with self.lock:
-            if self.segment is not None or self.app.target is None:
+            if self.segment is not None or self.target is None:
                 return self.segment
+            target = self.target
         try:
-            seg = climb_segment(self.app.flight, self.app.target)
+            seg = climb_segment(self.app.flight, target)
         except Exception:  # no usable climb: nothing to go to
             return None
         with self.lock:

@@ -35,6 +35,8 @@ from viz_app.session import AppData, Session
 
 log = logging.getLogger("viz_app")
 
+PANEL_PX = 480  # width of the docked control panel
+
 
 def _origin(text: str) -> str:
     try:
@@ -68,6 +70,9 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
                         help="aircraft type for the mass filter (default: the file's typecode)")
     parser.add_argument("--target", metavar="ICAO24",
                         help="aircraft of the mass estimate (default: the longest usable climb)")
+    parser.add_argument("--share", action="store_true",
+                        help="show viser's Share button, which offers a public address through "
+                             "viser's relay (off: the server stays on --host)")
     own = parser.add_mutually_exclusive_group()
     own.add_argument("--own", metavar="ICAO24",
                      help="wind filter, airborne mode: this aircraft's track is the own track")
@@ -80,7 +85,7 @@ class App:
     """A running server and its sessions, one per connected client."""
 
     def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
-                 allow_origins: Sequence[str] = ()) -> None:
+                 allow_origins: Sequence[str] = (), share: bool = False) -> None:
         self.data = data
         self.sessions: dict[int, Session] = {}
         self._gone: set[int] = set()  # clients that left while their session was being built
@@ -90,7 +95,12 @@ class App:
             self.server = viser.ViserServer(host=host, port=port, label="viz-app",
                                             verbose=False)
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
-                                        show_logo=False, brand_color=(31, 119, 180))
+                                        show_logo=False, show_share_button=share,
+                                        brand_color=(31, 119, 180))
+        # the panel holds plots: docked on the right (the scene is not covered), wider than
+        # viser's "large" (400 px), still leaving most of a 1366 px screen to the scene
+        self.server.gui.main_panel.dock_right()
+        self.server.gui.main_panel.set_width(PANEL_PX)
         self._set_camera()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -149,7 +159,8 @@ def build_app(args: argparse.Namespace) -> App:
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
     return App(data, host=args.host, port=args.port,
-               allow_origins=getattr(args, "allow_origin", ()) or ())
+               allow_origins=getattr(args, "allow_origin", ()) or (),
+               share=bool(getattr(args, "share", False)))
 
 
 def reachable_url(host: str, port: int) -> str:

@@ -34,10 +34,12 @@ from viz_app.controls import Guard, PlaybackControls
 from viz_app.export import SessionState
 from viz_app.export_tab import ExportTab, record_scene
 from viz_app.learn import LearnTab
+from viz_app.legend import add_legend
 from viz_app.mass_tab import MassTab
 from viz_app.noise_debugging import NoiseDebugging
 from viz_app.playback import FPS, Playback
 from viz_app.scene.terminal import TerminalScene
+from viz_app.tour import Tour
 from viz_app.wind_tab import WindTab
 
 log = logging.getLogger("viz_app")
@@ -68,6 +70,7 @@ class Session:
             current=self._current_settings, notify=lambda t, b, _e: self.notify(t, b),
             closed=threading.Event())
         self._wind_seen: WindEstimate | None = None
+        self.legend = add_legend(gui)
         tabs = gui.add_tab_group()
         with tabs.add_tab("Wind"):
             self.wind = WindTab(app, gui, self.guard, self.redraw)
@@ -89,6 +92,7 @@ class Session:
                                   consistency=self._consistency_lesson)
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self.recording)
+        self.tour = Tour(gui, self.guard, self)
         self._ready = True
         self.playback.seek(self._initial_time())
         self.playback.start()

@@ -36,7 +36,7 @@ from core.mass.filter import (
     step,
 )
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
-from core.mass.performance import Performance, performance
+from core.mass.performance import Performance, known_types, performance
 from core.mass.segment import (
     NO_CLIMB,
     ClimbSegment,
@@ -84,6 +84,7 @@ __all__ = [
     "effective_sample_size",
     "estimate_mass",
     "initialise",
+    "known_types",
     "noise_model",
     "performance",
     "pick_target",

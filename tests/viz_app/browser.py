@@ -4,6 +4,7 @@ benchmark and scripts/screenshot.py). Flags and locators: ../shared/notes (viser
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -12,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 CHROMIUM = Path("/usr/bin/chromium")
+READY = re.compile(r"^(Connected|viz-app)$")
 # Software WebGL on a shared 2-core machine: at a load average of 15 the page took over 30 s to
 # connect and to take a click (the app's and the previous version alike), at 1-3 a few seconds.
 # The browser test checks what happens, not how fast: every wait on the page may take this long.
@@ -34,7 +36,8 @@ CANVAS_COLOURS_JS = """() => {
 
 
 @contextmanager
-def chromium_page(url: str, width: int = 1600, height: int = 1000) -> Iterator[Any]:
+def chromium_page(url: str, width: int = 1600, height: int = 1000,
+                  init_script: str | None = None, connect_s: float | None = None) -> Iterator[Any]:
     from playwright.sync_api import sync_playwright
 
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
@@ -43,9 +46,14 @@ def chromium_page(url: str, width: int = 1600, height: int = 1000) -> Iterator[A
             viewport={"width": width, "height": height})
         try:
             ctx.set_default_timeout(PAGE_TIMEOUT_MS)
+            if init_script:
+                ctx.add_init_script(init_script)
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
             page.goto(url)
-            page.get_by_text("Connected", exact=True).wait_for(timeout=PAGE_TIMEOUT_MS)
+            # viser's panel says "Connected" until the server's theme gives its label
+            # ("viz-app"): a loaded machine can miss the first, so either will do
+            page.get_by_text(READY).first.wait_for(
+                timeout=PAGE_TIMEOUT_MS if connect_s is None else connect_s * 1000)
             yield page
         finally:
             ctx.close()
