@@ -35,33 +35,26 @@ Added by the loader: ``east_m``, ``north_m`` (local ENU around :attr:`Flight.ori
 
 from __future__ import annotations
 
-import csv
 import functools
-import io
-import os
-import re
-import stat
-import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from pandas.api.types import union_categoricals
 
 from core.errors import FlightDataError, count_dropped
+from core.flight_files import FRAME_COLUMNS, REQUIRED, read_bytes, read_csv, read_json_lines
 from core.geo import to_enu
-from core.limits import UNIX_S_MAX, file_cap
+from core.limits import UNIX_S_MAX
 from core.units import FPM, FT, KT
 
-REQUIRED = ("timestamp", "icao24", "latitude", "longitude", "altitude")
 OPTIONAL_TEXT = ("callsign", "typecode")
 OPTIONAL_NUMERIC = (
     "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
     "wind_speed", "wind_direction", "mass", "thrust_setting",
 )
-CANONICAL = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
+CANONICAL: tuple[str, ...] = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
 
 # Plausibility limits; a value outside drops its row (counted under the column's name).
 LIMITS: dict[str, tuple[float, float]] = {
@@ -91,8 +84,6 @@ OPENSKY = {
     "vertrate": ("vertical_rate", 1.0 / FPM),
     "callsign": ("callsign", None),
 }
-_HEX_FIELD = re.compile(r"[0-9A-Fa-f]{6}|[0-9A-Fa-f]{14}|[0-9A-Fa-f]{28}")  # icao24 or a frame
-FRAME_COLUMNS = ("frame", "rawmsg", "msg", "hex", "raw")
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
 
@@ -152,15 +143,15 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     Raises :class:`FlightDataError` when nothing usable can be read.
     """
     path = Path(path)
-    data = _read_bytes(path)
+    data = read_bytes(path)
     first = data.lstrip()[:1]
     if first == b"[":
         raise FlightDataError(path, "a JSON array; expected JSON lines (one object per line) "
                                     "or CSV")
     if first == b"{":
-        raw, line_of_row = _read_json_lines(path, data)
+        raw, line_of_row = read_json_lines(path, data)
     else:
-        raw, line_of_row = _read_csv(path, data)
+        raw, line_of_row = read_csv(path, data)
     del data
     columns = {str(c).lower().strip(): c for c in raw.columns}
     dropped: dict[str, int] = {}
@@ -235,227 +226,6 @@ def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
         if len(low) >= 10:
             return float(low["latitude"].median()), float(low["longitude"].median())
     return float(table["latitude"].median()), float(table["longitude"].median())
-
-
-# --- reading -------------------------------------------------------------------------------
-
-
-READ_CHUNK = 1 << 24
-
-
-def _read_bytes(path: Path) -> bytes:
-    """The file's bytes (gunzipped), refused before reading when it is not a regular file or
-    over the caps of :data:`core.limits.FILE_CAPS`."""
-    max_bytes = file_cap("VIZ_APP_MAX_BYTES")
-    try:
-        # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
-    except FileNotFoundError:
-        raise FlightDataError(path, "file not found") from None
-    except IsADirectoryError:
-        raise FlightDataError(path, "is a folder, not a flight file") from None
-    except OSError as exc:
-        raise FlightDataError(path, f"cannot read ({exc.strerror})") from None
-    mode = os.fstat(fd).st_mode
-    if not stat.S_ISREG(mode):
-        os.close(fd)
-        if stat.S_ISDIR(mode):
-            raise FlightDataError(path, "is a folder, not a flight file")
-        kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
-                if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
-                if stat.S_ISSOCK(mode) else "not a regular file")
-        raise FlightDataError(path, f"is {kind}; give a regular flight file")
-    with os.fdopen(fd, "rb") as f:
-        os.set_blocking(fd, True)
-        size = os.fstat(fd).st_size
-        if size > max_bytes:
-            raise FlightDataError(path, f"{size:,} bytes, over the limit of {max_bytes:,} "
-                                        f"(VIZ_APP_MAX_BYTES)")
-        try:
-            head = f.read(2)
-            data = _gunzip(path, f, max_bytes) if head == b"\x1f\x8b" else head + f.read()
-        except OSError as exc:
-            raise FlightDataError(path, f"cannot read ({exc.strerror or exc})") from None
-    if not data.strip():
-        raise FlightDataError(path, "file is empty")
-    _check_text(path, data[:65536])
-    rows, max_rows = data.count(b"\n"), file_cap("VIZ_APP_MAX_ROWS")
-    if rows > max_rows:
-        raise FlightDataError(path, f"{rows:,} lines, over the limit of {max_rows:,} rows "
-                                    f"(VIZ_APP_MAX_ROWS)")
-    return data
-
-
-def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int) -> bytes:
-    """Decompress gzip member after member, refusing as soon as the output passes the cap."""
-    out = bytearray()
-    inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
-    pending = b"\x1f\x8b" + f.read(READ_CHUNK)
-    checked = False  # a binary file is refused after its first 64 KiB, not its whole size
-    try:
-        while pending:
-            out += inflate.decompress(pending, max_bytes + 1 - len(out))
-            if len(out) > max_bytes:
-                raise FlightDataError(path, f"decompresses to more than {max_bytes:,} bytes, "
-                                            f"the limit (VIZ_APP_MAX_BYTES)")
-            if not checked and len(out) >= 65536:
-                _check_text(path, bytes(out[:65536]))
-                checked = True
-            if inflate.unconsumed_tail:
-                pending = inflate.unconsumed_tail
-            elif inflate.eof:  # another member may follow
-                pending = inflate.unused_data or f.read(READ_CHUNK)
-                inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
-                if not pending.strip(b"\x00"):
-                    break
-            else:
-                pending = f.read(READ_CHUNK)
-                if not pending:
-                    raise FlightDataError(path, "broken gzip file (it ends early)")
-    except zlib.error as exc:
-        raise FlightDataError(path, f"broken gzip file ({exc})") from None
-    return bytes(out)
-
-
-def _check_text(path: Path, head: bytes) -> None:
-    if b"\x00" in head:
-        raise FlightDataError(path, "binary file, expected CSV or JSON lines text")
-    try:
-        head.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        if exc.start < len(head) - 4:  # not only a character cut at the end of the sample
-            raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or "
-                                        f"JSON lines") from None
-
-
-TEXT_COLUMNS = ("icao24", "callsign", "typecode")
-
-
-def _header(path: Path, data: bytes) -> list[str]:
-    end = data.find(b"\n")
-    line = (data if end < 0 else data[:end]).decode("utf-8-sig", errors="replace")
-    names = next(csv.reader([line]), [])
-    max_columns = file_cap("VIZ_APP_MAX_COLUMNS")
-    if len(names) > max_columns:
-        raise FlightDataError(path, f"{len(names):,} columns, over the limit of {max_columns:,} "
-                                    f"(VIZ_APP_MAX_COLUMNS)", row=1)
-    return names
-
-
-def _read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
-    names = _header(path, data)
-    # Text columns as categories (one string per distinct value, not per row); raw frames as
-    # text; every other column as pandas infers it: numbers, or text where a cell is bad.
-    dtype: dict[str, str] = {}
-    for name in names:
-        key = name.lower().strip()
-        if key in TEXT_COLUMNS:
-            dtype[name] = "category"
-        elif key in FRAME_COLUMNS:
-            dtype[name] = "str"
-    try:
-        # in pieces: the parser's own buffers then grow with a piece, not with the file
-        chunks = list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
-                                  keep_default_na=False, na_values=[""], encoding="utf-8-sig",
-                                  low_memory=False, chunksize=CSV_CHUNK_ROWS))
-        raw = _concat_chunks(chunks) if chunks else pd.DataFrame(columns=names)
-        del chunks
-    except pd.errors.ParserError as exc:
-        raise FlightDataError(path, f"CSV does not parse: {str(exc).strip().splitlines()[-1]}") \
-            from None
-    except pd.errors.EmptyDataError:
-        raise FlightDataError(path, "file is empty") from None
-    except UnicodeDecodeError as exc:
-        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
-                                    f"lines") from None
-    if raw.empty:
-        raise FlightDataError(path, "header but no data rows")
-    if all(_looks_like_number(c) or _HEX_FIELD.fullmatch(c) for c in map(str, raw.columns)):
-        # A header-less frame file such as pyModeS' samples: ts, icao, hex
-        raw = pd.read_csv(io.BytesIO(data), dtype=str, header=None, encoding="utf-8-sig")
-        if raw.shape[1] == 3:
-            raw.columns = ["timestamp", "icao24", "frame"]
-        elif raw.shape[1] == 2:
-            raw.columns = ["timestamp", "frame"]
-        else:
-            raise FlightDataError(path, "no header row; expected column names such as "
-                                        + ", ".join(REQUIRED))
-        return raw, np.arange(1, len(raw) + 1)
-    return raw, np.arange(2, len(raw) + 2)  # line numbers, header is line 1
-
-
-_NOT_BRACKETS = bytes(sorted(set(range(256)) - set(b"[]{}")))
-
-
-CSV_CHUNK_ROWS = 1_000_000
-
-
-def _concat_chunks(chunks: list[pd.DataFrame]) -> pd.DataFrame:
-    """One table from the parser's pieces; category columns keep one set of categories."""
-    if len(chunks) == 1:
-        return chunks[0]
-    columns = list(chunks[0].columns)
-    categorical = [c for c in columns
-                   if all(isinstance(ch[c].dtype, pd.CategoricalDtype) for ch in chunks)]
-    merged = {c: union_categoricals([ch[c] for ch in chunks]) for c in categorical}
-    for ch in chunks:
-        ch.drop(columns=categorical, inplace=True)
-    raw = pd.concat(chunks, ignore_index=True)
-    for c in categorical:
-        raw[c] = pd.Categorical(merged[c])
-    return raw[columns]
-
-
-def _json_depth(data: bytes) -> int:
-    """Deepest nesting of [ and { (an upper bound: brackets inside strings count too)."""
-    brackets = np.frombuffer(data.translate(None, _NOT_BRACKETS), dtype=np.uint8)
-    if not brackets.size:
-        return 0
-    step = np.where((brackets == ord("[")) | (brackets == ord("{")), 1, -1).astype(np.int32)
-    return int(np.cumsum(step).max())
-
-
-def _read_json_lines(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
-    max_depth = file_cap("VIZ_APP_MAX_JSON_DEPTH")
-    depth = _json_depth(data)
-    if depth > max_depth:
-        raise FlightDataError(path, f"JSON nested {depth} levels deep, over the limit of "
-                                    f"{max_depth} (VIZ_APP_MAX_JSON_DEPTH); expected one flat "
-                                    f"object per line")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
-                                    f"lines") from None
-    try:
-        raw = pd.read_json(io.StringIO(text), lines=True, dtype=False)
-    except (ValueError, RecursionError) as exc:
-        line = _first_bad_json_line(text)
-        raise FlightDataError(path, f"JSON lines do not parse ({str(exc).splitlines()[0]})",
-                              row=line) from None
-    if raw.empty:
-        raise FlightDataError(path, "no records")
-    return raw, np.arange(1, len(raw) + 1)
-
-
-def _first_bad_json_line(text: str) -> int | None:
-    import json
-
-    for i, line in enumerate(text.splitlines(), start=1):
-        if line.strip():
-            try:
-                json.loads(line)
-            except ValueError:
-                return i
-    return None
-
-
-def _looks_like_number(s: str) -> bool:
-    try:
-        float(s)
-    except ValueError:
-        return False
-    return True
 
 
 def _from_opensky(raw: pd.DataFrame, columns: dict[str, str]) -> pd.DataFrame:

@@ -110,3 +110,13 @@ def test_the_core_imports_no_app_and_has_no_cycle() -> None:
                     if m.split(".")[0] == "viz_app"], f"{path} imports viz_app"
     cycle = find_cycle(_core_graph())
     assert cycle is None, "import cycle in the core: " + " -> ".join(cycle or [])
+
+
+MAX_CORE_LINES = 400
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "core").rglob("*.py")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_core_modules_stay_small(path: Path) -> None:
+    n = len(path.read_text(encoding="utf-8").splitlines())
+    assert n <= MAX_CORE_LINES, f"{path.relative_to(ROOT)} has {n} lines (at most {MAX_CORE_LINES})"
