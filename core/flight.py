@@ -38,9 +38,7 @@ Added by the loader: ``east_m``, ``north_m`` (local ENU around :attr:`Flight.ori
 
 from __future__ import annotations
 
-import gzip
-import io
-import re
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,16 +47,17 @@ import numpy as np
 import pandas as pd
 
 from core.errors import FlightDataError, count_dropped
+from core.flight_files import FRAME_COLUMNS, REQUIRED, read_bytes, read_csv, read_json_lines
 from core.geo import to_enu
+from core.limits import UNIX_S_MAX
 from core.units import FPM, FT, KT
 
-REQUIRED = ("timestamp", "icao24", "latitude", "longitude", "altitude")
 OPTIONAL_TEXT = ("callsign", "typecode", "temperature_source")
 OPTIONAL_NUMERIC = (
     "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
     "wind_speed", "wind_direction", "mass", "thrust_setting", "temperature",
 )
-CANONICAL = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
+CANONICAL: tuple[str, ...] = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
 
 # Plausibility limits; a value outside drops its row (counted under the column's name).
 LIMITS: dict[str, tuple[float, float]] = {
@@ -89,8 +88,6 @@ OPENSKY = {
     "vertrate": ("vertical_rate", 1.0 / FPM),
     "callsign": ("callsign", None),
 }
-_HEX_FIELD = re.compile(r"[0-9A-Fa-f]{6}|[0-9A-Fa-f]{14}|[0-9A-Fa-f]{28}")  # icao24 or a frame
-FRAME_COLUMNS = ("frame", "rawmsg", "msg", "hex", "raw")
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
 
@@ -107,6 +104,7 @@ class Flight:
     rows_in: int
     dropped: Mapping[str, int] = field(default_factory=dict)
     origin: tuple[float, float] = (0.0, 0.0)  # lat, lon (deg) of the ENU frame
+    notes: tuple[str, ...] = ()  # how the file was read, when it was not the plain way
 
     @property
     def aircraft(self) -> list[str]:
@@ -115,7 +113,13 @@ class Flight:
 
     def track(self, icao24: str) -> pd.DataFrame:
         """Reports of one aircraft, in time order."""
-        return self.frame[self.frame["icao24"] == icao24.lower()]
+        rows = self._rows_of.get(str(icao24).lower())
+        return self.frame.iloc[rows if rows is not None else []]
+
+    @functools.cached_property
+    def _rows_of(self) -> dict[str, np.ndarray]:
+        # one pass over the file instead of a string comparison of every row per aircraft
+        return self.frame.groupby("icao24", sort=False).indices
 
     def has(self, column: str) -> bool:
         """Whether the column exists and holds at least one value."""
@@ -129,6 +133,8 @@ class Flight:
         if self.dropped:
             reasons = ", ".join(f"{n} {why}" for why, n in sorted(self.dropped.items()))
             text += f"; dropped {sum(self.dropped.values())} rows ({reasons})"
+        for note in self.notes:
+            text += f"; {note}"
         return text
 
 
@@ -141,14 +147,19 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     Raises :class:`FlightDataError` when nothing usable can be read.
     """
     path = Path(path)
-    text = _read_text(path)
-    first = text.lstrip()[:1]
-    if first in ("{", "["):
-        raw, line_of_row = _read_json_lines(path, text)
+    data = read_bytes(path)
+    first = data.lstrip()[:1]
+    if first == b"[":
+        raise FlightDataError(path, "a JSON array; expected JSON lines (one object per line) "
+                                    "or CSV")
+    if first == b"{":
+        raw, line_of_row = read_json_lines(path, data)
     else:
-        raw, line_of_row = _read_csv(path, text)
-    columns = {c.lower().strip(): c for c in raw.columns}
+        raw, line_of_row = read_csv(path, data)
+    del data
+    columns = {str(c).lower().strip(): c for c in raw.columns}
     dropped: dict[str, int] = {}
+    notes: list[str] = []
     frame_col = next((columns[c] for c in FRAME_COLUMNS if c in columns), None)
     if frame_col is not None:
         from core.adsb import decode_frames  # pyModeS is only needed for raw frames
@@ -158,13 +169,19 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
             raise FlightDataError(path, f"raw frames in column '{frame_col}' but no timestamp "
                                         f"column (one of {', '.join(TIME_COLUMNS)})")
         frames = pd.DataFrame({
-            "timestamp": _parse_time(raw[time_col]),
+            "timestamp": _unix_seconds(_parse_time(raw[time_col]), notes),
             "frame": raw[frame_col].astype("string").str.strip(),
             "line": line_of_row,
         })
         bad_time = frames["timestamp"].isna()
         _count(dropped, "timestamp does not parse", bad_time, frames["line"], path, time_col)
         frames = frames[~bad_time]
+        t = frames["timestamp"].to_numpy(dtype=float)
+        out_of_range = pd.Series(~np.isfinite(t) | (t < 0.0) | (t >= UNIX_S_MAX),
+                                 index=frames.index)
+        _count(dropped, "timestamp out of range [1970, 2100)", out_of_range, frames["line"],
+               path, time_col)
+        frames = frames[~out_of_range]
         decoded, decode_dropped = decode_frames(frames, path, progress=progress)
         for why, n in decode_dropped.items():
             count_dropped(dropped, why, n)
@@ -185,7 +202,9 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
         table = pd.DataFrame({c: raw[columns[c]] for c in CANONICAL if c in columns})
         table["line"] = line_of_row
         fmt = "project"
-    table = _clean(table, path, dropped, fmt)
+    rows_in = len(raw)
+    del raw  # the table holds what is needed of it
+    table = _clean(table, path, dropped, fmt, notes)
     if table.empty:
         raise FlightDataError(path, "no usable reports: every row was dropped ("
                               + ", ".join(f"{n} {why}" for why, n in dropped.items()) + ")")
@@ -195,8 +214,9 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
                  table["altitude"].to_numpy() * FT, *origin)
     table["east_m"], table["north_m"] = enu[0], enu[1]
     table["up_m"] = table["altitude"].to_numpy() * FT
-    return Flight(frame=table, path=path, fmt=fmt, rows_in=len(raw),
-                  dropped=dropped, origin=(float(origin[0]), float(origin[1])))
+    return Flight(frame=table, path=path, fmt=fmt, rows_in=rows_in,
+                  dropped=dropped, origin=(float(origin[0]), float(origin[1])),
+                  notes=tuple(notes))
 
 
 def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
@@ -210,91 +230,6 @@ def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
         if len(low) >= 10:
             return float(low["latitude"].median()), float(low["longitude"].median())
     return float(table["latitude"].median()), float(table["longitude"].median())
-
-
-# --- reading -------------------------------------------------------------------------------
-
-
-def _read_text(path: Path) -> str:
-    if not path.exists():
-        raise FlightDataError(path, "file not found")
-    if path.is_dir():
-        raise FlightDataError(path, "is a folder, not a flight file")
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise FlightDataError(path, f"cannot read ({exc.strerror})") from None
-    if not data.strip():
-        raise FlightDataError(path, "file is empty")
-    if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError) as exc:
-            raise FlightDataError(path, f"broken gzip file ({exc})") from None
-    if b"\x00" in data[:65536]:
-        raise FlightDataError(path, "binary file, expected CSV or JSON lines text")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
-                                    f"lines") from None
-
-
-def _read_csv(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
-    try:
-        raw = pd.read_csv(io.StringIO(text), dtype=str, skip_blank_lines=True,
-                          keep_default_na=False, na_values=[""])
-    except pd.errors.ParserError as exc:
-        raise FlightDataError(path, f"CSV does not parse: {str(exc).strip().splitlines()[-1]}") \
-            from None
-    except pd.errors.EmptyDataError:
-        raise FlightDataError(path, "file is empty") from None
-    if raw.empty:
-        raise FlightDataError(path, "header but no data rows")
-    if all(_looks_like_number(c) or _HEX_FIELD.fullmatch(c) for c in map(str, raw.columns)):
-        # A header-less frame file such as pyModeS' samples: ts, icao, hex
-        raw = pd.read_csv(io.StringIO(text), dtype=str, header=None)
-        if raw.shape[1] == 3:
-            raw.columns = ["timestamp", "icao24", "frame"]
-        elif raw.shape[1] == 2:
-            raw.columns = ["timestamp", "frame"]
-        else:
-            raise FlightDataError(path, "no header row; expected column names such as "
-                                        + ", ".join(REQUIRED))
-        return raw, np.arange(1, len(raw) + 1)
-    return raw, np.arange(2, len(raw) + 2)  # line numbers, header is line 1
-
-
-def _read_json_lines(path: Path, text: str) -> tuple[pd.DataFrame, np.ndarray]:
-    try:
-        raw = pd.read_json(io.StringIO(text), lines=True, dtype=False)
-    except ValueError as exc:
-        line = _first_bad_json_line(text)
-        raise FlightDataError(path, f"JSON lines do not parse ({str(exc).splitlines()[0]})",
-                              row=line) from None
-    if raw.empty:
-        raise FlightDataError(path, "no records")
-    return raw, np.arange(1, len(raw) + 1)
-
-
-def _first_bad_json_line(text: str) -> int | None:
-    import json
-
-    for i, line in enumerate(text.splitlines(), start=1):
-        if line.strip():
-            try:
-                json.loads(line)
-            except ValueError:
-                return i
-    return None
-
-
-def _looks_like_number(s: str) -> bool:
-    try:
-        float(s)
-    except ValueError:
-        return False
-    return True
 
 
 def _from_opensky(raw: pd.DataFrame, columns: dict[str, str]) -> pd.DataFrame:
@@ -338,8 +273,53 @@ def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series |
     count_dropped(dropped, why, n)
 
 
-def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -> pd.DataFrame:
-    table = table.copy()
+def _distinct(column: pd.Series) -> tuple[np.ndarray, pd.Series]:
+    """Codes (-1: missing) and distinct values of a text column; categories are used as read."""
+    if isinstance(column.dtype, pd.CategoricalDtype):
+        return column.cat.codes.to_numpy(), pd.Series(column.cat.categories, dtype=object)
+    codes, uniques = pd.factorize(column, use_na_sentinel=True)
+    return codes, pd.Series(uniques, dtype=object)
+
+
+def _per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Series:
+    """``fn`` applied once per distinct value of a text column (a file has few aircraft and
+    many rows), as a ``string`` column of the same index."""
+    codes, uniques = _distinct(column)
+    mapped = fn(uniques).astype("string")
+    values = np.append(mapped.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
+    return pd.Series(pd.array(values[codes], dtype="string"), index=column.index)
+
+
+def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:
+    """Addresses stripped and in lower case, and whether each is 6 hex digits (tested once
+    per distinct address)."""
+    codes, uniques = _distinct(column)
+    clean = uniques.astype("string").str.strip().str.lower()
+    ok = clean.str.fullmatch(r"[0-9a-f]{6}").fillna(False).to_numpy(dtype=bool)
+    values = np.append(clean.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
+    return (pd.Series(pd.array(values[codes], dtype="string"), index=column.index),
+            pd.Series(np.append(ok, False)[codes], index=column.index))
+
+
+def _unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
+    """Unix seconds; a file whose median time is too large for seconds since 1970-2100 but
+    fits as milliseconds, microseconds or nanoseconds is converted (and a note says so)."""
+    finite = t[np.isfinite(t.to_numpy(dtype=float))]
+    if finite.empty:
+        return t
+    median = float(finite.median())
+    if median < UNIX_S_MAX:
+        return t
+    for unit, factor in (("milliseconds", 1e3), ("microseconds", 1e6), ("nanoseconds", 1e9)):
+        if 0.0 <= median / factor < UNIX_S_MAX:
+            notes.append(f"timestamps read as unix {unit}")
+            return t / factor
+    return t
+
+
+def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
+           notes: list[str]) -> pd.DataFrame:
+    table = table.copy(deep=False)  # new columns replace, never overwrite, the caller's
     lines = table["line"]
     keep = pd.Series(True, index=table.index)
 
@@ -361,10 +341,15 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -
     if fmt != "modes":
         parsed = _parse_time(table["timestamp"])
         reject("timestamp does not parse", parsed.isna() & table["timestamp"].notna(), "timestamp")
+        parsed = _unix_seconds(parsed, notes)
         table["timestamp"] = parsed
-    icao = table["icao24"].astype("string").str.strip().str.lower()
-    reject("icao24 not 6 hex digits", ~icao.str.fullmatch(r"[0-9a-f]{6}").fillna(False),
-           "icao24")
+    t = table["timestamp"].to_numpy(dtype=float)
+    with np.errstate(invalid="ignore"):
+        reject("timestamp not finite", pd.Series(np.isinf(t), index=table.index), "timestamp")
+        reject("timestamp out of range [1970, 2100)",
+               pd.Series((t < 0.0) | (t >= UNIX_S_MAX), index=table.index), "timestamp")
+    icao, valid = _clean_icao24(table["icao24"])
+    reject("icao24 not 6 hex digits", ~valid, "icao24")
     table["icao24"] = icao
     for col in ("latitude", "longitude", "altitude", *OPTIONAL_NUMERIC):
         if col not in table:
@@ -379,11 +364,19 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str) -
             lo, hi = LIMITS[col]
             reject(f"{col} out of range [{lo:g}, {hi:g}]", (parsed < lo) | (parsed > hi), col)
     for col in OPTIONAL_TEXT:
-        table[col] = (table[col].astype("string").str.strip() if col in table
-                      else pd.Series(pd.NA, index=table.index, dtype="string"))
-    table["typecode"] = table["typecode"].str.upper()
+        table[col] = (_per_value(table[col], lambda v: v.astype("string").str.strip())
+                      if col in table else pd.Series(pd.NA, index=table.index, dtype="string"))
+    table["typecode"] = _per_value(table["typecode"], lambda v: v.str.upper())
     table = table[keep].drop(columns="line")
     table = table[list(CANONICAL)]
+    # Sort by time, then by every column, so a shuffled file gives the same table. When no
+    # two rows share a (time, aircraft), the first two keys decide and no row is a duplicate.
+    codes, _ = pd.factorize(table["icao24"], sort=True)
+    t = table["timestamp"].to_numpy(dtype=float)
+    order = np.lexsort((codes, t))
+    ties = (np.diff(t[order]) == 0) & (np.diff(codes[order]) == 0)
+    if not ties.any():
+        return table.iloc[order].reset_index(drop=True)
     before = len(table)
     table = table.drop_duplicates()
     count_dropped(dropped, "exact duplicates", before - len(table))

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from core import FlightDataError, ParameterError, limit_blas_threads
+from core import FlightDataError, ParameterError, limit_blas_threads, write_output
 
 EXIT_BAD_INPUT = 2
 
@@ -62,18 +62,36 @@ def cmd_estimate(argv: Sequence[str]) -> int:
 
 
 def _write_json(path: Path, data: dict[str, object]) -> None:
-    """Write atomically, so an interrupted run never leaves half a file over the user's."""
-    tmp = path.with_name(path.name + ".part")
+    """Through a unique temporary file renamed over ``path`` (core.output_file): an
+    interrupted or failed run leaves the user's file as it was and no temporary file."""
     try:
-        tmp.write_text(json.dumps(data, allow_nan=False) + "\n")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise ParameterError(f"--json {path}: cannot write ({exc.strerror})") from None
+        text = json.dumps(data, allow_nan=False) + "\n"
     except ValueError as exc:  # a NaN or infinity: not JSON
-        tmp.unlink(missing_ok=True)
         raise ParameterError(f"--json {path}: the estimate holds a value JSON cannot hold "
                              f"({exc})") from None
+    write_output(path, text, "--json")
+
+
+def cmd_score(argv: Sequence[str]) -> int:
+    from core import load_flight
+    from viz_app.commands.wind import add_score_arguments, run_score
+
+    p = _Parser(prog="viz-app score",
+                description="Score the wind filter on aircraft it has not seen: hold out a share "
+                            "of the aircraft, predict their reports from the profile of the "
+                            "others, compare with persistence, the 10-min bin mean and the "
+                            "power law.")
+    p.add_argument("--flight", required=True, type=Path, help="flight file (CSV, JSON lines)")
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the scores as JSON")
+    add_score_arguments(p)
+    args = p.parse_args(argv)
+    flight = load_flight(args.flight)
+    result = run_score(args, flight)
+    print(result.table())
+    if args.json:
+        _write_json(args.json, {"wind_score": result.to_json()})
+        print(f"wrote {args.json}")
+    return 0
 
 
 def cmd_simulate(argv: Sequence[str]) -> int:
@@ -100,13 +118,14 @@ def cmd_serve(argv: Sequence[str]) -> int:
 
     p = _Parser(
         prog="viz-app", description="Browser tutor for the wind-profile Kalman filter and the "
-        "mass/thrust particle filter. Subcommands: estimate, simulate, reproduce "
+        "mass/thrust particle filter. Subcommands: estimate, simulate, score, reproduce "
         "(see viz-app estimate -h).")
     add_serve_arguments(p)
     return serve(p.parse_args(argv))
 
 
-COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate, "reproduce": cmd_reproduce}
+COMMANDS = {"estimate": cmd_estimate, "simulate": cmd_simulate, "score": cmd_score,
+            "reproduce": cmd_reproduce}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

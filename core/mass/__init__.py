@@ -14,13 +14,17 @@ Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterP
 :func:`step` by hand).
 """
 
+from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState, ridge_of_cloud
 from core.mass.estimate import (
+    EVIDENCE,
     MassEstimate,
     MassRun,
+    choose_by_evidence,
     converged_after,
     estimate_mass,
     prepare_mass_run,
+    run_prepared,
 )
 from core.mass.filter import (
     FilterParams,
@@ -32,7 +36,7 @@ from core.mass.filter import (
     step,
 )
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
-from core.mass.performance import Performance, performance
+from core.mass.performance import Performance, known_types, performance
 from core.mass.segment import (
     NO_CLIMB,
     ClimbSegment,
@@ -56,13 +60,55 @@ from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
-    "DEFAULT_SEGMENT_CHOICE", "KERNELS", "MAX_THRUST_ERROR", "NOISE_CHOICES", "NOISE_MODELS",
-    "NO_CLIMB", "OBSERVABLES", "RESAMPLERS", "SEGMENT_CHOICES", "STATE_FIELDS", "TABLE_IV",
-    "THRUST_ERROR", "ARParams", "ClimbSegment", "FilterParams", "FilterState", "MassEstimate",
-    "MassRun", "MassSettings", "MassSnapshot", "NoiseModel", "NotApplicable", "Observable",
-    "Observation", "Performance", "PointMassState", "SegmentWindow", "WholeClimbEstimate",
-    "WindProfile", "climb_segment", "converged_after", "effective_sample_size", "estimate_mass",
-    "estimate_segments", "estimate_whole_climb", "initialise", "noise_model", "performance",
-    "pick_target", "prepare_mass_run", "resample", "ridge_of_cloud", "run_mass_filter",
-    "simulate_climb", "step",
+    "DEFAULT_SEGMENT_CHOICE",
+    "EVIDENCE",
+    "KERNELS",
+    "MAX_THRUST_ERROR",
+    "NOISE_CHOICES",
+    "NOISE_MODELS",
+    "NO_CLIMB",
+    "OBSERVABLES",
+    "RESAMPLERS",
+    "SEGMENT_CHOICES",
+    "STATE_FIELDS",
+    "TABLE_IV",
+    "THRUST_ERROR",
+    "ARParams",
+    "ClimbSegment",
+    "FilterParams",
+    "FilterState",
+    "MassEstimate",
+    "MassRun",
+    "MassSettings",
+    "MassSnapshot",
+    "NoiseModel",
+    "NotApplicable",
+    "Observable",
+    "Observation",
+    "Performance",
+    "PointMassState",
+    "SegmentWindow",
+    "StepConsistency",
+    "WholeClimbEstimate",
+    "WindProfile",
+    "choose_by_evidence",
+    "climb_segment",
+    "converged_after",
+    "coverage",
+    "effective_sample_size",
+    "estimate_mass",
+    "estimate_segments",
+    "estimate_whole_climb",
+    "initialise",
+    "known_types",
+    "noise_model",
+    "performance",
+    "pick_target",
+    "prepare_mass_run",
+    "resample",
+    "ridge_of_cloud",
+    "run_mass_filter",
+    "run_prepared",
+    "simulate_climb",
+    "step",
 ]

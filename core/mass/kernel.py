@@ -62,9 +62,8 @@ def liu_west_moments(p: PointMassState, params: FilterParams, w: np.ndarray | No
     # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
     V00 = max(V00, 1e-2 * params.kernel_m ** 2)
     V11 = max(V11, 1e-2 * params.sigma_kernel_eta ** 2)
-    # float32 moments of a cloud collapsed onto the m–η ridge can give |ρ| ≥ 1: keep V PD
-    bound = (1.0 - 1e-6) * float(np.sqrt(V00 * V11))
-    V01 = min(max(V01, -bound), bound)
+    # a cloud on a line (few distinct ancestors) has |corr| = 1, above it in float32 round-off
+    V01 = float(np.clip(V01, -0.999 * np.sqrt(V00 * V11), 0.999 * np.sqrt(V00 * V11)))
     V = np.array([[V00, V01], [V01, V11]])
     L = np.linalg.cholesky(h2 * V + 1e-12 * np.eye(2))
     return a, mu_m, mu_e, L, dm, de

@@ -53,7 +53,7 @@ from core.mass.filter import Observation
 from core.mass.noise import OBSERVABLES, Observable, summarise_category
 from core.mass.temperature import temperature_deviation, temperature_source
 from core.mass.window import SegmentWindow
-from core.timegrid import interpolate_reports, whole_seconds
+from core.timegrid import EMPTY_GAP_S, interpolate_reports, seconds_grid
 from core.units import FPM, FT, KT
 from core.vectors import components, uv_from_speed_direction
 
@@ -118,7 +118,7 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
         raise ParameterError(f"no aircraft {icao24} in {flight.path.name}; aircraft there: "
                              + ", ".join(flight.aircraft[:20]))
     t = rep["timestamp"].to_numpy(dtype=float)
-    grid = whole_seconds(t.min(), t.max())
+    grid = seconds_grid(t)
 
     def col(name: str) -> np.ndarray:
         return rep[name].to_numpy(dtype=float)
@@ -286,6 +286,10 @@ def climb_segment(flight: Flight, icao24: str,
             raise NotApplicable(f"segment {span} holds fewer than 2 seconds with position, "
                                 f"altitude and ground velocity of {icao24}")
         start, stop = int(rows[0]), int(rows[-1]) + 1
+        gaps = np.diff(sec["t"].to_numpy()[start:stop])
+        if gaps.size and gaps.max() > 1.0:
+            raise NotApplicable(f"segment {span} spans more than {EMPTY_GAP_S:.0f} s without "
+                                f"reports of {icao24}")
     elif choice == "takeoff":
         window = takeoff_window(sec)
         if window is None:

@@ -13,14 +13,17 @@ direction profile); components: the power law scales both components of the firs
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.flight import Flight
+from core.timegrid import EMPTY_GAP_S
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction
 from core.wind.bins import AltitudeBins
+from core.wind.consistency import Consistency
 from core.wind.kalman import JointRun, WindFilterParams, WindFilterRun, power_law
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, ground_station
@@ -42,11 +45,23 @@ class WindSettings:
     variant: str = "speed_direction"
     max_distance_nm: float = 20.0  # reports farther from the own track are outside the area
     nominal: tuple[float, float, float] | None = None  # V0 (m/s), h0 (ft), direction FROM (deg)
+    direction_scale: float = DIRECTION_SCALE  # (deg per m/s)², direction variances / speed's
+    bias_var: float = 0.0  # (m/s)², per-aircraft bias (core.wind.aircraft_bias); 0: off
+    bias_tau_s: float = 600.0  # s, its correlation time
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant}")
+        if not self.direction_scale > 0:
+            raise ValueError(f"direction_scale must be > 0, got {self.direction_scale}")
         AltitudeBins(self.bin_ft, self.top_ft)  # validates
+        _ = self.speed_params  # validates the variances
+
+    def to_json(self) -> dict[str, object]:
+        """Every value a run uses (the ``"settings"`` of ``viz-app estimate --json``)."""
+        out = asdict(self)
+        out["nominal"] = list(self.nominal) if self.nominal is not None else None
+        return out
 
     @property
     def bins(self) -> AltitudeBins:
@@ -54,11 +69,12 @@ class WindSettings:
 
     @property
     def speed_params(self) -> WindFilterParams:
-        return WindFilterParams(self.r_alt, self.alpha, self.q, self.p0)
+        return WindFilterParams(self.r_alt, self.alpha, self.q, self.p0,
+                                bias_var=self.bias_var, bias_tau_s=self.bias_tau_s)
 
     @property
     def direction_params(self) -> WindFilterParams:
-        return self.speed_params.scaled(DIRECTION_SCALE, wrap=True)
+        return self.speed_params.scaled(self.direction_scale, wrap=True)
 
 
 @dataclass(frozen=True)
@@ -86,6 +102,7 @@ class WindEstimate:
     d_nm: NDArray[np.float64]  # their distance to the own track
     runs: dict[str, WindFilterRun]
     unused: dict[str, int] = field(default_factory=dict)
+    tuning: Any = None  # core.wind.tuning.TuneResult when the settings were fitted to the file
 
     @property
     def bins(self) -> AltitudeBins:
@@ -178,12 +195,31 @@ class WindEstimate:
         out["t"], out["alt_ft"] = self.own.t[later], self.own.alt_ft[later]
         return out
 
+    def consistency(self) -> dict[str, Consistency]:
+        """Per filter (speed/direction, or east/north): NIS mean, share inside 95 %, log-lik."""
+        return {name: run.consistency() for name, run in self.runs.items()}
+
+    @property
+    def log_likelihood(self) -> float:
+        """Innovation log-likelihood of both filters together (what ``--tune-wind`` maximises)."""
+        return float(sum(c.log_likelihood for c in self.consistency().values()))
+
     def report_times(self, every_s: float) -> NDArray[np.int64]:
-        """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end."""
+        """Seconds of the JSON rows: every ``every_s`` from the first observation, and the end.
+
+        Stretches of more than ``EMPTY_GAP_S`` without observations get no rows (the first
+        second with observations after one gets a row): a stray report years away from the
+        others must not ask for a row per minute of those years.
+        """
         last = self.n_steps - 1
         step = max(1, round(every_s))
-        k = np.arange(0, last + 1, step, dtype=np.int64)
-        return k if k[-1] == last else np.append(k, last)
+        k_obs = np.unique(np.concatenate([r.k_steps for r in self.runs.values()]))
+        cut = np.flatnonzero(np.diff(k_obs) > EMPTY_GAP_S)
+        starts, stops = k_obs[np.r_[0, cut + 1]], k_obs[np.r_[cut, k_obs.size - 1]]
+        parts = [np.arange(-(-int(a) // step) * step, int(b) + 1, step, dtype=np.int64)
+                 for a, b in zip(starts, stops, strict=True)]
+        k = np.unique(np.concatenate([*parts, starts.astype(np.int64), [last]]))
+        return k
 
     def to_json(self, every_s: float = 60.0) -> dict[str, object]:
         """The ``"wind"`` key of ``viz-app estimate --json``."""
@@ -198,6 +234,10 @@ class WindEstimate:
             "observations_used": len(self.observations),
             "variant": self.settings.variant,
             "own_track": self.own.label,
+            "settings": {**self.settings.to_json(), "tuned": bool(self.tuning is not None
+                                                                  and self.tuning.ok)},
+            **({"tuning": self.tuning.to_json()} if self.tuning is not None else {}),
+            "consistency": {name: c.to_json() for name, c in self.consistency().items()},
         }
 
     def summary_lines(self) -> list[str]:
@@ -208,6 +248,11 @@ class WindEstimate:
             f"wind: {len(obs)} observations of {len(set(obs.icao24))} aircraft over "
             f"{self.n_steps} s, own track: {self.own.label}, variant: {self.settings.variant}",
         ]
+        cons = self.consistency()
+        lines.append("  consistency (NIS/m ≈ 1 and 95 % inside when the noise settings fit): "
+                     + "; ".join(f"{name} NIS/m {c.nis_mean:.2f}, {100 * c.nis_inside_95:.0f} % "
+                                 f"inside, log-lik {c.log_likelihood:.0f}"
+                                 for name, c in cons.items()))
         if self.unused:
             lines.append("  not used: " + ", ".join(f"{n} {why}" for why, n in self.unused.items()))
         lines.append("  final profile   alt ft   speed m/s (±2σ)   from deg (±2σ)")
@@ -234,17 +279,14 @@ def initial_state(settings: WindSettings, obs: WindObservations) -> dict[str, ND
     return {"east": speed * u0[0], "north": speed * v0c[0]}
 
 
-def estimate_wind(flight: Flight, settings: WindSettings | None = None,
-                  own: OwnTrack | None = None,
-                  observations: WindObservations | None = None,
-                  d_nm: NDArray[np.float64] | None = None) -> WindEstimate:
-    """Quality-control the flight's winds and run the filters (raises ValueError without data).
+def select_observations(flight: Flight, settings: WindSettings, own: OwnTrack,
+                        observations: WindObservations | None = None,
+                        d_nm: NDArray[np.float64] | None = None
+                        ) -> tuple[WindObservations, NDArray[np.float64], dict[str, int]]:
+    """The quality-controlled reports inside the bins and the area, their d, and what was not used.
 
-    ``observations`` and their distances ``d_nm`` to ``own`` may be given when already known:
-    neither depends on the settings, so a rerun with new settings need not compute them again.
+    Raises ValueError when none is left.
     """
-    settings = settings or WindSettings()
-    own = own or ground_station(flight)
     obs_all = observations if observations is not None else wind_observations(flight)
     bins = settings.bins
     unused: dict[str, int] = dict(obs_all.rejected)
@@ -258,23 +300,52 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
             (inside & ~near).sum())
     keep = inside & near
     obs = obs_all.subset(keep)
-    d = d_all[keep]
     if len(obs) == 0:
         raise ValueError("no wind observations within the profile's altitudes and area"
                          + (f" ({', '.join(f'{n} {w}' for w, n in unused.items())})"
                             if unused else " (the file has no wind or air-vector columns)"))
+    return obs, d_all[keep], unused
+
+
+def filter_names(settings: WindSettings) -> tuple[str, str]:
+    """The two filters of the variant: speed/direction or east/north."""
+    return ("speed", "direction") if settings.variant == "speed_direction" else ("east", "north")
+
+
+def run_filters(settings: WindSettings, obs: WindObservations, d: NDArray[np.float64],
+                keep: bool = True) -> tuple[JointRun, list[WindFilterParams]]:
+    """Both filters of the variant over the selected reports, in one shared-gain pass."""
     x0 = initial_state(settings, obs)
-    t0 = float(np.floor(obs.t[0]))
+    names = filter_names(settings)
     if settings.variant == "speed_direction":
-        names, ys = ("speed", "direction"), (obs.speed_ms, obs.direction_deg)
+        ys = (obs.speed_ms, obs.direction_deg)
         params = [settings.speed_params, settings.direction_params]
-        channels = ((1.0, False), (DIRECTION_SCALE, True))
+        channels = ((1.0, False), (settings.direction_scale, True))
     else:
-        names, ys = ("east", "north"), (obs.u_ms, obs.v_ms)
+        ys = (obs.u_ms, obs.v_ms)
         params = [settings.speed_params, settings.speed_params]
         channels = ((1.0, False), (1.0, False))
     # One pass for both: same C and d, variances in proportion, hence the same K (JointRun).
-    joint = JointRun(bins, settings.speed_params, obs.t, obs.alt_ft, np.column_stack(ys), d,
-                     np.column_stack([x0[n] for n in names]), t0, channels=channels)
-    runs = dict(zip(names, WindFilterRun.channels_of(joint, params), strict=True))
+    joint = JointRun(settings.bins, settings.speed_params, obs.t, obs.alt_ft,
+                     np.column_stack(ys), d, np.column_stack([x0[n] for n in names]),
+                     float(np.floor(obs.t[0])), channels=channels,
+                     aircraft=obs.icao24 if settings.bias_var > 0 else None, keep=keep)
+    return joint, params
+
+
+def estimate_wind(flight: Flight, settings: WindSettings | None = None,
+                  own: OwnTrack | None = None,
+                  observations: WindObservations | None = None,
+                  d_nm: NDArray[np.float64] | None = None) -> WindEstimate:
+    """Quality-control the flight's winds and run the filters (raises ValueError without data).
+
+    ``observations`` and their distances ``d_nm`` to ``own`` may be given when already known:
+    neither depends on the settings, so a rerun with new settings need not compute them again.
+    """
+    settings = settings or WindSettings()
+    own = own or ground_station(flight)
+    obs, d, unused = select_observations(flight, settings, own, observations, d_nm)
+    joint, params = run_filters(settings, obs, d)
+    runs = dict(zip(filter_names(settings), WindFilterRun.channels_of(joint, params),
+                    strict=True))
     return WindEstimate(settings, own, obs, d, runs, unused)
