@@ -13,10 +13,13 @@
 
 A round is one filter run; its seed is the filter seed. The simulated flights are made with a
 fixed simulator seed (``SIM_SEED``), so every round of an experiment sees the same data.
+On the simulated flights the filter runs as the paper's, without the thrust-model error
+allowance σ_T (``SIM_THRUST_ERROR``); on the real flights with the project's default σ_T.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import tempfile
 from pathlib import Path
@@ -40,6 +43,7 @@ MODELS = tuple(NOISE_MODELS)  # n1..n4
 VA_TYPE, VA_MASS_KG, VA_ETA, VA_NOISE = "B737", 60000.0, 0.96, "n2"  # V.A's aircraft
 TABLE_V_SIM_SCALE = 0.25  # Σn1/4²: each σ of Σn1 divided by 4
 SIM_SEED = 0
+SIM_THRUST_ERROR = 0.0  # V.A, V.C: the paper's filter (no thrust-model error allowance)
 HIST_BINS = 40
 ETA_RANGE = (0.5, 1.1)
 
@@ -53,7 +57,7 @@ PAPER_TABLE_V = {  # model: (2σ̄ m kg, % MTOW, 2σ̄ η, %)
 PAPER_VI = {"mae_pct": 4.6, "median_pct": 3.0, "flights": 50, "rounds": 30}
 
 # Real flights with a recorded mass that the project ships (sample_flights/ATTRIBUTION.md).
-REAL_FLIGHTS = ("climb_fuelflow_a320.csv",)
+REAL_FLIGHTS = ("climb_fuelflow_a320.csv", "climb_qar_a320.csv")
 
 
 @functools.lru_cache(maxsize=8)
@@ -77,10 +81,15 @@ def _weighted_hist(values: np.ndarray, w: np.ndarray, lo: float, hi: float) -> l
 
 
 def filter_round(flight: Flight, *, seed: int, noise_model: str, particles: int, kernel: str,
-                 histograms: bool = False) -> dict[str, Any]:
-    """One filter run: final m, η and their particle σ, convergence, truth, and histograms."""
-    run = prepare_mass_run(flight, MassSettings(particles=particles, noise_model=noise_model,
-                                                kernel=kernel))
+                 histograms: bool = False, thrust_error: float | None = None) -> dict[str, Any]:
+    """One filter run: final m, η and their particle σ, convergence, truth, and histograms.
+
+    ``thrust_error``: σ_T of the thrust model (None: the project's default, for real flights;
+    0: the paper's filter, for the simulated flights whose thrust is openap's own)."""
+    settings = MassSettings(particles=particles, noise_model=noise_model, kernel=kernel)
+    if thrust_error is not None:
+        settings = dataclasses.replace(settings, thrust_error=thrust_error)
+    run = prepare_mass_run(flight, settings)
     seg, params = run.segment, run.params
     t, m, s = [], [], []
     last = None
@@ -114,14 +123,14 @@ def filter_round(flight: Flight, *, seed: int, noise_model: str, particles: int,
 def va_round(*, seed: int, noise_model: str, particles: int, kernel: str) -> dict[str, Any]:
     flight = simulated_flight(VA_NOISE, 1.0)
     return filter_round(flight, seed=seed, noise_model=noise_model, particles=particles,
-                        kernel=kernel, histograms=True)
+                        kernel=kernel, histograms=True, thrust_error=SIM_THRUST_ERROR)
 
 
 def table_v_round(*, seed: int, noise_model: str, particles: int, kernel: str
                   ) -> dict[str, Any]:
     flight = simulated_flight("n1", TABLE_V_SIM_SCALE)
     return filter_round(flight, seed=seed, noise_model=noise_model, particles=particles,
-                        kernel=kernel)
+                        kernel=kernel, thrust_error=SIM_THRUST_ERROR)
 
 
 def real_round(*, seed: int, path: str, particles: int, kernel: str) -> dict[str, Any]:
