@@ -73,6 +73,13 @@ def wind_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str,
     return "\n".join(lines)
 
 
+def _converged(row: dict[str, Any], none: str) -> str:
+    """'converged/rounds (median s)', or ``none`` when no round converged."""
+    if row["converged_after_s_median"] is None:
+        return none
+    return f"{row['converged']}/{row['rounds']} ({row['converged_after_s_median']:.0f})"
+
+
 def mass_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str, str],
                 wall_s: float, computed: int) -> str:
     lines = _header("Sun et al.: mass and thrust-setting experiments", config, wall_s, computed)
@@ -80,8 +87,7 @@ def mass_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str,
               "| assumed | rounds | mass (kg) | error | 2σ̄ m (kg) | η | 2σ̄ η | covered ±2σ | "
               "converged (median s) |", "|---|---|---|---|---|---|---|---|---|"]
     for m, r in summary["va"].items():
-        conv = ("-" if r["converged_after_s_median"] is None
-                else f"{r['converged']}/{r['rounds']} ({r['converged_after_s_median']:.0f})")
+        conv = _converged(r, "-")
         lines.append(f"| {m} | {r['rounds']} | {r['mass_mean_kg']:,.0f} | "
                      f"{r['error_pct_mean']:+.1f} % | {r['two_sigma_m_kg']:,.0f} | "
                      f"{r['eta_mean']:.3f} | {r['two_sigma_eta']:.4f} | "
@@ -106,8 +112,7 @@ def mass_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str,
                   "| flight | rounds | truth (kg) | mean error | covered ±2σ | "
                   "converged (median s) |", "|---|---|---|---|---|---|"]
         for name, r in summary["real"].items():
-            conv = ("never" if r["converged_after_s_median"] is None
-                    else f"{r['converged']}/{r['rounds']} ({r['converged_after_s_median']:.0f})")
+            conv = _converged(r, "never")
             lines.append(f"| {name} | {r['rounds']} | {r['truth_mass_kg']:,.0f} | "
                          f"{r['error_pct_mean']:+.1f} % | {r['covered_2sigma']}/{r['rounds']} "
                          f"| {conv} |")
