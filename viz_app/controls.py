@@ -65,6 +65,16 @@ class Guard:
             finally:
                 self._depth -= 1
 
+    def read_or_revert(self, controls: Any, current: Any, what: str) -> Any:
+        """``controls.read(current)``: new settings from the handles; a refused value puts
+        ``current`` back in the handles and raises ValueError naming ``what``."""
+        try:
+            return controls.read(current)
+        except ValueError as exc:
+            with self.writing():
+                controls.show(current)
+            raise ValueError(f"{what}: {exc}") from None
+
     def callback(self, action: Callable[[], None], *, locked: bool = True
                  ) -> Callable[[Any], None]:
         """A viser callback running ``action`` once per user action (``locked``: under the lock;

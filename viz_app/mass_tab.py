@@ -85,12 +85,7 @@ class MassTab:
     def on_control(self) -> None:
         """A control changed: read them all, restart once if the settings differ."""
         with self.guard.lock:
-            try:
-                new = self.controls.read(self.settings)
-            except ValueError as exc:
-                with self.guard.writing():
-                    self.controls.show(self.settings)
-                raise ValueError(f"mass settings: {exc}") from None
+            new = self.guard.read_or_revert(self.controls, self.settings, "mass settings")
             self.apply(new)
             if self.controls.kernel_sigma.value != (new.sigma_kernel_mass_kg or 0.0):
                 with self.guard.writing():  # a σ the kernel ignores goes back

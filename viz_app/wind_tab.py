@@ -64,12 +64,7 @@ class WindTab:
     def on_control(self) -> None:
         """A control changed: read them all, rerun once if the settings differ."""
         with self.guard.lock:
-            try:
-                new = self.controls.read(self.settings)
-            except ValueError as exc:
-                with self.guard.writing():
-                    self.controls.show(self.settings)
-                raise ValueError(f"wind settings: {exc}") from None
+            new = self.guard.read_or_revert(self.controls, self.settings, "wind settings")
             self.apply(new)
 
     def reset(self) -> None:
