@@ -5,7 +5,8 @@ Nothing in ``core`` imports viser or any GUI: the browser app reads the snapshot
 The public API (what the app and a user's script import; the rest is internal):
 
 - ``core``: :func:`load_flight` and :class:`Flight`, the user-facing errors, the progress bar,
-  the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`),
+  the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`)
+  and of input files (:func:`file_cap`),
   safe output files (:func:`open_output`, :func:`write_output`),
   the local frame (:func:`to_enu`, :func:`from_enu`), the terminal-area scenario
   (:func:`simulate_tma`, :func:`write_tma`, its target's :data:`TARGET_ICAO24`), the BLAS
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from core.errors import FlightDataError, ParameterError
     from core.flight import Flight, load_flight
     from core.geo import from_enu, to_enu
-    from core.limits import LIMITS, check_bins, check_particles
+    from core.limits import LIMITS, check_bins, check_particles, file_cap
     from core.magnetic import declination_deg
     from core.output_file import open_output, write_output
     from core.progress import ProgressBar
@@ -40,6 +41,7 @@ _WHERE = {
     "from_enu": "core.geo", "to_enu": "core.geo",
     "declination_deg": "core.magnetic",
     "LIMITS": "core.limits", "check_bins": "core.limits", "check_particles": "core.limits",
+    "file_cap": "core.limits",
     "open_output": "core.output_file", "write_output": "core.output_file",
     "ProgressBar": "core.progress",
     "simulate_tma": "core.scenario_tma", "write_tma": "core.scenario_tma",
@@ -49,8 +51,8 @@ _WHERE = {
 
 __all__ = ["LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError",
            "ParameterError", "ProgressBar", "check_bins", "check_particles", "declination_deg",
-           "from_enu", "limit_blas_threads", "load_flight", "open_output", "simulate_tma",
-           "to_enu", "write_output", "write_tma"]
+           "file_cap", "from_enu", "limit_blas_threads", "load_flight", "open_output",
+           "simulate_tma", "to_enu", "write_output", "write_tma"]
 
 
 def __getattr__(name: str) -> object:

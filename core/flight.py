@@ -139,15 +139,18 @@ class Flight:
 
 
 def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
-                progress: Callable[[int, int], None] | None = None) -> Flight:
+                progress: Callable[[int, int], None] | None = None,
+                byte_cap: str = "VIZ_APP_MAX_BYTES") -> Flight:
     """Read a flight file of any supported format (see module docstring).
 
     ``origin`` (lat, lon in deg) fixes the ENU reference; without it, :func:`implied_origin`.
     ``progress(done, total)`` is called while raw frames are decoded (the only slow format).
+    ``byte_cap`` names a cap of ``core.limits.FILE_CAPS`` that the file's bytes (as stored
+    and after gunzip) must also keep to, e.g. ``VIZ_APP_MAX_UPLOAD_BYTES`` for an upload.
     Raises :class:`FlightDataError` when nothing usable can be read.
     """
     path = Path(path)
-    data = read_bytes(path)
+    data = read_bytes(path, byte_cap)
     first = data.lstrip()[:1]
     if first == b"[":
         raise FlightDataError(path, "a JSON array; expected JSON lines (one object per line) "

@@ -32,10 +32,12 @@ FRAME_COLUMNS = ("frame", "rawmsg", "msg", "hex", "raw")
 READ_CHUNK = 1 << 24
 
 
-def read_bytes(path: Path) -> bytes:
+def read_bytes(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES") -> bytes:
     """The file's bytes (gunzipped), refused before reading when it is not a regular file or
-    over the caps of :data:`core.limits.FILE_CAPS`."""
-    max_bytes = file_cap("VIZ_APP_MAX_BYTES")
+    over the caps of :data:`core.limits.FILE_CAPS` (``byte_cap``: a further byte cap)."""
+    max_bytes, cap = file_cap("VIZ_APP_MAX_BYTES"), "VIZ_APP_MAX_BYTES"
+    if file_cap(byte_cap) < max_bytes:
+        max_bytes, cap = file_cap(byte_cap), byte_cap
     try:
         # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
@@ -59,10 +61,10 @@ def read_bytes(path: Path) -> bytes:
         size = os.fstat(fd).st_size
         if size > max_bytes:
             raise FlightDataError(path, f"{size:,} bytes, over the limit of {max_bytes:,} "
-                                        f"(VIZ_APP_MAX_BYTES)")
+                                        f"({cap})")
         try:
             head = f.read(2)
-            data = _gunzip(path, f, max_bytes) if head == b"\x1f\x8b" else head + f.read()
+            data = _gunzip(path, f, max_bytes, cap) if head == b"\x1f\x8b" else head + f.read()
         except OSError as exc:
             raise FlightDataError(path, f"cannot read ({exc.strerror or exc})") from None
     if not data.strip():
@@ -75,7 +77,7 @@ def read_bytes(path: Path) -> bytes:
     return data
 
 
-def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int) -> bytes:
+def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int, cap: str) -> bytes:
     """Decompress gzip member after member, refusing as soon as the output passes the cap."""
     out = bytearray()
     inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
@@ -86,7 +88,7 @@ def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int) -> bytes:
             out += inflate.decompress(pending, max_bytes + 1 - len(out))
             if len(out) > max_bytes:
                 raise FlightDataError(path, f"decompresses to more than {max_bytes:,} bytes, "
-                                            f"the limit (VIZ_APP_MAX_BYTES)")
+                                            f"the limit ({cap})")
             if not checked and len(out) >= 65536:
                 _check_text(path, bytes(out[:65536]))
                 checked = True

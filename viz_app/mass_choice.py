@@ -23,7 +23,7 @@ NO_TARGET = "(pick an aircraft)"
 _LABELS: dict[int, tuple[Flight, dict[str, str]]] = {}
 
 
-def _labels(flight: Flight) -> dict[str, str]:
+def aircraft_labels(flight: Flight) -> dict[str, str]:
     """icao24 → "icao24 CALLSIGN TYPE" for every aircraft of the file (once per file)."""
     hit = _LABELS.get(id(flight))
     if hit is not None and hit[0] is flight:
@@ -68,7 +68,7 @@ class MassChoice:
                  aircraft: str | None, on_choose: Callable[[str | None, str | None], None]
                  ) -> None:
         self.flight, self._on_choose = flight, on_choose
-        labels = _labels(flight)
+        labels = aircraft_labels(flight)
         self._by_label = {v: k for k, v in labels.items()}
         options = (NO_TARGET, *labels.values())
         self.target = gui.add_dropdown(
@@ -100,6 +100,6 @@ class MassChoice:
 
     def show(self, target: str | None, aircraft: str | None) -> None:
         """Put the dropdowns to a pair (call inside Guard.writing)."""
-        labels = _labels(self.flight)
+        labels = aircraft_labels(self.flight)
         self.target.value = labels.get(target, NO_TARGET) if target else NO_TARGET
         self.aircraft.value = aircraft if aircraft in self.aircraft.options else NO_TYPE

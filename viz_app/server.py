@@ -15,13 +15,16 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import viser
 
 from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
 from viz_app.commands.wind import own_track_from_args
+from viz_app.file_choice import FileChoice
+from viz_app.flight_library import FlightLibrary
 from viz_app.memory import limit_arenas, release_freed_memory
 from viz_app.origin import (
     OriginPolicy,
@@ -85,8 +88,11 @@ class App:
     """A running server and its sessions, one per connected client."""
 
     def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
-                 allow_origins: Sequence[str] = (), share: bool = False) -> None:
-        self.data = data
+                 allow_origins: Sequence[str] = (), share: bool = False,
+                 library: FlightLibrary | None = None) -> None:
+        self.data = data  # what a new tab opens
+        self.library = library or FlightLibrary(particles=data.particles)
+        self.default_file = self.library.add(data.flight.path, data=data)
         self.sessions: dict[int, Session] = {}
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
@@ -107,22 +113,24 @@ class App:
 
     def _set_camera(self) -> None:
         """Where a new tab's camera starts (client.camera would wait for the browser)."""
-        R = min(radius_nm(self.data.flight), 40.0)
-        cam = self.server.initial_camera
-        cam.up = (0.0, 0.0, 1.0)
-        cam.position = (-0.1 * R, -0.55 * R, 0.3 * R)
-        cam.look_at = (0.0, 0.0, 2.0)
+        _aim_camera(self.server.initial_camera, self.data)
 
     @property
     def port(self) -> int:
         return self.server.get_port()
 
     def _connect(self, client: viser.ClientHandle) -> None:
+        self._start(client, self.data, self.default_file, None)
+
+    def _start(self, client: viser.ClientHandle, data: AppData, name: str, own: str | None
+               ) -> Session | None:
+        """A new session of ``client`` on ``data`` (file ``name``, own track ``own``)."""
         try:
-            session = Session(self.data, client, self.server)
+            session = Session(data, client, self.server)
+            FileChoice(client, self.library, name, own, session, self.switch_file)
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
-            return
+            return None
         with self._lock:
             gone = client.client_id in self._gone
             self._gone.discard(client.client_id)
@@ -130,12 +138,48 @@ class App:
                 self.sessions[client.client_id] = session
         if gone:
             session.close()
+        return None if gone else session
+
+    # --- switching a tab's file (the tab's GUI and scene are rebuilt; other tabs go on) -------
+
+    def switch_file(self, client: viser.ClientHandle, name: str, own: str | None = None,
+                    carry: Callable[[Session, Session], None] | None = None) -> Session | None:
+        """Open ``name`` (a name of :attr:`library`) with own track ``own`` in ``client``'s tab.
+
+        The file is loaded (with progress in a notification) before anything of the tab is
+        touched: a bad file leaves the tab on its file, with the one-line error shown, and
+        returns None. Otherwise the tab's session is closed, its GUI and scene reset, and a new
+        session started on the file; ``carry(old, new)`` then moves state across (e.g. the
+        time). Returns the new session."""
+        note = client.add_notification(f"Opening {name}", "…", loading=True,
+                                       with_close_button=False)
+        try:
+            data = self.library.get(name, own, progress=lambda text: setattr(note, "body", text))
+        except (ValueError, OSError) as exc:  # FlightDataError, ParameterError: one line
+            note.remove()
+            client.add_notification(f"{name} not opened", str(exc), color="red",
+                                    auto_close_seconds=12.0)
+            return None
+        note.body = "building the scene and the panels…"
+        with self._lock:
+            old = self.sessions.pop(client.client_id, None)
+        if old is not None:
+            old.close()
+        client.gui.reset()
+        client.scene.reset()
+        _aim_camera(client.camera, data)
+        new = self._start(client, data, name, own)
+        note.remove()
+        if new is not None and old is not None and carry is not None:
+            carry(old, new)
+        return new
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
             if session is None:
                 self._gone.add(client.client_id)
+        self.library.forget_owner(client.client_id)
         if session is not None:
             session.close()
         # glibc keeps the freed pages of a session's threads in their arenas: give them back
@@ -147,6 +191,19 @@ class App:
                 s.close()
             self.sessions.clear()
         self.server.stop()
+        self.library.close()
+
+
+def _aim_camera(cam: Any, data: AppData) -> None:
+    """A camera (the server's initial one, or a tab's ``client.camera``) over the file's
+    terminal area."""
+    R = min(radius_nm(data.flight), 40.0)
+    if isinstance(cam, viser.CameraHandle):
+        cam.up_direction = (0.0, 0.0, 1.0)
+    else:
+        cam.up = (0.0, 0.0, 1.0)
+    cam.position = (-0.1 * R, -0.55 * R, 0.3 * R)
+    cam.look_at = (0.0, 0.0, 2.0)
 
 
 def build_app(args: argparse.Namespace) -> App:
@@ -158,9 +215,13 @@ def build_app(args: argparse.Namespace) -> App:
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
+    library = FlightLibrary(particles=data.particles)
+    library.add(args.flight, target=getattr(args, "target", None),
+                aircraft=getattr(args, "aircraft", None), own=own, data=data)
+    library.add_samples()
     return App(data, host=args.host, port=args.port,
                allow_origins=getattr(args, "allow_origin", ()) or (),
-               share=bool(getattr(args, "share", False)))
+               share=bool(getattr(args, "share", False)), library=library)
 
 
 def reachable_url(host: str, port: int) -> str:

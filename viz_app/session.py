@@ -209,6 +209,8 @@ class Session:
         return record_scene(draw, camera=self.server)
 
     def close(self) -> None:
+        with self.lock:
+            self._ready = False  # a playback tick or a run's news after this draws nothing
         self.playback.close()
         self.mass.close()
         self.noise_tools.close()
