@@ -73,6 +73,7 @@ class FileChoice:
         self.session = session
         self._busy = threading.Lock()
         self._writing = False  # the program puts a dropdown back: its callback does nothing
+        self.last_notice = ""  # the last error shown (tests)
         gui = client.gui
         self.own_by_label = own_options(library, name, session)
         own_key = library.own_key(name, own)
@@ -185,6 +186,7 @@ class FileChoice:
             self._writing = False
 
     def _notify(self, title: str, body: str, seconds: float = 8.0) -> None:
+        self.last_notice = f"{title}: {body}"
         try:
             self.client.add_notification(title, body, color="red", auto_close_seconds=seconds)
         except Exception:

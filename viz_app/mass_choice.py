@@ -74,7 +74,8 @@ class MassChoice:
         self.target = gui.add_dropdown(
             "Target aircraft", options,
             initial_value=labels.get(target, NO_TARGET) if target else NO_TARGET,
-            hint="The aircraft whose mass and thrust the particle filter estimates")
+            hint="The aircraft whose mass and thrust the particle filter estimates (or click "
+                 "an aircraft in the 3-D scene)")
         types = (NO_TYPE, *known_types())
         self.aircraft = gui.add_dropdown(
             "Aircraft type", types, initial_value=aircraft if aircraft in types else NO_TYPE,
@@ -97,6 +98,10 @@ class MassChoice:
                 self.aircraft.value = guess  # runs changed() again, under the guard's lock
                 return
         self._on_choose(target, aircraft)
+
+    def label(self, icao24: str) -> str | None:
+        """The target dropdown's choice of ``icao24`` (None: not an aircraft of the file)."""
+        return aircraft_labels(self.flight).get(icao24)
 
     def show(self, target: str | None, aircraft: str | None) -> None:
         """Put the dropdowns to a pair (call inside Guard.writing)."""

@@ -31,8 +31,10 @@ class MassTab:
     def __init__(self, app: AppData, gui: viser.GuiApi, scene: viser.SceneApi, guard: Guard,
                  wind: Callable[[], WindEstimate | None], now: Callable[[], float],
                  on_step: Callable[[], None], seek: Callable[[float], None],
-                 name: str = "mass") -> None:
+                 name: str = "mass", on_target: Callable[[str | None], None] | None = None
+                 ) -> None:
         self.app, self.guard = app, guard
+        self._on_target = on_target  # the scene highlights the new target
         self._wind, self._now, self._on_step, self._seek = wind, now, on_step, seek
         self.defaults = MassSettings(particles=app.particles)
         self.settings = self.defaults
@@ -58,8 +60,9 @@ class MassTab:
         """Why the filter cannot run now ("" when it can)."""
         r = self.runner
         if r.target is None:
-            return (f"{self.app.mass_note}. Pick one under *Target aircraft*."
-                    if self.app.mass_note else "Pick an aircraft under *Target aircraft*.")
+            return (f"{self.app.mass_note}. Pick one under *Target aircraft* or click an "
+                    "aircraft in the scene." if self.app.mass_note else
+                    "Pick an aircraft under *Target aircraft* or click one in the scene.")
         if r.aircraft is None:
             return (f"the file does not give the type of {r.target} (or openap does not know "
                     "it): pick it under *Aircraft type*.")
@@ -77,8 +80,19 @@ class MassTab:
             if (target, aircraft) == (r.target, r.aircraft) and r.generation:
                 return
             r.choose(target, aircraft)
+            if self._on_target is not None:
+                self._on_target(target)
             self._enable()
             self.restart()
+
+    def pick(self, icao24: str) -> None:
+        """An aircraft clicked in the scene becomes the target: the dropdown follows (and its
+        callback reruns the filter, with the file's type of that aircraft when known)."""
+        with self.guard.lock:
+            label = self.choice.label(icao24)
+            if label is None or icao24 == self.runner.target:
+                return
+            self.choice.target.value = label
 
     # --- runs ---------------------------------------------------------------------------------
 

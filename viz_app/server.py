@@ -94,6 +94,7 @@ class App:
         self.library = library or FlightLibrary(particles=data.particles)
         self.default_file = self.library.add(data.flight.path, data=data)
         self.sessions: dict[int, Session] = {}
+        self.choices: dict[int, FileChoice] = {}  # each tab's Flight folder
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
         self.origins = OriginPolicy(host, allow_origins)
@@ -127,7 +128,7 @@ class App:
         """A new session of ``client`` on ``data`` (file ``name``, own track ``own``)."""
         try:
             session = Session(data, client, self.server)
-            FileChoice(client, self.library, name, own, session, self.switch_file)
+            choice = FileChoice(client, self.library, name, own, session, self.switch_file)
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
             return None
@@ -136,6 +137,7 @@ class App:
             self._gone.discard(client.client_id)
             if not gone:
                 self.sessions[client.client_id] = session
+                self.choices[client.client_id] = choice
         if gone:
             session.close()
         return None if gone else session
@@ -177,6 +179,7 @@ class App:
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+            self.choices.pop(client.client_id, None)
             if session is None:
                 self._gone.add(client.client_id)
         self.library.forget_owner(client.client_id)

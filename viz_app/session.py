@@ -80,7 +80,8 @@ class Session:
             self.mass = MassTab(app, gui, client.scene, self.guard,
                                 wind=lambda: self.wind.estimate, now=lambda: self.now,
                                 on_step=self._on_mass_step, seek=self.playback.seek,
-                                name=f"mass-{cid}")
+                                name=f"mass-{cid}", on_target=self._target_changed)
+            self.terminal.on_pick = self._pick
             if app.mass_available:
                 with gui.add_folder("Evidence and coverage", expand_by_default=True):
                     self.noise_tools.build_mass(gui)
@@ -128,6 +129,21 @@ class Session:
         self.noise_tools.mass_progress(self.mass.runner, self.mass.step_shown())
         if self.learn.mass_stage:
             self.learn.show()
+
+    # --- the mass target, picked in the scene or the dropdown --------------------------------
+
+    def _pick(self, icao24: str) -> None:
+        """A click on an aircraft in the scene (viser's thread pool: never raises)."""
+        try:
+            self.mass.pick(icao24)
+        except Exception as exc:
+            log.exception("target pick failed")
+            self.notify("Target not changed", str(exc))
+
+    def _target_changed(self, icao24: str | None) -> None:
+        self.terminal.set_target(icao24)
+        if self._ready:
+            self.redraw()
 
     # --- noise-model tools --------------------------------------------------------------------
 

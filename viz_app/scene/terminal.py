@@ -15,7 +15,9 @@ uncertainty, each with a whisker: the radial bar is speed ± 2σ, the arc direct
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -67,6 +69,10 @@ class TerminalScene:
         self.radius_nm = radius_nm(flight)
         self.station = (float(np.mean(own.east_m)), float(np.mean(own.north_m))) \
             if own.kind == "ground" else (0.0, 0.0)
+        # a click on an aircraft calls on_pick(icao24); the aircraft drawn now, for the click
+        self.on_pick: Callable[[str], None] | None = None
+        self._shown: tuple[NDArray[np.object_], NDArray[np.float32]] = (
+            np.zeros(0, dtype=object), np.zeros((0, 3), np.float32))
 
     # --- static ------------------------------------------------------------------------------
 
@@ -150,6 +156,7 @@ class TerminalScene:
             h = self.scene.get_handle_by_name("/aircraft")
             if h is not None:
                 h.visible = False
+            self._shown = (now.icao24, np.zeros((0, 3), np.float32))
             return 0
         pos = to_scene(now.east_m, now.north_m, now.alt_ft)
         col = altitude_rgb(now.alt_ft)
@@ -158,12 +165,49 @@ class TerminalScene:
         for icao, rgb in ((own_icao, OWN_RGB), (self.target, TARGET_RGB)):
             hit = now.icao24 == icao
             col[hit], scale[hit] = rgb, AIRCRAFT_NM * 1.6
-        self.scene.add_batched_meshes_simple(
+        handle = self.scene.add_batched_meshes_simple(
             "/aircraft", self.mesh.vertices.astype(np.float32),
             self.mesh.faces.astype(np.uint32), batched_wxyzs=yaw_wxyz(now.track_deg),
             batched_positions=pos, batched_scales=scale, batched_colors=col, lod="off",
             cast_shadow=False, receive_shadow=False)
+        self._shown = (now.icao24, pos)
+        if self.on_pick is not None:
+            handle.on_click(self._clicked)
         return n
+
+    def picked(self, origin: Sequence[float], direction: Sequence[float],
+               index: int | None = None) -> str | None:
+        """The aircraft a click ray (scene coordinates) hit: the instance the browser names
+        when it lies on the ray, else the one nearest to the ray (within 2 mesh lengths)."""
+        icao, pos = self._shown
+        if not len(icao):
+            return None
+        o, d = np.asarray(origin, float), np.asarray(direction, float)
+        d = d / max(float(np.linalg.norm(d)), 1e-12)
+        rel = pos.astype(float) - o
+        along = np.maximum(rel @ d, 0.0)
+        miss = np.linalg.norm(rel - along[:, None] * d, axis=1)
+        near = 2.0 * AIRCRAFT_NM
+        if index is not None and 0 <= index < len(icao) and miss[index] <= near:
+            return str(icao[index])
+        best = int(np.argmin(miss))
+        return str(icao[best]) if miss[best] <= near else None
+
+    def _clicked(self, event: viser.SceneNodePointerEvent[Any]) -> None:
+        icao = self.picked(event.ray_origin, event.ray_direction, event.instance_index)
+        if icao is not None and self.on_pick is not None:
+            self.on_pick(icao)
+
+    def set_target(self, icao24: str | None) -> None:
+        """Highlight another mass target (orange track and mesh)."""
+        if icao24 == self.target:
+            return
+        old = self.scene.get_handle_by_name("/tracks/target")
+        if old is not None:
+            old.remove()
+        self.target = icao24
+        if icao24 is not None:
+            self._highlight("/tracks/target", icao24, TARGET_RGB, f"target {icao24}")
 
     def show_wind(self, est: WindEstimate | None, t: float) -> None:
         """Reports of the last minute and the profile column at time ``t`` (unix s)."""
