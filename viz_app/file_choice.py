@@ -96,7 +96,7 @@ class FileChoice:
             self.status = gui.add_markdown(self._summary())
         self.own_key = self.own_by_label[own_label]
         self.file.on_update(self._guarded(self._on_file))
-        self.upload.on_upload(self._guarded(self._on_upload))
+        self.upload.on_upload(lambda _event: self.receive(self.upload.value))
         self.own.on_update(self._guarded(self._on_own))
 
     def _summary(self) -> str:
@@ -143,8 +143,11 @@ class FileChoice:
             return
         self._open(self.name, key, carry_over)
 
-    def _on_upload(self, _event: Any) -> None:
-        up = self.upload.value
+    def receive(self, up: viser.UploadedFile) -> None:
+        """An uploaded file arrived (viser's thread pool; tests call it with a file)."""
+        self._guarded(lambda _event: self._read_upload(up))(None)
+
+    def _read_upload(self, up: viser.UploadedFile) -> None:
         self._disable(f"Reading the upload {up.name[:60]!r}…")
         note = self.client.add_notification("Reading the upload", "…", loading=True,
                                             with_close_button=False)
