@@ -2,7 +2,8 @@
 
 A file without a typecode (the Schiphol hour, most Mode-S captures) leaves the particle filter
 without performance data; the "Aircraft type" dropdown offers openap's types
-(:func:`core.mass.known_types`), the "Target aircraft" dropdown every aircraft of the file
+(:func:`core.mass.usable_types`: those with the mass limits, wing and drag polar the filter
+needs), the "Target aircraft" dropdown every aircraft of the file
 (icao24 and callsign). Picking either hands the pair to the tab, which reruns the filter.
 """
 
@@ -13,7 +14,7 @@ from collections.abc import Callable
 import viser
 
 from core import Flight
-from core.mass import known_types
+from core.mass import usable_types
 from viz_app.controls import Guard
 
 NO_TYPE = "(pick a type)"
@@ -58,7 +59,7 @@ def initial_type(flight: Flight, target: str | None, override: str | None) -> st
     """The type the filter starts with: the user's ``--aircraft``, else the file's, if openap
     knows it; None: the user must pick one."""
     code = override or (file_type(flight, target) if target else None)
-    return code.upper() if code and code.upper() in known_types() else None
+    return code.upper() if code and code.upper() in usable_types() else None
 
 
 class MassChoice:
@@ -68,6 +69,7 @@ class MassChoice:
                  aircraft: str | None, on_choose: Callable[[str | None, str | None], None]
                  ) -> None:
         self.flight, self._on_choose = flight, on_choose
+        self._target = target  # the target last handed on (a new one brings its own type)
         labels = aircraft_labels(flight)
         self._by_label = {v: k for k, v in labels.items()}
         options = (NO_TARGET, *labels.values())
@@ -76,7 +78,7 @@ class MassChoice:
             initial_value=labels.get(target, NO_TARGET) if target else NO_TARGET,
             hint="The aircraft whose mass and thrust the particle filter estimates (or click "
                  "an aircraft in the 3-D scene)")
-        types = (NO_TYPE, *known_types())
+        types = (NO_TYPE, *usable_types())
         self.aircraft = gui.add_dropdown(
             "Aircraft type", types, initial_value=aircraft if aircraft in types else NO_TYPE,
             hint="openap's performance model of this type (OEW, MTOW, thrust, drag)")
@@ -92,11 +94,15 @@ class MassChoice:
 
     def changed(self) -> None:
         target, aircraft = self.read()
-        if target is not None and aircraft is None and self.target.value != NO_TARGET:
-            guess = initial_type(self.flight, target, None)  # a new target's own type
-            if guess is not None:
-                self.aircraft.value = guess  # runs changed() again, under the guard's lock
+        if target is not None and target != self._target:
+            # a new target brings its own type from the file, or none: the user picks it
+            self._target = target
+            want = initial_type(self.flight, target, None) or NO_TYPE
+            if self.aircraft.value != want:
+                self.aircraft.value = want  # runs changed() again, under the guard's lock
                 return
+            aircraft = None if want == NO_TYPE else want
+        self._target = target
         self._on_choose(target, aircraft)
 
     def label(self, icao24: str) -> str | None:
@@ -106,5 +112,6 @@ class MassChoice:
     def show(self, target: str | None, aircraft: str | None) -> None:
         """Put the dropdowns to a pair (call inside Guard.writing)."""
         labels = aircraft_labels(self.flight)
+        self._target = target
         self.target.value = labels.get(target, NO_TARGET) if target else NO_TARGET
         self.aircraft.value = aircraft if aircraft in self.aircraft.options else NO_TYPE

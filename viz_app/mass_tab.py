@@ -14,11 +14,11 @@ from collections.abc import Callable
 
 import viser
 
-from core.mass import MassSettings, MassSnapshot
+from core.mass import MassSettings, MassSnapshot, climb_segment
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, MassControls
-from viz_app.mass_choice import MassChoice, initial_type
+from viz_app.mass_choice import MassChoice, file_type, initial_type
 from viz_app.mass_runner import MassRunner
 from viz_app.panels.mass import MassPanel
 
@@ -40,6 +40,7 @@ class MassTab:
         self.settings = self.defaults
         self.runner = MassRunner(app, guard.lock, self._on_run, name=name)
         self.runner.aircraft = initial_type(app.flight, app.target, app.aircraft)
+        self._climb_note = self._climb_problem(app.target)  # why the target cannot be run
         self.choice = MassChoice(app.flight, gui, guard, app.target, self.runner.aircraft,
                                  self.choose)
         self.controls = c = MassControls.build(gui, self.settings)
@@ -63,9 +64,16 @@ class MassTab:
             return (f"{self.app.mass_note}. Pick one under *Target aircraft* or click an "
                     "aircraft in the scene." if self.app.mass_note else
                     "Pick an aircraft under *Target aircraft* or click one in the scene.")
+        if self._climb_note:
+            return (f"{self._climb_note}: pick another aircraft under *Target aircraft* or "
+                    "in the scene.")
         if r.aircraft is None:
-            return (f"the file does not give the type of {r.target} (or openap does not know "
-                    "it): pick it under *Aircraft type*.")
+            code = file_type(self.app.flight, r.target)
+            if code is not None:
+                return (f"the file gives {r.target} the type {code}, for which openap has no "
+                        "complete performance model: pick a close type under *Aircraft type*.")
+            return (f"the file does not give the type of {r.target}: pick it under "
+                    "*Aircraft type*.")
         return ""
 
     def _enable(self) -> None:
@@ -80,10 +88,21 @@ class MassTab:
             if (target, aircraft) == (r.target, r.aircraft) and r.generation:
                 return
             r.choose(target, aircraft)
+            self._climb_note = self._climb_problem(target)
             if self._on_target is not None:
                 self._on_target(target)
             self._enable()
             self.restart()
+
+    def _climb_problem(self, target: str | None) -> str:
+        """Why ``target`` has no climb the filter can run on ("" when it has one)."""
+        if target is None or self.runner.target_segment() is not None:
+            return ""
+        try:
+            climb_segment(self.app.flight, target)
+        except Exception as exc:
+            return str(exc).rstrip(".")
+        return ""
 
     def pick(self, icao24: str) -> None:
         """An aircraft clicked in the scene becomes the target: the dropdown follows (and its

@@ -36,7 +36,7 @@ from core.mass.filter import (
     step,
 )
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
-from core.mass.performance import Performance, known_types, performance
+from core.mass.performance import Performance, known_types, performance, usable_types
 from core.mass.segment import (
     NO_CLIMB,
     ClimbSegment,
@@ -111,4 +111,5 @@ __all__ = [
     "run_prepared",
     "simulate_climb",
     "step",
+    "usable_types",
 ]

@@ -196,3 +196,30 @@ def test_a_tab_that_leaves_loses_its_uploads(app: App) -> None:
     c.close()
     wait_for(lambda: cid not in app.sessions)
     wait_for(lambda: not path.exists())
+
+
+def test_a_picked_target_brings_its_type_or_says_why_it_cannot_run(app: App) -> None:
+    c, s = connect(app)
+    try:
+        assert s.mass.runner.aircraft == "B737"  # 48a737, the sample's target
+        s.mass.pick("46c470")  # an A20N with a climb
+        assert (s.mass.runner.target, s.mass.runner.aircraft) == ("46c470", "A20N")
+        assert s.mass.choice.aircraft.value == "A20N" and s.mass.available
+        assert not s.mass.controls.noise.disabled
+        gen = s.mass.runner.generation
+        s.mass.pick("464e6e")  # an A321 that only descends: nothing to run on
+        assert s.mass.runner.aircraft == "A321" and not s.mass.available
+        assert s.mass.controls.noise.disabled and s.mass.controls.reset.disabled
+        status = s.mass.controls.status.content
+        assert "no straight climb" in status and "pick another aircraft" in status
+        assert s.mass.runner.generation == gen + 1  # the old run abandoned, none started
+        s.mass.pick("4ac389")  # a climbing B739: openap lacks its drag polar
+        assert s.mass.runner.aircraft is None and s.mass.choice.aircraft.value == "(pick a type)"
+        assert "B739" in s.mass.controls.status.content and s.mass.controls.noise.disabled
+        assert "B739" not in s.mass.choice.aircraft.options  # only types the filter can run
+        s.mass.pick("4c2ba8")  # a climbing B738: the controls come back and it runs
+        assert s.mass.available and not s.mass.controls.noise.disabled
+        wait_for(lambda: len(s.mass.runner.snapshots) > 3, timeout=120)
+        assert s.mass.runner.params.perf.typecode == "B738"
+    finally:
+        c.close()
