@@ -8,6 +8,7 @@ so its :class:`viz_app.run_cache.RunCache` is shared too. Another own track of a
 held is derived from it (the flight, traffic, runways and target are reused; the distances d
 of eq. 10 and the run cache are new). At most ``max_files`` files and ``max_entries`` entries
 are held; the least recently used goes first (a tab that shows it keeps its own reference).
+The run cache of an entry loaded here holds ``ENTRY_MASS_BYTES`` of particle-filter runs.
 
 Uploads (:meth:`FlightLibrary.add_upload`) go through the core's reader and its limits: the
 size is checked before anything is written (``VIZ_APP_MAX_UPLOAD_BYTES``, which also caps the
@@ -36,12 +37,15 @@ from pathlib import Path
 from core import Flight, FlightDataError, file_cap, load_flight
 from core.wind import OwnTrack, airborne, ground_station
 from viz_app.app_data import AppData
-from viz_app.run_cache import RunCache
+from viz_app.run_cache import MASS_BYTES, RunCache
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_flights"
 GROUND = "ground"
 MAX_FILES = 3  # distinct files held in memory
-MAX_ENTRIES = 6  # (file, own track) entries held
+MAX_ENTRIES = 4  # (file, own track) entries held
+# the shared particle-filter runs of an entry the library loads (the --flight file's own entry
+# keeps the full MASS_BYTES): at most MASS_BYTES + 3 × MASS_BYTES / 3 over all entries held
+ENTRY_MASS_BYTES = MASS_BYTES // MAX_FILES
 MAX_UPLOADS_PER_OWNER = 2
 UPLOAD_CAP = "VIZ_APP_MAX_UPLOAD_BYTES"
 FLIGHT_SUFFIXES = (".csv", ".csv.gz", ".json", ".jsonl", ".jsonl.gz", ".txt", ".gz")
@@ -98,11 +102,18 @@ class FlightLibrary:
     def add(self, path: Path, *, name: str | None = None, target: str | None = None,
             aircraft: str | None = None, own: OwnTrack | None = None,
             data: AppData | None = None) -> str:
-        """Offer ``path`` (``data``: its entry, already loaded); returns its name."""
+        """Offer ``path`` (``data``: its entry, already loaded); returns its name (the one it
+        already has when it is offered already: its options stay those given first)."""
         path = Path(path)
         name = name or path.name
         with self._lock:
-            if name in self._sources and self._sources[name].path != path:
+            same = next((s.name for s in self._sources.values() if s.owner is None
+                         and s.path.resolve() == path.resolve()), None)
+            if same is not None:
+                if data is not None and (same, self.own_key(same, None)) not in self._held:
+                    self._hold((same, self.own_key(same, None)), data)
+                return same
+            if name in self._sources:
                 name = f"{name} ({path.parent.name})"
             self._sources[name] = FlightSource(name, path, target, aircraft, own)
             if data is not None:
@@ -184,12 +195,14 @@ class FlightLibrary:
             self.loads += 1
             say(f"{src.name}: wind reports, runways and the mass target…")
             own = self._own(src, flight, own_key)
-            return AppData.load(flight, own, target=src.target, aircraft=src.aircraft,
+            data = AppData.load(flight, own, target=src.target, aircraft=src.aircraft,
                                 particles=self.particles)
+            return dataclasses.replace(data, cache=RunCache(mass_bytes=ENTRY_MASS_BYTES))
         say(f"{src.name}: distances to the own track…")
         own = self._own(src, base.flight, own_key)
         return dataclasses.replace(base, own=own, d_nm=own.distance_nm(
-            base.observations.east_m, base.observations.north_m), cache=RunCache())
+            base.observations.east_m, base.observations.north_m),
+            cache=RunCache(mass_bytes=ENTRY_MASS_BYTES))
 
     @staticmethod
     def _own(src: FlightSource, flight: Flight, own_key: str) -> OwnTrack:

@@ -172,3 +172,15 @@ def test_safe_file_name() -> None:
     assert safe_file_name("/dev/zero") == "zero.csv"
     assert safe_file_name("a.csv.gz") == "a.csv.gz"
     assert len(safe_file_name("x" * 500)) <= 84
+
+
+def test_a_file_offered_twice_keeps_its_first_options(tmp_path: Path) -> None:
+    lib = FlightLibrary(particles=1000)
+    path = SAMPLES / "sample.csv"
+    name = lib.add(path, target="46c470", aircraft="A320")
+    assert lib.add(path) == name and lib.add_samples().count(name) == 0
+    assert lib.source(name).target == "46c470" and lib.source(name).aircraft == "A320"
+    copy = tmp_path / "sample.csv"
+    shutil.copy(path, copy)
+    other = lib.add(copy)  # another file of the same name
+    assert other != name and lib.source(other).path == copy
