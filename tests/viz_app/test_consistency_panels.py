@@ -4,7 +4,6 @@ server, with the core run independently as the oracle."""
 from __future__ import annotations
 
 import re
-import socket
 import xml.etree.ElementTree as ET
 from dataclasses import replace
 from pathlib import Path
@@ -34,21 +33,6 @@ from viz_app.panels.consistency import (
 MATH = re.compile(r"<math\b.*?</math>", re.S)
 
 FIRST_50S = SegmentWindow(0, 50, relative=True)  # the first 50 s of the climb
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.fixture(scope="module")
-def server():
-    import viser
-
-    srv = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
-    yield srv
-    srv.stop()
 
 
 @pytest.fixture(scope="module")

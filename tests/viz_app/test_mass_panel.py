@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import socket
 import tempfile
 from pathlib import Path
 
@@ -11,21 +10,6 @@ import pytest
 
 from tests.viz_app.mass_fakes import fake_mass_snapshot
 from viz_app.panels.mass import CLOUD_CAP, SCENE_CAP, SCENE_NAME, MassPanel, stride_subsample
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.fixture(scope="module")
-def server():
-    import viser
-
-    srv = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
-    yield srv
-    srv.stop()
 
 
 @pytest.fixture(scope="module")

@@ -24,17 +24,12 @@ from core.units import NM
 from core.wind.estimate import WindSettings, estimate_wind
 from tests.conftest import SCHIPHOL
 from tests.viz_app.fake_client import FakeClient
+from tests.viz_app.ports import free_port
 from viz_app.export import export_json
 from viz_app.scene.runway import estimate_runways
 from viz_app.scene.terminal import ARROW_NM_PER_MS
 from viz_app.server import App, build_app, serve
 from viz_app.session import Session
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def args_for(path: Path, **kw: object) -> argparse.Namespace:
