@@ -14,7 +14,13 @@ from pathlib import Path
 import pytest
 
 from viz_app.cli import main
-from viz_app.reproduce.runner import Round, dask_client, round_seed, run_rounds
+from viz_app.reproduce.runner import (
+    Round,
+    computation_order,
+    dask_client,
+    round_seed,
+    run_rounds,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -30,6 +36,17 @@ def test_round_seed_depends_only_on_the_round() -> None:
               round_seed("va", "n2", 7)}
     assert a not in others and len(others) == 3
     assert 0 <= a < 2**63
+
+
+def test_rounds_are_computed_round_major_so_a_partial_run_is_balanced() -> None:
+    rounds = [Round(e, m, i, _square, {"scale": 1.0})
+              for e in ("va", "table_v") for m in ("n1", "n2") for i in range(3)]
+    order = [(r.index, r.experiment, r.model) for r in computation_order(rounds)]
+    first_four = order[:4]
+    assert {i for i, _, _ in first_four} == {0}
+    assert sorted(first_four) == sorted((0, e, m) for e in ("va", "table_v")
+                                        for m in ("n1", "n2"))
+    assert sorted(order) == sorted((r.index, r.experiment, r.model) for r in rounds)
 
 
 def test_rounds_identical_with_one_and_two_workers(tmp_path: Path) -> None:

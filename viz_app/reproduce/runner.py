@@ -163,6 +163,13 @@ def dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
         cluster.close()
 
 
+def computation_order(rounds: Sequence[Round]) -> list[Round]:
+    """Round-major: round 0 of every experiment and model, then round 1, ... so that an
+    interrupted run leaves every model with about as many rounds as the others. Results do not
+    depend on the order (each seed comes from the round's key)."""
+    return sorted(rounds, key=lambda r: r.index)
+
+
 def run_rounds(rounds: Sequence[Round], out: Path, client: Any,
                label: str = "reproduce") -> tuple[list[dict[str, Any]], int]:
     """Every round's record (ordered as ``rounds``) and how many were computed now; rounds
@@ -183,6 +190,7 @@ def run_rounds(rounds: Sequence[Round], out: Path, client: Any,
     bar = RoundsProgress(len(rounds), label)
     bar.update(skipped, skipped)
     if todo:
+        todo = computation_order(todo)
         by_key = {(r.experiment, r.model, r.index): r for r in todo}
         futures = client.map(run_round, todo, pure=False)
         for fut in as_completed(futures):
