@@ -39,8 +39,11 @@ Switch = Callable[..., "Session | None"]
 def own_options(library: FlightLibrary, name: str, session: Session) -> dict[str, str]:
     """label → own-track key for the dropdown: the ground station, then every aircraft."""
     data = session.app
-    src = library.source(name)
-    station = src.own.label if src.own is not None and src.own.kind == "ground" \
+    try:
+        default = library.source(name).own
+    except ValueError:  # an upload forgotten meanwhile: the tab still shows its data
+        default = None
+    station = default.label if default is not None and default.kind == "ground" \
         else "ground station at the file's reference point"
     out = {f"{station}": GROUND}
     counts = data.flight.frame["icao24"].value_counts()
@@ -74,6 +77,7 @@ class FileChoice:
         self._busy = threading.Lock()
         self._writing = False  # the program puts a dropdown back: its callback does nothing
         self.last_notice = ""  # the last error shown (tests)
+        self.closed = False  # the tab was rebuilt: these handles are gone
         gui = client.gui
         self.own_by_label = own_options(library, name, session)
         own_key = library.own_key(name, own)
@@ -109,7 +113,7 @@ class FileChoice:
     def _guarded(self, action: Callable[[Any], None]) -> Callable[[Any], None]:
         """One switch at a time in this tab; an error is shown, never raised into viser."""
         def run(event: Any) -> None:
-            if self._writing:
+            if self._writing or self.closed:
                 return
             if not self._busy.acquire(blocking=False):
                 self._put_back()
@@ -120,7 +124,8 @@ class FileChoice:
             except Exception as exc:
                 log.exception("flight choice failed")
                 self._notify("Not done", str(exc).splitlines()[0] if str(exc) else repr(exc))
-                self._put_back()
+                if not self.closed:
+                    self._put_back()
             finally:
                 self._busy.release()
         return run
@@ -164,10 +169,14 @@ class FileChoice:
 
     def _open(self, name: str, own: str | None, carry: Callable[..., None] | None) -> None:
         self._disable(f"Opening **{name}**…")
-        new = self._switch(self.client, name, own, carry)
-        if new is None:  # not opened: the tab stays on its file
+        self._switch(self.client, name, own, carry)
+        if not self.closed:  # not opened: the tab stays on its file, as it was
             self._disable(None)
             self._put_back()
+
+    def close(self) -> None:
+        """The tab is being rebuilt: this folder's handles go with its GUI."""
+        self.closed = True
 
     # --- views --------------------------------------------------------------------------------
 

@@ -93,6 +93,7 @@ class FlightLibrary:
         self._locks: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
         self._upload_lock = threading.Lock()
+        self._pinned: set[str] = set()  # files never dropped (what a new tab opens)
         self._upload_dir: Path | None = None
         self._uploads = 0
         self.loads = 0  # files read (tests)
@@ -210,14 +211,23 @@ class FlightLibrary:
             return src.own
         return ground_station(flight) if own_key == GROUND else airborne(flight, own_key)
 
+    def pin(self, name: str) -> None:
+        """Never drop the default entry of ``name`` (the file a new tab opens)."""
+        with self._lock:
+            self._pinned.add(name)
+
     def _hold(self, key: tuple[str, str], data: AppData) -> None:
         """Keep ``data`` (under ``self._lock``), dropping the least recently used beyond the
-        bounds."""
+        bounds (never ``key`` itself nor a pinned file's default entry)."""
         self._held[key] = data
         self._held.move_to_end(key)
-        while len(self._held) > 1 and (len(self._held) > self.max_entries
-                                       or len({n for n, _ in self._held}) > self.max_files):
-            self._held.popitem(last=False)
+        while len(self._held) > self.max_entries \
+                or len({n for n, _ in self._held}) > self.max_files:
+            old = next((k for k in self._held if k != key and not (
+                k[0] in self._pinned and k[1] == self.own_key(k[0], None))), None)
+            if old is None:
+                return
+            del self._held[old]
 
     # --- uploads ------------------------------------------------------------------------------
 

@@ -93,6 +93,7 @@ class App:
         self.data = data  # what a new tab opens
         self.library = library or FlightLibrary(particles=data.particles)
         self.default_file = self.library.add(data.flight.path, data=data)
+        self.library.pin(self.default_file)  # what every new tab opens stays shared
         self.sessions: dict[int, Session] = {}
         self.choices: dict[int, FileChoice] = {}  # each tab's Flight folder
         self._gone: set[int] = set()  # clients that left while their session was being built
@@ -152,7 +153,8 @@ class App:
         touched: a bad file leaves the tab on its file, with the one-line error shown, and
         returns None. Otherwise the tab's session is closed, its GUI and scene reset, and a new
         session started on the file; ``carry(old, new)`` then moves state across (e.g. the
-        time). Returns the new session."""
+        time). Returns the new session; None when the file did not open (the tab untouched)
+        or its session failed to start (the tab is then rebuilt on what it showed)."""
         note = client.add_notification(f"Opening {name}", "…", loading=True,
                                        with_close_button=False)
         try:
@@ -165,12 +167,20 @@ class App:
         note.body = "building the scene and the panels…"
         with self._lock:
             old = self.sessions.pop(client.client_id, None)
+            old_choice = self.choices.pop(client.client_id, None)
         if old is not None:
             old.close()
+        if old_choice is not None:
+            old_choice.close()
         client.gui.reset()
         client.scene.reset()
         _aim_camera(client.camera, data)
         new = self._start(client, data, name, own)
+        if new is None and old is not None and old_choice is not None \
+                and client.client_id in self.server.get_clients():  # back to what it showed
+            client.gui.reset()
+            client.scene.reset()
+            self._start(client, old.app, old_choice.name, old_choice.own_key)
         note.remove()
         if new is not None and old is not None and carry is not None:
             carry(old, new)

@@ -223,3 +223,26 @@ def test_a_picked_target_brings_its_type_or_says_why_it_cannot_run(app: App) -> 
         assert s.mass.runner.params.perf.typecode == "B738"
     finally:
         c.close()
+
+
+def test_a_tab_whose_new_session_fails_gets_its_file_back(
+        app: App, monkeypatch: pytest.MonkeyPatch) -> None:
+    import viz_app.server as server
+
+    real = server.Session
+
+    def failing(data, client, srv=None):
+        if data.flight.path.name == CLIMB:
+            raise RuntimeError("a session that cannot start")
+        return real(data, client, srv)
+
+    monkeypatch.setattr(server, "Session", failing)
+    c, s = connect(app)
+    try:
+        choice_of(app, s).file.value = CLIMB
+        back = current(app, s)
+        assert back is not s and back.app is s.app  # rebuilt on the file it showed
+        assert choice_of(app, back).file.value == "sample.csv"
+        assert back.wind.estimate is not None
+    finally:
+        c.close()

@@ -184,3 +184,11 @@ def test_a_file_offered_twice_keeps_its_first_options(tmp_path: Path) -> None:
     shutil.copy(path, copy)
     other = lib.add(copy)  # another file of the same name
     assert other != name and lib.source(other).path == copy
+
+
+def test_a_pinned_file_stays(library: FlightLibrary) -> None:
+    pinned = library.get(SMALL[0])
+    library.pin(SMALL[0])
+    library.get(SMALL[1])
+    library.get(SMALL[2])  # over max_files=2: SMALL[1] goes, the pinned one stays
+    assert library.held(SMALL[0]) is pinned and library.held(SMALL[1]) is None
