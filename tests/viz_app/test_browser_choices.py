@@ -1,4 +1,5 @@
-"""The choices in Chromium: the "Flight file" dropdown switches the tab to another bundled file
+"""The choices in Chromium: a binary upload is refused with the core's one-line error and the
+tab stays on its file; the "Flight file" dropdown switches the tab to another bundled file
 (the scene, the status and the plots are the new file's), the Mass tab of a file without a
 type waits with the reason until a type is picked in "Aircraft type", and a click on an
 aircraft in the 3-D scene makes it the mass target. Screenshots go where VIZ_APP_CHOICES_SHOT
@@ -84,6 +85,18 @@ def test_switch_file_type_and_click_in_chromium(browser_ok: None, tmp_path: Path
             before = np.array(page.evaluate(CANVAS_SAMPLE_JS))
             page.screenshot(path=str(shots / "choices-before.png"))
 
+            # a hostile upload (binary, a path for a name): the one-line error, the tab stays
+            bad = tmp_path / "evil.csv"
+            bad.write_bytes(bytes(range(256)) * 64)
+            with page.expect_file_chooser() as chooser:
+                page.get_by_role("button", name="Upload a flight file", exact=True).click()
+            chooser.value.set_files(str(bad))
+            page.get_by_text("Upload refused", exact=True).first.wait_for()
+            page.get_by_text("evil.csv: ", exact=False).first.wait_for()
+            assert app.sessions[cid] is first and first.app.flight.path.name == "sample.csv"
+            page.screenshot(path=str(shots / "choices-upload-refused.png"))
+            time.sleep(0.2)
+
             # the Flight file dropdown → the tab is rebuilt on the climb
             page.get_by_role("combobox", name="Flight file", exact=True).click()
             page.get_by_role("option", name=CLIMB, exact=True).click()
@@ -130,18 +143,30 @@ def test_switch_file_type_and_click_in_chromium(browser_ok: None, tmp_path: Path
             now = t.app.traffic.at(t.now)
             pos = to_scene(now.east_m, now.north_m, now.alt_ft)
             cam = t.client.camera
-            hits = [(i, xy) for i in range(len(pos)) if now.icao24[i] != t.mass.runner.target
-                    and (xy := _screen_xy(cam, box, pos[i])) is not None]
-            assert hits, "no aircraft other than the target in view"
-            k, (px, py) = hits[0]
+            xy = {i: p for i in range(len(pos)) if (p := _screen_xy(cam, box, pos[i])) is not None}
+            # an aircraft alone on the screen (no other within 40 px), the nearest to the camera
+            alone = [i for i in xy if now.icao24[i] != t.mass.runner.target and all(
+                np.hypot(xy[i][0] - xy[j][0], xy[i][1] - xy[j][1]) > 40 for j in xy if j != i)]
+            assert alone, "no aircraft other than the target alone in view"
+            k = min(alone, key=lambda i: np.linalg.norm(pos[i] - np.asarray(cam.position)))
             icao = str(now.icao24[k])
             gen = t.mass.runner.generation
-            page.mouse.click(px, py)
-            wait_until(lambda: t.mass.runner.target == icao, timeout=60)
+            # the mesh is a few pixels wide: click at its centre, then a few pixels around it
+            for dx, dy in ((0, 0), (3, 0), (-3, 0), (0, 3), (0, -3), (6, 0), (-6, 0)):
+                page.mouse.click(xy[k][0] + dx, xy[k][1] + dy)
+                try:
+                    wait_until(lambda: t.mass.runner.target == icao, timeout=8)
+                    break
+                except AssertionError:
+                    continue
+            assert t.mass.runner.target == icao, f"no click hit {icao}"
             assert t.mass.runner.generation > gen
             assert t.mass.choice.read()[0] == icao
-            label = t.client.scene.get_handle_by_name("/tracks/target/label")
-            assert label is not None and icao in label.text
+            def label() -> str:
+                h = t.client.scene.get_handle_by_name("/tracks/target/label")
+                return h.text if h is not None else ""
+
+            wait_until(lambda: icao in label(), timeout=60)  # the highlight follows
             page.get_by_role("tab", name="Mass", exact=True).click()
             time.sleep(1.5)
             page.screenshot(path=str(shots / "choices-clicked-target.png"))
