@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import viser
 
 from core import file_cap
-from viz_app.flight_library import GROUND, UPLOAD_CAP, FlightLibrary
+from viz_app.flight_library import GROUND, UPLOAD_CAP, FlightLibrary, safe_file_name
 from viz_app.mass_choice import aircraft_labels
 
 if TYPE_CHECKING:
@@ -153,7 +153,7 @@ class FileChoice:
         self._guarded(lambda _event: self._read_upload(up))(None)
 
     def _read_upload(self, up: viser.UploadedFile) -> None:
-        self._disable(f"Reading the upload {up.name[:60]!r}…")
+        self._disable(f"Reading the upload **{safe_file_name(up.name)}**…")  # no raw name: markdown
         note = self.client.add_notification("Reading the upload", "…", loading=True,
                                             with_close_button=False)
         try:

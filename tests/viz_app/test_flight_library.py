@@ -172,6 +172,8 @@ def test_safe_file_name() -> None:
     assert safe_file_name("/dev/zero") == "zero.csv"
     assert safe_file_name("a.csv.gz") == "a.csv.gz"
     assert len(safe_file_name("x" * 500)) <= 84
+    html = safe_file_name("<img src=x onerror=alert(1)>.csv")  # shown in the tab's markdown
+    assert set(html) <= set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-")
 
 
 def test_a_file_offered_twice_keeps_its_first_options(tmp_path: Path) -> None:
