@@ -11,6 +11,13 @@ CSV columns (:data:`CSV_COLUMNS`), one row per
   ``ess``.
 
 Cells of the other section are empty. Both functions accept None for a missing estimate.
+
+A tab's export (:func:`export_csv`, :func:`export_json`) also records every setting it was
+made with (:func:`export_settings`: the file, the time shown, the target, the wind filter's α,
+Q, R_alt, bins and the rest, the mass filter's noise model, kernel, seed, N and the rest): the
+JSON under ``"settings"``, the CSV as ``# key: value`` lines above the header (read it with
+``pandas.read_csv(path, comment="#")``). :func:`export_name` names the file by flight, time
+and the main settings, in the characters ``A-Z a-z 0-9 . _ -`` only.
 """
 
 from __future__ import annotations
@@ -18,8 +25,10 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 
 import numpy as np
 import pandas as pd
@@ -46,6 +55,9 @@ class SessionState:
     mass_settings: MassSettings | None = None  # of the mass run exported
     mass_truth: dict[str, float | None] | None = None
     target: str | None = None
+    t_start: float | None = None  # unix s of the file's first report
+    own_track: str | None = None  # the own track's label
+    aircraft: str | None = None  # the mass target's type, when known
 
 
 def wind_frame(est: WindEstimate, every_s: float = 60.0) -> pd.DataFrame:
@@ -130,19 +142,91 @@ def mass_json(snapshots: list[MassSnapshot], t0: float | None = None,
             "eta": float(last["eta"]), "eta_std": float(last["eta_std"]), "history": hist}
 
 
+def _utc(t: float) -> str:
+    return datetime.fromtimestamp(float(t), UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def export_settings(state: SessionState) -> dict[str, object]:
+    """Everything an export was made with: the file, the time shown (UTC, and seconds since
+    the first report), the target and own track, and every wind and mass setting."""
+    t0 = state.t_start
+    return {
+        "flight": state.flight.path.name,
+        "time_utc": _utc(state.time_s),
+        "time_s": None if t0 is None else round(float(state.time_s) - t0, 3),
+        "target": state.target,
+        "aircraft_type": state.aircraft,
+        "own_track": state.own_track,
+        "wind": state.wind_settings.to_json(),
+        "mass": (dataclasses.asdict(state.mass_settings) if state.mass_settings is not None
+                 else None),
+    }
+
+
+def _flat(d: Mapping[str, object], prefix: str = "") -> list[tuple[str, object]]:
+    out: list[tuple[str, object]] = []
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            out += _flat(v, f"{prefix}{k}.")
+        else:
+            out.append((f"{prefix}{k}", v))
+    return out
+
+
+def settings_lines(state: SessionState) -> str:
+    """:func:`export_settings` as ``# key: value`` lines (the CSV's preamble)."""
+    lines = ["# viz-app export: the settings these estimates were made with"]
+    for k, v in _flat(export_settings(state)):
+        text = json.dumps(v, ensure_ascii=False) if not isinstance(v, str) else v
+        lines.append(f"# {k}: {text}".replace("\n", " "))
+    return "\n".join(lines) + "\n"
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9.-]+")
+NAME_MAX = 120  # characters of a file name before its extension
+
+
+def _safe(part: object) -> str:
+    return _UNSAFE.sub("-", str(part)).strip(".-") or "x"
+
+
+def export_name(state: SessionState, ext: str, time_s: float | None = None,
+                kind: str = "") -> str:
+    """``FLIGHT_TIME_SETTINGS[_KIND].EXT``: the file's stem, the UTC time (``time_s`` or the
+    state's), α, Q, R_alt and the bin width of the wind filter, the noise model, kernel, seed
+    and N of the mass filter; safe characters only, at most :data:`NAME_MAX` before ``.EXT``."""
+    w = state.wind_settings
+    parts = [_safe(state.flight.path.stem)[:40],
+             datetime.fromtimestamp(float(state.time_s if time_s is None else time_s),
+                                    UTC).strftime("%Y%m%dT%H%M%SZ"),
+             f"a{w.alpha:g}", f"q{w.q:g}", f"r{w.r_alt:g}", f"b{w.bin_ft:g}"]
+    m = state.mass_settings
+    if m is not None:
+        parts += [m.noise_model, m.kernel, f"s{m.seed}", f"N{m.particles}"]
+    if kind:
+        parts.append(kind)
+    name = "_".join(_safe(p) for p in parts)[:NAME_MAX].rstrip("_.-")
+    return f"{name}.{_safe(ext)}"
+
+
 def export_csv(state: SessionState) -> bytes:
-    """:func:`estimates_csv` of a tab's state."""
-    return estimates_csv(state.wind, state.mass_snapshots or None)
+    """:func:`settings_lines`, then :func:`estimates_csv` of a tab's state."""
+    body = estimates_csv(state.wind, state.mass_snapshots or None)
+    return settings_lines(state).encode("utf-8") + body
 
 
 def export_json(state: SessionState) -> bytes:
-    """:func:`estimates_json` of a session's state: the wind estimate and the mass steps so far."""
+    """:func:`estimates_json` of a tab's state (the wind estimate and the mass steps so far),
+    with ``"settings"`` (:func:`export_settings`) first."""
     mass = None
     if state.mass_snapshots:
         settings = dataclasses.asdict(state.mass_settings) if state.mass_settings else {}
         mass = mass_json(state.mass_snapshots, info={"icao24": state.target, **settings})
-    return estimates_json(state.wind, mass)
+    out = json.loads(estimates_json(state.wind, mass))
+    return (json.dumps({"settings": export_settings(state), **out}, allow_nan=False)
+            + "\n").encode("utf-8")
 
 
-__all__ = ["CSV_COLUMNS", "SessionState", "estimates_csv", "estimates_json", "export_csv",
-           "export_json", "mass_frame", "mass_json", "wind_frame"]
+__all__ = ["CSV_COLUMNS", "NAME_MAX", "SessionState", "estimates_csv", "estimates_json",
+           "export_csv", "export_json", "export_name", "export_settings", "mass_frame",
+           "mass_json", "settings_lines", "wind_frame"]

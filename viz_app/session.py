@@ -32,13 +32,14 @@ from core.wind import WindEstimate, WindSnapshot
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, PlaybackControls
 from viz_app.export import SessionState
-from viz_app.export_tab import ExportTab, record_scene
+from viz_app.export_tab import ExportTab
 from viz_app.learn import LearnTab
 from viz_app.legend import add_legend
 from viz_app.mass_tab import MassTab
 from viz_app.noise_debugging import NoiseDebugging
-from viz_app.playback import FPS, Playback
+from viz_app.playback import Playback
 from viz_app.scene.terminal import TerminalScene
+from viz_app.scene_recording import RecordingPlan, plan_recording, record_playback, tab_camera
 from viz_app.tour import Tour
 from viz_app.wind_tab import WindTab
 
@@ -91,7 +92,8 @@ class Session:
                                   wind=self._wind_step, mass=self._mass_step,
                                   consistency=self._consistency_lesson)
         with tabs.add_tab("Export"):
-            self.exports = ExportTab(gui, client, self.guard, self.state, self.recording)
+            self.exports = ExportTab(gui, client, self.guard, self.state, self._record,
+                                     self.plots)
         self.tour = Tour(gui, self.guard, self)
         self._ready = True
         self.playback.seek(self._initial_time())
@@ -179,34 +181,43 @@ class Session:
     # --- export -------------------------------------------------------------------------------
 
     def state(self) -> SessionState:
-        """A copy of what the exports write."""
+        """A copy of what the exports write: the tab's settings, estimates and time."""
         with self.lock:
             r = self.mass.runner
+            perf = r.params.perf if r.params is not None else None
             return SessionState(
                 flight=self.app.flight, wind=self.wind.estimate,
                 wind_settings=self.wind.settings, time_s=self.now,
                 mass_snapshots=list(r.snapshots),
-                mass_settings=r.settings,
-                mass_truth=r.truth, target=self.app.target)
+                mass_settings=r.settings or (self.mass.settings if self.app.mass_available
+                                             else None),
+                mass_truth=r.truth, target=self.app.target, t_start=self.app.t_start,
+                own_track=self.app.own.label,
+                aircraft=perf.typecode if perf is not None else self.app.aircraft)
 
-    def recording(self, frames: int = 30) -> bytes:
-        """This tab's scene as a .viser file (scene only, no GUI): the terminal area, then
-        ``frames`` frames of playback from the current time at the current speed."""
+    def plots(self) -> list[Any]:
+        """The plots the Screenshot draws under the scene: the Wind tab's, then the Mass tab's."""
+        w, m = self.wind.panel, self.mass.panel
+        out: list[Any] = [w.profile, w.sigma, w.fig12]
+        if self.app.mass_available and m is not None:
+            out += [m.cloud_plot, m.mass_plot, m.eta_plot, m.ess_plot]
+        return out
+
+    def recording(self, frames: int = 30, whole: bool = False,
+                  progress: Callable[[int, int], None] | None = None) -> bytes:
+        """This tab's scene as a .viser file (scene only, no GUI), at the tab's camera: the
+        terminal area, then ``frames`` frames of playback from the current time at the
+        current speed, or the whole file (:func:`viz_app.scene_recording.plan_recording`)."""
+        return self._record(whole, progress, frames)[0]
+
+    def _record(self, whole: bool, progress: Callable[[int, int], None] | None = None,
+                frames: int = 30) -> tuple[bytes, RecordingPlan]:
         with self.lock:
-            t0, speed, wind = self.now, self.playback.speed, self.wind.estimate
-        dt = 1.0 / FPS
-        app = self.app
-
-        def draw(scene: viser.SceneApi, sleep: Callable[[float], None]) -> None:
-            terminal = TerminalScene(scene, app.flight, app.own, app.target, app.runways)
-            terminal.draw_static()
-            for i in range(frames):
-                t = t0 + i * speed * dt
-                terminal.show_traffic(app.traffic.at(t))
-                terminal.show_wind(wind, t)
-                sleep(dt)
-
-        return record_scene(draw, camera=self.server)
+            plan = plan_recording(self.app, self.now, self.playback.speed, whole, frames)
+            wind = self.wind.estimate
+        data = record_playback(self.app, wind, plan, tab_camera(self.client, self.server),
+                               progress, cancelled=self.playback.closed.is_set)
+        return data, plan
 
     def close(self) -> None:
         self.playback.close()

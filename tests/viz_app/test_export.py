@@ -95,22 +95,27 @@ def test_real_mass_estimate_round_trips(tmp_path) -> None:
     assert frame["mass_kg"].iloc[-1] == pytest.approx(mass.mass_kg)
 
 
-def test_session_adapters(est) -> None:
+def test_session_adapters(est, schiphol_flight) -> None:
     """export_csv/export_json(state) as the session's buttons call them."""
     from core.mass import MassSettings
-    from viz_app.export import export_csv, export_json
+    from core.wind import WindSettings
+    from viz_app.export import SessionState, export_csv, export_json
 
     rng = np.random.default_rng(13)
     snaps = [fake_mass_snapshot(i == 0, rng, n_shown=20) for i in range(3)]
-    state = SimpleNamespace(wind=est, mass_snapshots=snaps, target="abc123",
-                            mass_settings=MassSettings(noise_model="n2", particles=80))
+    state = SessionState(flight=schiphol_flight, wind=est, wind_settings=WindSettings(),
+                         time_s=est.t0 + 60.0, mass_snapshots=snaps, target="abc123",
+                         mass_settings=MassSettings(noise_model="n2", particles=80))
     out = json.loads(export_json(state))
     assert out["wind"] == json.loads(json.dumps(est.to_json()))
+    assert out["settings"]["mass"]["particles"] == 80
     assert out["mass"]["icao24"] == "abc123" and out["mass"]["noise_model"] == "n2"
     assert out["mass"]["particles"] == 80 and out["mass"]["kernel"] == "liu-west"
     assert out["mass"]["mass_kg"] == snaps[-1].mass_mean_kg
     assert out["mass"]["history"]["t"] == [0.0, 0.0, 0.0]  # the fakes share one t
-    frame = pd.read_csv(io.BytesIO(export_csv(state)))
+    frame = pd.read_csv(io.BytesIO(export_csv(state)), comment="#")
     assert (frame["section"] == "mass").sum() == 3
-    empty = SimpleNamespace(wind=None, mass_snapshots=[], target=None, mass_settings=None)
-    assert json.loads(export_json(empty)) == {}
+    empty = SessionState(flight=schiphol_flight, wind=None, wind_settings=WindSettings(),
+                         time_s=est.t0)
+    out = json.loads(export_json(empty))
+    assert set(out) == {"settings"} and out["settings"]["mass"] is None
