@@ -94,7 +94,7 @@ class Session:
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self._record,
                                      self.plots)
-        self.tour = Tour(gui, self.guard, self)
+        self.tour = Tour(gui, self.guard, self, order=tabs.order - 0.5)  # above the tabs
         self._ready = True
         self.playback.seek(self._initial_time())
         self.playback.start()

@@ -87,9 +87,11 @@ STEPS: tuple[TourStep, ...] = (
 class Tour:
     """The tour's folder: the step's text, Back and Next."""
 
-    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session) -> None:
+    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session,
+                 order: float | None = None) -> None:
+        """``order``: where the folder goes in the panel (viser's order; None: at the end)."""
         self.session, self.step = session, 0
-        with gui.add_folder("Guided tour", expand_by_default=True):
+        with gui.add_folder("Guided tour", expand_by_default=True, order=order):
             self.text = gui.add_markdown("")
             self.back = gui.add_button("◀ Back", hint="The previous step")
             self.next = gui.add_button("Next ▶", hint="The next step: moves the controls")
