@@ -78,7 +78,8 @@ class ExportTab:
         n.content, n.visible = text, True
 
     def _send(self, kind: str, name: str, data: bytes, what: str = "") -> None:
-        self.client.send_file_download(name, data)
+        # saved at once: viser's other way is a link in a notice far from the button
+        self.client.send_file_download(name, data, save_immediately=True)
         self.last[kind] = name
         self.say(kind, f"Saved **{name}** ({_size(len(data))}){what}")
 

@@ -40,7 +40,7 @@ class StubClient:
         self.client_id = client_id
         self.files: dict[str, bytes] = {}
 
-    def send_file_download(self, name: str, data: bytes) -> None:
+    def send_file_download(self, name: str, data: bytes, **_: Any) -> None:
         self.files[name] = data
 
     def get_render(self, height: int, width: int, **_: Any) -> np.ndarray:
