@@ -71,8 +71,8 @@ STEPS: tuple[TourStep, ...] = (
              "colours). Press **Next** to start the clock.", lambda s: None),
     TourStep("Reports arrive",
              "Playing at 60×: report arrows appear where aircraft fly, and the profile column "
-             "settles; its arrows turn green where reports are dense and stay red above the "
-             "traffic.", _play_60),
+             "settles; its arrows' colour (the legend's 2σ scale) moves down the scale where "
+             "reports are dense and stays at its red end above the traffic.", _play_60),
     TourStep("One update, step by step",
              "Paused at the second whose update moved the estimate most. The Learn tab shows "
              "*building C*: each report's two weights on the bins around it (eq. 6–7).",
