@@ -89,7 +89,8 @@ class Session:
         with tabs.add_tab("Learn"):
             self.learn = LearnTab(gui, self.guard, app.mass_available,
                                   wind=self._wind_step, mass=self._mass_step,
-                                  consistency=self._consistency_lesson)
+                                  consistency=self._consistency_lesson,
+                                  seek=lambda t: self.playback.seek(t - app.t_start))
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self.recording)
         self.tour = Tour(gui, self.guard, self)

@@ -26,6 +26,9 @@ from viz_app.lessons import (
     wind_questions,
 )
 from viz_app.lessons.mathml import NS, fmt
+from viz_app.lessons.wind import ONE_BIN, TWO_BINS
+
+FIRST = (ONE_BIN, TWO_BINS)
 
 MATH = re.compile(r"<math\b.*?</math>", re.S)
 T0 = 1_500_000_000.0
@@ -94,12 +97,13 @@ def test_every_wind_stage_renders_with_and_without_observations(est: WindEstimat
     for snap in (with_obs, without):
         md = wind_lesson(snap, est, stage)
         assert md.startswith(f"### {stage}")
-        assert "#### This step" in md
+        # the one- and two-bin lessons use the learner's numbers, not the flight's
+        assert ("#### Your numbers" if stage in FIRST else "#### This step") in md
         elements = maths(md)
         assert elements, "each stage shows at least one equation"
         assert all(e.tag == f"{{{NS}}}math" for e in elements)
     no_obs = wind_lesson(without, est, stage)
-    if stage != "power-law start":
+    if stage not in ("power-law start", *FIRST):
         assert "only P grows by Q" in no_obs
 
 
@@ -131,7 +135,7 @@ def test_missing_estimate_degrades_to_a_note() -> None:
 
 class _Perf:  # the fields the lesson reads; performance("B737") would need openap's tables
     typecode, name, oew_kg, mtow_kg = "B737", "Boeing 737-700", 37_600.0, 70_000.0
-    wing_area_m2, cd0, k = 124.6, 0.022, 0.043
+    wing_area_m2, cd0, k, engine = 124.6, 0.022, 0.043, "CFM56-7B26"
 
 
 @pytest.mark.parametrize("stage", MASS_STAGES)

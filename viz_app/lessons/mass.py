@@ -9,9 +9,12 @@ import numpy as np
 from core.mass import FilterParams, MassSnapshot
 from viz_app.lessons.equations import ESS, MASS_EQUATIONS
 from viz_app.lessons.mathml import fmt, math, mi, mn, mo, mtext, row, sub
+from viz_app.lessons.resampling import ridge_shift_kg
 from viz_app.lessons.templates import check_stage, stage_prose
 
-MASS_STAGES: list[str] = ["initialise", "propagate", "weight", "resample", "kernel"]
+RIDGE = "m–η ridge and thrust model"
+# the order core.mass.filter.step runs them: propagate, kernel, weight, resample
+MASS_STAGES: list[str] = ["initialise", "propagate", "kernel", "weight", "resample", RIDGE]
 
 
 _OBS_LABELS = (("x", "m"), ("y", "m"), ("z", "m"), ("v_gx", "m/s"), ("v_gy", "m/s"),
@@ -32,7 +35,7 @@ def mass_lesson(snapshot: MassSnapshot | None, stage: str, params: FilterParams 
                "not run yet.*"
     ctx = _MassContext(snapshot, params)
     numbers = {"initialise": ctx.initialise, "propagate": ctx.propagate, "weight": ctx.weight,
-               "resample": ctx.resample, "kernel": ctx.kernel}[stage]()
+               "resample": ctx.resample, "kernel": ctx.kernel, RIDGE: ctx.ridge}[stage]()
     return f"### {stage}\n\n{prose}\n\n#### This step\n\n{ctx.header()}\n\n{numbers}"
 
 
@@ -147,13 +150,23 @@ class _MassContext:
         if self.initial:
             return ("The initial cloud is not resampled: all weights are 1/N. Resampling "
                     f"({scheme}) follows the first weighing.")
+        r = self.p.resample_below if self.p is not None else 1.0
+        ess, n = float(s.ess), max(s.n, 1)
+        if r >= 1.0:
+            rule = "Resampling every step (the paper's; resample_below ≥ 1)."
+        else:
+            rule = (f"Resampling when ESS < r·N = {r:g} × {n:,} = {r * n:,.0f}: ESS = "
+                    f"{fmt(ess, 4)}, so this step "
+                    + ("resamples." if ess < r * n else "does not: the weights carry over."))
+        if not bool(s.extra.get("resampled", True)):
+            return f"Scheme: {scheme}. {rule} The cloud after is the cloud before."
         if not self.anc.size:
-            return f"*Ancestors not available in this snapshot.* Scheme: {scheme}."
+            return f"*Ancestors not available in this snapshot.* Scheme: {scheme}. {rule}"
         uniq, counts = np.unique(self.anc, return_counts=True)
-        return (f"Scheme: {scheme}. Of the {self.anc.size:,} shown slots, {uniq.size:,} distinct "
-                f"ancestors survive; the most copied particle (#{int(uniq[counts.argmax()])}) "
-                f"fills {int(counts.max())} slots. With ESS = {fmt(float(s.ess), 4)} about "
-                f"{100 * float(s.ess) / max(s.n, 1):.1f} % of the cloud carries the estimate.")
+        return (f"Scheme: {scheme}. {rule} Of the {self.anc.size:,} shown slots, {uniq.size:,} "
+                f"distinct ancestors survive; the most copied particle "
+                f"(#{int(uniq[counts.argmax()])}) fills {int(counts.max())} slots. With ESS = "
+                f"{fmt(ess, 4)} about {100 * ess / n:.1f} % of the cloud carries the estimate.")
 
     def kernel(self) -> str:
         s = self.s
@@ -170,4 +183,23 @@ class _MassContext:
                " When the spread is near the kernel's σ, the kernel is what keeps the cloud "
                "alive; after each kernel step m is clipped to [OEW, MTOW] and η to "
                "[η_min(m), 1] (eq. 27)."]
+        return "\n\n".join(out)
+
+    def ridge(self) -> str:
+        s, p = self.s, self.p
+        out = []
+        if p is not None:
+            perf = p.perf
+            out.append(f"{perf.typecode}: thrust of openap's engine {perf.engine}, σ_T = "
+                       f"{p.thrust_error:g} (the thrust model's relative error).")
+        shift = ridge_shift_kg(s, p.thrust_error if p is not None else 0.1)
+        if shift is None:
+            out.append("*The ridge through this cloud is not available here (no model in the "
+                       "snapshot, or η ± σ_T runs off it).*")
+        else:
+            sig = p.thrust_error if p is not None else 0.1
+            out.append(f"Along the ridge through the cloud's mean (m = {s.mass_mean_kg:,.0f} kg, "
+                       f"η = {s.eta_mean:.3f}), η × (1 ± {sig:g}) goes with m from "
+                       f"{shift[0]:,.0f} to {shift[1]:,.0f} kg: a thrust model {100 * sig:g} % "
+                       "off, or a crew at reduced power, moves the estimate that far along it.")
         return "\n\n".join(out)

@@ -6,6 +6,8 @@ import numpy as np
 
 from core.wind import MIN_REFERENCE_FT, POWER_LAW_P, WindEstimate, WindFilterRun, WindSnapshot
 from viz_app.lessons.equations import WIND_EQUATIONS
+from viz_app.lessons.first_steps import LessonNumbers
+from viz_app.lessons.first_text import covariance_numbers, one_bin_numbers, two_bin_numbers
 from viz_app.lessons.mathml import (
     fmt,
     frac,
@@ -22,8 +24,11 @@ from viz_app.lessons.mathml import (
 )
 from viz_app.lessons.templates import check_stage, stage_prose
 
-WIND_STAGES: list[str] = ["power-law start", "building C", "R from d", "P + Q", "S and K",
-                          "update"]
+ONE_BIN, TWO_BINS, COVARIANCE = "one bin (scalar Kalman filter)", "two bins and C", \
+    "P and its off-diagonals"
+# the order a learner meets them: one bin, two bins, then the full profile's steps
+WIND_STAGES: list[str] = [ONE_BIN, TWO_BINS, "power-law start", "building C", "R from d",
+                          "P + Q", "S and K", "update", COVARIANCE]
 MAX_REPORTS = 4  # reports of one second listed in full; the rest are counted
 NO_OBS = "No observation this second: only P grows by Q (eq. 12); x stays as it was."
 
@@ -33,29 +38,36 @@ _WIND_UNITS = {"speed": ("m/s", "(m/s)²"), "direction": ("°", "deg²"), "east"
 
 
 def wind_lesson(snapshot: WindSnapshot | None, est: WindEstimate | None, stage: str,
-                quantity: str | None = None) -> str:
+                quantity: str | None = None, numbers: LessonNumbers | None = None) -> str:
     """Markdown (with MathML) for one stage of the wind filter at ``snapshot``'s second.
 
     ``snapshot`` is a :class:`core.wind.kalman.WindSnapshot` of the run ``est.runs[quantity]``
     (default: "speed", or the first run of the components variant); ``est`` a ``WindEstimate``.
+    The one- and two-bin stages use ``numbers`` (the learner's own, default
+    :class:`LessonNumbers`), not the flight.
     """
     check_stage(stage, WIND_STAGES)
     prose = stage_prose("wind.md", stage, WIND_EQUATIONS)
+    if stage in (ONE_BIN, TWO_BINS):
+        n = numbers or LessonNumbers()
+        body = one_bin_numbers(n) if stage == ONE_BIN else two_bin_numbers(n)
+        return f"### {stage}\n\n{prose}\n\n#### Your numbers\n\n{body}"
     if snapshot is None or est is None:
         return f"### {stage}\n\n{prose}\n\n*Numbers not available: no wind estimate yet.*"
     if quantity is None:
         quantity = "speed" if "speed" in est.runs else next(iter(est.runs))
     run = est.runs[quantity]
     ctx = _WindContext(snapshot, est, run, quantity)
-    numbers = {
+    text = {
         "power-law start": ctx.power_law,
         "building C": ctx.building_c,
         "R from d": ctx.r_from_d,
         "P + Q": ctx.p_plus_q,
         "S and K": ctx.s_and_k,
         "update": ctx.update,
+        COVARIANCE: lambda: covariance_numbers(snapshot, est, quantity),
     }[stage]()
-    return f"### {stage}\n\n{prose}\n\n#### This step\n\n{ctx.header()}\n\n{numbers}"
+    return f"### {stage}\n\n{prose}\n\n#### This step\n\n{ctx.header()}\n\n{text}"
 
 
 class _WindContext:
