@@ -186,3 +186,15 @@ def test_cloud_before_and_after_resampling_in_a_session(sample_app: App) -> None
         text = s.learn.controls.text.content
         assert "Resampling every step" in text
         assert s.learn.stages.index("mass: kernel") < s.learn.stages.index("mass: weight")
+
+
+def test_a_wrong_first_lesson_claim_fails() -> None:
+    from viz_app.lessons.claims import observed_effect
+    from viz_app.lessons.question_files import QUESTIONS_DIR, parse_question
+
+    text = (QUESTIONS_DIR / "wind-08-two-bins-neighbour.md").read_text(encoding="utf-8")
+    moved = parse_question(text.replace("values: 200", "values: 0"), "moved.md")
+    assert observed_effect(moved) == "zero" != moved.claimed_effect  # no correlation, no sign
+    r = (QUESTIONS_DIR / "wind-06-one-bin-r.md").read_text(encoding="utf-8")
+    swapped = parse_question(r.replace("values: 4, 16", "values: 16, 4"), "swapped.md")
+    assert observed_effect(swapped) == "rises" != swapped.claimed_effect

@@ -5,8 +5,10 @@ question's measure and assert the effect its answer claims; an instructor's new 
 reuses one of these by name.
 
 Wind measures run the Kalman filter of in 't Veld on a few synthetic reports at a ground
-station; mass measures run the particle filter of Sun et al. on a simulated 120 s B737 climb
-(60 t, η 0.96) with 2,000 particles unless the question sets ``particles``.
+station (the one- and two-bin measures: the first lessons' filter,
+:mod:`viz_app.lessons.first_steps`, the question's control a field of its numbers); mass
+measures run the particle filter of Sun et al. on a simulated 120 s B737 climb (60 t, η 0.96)
+with 2,000 particles unless the question sets ``particles``.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from core.mass import (
     simulate_climb,
 )
 from core.wind import WindFilterRun, WindSettings
+from viz_app.lessons.first_steps import LessonNumbers, scalar_steps, two_bin_snapshots
 from viz_app.lessons.question_files import Question
 
 MASS_PARTICLES = 2000
@@ -113,6 +116,28 @@ def without_reports(q: Question) -> str:
     return "same" if stays else "changes"
 
 
+# --- one and two bins (the first wind lessons) ------------------------------------------------
+
+
+def _numbers(q: Question, value: str) -> LessonNumbers:
+    return dataclasses.replace(LessonNumbers(), **{q.control: float(value)})
+
+
+def one_bin_first_gain(q: Question) -> str:
+    return trend(*[scalar_steps(_numbers(q, v))[0].gain for v in q.values])
+
+
+def one_bin_eighth_gain(q: Question) -> str:
+    """K at the eighth report; ``same`` within 1 %."""
+    return trend(*[scalar_steps(_numbers(q, v), 8)[7].gain for v in q.values], rtol=0.01)
+
+
+def neighbour_gain_sign(q: Question) -> str:
+    """Sign of the gain on the 500 ft bin of the second report (on the 0 ft bin)."""
+    k = float(two_bin_snapshots(_numbers(q, q.values[0]))[1].K[1, 0])
+    return "zero" if abs(k) < 1e-12 else ("negative" if k < 0 else "positive")
+
+
 # --- mass -------------------------------------------------------------------------------------
 
 
@@ -165,6 +190,12 @@ def against_seeds(q: Question) -> str:
     return "within" if moved <= 3.0 * spread else "beyond"
 
 
+def steps_resampling(q: Question) -> str:
+    """``all``, ``some`` or ``none`` of the steps after the first resample."""
+    done = [bool(s.extra.get("resampled", True)) for s in _mass_runs(q, q.values[0])[0][1:]]
+    return "all" if all(done) else ("some" if any(done) else "none")
+
+
 def eta_range(q: Question) -> str:
     """[η_min, 1] of eq. 27 at the mass named (``mtow``, ``oew`` or kg) of a B737."""
     perf = performance("B737")
@@ -185,6 +216,10 @@ MEASURES: dict[str, Callable[[Question], str]] = {
     "final mass estimate and σ": final_estimate,
     "final mass against the seed spread": against_seeds,
     "η range at a mass": eta_range,
+    "one-bin gain at the first report": one_bin_first_gain,
+    "one-bin gain at the eighth report": one_bin_eighth_gain,
+    "gain on the 500 ft bin of a report on the 0 ft bin": neighbour_gain_sign,
+    "steps that resample": steps_resampling,
 }
 
 
