@@ -34,6 +34,7 @@ from viz_app.lessons.mass import RIDGE
 from viz_app.lessons.resampling import cloud_pair
 from viz_app.lessons.wind import COVARIANCE, ONE_BIN, TWO_BINS
 from viz_app.panels.lesson_plots import (
+    ASPECT,
     cloud_figure,
     covariance_figure,
     scalar_figure,
@@ -179,9 +180,10 @@ class LearnTab:
         if first:
             n = w.numbers()
             if stage == ONE_BIN:
-                w.draw((stage, n), scalar_figure(scalar_steps(n), n.report, n.p0))
+                w.draw((stage, n), scalar_figure(scalar_steps(n), n.report, n.p0),
+                       ASPECT["scalar"])
             else:
-                w.draw((stage, n), two_bin_figure(*two_bin_snapshots(n)))
+                w.draw((stage, n), two_bin_figure(*two_bin_snapshots(n)), ASPECT["two bins"])
         elif filter_name == WIND and stage == COVARIANCE:
             snap, est = self._wind()
             if snap is None or est is None:
@@ -189,13 +191,14 @@ class LearnTab:
                 return
             title = f"P(k∣k) at second k = {snap.k}, {_quantity(est)} filter"
             w.draw((stage, id(est), snap.k),
-                   covariance_figure(snap.P, est.bins.altitude_ft, title))
+                   covariance_figure(snap.P, est.bins.altitude_ft, title), ASPECT["covariance"])
         elif cloud:
             snap_m, params = self._mass()
             if snap_m is None or not len(snap_m.particles):
                 w.plot.visible = False
                 return
-            w.draw(("cloud", id(snap_m)), cloud_figure(cloud_pair(snap_m, params)))
+            w.draw(("cloud", id(snap_m)), cloud_figure(cloud_pair(snap_m, params)),
+                   ASPECT["cloud"])
 
 
 def _quantity(est: WindEstimate) -> str:

@@ -122,3 +122,44 @@ def test_mass_type_picked_in_the_app(tmp_path: Path) -> None:
             _plot_shots(page, _shots(tmp_path), "baw3ak-mass-typed")
     finally:
         app.stop()
+
+
+LEARN_STAGES = (("wind: one bin (scalar Kalman filter)", "One bin: predict widens"),
+                ("wind: two bins and C", "Two bins: C, and the gain"),
+                ("wind: P and its off-diagonals", "P(k∣k) at second"),
+                ("mass: resample", "The cloud before and after resampling"))
+
+
+def test_learn_tab_lesson_plots(tmp_path: Path) -> None:
+    """Each new lesson's plot drawn in the page, inside the panel, with its title."""
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    shots = _shots(tmp_path)
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}", width=1366, height=768) as page:
+            wait_until(lambda: app.sessions, timeout=180)
+            (s,) = app.sessions.values()
+            wait_until(lambda: s.mass.runner.done, timeout=180)
+            if s.playback.playing:
+                s.playback.toggle()
+            page.get_by_role("tab", name="Learn", exact=True).click()
+            for label, title in LEARN_STAGES:
+                with s.lock:
+                    if label.startswith("mass"):  # a weighed step, inside the climb
+                        seg = s.mass.runner.target_segment()
+                        assert seg is not None
+                        s.playback.seek((seg[0] + seg[1]) / 2 - app.data.t_start)
+                    s.learn.select(label)
+                    if label.endswith("off-diagonals"):
+                        s.learn.jump()
+                plot = page.locator(".js-plotly-plot").filter(has_text=title).first
+                plot.wait_for()  # drawn, with its title
+                box = plot.bounding_box()
+                assert box is not None and box["x"] >= 0 and box["x"] + box["width"] <= 1366, (
+                    f"{label}: plot outside the page: {box}")
+                if shots is not None:
+                    name = label.split(": ")[1].split(" (")[0].replace(" ", "-")
+                    plot.scroll_into_view_if_needed()
+                    page.screenshot(path=str(shots / f"learn-{name}.png"), timeout=120_000)
+                    plot.screenshot(path=str(shots / f"learn-{name}-plot.png"), timeout=60_000)
+    finally:
+        app.stop()

@@ -172,11 +172,17 @@ def test_heat_map_and_jump_in_a_session(sample_app: App) -> None:
 def test_cloud_before_and_after_resampling_in_a_session(sample_app: App) -> None:
     with tab(sample_app) as s:
         wait_for(lambda: s.mass.runner.done, timeout=120)
+        if s.playback.playing:
+            s.playback.toggle()
+        seg = s.mass.runner.target_segment()
+        assert seg is not None
+        s.playback.seek((seg[0] + seg[1]) / 2 - sample_app.data.t_start)  # a weighed step
         s.learn.select("mass: resample")
         w = s.learn.widgets
         assert w.plot.visible
         fig = w.plot.figure
         snap = s.mass.snapshot_shown()
+        assert snap.extra["resampled"]
         np.testing.assert_array_equal(np.asarray(fig.data[0].x, dtype=float),
                                       np.asarray(snap.particles.mass_kg, dtype=float))
         # N = 1000 particles are all shown: the after cloud is the core's own ancestors

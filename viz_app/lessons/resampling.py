@@ -7,7 +7,8 @@ lessons) the "after" cloud is exactly the core's: slot i holds particle ``ancest
 Otherwise most ancestors are not among the shown particles, and the "after" cloud is the
 shown particles resampled with the same scheme (``core.mass.resample``, seeded by the step)
 on their renormalised weights: the same operation on the subsample, said so in its title.
-A step that did not resample (ESS ≥ r·N with ``resample_below`` = r < 1) keeps its cloud.
+A step that did not resample (ESS ≥ r·N with ``resample_below`` = r < 1) keeps its cloud, and
+so does the initial cloud (drawn, not yet weighed).
 """
 
 from __future__ import annotations
@@ -30,14 +31,15 @@ class CloudPair:
     after_mass_kg: np.ndarray
     after_eta: np.ndarray
     copies: np.ndarray  # copies of each distinct particle after resampling
-    how: str  # "exact", "subsample" or "not resampled"
+    how: str  # "exact", "subsample", "not resampled" or "initial"
     ridge: tuple[np.ndarray, np.ndarray] | None
 
     @property
     def after_title(self) -> str:
         return {"exact": "after: size = copies",
                 "subsample": "after (shown ones resampled): size = copies",
-                "not resampled": "after: not resampled (ESS ≥ r·N)"}[self.how]
+                "not resampled": "after: not resampled (ESS ≥ r·N)",
+                "initial": "after: the initial cloud is not resampled"}[self.how]
 
 
 def _scheme(params: FilterParams | None) -> str:
@@ -54,7 +56,9 @@ def cloud_pair(snap: MassSnapshot, params: FilterParams | None) -> CloudPair:
     shown = np.asarray(snap.display_index)
     anc = np.asarray(snap.ancestors)
     where = {int(g): i for i, g in enumerate(shown)}
-    if not bool(snap.extra.get("resampled", True)):
+    if "resampled" not in snap.extra:  # the initial snapshot: drawn, not weighed
+        slots, how = np.arange(m.size), "initial"
+    elif not snap.extra["resampled"]:
         slots, how = np.arange(m.size), "not resampled"
     elif anc.size and all(int(a) in where for a in anc):
         slots, how = np.array([where[int(a)] for a in anc]), "exact"

@@ -16,23 +16,26 @@ from viz_app.lessons.first_steps import ScalarStep
 from viz_app.lessons.resampling import CloudPair
 
 FONT = dict(size=11)
-HEIGHT = 330
+# height / width of each plot: viser draws a plotly figure as wide as the panel and
+# ``aspect`` times as high (PlotlyComponent.tsx)
+ASPECT = {"scalar": 0.85, "two bins": 0.8, "covariance": 1.0, "cloud": 0.9}
 
 
-def _layout(fig: go.Figure, title: str, height: int = HEIGHT) -> go.Figure:
+def _layout(fig: go.Figure, title: str) -> go.Figure:
     fig.update_layout(title=dict(text=title, font=dict(size=12), x=0.5, xanchor="center",
-                                 y=0.97, yanchor="top"),
-                      margin=dict(l=55, r=15, t=45, b=45), height=height, font=FONT,
-                      legend=dict(orientation="h", y=-0.22, font=dict(size=10)))
+                                 y=0.98, yanchor="top"),
+                      margin=dict(l=55, r=15, t=45, b=40), font=FONT,
+                      legend=dict(orientation="h", x=0.5, xanchor="center", y=-0.2,
+                                  yanchor="top", font=dict(size=10)))
     return fig
 
 
 def scalar_figure(steps: list[ScalarStep], report: float, p0: float) -> go.Figure:
-    """x and ±2σ over the seconds: from x₀ and P₀ at 0, at each second the predicted (wider)
-    band half-way, then the updated one at the report; the reports as crosses."""
+    """x and ±2σ over the seconds: from x₀ and P₀ at 0 the band widens by Q over each second
+    (the predict), then narrows at once at the report (the update); the reports as crosses."""
     t0, x0, sd0 = [0.0], [steps[0].x_prior], [np.sqrt(p0)]
     for s in steps:
-        t0 += [s.k + 0.5, s.k + 1.0]
+        t0 += [s.k + 1.0, s.k + 1.0]  # predicted, then updated, at the report's second
         x0 += [s.x_prior, s.x]
         sd0 += [np.sqrt(s.p_prior), np.sqrt(s.p)]
     xa, sa = np.asarray(x0), 2.0 * np.asarray(sd0)
@@ -45,7 +48,8 @@ def scalar_figure(steps: list[ScalarStep], report: float, p0: float) -> go.Figur
     fig.add_trace(go.Scatter(x=[s.k + 1.0 for s in steps], y=[report] * len(steps),
                              mode="markers", name="report y",
                              marker=dict(color="#ff7f0e", size=8, symbol="x")))
-    fig.update_xaxes(title_text="second (predict at ½, update at the report)", dtick=1)
+    fig.update_xaxes(title_text="second (the band widens by Q, then narrows at a report)",
+                     dtick=1)
     fig.update_yaxes(title_text="wind speed (m/s)")
     return _layout(fig, "One bin: predict widens, update narrows")
 
@@ -55,11 +59,11 @@ def two_bin_figure(first: WindSnapshot, second: WindSnapshot) -> go.Figure:
     bins = ["0 ft bin", "500 ft bin"]
     h = float(first.alt_ft[0])
     fig = go.Figure()
-    fig.add_trace(go.Bar(x=bins, y=np.asarray(first.C[0]), name=f"C, report at {h:.0f} ft",
+    fig.add_trace(go.Bar(x=bins, y=np.asarray(first.C[0]), name=f"C ({h:.0f} ft)",
                          marker_color="#7f7f7f"))
-    fig.add_trace(go.Bar(x=bins, y=np.asarray(first.K[:, 0]), name=f"K, report at {h:.0f} ft",
+    fig.add_trace(go.Bar(x=bins, y=np.asarray(first.K[:, 0]), name=f"K ({h:.0f} ft)",
                          marker_color="#1f77b4"))
-    fig.add_trace(go.Bar(x=bins, y=np.asarray(second.K[:, 0]), name="K, next report at 0 ft",
+    fig.add_trace(go.Bar(x=bins, y=np.asarray(second.K[:, 0]), name="K (next, 0 ft)",
                          marker_color="#d62728"))
     fig.add_hline(y=0.0, line=dict(color="black", width=1))
     fig.update_layout(barmode="group")
@@ -79,7 +83,7 @@ def covariance_figure(P: np.ndarray, alt_ft: np.ndarray, title: str) -> go.Figur
         hovertemplate="P[%{y} ft, %{x} ft] = %{z:.4g}<extra></extra>"))
     fig.update_xaxes(title_text="bin (ft)", tickangle=-90, tickfont=dict(size=9))
     fig.update_yaxes(title_text="bin (ft)", tickfont=dict(size=9))
-    return _layout(fig, title, height=380)
+    return _layout(fig, title)
 
 
 def cloud_figure(pair: CloudPair) -> go.Figure:
@@ -103,7 +107,7 @@ def cloud_figure(pair: CloudPair) -> go.Figure:
     fig.update_xaxes(title_text="m (kg)", tickformat="~s", nticks=4)
     fig.update_yaxes(title_text="η", row=1, col=1)
     fig.update_annotations(font=dict(size=11))
-    return _layout(fig, "The cloud before and after resampling", height=340)
+    return _layout(fig, "The cloud before and after resampling")
 
 
 __all__ = ["cloud_figure", "covariance_figure", "scalar_figure", "two_bin_figure"]

@@ -52,7 +52,7 @@ class LessonWidgets:
                 for s in SLIDERS}
         self.jump = gui.add_button(JUMP, order=order + 0.01, visible=False,
                                    hint="Moves the time to the second with the largest |K e|")
-        self.plot = gui.add_plotly(go.Figure(), aspect=1.15, order=order + 0.02, visible=False,
+        self.plot = gui.add_plotly(go.Figure(), aspect=0.85, order=order + 0.02, visible=False,
                                    config={"displayModeBar": False})
         self.shown_key: object = None  # what the plot shows now (redrawn only on a change)
         self.show_parts(sliders=False, altitude=False, jump=False, plot=False)
@@ -75,9 +75,11 @@ class LessonWidgets:
         if not plot:
             self.shown_key = None
 
-    def draw(self, key: object, figure: go.Figure) -> None:
-        """Show ``figure`` unless the plot already shows what ``key`` names."""
+    def draw(self, key: object, figure: go.Figure, aspect: float) -> None:
+        """Show ``figure`` (height/width ``aspect``) unless the plot already shows what ``key``
+        names."""
         if key != self.shown_key:
+            self.plot.aspect = aspect
             self.plot.figure = figure
             self.shown_key = key
 
