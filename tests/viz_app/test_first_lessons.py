@@ -204,3 +204,55 @@ def test_a_wrong_first_lesson_claim_fails() -> None:
     r = (QUESTIONS_DIR / "wind-06-one-bin-r.md").read_text(encoding="utf-8")
     swapped = parse_question(r.replace("values: 4, 16", "values: 16, 4"), "swapped.md")
     assert observed_effect(swapped) == "rises" != swapped.claimed_effect
+
+
+@pytest.fixture(scope="module")
+def climb_snapshots(tmp_path_factory: pytest.TempPathFactory) -> list:
+    import dataclasses
+
+    from core.mass import (
+        FilterParams,
+        MassSettings,
+        climb_segment,
+        noise_model,
+        performance,
+        run_mass_filter,
+        simulate_climb,
+    )
+
+    path = tmp_path_factory.mktemp("climb") / "climb.csv"
+    simulate_climb("B737", 60_000.0, 0.96, duration_s=40, seed=5).to_csv(path, index=False)
+    flight = load_flight(path)
+    seg = climb_segment(flight, flight.aircraft[0])
+    s = dataclasses.replace(MassSettings(), particles=1000, display_max=200)
+    params = FilterParams.from_settings(s, performance("B737"), noise_model("n2"))
+    return [list(run_mass_filter(seg.observations, params, 0)), params]
+
+
+def test_ridge_shift_lies_on_the_cores_ridge(climb_snapshots: list) -> None:
+    from core.mass import ridge_of_cloud
+    from viz_app.lessons.resampling import ridge_shift_kg
+
+    snaps, _ = climb_snapshots
+    snap = snaps[-1]
+    lo, hi = ridge_shift_kg(snap, 0.1)  # type: ignore[misc]
+    lw = np.asarray(snap.log_weights)
+    m, eta = ridge_of_cloud(snap.particles, np.exp(lw - lw.max()), snap.extra["perf"],
+                            snap.extra["conditions"], n=200)
+    assert np.interp([lo, hi], m, eta) == pytest.approx(
+        [snap.eta_mean * 0.9, snap.eta_mean * 1.1], rel=1e-3)
+    assert lo < snap.mass_mean_kg < hi
+
+
+def test_cloud_after_resampling_of_a_subsample(climb_snapshots: list) -> None:
+    from viz_app.lessons.resampling import cloud_pair
+
+    snaps, params = climb_snapshots
+    first = cloud_pair(snaps[0], params)
+    assert first.how == "initial" and first.copies.sum() == len(snaps[0].particles)
+    pair = cloud_pair(snaps[-1], params)  # 200 of 1000 shown: most ancestors are not
+    assert pair.how == "subsample" and "shown ones resampled" in pair.after_title
+    assert pair.copies.sum() == len(snaps[-1].particles)  # every slot filled once
+    heavy = np.argsort(-pair.weight)[:5]  # the heaviest shown particles survive
+    kept = set(zip(pair.after_mass_kg.tolist(), pair.after_eta.tolist(), strict=True))
+    assert all((pair.mass_kg[i], pair.eta[i]) in kept for i in heavy)

@@ -200,6 +200,7 @@ class _MassContext:
             sig = p.thrust_error if p is not None else 0.1
             out.append(f"Along the ridge through the cloud's mean (m = {s.mass_mean_kg:,.0f} kg, "
                        f"η = {s.eta_mean:.3f}), η × (1 ± {sig:g}) goes with m from "
-                       f"{shift[0]:,.0f} to {shift[1]:,.0f} kg: a thrust model {100 * sig:g} % "
-                       "off, or a crew at reduced power, moves the estimate that far along it.")
+                       f"{shift[0]:,.0f} to {shift[1]:,.0f} kg: this climb alone cannot tell "
+                       "these apart, so an η (or a thrust model) that far off puts the mass "
+                       "there.")
         return "\n\n".join(out)

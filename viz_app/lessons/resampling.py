@@ -77,8 +77,9 @@ def cloud_pair(snap: MassSnapshot, params: FilterParams | None) -> CloudPair:
 
 
 def ridge_shift_kg(snap: MassSnapshot, thrust_error: float) -> tuple[float, float] | None:
-    """Masses on the m–η ridge through the cloud's mean at η·(1 − σ_T) and η·(1 + σ_T): where a
-    thrust model σ_T off would put the same climb; None without the model or off the ridge."""
+    """Masses on the m–η ridge through the cloud's mean at η·(1 − σ_T) and η·(1 + σ_T): where
+    the same climb puts the mass with η that far off; None without the model or off the
+    ridge."""
     extra: dict[str, Any] = snap.extra
     if "perf" not in extra or not len(snap.particles):
         return None
