@@ -118,7 +118,7 @@ def covariance_numbers(snap: WindSnapshot, est: WindEstimate, quantity: str = "s
         lines.append(
             f"This second has {m} reports, so K = P⁻ Cᵀ S⁻¹ (eq. 14) mixes them through S⁻¹: "
             f"the bin's covariance with this report's prediction, (P⁻ Cᵀ) = {fmt(g.pct, 4)}, "
-            + ("is negative too, which is the main cause." if g.pct < 0 else
+            + ("is negative too: the same sign as the gain." if g.pct < 0 else
                "is not negative: here the negative gain comes from the other reports through "
                "S⁻¹, not from a negative correlation with this one."))
     return "\n\n".join(lines)

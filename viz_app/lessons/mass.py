@@ -202,5 +202,6 @@ class _MassContext:
                        f"η = {s.eta_mean:.3f}), η × (1 ± {sig:g}) goes with m from "
                        f"{shift[0]:,.0f} to {shift[1]:,.0f} kg: this climb alone cannot tell "
                        "these apart, so an η (or a thrust model) that far off puts the mass "
-                       "there.")
+                       "there. This is the ridge of this instant; over whole climbs the "
+                       "filter's mass moved by 1.3–2.2 times the thrust error.")
         return "\n\n".join(out)
