@@ -71,8 +71,8 @@ STEPS: tuple[TourStep, ...] = (
              "colours). Press **Next** to start the clock.", lambda s: None),
     TourStep("Reports arrive",
              "Playing at 60×: report arrows appear where aircraft fly, and the profile column "
-             "settles; its arrows turn green where reports are dense and stay red above the "
-             "traffic.", _play_60),
+             "settles; its arrows' colour (the legend's 2σ scale) moves down the scale where "
+             "reports are dense and stays at its red end above the traffic.", _play_60),
     TourStep("One update, step by step",
              "Paused at the second whose update moved the estimate most. The Learn tab shows "
              "*building C*: each report's two weights on the bins around it (eq. 6–7).",
@@ -87,9 +87,11 @@ STEPS: tuple[TourStep, ...] = (
 class Tour:
     """The tour's folder: the step's text, Back and Next."""
 
-    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session) -> None:
+    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session,
+                 order: float | None = None) -> None:
+        """``order``: where the folder goes in the panel (viser's order; None: at the end)."""
         self.session, self.step = session, 0
-        with gui.add_folder("Guided tour", expand_by_default=True):
+        with gui.add_folder("Guided tour", expand_by_default=True, order=order):
             self.text = gui.add_markdown("")
             self.back = gui.add_button("◀ Back", hint="The previous step")
             self.next = gui.add_button("Next ▶", hint="The next step: moves the controls")
