@@ -74,6 +74,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import core.mass.fused as fused
+import core.mass.fused_resample as fused_resample
 from core.mass.consistency import StepConsistency, evidence_increment, predictive_pit
 from core.mass.dynamics import (
     STATE_FIELDS,
@@ -311,11 +312,12 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     resampled = params.resamples(ess)
     if resampled:
         compiled = params.compiled and fused.AVAILABLE
-        if compiled and params.resampling == "residual":
-            ancestors = fused.residual(w, rng)  # lines 15–17, the same draws compiled
+        if compiled and params.resampling == "residual":  # lines 15–17, the same draws
+            posterior, ancestors = fused_resample.residual_take(prior, w, rng)
         else:
             ancestors = resample(params.resampling, w, rng)  # lines 15–17
-        posterior = fused.take(prior, ancestors) if compiled else prior.take(ancestors)
+            posterior = fused_resample.take(prior, ancestors) if compiled \
+                else prior.take(ancestors)
         carried = None
     else:  # ESS high enough: keep the weighted cloud (module docstring)
         ancestors = np.arange(n, dtype=np.int64)

@@ -11,7 +11,7 @@ beforehand), eq. 27's bounds and eq. 39. The transcendentals (the density's powe
 of the heading kernel) are numpy's own, computed before the pass: numpy's SIMD versions are
 faster than numba's scalar ones, and so the pass gives the numpy step's results bit for bit
 (``tests/core/test_mass_fused.py``), and a seeded run the same estimates on either path.
-The compiled residual resampling draws the same ancestors from the same random numbers.
+Resampling and the gather after it are compiled in ``core.mass.fused_resample``.
 
 It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,
 float64 sums), which the numpy step computes in eight more passes.
@@ -174,94 +174,8 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
     pred_sum[7] += s7
 
 
-def _residual_split(w, scale, tol, copies, resid):  # type: ignore[no-untyped-def]
-    """⌊N w_i / Σw + tol⌋ copies and the residuals, as ``resampling._residual_split``: R."""
-    n = w.size
-    total = 0
-    for i in range(n):
-        nw = w[i] * scale
-        c = int(nw + tol)
-        copies[i] = c
-        total += c
-    if total > n:  # the guard overshot: plain floor (resampling module docstring)
-        total = 0
-        for i in range(n):
-            copies[i] = int(w[i] * scale)
-            total += copies[i]
-    for i in range(n):
-        resid[i] = max(w[i] * scale - copies[i], 0.0)
-    return n - total
-
-
-def _residual_rest(resid, expo, copies, ancestors):  # type: ignore[no-untyped-def]
-    """The R remaining ancestors drawn from the residuals by the sorted uniforms of R + 1
-    exponentials (``resampling._sorted_uniforms``, ``_search_sorted``), then all ancestors."""
-    n, r = resid.size, expo.size - 1
-    if r > 0:
-        acc = 0.0
-        for i in range(n):  # cumulative residuals, normalised (c[-1] = 1 exactly)
-            acc += resid[i]
-            resid[i] = acc
-        last_c = resid[n - 1]
-        for i in range(n):
-            resid[i] /= last_c
-        last = 0  # first index with c ≥ 1: the last particle of positive residual
-        while resid[last] < 1.0:
-            last += 1
-        acc = 0.0
-        for k in range(r + 1):
-            acc += expo[k]
-            expo[k] = acc
-        j = 0
-        for k in range(r):  # sorted u: one merge instead of R binary searches
-            u = expo[k] / expo[r]
-            while j < n and resid[j] <= u:
-                j += 1
-            copies[min(j, last)] += 1
-    slot = 0
-    for i in range(n):
-        for _ in range(copies[i]):
-            ancestors[slot] = i
-            slot += 1
-
-
-def _gather(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-untyped-def]
-            o0, o1, o2, o3, o4, o5, o6, o7, o8, o9):
-    """The ten states at ``index`` in one walk over it (1.6× ten ``np.take`` here)."""
-    for k in range(index.size):
-        j = index[k]
-        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
-        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
-
-
 if AVAILABLE:
-    _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
-    _compiled = _jit(_pass)
-    _split, _rest, _take = _jit(_residual_split), _jit(_residual_rest), _jit(_gather)
-
-
-def take(p: PointMassState, index: np.ndarray) -> PointMassState:
-    """``p.take(index)`` compiled (the resampled particles)."""
-    arrays = [np.ascontiguousarray(getattr(p, f), dtype=F32) for f in STATE_FIELDS]
-    out = [np.empty(index.size, dtype=F32) for _ in STATE_FIELDS]
-    _take(*arrays, np.ascontiguousarray(index, dtype=np.int64), *out)  # type: ignore[call-arg]
-    return PointMassState(*out)
-
-
-def residual(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """``core.resampling.residual`` compiled: the same ancestors from the same draws."""
-    w = np.ascontiguousarray(weights, dtype=np.float64)
-    n = w.size
-    total = float(np.sum(w, dtype=np.float64))
-    if not (np.isfinite(total) and total > 0.0) or float(w.min()) < 0.0:
-        raise ValueError(f"weights must be finite, non-negative, with a positive sum ({total})")
-    copies = np.empty(n, dtype=np.int64)
-    resid = np.empty(n)
-    r = _split(w, n / total, 4.0 * float(np.finfo(np.float64).eps) * n, copies, resid)
-    expo = rng.standard_exponential(r + 1) if r > 0 else np.zeros(1)
-    ancestors = np.empty(n, dtype=np.int64)
-    _rest(resid, expo, copies, ancestors)
-    return ancestors
+    _compiled = numba.njit(cache=True, nogil=True, error_model="numpy")(_pass)
 
 
 def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,

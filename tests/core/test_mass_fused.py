@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from core.mass import fused
+from core.mass import fused, fused_resample
 from core.mass.dynamics import STATE_FIELDS, Conditions, PointMassState
 from core.mass.filter import (
     FilterParams,
@@ -94,10 +94,27 @@ def test_residual_resampling_draws_the_same_ancestors() -> None:
         w = w / w.sum()
         for seed in range(3):
             a = residual(w, np.random.default_rng(seed))
-            b = fused.residual(w, np.random.default_rng(seed))
+            b = fused_resample.residual(w, np.random.default_rng(seed))
             np.testing.assert_array_equal(b, a)
     with pytest.raises(ValueError, match="non-negative"):
-        fused.residual(np.array([0.5, -0.1, 0.6]), rng)
+        fused_resample.residual(np.array([0.5, -0.1, 0.6]), rng)
+
+
+def test_resampling_and_gather_in_one_pass_equal_numpy() -> None:
+    """The fused resample-and-gather: numpy's ancestors and ``p.take`` of them, bit for bit."""
+    rng = np.random.default_rng(8)
+    p = cloud(rng)
+    for w in (rng.random(N) ** 12, np.r_[np.zeros(N - 3), 1.0, 2.0, 0.5], np.ones(N)):
+        w = w / w.sum()
+        for seed in range(2):
+            posterior, ancestors = fused_resample.residual_take(p, w, np.random.default_rng(seed))
+            expected = residual(w, np.random.default_rng(seed))
+            np.testing.assert_array_equal(ancestors, expected)
+            for f in STATE_FIELDS:
+                np.testing.assert_array_equal(getattr(posterior, f),
+                                              getattr(p, f)[expected], err_msg=f)
+    with pytest.raises(ValueError, match="4000 particles but 3 weights"):
+        fused_resample.residual_take(p, np.ones(3) / 3, rng)
 
 
 def sim_observations(n: int = 25) -> list[Observation]:

@@ -1,0 +1,189 @@
+"""Residual resampling and the gather of the resampled particles, compiled (numba).
+
+The same ancestors as ``core.resampling.residual`` from the same random numbers (R + 1 standard
+exponentials, none when R = 0), so a seeded run is the same on the compiled and the numpy path
+(``tests/core/test_mass_fused.py``). What differs is how they are found:
+
+- the R residual draws are counted per particle in one forward walk over the residuals' and
+  the sorted uniforms' cumulative sums (the numpy path: chunked ``searchsorted``, then
+  ``bincount``), with a sentinel instead of a bounds test;
+- the sorted ancestor of slot k is #{i : C_i ≤ k} (C the cumulative copy counts), found as a
+  running sum of marks, without a branch per copy;
+- the ten resampled states are written in the same walk over the slots as the ancestors, so
+  the ancestor vector is not read back for a separate gather.
+
+:func:`take` is the gather alone, for the other resampling schemes (drawn by numpy).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.mass.dynamics import STATE_FIELDS, PointMassState
+
+try:  # optional, as in core.mass.fused
+    import numba
+except ImportError:  # pragma: no cover - depends on the installation
+    numba = None  # type: ignore[assignment]
+
+AVAILABLE = numba is not None
+F32 = np.float32
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def _residual_split(w, scale, tol, copies, resid):  # type: ignore[no-untyped-def]
+    """⌊N w_i / Σw + tol⌋ copies and the residuals, as ``resampling._residual_split``: R,
+    or −1 when a weight is negative."""
+    n = w.size
+    total = 0
+    negative = False
+    for i in range(n):
+        wi = w[i]
+        negative |= wi < 0.0
+        c = int(wi * scale + tol)
+        copies[i] = c
+        total += c
+    if negative:
+        return -1
+    if total > n:  # the guard overshot: plain floor (resampling module docstring)
+        total = 0
+        for i in range(n):
+            copies[i] = int(w[i] * scale)
+            total += copies[i]
+    for i in range(n):
+        resid[i] = max(w[i] * scale - copies[i], 0.0)
+    return n - total
+
+
+def _count_residual_draws(resid, expo, copies):  # type: ignore[no-untyped-def]
+    """Add to ``copies`` the R = expo.size − 1 draws from the residuals, by the sorted uniforms
+    u_k = S_k / S_R of the exponentials' partial sums S (``resampling._sorted_uniforms``).
+
+    Particle j gets the u in [c_{j−1}, c_j) of the normalised cumulative residuals c (c[-1] = 1
+    exactly), the last particle of positive residual also any u rounded up to 1: the draws of
+    ``resampling._search_sorted``. Overwrites ``resid`` and ``expo``.
+    """
+    n, r = resid.size, expo.size - 1
+    acc = 0.0
+    for i in range(n):
+        acc += resid[i]
+        resid[i] = acc
+    last_c = resid[n - 1]
+    for i in range(n):
+        resid[i] /= last_c
+    last = 0  # first index with c ≥ 1: the last particle of positive residual
+    while resid[last] < 1.0:
+        last += 1
+    acc = 0.0
+    for k in range(r + 1):
+        acc += expo[k]
+        expo[k] = acc
+    total = expo[r]
+    for k in range(r):
+        expo[k] /= total
+    expo[r] = 2.0  # sentinel above every c: the walk below needs no bounds test
+    k = 0
+    for j in range(last):
+        c = resid[j]
+        k0 = k
+        while expo[k] < c:
+            k += 1
+        copies[j] += k - k0
+    copies[last] += r - k
+
+
+def _resample_gather(copies, state, out, ancestors):  # type: ignore[no-untyped-def]
+    """Sorted ancestors from the copy counts, and the ten states at them (``out``)."""
+    n = copies.size
+    marks = np.zeros(n + 1, dtype=np.int64)
+    slot = 0
+    for i in range(n):  # marks[C_i] += 1: slot k's ancestor is #{i : C_i ≤ k}
+        slot += copies[i]
+        marks[slot] += 1
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9 = state
+    o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = out
+    j = 0
+    for k in range(n):
+        j += marks[k]
+        ancestors[k] = j
+        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
+        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
+
+
+def _ancestors(copies, ancestors):  # type: ignore[no-untyped-def]
+    """The sorted ancestors alone (as :func:`_resample_gather`)."""
+    n = copies.size
+    marks = np.zeros(n + 1, dtype=np.int64)
+    slot = 0
+    for i in range(n):
+        slot += copies[i]
+        marks[slot] += 1
+    j = 0
+    for k in range(n):
+        j += marks[k]
+        ancestors[k] = j
+
+
+def _gather(state, index, out):  # type: ignore[no-untyped-def]
+    """The ten states at ``index`` in one walk over it (1.6× ten ``np.take`` here)."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9 = state
+    o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = out
+    for k in range(index.size):
+        j = index[k]
+        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
+        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
+
+
+if AVAILABLE:
+    _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+    _split, _count = _jit(_residual_split), _jit(_count_residual_draws)
+    _resample_take, _ancestors_only, _take = _jit(_resample_gather), _jit(_ancestors), \
+        _jit(_gather)
+
+
+def _states(p: PointMassState) -> tuple[np.ndarray, ...]:
+    return tuple(np.ascontiguousarray(getattr(p, f), dtype=F32) for f in STATE_FIELDS)
+
+
+def _copies(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The copy counts of residual resampling: ⌊N w_i⌋ and the R multinomial draws."""
+    w = np.ascontiguousarray(weights, dtype=np.float64)
+    n = w.size
+    total = float(np.sum(w, dtype=np.float64))  # numpy's sum, as the numpy path
+    if not (np.isfinite(total) and total > 0.0):
+        raise ValueError(f"weights must be finite, non-negative, with a positive sum ({total})")
+    copies = np.empty(n, dtype=np.int64)
+    resid = np.empty(n)
+    r = _split(w, n / total, 4.0 * _EPS * n, copies, resid)
+    if r < 0:
+        raise ValueError(f"weights must be finite, non-negative, with a positive sum ({total})")
+    if r > 0:
+        _count(resid, rng.standard_exponential(r + 1), copies)
+    return copies
+
+
+def residual(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``core.resampling.residual`` compiled: the same ancestors from the same draws."""
+    copies = _copies(weights, rng)
+    ancestors = np.empty(copies.size, dtype=np.int64)
+    _ancestors_only(copies, ancestors)
+    return ancestors
+
+
+def residual_take(p: PointMassState, weights: np.ndarray, rng: np.random.Generator
+                  ) -> tuple[PointMassState, np.ndarray]:
+    """(``p.take(a)``, a) with a = ``residual(weights, rng)``, the gather in the same pass."""
+    if len(p) != np.asarray(weights).size:
+        raise ValueError(f"{len(p)} particles but {np.asarray(weights).size} weights")
+    copies = _copies(weights, rng)
+    out = tuple(np.empty(copies.size, dtype=F32) for _ in STATE_FIELDS)
+    ancestors = np.empty(copies.size, dtype=np.int64)
+    _resample_take(copies, _states(p), out, ancestors)
+    return PointMassState(*out), ancestors
+
+
+def take(p: PointMassState, index: np.ndarray) -> PointMassState:
+    """``p.take(index)`` compiled (the resampled particles)."""
+    out = tuple(np.empty(index.size, dtype=F32) for _ in STATE_FIELDS)
+    _take(_states(p), np.ascontiguousarray(index, dtype=np.int64), out)
+    return PointMassState(*out)
