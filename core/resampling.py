@@ -243,13 +243,14 @@ def normalise_log_weights(logw: ArrayLike) -> tuple[NDArray[np.float64], float]:
     Log-sum-exp around the maximum, so log-weights like −1e5 (exp underflows to 0) still give
     weights that sum to one. ``-inf`` entries get weight 0; NaN, ``+inf`` or all ``-inf`` raise.
     """
-    lw = np.asarray(logw, dtype=np.float64)
+    lw = np.asarray(logw)
     if lw.ndim != 1 or lw.size == 0:
         raise ValueError(f"log-weights must be a non-empty 1-D array, got shape {lw.shape}")
-    m = float(lw.max())
+    m = float(lw.max())  # float32 log-weights: the same maximum as of their float64 values
     if not np.isfinite(m):
         raise ValueError(f"log-weights need a finite maximum, got {m}")
-    w = np.exp(lw - m)
+    w = np.subtract(lw, m, dtype=np.float64)  # in float64, into one new array
+    np.exp(w, out=w)
     s = float(w.sum())  # ≥ 1: the maximum contributes exp(0)
     w /= s
     return w, m + float(np.log(s))

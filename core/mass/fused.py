@@ -23,6 +23,9 @@ some seconds, later processes load it.
 
 from __future__ import annotations
 
+import os
+import threading
+
 import numpy as np
 
 from core.mass.dynamics import STATE_FIELDS, ARParams, Conditions, PointMassState
@@ -45,18 +48,26 @@ except ImportError:  # pragma: no cover - depends on the installation
 
 AVAILABLE = numba is not None
 F32 = np.float32
+# Particles per chunk of the pass. Fixed, so that the chunks' sums, and so E[h(x)], do not
+# depend on the number of threads: a seeded run gives the same numbers on any machine.
+CHUNK = 1 << 16
+# numba's threads run one parallel call at a time (the workqueue layer, the one every
+# installation has, aborts on concurrent calls; the app runs filters in threads).
+PARALLEL_LOCK = threading.Lock()
+if AVAILABLE and "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "forksafe"  # a forked worker may run filters too
 
 
-def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, consts, kern, y,  # type: ignore[no-untyped-def]
-          ys, scale, use):
-    """The loop (compiled by numba when available). Arrays float32 unless named otherwise.
+def _pass_range(lo, hi, state, eps, rho_, cos_, sin_, out, logw, prev_w, table, consts,  # type: ignore[no-untyped-def]
+                kern, y, ys, scale, use):
+    """The loop over particles lo..hi−1 (compiled by numba when available): Σ w_prev h(x) there
+    (float64, eight sums). Arrays float32 unless named otherwise.
 
     state, out: tuples of the ten state arrays (n,); eps: (6, n) normals (v_z, w_x, w_y,
     kernel m, kernel η, ψ); rho_: density at the state's altitude; cos_, sin_: of the heading
-    kernel's dψ; logw (n,); pred_sum (8,) float64, += Σ w_prev h(x); prev_w (n,) float64, or
-    (0,) for 1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see
-    ``propagate_weigh``); y, ys, scale (8,): the observation relative to the origin, y·scale
-    and √(½/σ²); use (8,) bool: observed.
+    kernel's dψ; logw (n,); prev_w (n,) float64, or (0,) for 1/n; table (alt, tas, roc) thrust
+    (N); consts, kern: scalars (see ``propagate_weigh``); y, ys, scale (8,): the observation
+    relative to the origin, y·scale and √(½/σ²); use (8,) bool: observed.
     """
     m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
@@ -74,7 +85,7 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
     equal = prev_w.size == 0
     inv_n = 1.0 / n
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
-    for i in range(n):
+    for i in range(lo, hi):
         m, eta, x, yy, z = m_[i], e_[i], x_[i], y_[i], z_[i]
         vax, vay, vz, vwx, vwy = vax_[i], vay_[i], vz_[i], vwx_[i], vwy_[i]
         # eq. 20–26: acceleration at the state of t−1
@@ -164,18 +175,24 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
         s5 += w * vz1
         s6 += w * vwx1
         s7 += w * vwy1
-    pred_sum[0] += s0
-    pred_sum[1] += s1
-    pred_sum[2] += s2
-    pred_sum[3] += s3 + s6
-    pred_sum[4] += s4 + s7
-    pred_sum[5] += s5
-    pred_sum[6] += s6
-    pred_sum[7] += s7
+    return s0, s1, s2, s3, s4, s5, s6, s7
 
 
 if AVAILABLE:
-    _compiled = numba.njit(cache=True, nogil=True, error_model="numpy")(_pass)
+    _range = numba.njit(cache=True, nogil=True, error_model="numpy")(_pass_range)
+
+    @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+    def _chunks(state, eps, rho_, cos_, sin_, out, logw, partial, prev_w, table, consts,  # type: ignore[no-untyped-def]
+                kern, y, ys, scale, use):
+        """:func:`_pass_range` over the chunks of ``CHUNK`` particles, on numba's threads;
+        partial (chunks, 8): each chunk's sums, added up in chunk order by the caller."""
+        n = state[0].size
+        for c in numba.prange(partial.shape[0]):
+            lo = c * CHUNK
+            sums = _range(lo, min(lo + CHUNK, n), state, eps, rho_, cos_, sin_, out, logw,
+                          prev_w, table, consts, kern, y, ys, scale, use)
+            for j in range(8):
+                partial[c, j] = sums[j]
 
 
 def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,
@@ -206,7 +223,6 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     state = tuple(np.ascontiguousarray(getattr(p, f), dtype=F32) for f in STATE_FIELDS)
     out = tuple(np.empty(n, dtype=F32) for _ in STATE_FIELDS)
     logw = np.empty(n, dtype=F32)
-    pred = np.zeros(8)
     polar = cond.polar or DragPolar(perf.cd0, perf.k)
     table = (perf.takeoff_table if cond.takeoff else perf.climb_table).slice_dT(cond.dT_k, F32)
     root = np.sqrt(dt)
@@ -224,8 +240,12 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     rho = air_density(state[4], cond.dT_k)
     dpsi = eps[5]
     dpsi *= F32(sigma_psi_rad)  # in place, as filter._kernel does
-    _compiled(state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw, pred,
-              np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
-              np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
-              y0.astype(F32), ys, scale, use)
+    partial = np.empty((-(-n // CHUNK), 8))
+    with PARALLEL_LOCK:
+        _chunks(state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw, partial,
+                np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
+                np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
+                y0.astype(F32), ys, scale, use)
+    s = partial.sum(axis=0)  # chunk by chunk, in order
+    pred = np.array([s[0], s[1], s[2], s[3] + s[6], s[4] + s[7], s[5], s[6], s[7]])
     return PointMassState(*out), logw, pred

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.mass.dynamics import STATE_FIELDS, PointMassState
+from core.mass.fused import PARALLEL_LOCK
 
 try:  # optional, as in core.mass.fused
     import numba
@@ -124,21 +125,32 @@ def _ancestors(copies, ancestors):  # type: ignore[no-untyped-def]
         ancestors[k] = j
 
 
-def _gather(state, index, out):  # type: ignore[no-untyped-def]
-    """The ten states at ``index`` in one walk over it (1.6× ten ``np.take`` here)."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9 = state
-    o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = out
-    for k in range(index.size):
+def _gather(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-untyped-def]
+            o0, o1, o2, o3, o4, o5, o6, o7, o8, o9):
+    """The ten states at ``index`` (on numba's threads; arrays one by one, not in tuples,
+    and one statement a state, which numba 0.68's parallel loops need)."""
+    for k in prange(index.size):
         j = index[k]
-        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
-        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
+        o0[k] = a0[j]
+        o1[k] = a1[j]
+        o2[k] = a2[j]
+        o3[k] = a3[j]
+        o4[k] = a4[j]
+        o5[k] = a5[j]
+        o6[k] = a6[j]
+        o7[k] = a7[j]
+        o8[k] = a8[j]
+        o9[k] = a9[j]
 
 
 if AVAILABLE:
     _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
     _split, _count = _jit(_residual_split), _jit(_count_residual_draws)
-    _resample_take, _ancestors_only, _take = _jit(_resample_gather), _jit(_ancestors), \
-        _jit(_gather)
+    _resample_take, _ancestors_only = _jit(_resample_gather), _jit(_ancestors)
+    _take = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(_gather)
+    prange = numba.prange
+else:  # pragma: no cover - depends on the installation
+    prange = range
 
 
 def _states(p: PointMassState) -> tuple[np.ndarray, ...]:
@@ -175,15 +187,13 @@ def residual_take(p: PointMassState, weights: np.ndarray, rng: np.random.Generat
     """(``p.take(a)``, a) with a = ``residual(weights, rng)``, the gather in the same pass."""
     if len(p) != np.asarray(weights).size:
         raise ValueError(f"{len(p)} particles but {np.asarray(weights).size} weights")
-    copies = _copies(weights, rng)
-    out = tuple(np.empty(copies.size, dtype=F32) for _ in STATE_FIELDS)
-    ancestors = np.empty(copies.size, dtype=np.int64)
-    _resample_take(copies, _states(p), out, ancestors)
-    return PointMassState(*out), ancestors
+    ancestors = residual(weights, rng)
+    return take(p, ancestors), ancestors
 
 
 def take(p: PointMassState, index: np.ndarray) -> PointMassState:
     """``p.take(index)`` compiled (the resampled particles)."""
     out = tuple(np.empty(index.size, dtype=F32) for _ in STATE_FIELDS)
-    _take(_states(p), np.ascontiguousarray(index, dtype=np.int64), out)
+    with PARALLEL_LOCK:
+        _take(*_states(p), np.ascontiguousarray(index, dtype=np.int64), *out)
     return PointMassState(*out)

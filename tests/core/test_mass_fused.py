@@ -28,20 +28,20 @@ B737 = performance("B737")
 N = 4000
 
 
-def cloud(rng: np.random.Generator, z_spread_m: float = 30.0, z0_m: float = 2000.0
-          ) -> PointMassState:
+def cloud(rng: np.random.Generator, z_spread_m: float = 30.0, z0_m: float = 2000.0,
+          n: int = N) -> PointMassState:
     """A cloud of N particles around a climbing B737, wider than a filter's to reach every
     branch: far altitudes (the density series' edge, the stratosphere), odd speeds."""
     f = np.float32
-    m = rng.uniform(B737.oew_kg, B737.mtow_kg, N)
-    z = z0_m + z_spread_m * rng.standard_normal(N)
+    m = rng.uniform(B737.oew_kg, B737.mtow_kg, n)
+    z = z0_m + z_spread_m * rng.standard_normal(n)
     z[:20] = rng.uniform(0.0, 13500.0, 20)  # series edge and beyond 11 km
     return PointMassState(
-        mass_kg=m.astype(f), eta=rng.uniform(0.8, 1.1, N).astype(f),
-        x_m=rng.normal(0, 50, N).astype(f), y_m=rng.normal(0, 50, N).astype(f),
-        z_m=z.astype(f), vax_ms=rng.normal(140, 15, N).astype(f),
-        vay_ms=rng.normal(10, 15, N).astype(f), vz_ms=rng.normal(12, 4, N).astype(f),
-        vwx_ms=rng.normal(3, 2, N).astype(f), vwy_ms=rng.normal(-2, 2, N).astype(f))
+        mass_kg=m.astype(f), eta=rng.uniform(0.8, 1.1, n).astype(f),
+        x_m=rng.normal(0, 50, n).astype(f), y_m=rng.normal(0, 50, n).astype(f),
+        z_m=z.astype(f), vax_ms=rng.normal(140, 15, n).astype(f),
+        vay_ms=rng.normal(10, 15, n).astype(f), vz_ms=rng.normal(12, 4, n).astype(f),
+        vwx_ms=rng.normal(3, 2, n).astype(f), vwy_ms=rng.normal(-2, 2, n).astype(f))
 
 
 def both(params: FilterParams, p: PointMassState, cond: Conditions, y: np.ndarray,
@@ -86,6 +86,18 @@ def test_pass_equals_the_numpy_functions(kernel: str, case: str) -> None:
     assert_same(ref, new)
 
 
+def test_pass_in_several_chunks_equals_the_numpy_functions() -> None:
+    """More particles than one chunk of the parallel pass, and not a multiple of it."""
+    n = 3 * fused.CHUNK + 123
+    rng = np.random.default_rng(12)
+    p = cloud(rng, n=n)
+    params = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=n, kernel="liu-west")
+    y = np.array([140.0, 12.0, 2013.0, 143.0, 8.0, 12.5, 3.5, -1.5])
+    prev_w = rng.random(n) ** 4
+    ref, new = both(params, p, Conditions(), y, prev_w / prev_w.sum())
+    assert_same(ref, new)
+
+
 def test_residual_resampling_draws_the_same_ancestors() -> None:
     rng = np.random.default_rng(7)
     cases = [rng.random(10_000) ** 8, rng.random(1000) ** 40, np.full(49, 1 / 49),
@@ -103,8 +115,9 @@ def test_residual_resampling_draws_the_same_ancestors() -> None:
 def test_resampling_and_gather_in_one_pass_equal_numpy() -> None:
     """The fused resample-and-gather: numpy's ancestors and ``p.take`` of them, bit for bit."""
     rng = np.random.default_rng(8)
-    p = cloud(rng)
-    for w in (rng.random(N) ** 12, np.r_[np.zeros(N - 3), 1.0, 2.0, 0.5], np.ones(N)):
+    n = 2 * fused.CHUNK + 7
+    p = cloud(rng, n=n)
+    for w in (rng.random(n) ** 12, np.r_[np.zeros(n - 3), 1.0, 2.0, 0.5], np.ones(n)):
         w = w / w.sum()
         for seed in range(2):
             posterior, ancestors = fused_resample.residual_take(p, w, np.random.default_rng(seed))
@@ -113,7 +126,7 @@ def test_resampling_and_gather_in_one_pass_equal_numpy() -> None:
             for f in STATE_FIELDS:
                 np.testing.assert_array_equal(getattr(posterior, f),
                                               getattr(p, f)[expected], err_msg=f)
-    with pytest.raises(ValueError, match="4000 particles but 3 weights"):
+    with pytest.raises(ValueError, match=f"{n} particles but 3 weights"):
         fused_resample.residual_take(p, np.ones(3) / 3, rng)
 
 
@@ -143,6 +156,53 @@ def test_same_seed_same_run(resample_below: float) -> None:
         np.testing.assert_allclose(a.predicted, b.predicted, rtol=1e-5, atol=1e-4)
     assert any(not s.extra["resampled"] for s in runs[0][1:]) == (resample_below < 1.0)
     assert runs[0][-1].mass_std_kg < 0.7 * runs[0][0].mass_std_kg  # the data were weighed
+
+
+@pytest.mark.skipif(not fused.AVAILABLE or fused.numba.config.NUMBA_NUM_THREADS < 2,
+                    reason="one thread only")
+def test_the_number_of_threads_changes_nothing() -> None:
+    """The pass's sums are taken chunk by chunk in a fixed order: one thread or all, the same
+    run to the last bit, E[h(x)] included."""
+    obs = sim_observations(8)
+    params = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=2 * fused.CHUNK + 5,
+                          kernel="liu-west")
+    numba = fused.numba
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = list(run_mass_filter(obs, params, seed=2))
+    finally:
+        numba.set_num_threads(before)
+    many = list(run_mass_filter(obs, params, seed=2))
+    for a, b in zip(one, many, strict=True):
+        np.testing.assert_array_equal(a.predicted, b.predicted)
+        np.testing.assert_array_equal(a.ancestors, b.ancestors)
+        np.testing.assert_array_equal(a.particles.eta, b.particles.eta)
+        assert (a.mass_mean_kg, a.mass_std_kg, a.ess) == (b.mass_mean_kg, b.mass_std_kg, b.ess)
+
+
+def test_filters_in_several_threads_at_once() -> None:
+    """The app runs filters in threads: numba's parallel calls are taken one at a time (the
+    workqueue layer aborts the process on concurrent calls), and each run is as if alone."""
+    code = ("import threading\n"
+            "from tests.core.test_mass_fused import sim_observations\n"
+            "from core.mass.filter import FilterParams, run_mass_filter\n"
+            "from core.mass.noise import NOISE_MODELS\n"
+            "from core.mass.performance import performance\n"
+            "p = FilterParams(perf=performance('B737'), noise=NOISE_MODELS['n2'], "
+            "particles=70000)\n"
+            "obs = sim_observations(6)\n"
+            "run = lambda s: [x.mass_mean_kg for x in run_mass_filter(obs, p, seed=s)]\n"
+            "alone = [run(s) for s in range(3)]\n"
+            "out = {}\n"
+            "ts = [threading.Thread(target=lambda s=s: out.update({s: run(s)})) "
+            "for s in range(3)]\n"
+            "[t.start() for t in ts]; [t.join() for t in ts]\n"
+            "assert [out[s] for s in range(3)] == alone, (out, alone)\n"
+            "import numba; print(numba.threading_layer())\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
 
 
 def test_falls_back_to_numpy_without_numba() -> None:

@@ -235,6 +235,18 @@ def test_normalise_log_weights_at_a_million_particles():
     assert effective_sample_size(w) >= 1.0
 
 
+def test_normalise_float32_log_weights_as_their_float64_values():
+    """The filter's float32 log-weights are normalised in float64: the same bits as converting
+    them first (the plain formula, written out here)."""
+    logw = (-0.5 * (np.random.default_rng(4).standard_normal(10_000) * 20.0) ** 2)
+    logw = logw.astype(np.float32)
+    w, log_z = normalise_log_weights(logw)
+    lw = logw.astype(np.float64)
+    e = np.exp(lw - lw.max())
+    np.testing.assert_array_equal(w, e / e.sum())
+    assert w.dtype == np.float64 and log_z == lw.max() + np.log(e.sum())
+
+
 @pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.array([-np.inf, -np.inf]),
                                  np.array([np.inf, 0.0]), np.array([])])
 def test_normalise_log_weights_rejects_bad_input(bad: np.ndarray):
