@@ -52,10 +52,12 @@ F32 = np.float32
 # depend on the number of threads: a seeded run gives the same numbers on any machine.
 CHUNK = 1 << 16
 # numba's threads run one parallel call at a time (the workqueue layer, the one every
-# installation has, aborts on concurrent calls; the app runs filters in threads).
+# installation has, aborts on concurrent calls; the app runs filters in threads). A layer
+# that survives fork() (not GNU OpenMP): worker processes forked from a process that ran a
+# filter run filters too. NUMBA_THREADING_LAYER and NUMBA_NUM_THREADS set by the user win.
 PARALLEL_LOCK = threading.Lock()
 if AVAILABLE and "NUMBA_THREADING_LAYER" not in os.environ:
-    numba.config.THREADING_LAYER = "forksafe"  # a forked worker may run filters too
+    numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 
 
 def _pass_range(lo, hi, state, eps, rho_, cos_, sin_, out, logw, prev_w, table, consts,  # type: ignore[no-untyped-def]

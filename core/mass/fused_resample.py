@@ -150,7 +150,7 @@ if AVAILABLE:
     _take = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(_gather)
     prange = numba.prange
 else:  # pragma: no cover - depends on the installation
-    prange = range
+    prange = range  # type: ignore[misc]
 
 
 def _states(p: PointMassState) -> tuple[np.ndarray, ...]:
@@ -195,5 +195,5 @@ def take(p: PointMassState, index: np.ndarray) -> PointMassState:
     """``p.take(index)`` compiled (the resampled particles)."""
     out = tuple(np.empty(index.size, dtype=F32) for _ in STATE_FIELDS)
     with PARALLEL_LOCK:
-        _take(*_states(p), np.ascontiguousarray(index, dtype=np.int64), *out)
+        _take(*_states(p), np.ascontiguousarray(index, dtype=np.int64), *out)  # type: ignore[call-arg]
     return PointMassState(*out)
