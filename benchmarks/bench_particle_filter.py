@@ -1,7 +1,8 @@
 """One full mass-filter step (propagate, kernel, weight, resample) at 10k, 100k and 1M particles.
 
-The compiled step (``core.mass.fused``, numba) against the numpy step it is tested against
-(``FilterParams(compiled=False)``), in turn at every step of the same climb. Compared also
+The compiled step (``core.mass.fused``, numba; on numba's threads, and on one thread) against the
+numpy step it is tested against (``FilterParams(compiled=False)``), in turn at every step of the
+same climb, BLAS limited to one thread as the ``viz-app`` command does. Compared also
 with a straightforward numpy step of the same model (float64, no
 in-place arithmetic, ``rng.choice``-style multinomial resampling, openap-free but otherwise the
 same equations) and with filterpy's resamplers. Prints particle-steps/s and the peak memory of
@@ -27,6 +28,7 @@ from core.mass.performance import isa_density, performance
 from core.mass.segment import climb_segment
 from core.mass.simulate import simulate_climb
 from core.resampling import resample
+from core.threads import limit_blas_threads
 from core.units import G0
 
 PERF = performance("B737")
@@ -84,16 +86,32 @@ def time_it(fn, repeat: int) -> float:
     return (time.perf_counter() - t) / repeat
 
 
-def bench(n: int, obs: list) -> tuple[float, ...]:
-    """Seconds per step over the same climb from the same initial particles, the three in
-    turn at every step (so they share the machine's load): the compiled step (median, mean;
-    the default Liu–West kernel), the numpy step (median), the naive step (median), and the
-    CPU time of the compiled and the numpy step (median; less sensitive to other processes
-    than wall time on a shared machine, all three being single-threaded)."""
+def one_thread():
+    """A context in which the compiled step runs on one numba thread."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def ctx():
+        before = fused.numba.get_num_threads()
+        fused.numba.set_num_threads(1)
+        try:
+            yield
+        finally:
+            fused.numba.set_num_threads(before)
+
+    return ctx() if fused.AVAILABLE else contextlib.nullcontext()
+
+
+def bench(n: int, obs: list) -> dict[str, float]:
+    """Seconds per step over the same climb from the same initial particles, the four in
+    turn at every step (so they share the machine's load): the compiled step on numba's threads
+    and on one thread, the numpy step, the naive step (medians; the default Liu–West kernel),
+    and the CPU time of the compiled steps and the numpy step (median, all threads)."""
     p = FilterParams(perf=PERF, noise=NOISE_MODELS["n2"], particles=n, kernel="liu-west")
     p_numpy = replace(p, compiled=False)
-    rng, rng_numpy = np.random.default_rng(0), np.random.default_rng(0)
+    rng, rng_1, rng_numpy = (np.random.default_rng(0) for _ in range(3))
     state = initialise(obs[0], p, rng)
+    state_1 = initialise(obs[0], p, rng_1)
     state_numpy = initialise(obs[0], p_numpy, rng_numpy)
     sp = state.particles
     x = {k: getattr(sp, f).astype(np.float64) for k, f in (
@@ -102,47 +120,58 @@ def bench(n: int, obs: list) -> tuple[float, ...]:
         ("vwy", "vwy_ms"))}
     var = NOISE_MODELS["n2"].sigmas ** 2
     steps = range(1, len(obs)) if n < 1_000_000 else range(1, 40)
-    ours, numpy_path, naive, cpu, cpu_numpy = [], [], [], [], []
+    times: dict[str, list[float]] = {k: [] for k in (
+        "threads", "one", "numpy", "naive", "cpu", "cpu_one", "cpu_numpy")}
+
+    def timed(key: str, cpu_key: str | None, fn, *args):  # type: ignore[no-untyped-def]
+        t, c = time.perf_counter(), time.process_time()
+        out = fn(*args)
+        times[key].append(time.perf_counter() - t)
+        if cpu_key:
+            times[cpu_key].append(time.process_time() - c)
+        return out
+
     for k in steps:
-        t, c = time.perf_counter(), time.process_time()
-        state, _ = step(state, obs[k], p, rng)
-        ours.append(time.perf_counter() - t)
-        cpu.append(time.process_time() - c)
-        t, c = time.perf_counter(), time.process_time()
-        state_numpy, _ = step(state_numpy, obs[k], p_numpy, rng_numpy)
-        numpy_path.append(time.perf_counter() - t)
-        cpu_numpy.append(time.process_time() - c)
+        state, _ = timed("threads", "cpu", step, state, obs[k], p, rng)
+        with one_thread():
+            state_1, _ = timed("one", "cpu_one", step, state_1, obs[k], p, rng_1)
+        state_numpy, _ = timed("numpy", "cpu_numpy", step, state_numpy, obs[k], p_numpy,
+                               rng_numpy)
         y = obs[k].vector
         y[:2] -= state.origin_xy
-        t = time.perf_counter()
-        x = naive_step(x, y, var, rng)
-        naive.append(time.perf_counter() - t)
-    med = lambda x: float(np.median(x[3:]))  # noqa: E731  (first steps: first allocations)
-    return med(ours), float(np.mean(ours[3:])), med(numpy_path), med(naive), med(cpu), \
-        med(cpu_numpy)
+        x = timed("naive", None, naive_step, x, y, var, rng)
+    # first steps: first allocations
+    return {k: float(np.median(v[3:])) for k, v in times.items()}
 
 
 def main() -> None:
+    limit_blas_threads()  # as the viz-app command
     obs = observations()
     if fused.AVAILABLE:  # compile (or load the cache) before timing
         list(run_mass_filter(obs[:3], FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
                                                    particles=100, kernel="liu-west"), 0))
     else:
         print("numba not installed: the compiled column is the numpy step")
+    threads = fused.numba.get_num_threads() if fused.AVAILABLE else 1
+    layer = fused.numba.threading_layer() if fused.AVAILABLE else "-"
     print("one mass-filter step (propagate, kernel, weight, resample), B737, Σn2, residual, "
-          "Liu-West kernel; median and mean over a climb (1M: its first 40 s)")
-    print(f"load average before: {os.getloadavg()[0]:.1f} (2 cores)")
-    print(f"{'N':>9} {'compiled ms':>11} {'mean ms':>8} {'M p-steps/s':>12} {'numpy ms':>9} "
-          f"{'speed-up':>8} {'naive ms':>9} {'speed-up':>8} {'CPU ms':>7} {'numpy CPU':>9} "
-          f"{'speed-up':>8}")
+          "Liu-West kernel; median over a climb (1M: its first 40 s); "
+          f"compiled on {threads} numba threads ({layer}) and on 1; CPU: all threads")
+    print(f"load average before: {os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)")
+    print(f"{'N':>9} {'compiled':>9} {'1 thread':>9} {'numpy':>8} {'speed-up':>8} "
+          f"{'1 thread':>8} {'naive':>8} {'speed-up':>8} {'CPU':>6} {'CPU 1 th':>8} "
+          f"{'numpy CPU':>9}")
     for n in (10_000, 100_000, 1_000_000):
-        t_med, t_mean, t_numpy, t_naive, c_med, c_numpy = bench(n, obs)
-        print(f"{n:>9} {1e3 * t_med:>11.1f} {1e3 * t_mean:>8.1f} {n / t_med / 1e6:>12.2f} "
-              f"{1e3 * t_numpy:>9.1f} {t_numpy / t_med:>7.2f}x {1e3 * t_naive:>9.1f} "
-              f"{t_naive / t_med:>7.1f}x {1e3 * c_med:>7.1f} {1e3 * c_numpy:>9.1f} "
-              f"{c_numpy / c_med:>7.2f}x")
-        record("particle_filter", f"one step, {n:,} particles (median)", 1e3 * t_med, "ms",
-               baseline="numpy step", ratio=t_numpy / t_med)
+        r = bench(n, obs)
+        t = r["threads"]
+        print(f"{n:>9} {1e3 * t:>6.1f} ms {1e3 * r['one']:>6.1f} ms {1e3 * r['numpy']:>5.1f} ms "
+              f"{r['numpy'] / t:>7.2f}x {r['numpy'] / r['one']:>7.2f}x "
+              f"{1e3 * r['naive']:>5.0f} ms {r['naive'] / t:>7.1f}x {1e3 * r['cpu']:>6.1f} "
+              f"{1e3 * r['cpu_one']:>8.1f} {1e3 * r['cpu_numpy']:>9.1f}")
+        record("particle_filter", f"one step, {n:,} particles (median)", 1e3 * t, "ms",
+               baseline="numpy step", ratio=r["numpy"] / t)
+        record("particle_filter", f"one step, {n:,} particles, one thread (median)",
+               1e3 * r["one"], "ms", baseline="numpy step", ratio=r["numpy"] / r["one"])
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
     print("\nresampling 1M weights (ms)")
