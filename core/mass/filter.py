@@ -74,6 +74,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import core.mass.fused as fused
+import core.mass.fused_draws as fused_draws
 import core.mass.fused_resample as fused_resample
 from core.mass.consistency import StepConsistency, evidence_increment, predictive_pit
 from core.mass.dynamics import (
@@ -291,7 +292,8 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     dt = float(obs.t - state.t)
     if dt <= 0.0:
         raise ValueError(f"observations must move forward in time (dt = {dt} s)")
-    eps = gaussian(rng, 6 * n)
+    compiled = params.compiled and fused.AVAILABLE
+    eps = (fused_draws.normals if compiled else gaussian)(rng, 6 * n)  # the same numbers
     prev_w = None if state.log_weights is None else np.exp(state.log_weights)
     y = obs.vector
     y[Observable.X] -= state.origin_xy[0]
@@ -311,7 +313,6 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     e_mean, e_std = weighted_mean_std(w32, prior.eta)
     resampled = params.resamples(ess)
     if resampled:
-        compiled = params.compiled and fused.AVAILABLE
         if compiled and params.resampling == "residual":  # lines 15–17, the same draws
             posterior, ancestors = fused_resample.residual_take(prior, w, rng)
         else:

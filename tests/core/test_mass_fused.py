@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from core.mass import fused, fused_resample
+from core.mass import fused, fused_draws, fused_resample
 from core.mass.dynamics import STATE_FIELDS, Conditions, PointMassState
 from core.mass.filter import (
     FilterParams,
@@ -96,6 +96,32 @@ def test_pass_in_several_chunks_equals_the_numpy_functions() -> None:
     prev_w = rng.random(n) ** 4
     ref, new = both(params, p, Conditions(), y, prev_w / prev_w.sum())
     assert_same(ref, new)
+
+
+@pytest.mark.parametrize("n", [6 * 70_000, 6 * 70_000 + 1, 3 * fused_draws.MIN_SPLIT + 3, 100])
+@pytest.mark.parametrize("generator", ["pcg64", "pcg64 with half a draw kept", "mt19937"])
+def test_normals_on_two_threads_are_the_numpy_step_s(n: int, generator: str) -> None:
+    """The same numbers as kernel.gaussian, and the generator left in the same state."""
+    def make() -> np.random.Generator:
+        if generator == "mt19937":
+            return np.random.Generator(np.random.MT19937(4))
+        rng = np.random.default_rng(4)
+        if generator != "pcg64":
+            rng.random(1, dtype=np.float32)  # leaves the other 32 bits for the next draw
+        return rng
+    a, b = make(), make()
+    for _ in range(2):
+        np.testing.assert_array_equal(fused_draws.normals(b, n), gaussian(a, n))
+        sa, sb = a.bit_generator.state, b.bit_generator.state
+        if generator == "mt19937":
+            np.testing.assert_array_equal(sb["state"]["key"], sa["state"]["key"])
+            assert sb["state"]["pos"] == sa["state"]["pos"]
+        else:  # the kept 32 bits matter only while has_uint32 says so
+            assert (sb["state"], sb["has_uint32"]) == (sa["state"], sa["has_uint32"])
+            assert not sa["has_uint32"] or sb["uinteger"] == sa["uinteger"]
+        np.testing.assert_array_equal(b.random(3, dtype=np.float32),
+                                      a.random(3, dtype=np.float32))
+        np.testing.assert_array_equal(b.standard_exponential(3), a.standard_exponential(3))
 
 
 def test_residual_resampling_draws_the_same_ancestors() -> None:
