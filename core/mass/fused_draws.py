@@ -12,17 +12,18 @@ halves, the second on a worker thread (numpy releases the GIL in its generators 
   any split.
 
 Anything else falls back to ``kernel.gaussian``: another bit generator, a PCG64 holding half a
-64-bit draw (none of the filter's draws leaves one), a single core, fewer than 2¹⁶ numbers.
+64-bit draw (none of the filter's draws leaves one), one numba thread (``NUMBA_NUM_THREADS=1``,
+the one setting for all the step's threads), fewer than 2¹⁶ numbers.
 ``tests/core/test_mass_fused.py`` checks the numbers and the state after against it.
 """
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from core.mass import fused
 from core.mass.kernel import DTYPE, gaussian
 
 MIN_SPLIT = 1 << 16
@@ -32,7 +33,7 @@ _POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="normals")
 def _splittable(rng: np.random.Generator, n: int) -> bool:
     bg = rng.bit_generator
     return (type(bg) is np.random.PCG64 and not bg.state["has_uint32"] and n >= MIN_SPLIT
-            and (os.cpu_count() or 1) > 1)
+            and fused.AVAILABLE and fused.numba.get_num_threads() > 1)
 
 
 def _uniforms(rng: np.random.Generator, m: int) -> np.ndarray:
