@@ -197,6 +197,11 @@ if AVAILABLE:
                 partial[c, j] = sums[j]
 
 
+def threads() -> int:
+    """The threads a compiled step uses: numba's (``NUMBA_NUM_THREADS``; 1 without numba)."""
+    return int(numba.get_num_threads()) if AVAILABLE else 1
+
+
 def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,
                         liu_west: tuple[float, float, float, np.ndarray] | None
                         ) -> tuple[float, ...]:

@@ -33,7 +33,7 @@ _POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="normals")
 def _splittable(rng: np.random.Generator, n: int) -> bool:
     bg = rng.bit_generator
     return (type(bg) is np.random.PCG64 and not bg.state["has_uint32"] and n >= MIN_SPLIT
-            and fused.AVAILABLE and fused.numba.get_num_threads() > 1)
+            and fused.threads() > 1)
 
 
 def _uniforms(rng: np.random.Generator, m: int) -> np.ndarray:
