@@ -248,11 +248,15 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     dpsi = eps[5]
     dpsi *= F32(sigma_psi_rad)  # in place, as filter._kernel does
     partial = np.empty((-(-n // CHUNK), 8))
-    with PARALLEL_LOCK:
-        _chunks(state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw, partial,
-                np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
-                np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
-                y0.astype(F32), ys, scale, use)
+    args = (state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw,
+            np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
+            np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
+            y0.astype(F32), ys, scale, use)
+    if partial.shape[0] == 1:  # one chunk: no threads to start
+        partial[0] = _range(0, n, *args)
+    else:
+        with PARALLEL_LOCK:
+            _chunks(*args[:7], partial, *args[7:])
     s = partial.sum(axis=0)  # chunk by chunk, in order
     pred = np.array([s[0], s[1], s[2], s[3] + s[6], s[4] + s[7], s[5], s[6], s[7]])
     return PointMassState(*out), logw, pred

@@ -13,7 +13,7 @@ halves, the second on a worker thread (numpy releases the GIL in its generators 
 
 Anything else falls back to ``kernel.gaussian``: another bit generator, a PCG64 holding half a
 64-bit draw (none of the filter's draws leaves one), one numba thread (``NUMBA_NUM_THREADS=1``,
-the one setting for all the step's threads), fewer than 2¹⁶ numbers.
+the one setting for all the step's threads), fewer than 2¹⁸ numbers.
 ``tests/core/test_mass_fused.py`` checks the numbers and the state after against it.
 """
 
@@ -26,7 +26,7 @@ import numpy as np
 from core.mass import fused
 from core.mass.kernel import DTYPE, gaussian
 
-MIN_SPLIT = 1 << 16
+MIN_SPLIT = 1 << 18  # numbers; below, the worker costs more than it gives
 _POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="normals")
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.mass.dynamics import STATE_FIELDS, PointMassState
-from core.mass.fused import PARALLEL_LOCK
+from core.mass.fused import CHUNK, PARALLEL_LOCK
 
 try:  # optional, as in core.mass.fused
     import numba
@@ -30,6 +30,7 @@ except ImportError:  # pragma: no cover - depends on the installation
 AVAILABLE = numba is not None
 F32 = np.float32
 _EPS = float(np.finfo(np.float64).eps)
+PARALLEL_MIN = CHUNK  # particles from which the gather runs on numba's threads
 
 
 def _residual_split(w, scale, tol, copies, resid):  # type: ignore[no-untyped-def]
@@ -147,7 +148,9 @@ if AVAILABLE:
     _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
     _split, _count = _jit(_residual_split), _jit(_count_residual_draws)
     _resample_take, _ancestors_only = _jit(_resample_gather), _jit(_ancestors)
-    _take = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(_gather)
+    _take_threads = numba.njit(cache=True, nogil=True, error_model="numpy",
+                               parallel=True)(_gather)
+    _take = _jit(_gather)  # prange is range here
     prange = numba.prange
 else:  # pragma: no cover - depends on the installation
     prange = range  # type: ignore[misc]
@@ -194,6 +197,10 @@ def residual_take(p: PointMassState, weights: np.ndarray, rng: np.random.Generat
 def take(p: PointMassState, index: np.ndarray) -> PointMassState:
     """``p.take(index)`` compiled (the resampled particles)."""
     out = tuple(np.empty(index.size, dtype=F32) for _ in STATE_FIELDS)
-    with PARALLEL_LOCK:
-        _take(*_states(p), np.ascontiguousarray(index, dtype=np.int64), *out)  # type: ignore[call-arg]
+    args = (*_states(p), np.ascontiguousarray(index, dtype=np.int64), *out)
+    if index.size <= PARALLEL_MIN:  # threads cost more than they give
+        _take(*args)
+    else:
+        with PARALLEL_LOCK:
+            _take_threads(*args)
     return PointMassState(*out)
