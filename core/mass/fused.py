@@ -16,6 +16,10 @@ Resampling and the gather after it are compiled in ``core.mass.fused_resample``.
 It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,
 float64 sums), which the numpy step computes in eight more passes.
 
+From two chunks of ``CHUNK`` particles the pass runs on numba's threads, chunk by chunk; each
+chunk's sums are kept apart and added in chunk order, so the run does not depend on the number
+of threads (``NUMBA_NUM_THREADS``).
+
 numba is optional: :data:`AVAILABLE` is False without it and the filter runs the numpy path.
 The compiled code is cached on disk (``cache=True``): the first run on a machine compiles for
 some seconds, later processes load it.

@@ -23,7 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from core.mass import fused
+import core.mass.fused as fused
 from core.mass.kernel import DTYPE, gaussian
 
 MIN_SPLIT = 1 << 18  # numbers; below, the worker costs more than it gives

@@ -8,9 +8,10 @@ exponentials, none when R = 0), so a seeded run is the same on the compiled and 
   the sorted uniforms' cumulative sums (the numpy path: chunked ``searchsorted``, then
   ``bincount``), with a sentinel instead of a bounds test;
 - the sorted ancestor of slot k is #{i : C_i ≤ k} (C the cumulative copy counts), found as a
-  running sum of marks, without a branch per copy;
-- the ten resampled states are written in the same walk over the slots as the ancestors, so
-  the ancestor vector is not read back for a separate gather.
+  running sum of marks, without a branch per copy (a loop over each particle's copies
+  mispredicts about once a particle: 3× slower here);
+- the ten resampled states are gathered in one walk over the ancestors, on numba's threads
+  from ``PARALLEL_MIN`` particles.
 
 :func:`take` is the gather alone, for the other resampling schemes (drawn by numpy).
 """
@@ -94,26 +95,9 @@ def _count_residual_draws(resid, expo, copies):  # type: ignore[no-untyped-def]
     copies[last] += r - k
 
 
-def _resample_gather(copies, state, out, ancestors):  # type: ignore[no-untyped-def]
-    """Sorted ancestors from the copy counts, and the ten states at them (``out``)."""
-    n = copies.size
-    marks = np.zeros(n + 1, dtype=np.int64)
-    slot = 0
-    for i in range(n):  # marks[C_i] += 1: slot k's ancestor is #{i : C_i ≤ k}
-        slot += copies[i]
-        marks[slot] += 1
-    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9 = state
-    o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = out
-    j = 0
-    for k in range(n):
-        j += marks[k]
-        ancestors[k] = j
-        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
-        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
-
-
 def _ancestors(copies, ancestors):  # type: ignore[no-untyped-def]
-    """The sorted ancestors alone (as :func:`_resample_gather`)."""
+    """The sorted ancestors from the copy counts: slot k's is #{i : C_i ≤ k} (C the
+    cumulative counts), a running sum of marks[C_i] += 1, without a branch per copy."""
     n = copies.size
     marks = np.zeros(n + 1, dtype=np.int64)
     slot = 0
@@ -147,7 +131,7 @@ def _gather(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-un
 if AVAILABLE:
     _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
     _split, _count = _jit(_residual_split), _jit(_count_residual_draws)
-    _resample_take, _ancestors_only = _jit(_resample_gather), _jit(_ancestors)
+    _ancestors_only = _jit(_ancestors)
     _take_threads = numba.njit(cache=True, nogil=True, error_model="numpy",
                                parallel=True)(_gather)
     _take = _jit(_gather)  # prange is range here
