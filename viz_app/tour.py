@@ -16,6 +16,7 @@ import numpy as np
 import viser
 
 from viz_app.controls import Guard
+from viz_app.lessons.first_steps import largest_update_second
 
 if TYPE_CHECKING:
     from viz_app.session import Session
@@ -40,14 +41,8 @@ def visible_update_second(s: Session) -> float | None:
     est = s.wind.estimate
     if est is None:
         return None
-    run = est.runs["speed" if "speed" in est.runs else "east"]
-    best, best_k = -1.0, None
-    for k in run.k_steps[:: max(1, len(run.k_steps) // 400)].tolist():
-        snap = run.snapshot(int(k))
-        move = float(np.max(np.abs(np.asarray(snap.x) - np.asarray(snap.x_prior))))
-        if move > best:
-            best, best_k = move, int(k)
-    return None if best_k is None else est.t0 + best_k - s.app.t_start
+    k = largest_update_second(est.runs["speed" if "speed" in est.runs else "east"])
+    return None if k is None else est.t0 + k - s.app.t_start
 
 
 def _building_c(s: Session) -> None:

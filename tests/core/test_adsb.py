@@ -10,7 +10,6 @@ from __future__ import annotations
 import gzip
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -220,16 +219,13 @@ def _jsonl_frames(path: Path) -> pd.DataFrame:
 
 
 @pytest.fixture(scope="module")
-def baw3ak() -> tuple[pd.DataFrame, float]:
-    start = time.perf_counter()
-    flight = load_flight(BAW3AK)
-    return flight.frame, time.perf_counter() - start
+def baw3ak() -> pd.DataFrame:
+    return load_flight(BAW3AK).frame  # its decoding speed: benchmarks/bench_decode.py
 
 
 @needs_data
-def test_baw3ak_climb_to_fl340_with_nacp9_nacv1(baw3ak: tuple[pd.DataFrame, float]) -> None:
-    table, seconds = baw3ak
-    assert seconds < 20.0  # 71,939 frames; ~3 s on the 2-core machine
+def test_baw3ak_climb_to_fl340_with_nacp9_nacv1(baw3ak: pd.DataFrame) -> None:
+    table = baw3ak
     assert set(table["icao24"]) == {"400f99"}
     assert (table["timestamp"].diff().dropna() > 0).all()  # one row per second at most
     assert np.allclose(table["timestamp"] % 1.0, 0.0)
@@ -318,7 +314,7 @@ def test_temperature_far_from_isa_is_not_taken() -> None:
 
 @needs_data
 def test_baw3ak_temperature_from_mach_and_tas_near_isa(baw3ak) -> None:
-    table, _ = baw3ak
+    table = baw3ak
     known = table[table["temperature"].notna()]
     assert len(known) > 0.5 * len(table)
     assert set(known["temperature_source"]) == {"Mach and TAS"}  # no BDS 4,4 in the file
