@@ -11,10 +11,14 @@ beforehand), eq. 27's bounds and eq. 39. The transcendentals (the density's powe
 of the heading kernel) are numpy's own, computed before the pass: numpy's SIMD versions are
 faster than numba's scalar ones, and so the pass gives the numpy step's results bit for bit
 (``tests/core/test_mass_fused.py``), and a seeded run the same estimates on either path.
-The compiled residual resampling draws the same ancestors from the same random numbers.
+Resampling and the gather after it are compiled in ``core.mass.fused_resample``.
 
 It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,
 float64 sums), which the numpy step computes in eight more passes.
+
+From two chunks of ``CHUNK`` particles the pass runs on numba's threads, chunk by chunk; each
+chunk's sums are kept apart and added in chunk order, so the run does not depend on the number
+of threads (``NUMBA_NUM_THREADS``).
 
 numba is optional: :data:`AVAILABLE` is False without it and the filter runs the numpy path.
 The compiled code is cached on disk (``cache=True``): the first run on a machine compiles for
@@ -22,6 +26,9 @@ some seconds, later processes load it.
 """
 
 from __future__ import annotations
+
+import os
+import threading
 
 import numpy as np
 
@@ -45,18 +52,28 @@ except ImportError:  # pragma: no cover - depends on the installation
 
 AVAILABLE = numba is not None
 F32 = np.float32
+# Particles per chunk of the pass. Fixed, so that the chunks' sums, and so E[h(x)], do not
+# depend on the number of threads: a seeded run gives the same numbers on any machine.
+CHUNK = 1 << 16
+# numba's threads run one parallel call at a time (the workqueue layer, the one every
+# installation has, aborts on concurrent calls; the app runs filters in threads). A layer
+# that survives fork() (not GNU OpenMP): worker processes forked from a process that ran a
+# filter run filters too. NUMBA_THREADING_LAYER and NUMBA_NUM_THREADS set by the user win.
+PARALLEL_LOCK = threading.Lock()
+if AVAILABLE and "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 
 
-def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, consts, kern, y,  # type: ignore[no-untyped-def]
-          ys, scale, use):
-    """The loop (compiled by numba when available). Arrays float32 unless named otherwise.
+def _pass_range(lo, hi, state, eps, rho_, cos_, sin_, out, logw, prev_w, table, consts,  # type: ignore[no-untyped-def]
+                kern, y, ys, scale, use):
+    """The loop over particles lo..hi−1 (compiled by numba when available): Σ w_prev h(x) there
+    (float64, eight sums). Arrays float32 unless named otherwise.
 
     state, out: tuples of the ten state arrays (n,); eps: (6, n) normals (v_z, w_x, w_y,
     kernel m, kernel η, ψ); rho_: density at the state's altitude; cos_, sin_: of the heading
-    kernel's dψ; logw (n,); pred_sum (8,) float64, += Σ w_prev h(x); prev_w (n,) float64, or
-    (0,) for 1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see
-    ``propagate_weigh``); y, ys, scale (8,): the observation relative to the origin, y·scale
-    and √(½/σ²); use (8,) bool: observed.
+    kernel's dψ; logw (n,); prev_w (n,) float64, or (0,) for 1/n; table (alt, tas, roc) thrust
+    (N); consts, kern: scalars (see ``propagate_weigh``); y, ys, scale (8,): the observation
+    relative to the origin, y·scale and √(½/σ²); use (8,) bool: observed.
     """
     m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
@@ -74,7 +91,7 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
     equal = prev_w.size == 0
     inv_n = 1.0 / n
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
-    for i in range(n):
+    for i in range(lo, hi):
         m, eta, x, yy, z = m_[i], e_[i], x_[i], y_[i], z_[i]
         vax, vay, vz, vwx, vwy = vax_[i], vay_[i], vz_[i], vwx_[i], vwy_[i]
         # eq. 20–26: acceleration at the state of t−1
@@ -164,104 +181,29 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
         s5 += w * vz1
         s6 += w * vwx1
         s7 += w * vwy1
-    pred_sum[0] += s0
-    pred_sum[1] += s1
-    pred_sum[2] += s2
-    pred_sum[3] += s3 + s6
-    pred_sum[4] += s4 + s7
-    pred_sum[5] += s5
-    pred_sum[6] += s6
-    pred_sum[7] += s7
-
-
-def _residual_split(w, scale, tol, copies, resid):  # type: ignore[no-untyped-def]
-    """⌊N w_i / Σw + tol⌋ copies and the residuals, as ``resampling._residual_split``: R."""
-    n = w.size
-    total = 0
-    for i in range(n):
-        nw = w[i] * scale
-        c = int(nw + tol)
-        copies[i] = c
-        total += c
-    if total > n:  # the guard overshot: plain floor (resampling module docstring)
-        total = 0
-        for i in range(n):
-            copies[i] = int(w[i] * scale)
-            total += copies[i]
-    for i in range(n):
-        resid[i] = max(w[i] * scale - copies[i], 0.0)
-    return n - total
-
-
-def _residual_rest(resid, expo, copies, ancestors):  # type: ignore[no-untyped-def]
-    """The R remaining ancestors drawn from the residuals by the sorted uniforms of R + 1
-    exponentials (``resampling._sorted_uniforms``, ``_search_sorted``), then all ancestors."""
-    n, r = resid.size, expo.size - 1
-    if r > 0:
-        acc = 0.0
-        for i in range(n):  # cumulative residuals, normalised (c[-1] = 1 exactly)
-            acc += resid[i]
-            resid[i] = acc
-        last_c = resid[n - 1]
-        for i in range(n):
-            resid[i] /= last_c
-        last = 0  # first index with c ≥ 1: the last particle of positive residual
-        while resid[last] < 1.0:
-            last += 1
-        acc = 0.0
-        for k in range(r + 1):
-            acc += expo[k]
-            expo[k] = acc
-        j = 0
-        for k in range(r):  # sorted u: one merge instead of R binary searches
-            u = expo[k] / expo[r]
-            while j < n and resid[j] <= u:
-                j += 1
-            copies[min(j, last)] += 1
-    slot = 0
-    for i in range(n):
-        for _ in range(copies[i]):
-            ancestors[slot] = i
-            slot += 1
-
-
-def _gather(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-untyped-def]
-            o0, o1, o2, o3, o4, o5, o6, o7, o8, o9):
-    """The ten states at ``index`` in one walk over it (1.6× ten ``np.take`` here)."""
-    for k in range(index.size):
-        j = index[k]
-        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
-        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
+    return s0, s1, s2, s3, s4, s5, s6, s7
 
 
 if AVAILABLE:
-    _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
-    _compiled = _jit(_pass)
-    _split, _rest, _take = _jit(_residual_split), _jit(_residual_rest), _jit(_gather)
+    _range = numba.njit(cache=True, nogil=True, error_model="numpy")(_pass_range)
+
+    @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+    def _chunks(state, eps, rho_, cos_, sin_, out, logw, partial, prev_w, table, consts,  # type: ignore[no-untyped-def]
+                kern, y, ys, scale, use):
+        """:func:`_pass_range` over the chunks of ``CHUNK`` particles, on numba's threads;
+        partial (chunks, 8): each chunk's sums, added up in chunk order by the caller."""
+        n = state[0].size
+        for c in numba.prange(partial.shape[0]):
+            lo = c * CHUNK
+            sums = _range(lo, min(lo + CHUNK, n), state, eps, rho_, cos_, sin_, out, logw,
+                          prev_w, table, consts, kern, y, ys, scale, use)
+            for j in range(8):
+                partial[c, j] = sums[j]
 
 
-def take(p: PointMassState, index: np.ndarray) -> PointMassState:
-    """``p.take(index)`` compiled (the resampled particles)."""
-    arrays = [np.ascontiguousarray(getattr(p, f), dtype=F32) for f in STATE_FIELDS]
-    out = [np.empty(index.size, dtype=F32) for _ in STATE_FIELDS]
-    _take(*arrays, np.ascontiguousarray(index, dtype=np.int64), *out)  # type: ignore[call-arg]
-    return PointMassState(*out)
-
-
-def residual(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """``core.resampling.residual`` compiled: the same ancestors from the same draws."""
-    w = np.ascontiguousarray(weights, dtype=np.float64)
-    n = w.size
-    total = float(np.sum(w, dtype=np.float64))
-    if not (np.isfinite(total) and total > 0.0) or float(w.min()) < 0.0:
-        raise ValueError(f"weights must be finite, non-negative, with a positive sum ({total})")
-    copies = np.empty(n, dtype=np.int64)
-    resid = np.empty(n)
-    r = _split(w, n / total, 4.0 * float(np.finfo(np.float64).eps) * n, copies, resid)
-    expo = rng.standard_exponential(r + 1) if r > 0 else np.zeros(1)
-    ancestors = np.empty(n, dtype=np.int64)
-    _rest(resid, expo, copies, ancestors)
-    return ancestors
+def threads() -> int:
+    """The threads a compiled step uses: numba's (``NUMBA_NUM_THREADS``; 1 without numba)."""
+    return int(numba.get_num_threads()) if AVAILABLE else 1
 
 
 def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,
@@ -292,7 +234,6 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     state = tuple(np.ascontiguousarray(getattr(p, f), dtype=F32) for f in STATE_FIELDS)
     out = tuple(np.empty(n, dtype=F32) for _ in STATE_FIELDS)
     logw = np.empty(n, dtype=F32)
-    pred = np.zeros(8)
     polar = cond.polar or DragPolar(perf.cd0, perf.k)
     table = (perf.takeoff_table if cond.takeoff else perf.climb_table).slice_dT(cond.dT_k, F32)
     root = np.sqrt(dt)
@@ -310,8 +251,16 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     rho = air_density(state[4], cond.dT_k)
     dpsi = eps[5]
     dpsi *= F32(sigma_psi_rad)  # in place, as filter._kernel does
-    _compiled(state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw, pred,
-              np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
-              np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
-              y0.astype(F32), ys, scale, use)
+    partial = np.empty((-(-n // CHUNK), 8))
+    args = (state, eps, rho, np.cos(dpsi), np.sin(dpsi), out, logw,
+            np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
+            np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
+            y0.astype(F32), ys, scale, use)
+    if partial.shape[0] == 1:  # one chunk: no threads to start
+        partial[0] = _range(0, n, *args)
+    else:
+        with PARALLEL_LOCK:
+            _chunks(*args[:7], partial, *args[7:])
+    s = partial.sum(axis=0)  # chunk by chunk, in order
+    pred = np.array([s[0], s[1], s[2], s[3] + s[6], s[4] + s[7], s[5], s[6], s[7]])
     return PointMassState(*out), logw, pred
