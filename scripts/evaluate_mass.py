@@ -8,12 +8,14 @@ that segment; the mass at lift-off for "whole"), the reported ±2σ, whether it 
 truth, and η. The real flights are every one in ``sample_flights/`` with a recorded mass.
 
     .venv/bin/python -m scripts.evaluate_mass [--particles 20000] [--thrust-error 0.10]
-        [--only sim|real] [--csv out.csv]
+        [--only sim|real] [--real-seeds 1] [--csv out.csv]
 
 Simulated cases (``SIM_CASES``): B737-700, A320 and Citation II, climbs held at 1,500–3,000
 ft/min or at constant CAS, ISA and ISA+15 (with the ``temperature`` column), with and without
-NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 10° flaps;
-a mismatch case whose engines give 8 % more than openap's thrust. The filter's σ_T for the
+NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 10° flaps, at
+full thrust and at 80 % (a flex take-off); each type's climb-rate case again with η at the top
+and the bottom of eq. 27's band (the filter's place on the m–η ridge follows the prior);
+mismatch cases whose engines give 8 % more or less than openap's thrust. The filter's σ_T for the
 simulated cases is ``SIM_THRUST_ERROR`` (their physics is openap's, which the tables follow to
 0.1 %), except the mismatch cases, which are run at the default σ_T.
 """
@@ -36,6 +38,7 @@ from core.mass import (
     NotApplicable,
     estimate_mass,
     estimate_whole_climb,
+    performance,
     simulate_climb,
 )
 
@@ -83,6 +86,16 @@ for _type, _mass, _eta, _rate_case, _speed_case, _to_tas in (
     SIM_CASES.append(SimCase(f"{_type} take-off, ISA+15, no NAC", _type, _mass, _eta,
                              _takeoff(_to_tas, dT_k=15.0, temperature_column=True, nac=False),
                              choices=("takeoff",)))
+    SIM_CASES.append(SimCase(f"{_type} take-off at 80 % thrust (flex), ISA, NAC", _type, _mass,
+                             0.80, _takeoff(_to_tas), choices=("takeoff",)))
+    # the same climb with η at the top and the bottom of eq. 27's band at this mass
+    _low = round(float(1.0 - 0.2 * (performance(_type).mtow_kg - _mass)
+                       / (performance(_type).mtow_kg - performance(_type).oew_kg)) + 0.005, 3)
+    a, v, r = _rate_case
+    for _edge in (1.0, _low):
+        SIM_CASES.append(SimCase(f"{_type} {r:.0f} ft/min at η {_edge:.3f} (eq. 27's "
+                                 f"{'top' if _edge == 1.0 else 'bottom'})", _type, _mass, _edge,
+                                 _climb(a, v, climb_rate_fpm=r)))
 SIM_CASES.append(SimCase("B737 2500 ft/min, engines +8 % over openap", "B737", 60000.0, 0.95,
                          _climb(7000.0, 280.0, climb_rate_fpm=2500.0, thrust_factor=1.08),
                          mismatch=True))
@@ -162,15 +175,19 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
     return rows
 
 
-def evaluate_real(particles: int, seed: int, thrust_error: float) -> list[Row]:
+def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1
+                  ) -> list[Row]:
+    """Every recorded flight, every choice; ``seeds`` filter seeds from ``seed`` on."""
     rows = []
     for name, path in REAL_FLIGHTS.items():
         flight = load_flight(path)
         for choice in CHOICES:
-            row = run(name, flight, choice, particles, seed, thrust_error)
-            if row is not None:
-                rows.append(row)
-                print(_line(row), file=sys.stderr, flush=True)
+            for s in range(seed, seed + seeds):
+                label = name if seeds == 1 else f"{name}, seed {s}"
+                row = run(label, flight, choice, particles, s, thrust_error)
+                if row is not None:
+                    rows.append(row)
+                    print(_line(row), file=sys.stderr, flush=True)
     return rows
 
 
@@ -208,13 +225,16 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--thrust-error", type=float, default=THRUST_ERROR)
     ap.add_argument("--only", choices=("sim", "real"))
+    ap.add_argument("--real-seeds", type=int, default=1,
+                    help="filter seeds per recorded flight and choice (from --seed on)")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
     rows: list[Row] = []
     if args.only != "real":
         rows += evaluate_sim(SIM_CASES, args.particles, args.seed, args.thrust_error)
     if args.only != "sim":
-        rows += evaluate_real(args.particles, args.seed, args.thrust_error)
+        rows += evaluate_real(args.particles, args.seed, args.thrust_error,
+                              args.real_seeds)
     print(f"{args.particles} particles, seed {args.seed}, σ_T {args.thrust_error:g} (real, "
           f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations)\n")
     print(markdown(rows))

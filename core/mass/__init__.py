@@ -15,7 +15,15 @@ Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterP
 """
 
 from core.mass.consistency import StepConsistency, coverage
-from core.mass.dynamics import STATE_FIELDS, TABLE_IV, ARParams, PointMassState, ridge_of_cloud
+from core.mass.dynamics import (
+    STATE_FIELDS,
+    TABLE_IV,
+    ARParams,
+    PointMassState,
+    eta_min,
+    ridge_eta,
+    ridge_of_cloud,
+)
 from core.mass.estimate import (
     EVIDENCE,
     MassEstimate,
@@ -27,6 +35,7 @@ from core.mass.estimate import (
     run_prepared,
 )
 from core.mass.filter import (
+    ETA_ALLOWANCE_SIGMAS,
     FilterParams,
     FilterState,
     MassSnapshot,
@@ -61,6 +70,7 @@ from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
     "DEFAULT_SEGMENT_CHOICE",
+    "ETA_ALLOWANCE_SIGMAS",
     "EVIDENCE",
     "KERNELS",
     "MAX_THRUST_ERROR",
@@ -99,6 +109,7 @@ __all__ = [
     "estimate_mass",
     "estimate_segments",
     "estimate_whole_climb",
+    "eta_min",
     "initialise",
     "known_types",
     "noise_model",
@@ -106,6 +117,7 @@ __all__ = [
     "pick_target",
     "prepare_mass_run",
     "resample",
+    "ridge_eta",
     "ridge_of_cloud",
     "run_mass_filter",
     "run_prepared",

@@ -27,13 +27,13 @@ Kernel on m and η (``FilterParams.kernel``):
 - ``"liu-west"`` (Liu & West 2001; a documented deviation, the default, ``MassSettings``):
   θ = (m, η) moves to a θ + (1 − a) θ̄ + N(0, h² V), with θ̄, V the weighted mean and
   covariance of the cloud, a = (3δ − 1)/(2δ), h² = 1 − a². It keeps the cloud's mean and
-  covariance (no artificial forgetting of old data); V is floored at 1 % of the paper's
-  kernel variance so a collapsed cloud can still spread. δ = 0.8 (a = 0.875, h = 0.48), lower
-  than Liu & West's 0.95–0.99: the 8-dim likelihood leaves an ESS of ~10 % every step, and a
-  larger h regenerates the (m, η) diversity that each resampling loses. Measured on V.A at 50k
-  particles (README): 8 seeds on one flight 60.5–61.3 t with σ ≈ 1.5 t (δ 0.98: 58.6–62.0 t
-  with σ ≈ 1.0 t; paper kernel 59.6–62.7 t); 10 simulated flights all within 2.6 %, every
-  ±2σ covering 60 t. The heading kernel (σ_ψ) is the paper's in both.
+  covariance; V is floored at 1 % of the paper's kernel variance so a collapsed cloud can
+  still spread. δ = 0.8 (a = 0.875, h = 0.48), lower than Liu & West's 0.95–0.99: the 8-dim
+  likelihood leaves an ESS of ~10 % every step, and a larger h regenerates the (m, η)
+  diversity that each resampling loses (measured on V.A: README). Either kernel forgets
+  what the segment's start says about the place along the m–η ridge, which then follows
+  eq. 27's prior (measured: README, ``scripts/mass_reference_posterior.py``). The heading
+  kernel (σ_ψ) is the paper's in both.
 
 Algorithm 1 weighs at t = 0 first; here the initial particles (lines 1–11) are already drawn
 from N(y_0, Σ_n), so weighing them again against y_0 would count y_0 twice: the first weighing
@@ -42,16 +42,21 @@ is at y_1. The loop is otherwise Algorithm 1's, rotated to start at the evolutio
 Thrust-model error (``FilterParams.thrust_error`` = σ_T, a documented deviation). m and η are
 nearly unidentifiable from one climb: a heavier aircraft with more thrust climbs alike (the
 m–η ridge), so any error of the thrust model moves the mass along the ridge, by 1.3–2.2 times
-the thrust error. The state η is therefore the *effective* thrust setting η τ, the pilot's
-setting times the model's error τ ~ N(1, σ_T²) (cut at ±2.5 σ_T): at initialisation
-η = U(η_min(m), 1) · τ, and the bounds kept after each kernel step are eq. 27's widened by
-2.5 σ_T, [η_min(m) (1 − 2.5 σ_T), 1 + 2.5 σ_T]. With σ_T = 0 it is eq. 27 exactly. The
+the thrust error. The state η is therefore the *effective* setting η τ, the pilot's times the
+model's error τ ~ N(1, σ_T²) (cut at ±2.5 σ_T): η = U(η_min(m), 1) · τ at initialisation, and
+bounds [η_min(m) (1 − 2.5 σ_T), 1 + 2.5 σ_T] after each kernel step (σ_T = 0: eq. 27). The
 reported ±2σ then includes what the thrust model does not know.
+
+Take-off thrust (``FilterParams.takeoff_eta_floor`` = η_TO, a documented deviation). Eq. 27
+ties η to the mass (η ≥ 0.95 for an A320 at 69 t), but airlines take off at reduced (flex,
+derated) thrust as a rule, down to 75 % of the rated thrust (FAA AC 25-13, EASA AMC 25-13),
+whatever the mass. On the take-off segment with σ_T > 0 the prior is η = U(η_TO, 1) · τ, bounds
+[η_TO (1 − 2.5 σ_T), 1 + 2.5 σ_T] (None: eq. 27). σ_T = 0 is eq. 27 everywhere (the paper's).
 
 Choices where the paper is silent (documented and tested):
 
-- Eq. 27 (widened by σ_T, above) holds at initialisation (lines 6–8). After each kernel step
-  m is clipped to [OEW, MTOW] and η to those bounds, so they hold at every step.
+- Eq. 27 (widened, above) holds at initialisation (lines 6–8) and, m clipped to [OEW, MTOW]
+  and η to those bounds after each kernel step, at every step.
 - Observations missing at a step (NaN) are left out of eq. 39 for that step. An observation may
   carry extra variance (``extra_var``, e.g. the wind profile's) added to Σ_n's diagonal.
 - Kernel on heading (line 27): the airspeed vector is rotated by dψ, its magnitude kept.
@@ -81,7 +86,6 @@ from core.mass.dynamics import (
     ARParams,
     Conditions,
     PointMassState,
-    eta_min,
     propagate,
 )
 from core.mass.kernel import DTYPE, gaussian, liu_west, liu_west_moments
@@ -143,6 +147,7 @@ class FilterParams:
     flap_deg: float = 0.0  # flap angle of the segment (drag polar, openap nonclean)
     gear_down: bool = False
     takeoff_thrust: bool = False  # take-off thrust table instead of the climb table
+    takeoff_eta_floor: float | None = _DEFAULTS.takeoff_eta_floor  # η_TO (docstring)
     compiled: bool = True  # the compiled step (core.mass.fused) when numba is installed
 
     @classmethod
@@ -156,12 +161,24 @@ class FilterParams:
                    sigma_kernel_psi_deg=settings.sigma_kernel_psi_deg,
                    display_max=settings.display_max, resample_below=settings.resample_below,
                    kernel=settings.kernel, liu_west_delta=settings.liu_west_delta,
-                   thrust_error=settings.thrust_error)
+                   thrust_error=settings.thrust_error,
+                   takeoff_eta_floor=settings.takeoff_eta_floor)
 
-    def eta_bounds(self, mass_kg: np.ndarray) -> tuple[np.ndarray, float]:
-        """(lowest, highest) effective η a mass allows: eq. 27 widened by the thrust error."""
-        widen = ETA_ALLOWANCE_SIGMAS * self.thrust_error
-        return eta_min(mass_kg, self.perf) * (1.0 - widen), 1.0 + widen
+    def eta_band(self, widened: bool = True) -> tuple[float, float, float]:
+        """(f, upper, s) of η's bounds, the lowest f (1 − s (m_max − m)/(m_max − m_min)):
+        eq. 27 (s = 0.2) or η_TO on a derated take-off (s = 0), widened by 2.5 σ_T."""
+        widen = ETA_ALLOWANCE_SIGMAS * self.thrust_error if widened else 0.0
+        derated = self.takeoff_thrust and self.thrust_error > 0 and self.takeoff_eta_floor
+        floor, slope = (float(self.takeoff_eta_floor or 0.0), 0.0) if derated else (1.0, 0.2)
+        return floor * (1.0 - widen), 1.0 + widen, slope
+
+    def eta_bounds(self, mass_kg: np.ndarray, widened: bool = True
+                   ) -> tuple[np.ndarray, float]:
+        """(lowest, highest) effective η a mass allows (:meth:`eta_band`)."""
+        f, high, s = self.eta_band(widened)
+        perf = self.perf
+        return f * (1.0 - s * (perf.mtow_kg - np.asarray(mass_kg))
+                    / (perf.mtow_kg - perf.oew_kg)), high
 
     def conditions(self, obs: Observation) -> Conditions:
         """Temperature and configuration the process model takes at ``obs`` (dynamics)."""
@@ -212,7 +229,7 @@ def initialise(y0: Observation, params: FilterParams, rng: np.random.Generator) 
                                  Observable.VGY]])):
         raise ValueError("the first observation needs position, altitude and ground velocity")
     mass = rng.uniform(perf.oew_kg, perf.mtow_kg, n)  # line 6
-    eta = rng.uniform(eta_min(mass, perf), 1.0)  # lines 7–8, eq. 27
+    eta = rng.uniform(params.eta_bounds(mass, widened=False)[0], 1.0)  # l. 7–8, eq. 27
     if params.thrust_error > 0.0:  # effective η = η τ, τ ~ N(1, σ_T²) (module docstring)
         tau = 1.0 + params.thrust_error * np.clip(rng.standard_normal(n),
                                                   -ETA_ALLOWANCE_SIGMAS, ETA_ALLOWANCE_SIGMAS)
@@ -269,13 +286,11 @@ def propagate_weigh(p: PointMassState, params: FilterParams, dt: float, cond: Co
             raise ValueError(f"unknown kernel {params.kernel!r}: paper or liu-west")
         moments = liu_west_moments(p, params, prev_w)[:4] if params.kernel == "liu-west" \
             else None
-        widen = ETA_ALLOWANCE_SIGMAS * params.thrust_error
         return fused.propagate_weigh(
             p, params.perf, params.ar, dt, cond, eps,
             fused.kernel_coefficients(params.kernel, params.kernel_m, params.sigma_kernel_eta,
                                       moments),
-            (1.0 - widen, 1.0 + widen), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var,
-            prev_w)
+            params.eta_band(), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var, prev_w)
     prior = propagate(p, params.perf, params.ar, dt, eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
                       cond)  # eq. 13–26, lines 18–20
     prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28 (eps changed)

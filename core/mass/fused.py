@@ -62,7 +62,7 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
     n = m_.size
     (dt, half_s, cd0, k, a_vz, s_vz, a_wx, s_wx, a_wy, s_wy, oew, mtow,
-     low_widen, high) = consts
+     low_widen, high, eta_slope) = consts
     c_m, a_m, l00, c_e, a_e, l10, l11 = kern
     n_alt, n_tas, n_roc = table.shape
     lim_z, lim_v, lim_r = F32(n_alt - 1.0001), F32(n_tas - 1.0001), F32(n_roc - 1.0001)
@@ -121,7 +121,7 @@ def _pass(state, eps, rho_, cos_, sin_, out, logw, pred_sum, prev_w, table, cons
         m1 = (m - c_m) * a_m + c_m + z0 * l00
         m1 = min(max(m1, oew), mtow)
         e1 = (eta - c_e) * a_e + c_e + z0 * l10 + eps[4, i] * l11
-        low = (one - F32(0.2) * (mtow - m1) / span) * low_widen
+        low = (one - eta_slope * (mtow - m1) / span) * low_widen
         e1 = min(max(e1, low), high)
         c, s = cos_[i], sin_[i]
         vax2 = vax1 * c + vay1 * s
@@ -277,14 +277,17 @@ def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,
 
 def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: float,
                     cond: Conditions, eps: np.ndarray, kern: tuple[float, ...],
-                    eta_bounds: tuple[float, float], sigma_psi_rad: float, y: np.ndarray,
+                    eta_bounds: tuple[float, float, float], sigma_psi_rad: float,
+                    y: np.ndarray,
                     var: np.ndarray, prev_w: np.ndarray | None
                     ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
     """The compiled pass: (prior after the kernel, log p(y_t | x_t) float32, E_prev[h(x_t)]).
 
     ``eps``: 6N standard normals in ``filter.step``'s order; ``kern`` from
-    :func:`kernel_coefficients`; ``eta_bounds``: (factor on η_min(m), upper bound), eq. 27 as
-    widened by the thrust-model error; ``y`` relative to the origin, NaN where not observed.
+    :func:`kernel_coefficients`; ``eta_bounds``: (factor, upper bound, slope s): the lower
+    bound is factor · (1 − s (m_max − m)/(m_max − m_min)), eq. 27 at s = 0.2 as widened by the
+    thrust-model error, a constant at s = 0 (the derated take-off); ``y`` relative to the
+    origin, NaN where not observed.
     """
     if not AVAILABLE:
         raise RuntimeError("numba is not installed: use the numpy step")
@@ -300,7 +303,7 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
         dt, 0.5 * perf.wing_area_m2, polar.cd0, polar.k,
         ar.alpha_vz ** dt, ar.sigma_vz * root, ar.alpha_wx ** dt, ar.sigma_wx * root,
         ar.alpha_wy ** dt, ar.sigma_wy * root, perf.oew_kg, perf.mtow_kg, eta_bounds[0],
-        eta_bounds[1]))
+        eta_bounds[1], eta_bounds[2]))
     use = np.isfinite(y)
     scale = np.sqrt(0.5 / var).astype(F32)
     y0 = np.where(use, y, 0.0)

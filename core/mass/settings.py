@@ -26,6 +26,7 @@ PAPER_KERNEL_ETA = 0.004 * 0.15  # σ_η, eq. 40
 PAPER_KERNEL_HEADING_DEG = 1.0  # σ_ψ, eq. 40
 THRUST_ERROR = 0.10  # σ_T default: relative error of openap's thrust (README, measured)
 MAX_THRUST_ERROR = 0.5
+TAKEOFF_ETA_FLOOR = 0.75  # reduced take-off thrust ≥ 75 % of rated (AC 25-13, AMC 25-13)
 SEGMENT_CHOICES = ("auto", "takeoff", "longest", "whole")
 DEFAULT_SEGMENT_CHOICE = "auto"  # take-off segment when seen from lift-off, else longest
 
@@ -45,6 +46,9 @@ class MassSettings:
     - ``thrust_error``: σ_T, the relative error of the thrust model in [0, 0.5]; it widens
       eq. 27's bounds on η (``core.mass.filter``).
     - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
+    - ``takeoff_eta_floor``: η_TO, the lowest take-off thrust setting (reduced or derated
+      take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1]; None:
+      eq. 27 there too (``core.mass.filter``).
     """
 
     noise_model: str = "auto"
@@ -61,6 +65,7 @@ class MassSettings:
     display_max: int = 20_000  # particles a snapshot keeps for display
     thrust_error: float = THRUST_ERROR
     segment_choice: str = DEFAULT_SEGMENT_CHOICE
+    takeoff_eta_floor: float | None = TAKEOFF_ETA_FLOOR
 
     def __post_init__(self) -> None:
         _choice("noise model", self.noise_model, NOISE_CHOICES)
@@ -79,6 +84,10 @@ class MassSettings:
         if self.thrust_error > MAX_THRUST_ERROR:
             raise ParameterError(f"thrust_error must be in [0, {MAX_THRUST_ERROR:g}], got "
                                  f"{self.thrust_error!r}")
+        floor = self.takeoff_eta_floor
+        if floor is not None and not (isinstance(floor, numbers.Real)
+                                      and not isinstance(floor, bool) and 0.0 < floor <= 1.0):
+            raise ParameterError(f"takeoff_eta_floor must be in (0, 1] or None, got {floor!r}")
         delta = self.liu_west_delta
         if not (isinstance(delta, numbers.Real) and 1.0 / 3.0 < float(delta) <= 1.0):
             raise ParameterError(f"liu_west_delta must be in (1/3, 1] (a = (3δ − 1)/(2δ) in "

@@ -45,6 +45,7 @@ from core.geo import from_enu
 from core.mass.dynamics import eta_min
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.performance import isa_temperature, performance
+from core.mass.settings import TAKEOFF_ETA_FLOOR
 from core.units import FPM, FT, G0, KT
 
 WindFunction = Callable[[float, float], tuple[float, float]]  # (t_s, z_m) -> east, north m/s
@@ -114,16 +115,17 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     ``FuelFlow.at_thrust`` of the thrust delivered (the ``mass`` column then varies per row).
     ``frame.attrs["end_state"]``: the true state one second after the last row (x_m, y_m from
     the origin, z_m, tas_ms, vz_ms, mass_kg), to fly on from. Raises ParameterError for a
-    mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27), an unknown noise model or hold.
+    mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27; with ``takeoff`` [0.75, 1], a
+    reduced or derated take-off), an unknown noise model or hold.
     """
     perf = performance(typecode)
     if not perf.oew_kg <= mass_kg <= perf.mtow_kg:
         raise ParameterError(f"mass {mass_kg:g} kg outside [OEW, MTOW] = [{perf.oew_kg:g}, "
                              f"{perf.mtow_kg:g}] kg of {perf.typecode}")
-    low = float(eta_min(np.float64(mass_kg), perf))
+    low = TAKEOFF_ETA_FLOOR if takeoff else float(eta_min(np.float64(mass_kg), perf))
     if not low - 1e-9 <= eta <= 1.0:
-        raise ParameterError(f"thrust setting {eta:g} outside [{low:.3f}, 1] (eq. 27 at "
-                             f"{mass_kg:g} kg)")
+        rule = "reduced take-off thrust" if takeoff else f"eq. 27 at {mass_kg:g} kg"
+        raise ParameterError(f"thrust setting {eta:g} outside [{low:.3f}, 1] ({rule})")
     key = str(noise).lower()
     if key not in NOISE_MODELS:
         raise ParameterError(f"unknown noise model '{noise}'; choose " + ", ".join(NOISE_MODELS))

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from core.mass import estimate_mass
 from core.mass.dynamics import Conditions, PointMassState, acceleration
 from core.mass.performance import performance
 from core.mass.simulate import OpenapPhysics, simulate_climb
@@ -104,10 +105,17 @@ def test_engines_stronger_than_openap_are_covered_by_sigma_t() -> None:
 
 
 def test_takeoff_segment_with_takeoff_thrust_and_flaps() -> None:
+    """The take-off physics (thrust table, flap polar) at full thrust, with eq. 27's prior,
+    which holds for this flight; the reduced-thrust prior is tests/core/test_mass_takeoff_prior.
+    """
     case = next(c for c in SIM_CASES if c.name == "A320 take-off, ISA, NAC")
-    row = run(case.name, simulate_case(case), "takeoff", PARTICLES, 0, SIM_THRUST_ERROR)
-    assert row is not None and row.covered and abs(row.error_pct) < 5.0
-    assert 15 <= float(row.segment.split()[0]) <= 30
+    est = estimate_mass(simulate_case(case), particles=PARTICLES, seed=0,
+                        thrust_error=SIM_THRUST_ERROR, segment_choice="takeoff",
+                        takeoff_eta_floor=None)
+    assert est.truth_mass_kg is not None and est.segment_choice == "takeoff"
+    assert abs(est.mass_kg - est.truth_mass_kg) <= 2 * est.mass_std_kg
+    assert abs(est.mass_kg / est.truth_mass_kg - 1) < 0.05
+    assert 15 <= est.segment[1] - est.segment[0] <= 30
 
 
 def test_simulated_fuel_burn_matches_openap_fuel_flow(tmp_path) -> None:

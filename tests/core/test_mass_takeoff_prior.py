@@ -1,0 +1,90 @@
+"""The take-off segment's thrust-setting prior: reduced take-off thrust instead of eq. 27."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from core.errors import ParameterError
+from core.mass import MassSettings, estimate_mass, eta_min, fused, simulate_climb
+from core.mass.dynamics import Conditions
+from core.mass.filter import FilterParams, gaussian, propagate_weigh
+from core.mass.noise import NOISE_MODELS
+from core.mass.performance import performance
+from scripts.evaluate_mass import SimCase, _takeoff, simulate_case
+from tests.core.test_mass_fused import assert_same, cloud
+
+A320 = performance("A320")
+MASSES = np.linspace(A320.oew_kg, A320.mtow_kg, 7)
+
+
+def params(**kw: object) -> FilterParams:
+    return replace(FilterParams(perf=A320, noise=NOISE_MODELS["n2"]), **kw)
+
+
+def test_takeoff_band_is_reduced_thrust_whatever_the_mass() -> None:
+    low, high = params(takeoff_thrust=True, thrust_error=0.10).eta_bounds(MASSES)
+    assert np.allclose(low, 0.75 * (1 - 0.25)) and high == pytest.approx(1.25)
+    low0, _ = params(takeoff_thrust=True, thrust_error=0.10).eta_bounds(MASSES, widened=False)
+    assert np.allclose(low0, 0.75)
+
+
+def test_eq27_kept_on_climbs_at_sigma_t_zero_and_without_a_floor() -> None:
+    exact = eta_min(MASSES, A320)
+    for p in (params(thrust_error=0.10), params(takeoff_thrust=True, thrust_error=0.0),
+              params(takeoff_thrust=True, thrust_error=0.10, takeoff_eta_floor=None)):
+        widen = 2.5 * p.thrust_error
+        low, high = p.eta_bounds(MASSES)
+        assert np.array_equal(low, exact * (1 - widen)) and high == 1 + widen
+
+
+def test_floor_setting_checked() -> None:
+    for bad in (0.0, 1.2, -0.1, True, "0.8"):
+        with pytest.raises(ParameterError, match="takeoff_eta_floor"):
+            MassSettings(takeoff_eta_floor=bad)  # type: ignore[arg-type]
+    assert MassSettings(takeoff_eta_floor=None).takeoff_eta_floor is None
+
+
+@pytest.mark.skipif(not fused.AVAILABLE, reason="numba not installed")
+def test_compiled_step_keeps_the_takeoff_band_as_numpy() -> None:
+    p = params(takeoff_thrust=True, thrust_error=0.10, kernel="paper",
+               sigma_kernel_eta=0.2)  # a wide kernel, so that the bounds clip
+    cloud_ = cloud(np.random.default_rng(3))
+    eps = gaussian(np.random.default_rng(4), 6 * len(cloud_))
+    y = np.array([0.0, 0.0, 2000.0, 140.0, 10.0, 12.0, 3.0, -2.0])
+    var = p.noise.sigmas ** 2
+    cond = Conditions(takeoff=True)
+    ref = propagate_weigh(cloud_, replace(p, compiled=False), 1.0, cond, eps.copy(), y, var,
+                          None)
+    new = propagate_weigh(cloud_, p, 1.0, cond, eps.copy(), y, var, None)
+    assert_same(ref, new)
+    eta = new[0].eta
+    assert eta.min() == pytest.approx(0.75 * 0.75, abs=1e-6)  # clipped at the flat floor
+    assert (eta < 0.9 * eta_min(new[0].mass_kg, A320)).any()  # below eq. 27's band
+
+
+def test_simulator_flies_a_reduced_takeoff_only_on_takeoff() -> None:
+    frame = simulate_climb("A320", 66000.0, 0.80, duration_s=10, takeoff=True, flap_deg=10.0,
+                           start_alt_ft=0.0, start_tas_kt=160.0, hold="speed")
+    assert len(frame) == 11
+    with pytest.raises(ParameterError, match=r"eq\. 27"):
+        simulate_climb("A320", 66000.0, 0.80, duration_s=10)
+    with pytest.raises(ParameterError, match="reduced take-off"):
+        simulate_climb("A320", 66000.0, 0.70, duration_s=10, takeoff=True)
+
+
+def test_reduced_thrust_takeoff_covered_where_eq27_is_confidently_wrong() -> None:
+    """An A320 taking off at 80 % of openap's take-off thrust (a flex take-off): eq. 27 forces
+    η ≥ 0.95 at 66 t, so the filter takes it for a heavier aircraft with a narrow ±2σ; the
+    reduced-thrust prior covers the truth."""
+    flight = simulate_case(SimCase("flex", "A320", 66000.0, 0.80, _takeoff(160.0)))
+    kw = {"particles": 20_000, "seed": 0, "thrust_error": 0.10, "segment_choice": "takeoff"}
+    eq27 = estimate_mass(flight, takeoff_eta_floor=None, **kw)
+    flex = estimate_mass(flight, **kw)
+    assert eq27.truth_mass_kg is not None and flex.truth_mass_kg is not None
+    err27 = eq27.mass_kg / eq27.truth_mass_kg - 1
+    assert err27 > 0.08 and abs(eq27.mass_kg - eq27.truth_mass_kg) > 2 * eq27.mass_std_kg
+    assert abs(flex.mass_kg - flex.truth_mass_kg) <= 2 * flex.mass_std_kg
+    assert abs(flex.mass_kg / flex.truth_mass_kg - 1) < err27
