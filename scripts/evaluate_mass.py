@@ -177,12 +177,13 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
 
 def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1
                   ) -> list[Row]:
-    """Every recorded flight, every choice; ``seeds`` filter seeds from ``seed`` on."""
+    """Every recorded flight, every choice; ``seeds`` filter seeds from ``seed`` on (one for
+    "whole", which runs a filter per piece)."""
     rows = []
     for name, path in REAL_FLIGHTS.items():
         flight = load_flight(path)
         for choice in CHOICES:
-            for s in range(seed, seed + seeds):
+            for s in range(seed, seed + (1 if choice == "whole" else seeds)):
                 label = name if seeds == 1 else f"{name}, seed {s}"
                 row = run(label, flight, choice, particles, s, thrust_error)
                 if row is not None:
@@ -226,7 +227,8 @@ def main() -> None:
     ap.add_argument("--thrust-error", type=float, default=THRUST_ERROR)
     ap.add_argument("--only", choices=("sim", "real"))
     ap.add_argument("--real-seeds", type=int, default=1,
-                    help="filter seeds per recorded flight and choice (from --seed on)")
+                    help="filter seeds per recorded flight and choice (from --seed on; one for "
+                         "whole)")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
     rows: list[Row] = []
