@@ -140,19 +140,20 @@ def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight
 
 
 def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
-        thrust_error: float) -> Row | None:
+        thrust_error: float, takeoff_eta_floor: float | None = None) -> Row | None:
     """One estimate; None when the choice does not apply to the flight."""
     start = time.perf_counter()
     try:
         if choice == "whole":
             w = estimate_whole_climb(flight, particles=particles, seed=seed,
-                                     thrust_error=thrust_error)
+                                     thrust_error=thrust_error,
+                                     takeoff_eta_floor=takeoff_eta_floor)
             if w.truth_mass_kg is None:
                 return None
             return Row(name, choice, w.truth_mass_kg, w.mass_kg, w.mass_std_kg, w.eta,
                        f"{len(w.pieces)} pieces", time.perf_counter() - start)
         e = estimate_mass(flight, particles=particles, seed=seed, thrust_error=thrust_error,
-                          segment_choice=choice)
+                          segment_choice=choice, takeoff_eta_floor=takeoff_eta_floor)
     except NotApplicable:
         return None
     if e.truth_mass_kg is None:
@@ -162,30 +163,32 @@ def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
 
 
 def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: float,
-                 duration_s: int = 130) -> list[Row]:
+                 duration_s: int = 130, takeoff_eta_floor: float | None = None) -> list[Row]:
     rows = []
     for case in cases:
         flight = simulate_case(case, duration_s=duration_s)
         te = thrust_error if case.mismatch else SIM_THRUST_ERROR
         for choice in case.choices:
-            row = run(case.name, flight, choice, particles, seed, te)
+            row = run(case.name, flight, choice, particles, seed, te, takeoff_eta_floor)
             if row is not None:
                 rows.append(row)
                 print(_line(row), file=sys.stderr, flush=True)
     return rows
 
 
-def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1
-                  ) -> list[Row]:
-    """Every recorded flight, every choice; ``seeds`` filter seeds from ``seed`` on (one for
-    "whole", which runs a filter per piece)."""
+def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1,
+                  takeoff_eta_floor: float | None = None,
+                  choices: list[str] | None = None) -> list[Row]:
+    """Every recorded flight, every choice (or ``choices``); ``seeds`` filter seeds from
+    ``seed`` on (one for "whole", which runs a filter per piece)."""
     rows = []
     for name, path in REAL_FLIGHTS.items():
         flight = load_flight(path)
-        for choice in CHOICES:
+        for choice in choices or CHOICES:
             for s in range(seed, seed + (1 if choice == "whole" else seeds)):
                 label = name if seeds == 1 else f"{name}, seed {s}"
-                row = run(label, flight, choice, particles, s, thrust_error)
+                row = run(label, flight, choice, particles, s, thrust_error,
+                          takeoff_eta_floor)
                 if row is not None:
                     rows.append(row)
                     print(_line(row), file=sys.stderr, flush=True)
@@ -229,16 +232,24 @@ def main() -> None:
     ap.add_argument("--real-seeds", type=int, default=1,
                     help="filter seeds per recorded flight and choice (from --seed on; one for "
                          "whole)")
+    ap.add_argument("--takeoff-eta-floor", type=float,
+                    help="η_TO of the reduced-thrust take-off prior (e.g. 0.75; default: eq. 27)")
+    ap.add_argument("--cases", help="only the simulated cases whose name contains this")
+    ap.add_argument("--choices", help="only these segment choices, comma-separated")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
     rows: list[Row] = []
     if args.only != "real":
-        rows += evaluate_sim(SIM_CASES, args.particles, args.seed, args.thrust_error)
+        cases = [c for c in SIM_CASES if args.cases is None or args.cases in c.name]
+        rows += evaluate_sim(cases, args.particles, args.seed, args.thrust_error,
+                             takeoff_eta_floor=args.takeoff_eta_floor)
     if args.only != "sim":
         rows += evaluate_real(args.particles, args.seed, args.thrust_error,
-                              args.real_seeds)
+                              args.real_seeds, args.takeoff_eta_floor,
+                              None if args.choices is None else args.choices.split(","))
     print(f"{args.particles} particles, seed {args.seed}, σ_T {args.thrust_error:g} (real, "
-          f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations)\n")
+          f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations), take-off prior "
+          f"{'eq. 27' if args.takeoff_eta_floor is None else args.takeoff_eta_floor}\n")
     print(markdown(rows))
     print()
     print(summary(rows))

@@ -50,8 +50,8 @@ reported ±2σ then includes what the thrust model does not know.
 Take-off thrust (``FilterParams.takeoff_eta_floor`` = η_TO, a documented deviation). Eq. 27
 ties η to the mass (η ≥ 0.95 for an A320 at 69 t), but airlines take off at reduced (flex,
 derated) thrust as a rule, down to 75 % of the rated thrust (FAA AC 25-13, EASA AMC 25-13),
-whatever the mass. On the take-off segment with σ_T > 0 the prior is η = U(η_TO, 1) · τ, bounds
-[η_TO (1 − 2.5 σ_T), 1 + 2.5 σ_T] (None: eq. 27). σ_T = 0 is eq. 27 everywhere (the paper's).
+whatever the mass. With η_TO set, on the take-off segment with σ_T > 0 the prior is
+η = U(η_TO, 1) · τ, bounds [η_TO (1 − 2.5 σ_T), 1 + 2.5 σ_T]; None (default) and σ_T = 0: eq. 27.
 
 Choices where the paper is silent (documented and tested):
 

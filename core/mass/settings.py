@@ -26,7 +26,7 @@ PAPER_KERNEL_ETA = 0.004 * 0.15  # σ_η, eq. 40
 PAPER_KERNEL_HEADING_DEG = 1.0  # σ_ψ, eq. 40
 THRUST_ERROR = 0.10  # σ_T default: relative error of openap's thrust (README, measured)
 MAX_THRUST_ERROR = 0.5
-TAKEOFF_ETA_FLOOR = 0.75  # reduced take-off thrust ≥ 75 % of rated (AC 25-13, AMC 25-13)
+REDUCED_TAKEOFF_FLOOR = 0.75  # reduced take-off thrust ≥ 75 % of rated (AC 25-13, AMC 25-13)
 SEGMENT_CHOICES = ("auto", "takeoff", "longest", "whole")
 DEFAULT_SEGMENT_CHOICE = "auto"  # take-off segment when seen from lift-off, else longest
 
@@ -47,8 +47,8 @@ class MassSettings:
       eq. 27's bounds on η (``core.mass.filter``).
     - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
     - ``takeoff_eta_floor``: η_TO, the lowest take-off thrust setting (reduced or derated
-      take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1]; None:
-      eq. 27 there too (``core.mass.filter``).
+      take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1], e.g.
+      ``REDUCED_TAKEOFF_FLOOR``; None (default): eq. 27 there too (``core.mass.filter``).
     """
 
     noise_model: str = "auto"
@@ -65,7 +65,7 @@ class MassSettings:
     display_max: int = 20_000  # particles a snapshot keeps for display
     thrust_error: float = THRUST_ERROR
     segment_choice: str = DEFAULT_SEGMENT_CHOICE
-    takeoff_eta_floor: float | None = TAKEOFF_ETA_FLOOR
+    takeoff_eta_floor: float | None = None
 
     def __post_init__(self) -> None:
         _choice("noise model", self.noise_model, NOISE_CHOICES)

@@ -45,7 +45,7 @@ from core.geo import from_enu
 from core.mass.dynamics import eta_min
 from core.mass.noise import NOISE_MODELS, TABLE_III
 from core.mass.performance import isa_temperature, performance
-from core.mass.settings import TAKEOFF_ETA_FLOOR
+from core.mass.settings import REDUCED_TAKEOFF_FLOOR
 from core.units import FPM, FT, G0, KT
 
 WindFunction = Callable[[float, float], tuple[float, float]]  # (t_s, z_m) -> east, north m/s
@@ -122,7 +122,7 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     if not perf.oew_kg <= mass_kg <= perf.mtow_kg:
         raise ParameterError(f"mass {mass_kg:g} kg outside [OEW, MTOW] = [{perf.oew_kg:g}, "
                              f"{perf.mtow_kg:g}] kg of {perf.typecode}")
-    low = TAKEOFF_ETA_FLOOR if takeoff else float(eta_min(np.float64(mass_kg), perf))
+    low = REDUCED_TAKEOFF_FLOOR if takeoff else float(eta_min(np.float64(mass_kg), perf))
     if not low - 1e-9 <= eta <= 1.0:
         rule = "reduced take-off thrust" if takeoff else f"eq. 27 at {mass_kg:g} kg"
         raise ParameterError(f"thrust setting {eta:g} outside [{low:.3f}, 1] ({rule})")

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from core.errors import ParameterError
-from core.mass import MassSettings, estimate_mass, eta_min, fused, simulate_climb
+from core.mass import (
+    REDUCED_TAKEOFF_FLOOR,
+    MassSettings,
+    estimate_mass,
+    eta_min,
+    fused,
+    simulate_climb,
+)
 from core.mass.dynamics import Conditions
 from core.mass.filter import FilterParams, gaussian, propagate_weigh
 from core.mass.noise import NOISE_MODELS
@@ -25,16 +32,18 @@ def params(**kw: object) -> FilterParams:
 
 
 def test_takeoff_band_is_reduced_thrust_whatever_the_mass() -> None:
-    low, high = params(takeoff_thrust=True, thrust_error=0.10).eta_bounds(MASSES)
+    p = params(takeoff_thrust=True, thrust_error=0.10, takeoff_eta_floor=REDUCED_TAKEOFF_FLOOR)
+    low, high = p.eta_bounds(MASSES)
     assert np.allclose(low, 0.75 * (1 - 0.25)) and high == pytest.approx(1.25)
-    low0, _ = params(takeoff_thrust=True, thrust_error=0.10).eta_bounds(MASSES, widened=False)
-    assert np.allclose(low0, 0.75)
+    assert np.allclose(p.eta_bounds(MASSES, widened=False)[0], 0.75)
+    assert FilterParams(perf=A320, noise=NOISE_MODELS["n2"]).takeoff_eta_floor is None
 
 
 def test_eq27_kept_on_climbs_at_sigma_t_zero_and_without_a_floor() -> None:
     exact = eta_min(MASSES, A320)
-    for p in (params(thrust_error=0.10), params(takeoff_thrust=True, thrust_error=0.0),
-              params(takeoff_thrust=True, thrust_error=0.10, takeoff_eta_floor=None)):
+    for p in (params(thrust_error=0.10, takeoff_eta_floor=0.75),
+              params(takeoff_thrust=True, thrust_error=0.0, takeoff_eta_floor=0.75),
+              params(takeoff_thrust=True, thrust_error=0.10)):
         widen = 2.5 * p.thrust_error
         low, high = p.eta_bounds(MASSES)
         assert np.array_equal(low, exact * (1 - widen)) and high == 1 + widen
@@ -49,7 +58,7 @@ def test_floor_setting_checked() -> None:
 
 @pytest.mark.skipif(not fused.AVAILABLE, reason="numba not installed")
 def test_compiled_step_keeps_the_takeoff_band_as_numpy() -> None:
-    p = params(takeoff_thrust=True, thrust_error=0.10, kernel="paper",
+    p = params(takeoff_thrust=True, thrust_error=0.10, kernel="paper", takeoff_eta_floor=0.75,
                sigma_kernel_eta=0.2)  # a wide kernel, so that the bounds clip
     cloud_ = cloud(np.random.default_rng(3))
     eps = gaussian(np.random.default_rng(4), 6 * len(cloud_))
@@ -81,8 +90,8 @@ def test_reduced_thrust_takeoff_covered_where_eq27_is_confidently_wrong() -> Non
     reduced-thrust prior covers the truth."""
     flight = simulate_case(SimCase("flex", "A320", 66000.0, 0.80, _takeoff(160.0)))
     kw = {"particles": 20_000, "seed": 0, "thrust_error": 0.10, "segment_choice": "takeoff"}
-    eq27 = estimate_mass(flight, takeoff_eta_floor=None, **kw)
-    flex = estimate_mass(flight, **kw)
+    eq27 = estimate_mass(flight, **kw)
+    flex = estimate_mass(flight, takeoff_eta_floor=REDUCED_TAKEOFF_FLOOR, **kw)
     assert eq27.truth_mass_kg is not None and flex.truth_mass_kg is not None
     err27 = eq27.mass_kg / eq27.truth_mass_kg - 1
     assert err27 > 0.08 and abs(eq27.mass_kg - eq27.truth_mass_kg) > 2 * eq27.mass_std_kg
