@@ -8,12 +8,14 @@ that segment; the mass at lift-off for "whole"), the reported ±2σ, whether it 
 truth, and η. The real flights are every one in ``sample_flights/`` with a recorded mass.
 
     .venv/bin/python -m scripts.evaluate_mass [--particles 20000] [--thrust-error 0.10]
-        [--only sim|real] [--csv out.csv]
+        [--only sim|real] [--real-seeds 1] [--csv out.csv]
 
 Simulated cases (``SIM_CASES``): B737-700, A320 and Citation II, climbs held at 1,500–3,000
 ft/min or at constant CAS, ISA and ISA+15 (with the ``temperature`` column), with and without
-NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 10° flaps;
-a mismatch case whose engines give 8 % more than openap's thrust. The filter's σ_T for the
+NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 10° flaps, at
+full thrust and at 80 % (a flex take-off); each type's climb-rate case again with η at the top
+and the bottom of eq. 27's band (the filter's place on the m–η ridge follows the prior);
+mismatch cases whose engines give 8 % more or less than openap's thrust. The filter's σ_T for the
 simulated cases is ``SIM_THRUST_ERROR`` (their physics is openap's, which the tables follow to
 0.1 %), except the mismatch cases, which are run at the default σ_T.
 """
@@ -36,6 +38,7 @@ from core.mass import (
     NotApplicable,
     estimate_mass,
     estimate_whole_climb,
+    performance,
     simulate_climb,
 )
 
@@ -83,6 +86,16 @@ for _type, _mass, _eta, _rate_case, _speed_case, _to_tas in (
     SIM_CASES.append(SimCase(f"{_type} take-off, ISA+15, no NAC", _type, _mass, _eta,
                              _takeoff(_to_tas, dT_k=15.0, temperature_column=True, nac=False),
                              choices=("takeoff",)))
+    SIM_CASES.append(SimCase(f"{_type} take-off at 80 % thrust (flex), ISA, NAC", _type, _mass,
+                             0.80, _takeoff(_to_tas), choices=("takeoff",)))
+    # the same climb with η at the top and the bottom of eq. 27's band at this mass
+    _low = round(float(1.0 - 0.2 * (performance(_type).mtow_kg - _mass)
+                       / (performance(_type).mtow_kg - performance(_type).oew_kg)) + 0.005, 3)
+    a, v, r = _rate_case
+    for _edge in (1.0, _low):
+        SIM_CASES.append(SimCase(f"{_type} {r:.0f} ft/min at η {_edge:.3f} (eq. 27's "
+                                 f"{'top' if _edge == 1.0 else 'bottom'})", _type, _mass, _edge,
+                                 _climb(a, v, climb_rate_fpm=r)))
 SIM_CASES.append(SimCase("B737 2500 ft/min, engines +8 % over openap", "B737", 60000.0, 0.95,
                          _climb(7000.0, 280.0, climb_rate_fpm=2500.0, thrust_factor=1.08),
                          mismatch=True))
@@ -127,19 +140,20 @@ def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight
 
 
 def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
-        thrust_error: float) -> Row | None:
+        thrust_error: float, takeoff_eta_floor: float | None = None) -> Row | None:
     """One estimate; None when the choice does not apply to the flight."""
     start = time.perf_counter()
     try:
         if choice == "whole":
             w = estimate_whole_climb(flight, particles=particles, seed=seed,
-                                     thrust_error=thrust_error)
+                                     thrust_error=thrust_error,
+                                     takeoff_eta_floor=takeoff_eta_floor)
             if w.truth_mass_kg is None:
                 return None
             return Row(name, choice, w.truth_mass_kg, w.mass_kg, w.mass_std_kg, w.eta,
                        f"{len(w.pieces)} pieces", time.perf_counter() - start)
         e = estimate_mass(flight, particles=particles, seed=seed, thrust_error=thrust_error,
-                          segment_choice=choice)
+                          segment_choice=choice, takeoff_eta_floor=takeoff_eta_floor)
     except NotApplicable:
         return None
     if e.truth_mass_kg is None:
@@ -149,28 +163,35 @@ def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
 
 
 def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: float,
-                 duration_s: int = 130) -> list[Row]:
+                 duration_s: int = 130, takeoff_eta_floor: float | None = None) -> list[Row]:
     rows = []
     for case in cases:
         flight = simulate_case(case, duration_s=duration_s)
         te = thrust_error if case.mismatch else SIM_THRUST_ERROR
         for choice in case.choices:
-            row = run(case.name, flight, choice, particles, seed, te)
+            row = run(case.name, flight, choice, particles, seed, te, takeoff_eta_floor)
             if row is not None:
                 rows.append(row)
                 print(_line(row), file=sys.stderr, flush=True)
     return rows
 
 
-def evaluate_real(particles: int, seed: int, thrust_error: float) -> list[Row]:
+def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1,
+                  takeoff_eta_floor: float | None = None,
+                  choices: list[str] | None = None) -> list[Row]:
+    """Every recorded flight, every choice (or ``choices``); ``seeds`` filter seeds from
+    ``seed`` on (one for "whole", which runs a filter per piece)."""
     rows = []
     for name, path in REAL_FLIGHTS.items():
         flight = load_flight(path)
-        for choice in CHOICES:
-            row = run(name, flight, choice, particles, seed, thrust_error)
-            if row is not None:
-                rows.append(row)
-                print(_line(row), file=sys.stderr, flush=True)
+        for choice in choices or CHOICES:
+            for s in range(seed, seed + (1 if choice == "whole" else seeds)):
+                label = name if seeds == 1 else f"{name}, seed {s}"
+                row = run(label, flight, choice, particles, s, thrust_error,
+                          takeoff_eta_floor)
+                if row is not None:
+                    rows.append(row)
+                    print(_line(row), file=sys.stderr, flush=True)
     return rows
 
 
@@ -208,15 +229,27 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--thrust-error", type=float, default=THRUST_ERROR)
     ap.add_argument("--only", choices=("sim", "real"))
+    ap.add_argument("--real-seeds", type=int, default=1,
+                    help="filter seeds per recorded flight and choice (from --seed on; one for "
+                         "whole)")
+    ap.add_argument("--takeoff-eta-floor", type=float,
+                    help="η_TO of the reduced-thrust take-off prior (e.g. 0.75; default: eq. 27)")
+    ap.add_argument("--cases", help="only the simulated cases whose name contains this")
+    ap.add_argument("--choices", help="only these segment choices, comma-separated")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
     rows: list[Row] = []
     if args.only != "real":
-        rows += evaluate_sim(SIM_CASES, args.particles, args.seed, args.thrust_error)
+        cases = [c for c in SIM_CASES if args.cases is None or args.cases in c.name]
+        rows += evaluate_sim(cases, args.particles, args.seed, args.thrust_error,
+                             takeoff_eta_floor=args.takeoff_eta_floor)
     if args.only != "sim":
-        rows += evaluate_real(args.particles, args.seed, args.thrust_error)
+        rows += evaluate_real(args.particles, args.seed, args.thrust_error,
+                              args.real_seeds, args.takeoff_eta_floor,
+                              None if args.choices is None else args.choices.split(","))
     print(f"{args.particles} particles, seed {args.seed}, σ_T {args.thrust_error:g} (real, "
-          f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations)\n")
+          f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations), take-off prior "
+          f"{'eq. 27' if args.takeoff_eta_floor is None else args.takeoff_eta_floor}\n")
     print(markdown(rows))
     print()
     print(summary(rows))
