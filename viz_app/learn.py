@@ -71,6 +71,10 @@ class LearnTab:
             raise ValueError(f"question {label!r} is not one of the choices")
         return self._question_of[label]
 
+    def picked(self) -> tuple[Question, int | None]:
+        """The question shown and the choice picked in it (None: none yet)."""
+        return self._question(), self._choice_of.get(str(self.controls.answer.value))
+
     def show_question(self) -> None:
         """The chosen question and its choices; the answer stays hidden until Reveal."""
         with self.guard.writing():

@@ -15,13 +15,24 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import viser
 
 from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
+from viz_app.classroom import Classroom
 from viz_app.commands.wind import own_track_from_args
+from viz_app.links import (
+    LEAD,
+    Handshakes,
+    Routes,
+    lead_cookie,
+    page_origin,
+    same_token,
+    serving_links,
+    view_query,
+)
 from viz_app.memory import limit_arenas, release_freed_memory
 from viz_app.origin import (
     OriginPolicy,
@@ -30,8 +41,11 @@ from viz_app.origin import (
     normalise_origin,
     primary_address,
 )
+from viz_app.presets import Preset, load_presets
 from viz_app.scene.terminal import radius_nm
 from viz_app.session import AppData, Session
+from viz_app.view_state import ViewState, decode
+from viz_app.view_tools import ViewTools
 
 log = logging.getLogger("viz_app")
 
@@ -73,6 +87,11 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--share", action="store_true",
                         help="show viser's Share button, which offers a public address through "
                              "viser's relay (off: the server stays on --host)")
+    parser.add_argument("--classroom", action="store_true",
+                        help="classroom mode: print a lead link; the tab opened with it leads, "
+                             "every other tab follows its time, tab, lesson and settings")
+    parser.add_argument("--presets", type=Path, metavar="DIR",
+                        help="also offer the presets (*.toml) of this folder")
     own = parser.add_mutually_exclusive_group()
     own.add_argument("--own", metavar="ICAO24",
                      help="wind filter, airborne mode: this aircraft's track is the own track")
@@ -85,15 +104,20 @@ class App:
     """A running server and its sessions, one per connected client."""
 
     def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
-                 allow_origins: Sequence[str] = (), share: bool = False) -> None:
+                 allow_origins: Sequence[str] = (), share: bool = False,
+                 classroom: bool = False, presets: dict[str, Preset] | None = None) -> None:
         self.data = data
         self.sessions: dict[int, Session] = {}
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
         self.origins = OriginPolicy(host, allow_origins)
-        with checking_origin(self.origins):
+        self.presets = load_presets() if presets is None else presets
+        self.classroom = Classroom() if classroom else None
+        self.routes = Routes(self.classroom.token if self.classroom else None, self._tab_report)
+        with checking_origin(self.origins), serving_links(self.routes):
             self.server = viser.ViserServer(host=host, port=port, label="viz-app",
                                             verbose=False)
+        self.handshakes = Handshakes(self.server)  # before _connect: it reads them
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
                                         show_logo=False, show_share_button=share,
                                         brand_color=(31, 119, 180))
@@ -117,9 +141,30 @@ class App:
     def port(self) -> int:
         return self.server.get_port()
 
+    @property
+    def lead_path(self) -> str | None:
+        """The classroom's lead link's path (None: no classroom)."""
+        return None if self.classroom is None else LEAD + self.classroom.token
+
+    def _tools(self, client: viser.ClientHandle) -> Callable[[Session], ViewTools]:
+        """The builder of a new tab's links, presets and classroom part, from its handshake."""
+        request = self.handshakes.pop(client.client_id)
+        query = view_query(request.path) if request is not None else None
+        start, errors = decode(query) if query else (ViewState(), [])
+        lead = (self.classroom is not None and request is not None
+                and same_token(lead_cookie(request.headers), self.classroom.token))
+        return lambda s: ViewTools(s, start, errors, origin=page_origin(request),
+                                   presets=self.presets, classroom=self.classroom, lead=lead)
+
+    def _tab_report(self, nonce: str, label: str) -> bool:
+        with self._lock:
+            sessions = list(self.sessions.values())
+        return any(s.tools.tab.report(label) for s in sessions
+                   if s.tools is not None and s.tools.tab.nonce == nonce)
+
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
-            session = Session(self.data, client, self.server)
+            session = Session(self.data, client, self.server, tools=self._tools(client))
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
             return
@@ -142,6 +187,8 @@ class App:
         release_freed_memory()
 
     def stop(self) -> None:
+        if self.classroom is not None:
+            self.classroom.close()
         with self._lock:
             for s in self.sessions.values():
                 s.close()
@@ -158,9 +205,11 @@ def build_app(args: argparse.Namespace) -> App:
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
+    presets = load_presets(getattr(args, "presets", None))
     return App(data, host=args.host, port=args.port,
                allow_origins=getattr(args, "allow_origin", ()) or (),
-               share=bool(getattr(args, "share", False)))
+               share=bool(getattr(args, "share", False)),
+               classroom=bool(getattr(args, "classroom", False)), presets=presets)
 
 
 def reachable_url(host: str, port: int) -> str:
@@ -198,6 +247,11 @@ def serve(args: argparse.Namespace) -> int:
           + (f" (port {args.port} was busy)" if app.port != args.port else "")
           + (f"; mass target {d.target}" if d.target else f"; {d.mass_note}")
           + " — Ctrl-C to stop", flush=True)
+    if app.lead_path is not None:
+        print(f"viz-app: classroom mode: open {reachable_url(args.host, app.port)}"
+              f"{app.lead_path} in your own browser to lead (keep it to yourself: whoever "
+              f"opens it leads); students open {reachable_url(args.host, app.port)}",
+              flush=True)
     def stop_on_sigterm(signum: int, frame: object) -> None:
         raise KeyboardInterrupt  # a terminated server stops as cleanly as on Ctrl-C
 

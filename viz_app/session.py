@@ -51,7 +51,8 @@ class Session:
     """The GUI, scene and state of one client (browser tab)."""
 
     def __init__(self, app: AppData, client: viser.ClientHandle,
-                 server: viser.ViserServer | None = None) -> None:
+                 server: viser.ViserServer | None = None,
+                 tools: Callable[[Session], Any] | None = None) -> None:
         self.app, self.client, self.server = app, client, server
         self.guard = Guard(self.notify)
         self.lock = self.guard.lock
@@ -71,7 +72,8 @@ class Session:
             closed=threading.Event())
         self._wind_seen: WindEstimate | None = None
         self.legend = add_legend(gui)
-        tabs = gui.add_tab_group()
+        self.tabs = tabs = gui.add_tab_group()
+        self.tab_labels = ("Wind", "Mass", "Compare", "Learn", "Export")
         with tabs.add_tab("Wind"):
             self.wind = WindTab(app, gui, self.guard, self.redraw)
             with gui.add_folder("Consistency", expand_by_default=True):
@@ -93,10 +95,15 @@ class Session:
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self.recording)
         self.tour = Tour(gui, self.guard, self)
+        # links, presets, classroom (viz_app.view_tools): they may set the view below
+        self.tools = tools(self) if tools is not None else None
         self._ready = True
         self.playback.seek(self._initial_time())
+        if self.tools is not None:
+            self.tools.start()
         self.playback.start()
-        self.mass.restart()
+        if not self.mass.runner.generation:  # the view applied may have started it
+            self.mass.restart()
 
     def _initial_time(self) -> float:
         seg = self.mass.runner.target_segment()
@@ -209,6 +216,8 @@ class Session:
         return record_scene(draw, camera=self.server)
 
     def close(self) -> None:
+        if self.tools is not None:
+            self.tools.close()
         self.playback.close()
         self.mass.close()
         self.noise_tools.close()

@@ -1,0 +1,309 @@
+"""Deep links, presets and classroom mode without a browser: the query's encoding, refusal of
+bad values (the rest applied), the handshake that maps a link to its tab (two at once), the
+lead token, and a class whose followers move with the lead while the shared cache runs each
+wind setting once. Real viser servers, websocket clients that send a path and cookies."""
+
+from __future__ import annotations
+
+import threading
+import urllib.error
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+import msgspec.msgpack
+import pytest
+import viser
+from hypothesis import given
+from hypothesis import strategies as st
+from viser._messages import ViewerCameraMessage
+from websockets.datastructures import Headers
+from websockets.http11 import Request, Response
+from websockets.sync.client import connect
+
+from core import ParameterError
+from tests.conftest import SAMPLES
+from tests.viz_app.test_session import args_for, wait_for
+from viz_app.classroom import changed_fields, slack_for
+from viz_app.links import Routes, lead_cookie, same_token, view_query
+from viz_app.presets import load_presets, read_preset
+from viz_app.server import App, build_app
+from viz_app.session import Session
+from viz_app.view_apply import capture
+from viz_app.view_state import ViewState, decode, encode, slug
+
+# --- the query --------------------------------------------------------------------------------
+
+
+def test_slug_is_how_labels_travel() -> None:
+    assert slug("wind: S and K") == "wind-s-and-k"
+    assert slug("mass: initialise") == "mass-initialise"
+    assert slug("  P + Q ") == "p-q"
+
+
+names = st.from_regex(r"[a-z][a-z0-9]{0,10}", fullmatch=True)
+finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False).map(lambda v: float(f"{v:g}"))
+
+
+@given(st.builds(ViewState, time_s=st.none() | st.integers(0, 10**6), playing=st.none()
+                 | st.booleans(), tab=st.none() | names, lesson=st.none() | names,
+                 alpha=st.none() | finite, q=st.none() | finite, bin_ft=st.none()
+                 | st.integers(1, 5000), noise=st.none() | names, seed=st.none()
+                 | st.integers(0, 2**31), target=st.none() | names,
+                 speed=st.none() | st.sampled_from(["1×", "10×", "300×"])))
+def test_a_view_survives_its_query(v: ViewState) -> None:
+    back, errors = decode(encode(v))
+    assert errors == [] and back == v
+
+
+def test_defaults_are_left_out_of_the_query() -> None:
+    d = ViewState(time_s=100, alpha=0.5, tab="wind")
+    assert encode(ViewState(time_s=100, alpha=3.0, tab="wind"), d) == "alpha=3"
+    assert encode(d, d) == ""
+
+
+@pytest.mark.parametrize("query, key", [
+    ("t=abc", "t="), ("alpha=nan", "alpha="), ("q=inf", "q="), ("seed=1.5", "seed="),
+    ("bogus=1", "bogus="), ("play=maybe", "play="), ("tab=" + "x" * 80, "tab="),
+    ("target=<script>", "target="), ("t=1&t=2", "t=2"), ("particles=1e400", "particles="),
+])
+def test_a_bad_value_is_refused_and_the_rest_kept(query: str, key: str) -> None:
+    v, errors = decode(query + "&r_alt=2")
+    assert len(errors) == 1 and errors[0].startswith(key), errors
+    assert v.r_alt == 2.0
+
+
+def test_an_overlong_query_is_refused_whole() -> None:
+    v, errors = decode("alpha=1&" + "x" * 5000)
+    assert v == ViewState() and "characters long" in errors[0]
+
+
+# --- on a running app -------------------------------------------------------------------------
+
+
+class PathClient:
+    """A websocket client of the app that opens ``path`` (with ``cookie``), as a page would."""
+
+    def __init__(self, port: int, path: str = "/", cookie: str | None = None) -> None:
+        self.ws = connect(f"ws://127.0.0.1:{port}{path}",
+                          subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
+                          open_timeout=10,
+                          additional_headers={"Cookie": cookie} if cookie else None)
+        threading.Thread(target=self._drain, daemon=True).start()
+        msg = ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, -30.0, 20.0),
+                                  fov=1.0, near=0.01, far=1000.0, image_height=720,
+                                  image_width=1280, look_at=(0.0, 0.0, 0.0),
+                                  up_direction=(0.0, 0.0, 1.0))
+        self.ws.send(msgspec.msgpack.encode(msg.as_serializable_dict()))
+
+    def _drain(self) -> None:
+        try:
+            while True:
+                self.ws.recv()
+        except Exception:
+            return
+
+
+def join(app: App, *clients: tuple[str, str | None]) -> list[Session]:
+    """Sessions of clients opening (path, cookie), connected all at once, in their order."""
+    before = set(app.sessions)
+    out = [PathClient(app.port, p, c) for p, c in clients]
+    wait_for(lambda: len(set(app.sessions) - before) == len(out), timeout=120)
+    new = sorted(set(app.sessions) - before)
+    app.test_clients = getattr(app, "test_clients", []) + out  # type: ignore[attr-defined]
+    return [app.sessions[c] for c in new]
+
+
+@pytest.fixture(scope="module")
+def class_app() -> Iterator[App]:
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000, classroom=True))
+    yield app
+    app.stop()
+
+
+def _tools(s: Session):
+    assert s.tools is not None
+    return s.tools
+
+
+def test_two_links_at_once_each_open_their_view(class_app: App) -> None:
+    a, b = join(class_app, ("/view/alpha=2&t=100&lesson=wind-s-and-k&seed=3", None),
+                ("/view/alpha=4.5&t=300&tab=mass", None))
+    by_alpha = {s.wind.settings.alpha: s for s in (a, b)}
+    assert set(by_alpha) == {2.0, 4.5}
+    s2, s45 = by_alpha[2.0], by_alpha[4.5]
+    assert (s2.playback.time_s, s2.mass.settings.seed) == (100, 3)
+    assert s2.learn.controls.stage.value == "wind: S and K"
+    assert s45.playback.time_s == 300 and s45.mass.settings.seed == 0
+    for s in (a, b):
+        assert _tools(s).refused == [] and not _tools(s).lead
+
+
+def test_bad_values_are_refused_with_a_message_and_the_rest_applied(class_app: App) -> None:
+    (s,) = join(class_app, ("/view/alpha=2&q=-1&bin=7&t=99999&tab=nope&lesson=wind-r-from-d"
+                            "&particles=5&noise=n9&target=zzzzzz&type=XYZ1&seed=4&question=99"
+                            "&speed=7x&file=other.csv&bogus=1", None))
+    refused = " | ".join(_tools(s).refused)
+    for key in ("q=-1", "bin=7", "t=99999", "tab ", "particles=5", "noise=n9",
+                "target=zzzzzz", "type=XYZ1", "question=99", "speed=7", "file=", "bogus="):
+        assert key in refused, key
+    assert s.wind.settings.alpha == 2.0 and s.wind.settings.q == 0.001  # q kept its value
+    assert s.wind.settings.bin_ft == 500.0 and s.mass.settings.seed == 4
+    assert s.mass.settings.particles == 1000 and s.mass.settings.noise_model == "auto"
+    assert s.learn.controls.stage.value == "wind: R from d"
+    assert s.mass.runner.target == class_app.data.target
+    # the controls hold what the tab runs with
+    assert float(s.wind.controls.q.value) == 0.001 and s.wind.controls.bin_ft.value == "500"
+
+
+def test_the_link_shown_opens_the_same_view(class_app: App) -> None:
+    (s,) = join(class_app, ("/view/alpha=1.5&r_alt=5&t=700&kernel=paper&sigma=200", None))
+    tools = _tools(s)
+    tools.show_link()
+    link = str(tools.link.value)
+    assert link.startswith(f"http://127.0.0.1:{class_app.port}/view/")
+    (again,) = join(class_app, (link.split(str(class_app.port), 1)[1], None))
+    assert capture(again).without("tab") == capture(s).without("tab")
+    assert again.mass.settings.sigma_kernel_mass_kg == 200.0
+
+
+def test_only_the_token_leads(class_app: App) -> None:
+    assert class_app.classroom is not None
+    token = class_app.classroom.token
+    wrong, none, right = join(class_app, ("/", "viz_app_lead=" + token[:-1] + "x"),
+                              ("/", None), ("/", f"other=1; viz_app_lead={token}"))
+    assert [_tools(s).lead for s in (wrong, none, right)] == [False, False, True]
+    assert _tools(wrong).following() and _tools(none).following()
+    assert not _tools(right).following()
+
+
+def test_lead_token_check() -> None:
+    assert same_token("abc", "abc") and not same_token("abd", "abc")
+    assert not same_token(None, "abc") and not same_token("", "") and not same_token("x", None)
+    assert lead_cookie(Headers([("Cookie", "a=1; viz_app_lead=tok")])) == "tok"
+    assert lead_cookie(Headers([("Cookie", "garbage;;=")])) is None
+    routes = Routes("tok")
+    bad = routes.answer(Request("/lead/nope", Headers()))
+    assert isinstance(bad, Response) and bad.status_code == 403
+    ok = routes.answer(Request("/lead/tok", Headers()))
+    assert isinstance(ok, Response) and ok.status_code == 303
+    assert ok.headers["Location"] == "/"
+    assert "HttpOnly" in ok.headers["Set-Cookie"] and "viz_app_lead=tok" in ok.headers["Set-Cookie"]
+    # without a classroom no lead link works
+    off = Routes(None).answer(Request("/lead/", Headers()))
+    assert isinstance(off, Response) and off.status_code == 403
+
+
+def test_http_routes(class_app: App) -> None:
+    base = f"http://127.0.0.1:{class_app.port}"
+    page = urllib.request.urlopen(base + "/view/t=5&tab=mass", timeout=30).read()
+    assert b"<html" in page[:200].lower()
+    assert view_query("/view/t=5&lesson=wind-s-and-k") == "t=5&lesson=wind-s-and-k"
+
+    class NoRedirect(urllib.request.HTTPRedirectHandler):
+        def redirect_request(self, *a, **k):
+            return None
+
+    opener = urllib.request.build_opener(NoRedirect)
+    with pytest.raises(urllib.error.HTTPError) as found:
+        opener.open(base + "/?t=5&alpha=2", timeout=30)
+    assert found.value.code == 302 and found.value.headers["Location"] == "/view/t=5&alpha=2"
+    with pytest.raises(urllib.error.HTTPError) as missing:
+        urllib.request.urlopen(base + "/tab/not-a-nonce/Wind", timeout=30)
+    assert missing.value.code == 404
+    # viser's own page and its ?websocket= stay as they were
+    assert b"<html" in urllib.request.urlopen(base + "/", timeout=30).read()[:200].lower()
+
+
+@pytest.fixture()
+def fresh_class() -> Iterator[App]:
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000, classroom=True))
+    yield app
+    app.stop()
+
+
+def test_followers_move_with_the_lead_and_share_its_runs(fresh_class: App) -> None:
+    class_app = fresh_class
+    room = class_app.classroom
+    assert room is not None
+    lead, *followers = join(class_app, ("/", f"viz_app_lead={room.token}"),
+                            ("/", None), ("/", None), ("/", None))
+    off = followers[-1]
+    with off.lock:
+        off.tools.follow_box.value = False  # type: ignore[union-attr]
+    wait_for(lambda: all(f.wind.settings == lead.wind.settings for f in followers[:2]), 120)
+    runs = class_app.data.cache.wind_runs
+    with lead.lock:
+        lead.wind.controls.alpha.value = 3.25
+        lead.playback.seek(1234)
+        lead.learn.controls.stage.value = "wind: P + Q"
+    wait_for(lambda: all(f.wind.settings.alpha == 3.25 and f.playback.time_s == 1234
+                         and f.learn.controls.stage.value == "wind: P + Q"
+                         for f in followers[:2]), 120)
+    assert class_app.data.cache.wind_runs == runs + 1  # one run for the lead and its class
+    assert off.wind.settings.alpha != 3.25 and off.playback.time_s != 1234
+    # anonymous answer counts, shown to the lead
+    f1, f2 = followers[:2]
+    for f, choice in ((f1, 1), (f2, 1), (off, 0)):
+        with f.lock:
+            f.learn.controls.question.value = f.learn.controls.question.options[0]
+            f.learn.show_question()
+            f.learn.controls.answer.value = f.learn.controls.answer.options[1 + choice]
+    wait_for(lambda: "(3 answered)" in str(lead.tools.class_text.content), 30)
+    text = str(lead.tools.class_text.content)
+    assert "A **1**" in text and "B **2**" in text and "2 of 3 tabs follow you" in text
+    # a tab that leaves no longer counts
+    class_app._disconnect(f1.client)
+    wait_for(lambda: "(2 answered)" in str(lead.tools.class_text.content), 30)
+
+
+def test_changed_fields_and_slack() -> None:
+    a = ViewState(time_s=1, alpha=1.0, tab="wind")
+    assert changed_fields(None, a) == a
+    assert changed_fields(a, ViewState(time_s=2, alpha=1.0, tab="wind")) == ViewState(time_s=2)
+    assert slack_for(ViewState(playing=False, speed="60×")) == 0.0
+    assert slack_for(ViewState(playing=True, speed="60×")) == 180.0
+
+
+# --- presets ----------------------------------------------------------------------------------
+
+
+def test_every_shipped_preset_applies_on_sample(class_app: App) -> None:
+    presets = load_presets()
+    assert len(presets) >= 4
+    (s,) = join(class_app, ("/", None))
+    tools = _tools(s)
+    for title, p in presets.items():
+        with s.lock:
+            tools.preset.value = title  # as a user's pick: runs the callback
+        assert tools.refused == [], (title, tools.refused)
+        # no browser here to report the tab shown: the tab asked for instead
+        shown = capture(s, tools.tab.wanted)
+        assert all(getattr(shown, k) == v for k, v in p.view.given().items()), title
+
+
+@pytest.mark.parametrize("text, says", [
+    ("title = 'x'\nview = 'alpha=2'\ncolour = 'red'", "unknown key 'colour'"),
+    ("view = 'alpha=2'", "'title'"),
+    ("title = 'x'\nview = 'alpha=nan'", "view: alpha=nan"),
+    ("title = 'x'\nview = ''", "sets nothing"),
+    ("title = 'x\nview = 2", "not TOML"),
+])
+def test_a_bad_preset_file_says_what_is_wrong(tmp_path: Path, text: str, says: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ParameterError, match=r"bad\.toml") as err:
+        read_preset(path)
+    assert says in str(err.value)
+    with pytest.raises(ParameterError):
+        load_presets(tmp_path)
+
+
+def test_presets_folder_adds_and_replaces(tmp_path: Path) -> None:
+    (tmp_path / "mine.toml").write_text("title = 'Mine'\nview = 'q=0.05&tab=wind'\n"
+                                        "note = 'watch √P'\n", encoding="utf-8")
+    presets = load_presets(tmp_path)
+    assert presets["Mine"].view == ViewState(q=0.05, tab="wind")
+    assert len(presets) == len(load_presets()) + 1
+    with pytest.raises(ParameterError, match="not a folder"):
+        load_presets(tmp_path / "missing")

@@ -1,0 +1,152 @@
+"""A tab's instructor tools: the link to its view, presets, and its place in a classroom.
+
+:class:`ViewTools` is built by the session (after its parts, before its first run) and adds a
+folder above the tabs: *Link to this view* (a text to copy, refreshed by its button), a
+*Preset* dropdown, and in classroom mode either the lead's answer counts or a follower's
+*Follow the instructor* box. It applies the view the tab was opened with (a deep link, the
+lead's view for a follower) through :func:`viz_app.view_apply.apply`, and says in a notice
+which values it refused.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+from viz_app.active_tab import ActiveTab
+from viz_app.classroom import Answered, Classroom
+from viz_app.presets import Preset
+from viz_app.view_apply import apply, capture
+from viz_app.view_state import ViewState, encode
+
+if TYPE_CHECKING:
+    from viz_app.session import Session
+
+log = logging.getLogger("viz_app")
+
+NO_PRESET = "(choose a preset)"
+
+
+class ViewTools:
+    """Links, presets and classroom controls of one session."""
+
+    def __init__(self, s: Session, start: ViewState, errors: list[str], origin: str = "",
+                 presets: Mapping[str, Preset] | None = None,
+                 classroom: Classroom | None = None, lead: bool = False) -> None:
+        self.s, self.origin = s, origin.rstrip("/")
+        self.presets = dict(presets or {})
+        self.classroom, self.lead = classroom, lead and classroom is not None
+        self._start, self._errors = start, list(errors)
+        self.defaults: ViewState | None = None
+        self.refused: list[str] = []  # what the last link or preset applied refused
+        gui, guard = s.client.gui, s.guard
+        order = s.tabs.order - 0.5  # above the tabs
+        self.tab = ActiveTab(gui, s.tab_labels, order=order - 0.2)
+        title = ("Classroom: you lead" if self.lead else
+                 "Classroom and links" if classroom is not None else "Link and presets")
+        with gui.add_folder(title, order=order, expand_by_default=classroom is not None):
+            self.class_text = gui.add_markdown("")
+            self.follow_box = None
+            if classroom is not None and not self.lead:
+                self.follow_box = gui.add_checkbox(
+                    "Follow the instructor", True,
+                    hint="Your time, tab, lesson and settings follow the instructor's tab")
+                self.follow_box.on_update(guard.callback(self._on_follow))
+            self.link = gui.add_text("Link to this view", "",
+                                     hint="Copy it: it opens the app on this time, tab, lesson "
+                                          "and these settings")
+            self.refresh = gui.add_button("Link to this view",
+                                          hint="Put the current view's link in the box above")
+            self.preset = gui.add_dropdown("Preset", (NO_PRESET, *self.presets),
+                                           initial_value=NO_PRESET)
+            self.note = gui.add_markdown("")
+        self.refresh.on_click(guard.callback(self.show_link))
+        self.preset.on_update(guard.callback(self._on_preset))
+        s.learn.controls.answer.on_update(guard.callback(self._on_answer))
+        if self.lead:
+            self.class_text.content = "Students' answers appear here."
+        elif classroom is not None:
+            self.class_text.content = "You follow the instructor's tab."
+
+    # --- the view the tab opens on ------------------------------------------------------------
+
+    def start(self) -> None:
+        """Apply the link's view (and a follower's lead view over it); before the first run."""
+        s = self.s
+        self.defaults = capture(s, self.tab.current)
+        view = self._start
+        if self.classroom is not None:
+            lead_view = self.classroom.join(s.client.client_id, self)
+            if lead_view is not None:
+                view = view.merged(lead_view)
+        errors = self.refused = self._errors + self._apply(view)
+        if errors:
+            s.notify("Not all of the link applied", "; ".join(errors))
+        self.show_link()
+
+    def _apply(self, view: ViewState, slack_s: float = 0.0) -> list[str]:
+        return apply(self.s, view, select_tab=self.tab.select, tab_labels=self.tab.labels,
+                     slack_s=slack_s)
+
+    def view(self) -> ViewState:
+        """This tab's view now."""
+        return capture(self.s, self.tab.current)
+
+    def link_of(self, view: ViewState) -> str:
+        return f"{self.origin}/view/{encode(view, self.defaults)}"
+
+    def show_link(self) -> None:
+        with self.s.guard.writing():
+            self.link.value = self.link_of(self.view())
+
+    # --- presets ------------------------------------------------------------------------------
+
+    def _on_preset(self) -> None:
+        title = str(self.preset.value)
+        if title == NO_PRESET:
+            return
+        if title not in self.presets:
+            raise ValueError(f"preset {title!r} is not one of the choices")
+        p = self.presets[title]
+        errors = self.refused = self._apply(p.view)
+        self.note.content = f"**{p.title}.** {p.note}" if p.note else f"**{p.title}.**"
+        if errors:
+            self.s.notify("Not all of the preset applied", "; ".join(errors))
+        self.show_link()
+
+    # --- classroom ----------------------------------------------------------------------------
+
+    def following(self) -> bool:
+        return self.follow_box is not None and bool(self.follow_box.value)
+
+    def follow(self, changed: ViewState, slack_s: float) -> None:
+        """The lead's view changed: take the fields that changed."""
+        with self.s.lock:
+            if not self.following():
+                return
+            errors = self._apply(changed, slack_s)
+        if errors:
+            log.info("follower refused: %s", "; ".join(errors))
+
+    def _on_follow(self) -> None:
+        if self.following() and self.classroom is not None and self.classroom.view is not None:
+            self._apply(self.classroom.view)  # back in step at once
+        self.class_text.content = ("You follow the instructor's tab." if self.following() else
+                                   "You explore on your own; tick the box to follow again.")
+
+    def show_class(self, text: str) -> None:
+        self.class_text.content = text
+
+    def _on_answer(self) -> None:
+        if self.classroom is None:
+            return
+        q, choice = self.s.learn.picked()
+        number = self.s.learn.questions.index(q) + 1
+        self.classroom.answered(self.s.client.client_id,
+                                Answered(number, q.prompt, tuple(q.choices), q.answer), choice)
+
+    def close(self) -> None:
+        if self.classroom is not None:
+            self.classroom.leave(self.s.client.client_id)
+
