@@ -85,10 +85,11 @@ class Classroom:
         self._thread.start()
 
     def join(self, cid: int, member: Member) -> ViewState | None:
-        """Add a tab; the lead's view for a follower to start on (None: no lead yet)."""
+        """Add a tab; the class's view for it to start on (None: no lead yet). A lead tab
+        starts on it too: an instructor who reloads does not reset the class."""
         with self._lock:
             self._members[cid] = member
-            return None if member.lead else self.view
+            return self.view
 
     def leave(self, cid: int) -> None:
         with self._lock:
@@ -126,7 +127,8 @@ class Classroom:
             total = sum(c.values())
             picks = " · ".join(f"{'✓' if i == q.answer else ''}{chr(65 + i)} **{c[i]}**"
                                for i in range(len(q.choices)))
-            lines.append(f"{q.number}. {q.prompt[:60]} — {picks} ({total} answered)")
+            prompt = q.prompt if len(q.prompt) <= 70 else q.prompt[:69].rsplit(" ", 1)[0] + "…"
+            lines.append(f"{q.number}. {prompt} — {picks} ({total} answered)")
         if len(lines) == 1:
             lines.append("No answers yet: the counts appear here as students pick them.")
         return "\n\n".join(lines)

@@ -72,7 +72,8 @@ class ViewTools:
     # --- the view the tab opens on ------------------------------------------------------------
 
     def start(self) -> None:
-        """Apply the link's view (and a follower's lead view over it); before the first run."""
+        """Apply the link's view (in a class, the class's view over it); before the first
+        run."""
         s = self.s
         self.defaults = capture(s, self.tab.current)
         view = self._start

@@ -255,6 +255,10 @@ def test_followers_move_with_the_lead_and_share_its_runs(fresh_class: App) -> No
     # a tab that leaves no longer counts
     class_app._disconnect(f1.client)
     wait_for(lambda: "(2 answered)" in str(lead.tools.class_text.content), 30)
+    # an instructor who opens another lead tab (or reloads) finds the class's view there
+    (again,) = join(class_app, ("/", f"viz_app_lead={room.token}"))
+    assert _tools(again).lead and again.wind.settings.alpha == 3.25
+    assert again.playback.time_s == 1234 and f2.wind.settings.alpha == 3.25
 
 
 def test_changed_fields_and_slack() -> None:
