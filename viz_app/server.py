@@ -17,12 +17,15 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import viser
 
 from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
 from viz_app.classroom import Classroom
 from viz_app.commands.wind import own_track_from_args
+from viz_app.file_choice import FileChoice
+from viz_app.flight_library import FlightLibrary
 from viz_app.links import (
     LEAD,
     Handshakes,
@@ -45,7 +48,7 @@ from viz_app.presets import Preset, load_presets
 from viz_app.scene.terminal import radius_nm
 from viz_app.session import AppData, Session
 from viz_app.view_state import ViewState, decode
-from viz_app.view_tools import ViewTools
+from viz_app.view_tools import FileLink, ViewTools
 
 log = logging.getLogger("viz_app")
 
@@ -105,9 +108,15 @@ class App:
 
     def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
                  allow_origins: Sequence[str] = (), share: bool = False,
-                 classroom: bool = False, presets: dict[str, Preset] | None = None) -> None:
-        self.data = data
+                 library: FlightLibrary | None = None, classroom: bool = False,
+                 presets: dict[str, Preset] | None = None) -> None:
+        self.data = data  # what a new tab opens
+        self.library = library or FlightLibrary(particles=data.particles)
+        self.default_file = self.library.add(data.flight.path, data=data)
+        self.library.pin(self.default_file)  # what every new tab opens stays shared
+        self._entries: dict[int, tuple[str, bool]] = {}  # client: (page origin, leads)
         self.sessions: dict[int, Session] = {}
+        self.choices: dict[int, FileChoice] = {}  # each tab's Flight folder
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
         self.origins = OriginPolicy(host, allow_origins)
@@ -131,11 +140,7 @@ class App:
 
     def _set_camera(self) -> None:
         """Where a new tab's camera starts (client.camera would wait for the browser)."""
-        R = min(radius_nm(self.data.flight), 40.0)
-        cam = self.server.initial_camera
-        cam.up = (0.0, 0.0, 1.0)
-        cam.position = (-0.1 * R, -0.55 * R, 0.3 * R)
-        cam.look_at = (0.0, 0.0, 2.0)
+        _aim_camera(self.server.initial_camera, self.data)
 
     @property
     def port(self) -> int:
@@ -146,15 +151,21 @@ class App:
         """The classroom's lead link's path (None: no classroom)."""
         return None if self.classroom is None else LEAD + self.classroom.token
 
-    def _tools(self, client: viser.ClientHandle) -> Callable[[Session], ViewTools]:
-        """The builder of a new tab's links, presets and classroom part, from its handshake."""
-        request = self.handshakes.pop(client.client_id)
-        query = view_query(request.path) if request is not None else None
-        start, errors = decode(query) if query else (ViewState(), [])
-        lead = (self.classroom is not None and request is not None
-                and same_token(lead_cookie(request.headers), self.classroom.token))
-        return lambda s: ViewTools(s, start, errors, origin=page_origin(request),
-                                   presets=self.presets, classroom=self.classroom, lead=lead)
+    def _tools(self, client: viser.ClientHandle, name: str, start: ViewState,
+               errors: list[str]) -> Callable[[Session], ViewTools]:
+        """The builder of a tab's links, presets and classroom part (on file ``name``)."""
+        origin, lead = self._entries.get(client.client_id, ("", False))
+        files = FileLink(name, self.default_file, self.library.names,
+                         lambda n, v: self._switch_view(client, n, v))
+        return lambda s: ViewTools(s, start, errors, origin=origin, presets=self.presets,
+                                   classroom=self.classroom, lead=lead, files=files)
+
+    def _switch_view(self, client: viser.ClientHandle, name: str, view: ViewState) -> None:
+        """A link, preset or the lead names another file: open it, then the rest of ``view``."""
+        def carry(_old: Session, new: Session) -> None:
+            if new.tools is not None:
+                new.tools.apply_view(view)
+        self.switch_file(client, name, carry=carry)
 
     def _tab_report(self, nonce: str, label: str) -> bool:
         with self._lock:
@@ -163,24 +174,99 @@ class App:
                    if s.tools is not None and s.tools.tab.nonce == nonce)
 
     def _connect(self, client: viser.ClientHandle) -> None:
+        """A new tab: on the file, time, tab and settings of its link (its handshake's path),
+        leading the class when its cookie holds the token."""
+        request = self.handshakes.pop(client.client_id)
+        query = view_query(request.path) if request is not None else None
+        start, errors = decode(query) if query else (ViewState(), [])
+        lead = (self.classroom is not None and request is not None
+                and same_token(lead_cookie(request.headers), self.classroom.token))
+        self._entries[client.client_id] = (page_origin(request), lead)
+        data, name = self.data, self.default_file
+        if start.file is not None and start.file != name:
+            if start.file in self.library.names():
+                try:
+                    data, name = self.library.get(start.file), start.file
+                except (ValueError, OSError) as exc:
+                    errors.append(f"file={start.file}: not opened ({exc})")
+            else:
+                errors.append(f"file={start.file}: not one of this server's files")
+        self._start(client, data, name, None, start.without("file"), errors)
+
+    def _start(self, client: viser.ClientHandle, data: AppData, name: str, own: str | None,
+               start: ViewState | None = None, errors: list[str] | None = None
+               ) -> Session | None:
+        """A new session of ``client`` on ``data`` (file ``name``, own track ``own``), opening
+        on ``start`` (a link's view; ``errors``: what the link refused)."""
         try:
-            session = Session(self.data, client, self.server, tools=self._tools(client))
+            session = Session(data, client, self.server,
+                              tools=self._tools(client, name, start or ViewState(),
+                                                errors or []))
+            choice = FileChoice(client, self.library, name, own, session, self.switch_file)
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
-            return
+            return None
         with self._lock:
             gone = client.client_id in self._gone
             self._gone.discard(client.client_id)
             if not gone:
                 self.sessions[client.client_id] = session
+                self.choices[client.client_id] = choice
         if gone:
             session.close()
+        return None if gone else session
+
+    # --- switching a tab's file (the tab's GUI and scene are rebuilt; other tabs go on) -------
+
+    def switch_file(self, client: viser.ClientHandle, name: str, own: str | None = None,
+                    carry: Callable[[Session, Session], None] | None = None) -> Session | None:
+        """Open ``name`` (a name of :attr:`library`) with own track ``own`` in ``client``'s tab.
+
+        The file is loaded (with progress in a notification) before anything of the tab is
+        touched: a bad file leaves the tab on its file, with the one-line error shown, and
+        returns None. Otherwise the tab's session is closed, its GUI and scene reset, and a new
+        session started on the file; ``carry(old, new)`` then moves state across (e.g. the
+        time). Returns the new session; None when the file did not open (the tab untouched)
+        or its session failed to start (the tab is then rebuilt on what it showed)."""
+        note = client.add_notification(f"Opening {name}", "…", loading=True,
+                                       with_close_button=False)
+        try:
+            data = self.library.get(name, own, progress=lambda text: setattr(note, "body", text))
+        except (ValueError, OSError) as exc:  # FlightDataError, ParameterError: one line
+            note.remove()
+            client.add_notification(f"{name} not opened", str(exc), color="red",
+                                    auto_close_seconds=12.0)
+            return None
+        note.body = "building the scene and the panels…"
+        with self._lock:
+            old = self.sessions.pop(client.client_id, None)
+            old_choice = self.choices.pop(client.client_id, None)
+        if old is not None:
+            old.close()
+        if old_choice is not None:
+            old_choice.close()
+        client.gui.reset()
+        client.scene.reset()
+        _aim_camera(client.camera, data)
+        new = self._start(client, data, name, own)
+        if new is None and old is not None and old_choice is not None \
+                and client.client_id in self.server.get_clients():  # back to what it showed
+            client.gui.reset()
+            client.scene.reset()
+            self._start(client, old.app, old_choice.name, old_choice.own_key)
+        note.remove()
+        if new is not None and old is not None and carry is not None:
+            carry(old, new)
+        return new
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+            self.choices.pop(client.client_id, None)
+            self._entries.pop(client.client_id, None)
             if session is None:
                 self._gone.add(client.client_id)
+        self.library.forget_owner(client.client_id)
         if session is not None:
             session.close()
         # glibc keeps the freed pages of a session's threads in their arenas: give them back
@@ -194,6 +280,19 @@ class App:
                 s.close()
             self.sessions.clear()
         self.server.stop()
+        self.library.close()
+
+
+def _aim_camera(cam: Any, data: AppData) -> None:
+    """A camera (the server's initial one, or a tab's ``client.camera``) over the file's
+    terminal area."""
+    R = min(radius_nm(data.flight), 40.0)
+    if isinstance(cam, viser.CameraHandle):
+        cam.up_direction = (0.0, 0.0, 1.0)
+    else:
+        cam.up = (0.0, 0.0, 1.0)
+    cam.position = (-0.1 * R, -0.55 * R, 0.3 * R)
+    cam.look_at = (0.0, 0.0, 2.0)
 
 
 def build_app(args: argparse.Namespace) -> App:
@@ -206,9 +305,13 @@ def build_app(args: argparse.Namespace) -> App:
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
     presets = load_presets(getattr(args, "presets", None))
+    library = FlightLibrary(particles=data.particles)
+    library.add(args.flight, target=getattr(args, "target", None),
+                aircraft=getattr(args, "aircraft", None), own=own, data=data)
+    library.add_samples()
     return App(data, host=args.host, port=args.port,
                allow_origins=getattr(args, "allow_origin", ()) or (),
-               share=bool(getattr(args, "share", False)),
+               share=bool(getattr(args, "share", False)), library=library,
                classroom=bool(getattr(args, "classroom", False)), presets=presets)
 
 

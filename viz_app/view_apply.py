@@ -155,8 +155,7 @@ def apply(s: Session, v: ViewState, select_tab: Callable[[str], None] | None = N
     errors: list[str] = []
     with s.lock:
         if v.file is not None:
-            errors.append(f"file={v.file}: this server shows one file; the link's file is "
-                          "not applied")
+            errors.append(f"file={v.file}: this tab cannot change its file here")
         _wind(s, v, errors)  # first: a particle filter started after runs on this wind
         _mass(s, v, errors)
         _learn(s, v, errors)

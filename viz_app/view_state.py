@@ -24,7 +24,7 @@ from typing import Any
 from urllib.parse import parse_qsl, quote
 
 MAX_QUERY = 2000  # characters of a link's query read at all
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _:.+×-]{0,63}$")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _:.+×()-]{0,119}$")
 
 
 def slug(label: str) -> str:
@@ -36,7 +36,7 @@ def slug(label: str) -> str:
 class ViewState:
     """What a link sets (None: not given)."""
 
-    file: str | None = None  # a bundled sample's name
+    file: str | None = None  # a name of the server's flight library (not an upload)
     time_s: int | None = None  # seconds since the file's first report
     playing: bool | None = None
     speed: str | None = None  # a playback speed label, e.g. "10×"

@@ -10,8 +10,10 @@ which values it refused.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from viz_app.active_tab import ActiveTab
@@ -28,18 +30,32 @@ log = logging.getLogger("viz_app")
 NO_PRESET = "(choose a preset)"
 
 
+@dataclass(frozen=True)
+class FileLink:
+    """How the tab's file travels in views: its name, the file a plain link opens, the names a
+    link may give, and ``switch(name, rest)``, which reopens the tab on another file and then
+    applies the rest of the view (:meth:`viz_app.server.App.switch_file`)."""
+
+    current: str
+    default: str
+    names: Callable[[], Sequence[str]]
+    switch: Callable[[str, ViewState], None]
+
+
 class ViewTools:
     """Links, presets and classroom controls of one session."""
 
     def __init__(self, s: Session, start: ViewState, errors: list[str], origin: str = "",
                  presets: Mapping[str, Preset] | None = None,
-                 classroom: Classroom | None = None, lead: bool = False) -> None:
-        self.s, self.origin = s, origin.rstrip("/")
+                 classroom: Classroom | None = None, lead: bool = False,
+                 files: FileLink | None = None) -> None:
+        self.s, self.origin, self.files = s, origin.rstrip("/"), files
         self.presets = dict(presets or {})
         self.classroom, self.lead = classroom, lead and classroom is not None
         self._start, self._errors = start, list(errors)
         self.defaults: ViewState | None = None
         self.refused: list[str] = []  # what the last link or preset applied refused
+        self.closed = False  # the session ended (e.g. replaced by one on another file)
         gui, guard = s.client.gui, s.guard
         order = s.tabs.order - 0.5  # above the tabs
         self.tab = ActiveTab(gui, s.tab_labels, order=order - 0.2)
@@ -75,24 +91,43 @@ class ViewTools:
         """Apply the link's view (in a class, the class's view over it); before the first
         run."""
         s = self.s
-        self.defaults = capture(s, self.tab.current)
+        self.defaults = dataclasses.replace(
+            capture(s, self.tab.current), file=self.files.default if self.files else None)
         view = self._start
         if self.classroom is not None:
             lead_view = self.classroom.join(s.client.client_id, self)
-            if lead_view is not None:
-                view = view.merged(lead_view)
+            if lead_view is not None:  # a lead keeps the file it opened
+                view = view.merged(lead_view.without("file") if self.lead else lead_view)
         errors = self.refused = self._errors + self._apply(view)
         if errors:
             s.notify("Not all of the link applied", "; ".join(errors))
-        self.show_link()
+        if not self.closed:
+            self.show_link()
 
     def _apply(self, view: ViewState, slack_s: float = 0.0) -> list[str]:
+        f, name = self.files, view.file
+        if f is not None and name is not None:
+            if name == f.current:
+                view = view.without("file")
+            elif name in f.names():
+                f.switch(name, view.without("file"))  # this session ends there
+                return []
+            else:
+                rest = self._apply(view.without("file"), slack_s)
+                return [f"file={name}: not one of this server's files", *rest]
         return apply(self.s, view, select_tab=self.tab.select, tab_labels=self.tab.labels,
                      slack_s=slack_s)
 
+    def apply_view(self, view: ViewState) -> None:
+        """Put ``view`` on the tab, with a notice of what it refused."""
+        errors = self.refused = self._apply(view)
+        if errors:
+            self.s.notify("Not all of the view applied", "; ".join(errors))
+
     def view(self) -> ViewState:
         """This tab's view now."""
-        return capture(self.s, self.tab.current)
+        return dataclasses.replace(capture(self.s, self.tab.current),
+                                   file=self.files.current if self.files else None)
 
     def link_of(self, view: ViewState) -> str:
         return f"{self.origin}/view/{encode(view, self.defaults)}"
@@ -114,7 +149,8 @@ class ViewTools:
         self.note.content = f"**{p.title}.** {p.note}" if p.note else f"**{p.title}.**"
         if errors:
             self.s.notify("Not all of the preset applied", "; ".join(errors))
-        self.show_link()
+        if not self.closed:
+            self.show_link()
 
     # --- classroom ----------------------------------------------------------------------------
 
@@ -122,10 +158,15 @@ class ViewTools:
         return self.follow_box is not None and bool(self.follow_box.value)
 
     def follow(self, changed: ViewState, slack_s: float) -> None:
-        """The lead's view changed: take the fields that changed."""
+        """The lead's view changed: take the fields that changed. Another file reopens the
+        tab on it (outside the tab's lock: the session is replaced)."""
+        if self.closed or not self.following():
+            return
+        if changed.file is not None and self.files is not None \
+                and changed.file != self.files.current:
+            self._apply(changed)
+            return
         with self.s.lock:
-            if not self.following():
-                return
             errors = self._apply(changed, slack_s)
         if errors:
             log.info("follower refused: %s", "; ".join(errors))
@@ -137,7 +178,8 @@ class ViewTools:
                                    "You explore on your own; tick the box to follow again.")
 
     def show_class(self, text: str) -> None:
-        self.class_text.content = text
+        if not self.closed:
+            self.class_text.content = text
 
     def _on_answer(self) -> None:
         if self.classroom is None:
@@ -148,6 +190,7 @@ class ViewTools:
                                 Answered(number, q.prompt, tuple(q.choices), q.answer), choice)
 
     def close(self) -> None:
+        self.closed = True
         if self.classroom is not None:
             self.classroom.leave(self.s.client.client_id)
 

@@ -64,7 +64,7 @@ def test_defaults_are_left_out_of_the_query() -> None:
 
 @pytest.mark.parametrize("query, key", [
     ("t=abc", "t="), ("alpha=nan", "alpha="), ("q=inf", "q="), ("seed=1.5", "seed="),
-    ("bogus=1", "bogus="), ("play=maybe", "play="), ("tab=" + "x" * 80, "tab="),
+    ("bogus=1", "bogus="), ("play=maybe", "play="), ("tab=" + "x" * 130, "tab="),
     ("target=<script>", "target="), ("t=1&t=2", "t=2"), ("particles=1e400", "particles="),
 ])
 def test_a_bad_value_is_refused_and_the_rest_kept(query: str, key: str) -> None:
@@ -259,6 +259,44 @@ def test_followers_move_with_the_lead_and_share_its_runs(fresh_class: App) -> No
     (again,) = join(class_app, ("/", f"viz_app_lead={room.token}"))
     assert _tools(again).lead and again.wind.settings.alpha == 3.25
     assert again.playback.time_s == 1234 and f2.wind.settings.alpha == 3.25
+
+
+@pytest.fixture(scope="module")
+def plain_app() -> Iterator[App]:
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    yield app
+    app.stop()
+
+
+def test_a_link_opens_its_file(plain_app: App) -> None:
+    class_app = plain_app
+    other = "climb_BAW3AK_LFBO.csv"
+    assert other in class_app.library.names()
+    (s,) = join(class_app, (f"/view/file={other}&t=30&alpha=1", None))
+    assert s.app.flight.path.name == other and s.playback.time_s == 30
+    assert s.wind.settings.alpha == 1.0 and _tools(s).refused == []
+    tools = _tools(s)
+    tools.show_link()
+    assert f"file={other}" in str(tools.link.value)
+    (plain,) = join(class_app, ("/view/t=30", None))
+    _tools(plain).show_link()
+    assert "file=" not in str(_tools(plain).link.value)  # the server's own file: no key
+    (bad,) = join(class_app, ("/view/file=nowhere.csv&t=31", None))
+    assert bad.app is class_app.data and bad.playback.time_s == 31
+    assert any("file=nowhere.csv" in e for e in _tools(bad).refused)
+
+
+def test_followers_open_the_file_of_the_lead(fresh_class: App) -> None:
+    room = fresh_class.classroom
+    assert room is not None
+    lead, follower = join(fresh_class, ("/", f"viz_app_lead={room.token}"), ("/", None))
+    other = "climb_BAW3AK_LFBO.csv"
+    new_lead = fresh_class.switch_file(lead.client, other)
+    assert new_lead is not None and _tools(new_lead).lead
+    cid = follower.client.client_id
+    wait_for(lambda: cid in fresh_class.sessions
+             and fresh_class.sessions[cid].app.flight.path.name == other, 120)
+    assert _tools(fresh_class.sessions[cid]).following()
 
 
 def test_changed_fields_and_slack() -> None:
