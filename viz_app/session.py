@@ -9,7 +9,9 @@ A :class:`Session` is made for every client in ``server.on_client_connect``. It 
 - :class:`viz_app.learn.LearnTab`: the stage texts and questions;
 - :class:`viz_app.export_tab.ExportTab`: downloads, screenshot, recording;
 - :class:`viz_app.noise_debugging.NoiseDebugging`: consistency folders in the Wind and Mass
-  tabs, Tune from data, the evidence of n1–n4, the Compare tab, the consistency lesson.
+  tabs, Tune from data, the evidence of n1–n4, the Compare tab, the consistency lesson;
+- what ``tools`` builds (the server's :class:`viz_app.view_tools.ViewTools`): the link of the
+  view, presets, the classroom; it applies the tab's link before the first run.
 
 They share the tab's :class:`viz_app.controls.Guard` (one lock, callbacks that do not re-enter
 while the program writes handles). The session only connects them: a new time or a new wind
