@@ -16,6 +16,7 @@ import numpy as np
 import viser
 
 from viz_app.controls import Guard
+from viz_app.lessons.first_steps import largest_update_second
 
 if TYPE_CHECKING:
     from viz_app.session import Session
@@ -40,14 +41,8 @@ def visible_update_second(s: Session) -> float | None:
     est = s.wind.estimate
     if est is None:
         return None
-    run = est.runs["speed" if "speed" in est.runs else "east"]
-    best, best_k = -1.0, None
-    for k in run.k_steps[:: max(1, len(run.k_steps) // 400)].tolist():
-        snap = run.snapshot(int(k))
-        move = float(np.max(np.abs(np.asarray(snap.x) - np.asarray(snap.x_prior))))
-        if move > best:
-            best, best_k = move, int(k)
-    return None if best_k is None else est.t0 + best_k - s.app.t_start
+    k = largest_update_second(est.runs["speed" if "speed" in est.runs else "east"])
+    return None if k is None else est.t0 + k - s.app.t_start
 
 
 def _building_c(s: Session) -> None:
@@ -71,8 +66,8 @@ STEPS: tuple[TourStep, ...] = (
              "colours). Press **Next** to start the clock.", lambda s: None),
     TourStep("Reports arrive",
              "Playing at 60×: report arrows appear where aircraft fly, and the profile column "
-             "settles; its arrows turn green where reports are dense and stay red above the "
-             "traffic.", _play_60),
+             "settles; its arrows' colour (the legend's 2σ scale) moves down the scale where "
+             "reports are dense and stays at its red end above the traffic.", _play_60),
     TourStep("One update, step by step",
              "Paused at the second whose update moved the estimate most. The Learn tab shows "
              "*building C*: each report's two weights on the bins around it (eq. 6–7).",
@@ -87,9 +82,11 @@ STEPS: tuple[TourStep, ...] = (
 class Tour:
     """The tour's folder: the step's text, Back and Next."""
 
-    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session) -> None:
+    def __init__(self, gui: viser.GuiApi, guard: Guard, session: Session,
+                 order: float | None = None) -> None:
+        """``order``: where the folder goes in the panel (viser's order; None: at the end)."""
         self.session, self.step = session, 0
-        with gui.add_folder("Guided tour", expand_by_default=True):
+        with gui.add_folder("Guided tour", expand_by_default=True, order=order):
             self.text = gui.add_markdown("")
             self.back = gui.add_button("◀ Back", hint="The previous step")
             self.next = gui.add_button("Next ▶", hint="The next step: moves the controls")

@@ -57,8 +57,8 @@ class ViewTools:
         self.refused: list[str] = []  # what the last link or preset applied refused
         self.closed = False  # the session ended (e.g. replaced by one on another file)
         gui, guard = s.client.gui, s.guard
-        order = s.tabs.order - 0.5  # above the tabs
-        self.tab = ActiveTab(gui, s.tab_labels, order=order - 0.2)
+        order = s.tabs.order - 0.25  # above the tabs, below the guided tour
+        self.tab = ActiveTab(gui, s.tab_labels, order=order - 0.05)
         title = ("Classroom: you lead" if self.lead else
                  "Classroom and links" if classroom is not None else "Link and presets")
         with gui.add_folder(title, order=order, expand_by_default=classroom is not None):
