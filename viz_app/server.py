@@ -22,9 +22,20 @@ from typing import Any
 import viser
 
 from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
+from viz_app.classroom import Classroom
 from viz_app.commands.wind import own_track_from_args
 from viz_app.file_choice import FileChoice
 from viz_app.flight_library import FlightLibrary
+from viz_app.links import (
+    LEAD,
+    Handshakes,
+    Routes,
+    lead_cookie,
+    page_origin,
+    same_token,
+    serving_links,
+    view_query,
+)
 from viz_app.memory import limit_arenas, release_freed_memory
 from viz_app.origin import (
     OriginPolicy,
@@ -33,8 +44,11 @@ from viz_app.origin import (
     normalise_origin,
     primary_address,
 )
+from viz_app.presets import Preset, load_presets
 from viz_app.scene.terminal import radius_nm
 from viz_app.session import AppData, Session
+from viz_app.view_state import ViewState, decode
+from viz_app.view_tools import FileLink, ViewTools
 
 log = logging.getLogger("viz_app")
 
@@ -76,6 +90,11 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--share", action="store_true",
                         help="show viser's Share button, which offers a public address through "
                              "viser's relay (off: the server stays on --host)")
+    parser.add_argument("--classroom", action="store_true",
+                        help="classroom mode: print a lead link; the tab opened with it leads, "
+                             "every other tab follows its time, tab, lesson and settings")
+    parser.add_argument("--presets", type=Path, metavar="DIR",
+                        help="also offer the presets (*.toml) of this folder")
     own = parser.add_mutually_exclusive_group()
     own.add_argument("--own", metavar="ICAO24",
                      help="wind filter, airborne mode: this aircraft's track is the own track")
@@ -89,19 +108,25 @@ class App:
 
     def __init__(self, data: AppData, host: str = "127.0.0.1", port: int = 8080,
                  allow_origins: Sequence[str] = (), share: bool = False,
-                 library: FlightLibrary | None = None) -> None:
+                 library: FlightLibrary | None = None, classroom: bool = False,
+                 presets: dict[str, Preset] | None = None) -> None:
         self.data = data  # what a new tab opens
         self.library = library or FlightLibrary(particles=data.particles)
         self.default_file = self.library.add(data.flight.path, data=data)
         self.library.pin(self.default_file)  # what every new tab opens stays shared
+        self._entries: dict[int, tuple[str, bool]] = {}  # client: (page origin, leads)
         self.sessions: dict[int, Session] = {}
         self.choices: dict[int, FileChoice] = {}  # each tab's Flight folder
         self._gone: set[int] = set()  # clients that left while their session was being built
         self._lock = threading.Lock()
         self.origins = OriginPolicy(host, allow_origins)
-        with checking_origin(self.origins):
+        self.presets = load_presets() if presets is None else presets
+        self.classroom = Classroom() if classroom else None
+        self.routes = Routes(self.classroom.token if self.classroom else None, self._tab_report)
+        with checking_origin(self.origins), serving_links(self.routes):
             self.server = viser.ViserServer(host=host, port=port, label="viz-app",
                                             verbose=False)
+        self.handshakes = Handshakes(self.server)  # before _connect: it reads them
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
                                         show_logo=False, show_share_button=share,
                                         brand_color=(31, 119, 180))
@@ -121,14 +146,62 @@ class App:
     def port(self) -> int:
         return self.server.get_port()
 
-    def _connect(self, client: viser.ClientHandle) -> None:
-        self._start(client, self.data, self.default_file, None)
+    @property
+    def lead_path(self) -> str | None:
+        """The classroom's lead link's path (None: no classroom)."""
+        return None if self.classroom is None else LEAD + self.classroom.token
 
-    def _start(self, client: viser.ClientHandle, data: AppData, name: str, own: str | None
+    def _tools(self, client: viser.ClientHandle, name: str, start: ViewState,
+               errors: list[str]) -> Callable[[Session], ViewTools]:
+        """The builder of a tab's links, presets and classroom part (on file ``name``)."""
+        origin, lead = self._entries.get(client.client_id, ("", False))
+        files = FileLink(name, self.default_file, self.library.names,
+                         lambda n, v: self._switch_view(client, n, v))
+        return lambda s: ViewTools(s, start, errors, origin=origin, presets=self.presets,
+                                   classroom=self.classroom, lead=lead, files=files)
+
+    def _switch_view(self, client: viser.ClientHandle, name: str, view: ViewState) -> None:
+        """A link, preset or the lead names another file: open it, then the rest of ``view``."""
+        def carry(_old: Session, new: Session) -> None:
+            if new.tools is not None:
+                new.tools.apply_view(view)
+        self.switch_file(client, name, carry=carry)
+
+    def _tab_report(self, nonce: str, label: str) -> bool:
+        with self._lock:
+            sessions = list(self.sessions.values())
+        return any(s.tools.tab.report(label) for s in sessions
+                   if s.tools is not None and s.tools.tab.nonce == nonce)
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        """A new tab: on the file, time, tab and settings of its link (its handshake's path),
+        leading the class when its cookie holds the token."""
+        request = self.handshakes.pop(client.client_id)
+        query = view_query(request.path) if request is not None else None
+        start, errors = decode(query) if query else (ViewState(), [])
+        lead = (self.classroom is not None and request is not None
+                and same_token(lead_cookie(request.headers), self.classroom.token))
+        self._entries[client.client_id] = (page_origin(request), lead)
+        data, name = self.data, self.default_file
+        if start.file is not None and start.file != name:
+            if start.file in self.library.names():
+                try:
+                    data, name = self.library.get(start.file), start.file
+                except (ValueError, OSError) as exc:
+                    errors.append(f"file={start.file}: not opened ({exc})")
+            else:
+                errors.append(f"file={start.file}: not one of this server's files")
+        self._start(client, data, name, None, start.without("file"), errors)
+
+    def _start(self, client: viser.ClientHandle, data: AppData, name: str, own: str | None,
+               start: ViewState | None = None, errors: list[str] | None = None
                ) -> Session | None:
-        """A new session of ``client`` on ``data`` (file ``name``, own track ``own``)."""
+        """A new session of ``client`` on ``data`` (file ``name``, own track ``own``), opening
+        on ``start`` (a link's view; ``errors``: what the link refused)."""
         try:
-            session = Session(data, client, self.server)
+            session = Session(data, client, self.server,
+                              tools=self._tools(client, name, start or ViewState(),
+                                                errors or []))
             choice = FileChoice(client, self.library, name, own, session, self.switch_file)
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
@@ -190,6 +263,7 @@ class App:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
             self.choices.pop(client.client_id, None)
+            self._entries.pop(client.client_id, None)
             if session is None:
                 self._gone.add(client.client_id)
         self.library.forget_owner(client.client_id)
@@ -199,6 +273,8 @@ class App:
         release_freed_memory()
 
     def stop(self) -> None:
+        if self.classroom is not None:
+            self.classroom.close()
         with self._lock:
             for s in self.sessions.values():
                 s.close()
@@ -228,13 +304,15 @@ def build_app(args: argparse.Namespace) -> App:
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
                         particles=getattr(args, "particles", 10000))
+    presets = load_presets(getattr(args, "presets", None))
     library = FlightLibrary(particles=data.particles)
     library.add(args.flight, target=getattr(args, "target", None),
                 aircraft=getattr(args, "aircraft", None), own=own, data=data)
     library.add_samples()
     return App(data, host=args.host, port=args.port,
                allow_origins=getattr(args, "allow_origin", ()) or (),
-               share=bool(getattr(args, "share", False)), library=library)
+               share=bool(getattr(args, "share", False)), library=library,
+               classroom=bool(getattr(args, "classroom", False)), presets=presets)
 
 
 def reachable_url(host: str, port: int) -> str:
@@ -272,6 +350,11 @@ def serve(args: argparse.Namespace) -> int:
           + (f" (port {args.port} was busy)" if app.port != args.port else "")
           + (f"; mass target {d.target}" if d.target else f"; {d.mass_note}")
           + " — Ctrl-C to stop", flush=True)
+    if app.lead_path is not None:
+        print(f"viz-app: classroom mode: open {reachable_url(args.host, app.port)}"
+              f"{app.lead_path} in your own browser to lead (keep it to yourself: whoever "
+              f"opens it leads); students open {reachable_url(args.host, app.port)}",
+              flush=True)
     def stop_on_sigterm(signum: int, frame: object) -> None:
         raise KeyboardInterrupt  # a terminated server stops as cleanly as on Ctrl-C
 

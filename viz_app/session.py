@@ -9,7 +9,9 @@ A :class:`Session` is made for every client in ``server.on_client_connect``. It 
 - :class:`viz_app.learn.LearnTab`: the stage texts and questions;
 - :class:`viz_app.export_tab.ExportTab`: downloads, screenshot, recording;
 - :class:`viz_app.noise_debugging.NoiseDebugging`: consistency folders in the Wind and Mass
-  tabs, Tune from data, the evidence of n1–n4, the Compare tab, the consistency lesson.
+  tabs, Tune from data, the evidence of n1–n4, the Compare tab, the consistency lesson;
+- what ``tools`` builds (the server's :class:`viz_app.view_tools.ViewTools`): the link of the
+  view, presets, the classroom; it applies the tab's link before the first run.
 
 They share the tab's :class:`viz_app.controls.Guard` (one lock, callbacks that do not re-enter
 while the program writes handles). The session only connects them: a new time or a new wind
@@ -52,7 +54,8 @@ class Session:
     """The GUI, scene and state of one client (browser tab)."""
 
     def __init__(self, app: AppData, client: viser.ClientHandle,
-                 server: viser.ViserServer | None = None) -> None:
+                 server: viser.ViserServer | None = None,
+                 tools: Callable[[Session], Any] | None = None) -> None:
         self.app, self.client, self.server = app, client, server
         self.guard = Guard(self.notify)
         self.lock = self.guard.lock
@@ -72,7 +75,8 @@ class Session:
             closed=threading.Event())
         self._wind_seen: WindEstimate | None = None
         self.legend = add_legend(gui)
-        tabs = gui.add_tab_group()
+        self.tabs = tabs = gui.add_tab_group()
+        self.tab_labels = ("Wind", "Mass", "Compare", "Learn", "Export")
         with tabs.add_tab("Wind"):
             self.wind = WindTab(app, gui, self.guard, self.redraw)
             with gui.add_folder("Consistency", expand_by_default=True):
@@ -97,10 +101,15 @@ class Session:
             self.exports = ExportTab(gui, client, self.guard, self.state, self._record,
                                      self.plots)
         self.tour = Tour(gui, self.guard, self, order=tabs.order - 0.5)  # above the tabs
+        # links, presets, classroom (viz_app.view_tools): they may set the view below
+        self.tools = tools(self) if tools is not None else None
         self._ready = True
         self.playback.seek(self._initial_time())
+        if self.tools is not None:
+            self.tools.start()
         self.playback.start()
-        self.mass.restart()
+        if not self.mass.runner.generation:  # the view applied may have started it
+            self.mass.restart()
 
     def _initial_time(self) -> float:
         seg = self.mass.runner.target_segment()
@@ -237,6 +246,8 @@ class Session:
         return data, plan
 
     def close(self) -> None:
+        if self.tools is not None:
+            self.tools.close()
         with self.lock:
             self._ready = False  # a playback tick or a run's news after this draws nothing
         self.playback.close()

@@ -231,10 +231,10 @@ def test_a_tab_whose_new_session_fails_gets_its_file_back(
 
     real = server.Session
 
-    def failing(data, client, srv=None):
+    def failing(data, client, srv=None, **kw):
         if data.flight.path.name == CLIMB:
             raise RuntimeError("a session that cannot start")
-        return real(data, client, srv)
+        return real(data, client, srv, **kw)
 
     monkeypatch.setattr(server, "Session", failing)
     c, s = connect(app)
