@@ -17,7 +17,6 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 import viser
 
@@ -45,7 +44,7 @@ from viz_app.origin import (
     primary_address,
 )
 from viz_app.presets import Preset, load_presets
-from viz_app.scene.terminal import radius_nm
+from viz_app.scene.terminal import aim_camera
 from viz_app.session import AppData, Session
 from viz_app.view_state import ViewState, decode
 from viz_app.view_tools import FileLink, ViewTools
@@ -140,7 +139,7 @@ class App:
 
     def _set_camera(self) -> None:
         """Where a new tab's camera starts (client.camera would wait for the browser)."""
-        _aim_camera(self.server.initial_camera, self.data)
+        aim_camera(self.server.initial_camera, self.data.flight)
 
     @property
     def port(self) -> int:
@@ -247,7 +246,7 @@ class App:
             old_choice.close()
         client.gui.reset()
         client.scene.reset()
-        _aim_camera(client.camera, data)
+        aim_camera(client.camera, data.flight)
         new = self._start(client, data, name, own)
         if new is None and old is not None and old_choice is not None \
                 and client.client_id in self.server.get_clients():  # back to what it showed
@@ -281,18 +280,6 @@ class App:
             self.sessions.clear()
         self.server.stop()
         self.library.close()
-
-
-def _aim_camera(cam: Any, data: AppData) -> None:
-    """A camera (the server's initial one, or a tab's ``client.camera``) over the file's
-    terminal area."""
-    R = min(radius_nm(data.flight), 40.0)
-    if isinstance(cam, viser.CameraHandle):
-        cam.up_direction = (0.0, 0.0, 1.0)
-    else:
-        cam.up = (0.0, 0.0, 1.0)
-    cam.position = (-0.1 * R, -0.55 * R, 0.3 * R)
-    cam.look_at = (0.0, 0.0, 2.0)
 
 
 def build_app(args: argparse.Namespace) -> App:

@@ -17,6 +17,7 @@ import viser
 
 from viz_app.controls import Guard
 from viz_app.lessons.first_steps import largest_update_second
+from viz_app.scene.terminal import aim_camera
 
 if TYPE_CHECKING:
     from viz_app.session import Session
@@ -29,7 +30,19 @@ class TourStep:
     act: Callable[[Session], None]
 
 
+def _open_tab(s: Session, label: str) -> None:
+    """Show tab ``label`` in the browser (when the session has the tab switcher)."""
+    if s.tools is not None:
+        s.tools.tab.select(label)
+
+
+def _overview(s: Session) -> None:
+    aim_camera(s.client.camera, s.app.flight)
+
+
 def _play_60(s: Session) -> None:
+    aim_camera(s.client.camera, s.app.flight, close=True)  # the profile column
+    _open_tab(s, "Wind")
     s.playback.controls.speed.value = "60×"  # runs its callback: the playback speed
     if not s.playback.playing:
         s.playback.toggle()
@@ -52,30 +65,34 @@ def _building_c(s: Session) -> None:
     if t is not None:
         s.playback.seek(t)
     s.learn.controls.stage.value = "wind: building C"
+    _open_tab(s, "Learn")
 
 
 def _alpha(s: Session) -> None:
     s.learn.controls.stage.value = "wind: S and K"
     s.wind.controls.alpha.value = 3.0
+    _open_tab(s, "Wind")
 
 
 STEPS: tuple[TourStep, ...] = (
     TourStep("The terminal area",
              "Tracks coloured by altitude, aircraft in the air now, and over the station a "
              "column of arrows: the estimated wind profile (open *Scene legend* for the "
-             "colours). Press **Next** to start the clock.", lambda s: None),
+             "colours). Press **Next** to start the clock.", _overview),
     TourStep("Reports arrive",
-             "Playing at 60×: report arrows appear where aircraft fly, and the profile column "
-             "settles; its arrows' colour (the legend's 2σ scale) moves down the scale where "
-             "reports are dense and stays at its red end above the traffic.", _play_60),
+             "Playing at 60×, the camera on the profile column: report arrows appear where "
+             "aircraft fly, and the column settles; its arrows' colour (the legend's 2σ "
+             "scale) moves down the scale where reports are dense and stays at its red end "
+             "above the traffic.", _play_60),
     TourStep("One update, step by step",
-             "Paused at the second whose update moved the estimate most. The Learn tab shows "
-             "*building C*: each report's two weights on the bins around it (eq. 6–7).",
+             "Paused at the second whose update moved the estimate most. The Learn tab, now "
+             "open, shows *building C*: each report's two weights on the bins around it "
+             "(eq. 6–7).",
              _building_c),
     TourStep("Distance counts",
              "α is now 3 per NM: R = R_alt + α·d (eq. 10) grows with the report's distance, so "
              "far reports get a small gain (*S and K* in the Learn tab). Watch √P over time "
-             "in the Wind tab.", _alpha),
+             "in the Wind tab, open again.", _alpha),
 )
 
 

@@ -9,6 +9,7 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.conftest import SAMPLES
@@ -65,6 +66,9 @@ def test_tour_first_steps_in_chromium() -> None:
             page.get_by_role("button", name="Pause", exact=True).wait_for()
             t0 = s.playback.time_s
             wait_until(lambda: s.playback.time_s >= t0 + 60, timeout=60)  # a minute a second
+            # the camera moved to the profile column: the browser reports where it now is
+            wait_until(lambda: np.allclose(s.client.camera.position, (-4.0, -14.0, 9.0),
+                                           atol=0.5), timeout=60)
             _shot(page, "2")
 
             # 3: "Paused at the second whose update moved the estimate most", Learn: building C
@@ -77,16 +81,18 @@ def test_tour_first_steps_in_chromium() -> None:
             wait_until(lambda: _value(page, slider) == int(want))  # the page's time slider
             page.get_by_role("button", name="Play", exact=True).wait_for()
             assert s.learn.controls.stage.value == "wind: building C"
-            page.get_by_role("tab", name="Learn", exact=True).click()
+            learn = page.get_by_role("tab", name="Learn", exact=True)  # opened by the tour
+            wait_until(lambda: learn.get_attribute("aria-selected") == "true", timeout=30)
             stage = page.get_by_role("combobox", name="Stage", exact=True)
             wait_until(lambda: "building C" in (stage.input_value() or stage.inner_text()))
             assert _step_shown(page, 3)
             _shot(page, "3")
 
-            # 4: "α is now 3 per NM", last step: Next disabled
-            page.get_by_role("tab", name="Wind", exact=True).click()
+            # 4: "α is now 3 per NM", last step: Next disabled, the Wind tab open again
             time.sleep(0.1)
             nxt.click()
+            wind = page.get_by_role("tab", name="Wind", exact=True)
+            wait_until(lambda: wind.get_attribute("aria-selected") == "true", timeout=30)
             wait_until(lambda: tour.step == 3 and s.wind.settings.alpha == 3.0, timeout=120)
             wait_until(lambda: _value(page, s.wind.controls.alpha) == 3.0)
             assert s.learn.controls.stage.value == "wind: S and K"

@@ -58,6 +58,20 @@ def radius_nm(flight: Flight) -> float:
     return float(min(max(10.0, np.ceil(np.percentile(r, 99) / 10.0) * 10.0), 80.0))
 
 
+def aim_camera(cam: Any, flight: Flight, close: bool = False) -> None:
+    """Point a camera (the server's initial one, or a tab's ``client.camera``) at the file's
+    terminal area; ``close``: at the profile column over the station instead."""
+    R = min(radius_nm(flight), 40.0)
+    if isinstance(cam, viser.CameraHandle):
+        cam.up_direction = (0.0, 0.0, 1.0)
+    else:
+        cam.up = (0.0, 0.0, 1.0)
+    if close:
+        cam.position, cam.look_at = (-4.0, -14.0, 9.0), (0.0, 0.0, 5.0)
+    else:
+        cam.position, cam.look_at = (-0.1 * R, -0.55 * R, 0.3 * R), (0.0, 0.0, 2.0)
+
+
 class TerminalScene:
     """Scene nodes of one tab; ``scene`` is that client's ``client.scene``."""
 
