@@ -1,6 +1,6 @@
 """The README's pictures of the app, taken in Debian's Chromium at 1366×768 (a class laptop).
 
-    .venv/bin/python -m scripts.readme_screenshots            # writes docs/scene_legend.png, docs/learn.png
+    .venv/bin/python -m scripts.readme_screenshots   # docs/scene_legend.png, docs/learn.png
 
 ``scene_legend.png``: the terminal-area scene of ``sample_flights/sample.csv`` a few minutes in,
 with the scene legend open. ``learn.png``: the Learn tab on the covariance heat map at the
@@ -32,15 +32,21 @@ def main() -> None:
             wait_until(lambda: app.sessions, timeout=180)
             (s,) = app.sessions.values()
             wait_until(lambda: s.wind.estimate is not None, timeout=180)
-            page.get_by_text("Scene legend", exact=True).click()
+            warning = page.get_by_text("Software WebGL rendering detected")
+            if warning.count():  # headless Chromium draws without a GPU: not what users see
+                warning.first.locator("xpath=../..").get_by_role("button").first.click()
+            page.get_by_text("Scene legend", exact=True).first.click()
             time.sleep(4.0)  # the scene draws (software WebGL)
             page.screenshot(path=str(out / "scene_legend.png"))
-            page.get_by_text("Scene legend", exact=True).click()  # folded again
+            page.get_by_text("Scene legend", exact=True).first.click()  # folded again
             stage = next(n for n in s.learn.stages if "heat map" in n or "P and" in n)
             s.learn.select(stage)
             s.learn.jump()
-            page.get_by_role("tab", name="Learn", exact=True).click()
-            time.sleep(4.0)
+            tab = page.get_by_role("tab", name="Learn", exact=True)
+            tab.click()
+            time.sleep(2.0)  # then the lesson at the top, not the panel's start
+            tab.evaluate("e => e.scrollIntoView({block: 'start'})")
+            time.sleep(2.0)
             page.screenshot(path=str(out / "learn.png"))
     finally:
         app.stop()
