@@ -12,10 +12,13 @@ from websockets.sync.client import ClientConnection, connect
 
 
 class FakeClient:
-    def __init__(self, port: int) -> None:
+    def __init__(self, port: int, path: str = "", cookie: str | None = None) -> None:
+        """``path``: what the page's address gives the websocket (a deep link's ``/view/...``);
+        ``cookie``: the Cookie header a browser would send (the classroom lead's)."""
         self.ws: ClientConnection = connect(
-            f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"],
-            max_size=None, open_timeout=10)
+            f"ws://127.0.0.1:{port}{path}", subprotocols=[f"viser-v{viser.__version__}"],
+            max_size=None, open_timeout=10,
+            additional_headers={"Cookie": cookie} if cookie else None)
         self.received = 0
         self._thread = threading.Thread(target=self._drain, daemon=True)
         self._thread.start()

@@ -5,24 +5,20 @@ wind setting once. Real viser servers, websocket clients that send a path and co
 
 from __future__ import annotations
 
-import threading
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
-import msgspec.msgpack
 import pytest
-import viser
 from hypothesis import given
 from hypothesis import strategies as st
-from viser._messages import ViewerCameraMessage
 from websockets.datastructures import Headers
 from websockets.http11 import Request, Response
-from websockets.sync.client import connect
 
 from core import ParameterError
 from tests.conftest import SAMPLES
+from tests.viz_app.fake_client import FakeClient
 from tests.viz_app.test_session import args_for, wait_for
 from viz_app.classroom import changed_fields, slack_for
 from viz_app.links import Routes, lead_cookie, same_token, view_query
@@ -81,33 +77,10 @@ def test_an_overlong_query_is_refused_whole() -> None:
 # --- on a running app -------------------------------------------------------------------------
 
 
-class PathClient:
-    """A websocket client of the app that opens ``path`` (with ``cookie``), as a page would."""
-
-    def __init__(self, port: int, path: str = "/", cookie: str | None = None) -> None:
-        self.ws = connect(f"ws://127.0.0.1:{port}{path}",
-                          subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
-                          open_timeout=10,
-                          additional_headers={"Cookie": cookie} if cookie else None)
-        threading.Thread(target=self._drain, daemon=True).start()
-        msg = ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, -30.0, 20.0),
-                                  fov=1.0, near=0.01, far=1000.0, image_height=720,
-                                  image_width=1280, look_at=(0.0, 0.0, 0.0),
-                                  up_direction=(0.0, 0.0, 1.0))
-        self.ws.send(msgspec.msgpack.encode(msg.as_serializable_dict()))
-
-    def _drain(self) -> None:
-        try:
-            while True:
-                self.ws.recv()
-        except Exception:
-            return
-
-
 def join(app: App, *clients: tuple[str, str | None]) -> list[Session]:
     """Sessions of clients opening (path, cookie), connected all at once, in their order."""
     before = set(app.sessions)
-    out = [PathClient(app.port, p, c) for p, c in clients]
+    out = [FakeClient(app.port, p, c) for p, c in clients]
     wait_for(lambda: len(set(app.sessions) - before) == len(out), timeout=120)
     new = sorted(set(app.sessions) - before)
     app.test_clients = getattr(app, "test_clients", []) + out  # type: ignore[attr-defined]
