@@ -199,6 +199,7 @@ class MassControls:
     kernel_sigma: viser.GuiSliderHandle[float]
     kernel_note: viser.GuiMarkdownHandle
     resampling: viser.GuiDropdownHandle[str]
+    resample_below: viser.GuiSliderHandle[float]
     seed: viser.GuiNumberHandle[int]
     reset: viser.GuiButtonHandle
     follow: viser.GuiCheckboxHandle
@@ -224,6 +225,10 @@ class MassControls:
             kernel_note=gui.add_markdown(KERNEL_NOTE, visible=s.kernel != "paper"),
             resampling=gui.add_dropdown("Resampling", tuple(RESAMPLERS),
                                         initial_value=s.resampling),
+            resample_below=gui.add_slider(
+                "Resample if ESS < r·N, r", 0.0, 1.0, 0.05, min(s.resample_below, 1.0),
+                hint="1: resample every step (the paper); below 1: only when the effective "
+                     "sample size falls under r·N, else the weights carry over"),
             seed=gui.add_number("Seed", s.seed, min=0, max=SEED_MAX, step=1),
             reset=gui.add_button("Reset", hint="Back to the default mass settings"),
             follow=gui.add_checkbox("Follow time", True,
@@ -236,7 +241,7 @@ class MassControls:
     def inputs(self) -> tuple[Any, ...]:
         """The handles a settings object is read from."""
         return (self.noise, self.particles, self.kernel, self.kernel_sigma, self.resampling,
-                self.seed)
+                self.resample_below, self.seed)
 
     def read(self, current: MassSettings) -> MassSettings:
         """The handles' values over ``current``; ValueError when one is not among the widget's
@@ -250,7 +255,9 @@ class MassControls:
             particles=int(_check_choice(self.particles.label, self.particles)),
             kernel=_check_choice(self.kernel.label, self.kernel),
             sigma_kernel_mass_kg=sigma or None,
-            resampling=_check_choice(self.resampling.label, self.resampling), seed=int(seed))
+            resampling=_check_choice(self.resampling.label, self.resampling),
+            resample_below=_check_range(self.resample_below.label, self.resample_below),
+            seed=int(seed))
 
     def show(self, s: MassSettings) -> None:
         """Put the handles to ``s`` (call inside :meth:`Guard.writing`)."""
@@ -258,6 +265,7 @@ class MassControls:
         self.kernel.value = s.kernel
         self.kernel_sigma.value = s.sigma_kernel_mass_kg or 0.0
         self.resampling.value, self.seed.value = s.resampling, s.seed
+        self.resample_below.value = min(s.resample_below, 1.0)
 
     def disable(self, disabled: bool, kernel: str = "paper") -> None:
         """All inputs off (``disabled``: nothing to run on), else the kernel σ only off

@@ -318,20 +318,25 @@ def test_one_mass_run_per_user_action(climb_file: Path) -> None:
             assert m.runner.generation == g + 1
             c.kernel.value, c.kernel_sigma.value, c.resampling.value = "paper", 200.0, "systematic"
             c.seed.value = 5
-            assert m.runner.generation == g + 5
+            c.resample_below.value = 0.5  # ESS-threshold resampling
+            assert m.runner.generation == g + 6
             assert m.settings == MassSettings(particles=1000, noise_model="n2", kernel="paper",
                                               sigma_kernel_mass_kg=200.0,
-                                              resampling="systematic", seed=5)
-            click(c.reset)  # five handles back to the defaults: one run
-            assert m.runner.generation == g + 6
+                                              resampling="systematic", seed=5,
+                                              resample_below=0.5)
+            wait_for(lambda: done(s))
+            assert m.runner.params is not None and m.runner.params.resample_below == 0.5
+            click(c.reset)  # six handles back to the defaults: one run
+            assert m.runner.generation == g + 7
             assert m.settings == MassSettings(particles=1000) == m.runner.settings
             assert (c.noise.value, c.kernel.value, c.kernel_sigma.value, c.resampling.value,
-                    c.seed.value, c.particles.value) == ("auto", "liu-west", 0.0, "residual", 0,
-                                                        "1000")
+                    c.seed.value, c.particles.value, c.resample_below.value) == (
+                        "auto", "liu-west", 0.0, "residual", 0, "1000", 1.0)
             wait_for(lambda: done(s))
             params = m.runner.params  # the run after Reset used the defaults
             assert params is not None and params.kernel == "liu-west"
             assert params.resampling == "residual" and params.particles == 1000
+            assert params.resample_below == 1.0
     finally:
         app.stop()
 
