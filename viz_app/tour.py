@@ -16,7 +16,6 @@ import numpy as np
 import viser
 
 from viz_app.controls import Guard
-from viz_app.lessons.first_steps import largest_update_second
 from viz_app.scene.terminal import aim_camera
 
 if TYPE_CHECKING:
@@ -49,13 +48,14 @@ def _play_60(s: Session) -> None:
 
 
 def visible_update_second(s: Session) -> float | None:
-    """Seconds since the file's start of the second whose update moved the speed estimate
-    most (largest |K e| over the bins), or None without an estimate."""
+    """The Learn tab's jump second (largest |K e|) in seconds since the file's start, or None
+    without an estimate or a report."""
     est = s.wind.estimate
-    if est is None:
+    try:
+        k = s.learn.jump_second()
+    except ValueError:
         return None
-    k = largest_update_second(est.runs["speed" if "speed" in est.runs else "east"])
-    return None if k is None else est.t0 + k - s.app.t_start
+    return None if est is None else est.t0 + k - s.app.t_start
 
 
 def _building_c(s: Session) -> None:
