@@ -139,8 +139,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (FlightDataError, ParameterError) as exc:
         print(f"viz-app: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("viz-app: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f"viz-app: interrupted{f': {exc}' if str(exc) else ''}", file=sys.stderr)
         return 130
 
 

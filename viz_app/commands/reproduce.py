@@ -3,7 +3,9 @@
 ``OUT`` gets ``report.md``, PNG figures, ``results.json`` (every round's raw numbers, no
 timings, so it does not depend on the workers) and ``rounds/`` (one file per finished round,
 the resume point). ``OUT/config.json`` records the sizes: a run into a folder of another
-configuration is refused rather than mixing rounds of two.
+configuration is refused rather than mixing rounds of two. ``--report-only`` computes nothing:
+it reports the rounds finished so far (a long run looked at while it goes on, or after a stop),
+marked as partial.
 """
 
 from __future__ import annotations
@@ -11,13 +13,21 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from core import ParameterError
 from viz_app.reproduce import figures, report
-from viz_app.reproduce.runner import dask_client, run_rounds, write_atomic
+from viz_app.reproduce.runner import (
+    Round,
+    dask_client,
+    finished_rounds,
+    run_rounds,
+    write_atomic,
+)
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_flights"
 DEFAULT_WIND_FLIGHT = SAMPLES / "sample.csv"
@@ -59,12 +69,16 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
                         help="an existing Dask scheduler (default: a local cluster)")
     parser.add_argument("--workers", type=lambda s: _positive_int(s, 1024), metavar="N",
                         help="local cluster size (default: all cores)")
+    parser.add_argument("--report-only", action="store_true",
+                        help="compute nothing: report the rounds already in --out (partial)")
 
 
-def _prepare_out(out: Path, config: dict[str, Any]) -> None:
+def _prepare_out(out: Path, config: dict[str, Any], report_only: bool = False) -> None:
     if out.exists() and not out.is_dir():
         raise ParameterError(f"--out {out}: exists and is not a folder")
     cfg = out / "config.json"
+    if report_only and not cfg.exists():
+        raise ParameterError(f"--out {out}: no run of `viz-app reproduce` there to report on")
     if cfg.exists():
         try:
             old = json.loads(cfg.read_text())
@@ -81,6 +95,30 @@ def _prepare_out(out: Path, config: dict[str, Any]) -> None:
         write_atomic(cfg, json.dumps(config, indent=1) + "\n")
     except OSError as exc:
         raise ParameterError(f"--out {out}: cannot write ({exc.strerror})") from None
+
+
+def _rounds(rounds: Sequence[Round], args: argparse.Namespace, label: str
+            ) -> tuple[list[dict[str, Any]], int, float, tuple[int, int] | None]:
+    """(records, rounds computed now, seconds, (finished, all) when the report is partial)."""
+    t = time.perf_counter()
+    if args.report_only:
+        done = finished_rounds(rounds, args.out)
+        records = [done[k] for k in ((r.experiment, r.model, r.index) for r in rounds)
+                   if k in done]
+        if not records:
+            raise ParameterError(f"--out {args.out}: no finished rounds yet to report on")
+        print(f"{label}: reporting {len(records)} of {len(rounds)} rounds (--report-only)",
+              file=sys.stderr)
+        return records, 0, time.perf_counter() - t, (len(records), len(rounds))
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            records, computed = run_rounds(rounds, args.out, client, label)
+    except KeyboardInterrupt:
+        kept = len(finished_rounds(rounds, args.out))
+        raise KeyboardInterrupt(f"{kept} of {len(rounds)} rounds are kept in "
+                                f"{args.out / 'rounds'}; the same command resumes, "
+                                "--report-only reports them") from None
+    return records, computed, time.perf_counter() - t, None
 
 
 def _finish(out: Path, config: dict[str, Any], records: list[dict[str, Any]],
@@ -118,23 +156,26 @@ def _reproduce_wind(args: argparse.Namespace) -> int:
     if args.rounds:
         sizes = {k: args.rounds for k in sizes}
     config = {"experiment": "wind", "flight": str(path), "quick": bool(args.quick), **sizes}
-    _prepare_out(args.out, config)
+    _prepare_out(args.out, config, args.report_only)
     rounds = wind.wind_rounds(Path(path), sizes)
-    t = time.perf_counter()
-    with dask_client(args.scheduler, args.workers) as client:
-        records, computed = run_rounds(rounds, args.out, client, "reproduce wind")
-    wall = time.perf_counter() - t
+    records, computed, wall, partial = _rounds(rounds, args, "reproduce wind")
     summary = wind.summarise(records)
     tr = wind.traces(Path(path))
     figs = {"Fig. 12": figures.fig12(tr, args.out / "fig12_bin_traces.png"),
             "Fig. 13": figures.fig13(tr, summary, args.out / "fig13_profile_rms.png")}
     _finish(args.out, config, records, summary, {"fig12_13": tr})
     write_atomic(args.out / "report.md",
-                 report.wind_report(config, summary, figs, wall, computed))
+                 report.wind_report(config, summary, figs, wall, computed, partial))
     _print_done(args.out, [
         f"  filtered RMS {row['filtered']['rms_ms_mean']:.2f} m/s ({cfg}) beside the paper's "
         f"{wind.PAPER_RMS_MS} m/s" for cfg, row in summary["noise"].items()])
     return 0
+
+
+def _flight_key(path: Path) -> str:
+    """A bundled flight by its file name (so that another checkout resumes the same run), any
+    other by its full path."""
+    return path.name if path.parent == SAMPLES else str(path.resolve())
 
 
 def _reproduce_mass(args: argparse.Namespace) -> int:
@@ -151,13 +192,10 @@ def _reproduce_mass(args: argparse.Namespace) -> int:
             raise ParameterError(f"--flight {args.flight}: not a file")
         real.append(args.flight)
     config = {"experiment": "mass", "quick": bool(args.quick), "particles": particles,
-              "kernel": args.kernel, "real_flights": [str(p) for p in real], **sizes}
-    _prepare_out(args.out, config)
+              "kernel": args.kernel, "real_flights": [_flight_key(p) for p in real], **sizes}
+    _prepare_out(args.out, config, args.report_only)
     rounds = mass.mass_rounds(sizes, particles, args.kernel, real)
-    t = time.perf_counter()
-    with dask_client(args.scheduler, args.workers) as client:
-        records, computed = run_rounds(rounds, args.out, client, "reproduce mass")
-    wall = time.perf_counter() - t
+    records, computed, wall, partial = _rounds(rounds, args, "reproduce mass")
     summary = mass.summarise(records)
     ridge = mass.ridge_profiles()
     va: dict[str, list[dict[str, Any]]] = {}
@@ -175,7 +213,8 @@ def _reproduce_mass(args: argparse.Namespace) -> int:
         figs["VI"] = figures.real_errors(summary["real"], mass.PAPER_VI["mae_pct"],
                                          out / "vi_real_errors.png")
     _finish(out, config, records, summary, {"ridge": ridge})
-    write_atomic(out / "report.md", report.mass_report(config, summary, figs, wall, computed))
+    write_atomic(out / "report.md",
+                 report.mass_report(config, summary, figs, wall, computed, partial))
     lines = [f"  Table V {m}: 2σ̄ m {r['two_sigma_m_kg']:,.0f} kg beside the paper's "
              f"{mass.PAPER_TABLE_V[m][0]:,.0f} kg" for m, r in summary["table_v"].items()]
     if "real_all" in summary:

@@ -192,6 +192,8 @@ def summarise(records: list[dict[str, Any]]) -> dict[str, Any]:
             "rounds": len(res), "mass_mean_kg": float(m.mean()),
             "mass_spread_kg": float(m.std(ddof=1)) if len(m) > 1 else 0.0,
             "two_sigma_m_kg": float(2 * sm.mean()),
+            "two_sigma_m_se_kg": float(2 * sm.std(ddof=1) / np.sqrt(len(sm)))
+            if len(sm) > 1 else 0.0,
             "two_sigma_m_pct_mtow": float(200 * sm.mean() / mtow),
             "eta_mean": float(eta.mean()), "two_sigma_eta": float(2 * se.mean()),
             "converged": int(sum(c is not None for c in conv)),

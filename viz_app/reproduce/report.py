@@ -15,13 +15,16 @@ def project_version() -> str:
         return "unknown"
 
 
-def _header(title: str, config: dict[str, Any], wall_s: float, computed: int) -> list[str]:
+def _header(title: str, config: dict[str, Any], wall_s: float, computed: int,
+            partial: tuple[int, int] | None) -> list[str]:
     size = "quick (fewer rounds and particles than the paper)" if config["quick"] else (
         "the paper's sizes")
+    done = (f"{computed} rounds computed in {wall_s:.0f} s this run "
+            f"(the others were read from `rounds/`)." if partial is None else
+            f"**Partial report: {partial[0]} of {partial[1]} rounds**, the ones finished so "
+            "far (`--report-only`); the same command without it computes the rest.")
     return [f"# {title}", "",
-            f"viz-app {project_version()}; size: {size}; "
-            f"{computed} rounds computed in {wall_s:.0f} s this run "
-            f"(the others were read from `rounds/`).", "",
+            f"viz-app {project_version()}; size: {size}; {done}", "",
             "Settings: " + ", ".join(f"`{k}` = {v}" for k, v in config.items()), "",
             "Each round's seed is derived from (experiment, model, round) alone "
             "(`viz_app.reproduce.runner.round_seed`); every round's raw numbers are in "
@@ -29,8 +32,9 @@ def _header(title: str, config: dict[str, Any], wall_s: float, computed: int) ->
 
 
 def wind_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str, str],
-                wall_s: float, computed: int) -> str:
-    lines = _header("In 't Veld et al., IV.B: wind-profile accuracy", config, wall_s, computed)
+                wall_s: float, computed: int, partial: tuple[int, int] | None = None) -> str:
+    lines = _header("In 't Veld et al., IV.B: wind-profile accuracy", config, wall_s, computed,
+                    partial)
     lines += ["## RMS of the speed error (IV.B, Fig. 13b)", "",
               f"Reports of `{config['flight']}` taken as the truth, N(0, {wind.NOISE_MS} m/s) "
               "added to each wind component; one noise draw per round. *filtered*: the "
@@ -81,8 +85,9 @@ def _converged(row: dict[str, Any], none: str) -> str:
 
 
 def mass_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str, str],
-                wall_s: float, computed: int) -> str:
-    lines = _header("Sun et al.: mass and thrust-setting experiments", config, wall_s, computed)
+                wall_s: float, computed: int, partial: tuple[int, int] | None = None) -> str:
+    lines = _header("Sun et al.: mass and thrust-setting experiments", config, wall_s, computed,
+                    partial)
     lines += ["## V.A: simulated B737-700, 60,000 kg, η 0.96, true noise Σn2", "",
               "| assumed | rounds | mass (kg) | error | 2σ̄ m (kg) | η | 2σ̄ η | covered ±2σ | "
               "converged (median s) |", "|---|---|---|---|---|---|---|---|---|"]
@@ -101,11 +106,13 @@ def mass_report(config: dict[str, Any], summary: dict[str, Any], figs: dict[str,
               "paper 2σ̄ η | mass error |", "|---|---|---|---|---|---|---|---|---|"]
     for m, r in summary["table_v"].items():
         p = mass.PAPER_TABLE_V[m]
-        lines.append(f"| {m} | {r['rounds']} | {r['two_sigma_m_kg']:,.0f} | "
+        lines.append(f"| {m} | {r['rounds']} | {r['two_sigma_m_kg']:,.0f} ± "
+                     f"{r['two_sigma_m_se_kg']:,.0f} | "
                      f"{r['two_sigma_m_pct_mtow']:.2f} % | {p[0]:,.0f} | {p[1]:.2f} % | "
                      f"{r['two_sigma_eta']:.4f} | {p[2]:.4f} | {r['error_pct_mean']:+.2f} % |")
     lines += ["", "2σ̄: twice the mean over rounds of the final particle standard deviation "
-              "(the paper's definition); % of MTOW with this project's MTOW "
+              "(the paper's definition), ± its standard error over the rounds; "
+              "% of MTOW with this project's MTOW "
               "(openap's 70,000 kg for the B737-700; the paper's % imply about 79,000 kg).", ""]
     if summary["real"]:
         lines += ["## VI: real flights with a recorded mass", "",

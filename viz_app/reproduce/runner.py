@@ -170,6 +170,18 @@ def computation_order(rounds: Sequence[Round]) -> list[Round]:
     return sorted(rounds, key=lambda r: r.index)
 
 
+def finished_rounds(rounds: Sequence[Round], out: Path
+                    ) -> dict[tuple[str, str, int], dict[str, Any]]:
+    """The records of ``rounds`` that an earlier run wrote to ``out``, by (experiment, model,
+    index); a file whose seed is not the round's is not one of them (it is computed again)."""
+    done: dict[tuple[str, str, int], dict[str, Any]] = {}
+    for r in rounds:
+        rec = load_round(r.path(out))
+        if rec is not None and rec.get("seed") == r.seed:
+            done[(r.experiment, r.model, r.index)] = rec
+    return done
+
+
 def run_rounds(rounds: Sequence[Round], out: Path, client: Any,
                label: str = "reproduce") -> tuple[list[dict[str, Any]], int]:
     """Every round's record (ordered as ``rounds``) and how many were computed now; rounds
@@ -178,14 +190,8 @@ def run_rounds(rounds: Sequence[Round], out: Path, client: Any,
 
     for stale in (out / "rounds").glob("**/.*.tmp"):  # left by a run killed mid-write
         stale.unlink(missing_ok=True)
-    done: dict[tuple[str, str, int], dict[str, Any]] = {}
-    todo: list[Round] = []
-    for r in rounds:
-        rec = load_round(r.path(out))
-        if rec is not None and rec.get("seed") == r.seed:
-            done[(r.experiment, r.model, r.index)] = rec
-        else:
-            todo.append(r)
+    done = finished_rounds(rounds, out)
+    todo = [r for r in rounds if (r.experiment, r.model, r.index) not in done]
     skipped = len(done)
     bar = RoundsProgress(len(rounds), label)
     bar.update(skipped, skipped)
