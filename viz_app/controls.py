@@ -24,7 +24,13 @@ from typing import Any
 import viser
 
 from core import LIMITS
-from core.mass import KERNELS, NOISE_CHOICES, RESAMPLERS, MassSettings
+from core.mass import (
+    KERNELS,
+    NOISE_CHOICES,
+    REDUCED_TAKEOFF_FLOOR,
+    RESAMPLERS,
+    MassSettings,
+)
 from core.wind import WindSettings
 
 log = logging.getLogger("viz_app")
@@ -33,6 +39,10 @@ SPEEDS = {"1×": 1.0, "10×": 10.0, "30×": 30.0, "60×": 60.0, "300×": 300.0}
 PARTICLES = ("1000", "10000", "100000")
 BIN_WIDTHS = ("250", "500", "1000")
 SEED_MAX = 2**31 - 1
+THRUST_ERROR_MAX = 0.3  # the slider's top (core allows 0.5)
+# Take-off segment's prior of η: label → MassSettings.takeoff_eta_floor
+TAKEOFF_PRIORS = {"eq. 27": None,
+                  f"reduced (≥ {REDUCED_TAKEOFF_FLOOR:.0%})": REDUCED_TAKEOFF_FLOOR}
 R_ALT_STEP = 0.25  # (m/s)²
 KERNEL_NOTE = ("*Kernel σ is off: it sets the random walk of eq. 40 (the paper kernel); "
                "Liu–West draws its spread from the cloud itself.*")
@@ -190,6 +200,14 @@ class WindControls:
 # --- mass -------------------------------------------------------------------------------------
 
 
+def takeoff_label(floor: float | None) -> str:
+    """The Take-off thrust dropdown's label of ``MassSettings.takeoff_eta_floor``."""
+    for label, value in TAKEOFF_PRIORS.items():
+        if value == floor:
+            return label
+    raise ValueError(f"take-off thrust floor {floor!r} is not one the app offers")
+
+
 @dataclass
 class MassControls:
     status: viser.GuiMarkdownHandle
@@ -200,6 +218,8 @@ class MassControls:
     kernel_note: viser.GuiMarkdownHandle
     resampling: viser.GuiDropdownHandle[str]
     resample_below: viser.GuiSliderHandle[float]
+    thrust_error: viser.GuiSliderHandle[float]
+    takeoff_prior: viser.GuiDropdownHandle[str]
     seed: viser.GuiNumberHandle[int]
     reset: viser.GuiButtonHandle
     follow: viser.GuiCheckboxHandle
@@ -229,6 +249,17 @@ class MassControls:
                 "Resample if ESS < r·N, r", 0.0, 1.0, 0.05, min(s.resample_below, 1.0),
                 hint="1: resample every step (the paper); below 1: only when the effective "
                      "sample size falls under r·N, else the weights carry over"),
+            thrust_error=gui.add_slider(
+                "Thrust-model error σ_T", 0.0, THRUST_ERROR_MAX, 0.01,
+                min(s.thrust_error, THRUST_ERROR_MAX),
+                hint="Relative error of openap's thrust: η may lie 2.5 σ_T outside eq. 27's "
+                     "band and ±2σ includes it; 0: the paper's filter"),
+            takeoff_prior=gui.add_dropdown(
+                "Take-off thrust", tuple(TAKEOFF_PRIORS),
+                initial_value=takeoff_label(s.takeoff_eta_floor),
+                hint="The take-off segment's prior of η: eq. 27 (a heavy aircraft at nearly "
+                     "full thrust), or any thrust from 75 % (reduced or derated take-off, "
+                     "AC 25-13); acts when σ_T > 0"),
             seed=gui.add_number("Seed", s.seed, min=0, max=SEED_MAX, step=1),
             reset=gui.add_button("Reset", hint="Back to the default mass settings"),
             follow=gui.add_checkbox("Follow time", True,
@@ -241,7 +272,7 @@ class MassControls:
     def inputs(self) -> tuple[Any, ...]:
         """The handles a settings object is read from."""
         return (self.noise, self.particles, self.kernel, self.kernel_sigma, self.resampling,
-                self.resample_below, self.seed)
+                self.resample_below, self.thrust_error, self.takeoff_prior, self.seed)
 
     def read(self, current: MassSettings) -> MassSettings:
         """The handles' values over ``current``; ValueError when one is not among the widget's
@@ -257,6 +288,9 @@ class MassControls:
             sigma_kernel_mass_kg=sigma or None,
             resampling=_check_choice(self.resampling.label, self.resampling),
             resample_below=_check_range(self.resample_below.label, self.resample_below),
+            thrust_error=_check_range(self.thrust_error.label, self.thrust_error),
+            takeoff_eta_floor=TAKEOFF_PRIORS[_check_choice(self.takeoff_prior.label,
+                                                           self.takeoff_prior)],
             seed=int(seed))
 
     def show(self, s: MassSettings) -> None:
@@ -266,6 +300,8 @@ class MassControls:
         self.kernel_sigma.value = s.sigma_kernel_mass_kg or 0.0
         self.resampling.value, self.seed.value = s.resampling, s.seed
         self.resample_below.value = min(s.resample_below, 1.0)
+        self.thrust_error.value = min(s.thrust_error, THRUST_ERROR_MAX)
+        self.takeoff_prior.value = takeoff_label(s.takeoff_eta_floor)
 
     def disable(self, disabled: bool, kernel: str = "paper") -> None:
         """All inputs off (``disabled``: nothing to run on), else the kernel σ only off

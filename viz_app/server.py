@@ -155,14 +155,20 @@ class App:
         """The builder of a tab's links, presets and classroom part (on file ``name``)."""
         origin, lead = self._entries.get(client.client_id, ("", False))
         files = FileLink(name, self.default_file, self.library.names,
-                         lambda n, v: self._switch_view(client, n, v))
+                         lambda n, v, preset: self._switch_view(client, n, v, preset))
         return lambda s: ViewTools(s, start, errors, origin=origin, presets=self.presets,
                                    classroom=self.classroom, lead=lead, files=files)
 
-    def _switch_view(self, client: viser.ClientHandle, name: str, view: ViewState) -> None:
-        """A link, preset or the lead names another file: open it, then the rest of ``view``."""
+    def _switch_view(self, client: viser.ClientHandle, name: str, view: ViewState,
+                     preset: str | None = None) -> None:
+        """A link, preset or the lead names another file: open it, then the rest of ``view``
+        (or the preset ``preset``, its note shown)."""
         def carry(_old: Session, new: Session) -> None:
-            if new.tools is not None:
+            if new.tools is None:
+                return
+            if preset is not None:
+                new.tools.choose_preset(preset)
+            else:
                 new.tools.apply_view(view)
         self.switch_file(client, name, carry=carry)
 

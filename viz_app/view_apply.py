@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
-from viz_app.controls import SPEEDS
+from viz_app.controls import SPEEDS, takeoff_label
 from viz_app.view_state import ViewState, key_of, slug
 
 if TYPE_CHECKING:
@@ -33,7 +33,9 @@ def capture(s: Session, tab: str | None = None) -> ViewState:
             lesson=slug(str(lc.stage.value)), question=question,
             alpha=w.alpha, q=w.q, r_alt=w.r_alt, bin_ft=int(w.bin_ft),
             noise=m.noise_model, particles=m.particles, kernel=m.kernel,
-            kernel_sigma=m.sigma_kernel_mass_kg or 0.0, resampling=m.resampling, seed=m.seed,
+            kernel_sigma=m.sigma_kernel_mass_kg or 0.0, resampling=m.resampling,
+            resample_below=m.resample_below, thrust_error=m.thrust_error,
+            takeoff=slug(takeoff_label(m.takeoff_eta_floor)), seed=m.seed,
             target=r.target, aircraft=r.aircraft)
 
 
@@ -71,8 +73,8 @@ def _wind(s: Session, v: ViewState, errors: list[str]) -> None:
     s.wind.apply(s.guard.read_or_revert(c, s.wind.settings, "wind settings"))
 
 
-MASS_FIELDS = ("noise", "particles", "kernel", "kernel_sigma", "resampling", "seed", "target",
-               "aircraft")
+MASS_FIELDS = ("noise", "particles", "kernel", "kernel_sigma", "resampling", "resample_below",
+               "thrust_error", "takeoff", "seed", "target", "aircraft")
 
 
 def _mass(s: Session, v: ViewState, errors: list[str]) -> None:
@@ -94,7 +96,15 @@ def _mass(s: Session, v: ViewState, errors: list[str]) -> None:
     fields = [(c.noise, v.noise, "noise"),
               (c.particles, None if v.particles is None else str(v.particles), "particles"),
               (c.kernel, v.kernel, "kernel"), (c.resampling, v.resampling, "resampling"),
-              (c.kernel_sigma, v.kernel_sigma, "kernel_sigma"), (c.seed, v.seed, "seed")]
+              (c.kernel_sigma, v.kernel_sigma, "kernel_sigma"), (c.seed, v.seed, "seed"),
+              (c.resample_below, v.resample_below, "resample_below"),
+              (c.thrust_error, v.thrust_error, "thrust_error")]
+    if v.takeoff is not None:
+        try:
+            fields.append((c.takeoff_prior,
+                           _by_slug(c.takeoff_prior.options, v.takeoff, "takeoff"), "takeoff"))
+        except ValueError as exc:
+            errors.append(str(exc))
     with s.guard.writing():
         _write_checked(c, mass.settings, fields, errors)
         new = s.guard.read_or_revert(c, mass.settings, "mass settings")

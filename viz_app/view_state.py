@@ -52,6 +52,9 @@ class ViewState:
     kernel: str | None = None
     kernel_sigma: float | None = None
     resampling: str | None = None
+    resample_below: float | None = None
+    thrust_error: float | None = None
+    takeoff: str | None = None  # slug of a Take-off thrust label
     seed: int | None = None
     target: str | None = None  # icao24
     aircraft: str | None = None  # type code
@@ -114,6 +117,9 @@ _KEYS: dict[str, tuple[str, Callable[[str], Any], Callable[[Any], str]]] = {
     "kernel": ("kernel", lambda s: _name(s).lower(), str),
     "sigma": ("kernel_sigma", _number, lambda v: f"{v:g}"),
     "resampling": ("resampling", lambda s: _name(s).lower(), str),
+    "ess": ("resample_below", _number, lambda v: f"{v:g}"),
+    "sigma_t": ("thrust_error", _number, lambda v: f"{v:g}"),
+    "takeoff": ("takeoff", lambda s: slug(_name(s)), str),
     "seed": ("seed", _integer, str),
     "target": ("target", lambda s: _name(s).lower(), str),
     "type": ("aircraft", lambda s: _name(s).upper(), str),

@@ -33,13 +33,14 @@ NO_PRESET = "(choose a preset)"
 @dataclass(frozen=True)
 class FileLink:
     """How the tab's file travels in views: its name, the file a plain link opens, the names a
-    link may give, and ``switch(name, rest)``, which reopens the tab on another file and then
-    applies the rest of the view (:meth:`viz_app.server.App.switch_file`)."""
+    link may give, and ``switch(name, rest, preset)``, which reopens the tab on another file and
+    then applies the rest of the view, or the preset of that title with its note
+    (:meth:`viz_app.server.App.switch_file`)."""
 
     current: str
     default: str
     names: Callable[[], Sequence[str]]
-    switch: Callable[[str, ViewState], None]
+    switch: Callable[[str, ViewState, str | None], None]
 
 
 class ViewTools:
@@ -104,13 +105,14 @@ class ViewTools:
         if not self.closed:
             self.show_link()
 
-    def _apply(self, view: ViewState, slack_s: float = 0.0) -> list[str]:
+    def _apply(self, view: ViewState, slack_s: float = 0.0, preset: str | None = None
+               ) -> list[str]:
         f, name = self.files, view.file
         if f is not None and name is not None:
             if name == f.current:
                 view = view.without("file")
             elif name in f.names():
-                f.switch(name, view.without("file"))  # this session ends there
+                f.switch(name, view.without("file"), preset)  # this session ends there
                 return []
             else:
                 rest = self._apply(view.without("file"), slack_s)
@@ -145,12 +147,22 @@ class ViewTools:
         if title not in self.presets:
             raise ValueError(f"preset {title!r} is not one of the choices")
         p = self.presets[title]
-        errors = self.refused = self._apply(p.view)
+        errors = self.refused = self._apply(p.view, preset=title)
+        if self.closed:  # the preset's file opened in a new session, which shows the note
+            return
         self.note.content = f"**{p.title}.** {p.note}" if p.note else f"**{p.title}.**"
         if errors:
             self.s.notify("Not all of the preset applied", "; ".join(errors))
         if not self.closed:
             self.show_link()
+
+    def choose_preset(self, title: str) -> None:
+        """Pick preset ``title`` as a user would (after its file opened in this new tab)."""
+        if title not in self.presets:
+            return
+        with self.s.guard.writing():
+            self.preset.value = title
+        self._on_preset()
 
     # --- classroom ----------------------------------------------------------------------------
 

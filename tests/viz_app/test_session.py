@@ -319,19 +319,25 @@ def test_one_mass_run_per_user_action(climb_file: Path) -> None:
             c.kernel.value, c.kernel_sigma.value, c.resampling.value = "paper", 200.0, "systematic"
             c.seed.value = 5
             c.resample_below.value = 0.5  # ESS-threshold resampling
-            assert m.runner.generation == g + 6
+            c.thrust_error.value = 0.05  # σ_T
+            c.takeoff_prior.value = "reduced (≥ 75%)"  # the take-off segment's prior
+            assert m.runner.generation == g + 8
             assert m.settings == MassSettings(particles=1000, noise_model="n2", kernel="paper",
                                               sigma_kernel_mass_kg=200.0,
                                               resampling="systematic", seed=5,
-                                              resample_below=0.5)
+                                              resample_below=0.5, thrust_error=0.05,
+                                              takeoff_eta_floor=0.75)
             wait_for(lambda: done(s))
-            assert m.runner.params is not None and m.runner.params.resample_below == 0.5
-            click(c.reset)  # six handles back to the defaults: one run
-            assert m.runner.generation == g + 7
+            params = m.runner.params
+            assert params is not None and params.resample_below == 0.5
+            assert params.thrust_error == 0.05 and params.takeoff_eta_floor == 0.75
+            click(c.reset)  # eight handles back to the defaults: one run
+            assert m.runner.generation == g + 9
             assert m.settings == MassSettings(particles=1000) == m.runner.settings
             assert (c.noise.value, c.kernel.value, c.kernel_sigma.value, c.resampling.value,
-                    c.seed.value, c.particles.value, c.resample_below.value) == (
-                        "auto", "liu-west", 0.0, "residual", 0, "1000", 1.0)
+                    c.seed.value, c.particles.value, c.resample_below.value,
+                    c.thrust_error.value, c.takeoff_prior.value) == (
+                        "auto", "liu-west", 0.0, "residual", 0, "1000", 1.0, 0.1, "eq. 27")
             wait_for(lambda: done(s))
             params = m.runner.params  # the run after Reset used the defaults
             assert params is not None and params.kernel == "liu-west"

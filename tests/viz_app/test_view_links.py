@@ -19,7 +19,7 @@ from websockets.http11 import Request, Response
 from core import ParameterError
 from tests.conftest import SAMPLES
 from tests.viz_app.fake_client import FakeClient
-from tests.viz_app.test_session import args_for, wait_for
+from tests.viz_app.test_session import args_for, done, wait_for
 from viz_app.classroom import changed_fields, slack_for
 from viz_app.links import Routes, lead_cookie, same_token, view_query
 from viz_app.presets import load_presets, read_preset
@@ -115,14 +115,17 @@ def test_two_links_at_once_each_open_their_view(class_app: App) -> None:
 def test_bad_values_are_refused_with_a_message_and_the_rest_applied(class_app: App) -> None:
     (s,) = join(class_app, ("/view/alpha=2&q=-1&bin=7&t=99999&tab=nope&lesson=wind-r-from-d"
                             "&particles=5&noise=n9&target=zzzzzz&type=XYZ1&seed=4&question=99"
-                            "&speed=7x&file=other.csv&bogus=1", None))
+                            "&speed=7x&file=other.csv&bogus=1&sigma_t=2&takeoff=full&ess=-1",
+                            None))
     refused = " | ".join(_tools(s).refused)
     for key in ("q=-1", "bin=7", "t=99999", "tab ", "particles=5", "noise=n9",
-                "target=zzzzzz", "type=XYZ1", "question=99", "speed=7", "file=", "bogus="):
+                "target=zzzzzz", "type=XYZ1", "question=99", "speed=7", "file=", "bogus=",
+                "sigma_t=2", "takeoff ", "ess=-1"):
         assert key in refused, key
     assert s.wind.settings.alpha == 2.0 and s.wind.settings.q == 0.001  # q kept its value
     assert s.wind.settings.bin_ft == 500.0 and s.mass.settings.seed == 4
     assert s.mass.settings.particles == 1000 and s.mass.settings.noise_model == "auto"
+    assert (s.mass.settings.thrust_error, s.mass.settings.takeoff_eta_floor) == (0.1, None)
     assert s.learn.controls.stage.value == "wind: R from d"
     assert s.mass.runner.target == class_app.data.target
     # the controls hold what the tab runs with
@@ -130,8 +133,12 @@ def test_bad_values_are_refused_with_a_message_and_the_rest_applied(class_app: A
 
 
 def test_the_link_shown_opens_the_same_view(class_app: App) -> None:
-    (s,) = join(class_app, ("/view/alpha=1.5&r_alt=5&t=700&kernel=paper&sigma=200", None))
+    (s,) = join(class_app, ("/view/alpha=1.5&r_alt=5&t=700&kernel=paper&sigma=200&ess=0.5"
+                            "&sigma_t=0.05&takeoff=reduced-75", None))
     tools = _tools(s)
+    assert tools.refused == []
+    m = s.mass.settings
+    assert (m.resample_below, m.thrust_error, m.takeoff_eta_floor) == (0.5, 0.05, 0.75)
     tools.show_link()
     link = str(tools.link.value)
     assert link.startswith(f"http://127.0.0.1:{class_app.port}/view/")
@@ -289,12 +296,42 @@ def test_every_shipped_preset_applies_on_sample(class_app: App) -> None:
     (s,) = join(class_app, ("/", None))
     tools = _tools(s)
     for title, p in presets.items():
+        if p.view.file not in (None, "sample.csv"):
+            continue  # opens another file: test_a_preset_on_another_file_opens_it_with_its_note
         with s.lock:
             tools.preset.value = title  # as a user's pick: runs the callback
         assert tools.refused == [], (title, tools.refused)
         # no browser here to report the tab shown: the tab asked for instead
         shown = capture(s, tools.tab.wanted)
         assert all(getattr(shown, k) == v for k, v in p.view.given().items()), title
+
+
+def test_a_preset_on_another_file_opens_it_with_its_note(plain_app: App) -> None:
+    """The reduced-thrust take-off preset: the recorded A320 under eq. 27 lands heavier than
+    its recorded mass, outside ±2σ; the reduced take-off prior's ±2σ holds the record."""
+    title = "Take-off: heavier, or reduced thrust?"
+    (s,) = join(plain_app, ("/", None))
+    with s.lock:
+        _tools(s).preset.value = title
+    cid = s.client.client_id
+    wait_for(lambda: plain_app.sessions.get(cid) not in (None, s), 120)
+    new = plain_app.sessions[cid]
+    assert new.app.flight.path.name == "climb_fuelflow_a320.csv"
+    assert title in str(_tools(new).note.content) and _tools(new).refused == []
+    m = new.mass
+    assert (m.settings.particles, m.settings.seed, m.settings.takeoff_eta_floor) == (10000, 1,
+                                                                                     None)
+    results = []
+    for prior in ("eq. 27", "reduced (≥ 75%)"):
+        with new.lock:
+            m.controls.takeoff_prior.value = prior
+        wait_for(lambda: done(new) and m.runner.settings == m.settings, 120)
+        last, truth = m.runner.snapshots[-1], m.runner.truth
+        assert truth is not None and truth["mass_kg"] is not None
+        results.append((last.mass_mean_kg - truth["mass_kg"], 2 * last.mass_std_kg))
+    (err27, band27), (err_red, band_red) = results
+    assert err27 > band27 > 0, results  # heavier than recorded, outside ±2σ
+    assert abs(err_red) <= band_red and band_red > band27, results
 
 
 @pytest.mark.parametrize("text, says", [
