@@ -8,7 +8,7 @@ that segment; the mass at lift-off for "whole"), the reported ±2σ, whether it 
 truth, and η. The real flights are every one in ``sample_flights/`` with a recorded mass.
 
     .venv/bin/python -m scripts.evaluate_mass [--particles 20000] [--thrust-error 0.10]
-        [--only sim|real] [--real-seeds 1] [--csv out.csv]
+        [--only sim|real] [--real-seeds 1] [--liu-west-delta 0.8] [--csv out.csv]
 
 Simulated cases (``SIM_CASES``): B737-700, A320 and Citation II, climbs held at 1,500–3,000
 ft/min or at constant CAS, ISA and ISA+15 (with the ``temperature`` column), with and without
@@ -35,6 +35,7 @@ import numpy as np
 from core import Flight, load_flight
 from core.mass import (
     THRUST_ERROR,
+    MassSettings,
     NotApplicable,
     estimate_mass,
     estimate_whole_climb,
@@ -140,20 +141,23 @@ def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight
 
 
 def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
-        thrust_error: float, takeoff_eta_floor: float | None = None) -> Row | None:
-    """One estimate; None when the choice does not apply to the flight."""
+        thrust_error: float, takeoff_eta_floor: float | None = None,
+        **changes: object) -> Row | None:
+    """One estimate; None when the choice does not apply to the flight. ``changes``: other
+    ``MassSettings`` fields (e.g. ``liu_west_delta``)."""
     start = time.perf_counter()
     try:
         if choice == "whole":
             w = estimate_whole_climb(flight, particles=particles, seed=seed,
                                      thrust_error=thrust_error,
-                                     takeoff_eta_floor=takeoff_eta_floor)
+                                     takeoff_eta_floor=takeoff_eta_floor, **changes)
             if w.truth_mass_kg is None:
                 return None
             return Row(name, choice, w.truth_mass_kg, w.mass_kg, w.mass_std_kg, w.eta,
                        f"{len(w.pieces)} pieces", time.perf_counter() - start)
         e = estimate_mass(flight, particles=particles, seed=seed, thrust_error=thrust_error,
-                          segment_choice=choice, takeoff_eta_floor=takeoff_eta_floor)
+                          segment_choice=choice, takeoff_eta_floor=takeoff_eta_floor,
+                          **changes)
     except NotApplicable:
         return None
     if e.truth_mass_kg is None:
@@ -163,13 +167,15 @@ def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
 
 
 def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: float,
-                 duration_s: int = 130, takeoff_eta_floor: float | None = None) -> list[Row]:
+                 duration_s: int = 130, takeoff_eta_floor: float | None = None,
+                 **changes: object) -> list[Row]:
     rows = []
     for case in cases:
         flight = simulate_case(case, duration_s=duration_s)
         te = thrust_error if case.mismatch else SIM_THRUST_ERROR
         for choice in case.choices:
-            row = run(case.name, flight, choice, particles, seed, te, takeoff_eta_floor)
+            row = run(case.name, flight, choice, particles, seed, te, takeoff_eta_floor,
+                      **changes)
             if row is not None:
                 rows.append(row)
                 print(_line(row), file=sys.stderr, flush=True)
@@ -178,7 +184,7 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
 
 def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1,
                   takeoff_eta_floor: float | None = None,
-                  choices: list[str] | None = None) -> list[Row]:
+                  choices: list[str] | None = None, **changes: object) -> list[Row]:
     """Every recorded flight, every choice (or ``choices``); ``seeds`` filter seeds from
     ``seed`` on (one for "whole", which runs a filter per piece)."""
     rows = []
@@ -188,7 +194,7 @@ def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1
             for s in range(seed, seed + (1 if choice == "whole" else seeds)):
                 label = name if seeds == 1 else f"{name}, seed {s}"
                 row = run(label, flight, choice, particles, s, thrust_error,
-                          takeoff_eta_floor)
+                          takeoff_eta_floor, **changes)
                 if row is not None:
                     rows.append(row)
                     print(_line(row), file=sys.stderr, flush=True)
@@ -234,6 +240,8 @@ def main() -> None:
                          "whole)")
     ap.add_argument("--takeoff-eta-floor", type=float,
                     help="η_TO of the reduced-thrust take-off prior (e.g. 0.75; default: eq. 27)")
+    ap.add_argument("--liu-west-delta", type=float, default=MassSettings().liu_west_delta,
+                    help="δ of the Liu–West kernel (default %(default)s)")
     ap.add_argument("--cases", help="only the simulated cases whose name contains this")
     ap.add_argument("--choices", help="only these segment choices, comma-separated")
     ap.add_argument("--csv", type=Path)
@@ -242,14 +250,17 @@ def main() -> None:
     if args.only != "real":
         cases = [c for c in SIM_CASES if args.cases is None or args.cases in c.name]
         rows += evaluate_sim(cases, args.particles, args.seed, args.thrust_error,
-                             takeoff_eta_floor=args.takeoff_eta_floor)
+                             takeoff_eta_floor=args.takeoff_eta_floor,
+                             liu_west_delta=args.liu_west_delta)
     if args.only != "sim":
         rows += evaluate_real(args.particles, args.seed, args.thrust_error,
                               args.real_seeds, args.takeoff_eta_floor,
-                              None if args.choices is None else args.choices.split(","))
+                              None if args.choices is None else args.choices.split(","),
+                              liu_west_delta=args.liu_west_delta)
     print(f"{args.particles} particles, seed {args.seed}, σ_T {args.thrust_error:g} (real, "
           f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations), take-off prior "
-          f"{'eq. 27' if args.takeoff_eta_floor is None else args.takeoff_eta_floor}\n")
+          f"{'eq. 27' if args.takeoff_eta_floor is None else args.takeoff_eta_floor}, "
+          f"Liu–West δ {args.liu_west_delta:g}\n")
     print(markdown(rows))
     print()
     print(summary(rows))
