@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from benchmarks.bench_wind import best
 from benchmarks.report import record
+from benchmarks.timing import best_time_s
 from core.flight import load_flight
 
 BAW3AK = (Path(__file__).resolve().parents[2] / "shared" / "data"
@@ -32,8 +32,8 @@ def main() -> None:
         print(f"decode: {BAW3AK} not present, nothing measured")
         return
     frames = read_raw()
-    t_raw = best(read_raw, 3)
-    t_dec = best(lambda: load_flight(BAW3AK), 3)
+    t_raw = best_time_s(read_raw, 3)
+    t_dec = best_time_s(lambda: load_flight(BAW3AK), 3)
     print(f"BAW3AK: {frames:,} frames; pandas read {t_raw:.2f} s, decode to the table "
           f"{t_dec:.2f} s ({t_dec / t_raw:.1f}× the raw read, {frames / t_dec:,.0f} frames/s)")
     record("decode", "BAW3AK frames to table", t_dec, "s", baseline="pandas read of the "

@@ -10,9 +10,9 @@ same process on the same flight; the lengths must agree. Best of 3 each.
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
+from benchmarks.timing import best_of
 from benchmarks.traffic import write_traffic
 from core.flight import load_flight
 from core.mass.segment import MIN_LENGTH_S, longest_run, per_second, usable_seconds
@@ -27,23 +27,14 @@ def lengths_one_by_one(flight) -> dict[str, int]:
     return out
 
 
-def best(fn, repeats: int = 3) -> tuple[float, object]:
-    times, result = [], None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), result
-
-
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for label, kw in (("10 h, 24 aircraft an hour", {"hours": 10}),
                           ("the same, rough (gaps, no vertical rate, ...)",
                            {"hours": 10, "rough": True})):
             flight = load_flight(write_traffic(Path(tmp) / "traffic.csv", **kw))
-            t_ref, ref = best(lambda f=flight: lengths_one_by_one(f))
-            t_new, new = best(lambda f=flight: climb_lengths(f))
+            t_ref, ref = best_of(lambda f=flight: lengths_one_by_one(f))
+            t_new, new = best_of(lambda f=flight: climb_lengths(f))
             print(f"{label}: {len(flight.frame)} reports of {len(flight.aircraft)} aircraft, "
                   f"{sum(v > 0 for v in ref.values())} with a usable climb")
             print(f"  aircraft by aircraft {1e3 * t_ref:8.1f} ms   one pass {1e3 * t_new:6.1f} ms"

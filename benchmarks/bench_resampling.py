@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +19,7 @@ from filterpy import monte_carlo as fp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.report import record
+from benchmarks.timing import best_time_s
 from core.resampling import RESAMPLERS, effective_sample_size
 
 FILTERPY = {
@@ -29,15 +28,6 @@ FILTERPY = {
     "stratified": fp.stratified_resample,
     "multinomial": fp.multinomial_resample,
 }
-
-
-def best_time_s(f: Callable[[], object], repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -9,14 +9,12 @@ same process. BLAS is limited to one thread (small matrices: threads only cost h
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
-
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from threadpoolctl import threadpool_info, threadpool_limits
 
 from benchmarks.report import record
+from benchmarks.timing import best_time_s
 from core.flight import load_flight
 from core.wind.estimate import DIRECTION_SCALE, WindSettings, initial_state
 from core.wind.kalman import JointRun, WindFilterRun
@@ -24,15 +22,6 @@ from core.wind.observations import wind_observations
 from core.wind.own_track import ground_station
 
 SCHIPHOL = "sample_flights/schiphol_20170111_1200-1300UTC.csv.gz"
-
-
-def best(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def filterpy_loop(run: WindFilterRun) -> None:
@@ -71,14 +60,14 @@ def compare(label: str, t, alt, speed, direction, d, x0s: dict, settings: WindSe
     def ours_both() -> None:  # what estimate_wind runs: one pass, shared gain
         JointRun(bins, sp, t, alt, Y, d, X0, channels=((1.0, False), (DIRECTION_SCALE, True)))
 
-    both = best(ours_both, repeats)
-    single = {name: best(lambda p=p, y=y, n=name: WindFilterRun(bins, p, t, alt, y, d, x0s[n]),
-                         repeats)
-              for name, p, y in (("speed", sp, speed), ("direction", dp, direction))}
+    both = best_time_s(ours_both, repeats)
+    single = {name: best_time_s(
+        lambda p=p, y=y, n=name: WindFilterRun(bins, p, t, alt, y, d, x0s[n]), repeats)
+        for name, p, y in (("speed", sp, speed), ("direction", dp, direction))}
     ref = {}
     for name, p, y in (("speed", sp, speed), ("direction", dp, direction)):
         run = WindFilterRun(bins, p, t, alt, y, d, x0s[name])
-        ref[name] = best(lambda r=run: filterpy_loop(r), max(1, repeats // 3))
+        ref[name] = best_time_s(lambda r=run: filterpy_loop(r), max(1, repeats // 3))
     ref_both = sum(ref.values())
     print(f"\n{label}: {len(t)} observations over {int(t[-1] - t[0]) + 1} s, {bins.n} bins")
     print(f"  both filters, one shared-gain pass: {both * 1e3:7.1f} ms   filterpy loops, both: "

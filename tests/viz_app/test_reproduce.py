@@ -93,6 +93,13 @@ def test_wind_report_resumes_after_a_kill_and_matches_a_clean_run(tmp_path: Path
     assert 2 <= len(before) < 9, "the run was not killed midway"
     assert not (killed / "results.json").exists()
 
+    # --report-only: a report of the rounds so far, marked partial, nothing computed
+    assert _run([*common, "--report-only", "--out", str(killed)]) == 0
+    assert f"Partial report: {len(before)} of 9 rounds" in (killed / "report.md").read_text()
+    partial = json.loads((killed / "results.json").read_text())
+    assert len(partial["rounds"]) == len(before)
+    assert {p: p.stat().st_mtime_ns for p in rounds_dir.glob("*/*/*.json")} == before
+
     assert _run([*common, "--workers", "2", "--out", str(killed)]) == 0
     assert all(p.stat().st_mtime_ns == t for p, t in before.items()), "a finished round reran"
     assert len(list(rounds_dir.glob("*/*/*.json"))) == 9
@@ -110,6 +117,13 @@ def test_bad_scheduler_address_is_one_line_and_quick(tmp_path: Path, capsys) -> 
     assert len(err) == 1 and err[0].startswith("viz-app: error: --scheduler tcp://127.0.0.1:9")
     assert _run(["wind", "--scheduler", "localhost", "--out", str(tmp_path / "b")]) == 2
     assert "expected tcp://HOST:PORT" in capsys.readouterr().err
+
+
+def test_report_only_without_a_run_is_one_line(tmp_path: Path, capsys) -> None:
+    assert _run(["wind", "--quick", "--report-only", "--out", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no run of `viz-app reproduce` there" in err[0]
+    assert not (tmp_path / "none").exists()
 
 
 def test_out_of_another_configuration_is_refused(tmp_path: Path, capsys) -> None:
