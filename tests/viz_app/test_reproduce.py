@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -152,3 +153,15 @@ def test_mass_report_has_table_v_beside_the_paper(tmp_path: Path) -> None:
     for png in ("fig3_va_distributions.png", "table_v_uncertainty.png", "fig9_eta_vs_mass.png",
                 "fig11_mass_eta.png", "vi_real_errors.png"):
         assert (out / png).stat().st_size > 10_000
+
+    # a partial report of a run that has Table V rounds only: its tables and figures, no error
+    for exp in ("va", "real"):
+        shutil.rmtree(out / "rounds" / exp)
+    for png in out.glob("*.png"):
+        png.unlink()
+    assert _run(["mass", "--quick", "--rounds", "1", "--particles", "300", "--report-only",
+                 "--out", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    assert "Partial report: 4 of " in report and "2,840" in report
+    assert sorted(p.name for p in out.glob("*.png")) == ["fig9_eta_vs_mass.png",
+                                                          "table_v_uncertainty.png"]

@@ -203,12 +203,16 @@ def _reproduce_mass(args: argparse.Namespace) -> int:
         if rec["experiment"] == "va":
             va.setdefault(rec["model"], []).append(rec["result"])
     out = args.out
-    figs = {"Fig. 3": figures.fig3(va, out / "fig3_va_distributions.png",
-                                   (mass.VA_MASS_KG, mass.VA_ETA)),
-            "Table V": figures.table_v(summary["table_v"], mass.PAPER_TABLE_V,
-                                       out / "table_v_uncertainty.png"),
-            "Fig. 9": figures.fig9(ridge, out / "fig9_eta_vs_mass.png"),
-            "Fig. 11": figures.fig11(va, out / "fig11_mass_eta.png")}
+    figs: dict[str, str] = {}  # a partial report draws what has rounds
+    if va:
+        figs["Fig. 3"] = figures.fig3(va, out / "fig3_va_distributions.png",
+                                      (mass.VA_MASS_KG, mass.VA_ETA))
+    if summary["table_v"]:
+        figs["Table V"] = figures.table_v(summary["table_v"], mass.PAPER_TABLE_V,
+                                          out / "table_v_uncertainty.png")
+    figs["Fig. 9"] = figures.fig9(ridge, out / "fig9_eta_vs_mass.png")
+    if va:
+        figs["Fig. 11"] = figures.fig11(va, out / "fig11_mass_eta.png")
     if summary["real"]:
         figs["VI"] = figures.real_errors(summary["real"], mass.PAPER_VI["mae_pct"],
                                          out / "vi_real_errors.png")

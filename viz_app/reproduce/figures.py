@@ -136,7 +136,8 @@ def table_v(summary: dict[str, Any], paper: Mapping[str, tuple[float, ...]], pat
     ax[1].set_ylabel("2σ̄ of η")
     for a in ax:
         a.set_xticks(x, models)
-        a.legend(fontsize=8)
+        a.set_ylim(0, a.get_ylim()[1] * 1.25)  # room for the legend above the bars
+        a.legend(fontsize=8, ncols=2, loc="upper left")
     fig.suptitle("Table V: uncertainty under the assumed noise models")
     return _save(fig, path)
 
