@@ -63,6 +63,16 @@ def test_rounds_identical_with_one_and_two_workers(tmp_path: Path) -> None:
         2.0 * (round_seed("x", m, i) % 1000) for m in ("a", "b") for i in range(6)]
 
 
+def _malloc_env() -> tuple[str | None, str | None]:
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("MALLOC_ARENA_MAX")
+
+
+def test_local_workers_keep_their_memory_between_steps() -> None:
+    """Dask's MALLOC_TRIM_THRESHOLD_ made a 1M-particle round 1.7× slower (README)."""
+    with dask_client(None, 1) as client:
+        assert client.submit(_malloc_env, pure=False).result() == (None, "1")
+
+
 def _run(args: list[str]) -> int:
     return main(["reproduce", *args])
 

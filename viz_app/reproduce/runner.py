@@ -126,6 +126,21 @@ def check_scheduler(address: str) -> str:
     return address
 
 
+def worker_environ() -> dict[str, Any]:
+    """The environment a local worker process starts with: Dask's, less its
+    ``MALLOC_TRIM_THRESHOLD_`` (glibc then hands the particle arrays' memory back to the system
+    after every step and faults it in again: a 1M-particle round took 27 s instead of 16), and
+    with ``MALLOC_ARENA_MAX=1`` (rounds run in a worker thread, whose own malloc arena is
+    slower for these arrays than the main one). Measured in the README."""
+    import dask
+    import distributed  # noqa: F401  (loads Dask's distributed configuration)
+
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    env["MALLOC_ARENA_MAX"] = 1
+    return env
+
+
 @contextmanager
 def dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     """A distributed Client: the given scheduler, else a LocalCluster of worker processes."""
@@ -153,8 +168,11 @@ def dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     # Worker processes inherit the environment: one BLAS thread each (small matrices, see README).
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=50)
+    import dask
+
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=50)
     client = Client(cluster)
     try:
         yield client
