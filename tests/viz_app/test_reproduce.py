@@ -73,6 +73,22 @@ def test_local_workers_keep_their_memory_between_steps() -> None:
         assert client.submit(_malloc_env, pure=False).result() == (None, "1")
 
 
+def test_a_dask_worker_keeps_freed_memory() -> None:
+    """Any `dask worker` has Dask's MALLOC_TRIM_THRESHOLD_: a round sets glibc's thresholds
+    (in a child process: the thresholds stay for the life of the process)."""
+    import ctypes.util
+
+    glibc = sys.platform.startswith("linux") and ctypes.util.find_library("c") is not None
+    code = "from viz_app.reproduce.runner import keep_freed_memory; print(keep_freed_memory())"
+    for trim, applied in ((None, False), ("65536", glibc)):
+        env = {k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
+        if trim is not None:
+            env["MALLOC_TRIM_THRESHOLD_"] = trim
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=120, check=True).stdout.strip()
+        assert out == str(applied), (trim, out)
+
+
 def _run(args: list[str]) -> int:
     return main(["reproduce", *args])
 

@@ -13,6 +13,8 @@ one thread) by default, or an existing scheduler (``tcp://HOST:PORT``).
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import hashlib
 import json
 import math
@@ -56,8 +58,34 @@ class Round:
         return out / "rounds" / self.experiment / self.model / f"{self.index:05d}.json"
 
 
+MMAP_THRESHOLD = 64 << 20  # bytes: 1M-particle arrays (4–8 MB) come from the heap
+TRIM_THRESHOLD = 256 << 20  # bytes of freed memory a worker keeps
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
+_kept: bool | None = None
+
+
+def keep_freed_memory() -> bool:
+    """In a worker started by Dask's nanny with ``MALLOC_TRIM_THRESHOLD_`` (any ``dask worker``),
+    make glibc keep the particle arrays' memory between steps (``mallopt``): with Dask's
+    value it goes back to the system after every step, and a 1M-particle round took 27 s
+    instead of 18. True when applied; once per process; nothing elsewhere (local workers start
+    without the variable, :func:`worker_environ`; other C libraries)."""
+    global _kept
+    if _kept is None:
+        _kept = False
+        if os.environ.get("MALLOC_TRIM_THRESHOLD_"):
+            try:
+                libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+                _kept = bool(libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
+                             and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+            except (OSError, AttributeError):  # not glibc
+                _kept = False
+    return _kept
+
+
 def run_round(r: Round) -> dict[str, Any]:
     """Compute one round (on a worker)."""
+    keep_freed_memory()
     t = time.perf_counter()
     result = r.fn(seed=r.seed, **r.kwargs)
     return {"experiment": r.experiment, "model": r.model, "index": r.index, "seed": r.seed,
