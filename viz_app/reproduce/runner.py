@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import hashlib
 import json
 import math
@@ -61,26 +62,23 @@ class Round:
 MMAP_THRESHOLD = 64 << 20  # bytes: 1M-particle arrays (4–8 MB) come from the heap
 TRIM_THRESHOLD = 256 << 20  # bytes of freed memory a worker keeps
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
-_kept: bool | None = None
 
 
+@functools.cache  # once per process (find_library may start a subprocess)
 def keep_freed_memory() -> bool:
     """In a worker started by Dask's nanny with ``MALLOC_TRIM_THRESHOLD_`` (any ``dask worker``),
     make glibc keep the particle arrays' memory between steps (``mallopt``): with Dask's
     value it goes back to the system after every step, and a 1M-particle round took 27 s
-    instead of 18. True when applied; once per process; nothing elsewhere (local workers start
-    without the variable, :func:`worker_environ`; other C libraries)."""
-    global _kept
-    if _kept is None:
-        _kept = False
-        if os.environ.get("MALLOC_TRIM_THRESHOLD_"):
-            try:
-                libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-                _kept = bool(libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
-                             and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
-            except (OSError, AttributeError):  # not glibc
-                _kept = False
-    return _kept
+    instead of 18. True when applied; nothing elsewhere (local workers start without the
+    variable, :func:`worker_environ`; other C libraries)."""
+    if not os.environ.get("MALLOC_TRIM_THRESHOLD_"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        return bool(libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
+                    and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    except (OSError, AttributeError):  # not glibc
+        return False
 
 
 def run_round(r: Round) -> dict[str, Any]:
