@@ -2,7 +2,8 @@
 
 :class:`FlightLibrary` is the server's one place to get an :class:`AppData`. It knows the
 files by name (the ``--flight`` file, the bundled samples, the files a tab uploaded) and loads
-an entry only when a tab asks for it (:meth:`FlightLibrary.get`), under a per-entry lock: tabs
+an entry only when a tab asks for it (:meth:`FlightLibrary.get`), under a per-entry lock
+(:class:`viz_app.once_per_key.OncePerKey`): tabs
 that ask for the same (file, own track) at once wait for one load and share the same object,
 so its :class:`viz_app.run_cache.RunCache` is shared too. Another own track of a file already
 held is derived from it (the flight, traffic, runways and target are reused; the distances d
@@ -37,6 +38,7 @@ from pathlib import Path
 from core import Flight, FlightDataError, file_cap, load_flight
 from core.wind import OwnTrack, airborne, ground_station
 from viz_app.app_data import AppData
+from viz_app.once_per_key import OncePerKey
 from viz_app.run_cache import MASS_BYTES, RunCache
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_flights"
@@ -90,8 +92,8 @@ class FlightLibrary:
         self.particles, self.max_files, self.max_entries = particles, max_files, max_entries
         self._sources: dict[str, FlightSource] = {}
         self._held: OrderedDict[tuple[str, str], AppData] = OrderedDict()
-        self._locks: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
+        self._once: OncePerKey[AppData] = OncePerKey(self._lock)
         self._upload_lock = threading.Lock()
         self._pinned: set[str] = set()  # files never dropped (what a new tab opens)
         self._upload_dir: Path | None = None
@@ -168,22 +170,19 @@ class FlightLibrary:
         src = self.source(name)
         with self._lock:
             key = (name, self.own_key(name, own))
+
+        def lookup() -> AppData | None:
             hit = self._held.get(key)
             if hit is not None:
                 self._held.move_to_end(key)
-                return hit
-            key_lock = self._locks.setdefault(key, threading.Lock())
-        with key_lock:
+            return hit
+
+        def compute() -> AppData:
             with self._lock:
-                hit = self._held.get(key)
                 base = next((d for (n, _), d in self._held.items() if n == name), None)
-            if hit is not None:
-                return hit
-            data = self._build(src, key[1], base, progress)
-            with self._lock:
-                self._hold(key, data)
-                self._locks.pop(key, None)
-            return data
+            return self._build(src, key[1], base, progress)
+
+        return self._once.get(key, lookup, compute, lambda data: self._hold(key, data))
 
     def _build(self, src: FlightSource, own_key: str, base: AppData | None,
                progress: Progress | None) -> AppData:

@@ -3,12 +3,13 @@ wind estimate and each particle-filter run once.
 
 :class:`RunCache` belongs to the server's :class:`viz_app.app_data.AppData`. Wind estimates are
 keyed by their :class:`core.wind.WindSettings` (frozen, hashable) and computed under a per-key
-lock, so 30 tabs connecting at once run the filter once. A particle-filter run is keyed by
-(target, type, :class:`core.mass.MassSettings`, wind settings) and shared while it is still
-running: the first tab's thread computes it into a :class:`SharedMassRun`, the others follow
-its snapshots as they come. Both are bounded: wind by count (``WIND_ENTRIES``), mass by the
-bytes of the snapshots' particle arrays (``MASS_BYTES``); the least recently used goes first
-(a tab that holds it keeps its own reference; nothing a tab shows disappears).
+lock (:class:`viz_app.once_per_key.OncePerKey`), so 30 tabs connecting at once run the filter
+once. A particle-filter run is keyed by (target, type, :class:`core.mass.MassSettings`, wind
+settings) and shared while it is still running: the first tab's thread computes it into a
+:class:`SharedMassRun`, the others follow its snapshots as they come. Both are bounded:
+wind by count (``WIND_ENTRIES``), mass by the bytes of the snapshots' particle arrays
+(``MASS_BYTES``); the least recently used goes first (a tab that holds it keeps its own
+reference; nothing a tab shows disappears).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 
 from core.mass import FilterParams, MassRun, MassSnapshot
 from core.wind import WindEstimate, WindSettings
+from viz_app.once_per_key import OncePerKey
 
 WIND_ENTRIES = 16
 MASS_BYTES = 768 * 2**20
@@ -79,7 +81,7 @@ class RunCache:
         self.wind_entries, self.mass_bytes = wind_entries, mass_bytes
         self._lock = threading.Lock()
         self._wind: OrderedDict[WindSettings, WindEstimate] = OrderedDict()
-        self._wind_locks: dict[WindSettings, threading.Lock] = {}
+        self._wind_once: OncePerKey[WindEstimate] = OncePerKey(self._lock)
         self._mass: OrderedDict[Hashable, SharedMassRun] = OrderedDict()
         self.wind_runs = 0  # estimates computed (tests, benchmarks)
         self.mass_runs = 0  # particle-filter runs started
@@ -87,25 +89,19 @@ class RunCache:
     def wind(self, settings: WindSettings, compute: Callable[[], WindEstimate]
              ) -> WindEstimate:
         """The estimate of ``settings``, computed once however many tabs ask at once."""
-        with self._lock:
+        def lookup() -> WindEstimate | None:
             hit = self._wind.get(settings)
             if hit is not None:
                 self._wind.move_to_end(settings)
-                return hit
-            key_lock = self._wind_locks.setdefault(settings, threading.Lock())
-        with key_lock:
-            with self._lock:
-                hit = self._wind.get(settings)
-            if hit is not None:
-                return hit
-            est = compute()  # an error propagates: nothing is cached
-            with self._lock:
-                self.wind_runs += 1
-                self._wind[settings] = est
-                while len(self._wind) > self.wind_entries:
-                    old, _ = self._wind.popitem(last=False)
-                    self._wind_locks.pop(old, None)
-            return est
+            return hit
+
+        def store(est: WindEstimate) -> None:  # an error in compute stores nothing
+            self.wind_runs += 1
+            self._wind[settings] = est
+            while len(self._wind) > self.wind_entries:
+                self._wind.popitem(last=False)
+
+        return self._wind_once.get(settings, lookup, compute, store)
 
     def mass(self, key: Hashable) -> tuple[SharedMassRun, bool]:
         """The shared run of ``key`` and whether the caller must compute it (a new one)."""
