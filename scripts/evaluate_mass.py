@@ -9,6 +9,7 @@ truth, and η. The real flights are every one in ``sample_flights/`` with a reco
 
     .venv/bin/python -m scripts.evaluate_mass [--particles 20000] [--thrust-error 0.10]
         [--only sim|real] [--real-seeds 1] [--liu-west-delta 0.8] [--csv out.csv]
+        [--estimator filter|posterior]
 
 Simulated cases (``SIM_CASES``): B737-700, A320 and Citation II, climbs held at 1,500–3,000
 ft/min or at constant CAS, ISA and ISA+15 (with the ``temperature`` column), with and without
@@ -40,8 +41,10 @@ from core.mass import (
     estimate_mass,
     estimate_whole_climb,
     performance,
+    prepare_mass_run,
     simulate_climb,
 )
+from core.mass.segment_posterior import segment_posterior
 
 ROOT = Path(__file__).resolve().parents[1]
 SIM_THRUST_ERROR = 0.02
@@ -142,11 +145,24 @@ def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight
 
 def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
         thrust_error: float, takeoff_eta_floor: float | None = None,
-        **changes: object) -> Row | None:
+        estimator: str = "filter", **changes: object) -> Row | None:
     """One estimate; None when the choice does not apply to the flight. ``changes``: other
-    ``MassSettings`` fields (e.g. ``liu_west_delta``)."""
+    ``MassSettings`` fields (e.g. ``liu_west_delta``). ``estimator`` "posterior": the segment
+    posterior (``core.mass.segment_posterior``) instead of the particle filter (not "whole")."""
     start = time.perf_counter()
     try:
+        if estimator == "posterior":
+            if choice == "whole":
+                return None
+            prepared = prepare_mass_run(flight, particles=particles, seed=seed,
+                                        thrust_error=thrust_error, segment_choice=choice,
+                                        takeoff_eta_floor=takeoff_eta_floor, **changes)
+            seg = prepared.segment
+            if seg.truth_mass_kg is None:
+                return None
+            post = segment_posterior(seg.observations, prepared.params)
+            return Row(name, choice, seg.truth_mass_kg, post.mass_kg, post.mass_std_kg,
+                       post.eta_mean, f"{seg.t1 - seg.t0:.0f} s", time.perf_counter() - start)
         if choice == "whole":
             w = estimate_whole_climb(flight, particles=particles, seed=seed,
                                      thrust_error=thrust_error,
@@ -168,14 +184,14 @@ def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
 
 def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: float,
                  duration_s: int = 130, takeoff_eta_floor: float | None = None,
-                 **changes: object) -> list[Row]:
+                 estimator: str = "filter", **changes: object) -> list[Row]:
     rows = []
     for case in cases:
         flight = simulate_case(case, duration_s=duration_s)
         te = thrust_error if case.mismatch else SIM_THRUST_ERROR
         for choice in case.choices:
             row = run(case.name, flight, choice, particles, seed, te, takeoff_eta_floor,
-                      **changes)
+                      estimator, **changes)
             if row is not None:
                 rows.append(row)
                 print(_line(row), file=sys.stderr, flush=True)
@@ -184,7 +200,8 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
 
 def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1,
                   takeoff_eta_floor: float | None = None,
-                  choices: list[str] | None = None, **changes: object) -> list[Row]:
+                  choices: list[str] | None = None, estimator: str = "filter",
+                  **changes: object) -> list[Row]:
     """Every recorded flight, every choice (or ``choices``); ``seeds`` filter seeds from
     ``seed`` on (one for "whole", which runs a filter per piece)."""
     rows = []
@@ -194,7 +211,7 @@ def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1
             for s in range(seed, seed + (1 if choice == "whole" else seeds)):
                 label = name if seeds == 1 else f"{name}, seed {s}"
                 row = run(label, flight, choice, particles, s, thrust_error,
-                          takeoff_eta_floor, **changes)
+                          takeoff_eta_floor, estimator, **changes)
                 if row is not None:
                     rows.append(row)
                     print(_line(row), file=sys.stderr, flush=True)
@@ -244,23 +261,30 @@ def main() -> None:
                     help="δ of the Liu–West kernel (default %(default)s)")
     ap.add_argument("--cases", help="only the simulated cases whose name contains this")
     ap.add_argument("--choices", help="only these segment choices, comma-separated")
+    ap.add_argument("--estimator", choices=("filter", "posterior"), default="filter",
+                    help="posterior: the segment posterior without a kernel "
+                         "(core.mass.segment_posterior; deterministic, one seed)")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
+    if args.estimator == "posterior":
+        args.real_seeds = 1
     rows: list[Row] = []
     if args.only != "real":
         cases = [c for c in SIM_CASES if args.cases is None or args.cases in c.name]
         rows += evaluate_sim(cases, args.particles, args.seed, args.thrust_error,
                              takeoff_eta_floor=args.takeoff_eta_floor,
-                             liu_west_delta=args.liu_west_delta)
+                             estimator=args.estimator, liu_west_delta=args.liu_west_delta)
     if args.only != "sim":
         rows += evaluate_real(args.particles, args.seed, args.thrust_error,
                               args.real_seeds, args.takeoff_eta_floor,
                               None if args.choices is None else args.choices.split(","),
-                              liu_west_delta=args.liu_west_delta)
-    print(f"{args.particles} particles, seed {args.seed}, σ_T {args.thrust_error:g} (real, "
+                              estimator=args.estimator, liu_west_delta=args.liu_west_delta)
+    what = ("segment posterior (no kernel)" if args.estimator == "posterior"
+            else f"{args.particles} particles, seed {args.seed}, "
+                 f"Liu–West δ {args.liu_west_delta:g}")
+    print(f"{what}, σ_T {args.thrust_error:g} (real, "
           f"mismatch), {SIM_THRUST_ERROR:g} (openap-physics simulations), take-off prior "
-          f"{'eq. 27' if args.takeoff_eta_floor is None else args.takeoff_eta_floor}, "
-          f"Liu–West δ {args.liu_west_delta:g}\n")
+          f"{'eq. 27' if args.takeoff_eta_floor is None else args.takeoff_eta_floor}\n")
     print(markdown(rows))
     print()
     print(summary(rows))

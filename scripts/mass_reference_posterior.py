@@ -5,8 +5,9 @@ script does without: on a grid of (m, η) around the m–η ridge it runs the sa
 and η held fixed (the other eight states filtered as usual, the same random numbers at every
 node), takes its log evidence log p(y_1:T | y_0, m, η), and multiplies by the prior of eq. 27
 (η_eff = η τ with τ ~ N(1, σ_T²) cut at ±2.5 σ_T when σ_T > 0). Its mean and spread are what
-the data and the prior say, with no kernel in between; the filter's estimate is printed
-beside it.
+the data and the prior say, with no kernel in between; the filter's estimate and the segment
+posterior of ``core.mass.segment_posterior`` (the same, with an EKF in place of the inner
+filter) are printed beside it.
 
     .venv/bin/python -m scripts.mass_reference_posterior --case "C550 2000 ft/min, ISA, NAC"
         [--eta 1.0] [--inner 30000] [--masses 15] [--eta-width 0.008] [--filter-particles 100000]
@@ -25,16 +26,14 @@ from dataclasses import replace
 import numpy as np
 
 from core.mass import (
-    ETA_ALLOWANCE_SIGMAS,
     FilterParams,
     Observation,
     estimate_mass,
-    eta_min,
     initialise,
     prepare_mass_run,
-    ridge_eta,
     step,
 )
+from core.mass.segment_posterior import prior_density, ridge_centre, segment_posterior
 from scripts.evaluate_mass import SIM_CASES, SIM_THRUST_ERROR, SimCase, simulate_case
 
 WIDE = 0.4  # σ_T of the inner runs: bounds [0.0, 2.0], so no node is clipped
@@ -54,30 +53,6 @@ def log_evidence(obs: list[Observation], params: FilterParams, mass_kg: float, e
         state, snap = step(state, o, params, rng)
         total += snap.consistency.log_evidence
     return total
-
-
-def ridge_centre(obs: list[Observation], params: FilterParams, mass_kg: float) -> float:
-    """η of the m–η ridge at ``mass_kg``: eq. 21 solved for η at every observed second (the
-    airspeed's straight-line trend as the acceleration), averaged."""
-    t = np.array([o.t for o in obs])
-    va = np.array([np.hypot(o.vgx_ms - o.vwx_ms, o.vgy_ms - o.vwy_ms) for o in obs])
-    accel = float(np.polyfit(t - t[0], va, 1)[0])
-    etas = [ridge_eta(np.array([mass_kg]), params.perf, o.z_m, float(np.hypot(v, o.vz_ms)),
-                      o.vz_ms, accel, params.conditions(o))[0]
-            for o, v in zip(obs, va, strict=True)]
-    return float(np.mean(etas))
-
-
-def prior_density(mass_kg: np.ndarray, eta: np.ndarray, params: FilterParams,
-                  thrust_error: float) -> np.ndarray:
-    """Eq. 27's prior of (m, η_eff): m uniform, η ~ U(η_min(m), 1) · τ (``core.mass.filter``)."""
-    low = eta_min(mass_kg, params.perf)
-    if thrust_error == 0.0:
-        return ((eta >= low) & (eta <= 1.0)) / (1.0 - low)
-    u = low[:, None] + np.linspace(0.0, 1.0, 401)[None, :] * (1.0 - low[:, None])
-    z = (eta[:, None] / u - 1.0) / thrust_error
-    phi = np.where(np.abs(z) <= ETA_ALLOWANCE_SIGMAS, np.exp(-0.5 * z * z), 0.0)
-    return (phi / u).mean(axis=1) / (thrust_error * np.sqrt(2.0 * np.pi))
 
 
 def main() -> None:
@@ -127,12 +102,16 @@ def main() -> None:
               f"{e_all[sel][k]:.3f} |")
     print("\n| | mass | error | σ | η |\n|---|---:|---:|---:|---:|")
     for te in sorted({0.0, SIM_THRUST_ERROR}):
-        w = prior_density(m_all, e_all, params, te) * np.exp(le)
+        w = prior_density(m_all, e_all, replace(params, thrust_error=te)) * np.exp(le)
         w /= w.sum()
         mean = float(w @ m_all)
         sd = float(np.sqrt(w @ (m_all - mean) ** 2))
         print(f"| reference, σ_T {te:g} | {mean:,.0f} kg | {100 * (mean / truth - 1):+.1f} % | "
               f"{sd:,.0f} kg | {float(w @ e_all):.3f} |")
+        sp = segment_posterior(obs, replace(params, thrust_error=te))
+        print(f"| segment posterior (EKF), σ_T {te:g} | {sp.mass_kg:,.0f} kg | "
+              f"{100 * (sp.mass_kg / truth - 1):+.1f} % | {sp.mass_std_kg:,.0f} kg | "
+              f"{sp.eta_mean:.3f} |")
         for seed in range(2):
             e = estimate_mass(flight, particles=args.filter_particles, seed=seed,
                               thrust_error=te, segment_choice=case.choices[0])

@@ -31,6 +31,7 @@ from core.mass import (
     prepare_mass_run,
     run_mass_filter,
 )
+from core.mass.segment_posterior import SegmentPosterior, segment_posterior
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
 from viz_app.run_cache import SharedMassRun
@@ -62,6 +63,9 @@ class MassRunner:
         self.error = ""
         self.run: MassRun | None = None  # what the current run runs (the chosen model's)
         self.evidence: dict[str, dict[str, float | None]] | None = None  # noise "evidence"
+        self.posterior: SegmentPosterior | None = None  # of the finished run, on demand
+        self.posterior_note = ""  # "computing…", or why there is none
+        self._key: Hashable | None = None  # the current run's key in the run cache
         self.thread: threading.Thread | None = None
         self.closed = False
 
@@ -77,6 +81,8 @@ class MassRunner:
             self.settings = settings
             self.snapshots, self.total, self.error = [], 0, ""
             self.run, self.evidence = None, None
+            self.posterior, self.posterior_note = None, ""
+            self._key = (self.target, self.aircraft, settings, wind.settings if wind else None)
         th = threading.Thread(target=self._work, args=(gen, settings, wind), daemon=True,
                               name=f"{self.name}-{gen}")
         self.thread = th
@@ -89,7 +95,8 @@ class MassRunner:
             self.target, self.aircraft = target, aircraft
             self.snapshots, self.total, self.error = [], 0, ""
             self.segment = self.truth = self.params = None
-            self.run = self.evidence = None
+            self.run = self.evidence = self.posterior = None
+            self.posterior_note = ""
 
     def close(self) -> None:
         with self.lock:
@@ -189,6 +196,32 @@ class MassRunner:
             log.warning("mass filter failed: %s", exc)
             shared.publish(error=str(exc), finished=True)
         self.app.cache.forget(key, shared)
+
+    def want_posterior(self) -> None:
+        """Compute the finished run's segment posterior in the background (once per run for
+        every tab, through the run cache); the listener hears when it is there."""
+        with self.lock:
+            if not self.done or self.run is None or self.posterior is not None \
+                    or self.posterior_note:
+                return
+            gen, run, key = self.generation, self.run, self._key
+            self.posterior_note = "computing the segment posterior…"
+        threading.Thread(target=self._posterior, args=(gen, run, key), daemon=True,
+                         name=f"{self.name}-posterior-{gen}").start()
+
+    def _posterior(self, gen: int, run: MassRun, key: Hashable) -> None:
+        post, note = None, ""
+        try:
+            post = self.app.cache.posterior(key, lambda: segment_posterior(
+                run.segment.observations, run.params))
+        except Exception as exc:
+            log.warning("segment posterior failed: %s", exc)
+            note = f"no segment posterior: {exc}"
+        with self.lock:
+            if not self._current(gen):
+                return
+            self.posterior, self.posterior_note = post, note
+            self.listener()
 
     # --- reading ------------------------------------------------------------------------------
 

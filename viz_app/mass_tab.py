@@ -50,6 +50,7 @@ class MassTab:
         c.reset.on_click(guard.callback(self.reset))
         c.goto_climb.on_click(guard.callback(self.goto_climb))
         c.follow.on_update(guard.callback(self.show))
+        self.panel.show_posterior.on_update(guard.callback(self.on_posterior_box))
         self._enable()
 
     @property
@@ -165,8 +166,19 @@ class MassTab:
             if self.panel is not None:
                 self.panel.progress(len(r.snapshots), r.total)
         c.status.content = self.status()
+        if self.panel.show_posterior.value:
+            r.want_posterior()
+        self.panel.set_posterior(r.posterior, r.posterior_note)
         self.show()
         self._on_step()
+
+    def on_posterior_box(self) -> None:
+        """The segment posterior ticked or not: compute it once the run is done, redraw."""
+        with self.guard.lock:
+            if self.panel.show_posterior.value:
+                self.runner.want_posterior()
+            self.panel.set_posterior(self.runner.posterior, self.runner.posterior_note)
+            self.show()
 
     # --- views --------------------------------------------------------------------------------
 

@@ -3,11 +3,12 @@ wind estimate and each particle-filter run once.
 
 :class:`RunCache` belongs to the server's :class:`viz_app.app_data.AppData`. Wind estimates are
 keyed by their :class:`core.wind.WindSettings` (frozen, hashable) and computed under a per-key
-lock (:class:`viz_app.once_per_key.OncePerKey`), so 30 tabs connecting at once run the filter
-once. A particle-filter run is keyed by (target, type, :class:`core.mass.MassSettings`, wind
-settings) and shared while it is still running: the first tab's thread computes it into a
-:class:`SharedMassRun`, the others follow its snapshots as they come. Both are bounded:
-wind by count (``WIND_ENTRIES``), mass by the bytes of the snapshots' particle arrays
+lock (:class:`viz_app.once_per_key.LruOnce`), so 30 tabs connecting at once run the filter
+once; so is each run's segment posterior, on demand. A particle-filter run is keyed by (target,
+type, :class:`core.mass.MassSettings`, wind settings) and shared while it is still running:
+the first tab's thread computes it into a :class:`SharedMassRun`, the others follow its
+snapshots as they come. All are bounded: wind and posteriors by count (``WIND_ENTRIES``,
+``POSTERIOR_ENTRIES``), mass by the bytes of the snapshots' particle arrays
 (``MASS_BYTES``); the least recently used goes first (a tab that holds it keeps its own
 reference; nothing a tab shows disappears).
 """
@@ -23,10 +24,12 @@ from typing import Any
 import numpy as np
 
 from core.mass import FilterParams, MassRun, MassSnapshot
+from core.mass.segment_posterior import SegmentPosterior
 from core.wind import WindEstimate, WindSettings
-from viz_app.once_per_key import OncePerKey
+from viz_app.once_per_key import LruOnce
 
 WIND_ENTRIES = 16
+POSTERIOR_ENTRIES = 16
 MASS_BYTES = 768 * 2**20
 
 
@@ -80,28 +83,31 @@ class RunCache:
     def __init__(self, wind_entries: int = WIND_ENTRIES, mass_bytes: int = MASS_BYTES) -> None:
         self.wind_entries, self.mass_bytes = wind_entries, mass_bytes
         self._lock = threading.Lock()
-        self._wind: OrderedDict[WindSettings, WindEstimate] = OrderedDict()
-        self._wind_once: OncePerKey[WindEstimate] = OncePerKey(self._lock)
+        self._wind: LruOnce[WindEstimate] = LruOnce(self._lock, wind_entries)
+        self._posterior: LruOnce[SegmentPosterior] = LruOnce(self._lock, POSTERIOR_ENTRIES)
         self._mass: OrderedDict[Hashable, SharedMassRun] = OrderedDict()
-        self.wind_runs = 0  # estimates computed (tests, benchmarks)
         self.mass_runs = 0  # particle-filter runs started
 
     def wind(self, settings: WindSettings, compute: Callable[[], WindEstimate]
              ) -> WindEstimate:
-        """The estimate of ``settings``, computed once however many tabs ask at once."""
-        def lookup() -> WindEstimate | None:
-            hit = self._wind.get(settings)
-            if hit is not None:
-                self._wind.move_to_end(settings)
-            return hit
+        """The estimate of ``settings``, computed once however many tabs ask at once (an error
+        in ``compute`` propagates and nothing is kept)."""
+        return self._wind.get(settings, compute)
 
-        def store(est: WindEstimate) -> None:  # an error in compute stores nothing
-            self.wind_runs += 1
-            self._wind[settings] = est
-            while len(self._wind) > self.wind_entries:
-                self._wind.popitem(last=False)
+    def posterior(self, key: Hashable, compute: Callable[[], SegmentPosterior]
+                  ) -> SegmentPosterior:
+        """The segment posterior of the run ``key`` (``core.mass.segment_posterior``), computed
+        once however many tabs ask."""
+        return self._posterior.get(key, compute)
 
-        return self._wind_once.get(settings, lookup, compute, store)
+    @property
+    def wind_runs(self) -> int:
+        """Wind estimates computed (tests, benchmarks)."""
+        return self._wind.computed
+
+    @property
+    def posterior_runs(self) -> int:
+        return self._posterior.computed
 
     def mass(self, key: Hashable) -> tuple[SharedMassRun, bool]:
         """The shared run of ``key`` and whether the caller must compute it (a new one)."""

@@ -1,8 +1,8 @@
 """What a class sees in Chromium: every time plot's x axis within the file's span (the
-intermittent 0..80,000,000 axis), no tick label cut by its axis, and the Mass tab on a file
-without a typecode: its controls wait, with the reason, until the type is picked in the app.
-Screenshots of the page and of every plot go where VIZ_APP_SCREENSHOT_DIR says (none
-without it)."""
+intermittent 0..80,000,000 axis), no tick label cut by its axis, the segment posterior ticked
+in the Mass tab and drawn in its cloud, and the Mass tab on a file without a typecode: its
+controls wait, with the reason, until the type is picked in the app. Screenshots of the page
+and of every plot go where VIZ_APP_SCREENSHOT_DIR says (none without it)."""
 
 from __future__ import annotations
 
@@ -80,6 +80,12 @@ def _time_axes_in_span(app: App, shots: Path | None, name: str) -> None:
             wait_until(lambda: s.mass.runner.done, timeout=180)
         _check_axes(_drawn(page, MASS_TITLES), s.mass.panel.span_s, "s")
         _plot_shots(page, shots, f"{name}-mass")
+        if s.mass.available:  # the segment posterior, ticked in the page, drawn in the cloud
+            page.get_by_text("Segment posterior (no kernel)", exact=True).click()
+            wait_until(lambda: s.mass.runner.posterior is not None, timeout=180)
+            page.get_by_text("magenta: segment posterior", exact=False).first.wait_for(
+                timeout=60_000)
+            _plot_shots(page, shots, f"{name}-mass-posterior")
 
 
 def test_time_axes_within_the_span_on_sample(tmp_path: Path) -> None:

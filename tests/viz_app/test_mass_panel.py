@@ -102,3 +102,34 @@ def test_progress_and_missing_data(server) -> None:
     assert not panel.progress_bar.visible
     panel.show([], 0, None)
     assert "not available" in panel.status.content
+
+
+def test_segment_posterior_is_drawn_only_when_ticked(server, real_snapshots) -> None:
+    """The ridge and the mean ±2σ of a segment posterior, in the cloud, when the box is ticked;
+    the subtitle says why there is none yet."""
+    from core.mass.segment_posterior import SegmentPosterior
+
+    masses = np.array([55_000.0, 60_000.0, 65_000.0])
+    eta = np.array([[0.90, 0.91], [0.95, 0.96], [1.00, 1.01]])
+    ll = np.array([[0.0, -1.0], [-5.0, 0.0], [0.0, -9.0]])
+    weights = np.array([[0.1, 0.0], [0.1, 0.6], [0.2, 0.0]])
+    post = SegmentPosterior(masses, eta, ll, np.ones_like(eta), weights)
+    panel = MassPanel(server.gui, server.scene)
+    panel.set_posterior(post)
+    panel.show(real_snapshots, 10, None)
+    names = [tr.name for tr in panel.cloud_plot.figure.data]
+    assert "segment posterior" not in names
+    panel.show_posterior.value = True
+    panel.show(real_snapshots, 10, None)
+    fig = panel.cloud_plot.figure
+    mark = next(tr for tr in fig.data if tr.name == "segment posterior")
+    assert mark.x[0] == pytest.approx(post.mass_kg) and mark.y[0] == pytest.approx(post.eta_mean)
+    band = next(tr for tr in fig.data if tr.name == "segment posterior ±2σ")
+    assert all(abs(m - post.mass_kg) <= 2 * post.mass_std_kg for m in band.x)
+    assert len(band.x) >= 1
+    ridge = next(tr for tr in fig.data if tr.name == "segment's ridge")
+    np.testing.assert_allclose(ridge.y, [0.90, 0.96, 1.00])  # the most likely η of each mass
+    assert f"{post.mass_kg:,.0f}" in fig.layout.title.text
+    panel.set_posterior(None, "computing the segment posterior…")
+    panel.show(real_snapshots, 10, None)
+    assert "computing" in panel.cloud_plot.figure.layout.title.text

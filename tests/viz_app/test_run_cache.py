@@ -7,6 +7,8 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
+import pytest
+
 from core.wind import WindSettings
 from tests.viz_app.test_session import args_for, climb_file, connect, tab, wait_for  # noqa: F401
 from viz_app.run_cache import RunCache, SharedMassRun
@@ -87,3 +89,33 @@ def test_a_run_nobody_follows_stops() -> None:
     cache.leave(run)
     assert run.followers == 0
     assert isinstance(run, SharedMassRun)
+
+
+def test_segment_posterior_on_demand_once_for_two_tabs(climb_file: Path) -> None:  # noqa: F811
+    """Ticking the segment posterior computes it once the run is done, once for both tabs, and
+    its mean is the one core.mass.segment_posterior gives on the same run."""
+    from core.mass.segment_posterior import segment_posterior
+
+    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
+    cache = app.data.cache
+    try:
+        (c1, s1), (c2, s2) = connect(app), connect(app)
+        try:
+            wait_for(lambda: s1.mass.runner.done and s2.mass.runner.done)
+            assert s1.mass.runner.posterior is None and cache.posterior_runs == 0
+            s1.mass.panel.show_posterior.value = True
+            wait_for(lambda: s1.mass.runner.posterior is not None, 60)
+            s2.mass.panel.show_posterior.value = True
+            wait_for(lambda: s2.mass.runner.posterior is not None, 60)
+            assert cache.posterior_runs == 1
+            assert s2.mass.runner.posterior is s1.mass.runner.posterior
+            run = s1.mass.runner.run
+            ref = segment_posterior(run.segment.observations, run.params)
+            assert s1.mass.runner.posterior.mass_kg == pytest.approx(ref.mass_kg)
+            title = s1.mass.panel.cloud_plot.figure.layout.title.text
+            assert "segment posterior" in title
+        finally:
+            c1.close()
+            c2.close()
+    finally:
+        app.stop()

@@ -34,6 +34,7 @@ import viser
 import viser.uplot as uplot
 
 from core.mass import MassSnapshot
+from core.mass.segment_posterior import SegmentPosterior
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
 SCENE_CAP = 10_000  # particles drawn in the 3-D scene at most (~0.2 s in a software browser)
@@ -41,6 +42,8 @@ DENSITY_BINS = 40
 SCENE_NAME = "/mass/particles"
 BAND = "rgba(31, 119, 180, 0.25)"
 ENVELOPE = "rgba(128, 128, 128, 0.18)"
+POSTERIOR = "#d62fa0"  # the segment posterior (magenta)
+POSTERIOR_BAND = "rgba(214, 47, 160, 0.3)"  # its ±2σ along the ridge
 Y_AXIS_PX = 62  # room for "100,000" left of a time plot
 ETA_RANGE = (0.8, 1.0)  # η_min(m) of eq. 27 spans [0.8, 1]
 
@@ -127,6 +130,14 @@ class MassPanel:
             "Autoscale the cloud", False,
             hint="Off: m on OEW–MTOW and η on [0.8, 1] (eq. 27), so a collapse shows")
         self.autoscale.on_update(lambda _: self.redraw())
+        self.show_posterior = gui.add_checkbox(
+            "Segment posterior (no kernel)", False,
+            hint="Where the whole segment and the prior put (m, η) with m and η held fixed, "
+                 "without the kernel that lets the cloud forget the segment's start: the "
+                 "segment's ridge, its ±2σ (thick) and the mean, in magenta (about 3 s "
+                 "to compute)")
+        self.posterior: SegmentPosterior | None = None  # drawn while show_posterior is ticked
+        self.posterior_note = ""  # shown in the cloud's subtitle while ticked
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
         self.ess_plot = gui.add_uplot(
@@ -183,8 +194,12 @@ class MassPanel:
         """The cloud's fixed mass axis (the run's aircraft)."""
         self.limits = (float(oew_kg), float(mtow_kg))
 
+    def set_posterior(self, post: SegmentPosterior | None, note: str = "") -> None:
+        """The segment posterior to draw while its box is ticked (None: ``note`` says why)."""
+        self.posterior, self.posterior_note = post, note
+
     def redraw(self) -> None:
-        """The last step shown, again (the autoscale toggle)."""
+        """The last step shown, again (the autoscale and posterior toggles)."""
         last = self._last
         if last is not None:
             self.show(*last)
@@ -269,19 +284,45 @@ class MassPanel:
                 x=ridge[0], y=ridge[1], mode="lines", line=dict(color="#ff7f0e", dash="dash"),
                 name="m–η ridge", hovertemplate="ridge: m %{x:.0f} kg, η %{y:.3f}"
                                                 "<extra>same acceleration</extra>"))
+        note = ""
+        if self.show_posterior.value:
+            note = self._add_posterior(fig)
         mt, et = truth.get("mass_kg"), truth.get("eta")
         if mt is not None and et is not None:
             fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers",
                                      marker=dict(symbol="x", size=12, color="#d62728"),
                                      hovertemplate="truth<extra></extra>"))
         fig.update_layout(title_text=f"Particles (m, η)<br><sup>{len(keep):,} of {snap.n:,} "
-                                     "shown; colour: weight</sup>")
+                                     f"shown; colour: weight{note}</sup>")
         if self.limits is not None and not self.autoscale.value:
             lo, hi = self.limits
             pad = 0.02 * (hi - lo)
             fig.update_xaxes(range=[lo - pad, hi + pad])
             fig.update_yaxes(range=[ETA_RANGE[0] - 0.005, ETA_RANGE[1] + 0.005])
         return fig
+
+    def _add_posterior(self, fig: go.Figure) -> str:
+        """The segment posterior's ridge, ±2σ and mean (magenta); the subtitle's words for it."""
+        post = self.posterior
+        if post is None:
+            return f"; {self.posterior_note or 'segment posterior: waits for the run to end'}"
+        rm, re_ = post.ridge()
+        fig.add_trace(go.Scatter(
+            x=rm, y=re_, mode="lines", line=dict(color=POSTERIOR, width=1.5),
+            name="segment's ridge", hovertemplate="whole segment's ridge: m %{x:.0f} kg, "
+                                                  "η %{y:.3f}<extra></extra>"))
+        two = np.abs(rm - post.mass_kg) <= 2 * post.mass_std_kg  # ±2σ along the ridge
+        fig.add_trace(go.Scatter(
+            x=rm[two], y=re_[two], mode="lines", line=dict(color=POSTERIOR_BAND, width=8),
+            name="segment posterior ±2σ", hoverinfo="skip"))
+        fig.add_trace(go.Scatter(
+            x=[post.mass_kg], y=[post.eta_mean], mode="markers",
+            marker=dict(symbol="diamond", size=11, color=POSTERIOR,
+                        line=dict(color="white", width=1)),
+            name="segment posterior", hovertemplate="segment posterior (no kernel): m "
+            "%{x:.0f} kg, η %{y:.3f}<extra></extra>"))
+        return (f"; magenta: segment posterior {post.mass_kg:,.0f} ± "
+                f"{2 * post.mass_std_kg:,.0f} kg (2σ)")
 
     def _draw_scene(self, snap: MassSnapshot) -> None:
         if self.scene_units_per_m is None or self.scene is None:

@@ -1,0 +1,236 @@
+"""The posterior of (m, η) on one climb segment without a kernel: a check on the particle filter.
+
+The particle filter moves m and η with a kernel at every step (eq. 40 or Liu–West), and so
+forgets what the start of the segment said about the place along the m–η ridge (README, "What
+either kernel costs"). This module computes what the same model, data and prior say with m and
+η held fixed, as static parameters:
+
+    p(m, η | y_0:T) ∝ p(y_1:T | y_0, m, η) · π(m, η)
+
+- p(y_1:T | y_0, m, η): the evidence of the other eight states (position, altitude, airspeed,
+  vertical rate, wind) under the filter's own process model (eq. 13–26, AR(1) of eq. 18–19,
+  the heading kernel σ_ψ of eq. 40 as process noise on the airspeed's direction) and noise
+  model (eq. 38), computed by an extended Kalman filter per (m, η) node: a Gaussian
+  approximation where the particle filter estimates it by Monte Carlo
+  (``scripts/mass_reference_posterior.py``; they agree to about 1 nat near the ridge, tested).
+  The initial covariance is the particle filter's (Algorithm 1 line 9: N(y_0, Σ_n), the
+  airspeed drawn as ground speed minus wind); the Jacobian is taken by forward differences.
+- π(m, η): the filter's prior: m ~ U(OEW, MTOW) (line 6), η ~ U(η_min(m), 1) (eq. 27, or the
+  reduced-thrust take-off band), times τ ~ N(1, σ_T²) cut at ±2.5 σ_T (the thrust-model error;
+  ``core.mass.filter``).
+
+The grid: ``masses`` cell centres over [OEW, MTOW]; at each mass, η is searched coarsely
+around the ridge (eq. 21 solved for η at every second, :func:`ridge_centre`), then finely
+around the coarse maximum, over the η the coarse pass found within ``FINE_DROP`` nats of it
+(the likelihood's width in η at one mass is ~0.001–0.005).
+This is not in the paper: it is a tool to tell a kernel's bias from what the data allow.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.mass.dynamics import Conditions, PointMassState, advance, ridge_eta
+from core.mass.filter import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
+from core.mass.noise import Observable
+
+COARSE_HALF_WIDTH = 0.08  # η either side of the ridge centre, first pass
+COARSE_POINTS = 33
+FINE_POINTS = 41  # η nodes of the second pass, around the first pass's maximum
+FINE_DROP = 15.0  # nats: the second pass spans the first pass's nodes within this of the maximum
+# where y_0 lacks v_z or the wind: the particle filter's fallback (core.mass.filter.initialise)
+FALLBACK = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0), Observable.VWY: (0.0, 10.0)}
+
+
+@dataclass(frozen=True)
+class SegmentPosterior:
+    """p(m, η | y) on a grid: ``masses_kg`` (M,), ``eta`` (M, E) nodes at each mass."""
+
+    masses_kg: np.ndarray
+    eta: np.ndarray
+    log_likelihood: np.ndarray  # (M, E), log p(y_1:T | y_0, m, η)
+    prior: np.ndarray  # (M, E), π(m, η) (density)
+    weights: np.ndarray  # (M, E), posterior mass of each node, sums to 1
+
+    @property
+    def mass_kg(self) -> float:
+        return float(np.sum(self.weights.sum(axis=1) * self.masses_kg))
+
+    @property
+    def mass_std_kg(self) -> float:
+        d = self.masses_kg - self.mass_kg
+        return float(np.sqrt(np.sum(self.weights.sum(axis=1) * d * d)))
+
+    @property
+    def eta_mean(self) -> float:
+        return float(np.sum(self.weights * self.eta))
+
+    @property
+    def eta_std(self) -> float:
+        d = self.eta - self.eta_mean
+        return float(np.sqrt(np.sum(self.weights * d * d)))
+
+    def ridge(self, share: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+        """The whole segment's m–η ridge: the most likely η at each mass, over the masses whose
+        posterior share is at least ``share`` of the largest."""
+        marginal = self.mass_marginal
+        keep = marginal >= share * marginal.max()
+        rows = np.flatnonzero(keep)
+        return self.masses_kg[rows], self.eta[rows, self.log_likelihood[rows].argmax(axis=1)]
+
+    @property
+    def mass_marginal(self) -> np.ndarray:
+        """Posterior mass of each grid mass (M,)."""
+        return self.weights.sum(axis=1)
+
+    @property
+    def most_likely(self) -> tuple[float, float]:
+        """(m, η) of the largest likelihood on the grid, the prior left out."""
+        i, j = np.unravel_index(int(np.argmax(self.log_likelihood)), self.log_likelihood.shape)
+        return float(self.masses_kg[i]), float(self.eta[i, j])
+
+
+def ridge_centre(observations: Sequence[Observation], params: FilterParams,
+                 mass_kg: float) -> float:
+    """η of the m–η ridge at ``mass_kg``: eq. 21 solved for η at every observed second, with
+    the airspeed's straight-line trend as the acceleration, averaged."""
+    obs = [o for o in observations if np.isfinite([o.z_m, o.vgx_ms, o.vgy_ms, o.vz_ms]).all()]
+    t = np.array([o.t for o in obs])
+    va = np.array([np.hypot(o.vgx_ms - _or0(o.vwx_ms), o.vgy_ms - _or0(o.vwy_ms)) for o in obs])
+    accel = float(np.polyfit(t - t[0], va, 1)[0]) if len(obs) > 1 else 0.0
+    etas = [ridge_eta(np.array([mass_kg]), params.perf, o.z_m, float(np.hypot(v, o.vz_ms)),
+                      o.vz_ms, accel, params.conditions(o))[0]
+            for o, v in zip(obs, va, strict=True)]
+    return float(np.mean(etas))
+
+
+def _or0(x: float) -> float:
+    return x if np.isfinite(x) else 0.0
+
+
+def prior_density(mass_kg: np.ndarray, eta: np.ndarray, params: FilterParams) -> np.ndarray:
+    """π(m, η) of the particle filter (module docstring), up to a constant; m in [OEW, MTOW]."""
+    low = np.broadcast_to(params.eta_bounds(mass_kg, widened=False)[0], np.shape(eta))
+    eta = np.asarray(eta, dtype=np.float64)
+    width = np.maximum(1.0 - low, 1e-9)
+    s = params.thrust_error
+    if s == 0.0:
+        return ((eta >= low) & (eta <= 1.0)) / width
+    # η = u τ: ∫ U(u; low, 1) N(η/u; 1, s²)/u du by the midpoint rule over u
+    u = low[..., None] + (np.arange(200) + 0.5)[None, :] / 200 * width[..., None]
+    z = (eta[..., None] / u - 1.0) / s
+    phi = np.where(np.abs(z) <= ETA_ALLOWANCE_SIGMAS, np.exp(-0.5 * z * z), 0.0)
+    return (phi / u).mean(axis=-1) / (s * np.sqrt(2.0 * np.pi))
+
+
+def _initial(y0: Observation, params: FilterParams, nodes: int
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """x_0 (G, 8) and P_0 (G, 8, 8) as the particle filter draws them (line 9)."""
+    y = y0.vector.copy()
+    var = params.noise.sigmas ** 2 + np.asarray(y0.extra_var)
+    for j, (mu, s) in FALLBACK.items():
+        if not np.isfinite(y[j]):
+            y[j], var[j] = mu, s * s
+    x = np.array([0.0, 0.0, y[Observable.Z], y[Observable.VGX] - y[Observable.VWX],
+                  y[Observable.VGY] - y[Observable.VWY], y[Observable.VZ], y[Observable.VWX],
+                  y[Observable.VWY]])
+    p = np.diag(var.astype(np.float64))
+    p[3, 3] += var[Observable.VWX]  # v_a = ṽ_g − ṽ_w
+    p[4, 4] += var[Observable.VWY]
+    p[3, 6] = p[6, 3] = -var[Observable.VWX]
+    p[4, 7] = p[7, 4] = -var[Observable.VWY]
+    return np.repeat(x[None], nodes, axis=0), np.repeat(p[None], nodes, axis=0)
+
+
+# state order of the EKF: x, y, z, v_ax, v_ay, v_z, v_wx, v_wy; observation order: Observable
+OBSERVE = np.eye(8)
+OBSERVE[Observable.VGX, 6] = OBSERVE[Observable.VGY, 7] = 1.0  # ṽ_g = v_a + v_w (eq. 34)
+
+
+def log_likelihood(observations: Sequence[Observation], params: FilterParams,
+                   mass_kg: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    """log p(y_1:T | y_0, m, η) of each node (m_g, η_g) by an extended Kalman filter (G,)."""
+    m = np.asarray(mass_kg, dtype=np.float64).ravel()
+    e = np.asarray(eta, dtype=np.float64).ravel()
+    nodes, ar = m.size, params.ar
+    x, p = _initial(observations[0], params, nodes)
+    ox, oy = observations[0].x_m, observations[0].y_m
+    sigma_psi = np.deg2rad(params.sigma_kernel_psi_deg)
+    total = np.zeros(nodes)
+    t_prev = observations[0].t
+    for o in observations[1:]:
+        dt, t_prev = o.t - t_prev, o.t
+        cond = params.conditions(o)
+        alpha = np.array([ar.alpha_vz, ar.alpha_wx, ar.alpha_wy]) ** dt
+
+        def f(s: np.ndarray, dt: float = dt, cond: Conditions = cond,
+              alpha: np.ndarray = alpha) -> np.ndarray:
+            st = PointMassState(m, e, *(s[:, k] for k in range(8)))
+            nx = advance(st, params.perf, dt, cond)  # eq. 13–17
+            return np.column_stack([nx.x_m, nx.y_m, nx.z_m, nx.vax_ms, nx.vay_ms,
+                                    s[:, 5:8] * alpha])  # eq. 18–19, their mean
+
+        fx = f(x)
+        jac = np.empty((nodes, 8, 8))
+        for k in range(8):
+            h = 1e-5 * max(1.0, float(np.abs(x[:, k]).mean()))
+            xp = x.copy()
+            xp[:, k] += h
+            jac[:, :, k] = (f(xp) - fx) / h
+        q = np.zeros((nodes, 8, 8))
+        for k, sigma in zip((5, 6, 7), (ar.sigma_vz, ar.sigma_wx, ar.sigma_wy), strict=True):
+            q[:, k, k] = sigma * sigma * dt
+        g = np.column_stack([fx[:, 4], -fx[:, 3]])  # d v_a / d ψ (lines 26–28)
+        q[:, 3:5, 3:5] += sigma_psi ** 2 * g[:, :, None] * g[:, None, :]
+        x, p = fx, jac @ p @ jac.transpose(0, 2, 1) + q
+        y = o.vector.copy()
+        y[Observable.X] -= ox
+        y[Observable.Y] -= oy
+        seen = np.isfinite(y)
+        if not seen.any():
+            continue
+        h_obs = OBSERVE[seen]
+        r = np.diag((params.noise.sigmas ** 2 + np.asarray(o.extra_var))[seen])
+        innovation = y[seen][None, :] - x @ h_obs.T
+        s_cov = h_obs @ p @ h_obs.T + r
+        s_inv = np.linalg.inv(s_cov)
+        _, logdet = np.linalg.slogdet(s_cov)
+        total -= 0.5 * (np.einsum("gi,gij,gj->g", innovation, s_inv, innovation) + logdet
+                        + seen.sum() * np.log(2.0 * np.pi))
+        gain = p @ h_obs.T @ s_inv
+        x = x + np.einsum("gij,gj->gi", gain, innovation)
+        p = p - gain @ h_obs @ p
+        p = 0.5 * (p + p.transpose(0, 2, 1))
+    return total
+
+
+def segment_posterior(observations: Sequence[Observation], params: FilterParams,
+                      masses: int = 60) -> SegmentPosterior:
+    """p(m, η | y) on one segment, on ``masses`` masses × ``FINE_POINTS`` η (module doc)."""
+    if len(observations) < 2:
+        raise ValueError("the segment posterior needs at least two observations")
+    perf = params.perf
+    step = (perf.mtow_kg - perf.oew_kg) / masses
+    grid_m = perf.oew_kg + (np.arange(masses) + 0.5) * step
+    centres = np.array([ridge_centre(observations, params, float(mk)) for mk in grid_m])
+    coarse = centres[:, None] + np.linspace(-COARSE_HALF_WIDTH, COARSE_HALF_WIDTH,
+                                            COARSE_POINTS)[None, :]
+    ll = log_likelihood(observations, params, np.repeat(grid_m, COARSE_POINTS), coarse)
+    ll = ll.reshape(masses, COARSE_POINTS)
+    best = coarse[np.arange(masses), ll.argmax(axis=1)]
+    near = ll >= ll.max(axis=1, keepdims=True) - FINE_DROP
+    half = float(np.abs(coarse - best[:, None])[near].max()) + 2 * COARSE_HALF_WIDTH / (
+        COARSE_POINTS - 1)  # one coarse step beyond the farthest near node
+    fine = best[:, None] + np.linspace(-half, half, FINE_POINTS)[None, :]
+    ll = log_likelihood(observations, params, np.repeat(grid_m, FINE_POINTS),
+                        fine).reshape(masses, FINE_POINTS)
+    prior = prior_density(grid_m[:, None], fine, params)
+    with np.errstate(divide="ignore"):
+        log_post = ll - ll.max() + np.log(prior)
+    if not np.isfinite(log_post).any():
+        raise ValueError("the segment's likelihood lies outside the prior of eq. 27 everywhere")
+    w = np.exp(log_post - log_post.max())
+    return SegmentPosterior(grid_m, fine, ll, prior, w / w.sum())

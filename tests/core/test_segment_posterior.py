@@ -1,0 +1,165 @@
+"""The segment posterior: its EKF against filterpy, its evidence against the particle filter's,
+its prior against the filter's initialisation, and its answer against simulated truth."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from filterpy.kalman import KalmanFilter
+
+from core.mass import initialise, prepare_mass_run, step
+from core.mass.dynamics import PointMassState, propagate
+from core.mass.segment_posterior import (
+    OBSERVE,
+    log_likelihood,
+    prior_density,
+    ridge_centre,
+    segment_posterior,
+)
+from scripts.evaluate_mass import SIM_CASES, simulate_case
+
+
+def _case(name: str, thrust_error: float = 0.02, particles: int = 1000):
+    case = next(c for c in SIM_CASES if c.name == name)
+    run = prepare_mass_run(simulate_case(case), particles=particles, thrust_error=thrust_error,
+                           segment_choice=case.choices[0])
+    return run.segment.observations, run.params, float(run.segment.truth_mass_kg)
+
+
+@pytest.fixture(scope="module")
+def b737():
+    return _case("B737 290 kt CAS hold, ISA, NAC")
+
+
+def test_ekf_log_likelihood_equals_filterpy_with_an_independent_jacobian(b737) -> None:
+    """filterpy's Kalman filter, fed f(x) from the filter's own propagate() (no noise) and a
+    central-difference Jacobian, gives the same log-likelihood as the module's EKF."""
+    obs, params, truth = b737
+    obs = obs[:40]
+    m, e = truth, ridge_centre(obs, params, truth)
+    ours = float(log_likelihood(obs, params, np.array([m]), np.array([e]))[0])
+
+    y0 = obs[0].vector
+    var0 = params.noise.sigmas ** 2
+    kf = KalmanFilter(dim_x=8, dim_z=8)
+    kf.x = np.array([0.0, 0.0, y0[2], y0[3] - y0[6], y0[4] - y0[7], y0[5], y0[6], y0[7]])
+    p0 = np.diag(var0)
+    p0[3, 3] += var0[6]
+    p0[4, 4] += var0[7]
+    p0[3, 6] = p0[6, 3] = -var0[6]
+    p0[4, 7] = p0[7, 4] = -var0[7]
+    kf.P = p0
+
+    def f(x: np.ndarray, dt: float, cond) -> np.ndarray:
+        st = PointMassState(*(np.array([v]) for v in (m, e, *x)))
+        nx = propagate(st, params.perf, params.ar, dt, cond=cond)
+        return np.array([float(getattr(nx, k)[0]) for k in (
+            "x_m", "y_m", "z_m", "vax_ms", "vay_ms", "vz_ms", "vwx_ms", "vwy_ms")])
+
+    total, t_prev = 0.0, obs[0].t
+    psi = np.deg2rad(params.sigma_kernel_psi_deg)
+    for o in obs[1:]:
+        dt, t_prev = o.t - t_prev, o.t
+        cond = params.conditions(o)
+        jac = np.empty((8, 8))
+        for k in range(8):
+            h = 1e-4 * max(1.0, abs(kf.x[k]))
+            up, down = kf.x.copy(), kf.x.copy()
+            up[k] += h
+            down[k] -= h
+            jac[:, k] = (f(up, dt, cond) - f(down, dt, cond)) / (2 * h)
+        fx = f(kf.x, dt, cond)
+        q = np.diag([0, 0, 0, 0, 0, params.ar.sigma_vz ** 2, params.ar.sigma_wx ** 2,
+                     params.ar.sigma_wy ** 2]) * dt
+        g = np.array([fx[4], -fx[3]])
+        q[3:5, 3:5] += psi ** 2 * np.outer(g, g)
+        kf.predict(F=jac, Q=q)
+        kf.x = fx
+        y = o.vector - np.array([obs[0].x_m, obs[0].y_m, 0, 0, 0, 0, 0, 0])
+        kf.update(y, R=np.diag(params.noise.sigmas ** 2), H=OBSERVE)
+        total += float(kf.log_likelihood)
+    assert ours == pytest.approx(total, abs=0.05)
+
+
+def test_ekf_evidence_ratios_agree_with_the_particle_filters() -> None:
+    """Between a light node on the ridge and one at the truth, the EKF's log-likelihood ratio
+    is the particle filter's (m and η held fixed, 20k particles) to about its Monte-Carlo
+    error; a node off the ridge is far worse in both (there the particle filter's estimate of
+    so poor a fit runs low, as few particles reach the likelihood: only the sign is compared)."""
+    obs, params, truth = _case("B737 1500 ft/min, ISA, NAC")
+    fixed = replace(params, particles=20_000, kernel="paper", sigma_kernel_mass_kg=1e-6,
+                    sigma_kernel_eta=0.0, thrust_error=0.4)
+    light = params.perf.oew_kg + 0.4 * (truth - params.perf.oew_kg)
+    nodes = [(light, ridge_centre(obs, params, light)), (truth, ridge_centre(obs, params, truth)),
+             (truth, ridge_centre(obs, params, truth) + 0.03)]
+    ekf = log_likelihood(obs, params, np.array([n[0] for n in nodes]),
+                         np.array([n[1] for n in nodes]))
+
+    def pf(mass: float, eta: float) -> float:
+        rng = np.random.default_rng(3)
+        state = initialise(obs[0], fixed, rng)
+        n = fixed.particles
+        state = replace(state, particles=state.particles.replace(
+            mass_kg=np.full(n, mass, np.float32), eta=np.full(n, eta, np.float32)))
+        total = 0.0
+        for o in obs[1:]:
+            state, snap = step(state, o, fixed, rng)
+            total += snap.consistency.log_evidence
+        return total
+
+    ref = np.array([pf(*n) for n in nodes])
+    d_ekf, d_pf = ekf - ekf[1], ref - ref[1]
+    assert d_ekf[0] < -5 and d_pf[0] < -5, (d_ekf, d_pf)  # this climb says "not that light"
+    assert abs(d_ekf[0] - d_pf[0]) <= 0.25 * abs(d_pf[0]) + 2.0, (d_ekf, d_pf)
+    assert d_ekf[2] < -50 and d_pf[2] < -50, (d_ekf, d_pf)  # off the ridge by 0.03 in η
+
+
+@pytest.mark.parametrize("thrust_error,takeoff", [(0.0, False), (0.02, False), (0.1, False),
+                                                  (0.1, True)])
+def test_prior_is_a_density_in_eta_at_every_mass(b737, thrust_error: float,
+                                                  takeoff: bool) -> None:
+    """∫ π(η | m) dη = 1, and its mean is that of the filter's own draws (initialise)."""
+    _, params, _ = b737
+    params = replace(params, thrust_error=thrust_error, takeoff_thrust=takeoff,
+                     takeoff_eta_floor=0.75 if takeoff else None, particles=200_000)
+    eta = np.linspace(0.5, 1.5, 40_001)
+    de = eta[1] - eta[0]
+    draws = initialise(_first_obs(b737), params, np.random.default_rng(0)).particles
+    for frac in (0.1, 0.5, 0.9):
+        m = params.perf.oew_kg + frac * (params.perf.mtow_kg - params.perf.oew_kg)
+        dens = prior_density(np.full(eta.size, m), eta, params)
+        assert dens.sum() * de == pytest.approx(1.0, abs=0.02)
+        near = np.abs(draws.mass_kg - m) < 0.01 * (params.perf.mtow_kg - params.perf.oew_kg)
+        mean = float((dens * eta).sum() / dens.sum())
+        assert mean == pytest.approx(float(draws.eta[near].mean()), abs=0.004)
+
+
+def _first_obs(case):
+    return case[0][0]
+
+
+def test_posterior_covers_simulated_truth_and_is_finite_with_gaps(b737) -> None:
+    obs, params, truth = b737
+    post = segment_posterior(obs, params)
+    assert post.weights.sum() == pytest.approx(1.0)
+    assert abs(post.mass_kg - truth) <= 2 * post.mass_std_kg
+    assert 0.01 * truth < post.mass_std_kg < 0.1 * truth
+    # the fine pass holds the likelihood: its edges are far below each mass's maximum
+    ll = post.log_likelihood
+    assert (np.maximum(ll[:, 0], ll[:, -1]) < ll.max(axis=1) - 10).all()
+    gappy = [o if i % 7 else replace(o, vgx_ms=np.nan, vgy_ms=np.nan, z_m=np.nan)
+             for i, o in enumerate(obs)]
+    gappy[0] = obs[0]
+    again = segment_posterior(gappy, params)
+    assert np.isfinite(again.mass_kg) and abs(again.mass_kg - truth) <= 2 * again.mass_std_kg
+
+
+def test_c550_posterior_is_where_the_data_put_it_not_where_the_kernel_drifts() -> None:
+    """The C550 climb flown at η 0.98 with NAC: the posterior lands within 3 % of the truth and
+    its η near 0.98, where the particle filter's kernel drifts to ~0.955 (README)."""
+    obs, params, truth = _case("C550 2000 ft/min, ISA, NAC")
+    post = segment_posterior(obs, params)
+    assert abs(post.mass_kg / truth - 1) < 0.03
+    assert abs(post.eta_mean - 0.98) < 0.015
