@@ -26,12 +26,13 @@ from core.mass import (
     MassRun,
     MassSettings,
     MassSnapshot,
+    SegmentPosterior,
     choose_by_evidence,
     climb_segment,
     prepare_mass_run,
     run_mass_filter,
+    segment_posterior,
 )
-from core.mass.segment_posterior import SegmentPosterior, segment_posterior
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
 from viz_app.run_cache import SharedMassRun

@@ -23,8 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from core.mass import FilterParams, MassRun, MassSnapshot
-from core.mass.segment_posterior import SegmentPosterior
+from core.mass import FilterParams, MassRun, MassSnapshot, SegmentPosterior
 from core.wind import WindEstimate, WindSettings
 from viz_app.once_per_key import LruOnce
 

@@ -11,7 +11,8 @@ One aircraft's climb in, mass and thrust setting with their spread out::
 
 Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterParams`, and
 :func:`run_mass_filter` yields a :class:`MassSnapshot` per second (or :func:`initialise` and
-:func:`step` by hand).
+:func:`step` by hand). :func:`segment_posterior` gives what the segment and the prior say about
+(m, η) without the kernel, a check on the filter's answer.
 """
 
 from core.mass.consistency import StepConsistency, coverage
@@ -53,6 +54,7 @@ from core.mass.segment import (
     WindProfile,
     climb_segment,
 )
+from core.mass.segment_posterior import SegmentPosterior, segment_posterior
 from core.mass.settings import (
     DEFAULT_SEGMENT_CHOICE,
     KERNELS,
@@ -99,6 +101,7 @@ __all__ = [
     "Observation",
     "Performance",
     "PointMassState",
+    "SegmentPosterior",
     "SegmentWindow",
     "StepConsistency",
     "WholeClimbEstimate",
@@ -123,6 +126,7 @@ __all__ = [
     "ridge_of_cloud",
     "run_mass_filter",
     "run_prepared",
+    "segment_posterior",
     "simulate_climb",
     "step",
     "usable_types",

@@ -33,8 +33,7 @@ import plotly.graph_objects as go
 import viser
 import viser.uplot as uplot
 
-from core.mass import MassSnapshot
-from core.mass.segment_posterior import SegmentPosterior
+from core.mass import MassSnapshot, SegmentPosterior
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
 SCENE_CAP = 10_000  # particles drawn in the 3-D scene at most (~0.2 s in a software browser)
