@@ -42,9 +42,9 @@ from core.mass import (
     estimate_whole_climb,
     performance,
     prepare_mass_run,
+    segment_posterior,
     simulate_climb,
 )
-from core.mass.segment_posterior import segment_posterior
 
 ROOT = Path(__file__).resolve().parents[1]
 SIM_THRUST_ERROR = 0.02

@@ -31,9 +31,11 @@ from core.mass import (
     estimate_mass,
     initialise,
     prepare_mass_run,
+    prior_density,
+    ridge_centre,
+    segment_posterior,
     step,
 )
-from core.mass.segment_posterior import prior_density, ridge_centre, segment_posterior
 from scripts.evaluate_mass import SIM_CASES, SIM_THRUST_ERROR, SimCase, simulate_case
 
 WIDE = 0.4  # σ_T of the inner runs: bounds [0.0, 2.0], so no node is clipped

@@ -46,6 +46,30 @@ def test_estimate_decoded_climb_gives_both_keys(tmp_path):
     assert "wind" in data
 
 
+def test_estimate_with_the_segment_posterior(tmp_path, capsys):
+    """--segment-posterior adds the posterior without the kernel, the same as the core's on the
+    same segment (with the wind profile the command used); the whole climb says it has none."""
+    from core import load_flight
+    from core.mass import MassSettings, prepare_mass_run, segment_posterior
+    from core.wind import WindSettings, estimate_wind
+
+    path = SAMPLES / "climb_BAW3AK_LFBO.csv"
+    out = tmp_path / "climb.json"
+    assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
+                 "--segment-posterior", "--json", str(out)]) == 0
+    post = json.loads(out.read_text())["mass"]["segment_posterior"]
+    flight = load_flight(path)
+    run = prepare_mass_run(flight, MassSettings(particles=2000), aircraft="a320",
+                           wind_profile=estimate_wind(flight, WindSettings()))
+    ref = segment_posterior(run.segment.observations, run.params)
+    assert post["mass_kg"] == pytest.approx(ref.mass_kg) and post["eta"] == pytest.approx(
+        ref.eta_mean)
+    assert "segment posterior without the kernel: m = " in capsys.readouterr().out
+    assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
+                 "--segment-choice", "whole", "--segment-posterior"]) == 0
+    assert "no segment posterior for the whole climb" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize(("args", "needle"), [
     (["estimate", "--flight", "no/such/file.csv"], "file not found"),
     (["estimate", "--flight", "pyproject.toml"], "pyproject.toml"),

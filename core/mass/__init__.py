@@ -54,7 +54,12 @@ from core.mass.segment import (
     WindProfile,
     climb_segment,
 )
-from core.mass.segment_posterior import SegmentPosterior, segment_posterior
+from core.mass.segment_posterior import (
+    SegmentPosterior,
+    prior_density,
+    ridge_centre,
+    segment_posterior,
+)
 from core.mass.settings import (
     DEFAULT_SEGMENT_CHOICE,
     KERNELS,
@@ -121,7 +126,9 @@ __all__ = [
     "performance",
     "pick_target",
     "prepare_mass_run",
+    "prior_density",
     "resample",
+    "ridge_centre",
     "ridge_eta",
     "ridge_of_cloud",
     "run_mass_filter",

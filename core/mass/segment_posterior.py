@@ -107,6 +107,11 @@ def ridge_centre(observations: Sequence[Observation], params: FilterParams,
     return float(np.mean(etas))
 
 
+def _finite(ll: np.ndarray) -> np.ndarray:
+    """A node whose filter failed (NaN) counts as impossible."""
+    return np.where(np.isfinite(ll), ll, -np.inf)
+
+
 def _or0(x: float) -> float:
     return x if np.isfinite(x) else 0.0
 
@@ -218,19 +223,21 @@ def segment_posterior(observations: Sequence[Observation], params: FilterParams,
     centres = np.array([ridge_centre(observations, params, float(mk)) for mk in grid_m])
     coarse = centres[:, None] + np.linspace(-COARSE_HALF_WIDTH, COARSE_HALF_WIDTH,
                                             COARSE_POINTS)[None, :]
-    ll = log_likelihood(observations, params, np.repeat(grid_m, COARSE_POINTS), coarse)
-    ll = ll.reshape(masses, COARSE_POINTS)
+    ll = _finite(log_likelihood(observations, params, np.repeat(grid_m, COARSE_POINTS),
+                                coarse).reshape(masses, COARSE_POINTS))
+    if not np.isfinite(ll).any():
+        raise ValueError("the segment's likelihood is not finite at any (m, η)")
     best = coarse[np.arange(masses), ll.argmax(axis=1)]
     near = ll >= ll.max(axis=1, keepdims=True) - FINE_DROP
     half = float(np.abs(coarse - best[:, None])[near].max()) + 2 * COARSE_HALF_WIDTH / (
         COARSE_POINTS - 1)  # one coarse step beyond the farthest near node
     fine = best[:, None] + np.linspace(-half, half, FINE_POINTS)[None, :]
-    ll = log_likelihood(observations, params, np.repeat(grid_m, FINE_POINTS),
-                        fine).reshape(masses, FINE_POINTS)
+    ll = _finite(log_likelihood(observations, params, np.repeat(grid_m, FINE_POINTS),
+                                fine).reshape(masses, FINE_POINTS))
     prior = prior_density(grid_m[:, None], fine, params)
     with np.errstate(divide="ignore"):
         log_post = ll - ll.max() + np.log(prior)
-    if not np.isfinite(log_post).any():
+    if not np.isfinite(ll).any() or not np.isfinite(log_post).any():
         raise ValueError("the segment's likelihood lies outside the prior of eq. 27 everywhere")
     w = np.exp(log_post - log_post.max())
     return SegmentPosterior(grid_m, fine, ll, prior, w / w.sum())

@@ -15,11 +15,14 @@ from core.mass import (
     NOISE_CHOICES,
     RESAMPLERS,
     SEGMENT_CHOICES,
+    MassEstimate,
     MassSettings,
     NotApplicable,
     SegmentWindow,
     WindProfile,
     estimate_segments,
+    prepare_mass_run,
+    segment_posterior,
 )
 
 SEGMENT_FORMS = "T0,T1 in unix s, or +S0,+S1 in s since the aircraft's first report"
@@ -77,6 +80,10 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="relative error σ_T of the thrust model (default "
                    f"{d.thrust_error:g}, measured on recorded A320 climbs; 0.02 suits a flight "
                    "simulated with openap's physics)")
+    g.add_argument("--segment-posterior", action="store_true",
+                   help="also give the segment posterior of (m, η) without the kernel "
+                        "(core.mass.segment_posterior; about 3 s; not for --segment-choice "
+                        "whole)")
 
 
 def run_estimate(args: argparse.Namespace, flight: Flight,
@@ -97,4 +104,18 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
             progress=ProgressBar(1, "mass filter"))
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
-    return est.to_json(), est.summary_lines()
+    out, lines = est.to_json(), est.summary_lines()
+    if getattr(args, "segment_posterior", False):
+        if not isinstance(est, MassEstimate):
+            lines.append("mass: no segment posterior for the whole climb (one per segment: "
+                         "give --segment or another --segment-choice)")
+            return out, lines
+        run = prepare_mass_run(flight, settings, target=args.target, aircraft=args.aircraft,
+                               segment=parse_segment(args.segment), wind_profile=wind_profile)
+        post = segment_posterior(run.segment.observations, run.params)
+        out["segment_posterior"] = {"mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
+                                    "eta": post.eta_mean, "eta_std": post.eta_std}
+        lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "
+                     f"{post.mass_std_kg:,.0f} kg, η = {post.eta_mean:.3f} ± "
+                     f"{post.eta_std:.3f}")
+    return out, lines
