@@ -21,8 +21,9 @@ either kernel costs"). This module computes what the same model, data and prior 
 
 The grid: ``masses`` cell centres over [OEW, MTOW]; at each mass, η is searched coarsely
 around the ridge (eq. 21 solved for η at every second, :func:`ridge_centre`), then finely
-around the coarse maximum, over the η the coarse pass found within ``FINE_DROP`` nats of it
-(the likelihood's width in η at one mass is ~0.001–0.005).
+around the coarse maximum, over the η the coarse pass found within ``FINE_DROP`` nats of it at
+that mass (the likelihood's width in η at one mass is ~0.001–0.005); each node's weight
+carries its row's η step.
 This is not in the paper: it is a tool to tell a kernel's bias from what the data allow.
 """
 
@@ -229,9 +230,10 @@ def segment_posterior(observations: Sequence[Observation], params: FilterParams,
         raise ValueError("the segment's likelihood is not finite at any (m, η)")
     best = coarse[np.arange(masses), ll.argmax(axis=1)]
     near = ll >= ll.max(axis=1, keepdims=True) - FINE_DROP
-    half = float(np.abs(coarse - best[:, None])[near].max()) + 2 * COARSE_HALF_WIDTH / (
-        COARSE_POINTS - 1)  # one coarse step beyond the farthest near node
-    fine = best[:, None] + np.linspace(-half, half, FINE_POINTS)[None, :]
+    # per mass: one coarse step beyond the farthest node within FINE_DROP of the row's maximum
+    half = np.where(near, np.abs(coarse - best[:, None]), 0.0).max(axis=1) \
+        + 2 * COARSE_HALF_WIDTH / (COARSE_POINTS - 1)
+    fine = best[:, None] + half[:, None] * np.linspace(-1.0, 1.0, FINE_POINTS)[None, :]
     ll = _finite(log_likelihood(observations, params, np.repeat(grid_m, FINE_POINTS),
                                 fine).reshape(masses, FINE_POINTS))
     prior = prior_density(grid_m[:, None], fine, params)
@@ -239,5 +241,5 @@ def segment_posterior(observations: Sequence[Observation], params: FilterParams,
         log_post = ll - ll.max() + np.log(prior)
     if not np.isfinite(ll).any() or not np.isfinite(log_post).any():
         raise ValueError("the segment's likelihood lies outside the prior of eq. 27 everywhere")
-    w = np.exp(log_post - log_post.max())
+    w = np.exp(log_post - log_post.max()) * half[:, None]  # × the row's η step
     return SegmentPosterior(grid_m, fine, ll, prior, w / w.sum())
