@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 
 import pytest
 
@@ -22,23 +23,30 @@ class Store:
                              lambda v: self.values.__setitem__(key, v))
 
 
-def test_concurrent_asks_for_one_key_compute_once_and_share_the_value() -> None:
-    store, calls, gate = Store(), [], threading.Event()
+def ask_at_once(ask: Callable[[Callable[[], object]], object], n: int = 8
+                ) -> tuple[int, list[object]]:
+    """``n`` threads call ``ask(compute)`` together while the first computation is held up:
+    (how many computations ran, what each thread got)."""
+    calls, gate, out = [], threading.Event(), []
 
     def compute() -> object:
         calls.append(1)
         gate.wait(2)
         return object()
 
-    out: list[object] = []
-    threads = [threading.Thread(target=lambda: out.append(store.get("a", compute)))
-               for _ in range(8)]
+    threads = [threading.Thread(target=lambda: out.append(ask(compute))) for _ in range(n)]
     for t in threads:
         t.start()
     gate.set()
     for t in threads:
         t.join()
-    assert len(calls) == 1 and len(out) == 8 and len({id(o) for o in out}) == 1
+    return len(calls), out
+
+
+def test_concurrent_asks_for_one_key_compute_once_and_share_the_value() -> None:
+    store = Store()
+    calls, out = ask_at_once(lambda compute: store.get("a", compute))
+    assert calls == 1 and len(out) == 8 and len({id(o) for o in out}) == 1
     assert store.once.pending == 0
 
 

@@ -4,12 +4,12 @@ cache stays within its bounds."""
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 
 import pytest
 
 from core.wind import WindSettings
+from tests.viz_app.test_once_per_key import ask_at_once
 from tests.viz_app.test_session import args_for, climb_file, connect, tab, wait_for  # noqa: F401
 from viz_app.run_cache import RunCache, SharedMassRun
 from viz_app.server import build_app
@@ -43,22 +43,9 @@ def test_tabs_share_wind_and_mass_runs(climb_file: Path) -> None:  # noqa: F811
 
 
 def test_wind_computed_once_for_concurrent_asks() -> None:
-    cache, calls, gate = RunCache(), [], threading.Event()
-
-    def compute():
-        calls.append(1)
-        gate.wait(2)
-        return object()
-
-    out: list[object] = []
-    threads = [threading.Thread(target=lambda: out.append(cache.wind(WindSettings(), compute)))
-               for _ in range(8)]
-    for t in threads:
-        t.start()
-    gate.set()
-    for t in threads:
-        t.join()
-    assert len(calls) == 1 and len({id(o) for o in out}) == 1
+    cache = RunCache()
+    calls, out = ask_at_once(lambda compute: cache.wind(WindSettings(), compute))
+    assert calls == 1 and len({id(o) for o in out}) == 1
 
 
 def test_cache_bounds() -> None:
