@@ -101,6 +101,9 @@ from core.thinning import every_kth
 
 _DEFAULTS = MassSettings()
 ETA_ALLOWANCE_SIGMAS = 2.5  # effective η may reach 1 + 2.5 σ_T
+# (mean, σ) where y_0 lacks v_z or the wind (initialise)
+Y0_FALLBACK = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0),
+               Observable.VWY: (0.0, 10.0)}
 
 
 @dataclass(frozen=True)
@@ -222,9 +225,7 @@ def initialise(y0: Observation, params: FilterParams, rng: np.random.Generator) 
     n, perf = params.particles, params.perf
     y = y0.vector
     sig = np.sqrt(params.noise.sigmas ** 2 + np.asarray(y0.extra_var))
-    fallback = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0),
-                Observable.VWY: (0.0, 10.0)}
-    for j, (mu, s) in fallback.items():
+    for j, (mu, s) in Y0_FALLBACK.items():
         if not np.isfinite(y[j]):
             y[j], sig[j] = mu, s
     if not np.all(np.isfinite(y[[Observable.X, Observable.Y, Observable.Z, Observable.VGX,

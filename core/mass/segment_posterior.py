@@ -35,15 +35,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.mass.dynamics import Conditions, PointMassState, advance, ridge_eta
-from core.mass.filter import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
+from core.mass.filter import ETA_ALLOWANCE_SIGMAS, Y0_FALLBACK, FilterParams, Observation
 from core.mass.noise import Observable
 
 COARSE_HALF_WIDTH = 0.08  # η either side of the ridge centre, first pass
 COARSE_POINTS = 33
 FINE_POINTS = 41  # η nodes of the second pass, around the first pass's maximum
 FINE_DROP = 15.0  # nats: the second pass spans the first pass's nodes within this of the maximum
-# where y_0 lacks v_z or the wind: the particle filter's fallback (core.mass.filter.initialise)
-FALLBACK = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0), Observable.VWY: (0.0, 10.0)}
 
 
 @dataclass(frozen=True)
@@ -137,7 +135,7 @@ def _initial(y0: Observation, params: FilterParams, nodes: int
     """x_0 (G, 8) and P_0 (G, 8, 8) as the particle filter draws them (line 9)."""
     y = y0.vector.copy()
     var = params.noise.sigmas ** 2 + np.asarray(y0.extra_var)
-    for j, (mu, s) in FALLBACK.items():
+    for j, (mu, s) in Y0_FALLBACK.items():  # as the particle filter's initialise
         if not np.isfinite(y[j]):
             y[j], var[j] = mu, s * s
     x = np.array([0.0, 0.0, y[Observable.Z], y[Observable.VGX] - y[Observable.VWX],
