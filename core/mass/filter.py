@@ -92,7 +92,7 @@ from core.mass.dynamics import (
 )
 from core.mass.kernel import DTYPE, gaussian, liu_west, liu_west_moments
 from core.mass.likelihood import log_likelihood
-from core.mass.noise import NoiseModel, Observable
+from core.mass.noise import Y0_FALLBACK, NoiseModel, Observable
 from core.mass.performance import Performance
 from core.mass.settings import KERNELS, PAPER_KERNEL_MASS_FRACTION, MassSettings
 from core.mass.snapshot import MassSnapshot, predicted_observation, weighted_mean_std
@@ -101,9 +101,6 @@ from core.thinning import every_kth
 
 _DEFAULTS = MassSettings()
 ETA_ALLOWANCE_SIGMAS = 2.5  # effective η may reach 1 + 2.5 σ_T
-# (mean, σ) where y_0 lacks v_z or the wind (initialise)
-Y0_FALLBACK = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0),
-               Observable.VWY: (0.0, 10.0)}
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,11 @@ class Observable(IntEnum):
     VWY = 7  # wind north, m/s
 
 
+# (mean, σ) assumed where the first observation lacks v_z or the wind (the filter's initialise)
+Y0_FALLBACK = {Observable.VZ: (0.0, 5.0), Observable.VWX: (0.0, 10.0),
+               Observable.VWY: (0.0, 10.0)}
+
+
 @dataclass(frozen=True)
 class NoiseModel:
     """Standard deviations of eq. 28 (m for positions, m/s for speeds)."""
