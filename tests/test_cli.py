@@ -49,8 +49,10 @@ def test_estimate_decoded_climb_gives_both_keys(tmp_path):
 def test_estimate_with_the_segment_posterior(tmp_path, capsys):
     """--segment-posterior adds the posterior without the kernel, the same as the core's on the
     same segment (with the wind profile the command used); the whole climb says it has none."""
+    from dataclasses import replace
+
     from core import load_flight
-    from core.mass import MassSettings, prepare_mass_run, segment_posterior
+    from core.mass import NOISE_MODELS, MassSettings, prepare_mass_run, segment_posterior
     from core.wind import WindSettings, estimate_wind
 
     path = SAMPLES / "climb_BAW3AK_LFBO.csv"
@@ -65,6 +67,13 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys):
     assert post["mass_kg"] == pytest.approx(ref.mass_kg) and post["eta"] == pytest.approx(
         ref.eta_mean)
     assert "segment posterior without the kernel: m = " in capsys.readouterr().out
+    # under "evidence" the posterior takes the noise model the evidence chose
+    assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
+                 "--noise-model", "evidence", "--segment-posterior", "--json", str(out)]) == 0
+    mass = json.loads(out.read_text())["mass"]
+    chosen = replace(run.params, noise=NOISE_MODELS[mass["noise_model"]])
+    ref = segment_posterior(run.segment.observations, chosen)
+    assert mass["segment_posterior"]["mass_kg"] == pytest.approx(ref.mass_kg)
     assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
                  "--segment-choice", "whole", "--segment-posterior"]) == 0
     assert "no segment posterior for the whole climb" in capsys.readouterr().out

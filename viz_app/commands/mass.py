@@ -7,12 +7,15 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from core import LIMITS, Flight, ParameterError, ProgressBar, check_particles
 from core.mass import (
+    EVIDENCE,
     KERNELS,
     MAX_THRUST_ERROR,
     NOISE_CHOICES,
+    NOISE_MODELS,
     RESAMPLERS,
     SEGMENT_CHOICES,
     MassEstimate,
@@ -112,7 +115,10 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
             return out, lines
         run = prepare_mass_run(flight, settings, target=args.target, aircraft=args.aircraft,
                                segment=parse_segment(args.segment), wind_profile=wind_profile)
-        post = segment_posterior(run.segment.observations, run.params)
+        params = run.params
+        if settings.noise_model == EVIDENCE:  # the model the evidence chose, as the estimate
+            params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
+        post = segment_posterior(run.segment.observations, params)
         out["segment_posterior"] = {"mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
                                     "eta": post.eta_mean, "eta_std": post.eta_std}
         lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "
