@@ -85,12 +85,6 @@ class SegmentPosterior:
         """Posterior mass of each grid mass (M,)."""
         return self.weights.sum(axis=1)
 
-    @property
-    def most_likely(self) -> tuple[float, float]:
-        """(m, η) of the largest likelihood on the grid, the prior left out."""
-        i, j = np.unravel_index(int(np.argmax(self.log_likelihood)), self.log_likelihood.shape)
-        return float(self.masses_kg[i]), float(self.eta[i, j])
-
 
 def ridge_centre(observations: Sequence[Observation], params: FilterParams,
                  mass_kg: float) -> float:
