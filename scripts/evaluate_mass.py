@@ -16,7 +16,8 @@ ft/min or at constant CAS, ISA and ISA+15 (with the ``temperature`` column), wit
 NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 10° flaps, at
 full thrust and at 80 % (a flex take-off); each type's climb-rate case again with η at the top
 and the bottom of eq. 27's band (the filter's place on the m–η ridge follows the prior);
-mismatch cases whose engines give 8 % more or less than openap's thrust. The filter's σ_T for the
+mismatch cases whose engines give 8 % more or less than openap's thrust; 15-minute climbs at
+each type's CAS (the "whole" choice only). The filter's σ_T for the
 simulated cases is ``SIM_THRUST_ERROR`` (their physics is openap's, which the tables follow to
 0.1 %), except the mismatch cases, which are run at the default σ_T.
 """
@@ -35,9 +36,11 @@ import numpy as np
 
 from core import Flight, load_flight
 from core.mass import (
+    PIECE_THRUST_ERROR,
     THRUST_ERROR,
     MassSettings,
     NotApplicable,
+    climb_posterior,
     estimate_mass,
     estimate_whole_climb,
     performance,
@@ -60,6 +63,7 @@ class SimCase:
     options: dict = field(default_factory=dict)
     choices: tuple[str, ...] = ("longest",)
     mismatch: bool = False  # run at the default σ_T: the simulator's engine is not openap's
+    duration_s: int | None = None  # None: the evaluation's (130 s)
 
 
 def _climb(alt_ft: float, tas_kt: float, **kw: object) -> dict:
@@ -107,6 +111,19 @@ SIM_CASES.append(SimCase("A320 CAS hold, engines −8 % under openap", "A320", 6
                          _climb(9000.0, 290.0, hold="speed", thrust_factor=0.92),
                          mismatch=True))
 
+# whole climbs: 15 minutes at each type's CAS from its CAS-hold case (climb thrust, the rate
+# what it gives: 1,000–3,000 ft/min), the whole climb in pieces
+for _type, _mass, _eta, _alt, _cas in (("B737", 60000.0, 0.96, 7000.0, 290.0),
+                                       ("A320", 66000.0, 0.97, 10000.0, 300.0),
+                                       ("C550", 6000.0, 0.98, 8000.0, 220.0)):
+    for _dT, _nac in ((0.0, True), (15.0, False), (0.0, False), (15.0, True)):
+        tag = f"{'ISA+15' if _dT else 'ISA'}, {'NAC' if _nac else 'no NAC'}"
+        SIM_CASES.append(SimCase(
+            f"{_type} {_cas:.0f} kt CAS climb, 15 min, {tag}", _type, _mass, _eta,
+            _climb(_alt, _cas, hold="speed", dT_k=_dT, temperature_column=bool(_dT), nac=_nac),
+            choices=("whole",), duration_s=900))
+SIM_PIECE_THRUST_ERROR = 0.005  # σ_piece of the whole climb's posterior on these simulations
+
 REAL_FLIGHTS = {
     "A320 fuelflow (traffic)": ROOT / "sample_flights" / "climb_fuelflow_a320.csv",
     "A320 QAR (openap)": ROOT / "sample_flights" / "climb_qar_a320.csv",
@@ -134,8 +151,9 @@ class Row:
 
 
 def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight:
-    """The case's flight (written to a temporary CSV and loaded as a user would)."""
-    opts = {"duration_s": duration_s, **case.options}
+    """The case's flight (written to a temporary CSV and loaded as a user would), over the
+    case's own duration where it has one."""
+    opts = {"duration_s": case.duration_s or duration_s, **case.options}
     frame = simulate_climb(case.typecode, case.mass_kg, case.eta, noise="n2", seed=seed,
                            **opts)
     path = Path(tempfile.mkdtemp(prefix="evaluate_mass_")) / "case.csv"
@@ -145,15 +163,22 @@ def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight
 
 def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
         thrust_error: float, takeoff_eta_floor: float | None = None,
-        estimator: str = "filter", **changes: object) -> Row | None:
+        estimator: str = "filter", piece_thrust_error: float = PIECE_THRUST_ERROR,
+        **changes: object) -> Row | None:
     """One estimate; None when the choice does not apply to the flight. ``changes``: other
     ``MassSettings`` fields (e.g. ``liu_west_delta``). ``estimator`` "posterior": the segment
-    posterior (``core.mass.segment_posterior``) instead of the particle filter (not "whole")."""
+    posterior (``core.mass.segment_posterior``) instead of the particle filter; for "whole",
+    the whole climb's (``core.mass.climb_posterior``, with ``piece_thrust_error``)."""
     start = time.perf_counter()
     try:
         if estimator == "posterior":
             if choice == "whole":
-                return None
+                c = climb_posterior(flight, particles=particles, thrust_error=thrust_error,
+                                    piece_thrust_error=piece_thrust_error, **changes)
+                if c.truth_mass_kg is None:
+                    return None
+                return Row(name, choice, c.truth_mass_kg, c.mass_kg, c.mass_std_kg, c.eta,
+                           f"{len(c.pieces)} pieces", time.perf_counter() - start)
             prepared = prepare_mass_run(flight, particles=particles, seed=seed,
                                         thrust_error=thrust_error, segment_choice=choice,
                                         takeoff_eta_floor=takeoff_eta_floor, **changes)
@@ -191,7 +216,7 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
         te = thrust_error if case.mismatch else SIM_THRUST_ERROR
         for choice in case.choices:
             row = run(case.name, flight, choice, particles, seed, te, takeoff_eta_floor,
-                      estimator, **changes)
+                      estimator, SIM_PIECE_THRUST_ERROR, **changes)
             if row is not None:
                 rows.append(row)
                 print(_line(row), file=sys.stderr, flush=True)
@@ -201,6 +226,7 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
 def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1,
                   takeoff_eta_floor: float | None = None,
                   choices: list[str] | None = None, estimator: str = "filter",
+                  piece_thrust_error: float = PIECE_THRUST_ERROR,
                   **changes: object) -> list[Row]:
     """Every recorded flight, every choice (or ``choices``); ``seeds`` filter seeds from
     ``seed`` on (one for "whole", which runs a filter per piece)."""
@@ -211,7 +237,7 @@ def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1
             for s in range(seed, seed + (1 if choice == "whole" else seeds)):
                 label = name if seeds == 1 else f"{name}, seed {s}"
                 row = run(label, flight, choice, particles, s, thrust_error,
-                          takeoff_eta_floor, estimator, **changes)
+                          takeoff_eta_floor, estimator, piece_thrust_error, **changes)
                 if row is not None:
                     rows.append(row)
                     print(_line(row), file=sys.stderr, flush=True)
@@ -263,7 +289,11 @@ def main() -> None:
     ap.add_argument("--choices", help="only these segment choices, comma-separated")
     ap.add_argument("--estimator", choices=("filter", "posterior"), default="filter",
                     help="posterior: the segment posterior without a kernel "
-                         "(core.mass.segment_posterior; deterministic, one seed)")
+                         "(core.mass.segment_posterior; for whole, core.mass.climb_posterior; "
+                         "deterministic, one seed)")
+    ap.add_argument("--piece-thrust-error", type=float, default=PIECE_THRUST_ERROR,
+                    help="σ_piece of the whole climb's posterior on the recorded flights "
+                         f"(simulations: {SIM_PIECE_THRUST_ERROR:g})")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
     if args.estimator == "posterior":
@@ -278,7 +308,9 @@ def main() -> None:
         rows += evaluate_real(args.particles, args.seed, args.thrust_error,
                               args.real_seeds, args.takeoff_eta_floor,
                               None if args.choices is None else args.choices.split(","),
-                              estimator=args.estimator, liu_west_delta=args.liu_west_delta)
+                              estimator=args.estimator,
+                              piece_thrust_error=args.piece_thrust_error,
+                              liu_west_delta=args.liu_west_delta)
     what = ("segment posterior (no kernel)" if args.estimator == "posterior"
             else f"{args.particles} particles, seed {args.seed}, "
                  f"Liu–West δ {args.liu_west_delta:g}")

@@ -48,11 +48,18 @@ def test_estimate_decoded_climb_gives_both_keys(tmp_path):
 
 def test_estimate_with_the_segment_posterior(tmp_path, capsys):
     """--segment-posterior adds the posterior without the kernel, the same as the core's on the
-    same segment (with the wind profile the command used); the whole climb says it has none."""
+    same segment (with the wind profile the command used); for the whole climb, the core's
+    posterior of the whole climb."""
     from dataclasses import replace
 
     from core import load_flight
-    from core.mass import NOISE_MODELS, MassSettings, prepare_mass_run, segment_posterior
+    from core.mass import (
+        NOISE_MODELS,
+        MassSettings,
+        climb_posterior,
+        prepare_mass_run,
+        segment_posterior,
+    )
     from core.wind import WindSettings, estimate_wind
 
     path = SAMPLES / "climb_BAW3AK_LFBO.csv"
@@ -75,8 +82,15 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys):
     ref = segment_posterior(run.segment.observations, chosen)
     assert mass["segment_posterior"]["mass_kg"] == pytest.approx(ref.mass_kg)
     assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
-                 "--segment-choice", "whole", "--segment-posterior"]) == 0
-    assert "no segment posterior for the whole climb" in capsys.readouterr().out
+                 "--segment-choice", "whole", "--segment-posterior", "--piece-thrust-error",
+                 "0.08", "--json", str(out)]) == 0
+    climb = json.loads(out.read_text())["mass"]["climb_posterior"]
+    ref = climb_posterior(flight, MassSettings(particles=2000), aircraft="a320",
+                          wind_profile=estimate_wind(flight, WindSettings()),
+                          piece_thrust_error=0.08)
+    assert climb["mass_kg"] == pytest.approx(ref.mass_kg)
+    assert len(climb["pieces"]) == len(ref.pieces) >= 2
+    assert "whole climb's posterior without the kernel" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("args", "needle"), [
@@ -90,6 +104,8 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys):
     (["estimate", "--flight", str(SCHIPHOL), "--profile-every", "nan", "--json", "x.json"],
      "--profile-every: nan: not a number"),
     (["estimate", "--flight", str(SCHIPHOL), "--alpha", "-1"], "--alpha: -1: out of range"),
+    (["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"), "--piece-thrust-error",
+      "-1"], "--piece-thrust-error must be in [0"),
     (["estimate", "--flight", str(SCHIPHOL), "--nominal", "nan,1000,270"], "--nominal"),
     (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "the port must be 1 to 65,535"),
     (["--flight", "no/such/file.csv"], "file not found"),

@@ -12,9 +12,11 @@ One aircraft's climb in, mass and thrust setting with their spread out::
 Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterParams`, and
 :func:`run_mass_filter` yields a :class:`MassSnapshot` per second (or :func:`initialise` and
 :func:`step` by hand). :func:`segment_posterior` gives what the segment and the prior say about
-(m, η) without the kernel, a check on the filter's answer.
+(m, η) without the kernel, a check on the filter's answer; :func:`climb_posterior` multiplies
+the evidence of every piece of the climb into one take-off mass.
 """
 
+from core.mass.climb_posterior import PIECE_THRUST_ERROR, ClimbPosterior, climb_posterior
 from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import (
     STATE_FIELDS,
@@ -56,6 +58,7 @@ from core.mass.segment import (
 )
 from core.mass.segment_posterior import (
     SegmentPosterior,
+    pieces_posterior,
     prior_density,
     ridge_centre,
     segment_posterior,
@@ -86,6 +89,7 @@ __all__ = [
     "NOISE_MODELS",
     "NO_CLIMB",
     "OBSERVABLES",
+    "PIECE_THRUST_ERROR",
     "REDUCED_TAKEOFF_FLOOR",
     "RESAMPLERS",
     "SEGMENT_CHOICES",
@@ -93,6 +97,7 @@ __all__ = [
     "TABLE_IV",
     "THRUST_ERROR",
     "ARParams",
+    "ClimbPosterior",
     "ClimbSegment",
     "FilterParams",
     "FilterState",
@@ -112,6 +117,7 @@ __all__ = [
     "WholeClimbEstimate",
     "WindProfile",
     "choose_by_evidence",
+    "climb_posterior",
     "climb_segment",
     "converged_after",
     "coverage",
@@ -125,6 +131,7 @@ __all__ = [
     "noise_model",
     "performance",
     "pick_target",
+    "pieces_posterior",
     "prepare_mass_run",
     "prior_density",
     "resample",

@@ -40,6 +40,7 @@ from core.mass.noise import Y0_FALLBACK, Observable
 
 COARSE_HALF_WIDTH = 0.08  # η either side of the ridge centre, first pass
 COARSE_POINTS = 33
+COARSE_STEP = 2 * COARSE_HALF_WIDTH / (COARSE_POINTS - 1)
 FINE_POINTS = 41  # η nodes of the second pass, around the first pass's maximum
 FINE_DROP = 15.0  # nats: the second pass spans the first pass's nodes within this of the maximum
 
@@ -149,23 +150,32 @@ OBSERVE[Observable.VGX, 6] = OBSERVE[Observable.VGY, 7] = 1.0  # ṽ_g = v_a + v
 
 
 def log_likelihood(observations: Sequence[Observation], params: FilterParams,
-                   mass_kg: np.ndarray, eta: np.ndarray) -> np.ndarray:
-    """log p(y_1:T | y_0, m, η) of each node (m_g, η_g) by an extended Kalman filter (G,)."""
-    m = np.asarray(mass_kg, dtype=np.float64).ravel()
+                   mass_kg: np.ndarray, eta: np.ndarray,
+                   fuel_burnt_kg: np.ndarray | None = None) -> np.ndarray:
+    """log p(y_1:T | y_0, m, η) of each node (m_g, η_g) by an extended Kalman filter (G,).
+
+    ``fuel_burnt_kg`` (T,) or (G, T): the fuel burnt by each observation since the time m
+    refers to; the step from observation i − 1 flies at m_g minus its fuel (None: constant m).
+    """
+    m0 = np.asarray(mass_kg, dtype=np.float64).ravel()
     e = np.asarray(eta, dtype=np.float64).ravel()
-    nodes, ar = m.size, params.ar
+    nodes, ar = m0.size, params.ar
+    burnt = np.zeros((nodes, len(observations))) if fuel_burnt_kg is None else \
+        np.broadcast_to(np.asarray(fuel_burnt_kg, dtype=np.float64),
+                        (nodes, len(observations)))
     x, p = _initial(observations[0], params, nodes)
     ox, oy = observations[0].x_m, observations[0].y_m
     sigma_psi = np.deg2rad(params.sigma_kernel_psi_deg)
     total = np.zeros(nodes)
     t_prev = observations[0].t
-    for o in observations[1:]:
+    for i, o in enumerate(observations[1:], start=1):
         dt, t_prev = o.t - t_prev, o.t
         cond = params.conditions(o)
         alpha = np.array([ar.alpha_vz, ar.alpha_wx, ar.alpha_wy]) ** dt
+        m = m0 - burnt[:, i - 1]
 
         def f(s: np.ndarray, dt: float = dt, cond: Conditions = cond,
-              alpha: np.ndarray = alpha) -> np.ndarray:
+              alpha: np.ndarray = alpha, m: np.ndarray = m) -> np.ndarray:
             st = PointMassState(m, e, *(s[:, k] for k in range(8)))
             nx = advance(st, params.perf, dt, cond)  # eq. 13–17
             return np.column_stack([nx.x_m, nx.y_m, nx.z_m, nx.vax_ms, nx.vay_ms,
@@ -210,24 +220,42 @@ def segment_posterior(observations: Sequence[Observation], params: FilterParams,
     """p(m, η | y) on one segment, on ``masses`` masses × ``FINE_POINTS`` η (module doc)."""
     if len(observations) < 2:
         raise ValueError("the segment posterior needs at least two observations")
+    return pieces_posterior([(observations, None)], params, masses)
+
+
+Piece = tuple[Sequence[Observation], "np.ndarray | None"]
+
+
+def pieces_posterior(pieces: Sequence[Piece], params: FilterParams, masses: int = 60
+                     ) -> SegmentPosterior:
+    """p(m, η | y) of several segments that share m (less each piece's fuel burnt, per
+    observation, None: none) and η: the sum of their log-likelihoods times one prior.
+
+    The grid is the segment posterior's; the coarse η window at each mass spans every piece's
+    ridge centre (±``COARSE_HALF_WIDTH``) at ``COARSE_STEP``.
+    """
+    pieces = [(obs, fuel) for obs, fuel in pieces if len(obs) >= 2]
+    if not pieces:
+        raise ValueError("the posterior needs a piece of at least two observations")
     perf = params.perf
     step = (perf.mtow_kg - perf.oew_kg) / masses
     grid_m = perf.oew_kg + (np.arange(masses) + 0.5) * step
-    centres = np.array([ridge_centre(observations, params, float(mk)) for mk in grid_m])
-    coarse = centres[:, None] + np.linspace(-COARSE_HALF_WIDTH, COARSE_HALF_WIDTH,
-                                            COARSE_POINTS)[None, :]
-    ll = _finite(log_likelihood(observations, params, np.repeat(grid_m, COARSE_POINTS),
-                                coarse).reshape(masses, COARSE_POINTS))
+    centres = np.array([[ridge_centre(obs, params, float(mk - _mean(fuel))) for mk in grid_m]
+                        for obs, fuel in pieces])
+    low = centres.min(axis=0) - COARSE_HALF_WIDTH
+    span = centres.max(axis=0) + COARSE_HALF_WIDTH - low
+    points = max(COARSE_POINTS, int(np.ceil(span.max() / COARSE_STEP)) + 1)
+    coarse = low[:, None] + span[:, None] * np.linspace(0.0, 1.0, points)[None, :]
+    ll = _summed(pieces, params, grid_m, coarse)
     if not np.isfinite(ll).any():
         raise ValueError("the segment's likelihood is not finite at any (m, η)")
     best = coarse[np.arange(masses), ll.argmax(axis=1)]
     near = ll >= ll.max(axis=1, keepdims=True) - FINE_DROP
     # per mass: one coarse step beyond the farthest node within FINE_DROP of the row's maximum
     half = np.where(near, np.abs(coarse - best[:, None]), 0.0).max(axis=1) \
-        + 2 * COARSE_HALF_WIDTH / (COARSE_POINTS - 1)
+        + span / (points - 1)
     fine = best[:, None] + half[:, None] * np.linspace(-1.0, 1.0, FINE_POINTS)[None, :]
-    ll = _finite(log_likelihood(observations, params, np.repeat(grid_m, FINE_POINTS),
-                                fine).reshape(masses, FINE_POINTS))
+    ll = _summed(pieces, params, grid_m, fine)
     prior = prior_density(grid_m[:, None], fine, params)
     with np.errstate(divide="ignore"):
         log_post = ll - ll.max() + np.log(prior)
@@ -235,3 +263,18 @@ def segment_posterior(observations: Sequence[Observation], params: FilterParams,
         raise ValueError("the segment's likelihood lies outside the prior of eq. 27 everywhere")
     w = np.exp(log_post - log_post.max()) * half[:, None]  # × the row's η step
     return SegmentPosterior(grid_m, fine, ll, prior, w / w.sum())
+
+
+def _mean(fuel: np.ndarray | None) -> float:
+    return 0.0 if fuel is None else float(np.mean(fuel))
+
+
+def _summed(pieces: Sequence[Piece], params: FilterParams, grid_m: np.ndarray,
+            eta: np.ndarray) -> np.ndarray:
+    """Σ over pieces of log p(y | m, η) at every (grid_m[i], eta[i, j]), NaN as impossible."""
+    rows, cols = eta.shape
+    total = np.zeros((rows, cols))
+    for obs, fuel in pieces:
+        total += _finite(log_likelihood(obs, params, np.repeat(grid_m, cols), eta,
+                                        fuel).reshape(rows, cols))
+    return total

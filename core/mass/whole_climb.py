@@ -99,26 +99,34 @@ def true_airspeed_ms(sec: pd.DataFrame) -> np.ndarray:
     return np.where(np.isfinite(air), air, np.hypot(gx, gy))
 
 
-def fuel_burnt_kg(typecode: str, sec: pd.DataFrame, i_from: int, i_to: int,
-                  mass_kg: float) -> float:
-    """Fuel (kg) burnt over rows [i_from, i_to) of a per-second table, openap ``FuelFlow``.
+def fuel_flow_kg_s(typecode: str, sec: pd.DataFrame, mass_kg: float) -> np.ndarray:
+    """openap ``FuelFlow.enroute`` at each row of a per-second table (kg/s), at ``mass_kg``.
 
-    Gaps (NaN speed or altitude) take the value of the neighbouring seconds (linear).
+    Gaps (NaN speed or altitude) take the value of the neighbouring seconds (linear); NaN
+    everywhere when the table has no speed or altitude at all.
     """
-    if i_to <= i_from:
-        return 0.0
     import openap
 
-    part = sec.iloc[i_from:i_to]
-    tas = pd.Series(true_airspeed_ms(part)).interpolate(limit_direction="both").to_numpy()
-    alt = part["z_m"].interpolate(limit_direction="both").to_numpy()
-    vz = part["vz_ms"].interpolate(limit_direction="both").fillna(0.0).to_numpy()
-    dT = part["dT_k"].to_numpy() if "dT_k" in part else np.zeros(len(part))
+    tas = pd.Series(true_airspeed_ms(sec)).interpolate(limit_direction="both").to_numpy()
+    alt = sec["z_m"].interpolate(limit_direction="both").to_numpy()
+    vz = sec["vz_ms"].interpolate(limit_direction="both").fillna(0.0).to_numpy()
+    dT = sec["dT_k"].to_numpy() if "dT_k" in sec else np.zeros(len(sec))
     if not (np.isfinite(tas).any() and np.isfinite(alt).any()):
-        return float("nan")
+        return np.full(len(sec), np.nan)
     flow = openap.FuelFlow(typecode.lower()).enroute(
-        mass=np.full(len(part), mass_kg), tas=tas / KT, alt=alt / FT, vs=vz / FPM, dT=dT)
-    return float(np.nansum(np.asarray(flow, dtype=float)))  # kg/s over 1-s rows
+        mass=np.full(len(sec), mass_kg), tas=tas / KT, alt=alt / FT, vs=vz / FPM, dT=dT)
+    return np.asarray(flow, dtype=float).reshape(len(sec))
+
+
+def fuel_burnt_kg(typecode: str, sec: pd.DataFrame, i_from: int, i_to: int,
+                  mass_kg: float) -> float:
+    """Fuel (kg) burnt over rows [i_from, i_to) of a per-second table (:func:`fuel_flow_kg_s`)."""
+    if i_to <= i_from:
+        return 0.0
+    flow = fuel_flow_kg_s(typecode, sec.iloc[i_from:i_to], mass_kg)
+    if not np.isfinite(flow).any():
+        return float("nan")
+    return float(np.nansum(flow))  # kg/s over 1-s rows
 
 
 def reference_row(sec: pd.DataFrame) -> int:

@@ -33,14 +33,9 @@ def b737():
     return _case("B737 290 kt CAS hold, ISA, NAC")
 
 
-def test_ekf_log_likelihood_equals_filterpy_with_an_independent_jacobian(b737) -> None:
-    """filterpy's Kalman filter, fed f(x) from the filter's own propagate() (no noise) and a
-    central-difference Jacobian, gives the same log-likelihood as the module's EKF."""
-    obs, params, truth = b737
-    obs = obs[:40]
-    m, e = truth, ridge_centre(obs, params, truth)
-    ours = float(log_likelihood(obs, params, np.array([m]), np.array([e]))[0])
-
+def _filterpy_log_likelihood(obs, params, masses: np.ndarray, e: float) -> float:
+    """filterpy's Kalman filter, fed f(x) from the filter's own propagate() (no noise) at the
+    mass ``masses[i - 1]`` for the step to observation i, and a central-difference Jacobian."""
     y0 = obs[0].vector
     var0 = params.noise.sigmas ** 2
     kf = KalmanFilter(dim_x=8, dim_z=8)
@@ -52,7 +47,7 @@ def test_ekf_log_likelihood_equals_filterpy_with_an_independent_jacobian(b737) -
     p0[4, 7] = p0[7, 4] = -var0[7]
     kf.P = p0
 
-    def f(x: np.ndarray, dt: float, cond) -> np.ndarray:
+    def f(x: np.ndarray, dt: float, cond, m: float) -> np.ndarray:
         st = PointMassState(*(np.array([v]) for v in (m, e, *x)))
         nx = propagate(st, params.perf, params.ar, dt, cond=cond)
         return np.array([float(getattr(nx, k)[0]) for k in (
@@ -60,17 +55,17 @@ def test_ekf_log_likelihood_equals_filterpy_with_an_independent_jacobian(b737) -
 
     total, t_prev = 0.0, obs[0].t
     psi = np.deg2rad(params.sigma_kernel_psi_deg)
-    for o in obs[1:]:
+    for i, o in enumerate(obs[1:], start=1):
         dt, t_prev = o.t - t_prev, o.t
-        cond = params.conditions(o)
+        cond, m = params.conditions(o), float(masses[i - 1])
         jac = np.empty((8, 8))
         for k in range(8):
             h = 1e-4 * max(1.0, abs(kf.x[k]))
             up, down = kf.x.copy(), kf.x.copy()
             up[k] += h
             down[k] -= h
-            jac[:, k] = (f(up, dt, cond) - f(down, dt, cond)) / (2 * h)
-        fx = f(kf.x, dt, cond)
+            jac[:, k] = (f(up, dt, cond, m) - f(down, dt, cond, m)) / (2 * h)
+        fx = f(kf.x, dt, cond, m)
         q = np.diag([0, 0, 0, 0, 0, params.ar.sigma_vz ** 2, params.ar.sigma_wx ** 2,
                      params.ar.sigma_wy ** 2]) * dt
         g = np.array([fx[4], -fx[3]])
@@ -80,7 +75,36 @@ def test_ekf_log_likelihood_equals_filterpy_with_an_independent_jacobian(b737) -
         y = o.vector - np.array([obs[0].x_m, obs[0].y_m, 0, 0, 0, 0, 0, 0])
         kf.update(y, R=np.diag(params.noise.sigmas ** 2), H=OBSERVE)
         total += float(kf.log_likelihood)
-    assert ours == pytest.approx(total, abs=0.05)
+    return total
+
+
+def test_ekf_log_likelihood_equals_filterpy_with_an_independent_jacobian(b737) -> None:
+    """The module's EKF gives filterpy's log-likelihood (constant mass)."""
+    obs, params, truth = b737
+    obs = obs[:40]
+    m, e = truth, ridge_centre(obs, params, truth)
+    ours = float(log_likelihood(obs, params, np.array([m]), np.array([e]))[0])
+    assert ours == pytest.approx(_filterpy_log_likelihood(obs, params, np.full(40, m), e),
+                                 abs=0.05)
+
+
+def test_ekf_fuel_burnt_flies_each_step_at_the_lighter_mass(b737) -> None:
+    """With fuel burnt per observation, each step flies at m minus its fuel, as filterpy fed
+    the same masses; the fuel (exaggerated to 150 kg/s) changes the answer by far more than
+    the tolerance, and a constant fuel F is the mass m − F."""
+    obs, params, truth = b737
+    obs = obs[:40]
+    e = ridge_centre(obs, params, truth)
+    fuel = 150.0 * np.arange(40)
+    ours = float(log_likelihood(obs, params, np.array([truth]), np.array([e]), fuel)[0])
+    assert ours == pytest.approx(_filterpy_log_likelihood(obs, params, truth - fuel, e),
+                                 abs=0.05)
+    constant = float(log_likelihood(obs, params, np.array([truth]), np.array([e]))[0])
+    assert abs(ours - constant) > 1.0
+    shifted = log_likelihood(obs, params, np.array([truth, truth]), np.array([e, e]),
+                             np.full((2, 40), 500.0))
+    lighter = log_likelihood(obs, params, np.array([truth - 500.0]), np.array([e]))
+    assert shifted == pytest.approx(np.repeat(lighter, 2), abs=1e-9)
 
 
 def test_ekf_evidence_ratios_agree_with_the_particle_filters() -> None:

@@ -16,13 +16,16 @@ from core.mass import (
     MAX_THRUST_ERROR,
     NOISE_CHOICES,
     NOISE_MODELS,
+    PIECE_THRUST_ERROR,
     RESAMPLERS,
     SEGMENT_CHOICES,
     MassEstimate,
     MassSettings,
     NotApplicable,
     SegmentWindow,
+    WholeClimbEstimate,
     WindProfile,
+    climb_posterior,
     estimate_segments,
     prepare_mass_run,
     segment_posterior,
@@ -85,8 +88,14 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "simulated with openap's physics)")
     g.add_argument("--segment-posterior", action="store_true",
                    help="also give the segment posterior of (m, η) without the kernel "
-                        "(core.mass.segment_posterior; about 3 s; not for --segment-choice "
-                        "whole)")
+                        "(core.mass.segment_posterior; about 3 s); with --segment-choice "
+                        "whole, the whole climb's posterior of the take-off mass "
+                        "(core.mass.climb_posterior; about 3 s a piece)")
+    g.add_argument("--piece-thrust-error", type=float, default=PIECE_THRUST_ERROR,
+                   metavar="SIGMA", help="for the whole climb's posterior: the thrust model's "
+                   "error that changes from piece to piece (default "
+                   f"{PIECE_THRUST_ERROR:g}; 0.005 suits a flight simulated with openap's "
+                   "physics)")
 
 
 def run_estimate(args: argparse.Namespace, flight: Flight,
@@ -97,6 +106,10 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     if not 0.0 <= args.thrust_error <= MAX_THRUST_ERROR:
         raise ParameterError(f"--thrust-error must be in [0, {MAX_THRUST_ERROR:g}], got "
                              f"{args.thrust_error:g}")
+    sigma = getattr(args, "piece_thrust_error", PIECE_THRUST_ERROR)
+    if not 0.0 <= sigma <= MAX_THRUST_ERROR:
+        raise ParameterError(f"--piece-thrust-error must be in [0, {MAX_THRUST_ERROR:g}], got "
+                             f"{sigma:g}")
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel,
                             thrust_error=args.thrust_error, segment_choice=args.segment_choice)
@@ -110,9 +123,8 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     out, lines = est.to_json(), est.summary_lines()
     if getattr(args, "segment_posterior", False):
         if not isinstance(est, MassEstimate):
-            lines.append("mass: no segment posterior for the whole climb (one per segment: "
-                         "give --segment or another --segment-choice)")
-            return out, lines
+            return out, lines + _climb_posterior(args, flight, settings, est, out,
+                                                 wind_profile)
         run = prepare_mass_run(flight, settings, target=args.target, aircraft=args.aircraft,
                                segment=parse_segment(args.segment), wind_profile=wind_profile)
         params = run.params
@@ -125,3 +137,21 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
                      f"{post.mass_std_kg:,.0f} kg, η = {post.eta_mean:.3f} ± "
                      f"{post.eta_std:.3f}")
     return out, lines
+
+
+def _climb_posterior(args: argparse.Namespace, flight: Flight, settings: MassSettings,
+                     est: WholeClimbEstimate, out: dict, wind_profile: WindProfile | None
+                     ) -> list[str]:
+    """The whole climb's posterior into ``out["climb_posterior"]``; its summary lines."""
+    sigma = args.piece_thrust_error
+    if settings.noise_model == EVIDENCE:  # the model the evidence chose for the first piece
+        settings = dataclasses.replace(settings, noise_model=est.pieces[0].noise_model)
+    try:
+        post = climb_posterior(flight, settings, target=est.icao24, aircraft=args.aircraft,
+                               wind_profile=wind_profile, piece_thrust_error=sigma)
+    except NotApplicable as why:
+        return [f"mass: no posterior of the whole climb: {why}"]
+    out["climb_posterior"] = post.to_json()
+    return [f"mass: whole climb's posterior without the kernel ({len(post.pieces)} pieces, "
+            f"σ_piece {sigma:g}): take-off mass {post.mass_kg:,.0f} ± "
+            f"{post.mass_std_kg:,.0f} kg, η = {post.eta:.3f} ± {post.posterior.eta_std:.3f}"]

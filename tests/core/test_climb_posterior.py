@@ -1,0 +1,72 @@
+"""The whole climb's posterior: its closed-form combination against the exact product of the
+pieces' likelihoods, its piece-to-piece thrust error, and its answer on a climb flown with
+openap's physics (not the filter's tables)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.errors import ParameterError
+from core.mass import climb_posterior, pieces_posterior, prepare_mass_run
+from core.mass.climb_posterior import combine_pieces
+from core.mass.segment import per_second, successive_windows
+from scripts.evaluate_mass import SimCase, _climb, simulate_case
+
+C550_CAS = SimCase("C550 220 kt CAS hold", "C550", 6000.0, 0.98,
+                   _climb(8000.0, 220.0, hold="speed"))
+
+
+@pytest.fixture(scope="module")
+def c550_pieces():
+    """Three 120-s pieces of a C550 CAS-hold climb (no fuel term: the shapes are compared)."""
+    flight = simulate_case(C550_CAS, duration_s=360)
+    sec, _ = per_second(flight, next(iter(flight.aircraft)))
+    t = sec["t"].to_numpy()
+    runs = [prepare_mass_run(flight, segment=(float(t[a]), float(t[b - 1])), thrust_error=0.02,
+                             particles=1000) for a, b in successive_windows(sec)]
+    assert len(runs) == 3
+    singles = [pieces_posterior([(r.segment.observations, None)], r.params, 20) for r in runs]
+    return runs, singles
+
+
+def test_closed_form_combination_is_the_product_of_the_pieces(c550_pieces) -> None:
+    """With σ_piece 0 the quadratic combination gives the exact sum of the pieces' EKF
+    log-likelihoods (evaluated jointly on a common grid): the same mass and spread."""
+    runs, singles = c550_pieces
+    exact = pieces_posterior([(r.segment.observations, None) for r in runs], runs[0].params, 20)
+    combined = combine_pieces(singles, runs[0].params, 0.0)
+    assert combined.mass_kg == pytest.approx(exact.mass_kg, rel=0.003)
+    assert combined.mass_std_kg == pytest.approx(exact.mass_std_kg, rel=0.1)
+    # and the joint is not one piece's answer: it is narrower than every piece alone
+    assert exact.mass_std_kg < 0.8 * min(s.mass_std_kg for s in singles)
+
+
+def test_piece_to_piece_thrust_error_widens_toward_the_prior(c550_pieces) -> None:
+    """The larger σ_piece, the less the pieces' crossing says: the spread grows."""
+    runs, singles = c550_pieces
+    stds = [combine_pieces(singles, runs[0].params, s).mass_std_kg for s in (0.0, 0.01, 0.1)]
+    assert stds[0] < stds[1] < stds[2]
+
+
+def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot() -> None:
+    """A 15-minute CAS-hold climb flown with openap's own physics (thrust at the actual climb
+    rate, fuel burnt by FuelFlow.at_thrust): the whole climb's posterior is within 3 % of the
+    lift-off mass and covers it, where the first piece alone sits at −3 to −5 % (the prior's
+    place on the ridge)."""
+    flight = simulate_case(C550_CAS, duration_s=900)
+    post = climb_posterior(flight, thrust_error=0.02, piece_thrust_error=0.005, masses=30)
+    assert post.truth_mass_kg == pytest.approx(6000.0)
+    assert len(post.pieces) >= 6
+    assert abs(post.mass_kg / post.truth_mass_kg - 1.0) < 0.03
+    assert abs(post.mass_kg - post.truth_mass_kg) <= 2.0 * post.mass_std_kg
+    assert np.all(np.diff(post.fuel_kg) > 0)  # fuel burnt accumulates along the pieces
+    first = prepare_mass_run(flight, segment=post.pieces[0], thrust_error=0.02, particles=1000)
+    one = pieces_posterior([(first.segment.observations, None)], first.params, 30)
+    assert abs(post.mass_kg - 6000.0) < abs(one.mass_kg - 6000.0)
+
+
+def test_a_negative_piece_error_is_refused() -> None:
+    flight = simulate_case(C550_CAS, duration_s=200)
+    with pytest.raises(ParameterError, match="piece thrust error"):
+        climb_posterior(flight, piece_thrust_error=-0.1)
