@@ -43,11 +43,10 @@ from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import _with_changes, prepare_mass_run
 from core.mass.filter import FilterParams
-from core.mass.segment import NO_CLIMB, NotApplicable, WindProfile, per_second, successive_windows
+from core.mass.segment import NotApplicable, WindProfile, per_second, successive_windows
 from core.mass.segment_posterior import FINE_DROP, SegmentPosterior, pieces_posterior, prior_density
 from core.mass.settings import MassSettings
-from core.mass.target import pick_target
-from core.mass.whole_climb import fuel_flow_kg_s, reference_row
+from core.mass.whole_climb import climb_target, fuel_flow_kg_s, reference_row
 
 PIECE_THRUST_ERROR = 0.05  # σ_piece, default (README, "Whole-climb posterior")
 ETA_POINTS = 201  # η nodes at each mass of the combined posterior
@@ -100,13 +99,7 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
     if not piece_thrust_error >= 0.0:
         raise ParameterError(f"piece thrust error must be ≥ 0, got {piece_thrust_error}")
     settings = _with_changes(settings, changes)
-    if target is None:
-        target = pick_target(flight)
-        if target is None:
-            raise NotApplicable(NO_CLIMB)
-    target = target.strip().lower()
-    if target not in flight.aircraft:
-        raise ParameterError(f"--target {target} not in the file")
+    target = climb_target(flight, target)
     sec, _ = per_second(flight, target, wind_profile)
     windows = successive_windows(sec)[:max_pieces]
     if not windows:

@@ -150,6 +150,21 @@ def combine(masses: np.ndarray, stds: np.ndarray) -> tuple[float, float]:
     return mean, float(np.sqrt(np.dot(w, stds) ** 2 + scatter))
 
 
+def climb_target(flight: Flight, target: str | None) -> str:
+    """``target`` (icao24) checked against the file, else :func:`pick_target`'s choice.
+
+    Raises NotApplicable when nothing climbs, ParameterError for an icao24 not in the file.
+    """
+    if target is None:
+        target = pick_target(flight)
+        if target is None:
+            raise NotApplicable(NO_CLIMB)
+    target = target.strip().lower()
+    if target not in flight.aircraft:
+        raise ParameterError(f"--target {target} not in the file")
+    return target
+
+
 def estimate_whole_climb(flight: Flight, settings: MassSettings | None = None, *,
                          target: str | None = None, aircraft: str | None = None,
                          wind_profile: WindProfile | None = None, max_pieces: int = 16,
@@ -163,13 +178,7 @@ def estimate_whole_climb(flight: Flight, settings: MassSettings | None = None, *
     no usable piece.
     """
     settings = _with_changes(settings, changes)
-    if target is None:
-        target = pick_target(flight)
-        if target is None:
-            raise NotApplicable(NO_CLIMB)
-    target = target.strip().lower()
-    if target not in flight.aircraft:
-        raise ParameterError(f"--target {target} not in the file")
+    target = climb_target(flight, target)
     sec, _ = per_second(flight, target, wind_profile)
     windows = [("takeoff", w) for w in [takeoff_window(sec)] if w is not None]
     windows += [("longest", w) for w in successive_windows(sec)]
