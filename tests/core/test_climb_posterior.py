@@ -52,8 +52,8 @@ def test_piece_to_piece_thrust_error_widens_toward_the_prior(c550_pieces) -> Non
 def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot() -> None:
     """A 15-minute CAS-hold climb flown with openap's own physics (thrust at the actual climb
     rate, fuel burnt by FuelFlow.at_thrust): the whole climb's posterior is within 3 % of the
-    lift-off mass and covers it, where the first piece alone sits at −3 to −5 % (the prior's
-    place on the ridge)."""
+    lift-off mass and covers it, and is nearer than the first piece alone (which sits where
+    the prior puts it on its ridge)."""
     flight = simulate_case(C550_CAS, duration_s=900)
     post = climb_posterior(flight, thrust_error=0.02, piece_thrust_error=0.005, masses=30)
     assert post.truth_mass_kg == pytest.approx(6000.0)
