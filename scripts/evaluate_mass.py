@@ -17,7 +17,7 @@ NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 1
 full thrust and at 80 % (a flex take-off); each type's climb-rate case again with η at the top
 and the bottom of eq. 27's band (the filter's place on the m–η ridge follows the prior);
 mismatch cases whose engines give 8 % more or less than openap's thrust; 15-minute climbs at
-each type's CAS (the "whole" choice only). The filter's σ_T for the
+each type's CAS and 6-minute climbs at a held rate (the "whole" choice only). The filter's σ_T for the
 simulated cases is ``SIM_THRUST_ERROR`` (their physics is openap's, which the tables follow to
 0.1 %), except the mismatch cases, which are run at the default σ_T.
 """
@@ -122,6 +122,17 @@ for _type, _mass, _eta, _alt, _cas in (("B737", 60000.0, 0.96, 7000.0, 290.0),
             f"{_type} {_cas:.0f} kt CAS climb, 15 min, {tag}", _type, _mass, _eta,
             _climb(_alt, _cas, hold="speed", dT_k=_dT, temperature_column=bool(_dT), nac=_nac),
             choices=("whole",), duration_s=900))
+# and 6 minutes at a held climb rate (the speed what the thrust gives: 200 → 230, 250 → 300 and
+# 250 → 370 kt TAS; a higher rate is not held for minutes at these masses)
+for _type, _mass, _eta, _alt, _tas, _rate in (("B737", 60000.0, 0.96, 6000.0, 250.0, 1500.0),
+                                              ("A320", 66000.0, 0.97, 4000.0, 250.0, 2000.0),
+                                              ("C550", 6000.0, 0.98, 6000.0, 200.0, 2000.0)):
+    for _dT, _nac in ((0.0, True), (15.0, False), (0.0, False), (15.0, True)):
+        tag = f"{'ISA+15' if _dT else 'ISA'}, {'NAC' if _nac else 'no NAC'}"
+        SIM_CASES.append(SimCase(
+            f"{_type} {_rate:.0f} ft/min for 6 min, {tag}", _type, _mass, _eta,
+            _climb(_alt, _tas, climb_rate_fpm=_rate, dT_k=_dT, temperature_column=bool(_dT),
+                   nac=_nac), choices=("whole",), duration_s=360))
 SIM_PIECE_THRUST_ERROR = 0.005  # σ_piece of the whole climb's posterior on these simulations
 
 REAL_FLIGHTS = {

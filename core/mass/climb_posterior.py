@@ -47,6 +47,7 @@ from core.mass.segment import NotApplicable, WindProfile, per_second, successive
 from core.mass.segment_posterior import FINE_DROP, SegmentPosterior, pieces_posterior, prior_density
 from core.mass.settings import MassSettings
 from core.mass.whole_climb import climb_target, fuel_flow_kg_s, reference_row
+from core.units import FT
 
 PIECE_THRUST_ERROR = 0.05  # σ_piece, default (README, "Whole-climb posterior")
 ETA_POINTS = 201  # η nodes at each mass of the combined posterior
@@ -63,6 +64,8 @@ class ClimbPosterior:
     pieces: list[tuple[float, float]]  # (t0, t1) unix s of each piece
     fuel_kg: list[float]  # burnt from t_ref to each piece's middle
     truth_mass_kg: float | None  # at t_ref, where the file has it
+    piece_posteriors: list[SegmentPosterior]  # each piece alone, over m_ref (its ridge)
+    piece_altitude_ft: list[float]  # mean altitude of each piece
 
     @property
     def mass_kg(self) -> float:
@@ -127,7 +130,10 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
         icao24=target, typecode=perf.typecode, t_ref=float(t[ref]), posterior=post,
         pieces=[(float(t[a]), float(t[b - 1])) for a, b in windows],
         fuel_kg=[float(burnt[(a + b) // 2]) for a, b in windows],
-        truth_mass_kg=float(truth[ref]) if np.isfinite(truth[ref]) else None)
+        truth_mass_kg=float(truth[ref]) if np.isfinite(truth[ref]) else None,
+        piece_posteriors=posts,
+        piece_altitude_ft=[float(np.nanmean([o.z_m for o in r.segment.observations])) / FT
+                           for r in runs])
 
 
 def quadratic_rows(post: SegmentPosterior) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
