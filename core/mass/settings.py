@@ -45,6 +45,8 @@ class MassSettings:
       paper's Algorithm 1).
     - ``thrust_error``: σ_T, the relative error of the thrust model in [0, 0.5]; it widens
       eq. 27's bounds on η (``core.mass.filter``).
+    - ``particles``: N; the default is the paper's million, at which the take-off segment's ±2σ
+      covers the recorded mass in 52 of 60 runs against 5 of 8 at 100k (README, "Real flights").
     - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
     - ``takeoff_eta_floor``: η_TO, the lowest take-off thrust setting (reduced or derated
       take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1], e.g.
@@ -52,7 +54,7 @@ class MassSettings:
     """
 
     noise_model: str = "auto"
-    particles: int = 100_000
+    particles: int = 1_000_000  # the paper's size: ±2σ covers 87 % of recorded take-offs (README)
     resampling: str = "residual"
     seed: int = 0
     kernel: str = "liu-west"

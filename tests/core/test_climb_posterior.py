@@ -11,7 +11,14 @@ from core.errors import ParameterError
 from core.mass import climb_posterior, pieces_posterior, prepare_mass_run
 from core.mass.climb_posterior import combine_pieces
 from core.mass.segment import per_second, successive_windows
-from scripts.evaluate_mass import SimCase, _climb, simulate_case
+from scripts.evaluate_mass import (
+    SIM_CASES,
+    SIM_PIECE_THRUST_ERROR,
+    SIM_THRUST_ERROR,
+    SimCase,
+    _climb,
+    simulate_case,
+)
 
 C550_CAS = SimCase("C550 220 kt CAS hold", "C550", 6000.0, 0.98,
                    _climb(8000.0, 220.0, hold="speed"))
@@ -64,6 +71,17 @@ def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot() -> None:
     first = prepare_mass_run(flight, segment=post.pieces[0], thrust_error=0.02, particles=1000)
     one = pieces_posterior([(first.segment.observations, None)], first.params, 30)
     assert abs(post.mass_kg - 6000.0) < abs(one.mass_kg - 6000.0)
+
+
+def test_six_minutes_at_2000_ft_per_min_within_3_percent() -> None:
+    """One of the evaluation's 6-minute climbs held at 2,000 ft/min (C550, ISA+15 with the
+    temperature column, NACp/NACv), as the evaluation runs it: within 3 % and covered."""
+    case = next(c for c in SIM_CASES if c.name == "C550 2000 ft/min for 6 min, ISA+15, NAC")
+    post = climb_posterior(simulate_case(case), thrust_error=SIM_THRUST_ERROR,
+                           piece_thrust_error=SIM_PIECE_THRUST_ERROR)
+    assert len(post.pieces) == 3
+    assert abs(post.mass_kg / post.truth_mass_kg - 1.0) < 0.03
+    assert abs(post.mass_kg - post.truth_mass_kg) <= 2.0 * post.mass_std_kg
 
 
 def test_a_negative_piece_error_is_refused() -> None:

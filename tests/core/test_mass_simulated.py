@@ -29,6 +29,7 @@ from scripts.evaluate_mass import (
 PARTICLES = 10_000
 # each type: climb-rate hold at ISA with NAC and at ISA+15 without; CAS hold the other way
 CI_CASES = [c for c in SIM_CASES if not c.mismatch and "take-off" not in c.name
+            and c.duration_s is None  # the whole climbs: tests/core/test_climb_posterior.py
             and (("ft/min" in c.name and c.name.endswith(("ISA, NAC", "ISA+15, no NAC")))
                  or ("CAS hold" in c.name and c.name.endswith(("ISA, no NAC", "ISA+15, NAC"))))]
 
