@@ -17,9 +17,9 @@ NACp/NACv, Σn2 noise; take-off cases from the runway with take-off thrust and 1
 full thrust and at 80 % (a flex take-off); each type's climb-rate case again with η at the top
 and the bottom of eq. 27's band (the filter's place on the m–η ridge follows the prior);
 mismatch cases whose engines give 8 % more or less than openap's thrust; 15-minute climbs at
-each type's CAS and 6-minute climbs at a held rate (the "whole" choice only). The filter's σ_T for the
-simulated cases is ``SIM_THRUST_ERROR`` (their physics is openap's, which the tables follow to
-0.1 %), except the mismatch cases, which are run at the default σ_T.
+each type's CAS and 6-minute climbs at a held rate (the "whole" choice only). The filter's σ_T
+for the simulated cases is ``SIM_THRUST_ERROR`` (their physics is openap's, which the tables
+follow to 0.1 %), except the mismatch cases, which are run at the default σ_T.
 """
 
 from __future__ import annotations

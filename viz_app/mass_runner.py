@@ -22,12 +22,14 @@ import numpy as np
 from core.mass import (
     EVIDENCE,
     NOISE_MODELS,
+    ClimbPosterior,
     FilterParams,
     MassRun,
     MassSettings,
     MassSnapshot,
     SegmentPosterior,
     choose_by_evidence,
+    climb_posterior,
     climb_segment,
     prepare_mass_run,
     run_mass_filter,
@@ -66,6 +68,9 @@ class MassRunner:
         self.evidence: dict[str, dict[str, float | None]] | None = None  # noise "evidence"
         self.posterior: SegmentPosterior | None = None  # of the finished run, on demand
         self.posterior_note = ""  # "computing…", or why there is none
+        self.climb: ClimbPosterior | None = None  # the whole climb's, on demand
+        self.climb_note = ""
+        self._wind: WindEstimate | None = None  # of the current run
         self._key: Hashable | None = None  # the current run's key in the run cache
         self.thread: threading.Thread | None = None
         self.closed = False
@@ -83,6 +88,7 @@ class MassRunner:
             self.snapshots, self.total, self.error = [], 0, ""
             self.run, self.evidence = None, None
             self.posterior, self.posterior_note = None, ""
+            self.climb, self.climb_note, self._wind = None, "", wind
             self._key = (self.target, self.aircraft, settings, wind.settings if wind else None)
         th = threading.Thread(target=self._work, args=(gen, settings, wind), daemon=True,
                               name=f"{self.name}-{gen}")
@@ -96,8 +102,8 @@ class MassRunner:
             self.target, self.aircraft = target, aircraft
             self.snapshots, self.total, self.error = [], 0, ""
             self.segment = self.truth = self.params = None
-            self.run = self.evidence = self.posterior = None
-            self.posterior_note = ""
+            self.run = self.evidence = self.posterior = self.climb = None
+            self.posterior_note = self.climb_note = ""
 
     def close(self) -> None:
         with self.lock:
@@ -222,6 +228,34 @@ class MassRunner:
             if not self._current(gen):
                 return
             self.posterior, self.posterior_note = post, note
+            self.listener()
+
+    def want_climb(self) -> None:
+        """Compute the whole climb's posterior for the finished run's target, type, noise model,
+        σ_T and wind in the background (once for every tab); the listener hears when done."""
+        with self.lock:
+            if not self.done or self.run is None or self.climb is not None or self.climb_note:
+                return
+            gen, s, wind = self.generation, self.run.settings, self._wind
+            key = (self.target, self.aircraft, s.noise_model, s.thrust_error,
+                   wind.settings if wind else None)
+            self.climb_note = "computing the whole climb's ridges…"
+        threading.Thread(target=self._climb, args=(gen, key, s, wind), daemon=True,
+                         name=f"{self.name}-climb-{gen}").start()
+
+    def _climb(self, gen: int, key: tuple, settings: MassSettings,
+               wind: WindEstimate | None) -> None:
+        post, note = None, ""
+        try:
+            post = self.app.cache.climb(key, lambda: climb_posterior(
+                self.app.flight, settings, target=key[0], aircraft=key[1], wind_profile=wind))
+        except Exception as exc:
+            log.warning("whole climb posterior failed: %s", exc)
+            note = f"no whole-climb ridges: {exc}"
+        with self.lock:
+            if not self._current(gen):
+                return
+            self.climb, self.climb_note = post, note
             self.listener()
 
     # --- reading ------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ from viz_app.app_data import AppData
 from viz_app.controls import Guard, MassControls
 from viz_app.mass_choice import MassChoice, file_type, initial_type
 from viz_app.mass_runner import MassRunner
+from viz_app.panels.climb import ClimbPanel
 from viz_app.panels.mass import MassPanel
 
 log = logging.getLogger("viz_app")
@@ -45,12 +46,14 @@ class MassTab:
                                  self.choose)
         self.controls = c = MassControls.build(gui, self.settings)
         self.panel = MassPanel(gui, scene)
+        self.climb = ClimbPanel(gui)
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))
         c.reset.on_click(guard.callback(self.reset))
         c.goto_climb.on_click(guard.callback(self.goto_climb))
         c.follow.on_update(guard.callback(self.show))
         self.panel.show_posterior.on_update(guard.callback(self.on_posterior_box))
+        self.climb.show_climb.on_update(guard.callback(self.on_climb_box))
         self._enable()
 
     @property
@@ -169,6 +172,7 @@ class MassTab:
         if self.panel.show_posterior.value:
             r.want_posterior()
         self.panel.set_posterior(r.posterior, r.posterior_note)
+        self.on_climb_box()
         self.show()
         self._on_step()
 
@@ -179,6 +183,16 @@ class MassTab:
                 self.runner.want_posterior()
             self.panel.set_posterior(self.runner.posterior, self.runner.posterior_note)
             self.show()
+
+    def on_climb_box(self) -> None:
+        """The whole climb's ridges ticked or not: compute them once the run is done, draw."""
+        with self.guard.lock:
+            r = self.runner
+            if self.climb.show_climb.value:
+                r.want_climb()
+            truth = (r.truth or {}).get("eta")
+            self.climb.show(r.climb, r.climb_note or ("" if r.done else "once the run is done"),
+                            truth)
 
     # --- views --------------------------------------------------------------------------------
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from core.mass import FilterParams, MassRun, MassSnapshot, SegmentPosterior
+from core.mass import ClimbPosterior, FilterParams, MassRun, MassSnapshot, SegmentPosterior
 from core.wind import WindEstimate, WindSettings
 from viz_app.once_per_key import LruOnce
 
@@ -84,6 +84,7 @@ class RunCache:
         self._lock = threading.Lock()
         self._wind: LruOnce[WindEstimate] = LruOnce(self._lock, wind_entries)
         self._posterior: LruOnce[SegmentPosterior] = LruOnce(self._lock, POSTERIOR_ENTRIES)
+        self._climb: LruOnce[ClimbPosterior] = LruOnce(self._lock, POSTERIOR_ENTRIES)
         self._mass: OrderedDict[Hashable, SharedMassRun] = OrderedDict()
         self.mass_runs = 0  # particle-filter runs started
 
@@ -98,6 +99,15 @@ class RunCache:
         """The segment posterior of the run ``key`` (``core.mass.segment_posterior``), computed
         once however many tabs ask."""
         return self._posterior.get(key, compute)
+
+    def climb(self, key: Hashable, compute: Callable[[], ClimbPosterior]) -> ClimbPosterior:
+        """The whole climb's posterior of ``key`` (``core.mass.climb_posterior``), computed
+        once however many tabs ask."""
+        return self._climb.get(key, compute)
+
+    @property
+    def climb_runs(self) -> int:
+        return self._climb.computed
 
     @property
     def wind_runs(self) -> int:

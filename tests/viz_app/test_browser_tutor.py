@@ -86,6 +86,16 @@ def _time_axes_in_span(app: App, shots: Path | None, name: str) -> None:
             page.get_by_text("magenta: segment posterior", exact=False).first.wait_for(
                 timeout=60_000)
             _plot_shots(page, shots, f"{name}-mass-posterior")
+            # the whole climb's ridges, ticked in the page, drawn in their own figure
+            page.get_by_text("Whole climb: every piece's ridge", exact=True).click()
+            r = s.mass.runner
+            wait_until(lambda: r.climb is not None or r.climb_note.startswith("no "),
+                       timeout=240)
+            page.get_by_text("Whole climb: each piece's m–η ridge", exact=False).first.wait_for(
+                timeout=60_000)
+            if r.climb is not None:
+                page.get_by_text("whole climb ±2σ", exact=False).first.wait_for(timeout=60_000)
+            _plot_shots(page, shots, f"{name}-mass-climb")
 
 
 def test_time_axes_within_the_span_on_sample(tmp_path: Path) -> None:

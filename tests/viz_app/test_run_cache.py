@@ -78,6 +78,48 @@ def test_a_run_nobody_follows_stops() -> None:
     assert isinstance(run, SharedMassRun)
 
 
+def test_whole_climb_ridges_once_for_two_tabs(climb_file: Path) -> None:  # noqa: F811
+    """Ticking the whole climb's ridges computes the climb's posterior once the run is done,
+    once for both tabs, equal to core.mass.climb_posterior with the run's settings and wind;
+    the figure has a line per piece, the ±2σ bar, and is hidden again when unticked."""
+    from core.mass import climb_posterior
+    from core.wind import estimate_wind
+
+    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
+    cache = app.data.cache
+    try:
+        (c1, s1), (c2, s2) = connect(app), connect(app)
+        try:
+            wait_for(lambda: s1.mass.runner.done and s2.mass.runner.done)
+            assert s1.mass.runner.climb is None and cache.climb_runs == 0
+            assert not s1.mass.climb.plot.visible
+            s1.mass.climb.show_climb.value = True
+            wait_for(lambda: s1.mass.runner.climb is not None, 120)
+            s2.mass.climb.show_climb.value = True
+            wait_for(lambda: s2.mass.runner.climb is not None, 60)
+            assert cache.climb_runs == 1 and s2.mass.runner.climb is s1.mass.runner.climb
+            post = s1.mass.runner.climb
+            run = s1.mass.runner.run
+            ref = climb_posterior(app.data.flight, run.settings, target=s1.mass.runner.target,
+                                  aircraft="A320",
+                                  wind_profile=estimate_wind(app.data.flight, WindSettings()))
+            assert post.mass_kg == pytest.approx(ref.mass_kg)
+            wait_for(lambda: s1.mass.climb.drawn is not None
+                     and s1.mass.climb.drawn[0] == id(post))
+            fig = s1.mass.climb.plot.figure
+            names = [t.name for t in fig.data]
+            assert sum(n.endswith(" ft") for n in names) == len(post.pieces)
+            assert "whole climb ±2σ" in names and "truth" in names  # a simulated file
+            assert s1.mass.climb.plot.visible
+            s1.mass.climb.show_climb.value = False
+            wait_for(lambda: not s1.mass.climb.plot.visible)
+        finally:
+            c1.close()
+            c2.close()
+    finally:
+        app.stop()
+
+
 def test_segment_posterior_on_demand_once_for_two_tabs(climb_file: Path) -> None:  # noqa: F811
     """Ticking the segment posterior computes it once the run is done, once for both tabs, and
     its mean is the one core.mass.segment_posterior gives on the same run."""
