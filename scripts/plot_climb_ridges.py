@@ -62,7 +62,7 @@ def main() -> None:
             ax.plot(m / 1000.0, e, color=cmap((alt - alts.min()) / span), lw=1.2)
         lo, hi = post.mass_kg - 2 * post.mass_std_kg, post.mass_kg + 2 * post.mass_std_kg
         ax.plot([lo / 1000.0, hi / 1000.0], [post.eta, post.eta], color="black", lw=3,
-                label=f"whole climb: {post.mass_kg:,.0f} ± {2 * post.mass_std_kg:,.0f} kg")
+                label=f"whole climb: {post.mass_kg:,.0f} ± {2 * post.mass_std_kg:,.0f} kg (2σ)")
         if post.truth_mass_kg is not None:
             ax.plot(post.truth_mass_kg / 1000.0, post.eta if eta_true is None else eta_true,
                     marker="*", color="crimson", ms=14, ls="none",

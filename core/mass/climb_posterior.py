@@ -17,17 +17,15 @@ all pieces fit at once. This module multiplies the pieces' likelihoods
 - F(t): the fuel burnt from t_ref to each observation, openap ``FuelFlow.enroute`` along the
   observed seconds at the middle of [OEW, MTOW] (the flow's dependence on the mass moves F by
   well under 0.1 % of the mass over a climb); the EKF steps fly at m_ref − F(t);
-- η the same in every piece: the thrust setting and openap's thrust error are taken as
-  constant over the climb. That is the assumption this estimate stands on: where the thrust
-  model's error changes with altitude or speed (as on recorded flights), the crossing moves.
-
-- but openap's thrust error does change along a recorded climb (README, "Thrust model"): each
-  piece's η is the climb's η times (1 + δ_k), δ_k ~ N(0, σ_piece²) independent
-  (``piece_thrust_error``), on top of the common τ ~ N(1, σ_T²) of the prior. Each piece's
-  log-likelihood at a mass is quadratic in η near its maximum (an EKF's evidence in a
-  parameter the dynamics take linearly), L − ½ c (η_k − η*)², so δ_k integrates out in closed
-  form: L − ½ ln(1 + c η² σ²) − ½ (η − η*)² / (1/c + η² σ²). With σ_piece 0 this is the
-  product of the pieces' likelihoods (tested against :func:`pieces_posterior`'s exact sum).
+- η: the climb's thrust setting, shared by the pieces; the crossing needs the thrust model's
+  error to be the same along the climb, and openap's is not on recorded climbs (README,
+  "Thrust model"). So each piece's η is the climb's η times (1 + δ_k), δ_k ~ N(0, σ_piece²)
+  independent (``piece_thrust_error``), on top of the common τ ~ N(1, σ_T²) of the prior.
+  Each piece's log-likelihood at a mass is quadratic in η near its maximum (an EKF's evidence
+  in a parameter the dynamics take linearly), L − ½ c (η_k − η*)², so δ_k integrates out in
+  closed form: L − ½ ln(1 + c η² σ²) − ½ (η − η*)² / (1/c + η² σ²). With σ_piece 0 this is
+  the product of the pieces' likelihoods (tested against :func:`pieces_posterior`'s exact
+  sum); the larger σ_piece, the more the answer falls back to the prior's place on a ridge.
 
 Neither paper does this; it is an estimator beside the particle filter, not a kernel for it.
 """
@@ -49,7 +47,7 @@ from core.mass.settings import MassSettings
 from core.mass.whole_climb import climb_target, fuel_flow_kg_s, reference_row
 from core.units import FT
 
-PIECE_THRUST_ERROR = 0.05  # σ_piece, default (README, "Whole-climb posterior")
+PIECE_THRUST_ERROR = 0.06  # σ_piece: pooled spread of the recorded climbs (docs/mass_evaluation.md)
 ETA_POINTS = 201  # η nodes at each mass of the combined posterior
 
 

@@ -11,11 +11,14 @@ a take-off mass M_k = m_k + F_k.
 t_ref is the lift-off (the first second 100 ft above the lowest report) for an aircraft seen
 below 5,000 ft, else its first report: the mass reported is the mass at t_ref.
 
-Combination: the inverse-variance weighted mean M = Σ w_k M_k, w_k ∝ 1/σ_k². The pieces share
-the thrust model, whose error (σ_T) is in every σ_k and does not average out; the spread is
-therefore taken as fully correlated, Σ w_k σ_k, and the pieces' visible disagreement is added:
+Combination: the weighted mean M = Σ w_k M_k, w_k ∝ 1/(σ_k² + τ²), with τ² the pieces'
+disagreement beyond their own σ (the DerSimonian–Laird estimate of a random-effects
+meta-analysis; 0 when they agree, and then w is inverse-variance). The pieces share the thrust
+model, whose error (σ_T) is in every σ_k and does not average out; the spread is therefore taken
+as fully correlated, Σ w_k σ_k, and the pieces' visible disagreement is added:
 σ² = (Σ w_k σ_k)² + Σ w_k (M_k − M)². A piece whose cloud collapsed (a σ far below its
-disagreement with the others) then cannot make the whole claim more than the data show.
+disagreement with the others) then cannot make the whole claim more than the data show: with
+inverse-variance weights alone it did (a B737 climb 17 % off at ±631 kg, docs).
 """
 
 from __future__ import annotations
@@ -65,8 +68,10 @@ class WholeClimbEstimate:
         return float(np.dot(w, [p.eta for p in self.pieces]))
 
     def _weights(self) -> np.ndarray:
-        inv = np.array([1.0 / max(p.mass_std_kg, 1.0) ** 2 for p in self.pieces])
-        return inv / inv.sum()
+        return combination_weights(
+            np.array([p.mass_kg + (f if np.isfinite(f) else 0.0)
+                      for p, f in zip(self.pieces, self.fuel_kg, strict=True)]),
+            np.array([p.mass_std_kg for p in self.pieces]))
 
     def summary_lines(self) -> list[str]:
         lines = [f"mass: {self.icao24} ({self.typecode}), whole climb in {len(self.pieces)} "
@@ -139,12 +144,27 @@ def reference_row(sec: pd.DataFrame) -> int:
     return int(np.flatnonzero(np.isfinite(alt))[0])
 
 
-def combine(masses: np.ndarray, stds: np.ndarray) -> tuple[float, float]:
-    """Inverse-variance mean M and the spread √((Σ w σ)² + Σ w (M_k − M)²) (docstring)."""
+def combination_weights(masses: np.ndarray, stds: np.ndarray) -> np.ndarray:
+    """w_k ∝ 1/(σ_k² + τ²), summing to 1, with τ² the pieces' spread beyond their own σ
+    (DerSimonian–Laird): 0 when they agree (then w is inverse-variance), large when a piece
+    reports a σ far below its disagreement with the others, whose weight then cannot carry
+    the whole."""
     masses = np.asarray(masses, dtype=float)
     stds = np.maximum(np.asarray(stds, dtype=float), 1.0)
     w = 1.0 / stds ** 2
-    w /= w.sum()
+    fixed = float(np.dot(w, masses) / w.sum())
+    q = float(np.dot(w, (masses - fixed) ** 2))
+    tau2 = max(0.0, (q - (len(masses) - 1)) / (w.sum() - np.dot(w, w) / w.sum()))
+    w = 1.0 / (stds ** 2 + tau2)
+    return w / w.sum()
+
+
+def combine(masses: np.ndarray, stds: np.ndarray) -> tuple[float, float]:
+    """Random-effects mean M and the spread √((Σ w σ)² + Σ w (M_k − M)²) (module docstring,
+    :func:`combination_weights`)."""
+    masses = np.asarray(masses, dtype=float)
+    stds = np.maximum(np.asarray(stds, dtype=float), 1.0)
+    w = combination_weights(masses, stds)
     mean = float(np.dot(w, masses))
     scatter = float(np.dot(w, (masses - mean) ** 2))
     return mean, float(np.sqrt(np.dot(w, stds) ** 2 + scatter))

@@ -73,10 +73,14 @@ def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot() -> None:
     assert abs(post.mass_kg - 6000.0) < abs(one.mass_kg - 6000.0)
 
 
-def test_six_minutes_at_2000_ft_per_min_within_3_percent() -> None:
-    """One of the evaluation's 6-minute climbs held at 2,000 ft/min (C550, ISA+15 with the
-    temperature column, NACp/NACv), as the evaluation runs it: within 3 % and covered."""
-    case = next(c for c in SIM_CASES if c.name == "C550 2000 ft/min for 6 min, ISA+15, NAC")
+@pytest.mark.parametrize("name", ["B737 1500 ft/min for 6 min, ISA, no NAC",
+                                  "A320 2000 ft/min for 6 min, ISA, NAC",
+                                  "C550 2000 ft/min for 6 min, ISA+15, NAC"])
+def test_six_minute_rate_held_climbs_within_3_percent(name: str) -> None:
+    """The evaluation's 6-minute climbs held at 1,500–2,000 ft/min, one per type (ISA and
+    ISA+15 with the temperature column, with and without NACp/NACv), as the evaluation runs
+    them: within 3 % of the mass at the start and covered."""
+    case = next(c for c in SIM_CASES if c.name == name)
     post = climb_posterior(simulate_case(case), thrust_error=SIM_THRUST_ERROR,
                            piece_thrust_error=SIM_PIECE_THRUST_ERROR)
     assert len(post.pieces) == 3

@@ -156,6 +156,20 @@ def test_combine_is_inverse_variance_with_a_correlated_spread() -> None:
     assert combine(np.array([60000.0, 60000.0]), np.array([1000.0, 1000.0]))[1] == 1000.0
 
 
+def test_combine_does_not_let_a_collapsed_piece_carry_the_whole() -> None:
+    """Pieces that disagree beyond their σ get a between-piece variance τ² (DerSimonian–Laird):
+    by hand, 60,000 ± 1,000 and 66,000 ± 1,000 give Q = 18, τ² = 1.7e7, equal weights, so
+    63,000 ± √(1,000² + 3,000²); one collapsed piece (±300 kg, 10 t off) among seven that
+    agree no longer pulls the mean to itself (inverse-variance weights: 69,757 ± 1,586 kg)."""
+    mean, std = combine(np.array([60000.0, 66000.0]), np.array([1000.0, 1000.0]))
+    assert mean == pytest.approx(63000.0) and std == pytest.approx(np.sqrt(1e7))
+    masses = np.array([70000.0] + [60000.0 + d for d in (-800, -400, 0, 200, 400, 600, 900)])
+    stds = np.array([300.0] + [5000.0] * 7)
+    mean, std = combine(masses, stds)
+    assert abs(mean - 60000.0) < 2500.0 and std > 3000.0  # 62,054 ± 5,675 kg
+    assert abs(mean - 60000.0) <= 2.0 * std
+
+
 def test_temperature_column_reaches_the_filter(tmp_path) -> None:
     """ISA+15 in the CSV's temperature column: dT ≈ 15 K per observation, source named;
     a nonsense temperature row is dropped and counted."""
