@@ -75,14 +75,19 @@ def _takeoff(tas_kt: float, **kw: object) -> dict:
             "flap_deg": 10.0, "fuel_burn": True, "duration_s": 60, **kw}
 
 
+def _days() -> list[tuple[str, dict]]:
+    """The four day and transponder variants of a climb: (name tag, ``simulate_climb`` options)."""
+    return [(f"{'ISA+15' if dT else 'ISA'}, {'NAC' if nac else 'no NAC'}",
+             {"dT_k": dT, "temperature_column": bool(dT), "nac": nac})
+            for dT, nac in ((0.0, True), (15.0, False), (0.0, False), (15.0, True))]
+
+
 SIM_CASES: list[SimCase] = []
 for _type, _mass, _eta, _rate_case, _speed_case, _to_tas in (
         ("B737", 60000.0, 0.96, (6000.0, 250.0, 1500.0), (7000.0, 290.0), 160.0),
         ("A320", 66000.0, 0.97, (8000.0, 280.0, 3000.0), (10000.0, 300.0), 160.0),
         ("C550", 6000.0, 0.98, (6000.0, 200.0, 2000.0), (8000.0, 220.0), 120.0)):
-    for _dT, _nac in ((0.0, True), (15.0, False), (0.0, False), (15.0, True)):
-        tag = f"{'ISA+15' if _dT else 'ISA'}, {'NAC' if _nac else 'no NAC'}"
-        day = {"dT_k": _dT, "temperature_column": bool(_dT), "nac": _nac}
+    for tag, day in _days():
         a, v, r = _rate_case
         SIM_CASES.append(SimCase(f"{_type} {r:.0f} ft/min, {tag}", _type, _mass, _eta,
                                  _climb(a, v, climb_rate_fpm=r, **day)))
@@ -112,27 +117,24 @@ SIM_CASES.append(SimCase("A320 CAS hold, engines −8 % under openap", "A320", 6
                          mismatch=True))
 
 # whole climbs: 15 minutes at each type's CAS from its CAS-hold case (climb thrust, the rate
-# what it gives: 1,000–3,000 ft/min), the whole climb in pieces
+# what it gives: 1,850–2,400 ft/min in the first minute, 740–930 in the last), in pieces
 for _type, _mass, _eta, _alt, _cas in (("B737", 60000.0, 0.96, 7000.0, 290.0),
                                        ("A320", 66000.0, 0.97, 10000.0, 300.0),
                                        ("C550", 6000.0, 0.98, 8000.0, 220.0)):
-    for _dT, _nac in ((0.0, True), (15.0, False), (0.0, False), (15.0, True)):
-        tag = f"{'ISA+15' if _dT else 'ISA'}, {'NAC' if _nac else 'no NAC'}"
+    for tag, day in _days():
         SIM_CASES.append(SimCase(
             f"{_type} {_cas:.0f} kt CAS climb, 15 min, {tag}", _type, _mass, _eta,
-            _climb(_alt, _cas, hold="speed", dT_k=_dT, temperature_column=bool(_dT), nac=_nac),
-            choices=("whole",), duration_s=900))
+            _climb(_alt, _cas, hold="speed", **day), choices=("whole",), duration_s=900))
 # and 6 minutes at a held climb rate (the speed what the thrust gives: 200 → 230, 250 → 300 and
 # 250 → 370 kt TAS; a higher rate is not held for minutes at these masses)
 for _type, _mass, _eta, _alt, _tas, _rate in (("B737", 60000.0, 0.96, 6000.0, 250.0, 1500.0),
                                               ("A320", 66000.0, 0.97, 4000.0, 250.0, 2000.0),
                                               ("C550", 6000.0, 0.98, 6000.0, 200.0, 2000.0)):
-    for _dT, _nac in ((0.0, True), (15.0, False), (0.0, False), (15.0, True)):
-        tag = f"{'ISA+15' if _dT else 'ISA'}, {'NAC' if _nac else 'no NAC'}"
+    for tag, day in _days():
         SIM_CASES.append(SimCase(
             f"{_type} {_rate:.0f} ft/min for 6 min, {tag}", _type, _mass, _eta,
-            _climb(_alt, _tas, climb_rate_fpm=_rate, dT_k=_dT, temperature_column=bool(_dT),
-                   nac=_nac), choices=("whole",), duration_s=360))
+            _climb(_alt, _tas, climb_rate_fpm=_rate, **day), choices=("whole",),
+            duration_s=360))
 SIM_PIECE_THRUST_ERROR = 0.005  # σ_piece of the whole climb's posterior on these simulations
 
 REAL_FLIGHTS = {
