@@ -16,6 +16,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable, Hashable
+from typing import TypeVar
 
 import numpy as np
 
@@ -40,6 +41,7 @@ from viz_app.app_data import AppData
 from viz_app.run_cache import SharedMassRun
 
 log = logging.getLogger("viz_app")
+T = TypeVar("T")
 
 UI_EVERY_S = 0.25  # the listener hears of a running filter at most this often
 
@@ -213,22 +215,12 @@ class MassRunner:
                 return
             gen, run, key = self.generation, self.run, self._key
             self.posterior_note = "computing the segment posterior…"
-        threading.Thread(target=self._posterior, args=(gen, run, key), daemon=True,
-                         name=f"{self.name}-posterior-{gen}").start()
 
-    def _posterior(self, gen: int, run: MassRun, key: Hashable) -> None:
-        post, note = None, ""
-        try:
-            post = self.app.cache.posterior(key, lambda: segment_posterior(
-                run.segment.observations, run.params))
-        except Exception as exc:
-            log.warning("segment posterior failed: %s", exc)
-            note = f"no segment posterior: {exc}"
-        with self.lock:
-            if not self._current(gen):
-                return
+        def store(post: SegmentPosterior | None, note: str) -> None:
             self.posterior, self.posterior_note = post, note
-            self.listener()
+
+        self._in_background(gen, "segment posterior", lambda: self.app.cache.posterior(
+            key, lambda: segment_posterior(run.segment.observations, run.params)), store)
 
     def want_climb(self) -> None:
         """Compute the whole climb's posterior for the finished run's target, type, noise model,
@@ -240,23 +232,32 @@ class MassRunner:
             key = (self.target, self.aircraft, s.noise_model, s.thrust_error,
                    wind.settings if wind else None)
             self.climb_note = "computing the whole climb's ridges…"
-        threading.Thread(target=self._climb, args=(gen, key, s, wind), daemon=True,
-                         name=f"{self.name}-climb-{gen}").start()
 
-    def _climb(self, gen: int, key: tuple, settings: MassSettings,
-               wind: WindEstimate | None) -> None:
-        post, note = None, ""
-        try:
-            post = self.app.cache.climb(key, lambda: climb_posterior(
-                self.app.flight, settings, target=key[0], aircraft=key[1], wind_profile=wind))
-        except Exception as exc:
-            log.warning("whole climb posterior failed: %s", exc)
-            note = f"no whole-climb ridges: {exc}"
-        with self.lock:
-            if not self._current(gen):
-                return
+        def store(post: ClimbPosterior | None, note: str) -> None:
             self.climb, self.climb_note = post, note
-            self.listener()
+
+        self._in_background(gen, "whole-climb ridges", lambda: self.app.cache.climb(
+            key, lambda: climb_posterior(self.app.flight, s, target=key[0], aircraft=key[1],
+                                         wind_profile=wind)), store)
+
+    def _in_background(self, gen: int, what: str, compute: Callable[[], T],
+                       store: Callable[[T | None, str], None]) -> None:
+        """``compute()`` on a thread of its own; its result, or None and "no <what>: why",
+        goes to ``store`` under the lock (the listener told) while run ``gen`` is current."""
+        def work() -> None:
+            result, note = None, ""
+            try:
+                result = compute()
+            except Exception as exc:
+                log.warning("%s failed: %s", what, exc)
+                note = f"no {what}: {exc}"
+            with self.lock:
+                if self._current(gen):
+                    store(result, note)
+                    self.listener()
+
+        threading.Thread(target=work, daemon=True,
+                         name=f"{self.name}-{what.replace(' ', '-')}-{gen}").start()
 
     # --- reading ------------------------------------------------------------------------------
 
