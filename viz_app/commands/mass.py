@@ -124,7 +124,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     if getattr(args, "segment_posterior", False):
         if not isinstance(est, MassEstimate):
             return out, lines + _climb_posterior(args, flight, settings, est, out,
-                                                 wind_profile)
+                                                 wind_profile, sigma)
         run = prepare_mass_run(flight, settings, target=args.target, aircraft=args.aircraft,
                                segment=parse_segment(args.segment), wind_profile=wind_profile)
         params = run.params
@@ -140,10 +140,10 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
 
 
 def _climb_posterior(args: argparse.Namespace, flight: Flight, settings: MassSettings,
-                     est: WholeClimbEstimate, out: dict, wind_profile: WindProfile | None
-                     ) -> list[str]:
-    """The whole climb's posterior into ``out["climb_posterior"]``; its summary lines."""
-    sigma = args.piece_thrust_error
+                     est: WholeClimbEstimate, out: dict, wind_profile: WindProfile | None,
+                     sigma: float) -> list[str]:
+    """The whole climb's posterior (σ_piece ``sigma``, checked) into ``out["climb_posterior"]``;
+    its summary lines."""
     if settings.noise_model == EVIDENCE:  # the model the evidence chose for the first piece
         settings = dataclasses.replace(settings, noise_model=est.pieces[0].noise_model)
     try:
