@@ -4,6 +4,8 @@ cache stays within its bounds."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -12,7 +14,8 @@ from core.wind import WindSettings
 from tests.viz_app.test_once_per_key import ask_at_once
 from tests.viz_app.test_session import args_for, climb_file, connect, tab, wait_for  # noqa: F401
 from viz_app.run_cache import RunCache, SharedMassRun
-from viz_app.server import build_app
+from viz_app.server import App, build_app
+from viz_app.session import Session
 
 
 def test_tabs_share_wind_and_mass_runs(climb_file: Path) -> None:  # noqa: F811
@@ -78,6 +81,22 @@ def test_a_run_nobody_follows_stops() -> None:
     assert isinstance(run, SharedMassRun)
 
 
+@contextmanager
+def two_tabs_run(path: Path) -> Iterator[tuple[App, Session, Session]]:
+    """An app on ``path`` (A320, 1,000 particles) and two tabs whose runs are done."""
+    app = build_app(args_for(path, aircraft="A320", particles=1000))
+    try:
+        (c1, s1), (c2, s2) = connect(app), connect(app)
+        try:
+            wait_for(lambda: s1.mass.runner.done and s2.mass.runner.done)
+            yield app, s1, s2
+        finally:
+            c1.close()
+            c2.close()
+    finally:
+        app.stop()
+
+
 def test_whole_climb_ridges_once_for_two_tabs(climb_file: Path) -> None:  # noqa: F811
     """Ticking the whole climb's ridges computes the climb's posterior once the run is done,
     once for both tabs, equal to core.mass.climb_posterior with the run's settings and wind;
@@ -85,39 +104,30 @@ def test_whole_climb_ridges_once_for_two_tabs(climb_file: Path) -> None:  # noqa
     from core.mass import climb_posterior
     from core.wind import estimate_wind
 
-    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
-    cache = app.data.cache
-    try:
-        (c1, s1), (c2, s2) = connect(app), connect(app)
-        try:
-            wait_for(lambda: s1.mass.runner.done and s2.mass.runner.done)
-            assert s1.mass.runner.climb is None and cache.climb_runs == 0
-            assert not s1.mass.climb.plot.visible
-            s1.mass.climb.show_climb.value = True
-            wait_for(lambda: s1.mass.runner.climb is not None, 120)
-            s2.mass.climb.show_climb.value = True
-            wait_for(lambda: s2.mass.runner.climb is not None, 60)
-            assert cache.climb_runs == 1 and s2.mass.runner.climb is s1.mass.runner.climb
-            post = s1.mass.runner.climb
-            run = s1.mass.runner.run
-            ref = climb_posterior(app.data.flight, run.settings, target=s1.mass.runner.target,
-                                  aircraft="A320",
-                                  wind_profile=estimate_wind(app.data.flight, WindSettings()))
-            assert post.mass_kg == pytest.approx(ref.mass_kg)
-            wait_for(lambda: s1.mass.climb.drawn is not None
-                     and s1.mass.climb.drawn[0] == id(post))
-            fig = s1.mass.climb.plot.figure
-            names = [t.name for t in fig.data]
-            assert sum(n.endswith(" ft") for n in names) == len(post.pieces)
-            assert "whole climb ±2σ" in names and "truth" in names  # a simulated file
-            assert s1.mass.climb.plot.visible
-            s1.mass.climb.show_climb.value = False
-            wait_for(lambda: not s1.mass.climb.plot.visible)
-        finally:
-            c1.close()
-            c2.close()
-    finally:
-        app.stop()
+    with two_tabs_run(climb_file) as (app, s1, s2):
+        cache = app.data.cache
+        assert s1.mass.runner.climb is None and cache.climb_runs == 0
+        assert not s1.mass.climb.plot.visible
+        s1.mass.climb.show_climb.value = True
+        wait_for(lambda: s1.mass.runner.climb is not None, 120)
+        s2.mass.climb.show_climb.value = True
+        wait_for(lambda: s2.mass.runner.climb is not None, 60)
+        assert cache.climb_runs == 1 and s2.mass.runner.climb is s1.mass.runner.climb
+        post = s1.mass.runner.climb
+        run = s1.mass.runner.run
+        ref = climb_posterior(app.data.flight, run.settings, target=s1.mass.runner.target,
+                              aircraft="A320",
+                              wind_profile=estimate_wind(app.data.flight, WindSettings()))
+        assert post.mass_kg == pytest.approx(ref.mass_kg)
+        wait_for(lambda: s1.mass.climb.drawn is not None
+                 and s1.mass.climb.drawn[0] == id(post))
+        fig = s1.mass.climb.plot.figure
+        names = [t.name for t in fig.data]
+        assert sum(n.endswith(" ft") for n in names) == len(post.pieces)
+        assert "whole climb ±2σ" in names and "truth" in names  # a simulated file
+        assert s1.mass.climb.plot.visible
+        s1.mass.climb.show_climb.value = False
+        wait_for(lambda: not s1.mass.climb.plot.visible)
 
 
 def test_segment_posterior_on_demand_once_for_two_tabs(climb_file: Path) -> None:  # noqa: F811
@@ -125,26 +135,17 @@ def test_segment_posterior_on_demand_once_for_two_tabs(climb_file: Path) -> None
     its mean is the one core.mass.segment_posterior gives on the same run."""
     from core.mass.segment_posterior import segment_posterior
 
-    app = build_app(args_for(climb_file, aircraft="A320", particles=1000))
-    cache = app.data.cache
-    try:
-        (c1, s1), (c2, s2) = connect(app), connect(app)
-        try:
-            wait_for(lambda: s1.mass.runner.done and s2.mass.runner.done)
-            assert s1.mass.runner.posterior is None and cache.posterior_runs == 0
-            s1.mass.panel.show_posterior.value = True
-            wait_for(lambda: s1.mass.runner.posterior is not None, 60)
-            s2.mass.panel.show_posterior.value = True
-            wait_for(lambda: s2.mass.runner.posterior is not None, 60)
-            assert cache.posterior_runs == 1
-            assert s2.mass.runner.posterior is s1.mass.runner.posterior
-            run = s1.mass.runner.run
-            ref = segment_posterior(run.segment.observations, run.params)
-            assert s1.mass.runner.posterior.mass_kg == pytest.approx(ref.mass_kg)
-            title = s1.mass.panel.cloud_plot.figure.layout.title.text
-            assert "segment posterior" in title
-        finally:
-            c1.close()
-            c2.close()
-    finally:
-        app.stop()
+    with two_tabs_run(climb_file) as (app, s1, s2):
+        cache = app.data.cache
+        assert s1.mass.runner.posterior is None and cache.posterior_runs == 0
+        s1.mass.panel.show_posterior.value = True
+        wait_for(lambda: s1.mass.runner.posterior is not None, 60)
+        s2.mass.panel.show_posterior.value = True
+        wait_for(lambda: s2.mass.runner.posterior is not None, 60)
+        assert cache.posterior_runs == 1
+        assert s2.mass.runner.posterior is s1.mass.runner.posterior
+        run = s1.mass.runner.run
+        ref = segment_posterior(run.segment.observations, run.params)
+        assert s1.mass.runner.posterior.mass_kg == pytest.approx(ref.mass_kg)
+        title = s1.mass.panel.cloud_plot.figure.layout.title.text
+        assert "segment posterior" in title
