@@ -4,9 +4,10 @@ A box "Whole climb: every piece's ridge"; ticked, the tab computes the climb's p
 its run is done (through the run cache: once for every tab) and this panel draws, over the
 mass at lift-off, each 120-s piece's most likely η at each mass, coloured from dark (low
 pieces) to light (high ones), the whole climb's mean ±2σ as a black bar, and the truth when
-the file has it. Where the lines cross is the mass the climb says; lines that run parallel
-(a fast jet) or cross all over (a thrust model whose error changes along the climb) say why
-the bar is wide. Reads what the core computed only.
+the file has it (a recorded mass without η, named so, is drawn at the answer's η). Where the
+lines cross is the mass the climb says; lines that run parallel (a fast jet) or cross all over
+(a thrust model whose error changes along the climb) say why the bar is wide. Reads what the
+core computed only.
 """
 
 from __future__ import annotations
@@ -52,7 +53,8 @@ def ridges_figure(post: ClimbPosterior | None, note: str = "",
     if post.truth_mass_kg is not None:
         fig.add_trace(go.Scatter(x=[post.truth_mass_kg],
                                  y=[post.eta if truth_eta is None else truth_eta],
-                                 mode="markers", name="truth",
+                                 mode="markers",
+                                 name="truth" if truth_eta is not None else "recorded mass",
                                  marker=dict(symbol="star", size=14, color="crimson")))
     sub = (f"{len(post.pieces)} pieces: {post.mass_kg:,.0f} ± {2 * post.mass_std_kg:,.0f} kg "
            f"(±2σ) at lift-off, η {post.eta:.3f}")
