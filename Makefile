@@ -6,13 +6,30 @@ FLIGHT ?= sample_flights/sample.csv
 # Small-matrix BLAS threading is slower than one thread for this work (see README).
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: run test lint bench clean
+LOCK   := requirements/locked.txt
+# What `make lock` resolves: the app, its `reproduce`, `test` and `lock` extras, and the build
+# backend, each with the hashes of its files (README, "Install").
+EXTRAS := --extra reproduce --extra test --extra lock
 
-$(BIN)/viz-app: pyproject.toml
+.PHONY: run test lint bench clean lock
+
+# The venv holds exactly the versions of the lock (pip refuses a file whose hash is not in it);
+# the project itself goes in editable, without fetching its build backend again.
+$(BIN)/viz-app: pyproject.toml $(LOCK)
+	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip check
 	touch $@
+
+# Upgrade every locked version on purpose, then rebuild the venv from the new lock. Commit the
+# new lock on its own, after `make test` passed on it.
+lock: $(BIN)/viz-app
+	$(BIN)/pip-compile --quiet --upgrade --generate-hashes --allow-unsafe --strip-extras \
+	    --no-emit-index-url --no-emit-find-links --all-build-deps $(EXTRAS) \
+	    --output-file $(LOCK) pyproject.toml
+	$(MAKE) $(BIN)/viz-app
 
 run: $(BIN)/viz-app
 	$(BIN)/viz-app --flight $(FLIGHT)

@@ -169,7 +169,8 @@ def combine_pieces(posts: list[SegmentPosterior], params: FilterParams,
     eta_bar = np.full(len(masses), 1.0)
     for _ in range(2):
         prec = [1.0 / (1.0 / c + eta_bar ** 2 * s2) for _, _, c in fits]
-        eta_bar = sum(w * e for w, (_, e, _) in zip(prec, fits, strict=True)) / sum(prec)
+        eta_bar = np.asarray(sum(w * e for w, (_, e, _) in zip(prec, fits, strict=True))
+                             / sum(prec))
     width = 1.0 / np.sqrt(sum(prec))
     lo = np.maximum(eta_bar - 8.0 * width, low)
     hi = np.minimum(eta_bar + 8.0 * width, high)
