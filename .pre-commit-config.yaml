@@ -1,6 +1,6 @@
 # The checks of `make lint`, before each commit: `pre-commit install` once (pip install
 # pre-commit). Local hooks run the project's own .venv tools, so nothing is fetched at commit
-# time; the versions are those pyproject.toml pins for the venv.
+# time; the versions are those requirements/locked.txt installs in the venv.
 repos:
   - repo: local
     hooks:

@@ -146,6 +146,34 @@ def test_bad_scheduler_address_is_one_line_and_quick(tmp_path: Path, capsys) -> 
     assert "expected tcp://HOST:PORT" in capsys.readouterr().err
 
 
+BLOCK_DASK = """
+import sys
+from importlib.abc import MetaPathFinder
+
+class NoDask(MetaPathFinder):  # an install without the `reproduce` extra
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("dask", "distributed"):
+            raise ModuleNotFoundError(f"No module named {name!r}")
+        return None
+
+sys.meta_path.insert(0, NoDask())
+from viz_app.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_without_the_reproduce_extra_it_names_the_extra(tmp_path: Path) -> None:
+    for experiment in ("wind", "mass"):
+        out = tmp_path / experiment
+        done = subprocess.run([sys.executable, "-c", BLOCK_DASK, "reproduce", experiment,
+                               "--quick", "--out", str(out)], capture_output=True, text=True,
+                              timeout=120, cwd=Path(__file__).resolve().parents[2])
+        assert done.returncode == 2, done.stderr
+        err = done.stderr.strip().splitlines()
+        assert len(err) == 1 and "pip install 'viz-app[reproduce]'" in err[0], done.stderr
+        assert not out.exists()
+
+
 def test_report_only_without_a_run_is_one_line(tmp_path: Path, capsys) -> None:
     assert _run(["wind", "--quick", "--report-only", "--out", str(tmp_path / "none")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

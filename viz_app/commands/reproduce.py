@@ -25,6 +25,7 @@ from viz_app.reproduce.runner import (
     Round,
     dask_client,
     finished_rounds,
+    require_dask,
     run_rounds,
     write_atomic,
 )
@@ -234,6 +235,8 @@ def _print_done(out: Path, lines: list[str]) -> None:
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
+    if not args.report_only:
+        require_dask()  # before any work: one line naming the extra (README, "Install")
     if args.experiment == "wind":
         return _reproduce_wind(args)
     return _reproduce_mass(args)

@@ -167,14 +167,24 @@ def worker_environ() -> dict[str, Any]:
     return env
 
 
+MISSING_DASK = ("viz-app reproduce runs its rounds on Dask, which is not installed: "
+                "pip install 'viz-app[reproduce]'")
+
+
+def require_dask() -> None:
+    """Refuse with one line naming the extra when Dask's distributed scheduler is missing."""
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError:
+        raise ParameterError(MISSING_DASK) from None
+
+
 @contextmanager
 def dask_client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
     """A distributed Client: the given scheduler, else a LocalCluster of worker processes."""
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - a dependency of the project
-        raise ParameterError("viz-app reproduce needs dask[distributed]: "
-                             "pip install 'dask[distributed]'") from None
+    require_dask()
+    from dask.distributed import Client, LocalCluster
+
     if scheduler is not None:
         address = check_scheduler(scheduler)
         try:
