@@ -28,6 +28,7 @@ wind_direction deg    optional, direction the wind comes FROM
 mass           kg     optional truth written by a simulator
 thrust_setting -      optional truth written by a simulator
 temperature    °C     optional static air temperature (BDS 4,4, or Mach and TAS)
+onground       -      optional on-ground flag: true/false, 1/0 (lift-off evidence)
 ============== ====== ==========================================================
 
 ``temperature_source`` (text) says where a decoded temperature came from.
@@ -55,8 +56,10 @@ from core.units import FPM, FT, KT
 OPTIONAL_TEXT = ("callsign", "typecode", "temperature_source")
 OPTIONAL_NUMERIC = (
     "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
-    "wind_speed", "wind_direction", "mass", "thrust_setting", "temperature",
+    "wind_speed", "wind_direction", "mass", "thrust_setting", "temperature", "onground",
 )
+# The on-ground flag as traffic and OpenSky write it (bool, or text): 1 on the ground, 0 not.
+FLAG_WORDS = {"true": 1.0, "false": 0.0, "1": 1.0, "0": 0.0, "1.0": 1.0, "0.0": 0.0}
 CANONICAL: tuple[str, ...] = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
 
 # Plausibility limits; a value outside drops its row (counted under the column's name).
@@ -74,6 +77,7 @@ LIMITS: dict[str, tuple[float, float]] = {
     "nacp": (0.0, 11.0),
     "nacv": (0.0, 4.0),
     "temperature": (-100.0, 60.0),  # °C, static air temperature
+    "onground": (0.0, 1.0),
 }
 
 # OpenSky state-vector columns -> (canonical column, factor to the canonical unit).
@@ -87,6 +91,7 @@ OPENSKY = {
     "heading": ("track", 1.0),  # OpenSky's "heading" is the true track over ground
     "vertrate": ("vertical_rate", 1.0 / FPM),
     "callsign": ("callsign", None),
+    "onground": ("onground", None),
 }
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
@@ -359,6 +364,10 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
             table[col] = np.nan
             continue
         given = table[col].notna()
+        if col == "onground":
+            words = table[col].astype("string").str.strip().str.lower()
+            table[col] = words.map(FLAG_WORDS).where(given, np.nan).astype(object)
+            table.loc[given & table[col].isna(), col] = "?"  # counted below as not parsing
         parsed = pd.to_numeric(table[col], errors="coerce").astype(float)
         reject(f"{col} does not parse", given & ~np.isfinite(parsed.fillna(0.0)) | (
             given & parsed.isna()), col)

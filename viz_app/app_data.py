@@ -17,6 +17,11 @@ from viz_app.run_cache import RunCache
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.traffic import Traffic
 
+# The particles a new tab's mass filter starts with: on every bundled file with a truth its
+# ±2σ covers the truth in most seeds and the cloud does not collapse at this count (at 10,000 the
+# sample's seed 0 was +9.8 % with η 1.07: tests/viz_app/test_tab_default_mass.py); the compiled
+# step does 100k particles in ~14 ms, so a 30-s take-off reruns in under half a second.
+TAB_PARTICLES = 100_000
 
 @dataclass
 class AppData:
@@ -34,12 +39,12 @@ class AppData:
     duration_s: int
     wind_truth: WindTruthTable | None = None  # a simulator's known profile beside the file
     mass_note: str = ""  # why the mass filter does not apply, when it does not
-    particles: int = 10000  # the mass filter's particle count a new tab starts with
+    particles: int = TAB_PARTICLES  # the mass filter's particle count a new tab starts with
     cache: RunCache = field(default_factory=RunCache)  # runs the tabs share
 
     @classmethod
     def load(cls, flight: Flight, own: OwnTrack, target: str | None = None,
-             aircraft: str | None = None, particles: int = 10000) -> AppData:
+             aircraft: str | None = None, particles: int = TAB_PARTICLES) -> AppData:
         t = flight.frame["timestamp"].to_numpy(dtype=float)
         obs = wind_observations(flight)
         note = ""

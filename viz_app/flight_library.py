@@ -37,7 +37,7 @@ from pathlib import Path
 
 from core import Flight, FlightDataError, file_cap, load_flight
 from core.wind import OwnTrack, airborne, ground_station
-from viz_app.app_data import AppData
+from viz_app.app_data import TAB_PARTICLES, AppData
 from viz_app.once_per_key import OncePerKey
 from viz_app.run_cache import MASS_BYTES, RunCache
 
@@ -87,7 +87,7 @@ def safe_file_name(name: str) -> str:
 class FlightLibrary:
     """The server's flight files and their loaded :class:`AppData` (thread-safe)."""
 
-    def __init__(self, particles: int = 10000, max_files: int = MAX_FILES,
+    def __init__(self, particles: int = TAB_PARTICLES, max_files: int = MAX_FILES,
                  max_entries: int = MAX_ENTRIES) -> None:
         self.particles, self.max_files, self.max_entries = particles, max_files, max_entries
         self._sources: dict[str, FlightSource] = {}

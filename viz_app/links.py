@@ -14,7 +14,8 @@ and runs its connect callbacks in tasks started from that handler, which inherit
 :class:`Handshakes` reads it in an async connect callback and keeps it by ``client_id``. (The
 test ``test_two_links_at_once`` fails should a viser version run them elsewhere.)
 
-Classroom mode: ``/lead/<token>`` with the server's token sets an HttpOnly cookie and sends
+Classroom mode: ``/lead/<token>`` with the server's token sets an HttpOnly cookie named for
+the server's port (``viz_app_lead_8080``: a host's cookies are shared by its ports) and sends
 the browser to ``/``: the lead's address bar (perhaps on a projector) never shows the token,
 and a tab whose handshake carries the cookie leads. ``/tab/<nonce>/<label>`` is how a page
 says which tab it shows (:mod:`viz_app.active_tab`); it answers 204.
@@ -43,7 +44,13 @@ from viz_app.view_state import KEYS
 log = logging.getLogger("viz_app")
 
 VIEW, LEAD, TAB = "/view/", "/lead/", "/tab/"
-LEAD_COOKIE = "viz_app_lead"
+LEAD_COOKIE = "viz_app_lead"  # + "_<port>": cookies are shared by every port of a host
+
+
+def lead_cookie_name(port: int | None) -> str:
+    """The lead cookie of the server on ``port``: another server of the same host (another
+    viz-app, or any page on another port of 127.0.0.1) neither overwrites nor reuses it."""
+    return LEAD_COOKIE if port is None else f"{LEAD_COOKIE}_{port}"
 _HANDSHAKE: contextvars.ContextVar[Request | None] = contextvars.ContextVar(
     "viz_app_handshake", default=None)
 
@@ -61,15 +68,16 @@ def view_query(path: str) -> str | None:
     return unquote(path[len(VIEW):].split("?", 1)[0])
 
 
-def lead_cookie(headers: Headers) -> str | None:
-    """The lead token a request's cookies carry, or None."""
+def lead_cookie(headers: Headers, port: int | None = None) -> str | None:
+    """The lead token a request's cookies carry for the server on ``port``, or None."""
+    name = lead_cookie_name(port)
     for text in headers.get_all("Cookie"):
         try:
             jar = SimpleCookie(text)
         except CookieError:
             continue
-        if LEAD_COOKIE in jar:
-            return jar[LEAD_COOKIE].value
+        if name in jar:
+            return jar[name].value
     return None
 
 
@@ -86,6 +94,7 @@ class Routes:
                  tab_report: Callable[[str, str], bool] | None = None) -> None:
         self.token = token
         self.tab_report = tab_report
+        self.port: int | None = None  # the server's, once it listens (the lead cookie's name)
 
     def answer(self, request: Request) -> Request | Response | None:
         """A response, a request for viser to answer instead, or None (viser's own)."""
@@ -96,7 +105,8 @@ class Routes:
             if not same_token(unquote(path[len(LEAD):]), self.token):
                 return _response(http.HTTPStatus.FORBIDDEN,
                                  b"viz-app: this is not the classroom's lead link\n")
-            cookie = f"{LEAD_COOKIE}={self.token}; Path=/; HttpOnly; SameSite=Strict"
+            cookie = (f"{lead_cookie_name(self.port)}={self.token}; Path=/; HttpOnly; "
+                      "SameSite=Strict")
             return _response(http.HTTPStatus.SEE_OTHER, Location="/", Set_Cookie=cookie,
                              Cache_Control="no-store")
         if path.startswith(TAB):
@@ -114,11 +124,20 @@ class Routes:
             if request.headers.get("Upgrade", "").lower() != "websocket":
                 out = self.answer(request)
                 if isinstance(out, Response):
-                    return out
+                    return not_framable(out)
                 if out is not None:
                     request = out
-            return inner(connection, request) if inner is not None else None
+            answer = inner(connection, request) if inner is not None else None
+            return not_framable(answer) if isinstance(answer, Response) else answer
         return route
+
+
+def not_framable(response: Response) -> Response:
+    """No other page may put this one in a frame (clickjacking): both the old header and the
+    Content-Security-Policy directive that replaced it, on every HTTP answer."""
+    response.headers["X-Frame-Options"] = "DENY"
+    response.headers["Content-Security-Policy"] = "frame-ancestors 'self'"
+    return response
 
 
 def _remembering(handler: Callable[[Any], Any]) -> Callable[[Any], Any]:

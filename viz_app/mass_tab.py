@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import viser
 
-from core.mass import MassSettings, MassSnapshot, climb_segment
+from core.mass import MassSettings, MassSnapshot, climb_segment, collapse_of
 from core.wind import WindEstimate
 from viz_app.app_data import AppData
 from viz_app.controls import Guard, MassControls
@@ -229,6 +229,10 @@ class MassTab:
         if not n:
             return f"Target **{r.target}** ({r.aircraft}): starting…"
         s = r.snapshots[-1]
+        seg = (f"  \n{r.run.segment_choice.capitalize()} segment: {r.run.segment_reason}"
+               if r.run is not None and r.run.segment_reason else "")
+        note = collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
+        seg += f"  \n**Warning, {note}.**" if note else ""
         return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = {s.mass_mean_kg:,.0f} ± "
                 f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
-                f"ESS {s.ess:,.0f} of {s.n:,}")
+                f"ESS {s.ess:,.0f} of {s.n:,}{seg}")

@@ -21,6 +21,7 @@ from pathlib import Path
 import viser
 
 from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
+from viz_app.app_data import TAB_PARTICLES
 from viz_app.classroom import Classroom
 from viz_app.commands.wind import own_track_from_args
 from viz_app.file_choice import FileChoice
@@ -80,7 +81,7 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> None:
                         "this server served)")
     parser.add_argument("--port", type=LIMITS["port"], default=8080,
                         help="port (default %(default)s)")
-    parser.add_argument("--particles", type=LIMITS["particles"], default=10000, metavar="N",
+    parser.add_argument("--particles", type=LIMITS["particles"], default=TAB_PARTICLES, metavar="N",
                         help="particles a new tab's mass filter starts with (default %(default)s)")
     parser.add_argument("--aircraft", metavar="TYPE",
                         help="aircraft type for the mass filter (default: the file's typecode)")
@@ -125,6 +126,7 @@ class App:
         with checking_origin(self.origins), serving_links(self.routes):
             self.server = viser.ViserServer(host=host, port=port, label="viz-app",
                                             verbose=False)
+        self.routes.port = self.server.get_port()  # the lead cookie is named for it
         self.handshakes = Handshakes(self.server)  # before _connect: it reads them
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
                                         show_logo=False, show_share_button=share,
@@ -185,7 +187,8 @@ class App:
         query = view_query(request.path) if request is not None else None
         start, errors = decode(query) if query else (ViewState(), [])
         lead = (self.classroom is not None and request is not None
-                and same_token(lead_cookie(request.headers), self.classroom.token))
+                and same_token(lead_cookie(request.headers, self.port),
+                                   self.classroom.token))
         self._entries[client.client_id] = (page_origin(request), lead)
         data, name = self.data, self.default_file
         if start.file is not None and start.file != name:
@@ -291,12 +294,12 @@ class App:
 def build_app(args: argparse.Namespace) -> App:
     """Load the flight (errors before any server starts) and start the server."""
     _check_host(args.host)
-    check_particles(getattr(args, "particles", 10000))
+    check_particles(getattr(args, "particles", TAB_PARTICLES))
     flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
     own = own_track_from_args(args, flight)
     data = AppData.load(flight, own, target=getattr(args, "target", None),
                         aircraft=getattr(args, "aircraft", None),
-                        particles=getattr(args, "particles", 10000))
+                        particles=getattr(args, "particles", TAB_PARTICLES))
     presets = load_presets(getattr(args, "presets", None))
     library = FlightLibrary(particles=data.particles)
     library.add(args.flight, target=getattr(args, "target", None),

@@ -17,6 +17,7 @@ the evidence of every piece of the climb into one take-off mass.
 """
 
 from core.mass.climb_posterior import PIECE_THRUST_ERROR, ClimbPosterior, climb_posterior
+from core.mass.collapse import COLLAPSE_ESS, Collapse, collapse_of
 from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import (
     STATE_FIELDS,
@@ -47,6 +48,7 @@ from core.mass.filter import (
     run_mass_filter,
     step,
 )
+from core.mass.liftoff import LiftOff, liftoff_evidence
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
 from core.mass.performance import Performance, known_types, performance, usable_types
 from core.mass.segment import (
@@ -80,6 +82,7 @@ from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
+    "COLLAPSE_ESS",
     "DEFAULT_SEGMENT_CHOICE",
     "ETA_ALLOWANCE_SIGMAS",
     "EVIDENCE",
@@ -99,8 +102,10 @@ __all__ = [
     "ARParams",
     "ClimbPosterior",
     "ClimbSegment",
+    "Collapse",
     "FilterParams",
     "FilterState",
+    "LiftOff",
     "MassEstimate",
     "MassRun",
     "MassSettings",
@@ -119,6 +124,7 @@ __all__ = [
     "choose_by_evidence",
     "climb_posterior",
     "climb_segment",
+    "collapse_of",
     "converged_after",
     "coverage",
     "effective_sample_size",
@@ -128,6 +134,7 @@ __all__ = [
     "eta_min",
     "initialise",
     "known_types",
+    "liftoff_evidence",
     "noise_model",
     "performance",
     "pick_target",

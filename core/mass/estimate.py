@@ -23,9 +23,11 @@ import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
+from core.mass.collapse import Collapse, collapse_of
 from core.mass.consistency import coverage
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
+from core.mass.liftoff import liftoff_evidence
 from core.mass.noise import NOISE_MODELS
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
@@ -69,11 +71,13 @@ class MassEstimate:
     truth_mass_kg: float | None = None
     truth_eta: float | None = None
     segment_choice: str = "longest"
+    segment_reason: str = ""  # why that segment (core.mass.liftoff), one line
     temperature_source: str = "ISA"
     thrust_error: float = 0.0
     log_evidence: float = float("nan")
     predictive_inside_95: float | None = None
     evidence: dict[str, dict[str, float | None]] | None = None  # per model, evidence mode only
+    collapse: Collapse | None = None  # core.mass.collapse: ESS at the end, collapsed or not
 
     def to_json(self) -> dict[str, object]:
         out: dict[str, object] = {
@@ -86,7 +90,8 @@ class MassEstimate:
                         for k, vals in self.history.items()},
             "consistency": {"log_evidence": self.log_evidence,
                             "predictive_inside_95": self.predictive_inside_95},
-            "segment_choice": self.segment_choice,
+            "segment_choice": self.segment_choice, "segment_reason": self.segment_reason,
+            "collapse": None if self.collapse is None else self.collapse.to_json(),
             "temperature_source": self.temperature_source, "thrust_error": self.thrust_error,
         }
         if self.evidence is not None:
@@ -99,8 +104,13 @@ class MassEstimate:
                 "predictive_inside_95": self.predictive_inside_95, "mass_kg": self.mass_kg,
                 "mass_std_kg": self.mass_std_kg, "eta": self.eta, "eta_std": self.eta_std}
 
+    @property
+    def collapsed(self) -> bool:
+        return self.collapse is not None and self.collapse.collapsed
+
     def summary_lines(self) -> list[str]:
-        conv = ("not converged" if self.converged_after_s is None
+        conv = ("collapsed, not converged" if self.collapsed
+                else "not converged" if self.converged_after_s is None
                 else f"converged after {self.converged_after_s:.0f} s")
         lines = [
             f"mass: {self.icao24} ({self.typecode}, {self.perf.name}), segment "
@@ -113,9 +123,14 @@ class MassEstimate:
             f"η = {self.eta:.3f} ± {self.eta_std:.3f}, {conv}",
             f"mass: log evidence {self.log_evidence:,.1f}, "
             + ("no observation inside a predictive interval" if self.predictive_inside_95 is None
+               else "predictive coverage not judged (collapsed cloud)" if self.collapsed
                else f"{100 * self.predictive_inside_95:.0f} % of observations inside the "
                "predictive 95 % interval"),
         ]
+        if self.collapse is not None and self.collapse.collapsed:
+            lines.insert(2, f"mass: WARNING {self.collapse.note()}")
+        if self.segment_reason:
+            lines.insert(1, f"mass: {self.segment_choice} segment: {self.segment_reason}")
         if self.evidence is not None:
             lines.append("mass: log evidence by noise model: " + ", ".join(
                 f"{k} {v['log_evidence']:,.1f}" for k, v in self.evidence.items())
@@ -148,6 +163,7 @@ class MassRun:
     params: FilterParams
     settings: MassSettings
     segment_choice: str = "longest"  # the one flown: "longest" or "takeoff"
+    segment_reason: str = ""  # why that one (core.mass.liftoff), one line
 
 
 def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
@@ -161,23 +177,36 @@ def prepare_mass_run(flight: Flight, settings: MassSettings | None = None, *,
     ``aircraft``: type, else the flight's typecode. ``segment``: the climb segment, a
     :class:`SegmentWindow` or (t0, t1) unix s (None: the one ``settings.segment_choice``
     picks). The segment choice "auto" (and "whole", which runs one piece here) is the take-off
-    segment (take-off thrust and ``TAKEOFF_FLAP_DEG`` flaps) when the aircraft is seen from
-    lift-off, else the longest straight climb; with ``segment`` given it is flown as "longest"
-    unless the choice is "takeoff". Raises NotApplicable (no usable climb, no type) or
-    ParameterError. ``noise_model`` ``evidence`` builds n1's run (``estimate_mass`` runs the
-    four).
+    segment (take-off thrust and ``TAKEOFF_FLAP_DEG`` flaps) when the track shows its lift-off
+    (:func:`core.mass.liftoff.liftoff_evidence`), else the longest straight climb; with
+    ``segment`` given it is flown as "longest" unless the choice is "takeoff". Raises
+    NotApplicable (no usable climb, no type) or ParameterError. ``noise_model`` ``evidence``
+    builds n1's run (``estimate_mass`` runs the four).
     """
     settings = _with_changes(settings, changes)
-    choice = settings.segment_choice
+    choice, reason = settings.segment_choice, f"{settings.segment_choice} asked for"
+    if segment is not None:
+        reason = "segment given"
     if choice in ("auto", "whole"):
+        choice = "longest"  # unless the track shows its lift-off (core.mass.liftoff)
         if segment is None:
-            try:
-                return _prepare(flight, settings, "takeoff", target, aircraft, None,
-                                wind_profile)
-            except NotApplicable:
-                pass
-        choice = "longest"
-    return _prepare(flight, settings, choice, target, aircraft, segment, wind_profile)
+            target = (target or pick_target(flight) or "").strip().lower() or None
+            lift = (liftoff_evidence(flight.track(target)) if target in flight.aircraft
+                    else None)
+            if lift is None or lift.shown:  # None: no climb above 1,500 ft; try a take-off
+                try:
+                    run = _prepare(flight, settings, "takeoff", target, aircraft, None,
+                                   wind_profile)
+                    lift = lift or liftoff_evidence(flight.track(run.segment.icao24))
+                    if lift.shown:
+                        return replace(run, segment_reason=lift.reason)
+                    target = run.segment.icao24
+                except NotApplicable:
+                    pass
+            reason = ("no climb seen from lift-off" if lift is None else lift.reason
+                      if not lift.shown else f"{lift.reason}, but no straight climb from it")
+    run = _prepare(flight, settings, choice, target, aircraft, segment, wind_profile)
+    return replace(run, segment_reason=reason)
 
 
 def _prepare(flight: Flight, settings: MassSettings, segment_choice: str, target: str | None,
@@ -282,8 +311,9 @@ def run_prepared(run: MassRun,
         hist["predictive_inside"].append(c.inside / c.observed if c.observed else float("nan"))
         steps.append(c)
     prior_std = (perf.mtow_kg - perf.oew_kg) / np.sqrt(12.0)
-    conv = converged_after(np.array(hist["t"]), np.array(hist["mass_kg"]),
-                           np.array(hist["mass_std_kg"]), prior_std)
+    collapse = collapse_of(hist["ess"], int(params.particles))
+    conv = None if collapse.collapsed else converged_after(
+        np.array(hist["t"]), np.array(hist["mass_kg"]), np.array(hist["mass_std_kg"]), prior_std)
     return MassEstimate(
         icao24=target, typecode=perf.typecode, noise_model=noise.name,
         particles=int(params.particles), seed=int(seed), segment=(seg.t0, seg.t1),
@@ -292,4 +322,5 @@ def run_prepared(run: MassRun,
         wind_source=seg.wind_source, perf=perf, truth_mass_kg=seg.truth_mass_kg,
         truth_eta=seg.truth_eta, log_evidence=total_evidence,
         predictive_inside_95=coverage(steps), segment_choice=run.segment_choice,
+        segment_reason=run.segment_reason, collapse=collapse,
         temperature_source=seg.temperature_source, thrust_error=params.thrust_error)

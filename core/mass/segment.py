@@ -30,8 +30,16 @@ a second is usable when
 - position, altitude and ground velocity are all known.
 The longest run of usable seconds is taken if it lasts at least ``MIN_LENGTH_S`` = 30 s, and
 cut to its first ``MAX_LENGTH_S`` = 120 s (choice "longest"). Other choices: "takeoff", the
-first straight climb after lift-off, from ``TAKEOFF_MIN_AGL_FT`` = 100 ft to 1,500 ft above the
-lowest report (take-off thrust and flap drag, ``TAKEOFF_MIN_LENGTH_S`` = 15 s at least); and
+first straight climb after lift-off, from ``TAKEOFF_MIN_AGL_FT`` = 100 ft to ``TAKEOFF_MAX_AGL_FT``
+= 1,300 ft above the lowest report (take-off thrust and flap drag, ``TAKEOFF_MIN_LENGTH_S`` =
+15 s at least), only for a track that shows its lift-off (``core.mass.liftoff``). The take-off
+segment ends below 1,500 ft: airliners reduce to climb thrust and start to accelerate there
+(Airbus's default thrust reduction altitude is 1,500 ft above the runway; ICAO's noise
+abatement procedures reduce from 800 ft), and the lowest report may lie 100–300 ft above the
+runway. A segment that ran on past the reduction read its last seconds with take-off thrust:
+on ``sample.csv`` (take-off configuration to ~1,450 ft) the ESS fell from ~1,500 to 1 in the
+last second and the answer was +12.7 % ± 43 kg; ended at 1,300 ft, ten seeds at 10,000
+particles are all covered (tests/core/test_mass_collapse.py); and
 the whole climb in successive pieces (:func:`successive_windows`, combined into one take-off
 mass by ``core.mass.whole_climb``). A user segment is taken as given: unix
 seconds, or seconds since the aircraft's first report, as its
@@ -64,6 +72,7 @@ MAX_TURN_DEG_S = 0.5
 MIN_LENGTH_S = 30
 MAX_LENGTH_S = 120
 TAKEOFF_MIN_AGL_FT = 100.0  # ft above the lowest report: airborne, off the runway
+TAKEOFF_MAX_AGL_FT = 1300.0  # ft above the lowest report: below the thrust reduction (docstring)
 TAKEOFF_MIN_LENGTH_S = 15
 
 
@@ -186,7 +195,7 @@ def usable_seconds(sec: pd.DataFrame, min_agl_ft: float = MIN_AGL_FT,
     """Boolean per second: the automatic rule of the module docstring.
 
     ``min_agl_ft``/``max_agl_ft``: the height band above the lowest report (the take-off
-    segment uses [``TAKEOFF_MIN_AGL_FT``, ``MIN_AGL_FT``)).
+    segment uses [``TAKEOFF_MIN_AGL_FT``, ``TAKEOFF_MAX_AGL_FT``)).
     """
     alt = sec["alt_ft"].to_numpy()
     lowest = np.nanmin(alt) if np.isfinite(alt).any() else np.nan
@@ -234,16 +243,16 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def takeoff_window(sec: pd.DataFrame) -> tuple[int, int] | None:
-    """Rows of the first straight climb after lift-off, up to ``MIN_AGL_FT`` (None: none).
+    """Rows of the first straight climb after lift-off, up to ``TAKEOFF_MAX_AGL_FT`` (None: none).
 
     Only for an aircraft seen below 5,000 ft (its lowest report is taken as the runway): the
     first run of climbing, straight, observed seconds between ``TAKEOFF_MIN_AGL_FT`` and
-    ``MIN_AGL_FT`` above it, at least ``TAKEOFF_MIN_LENGTH_S`` long.
+    ``TAKEOFF_MAX_AGL_FT`` above it, at least ``TAKEOFF_MIN_LENGTH_S`` long.
     """
     alt = sec["alt_ft"].to_numpy()
     if not np.isfinite(alt).any() or np.nanmin(alt) >= 5000.0:
         return None
-    for start, stop in runs(usable_seconds(sec, TAKEOFF_MIN_AGL_FT, MIN_AGL_FT)):
+    for start, stop in runs(usable_seconds(sec, TAKEOFF_MIN_AGL_FT, TAKEOFF_MAX_AGL_FT)):
         if stop - start >= TAKEOFF_MIN_LENGTH_S:
             return start, min(stop, start + MAX_LENGTH_S)
     return None

@@ -33,8 +33,10 @@ from viz_app.session import Session
 
 
 def args_for(path: Path, **kw: object) -> argparse.Namespace:
+    """The server's arguments for ``path``; 10,000 particles unless given (a tab's default is
+    100,000: tests/viz_app/test_tab_default_mass.py), so that the suite's many runs stay quick."""
     base = dict(flight=path, host="127.0.0.1", port=free_port(), aircraft=None, target=None,
-                own=None, ground=None)
+                own=None, ground=None, particles=10_000)
     base.update(kw)
     return argparse.Namespace(**base)
 

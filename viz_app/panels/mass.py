@@ -33,7 +33,7 @@ import plotly.graph_objects as go
 import viser
 import viser.uplot as uplot
 
-from core.mass import MassSnapshot, SegmentPosterior
+from core.mass import COLLAPSE_ESS, MassSnapshot, SegmentPosterior
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
 SCENE_CAP = 10_000  # particles drawn in the 3-D scene at most (~0.2 s in a software browser)
@@ -291,13 +291,19 @@ class MassPanel:
             fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers",
                                      marker=dict(symbol="x", size=12, color="#d62728"),
                                      hovertemplate="truth<extra></extra>"))
-        fig.update_layout(title_text=f"Particles (m, η)<br><sup>{len(keep):,} of {snap.n:,} "
-                                     f"shown; colour: weight{note}</sup>")
+        state = (f"ESS {snap.ess:,.0f}: collapsed" if snap.ess < COLLAPSE_ESS
+                 else f"ESS {snap.ess:,.0f}")
         if self.limits is not None and not self.autoscale.value:
             lo, hi = self.limits
             pad = 0.02 * (hi - lo)
             fig.update_xaxes(range=[lo - pad, hi + pad])
             fig.update_yaxes(range=[ETA_RANGE[0] - 0.005, ETA_RANGE[1] + 0.005])
+            out = _clamp_outside(m[keep], e[keep], (lo, hi), ETA_RANGE)
+            if out is not None:
+                fig.add_trace(out[0])
+                state += f"; {out[1]:,} outside the axes, drawn at the edge (▲)"
+        fig.update_layout(title_text=f"Particles (m, η)<br><sup>{len(keep):,} of {snap.n:,} "
+                                     f"shown, {state}; colour: weight{note}</sup>")
         return fig
 
     def _add_posterior(self, fig: go.Figure) -> str:
@@ -355,3 +361,18 @@ def _ridge(snap: MassSnapshot, w: np.ndarray) -> tuple[np.ndarray, np.ndarray] |
 
 __all__ = ["CLOUD_CAP", "SCENE_CAP", "MassPanel", "history", "relative_weights",
            "stride_subsample"]
+
+
+def _clamp_outside(m: np.ndarray, eta: np.ndarray, m_range: tuple[float, float],
+                   eta_range: tuple[float, float]) -> tuple[go.Scatter, int] | None:
+    """Markers at the edge of the fixed axes for the particles outside them, and their count."""
+    out = (m < m_range[0]) | (m > m_range[1]) | (eta < eta_range[0]) | (eta > eta_range[1])
+    if not out.any():
+        return None
+    cm = np.clip(m[out], *m_range)
+    ce = np.clip(eta[out], *eta_range)
+    return go.Scatter(x=cm, y=ce, mode="markers", name="outside the axes",
+                      marker=dict(symbol="triangle-up", size=7, color="#d62728"),
+                      customdata=np.column_stack([m[out], eta[out]]),
+                      hovertemplate="outside: m %{customdata[0]:.0f} kg, "
+                                    "η %{customdata[1]:.3f}<extra></extra>"), int(out.sum())
