@@ -7,7 +7,8 @@ The public API (what the app and a user's script import; the rest is internal):
 - ``core``: :func:`load_flight` and :class:`Flight`, the user-facing errors, the progress bar,
   the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`)
   and of input files (:func:`file_cap`),
-  safe output files (:func:`open_output`, :func:`write_output`),
+  safe output files (:func:`open_output`, :func:`write_output`), small input files read
+  as regular files to a byte cap (:func:`read_regular`, :class:`NotReadable`),
   the local frame (:func:`to_enu`, :func:`from_enu`), the terminal-area scenario
   (:func:`simulate_tma`, :func:`write_tma`, its target's :data:`TARGET_ICAO24`), the BLAS
   thread limit a command sets first (:func:`limit_blas_threads`);
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
     from core.magnetic import declination_deg
     from core.output_file import open_output, write_output
     from core.progress import ProgressBar
+    from core.regular_file import NotReadable, read_regular
     from core.scenario_tma import TARGET_CALLSIGN, TARGET_ICAO24, simulate_tma, write_tma
     from core.threads import limit_blas_threads
 
@@ -44,15 +46,17 @@ _WHERE = {
     "file_cap": "core.limits",
     "open_output": "core.output_file", "write_output": "core.output_file",
     "ProgressBar": "core.progress",
+    "NotReadable": "core.regular_file", "read_regular": "core.regular_file",
     "simulate_tma": "core.scenario_tma", "write_tma": "core.scenario_tma",
     "TARGET_ICAO24": "core.scenario_tma", "TARGET_CALLSIGN": "core.scenario_tma",
     "limit_blas_threads": "core.threads",
 }
 
 __all__ = ["LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError",
-           "ParameterError", "ProgressBar", "check_bins", "check_particles", "declination_deg",
-           "file_cap", "from_enu", "limit_blas_threads", "load_flight", "open_output",
-           "simulate_tma", "to_enu", "write_output", "write_tma"]
+           "NotReadable", "ParameterError", "ProgressBar", "check_bins", "check_particles",
+           "declination_deg", "file_cap", "from_enu", "limit_blas_threads", "load_flight",
+           "open_output", "read_regular", "simulate_tma", "to_enu", "write_output",
+           "write_tma"]
 
 
 def __getattr__(name: str) -> object:

@@ -19,7 +19,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from core import ParameterError
+from core import NotReadable, ParameterError, read_regular
 from viz_app.view_state import ViewState, decode
 
 SHIPPED = Path(__file__).resolve().parent / "presets"
@@ -37,10 +37,10 @@ class Preset:
 def read_preset(path: Path) -> Preset:
     """One preset file; ParameterError naming the file and what is wrong."""
     where = f"preset {path}"
-    try:
-        if path.stat().st_size > MAX_BYTES:
-            raise ParameterError(f"{where}: larger than {MAX_BYTES:,} bytes")
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    try:  # a regular file, read to its cap (stat() says 0 bytes for /dev/zero or a FIFO)
+        data = tomllib.loads(read_regular(path, MAX_BYTES).decode("utf-8"))
+    except NotReadable as exc:
+        raise ParameterError(f"{where}: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{where}: cannot be read ({exc})") from None
     except tomllib.TOMLDecodeError as exc:
