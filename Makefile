@@ -11,7 +11,7 @@ LOCK   := requirements/locked.txt
 # backend, each with the hashes of its files (README, "Install").
 EXTRAS := --extra reproduce --extra test --extra lock
 
-.PHONY: run test lint bench clean lock
+.PHONY: run test test-cpu lint bench clean lock
 
 # The venv holds exactly the versions of the lock (pip refuses a file whose hash is not in it);
 # the project itself goes in editable, without fetching its build backend again.
@@ -43,6 +43,15 @@ lint: $(BIN)/viz-app
 
 test: lint
 	$(BIN)/python -m pytest
+
+# The tests that state a particle-filter outcome (a mass, a coverage, a collapse, a lesson's
+# claim), rerun with another CPU's arithmetic: numpy's kernels above the x86-64-v2 baseline
+# off and numba compiling for a generic CPU. Each claim is a property over seeds, so it must
+# hold here too (README, "Tests").
+CPU_TESTS ?= -m montecarlo
+test-cpu: $(BIN)/viz-app
+	NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4" NUMBA_CPU_NAME=generic \
+	    $(BIN)/python -m pytest -p no:cacheprovider $(CPU_TESTS)
 
 bench: $(BIN)/viz-app
 	$(BIN)/python benchmarks/run_all.py

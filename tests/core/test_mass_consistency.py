@@ -18,6 +18,10 @@ from core.mass.segment import climb_segment
 from core.mass.simulate import simulate_climb
 from core.mass.window import SegmentWindow
 
+# Claims about particle-filter outcomes, over seeds: `make test-cpu` reruns them with another
+# CPU's arithmetic (README, "Tests").
+pytestmark = pytest.mark.montecarlo
+
 B737 = performance("B737")
 
 FIRST_40S = SegmentWindow(0, 40, relative=True)  # the first 40 s of the climb

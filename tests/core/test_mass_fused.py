@@ -23,7 +23,8 @@ from core.mass.performance import performance
 from core.resampling import residual
 from tests.conftest import ROOT
 
-pytestmark = pytest.mark.skipif(not fused.AVAILABLE, reason="numba not installed")
+pytestmark = [pytest.mark.skipif(not fused.AVAILABLE, reason="numba not installed"),
+              pytest.mark.montecarlo]  # outcome claims: `make test-cpu` reruns them
 B737 = performance("B737")
 N = 4000
 
@@ -181,7 +182,10 @@ def test_same_seed_same_run(resample_below: float) -> None:
         np.testing.assert_array_equal(a.particles.mass_kg, b.particles.mass_kg)
         np.testing.assert_allclose(a.predicted, b.predicted, rtol=1e-5, atol=1e-4)
     assert any(not s.extra["resampled"] for s in runs[0][1:]) == (resample_below < 1.0)
-    assert runs[0][-1].mass_std_kg < 0.7 * runs[0][0].mass_std_kg  # the data were weighed
+    # the data were weighed: the ESS fell to a few % of N (measured over seeds 0–9 with
+    # numpy's default and its baseline SIMD kernels: at most 4.1 %); the final σ of one
+    # seed is a draw (0.36–0.84 of the initial σ over seeds 0–19), not asked
+    assert min(s.ess for s in runs[0][1:]) < 0.2 * params.particles
 
 
 @pytest.mark.skipif(not fused.AVAILABLE or fused.numba.config.NUMBA_NUM_THREADS < 2,

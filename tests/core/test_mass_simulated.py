@@ -26,6 +26,10 @@ from scripts.evaluate_mass import (
     summary,
 )
 
+# Claims about particle-filter outcomes, over seeds: `make test-cpu` reruns them with another
+# CPU's arithmetic (README, "Tests").
+pytestmark = pytest.mark.montecarlo
+
 PARTICLES = 10_000
 # each type: climb-rate hold at ISA with NAC and at ISA+15 without; CAS hold the other way
 CI_CASES = [c for c in SIM_CASES if not c.mismatch and "take-off" not in c.name
@@ -66,22 +70,35 @@ def ci_rows():
 
 
 def test_b737_a320_c550_climbs_covered_by_two_sigma(ci_rows) -> None:
-    """12 climbs at 1,500–3,000 ft/min or CAS hold, ISA / ISA+15, with / without NACp/NACv."""
+    """12 climbs at 1,500–3,000 ft/min or CAS hold, ISA / ISA+15, with / without NACp/NACv.
+
+    One seed per climb, so each row is a draw (another CPU's exp/log rounding changes which
+    particles survive): the 12 rows are judged together. Measured over seeds 0–19 with
+    numpy's default and its baseline SIMD kernels (40 sets of 12): 10–12 covered, mean |error|
+    1.8–3.7 %, the largest error 4–17 % (C550 CAS hold, ISA+15); resampling the rows of those
+    runs, ≤ 8 covered, a mean ≥ 5 % or three rows beyond 10 % each come up less than once in
+    2,000 sets."""
     assert len(ci_rows) == 12
     climb_rates = [c.options.get("climb_rate_fpm") for c in CI_CASES if "ft/min" in c.name]
     assert min(climb_rates) >= 1500 and max(climb_rates) <= 3000
-    assert all(r.covered for r in ci_rows), [(r.case, r.error_pct) for r in ci_rows]
     errors = np.abs([r.error_pct for r in ci_rows])
-    assert errors.mean() < 3.0
-    assert errors.max() < 6.0
+    rows = [(r.case, round(r.error_pct, 1), r.covered) for r in ci_rows]
+    assert sum(r.covered for r in ci_rows) >= 9, rows
+    assert errors.mean() < 5.0, rows
+    assert np.sum(errors > 10.0) <= 2, rows
 
 
 def test_hot_day_with_temperature_as_close_as_isa(ci_rows) -> None:
+    """Hot-day rows no further off than ISA rows. Measured (as above): mean |error| ISA+15
+    minus ISA −1.1 to +3.6 points per set of 12 (pooled: 3.1 % against 2.7 %), beyond +5 less
+    than once in 10,000 resampled sets. One seed per climb cannot tell the temperature's part
+    (without the temperature column the ISA+15 rows are as close, 2.7 % over seeds 0–3): that
+    is test_filter_model_is_openap_physics_to_a_thousandth's."""
     by_type: dict[str, list[float]] = {}
     for r in ci_rows:
         by_type.setdefault(("hot" if "ISA+15" in r.case else "isa"), []).append(
             abs(r.error_pct))
-    assert np.mean(by_type["hot"]) <= np.mean(by_type["isa"]) + 1.5
+    assert np.mean(by_type["hot"]) <= np.mean(by_type["isa"]) + 5.0, by_type
 
 
 def test_evaluation_table_and_summary(ci_rows) -> None:
@@ -93,7 +110,10 @@ def test_evaluation_table_and_summary(ci_rows) -> None:
 def test_engines_stronger_than_openap_are_covered_by_sigma_t() -> None:
     """Model mismatch on purpose (+8 % thrust): σ_T = 0 reports a spread the truth is outside
     of; the default σ_T widens it to cover the truth (50k particles: at 10k the cloud along
-    the m–η ridge is too thin to show its true width)."""
+    the m–η ridge is too thin to show its true width). One seed is a draw: measured over seeds
+    0–19 with numpy's default and its baseline SIMD kernels (40 runs), σ_T = 0 is 9.3–13.3 %
+    light and 3.1–4.8 σ off, σ_T = 0.10 covers the truth in every run (within 1.9 σ) with a
+    σ 1.8–3.2 times as wide (under 2× in 4 of the 40, so 1.5× is asked)."""
     case = SimCase("mismatch", "B737", 60000.0, 0.95,
                    {"start_alt_ft": 7000.0, "start_tas_kt": 280.0, "climb_rate_fpm": 2500.0,
                     "thrust_factor": 1.08, "fuel_burn": True})
@@ -102,7 +122,7 @@ def test_engines_stronger_than_openap_are_covered_by_sigma_t() -> None:
     honest = run("mismatch", flight, "longest", 50_000, 0, 0.10)
     assert exact is not None and honest is not None
     assert not exact.covered and exact.error_pct < -3.0  # stronger engines look lighter
-    assert honest.covered and honest.std_kg > 2.0 * exact.std_kg
+    assert honest.covered and honest.std_kg > 1.5 * exact.std_kg
 
 
 def test_takeoff_segment_with_takeoff_thrust_and_flaps() -> None:

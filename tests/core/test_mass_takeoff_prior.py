@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from core import load_flight
 from core.errors import ParameterError
 from core.mass import (
     REDUCED_TAKEOFF_FLOOR,
@@ -20,8 +21,14 @@ from core.mass.dynamics import Conditions
 from core.mass.filter import FilterParams, gaussian, propagate_weigh
 from core.mass.noise import NOISE_MODELS
 from core.mass.performance import performance
+from core.wind import estimate_wind
 from scripts.evaluate_mass import SimCase, _takeoff, simulate_case
+from tests.conftest import SAMPLES
 from tests.core.test_mass_fused import assert_same, cloud
+
+# Claims about particle-filter outcomes, over seeds: `make test-cpu` reruns them with another
+# CPU's arithmetic (README, "Tests").
+pytestmark = pytest.mark.montecarlo
 
 A320 = performance("A320")
 MASSES = np.linspace(A320.oew_kg, A320.mtow_kg, 7)
@@ -86,14 +93,35 @@ def test_simulator_flies_a_reduced_takeoff_only_on_takeoff() -> None:
 
 def test_reduced_thrust_takeoff_covered_where_eq27_is_confidently_wrong() -> None:
     """An A320 taking off at 80 % of openap's take-off thrust (a flex take-off): eq. 27 forces
-    η ≥ 0.95 at 66 t, so the filter takes it for a heavier aircraft with a narrow ±2σ; the
-    reduced-thrust prior covers the truth."""
+    η ≥ 0.95 at 66 t, so the filter takes it for a heavier aircraft; the reduced-thrust prior
+    covers the truth. Over ten seeds at 20k particles (one seed's run is a draw): measured with
+    numpy's AVX2 kernels and without them, eq. 27's median error +8.4 / +8.6 %, the reduced
+    prior covered in 10 of 10 both times, eq. 27's mean |error| 2.1 / 1.9 × the reduced one's."""
     flight = simulate_case(SimCase("flex", "A320", 66000.0, 0.80, _takeoff(160.0)))
-    kw = {"particles": 20_000, "seed": 0, "thrust_error": 0.10, "segment_choice": "takeoff"}
-    eq27 = estimate_mass(flight, **kw)
-    flex = estimate_mass(flight, takeoff_eta_floor=REDUCED_TAKEOFF_FLOOR, **kw)
-    assert eq27.truth_mass_kg is not None and flex.truth_mass_kg is not None
-    err27 = eq27.mass_kg / eq27.truth_mass_kg - 1
-    assert err27 > 0.08 and abs(eq27.mass_kg - eq27.truth_mass_kg) > 2 * eq27.mass_std_kg
-    assert abs(flex.mass_kg - flex.truth_mass_kg) <= 2 * flex.mass_std_kg
-    assert abs(flex.mass_kg / flex.truth_mass_kg - 1) < err27
+    err27, err_red, covered = [], [], 0
+    for seed in range(10):
+        kw = {"particles": 20_000, "seed": seed, "thrust_error": 0.10,
+              "segment_choice": "takeoff"}
+        eq27 = estimate_mass(flight, **kw)
+        flex = estimate_mass(flight, takeoff_eta_floor=REDUCED_TAKEOFF_FLOOR, **kw)
+        assert eq27.truth_mass_kg is not None and flex.truth_mass_kg is not None
+        err27.append(eq27.mass_kg / eq27.truth_mass_kg - 1)
+        err_red.append(flex.mass_kg / flex.truth_mass_kg - 1)
+        covered += abs(flex.mass_kg - flex.truth_mass_kg) <= 2 * flex.mass_std_kg
+    assert np.median(err27) > 0.05, err27
+    assert covered >= 9, err_red
+    assert np.mean(np.abs(err27)) > 1.4 * np.mean(np.abs(err_red)), (err27, err_red)
+
+
+def test_the_take_off_presets_filter_is_a_draw_from_seed_to_seed() -> None:
+    """The reduced-thrust preset's note: at its 10,000 particles the cloud's mass on the
+    recorded A320 moves by thousands of kg from seed to seed (seeds 0–4), which is why the
+    lesson is read from the segment posterior (test_view_links.py). Measured with numpy's AVX2
+    kernels and without them: a spread of 4.7 / 4.5 t over seeds 0–4, a standard deviation of
+    2.3 / 3.2 t over seeds 0–9."""
+    flight = load_flight(SAMPLES / "climb_fuelflow_a320.csv")
+    wind = estimate_wind(flight)
+    masses = [estimate_mass(flight, MassSettings(particles=10_000, seed=seed),
+                            wind_profile=wind).mass_kg for seed in range(10)]
+    assert max(masses[:5]) - min(masses[:5]) > 2_000.0, masses
+    assert np.std(masses) > 1_000.0, masses

@@ -119,15 +119,22 @@ def test_wind_filter_recovers_the_truth_profile(sample) -> None:
     assert max(err) < 3.0  # m/s, vector error of the final profile
 
 
+@pytest.mark.montecarlo  # an outcome over seeds: `make test-cpu` reruns it
 def test_mass_filter_finds_the_b737_at_60_t(sample) -> None:
     from core.mass.estimate import estimate_mass
 
-    # flown with openap's own physics: the stated thrust-model error of a simulation
-    est = estimate_mass(sample, particles=20_000, seed=0, thrust_error=0.02,
-                        segment_choice="longest")  # the climb above 1,500 ft
-    assert est.icao24 == TARGET_ICAO24 and est.truth_mass_kg == 60000.0
-    assert abs(est.mass_kg - 60000.0) < 0.05 * 60000.0
-    assert abs(est.eta - 0.96) < 0.03  # effective η = η τ, τ within σ_T
+    # flown with openap's own physics: the stated thrust-model error of a simulation. One
+    # seed's run is a draw (another CPU's exp/log rounding changes which particles survive):
+    # measured over seeds 0–19 with numpy's default and its baseline SIMD kernels, single runs
+    # are −2.4 to +5.5 % off, η −0.022 to +0.042; the median of three seeds is asked, beyond
+    # what any single run of the 40 did
+    runs = [estimate_mass(sample, particles=20_000, seed=seed, thrust_error=0.02,
+                          segment_choice="longest")  # the climb above 1,500 ft
+            for seed in range(3)]
+    assert all(e.icao24 == TARGET_ICAO24 and e.truth_mass_kg == 60000.0 for e in runs)
+    masses = [e.mass_kg for e in runs]
+    assert abs(np.median(masses) - 60000.0) < 0.06 * 60000.0, masses
+    assert abs(np.median([e.eta for e in runs]) - 0.96) < 0.05  # effective η = η τ
 
 
 def test_cli_simulate_scenario_tma_writes_both_files(tmp_path, capsys) -> None:

@@ -20,6 +20,10 @@ from core.mass.segment_posterior import (
 )
 from scripts.evaluate_mass import SIM_CASES, simulate_case
 
+# Claims about particle-filter outcomes, over seeds: `make test-cpu` reruns them with another
+# CPU's arithmetic (README, "Tests").
+pytestmark = pytest.mark.montecarlo
+
 
 def _case(name: str, thrust_error: float = 0.02, particles: int = 1000):
     case = next(c for c in SIM_CASES if c.name == name)
@@ -111,7 +115,10 @@ def test_ekf_evidence_ratios_agree_with_the_particle_filters() -> None:
     """Between a light node on the ridge and one at the truth, the EKF's log-likelihood ratio
     is the particle filter's (m and η held fixed, 20k particles) to about its Monte-Carlo
     error; a node off the ridge is far worse in both (there the particle filter's estimate of
-    so poor a fit runs low, as few particles reach the likelihood: only the sign is compared)."""
+    so poor a fit runs low, as few particles reach the likelihood: only the sign is compared).
+    The particle filter's ratio is a draw: measured over seeds 0–19 with numpy's default and its
+    baseline SIMD kernels, d_pf[0] −27.0 to −18.5 (mean −23, σ 2.3; the EKF's −22.8), d_pf[2]
+    below −220; the tolerance leaves at least 3.4 of those σ on either side."""
     obs, params, truth = _case("B737 1500 ft/min, ISA, NAC")
     fixed = replace(params, particles=20_000, kernel="paper", sigma_kernel_mass_kg=1e-6,
                     sigma_kernel_eta=0.0, thrust_error=0.4)
@@ -136,7 +143,7 @@ def test_ekf_evidence_ratios_agree_with_the_particle_filters() -> None:
     ref = np.array([pf(*n) for n in nodes])
     d_ekf, d_pf = ekf - ekf[1], ref - ref[1]
     assert d_ekf[0] < -5 and d_pf[0] < -5, (d_ekf, d_pf)  # this climb says "not that light"
-    assert abs(d_ekf[0] - d_pf[0]) <= 0.25 * abs(d_pf[0]) + 2.0, (d_ekf, d_pf)
+    assert abs(d_ekf[0] - d_pf[0]) <= 0.25 * abs(d_pf[0]) + 4.0, (d_ekf, d_pf)
     assert d_ekf[2] < -50 and d_pf[2] < -50, (d_ekf, d_pf)  # off the ridge by 0.03 in η
 
 

@@ -171,6 +171,7 @@ def test_r_halved_question_is_answered_by_the_core(schiphol_flight, schiphol_win
     assert q.choices[q.answer] == ("Up" if up else "Down" if down else "It stays the same")
 
 
+@pytest.mark.montecarlo  # an outcome over seeds: `make test-cpu` reruns it
 def test_mass_questions_are_answered_by_the_core(climb, tmp_path) -> None:
     narrow_q, evidence_q = consistency_questions()[1:]
     kw = dict(target="5ab737", segment=FIRST_50S, particles=1000, seed=0)

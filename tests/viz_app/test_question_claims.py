@@ -15,6 +15,10 @@ from viz_app.lessons.question_files import (
     parse_question,
 )
 
+# Claims about particle-filter outcomes, over seeds: `make test-cpu` reruns them with another
+# CPU's arithmetic (README, "Tests").
+pytestmark = pytest.mark.montecarlo
+
 ALL = wind_questions() + mass_questions()
 
 

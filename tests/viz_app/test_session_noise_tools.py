@@ -56,6 +56,7 @@ def test_wind_consistency_follows_the_sliders(climb_app) -> None:
         assert f"{oracle.log_likelihood:,.1f}" in panel.numbers.content
 
 
+@pytest.mark.montecarlo  # an outcome over seeds: `make test-cpu` reruns it
 def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path) -> None:
     with tab(climb_app) as s:
         wait_for(lambda: finished(s), timeout=60)

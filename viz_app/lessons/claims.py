@@ -8,7 +8,10 @@ Wind measures run the Kalman filter of in 't Veld on a few synthetic reports at 
 station (the one- and two-bin measures: the first lessons' filter,
 :mod:`viz_app.lessons.first_steps`, the question's control a field of its numbers); mass
 measures run the particle filter of Sun et al. on a simulated 120 s B737 climb (60 t, η 0.96)
-with 2,000 particles unless the question sets ``particles``.
+with 2,000 particles unless the question sets ``particles``. A particle filter's run is a draw
+(which particles survive a resampling changes with the last bit of exp/log on another CPU), so a
+mass measure is taken over several seeds (the median over ``MASS_SEEDS``; ``against_seeds``
+over ``SPREAD_SEEDS``), never from one seed's run.
 """
 
 from __future__ import annotations
@@ -37,6 +40,8 @@ from viz_app.lessons.first_steps import LessonNumbers, scalar_steps, two_bin_sna
 from viz_app.lessons.question_files import Question
 
 MASS_PARTICLES = 2000
+MASS_SEEDS = (0, 1, 2, 3, 4)  # a mass measure's median over these runs
+SPREAD_SEEDS = tuple(range(8))  # against_seeds: paired runs of both values
 T0 = 1_700_000_000.0
 
 
@@ -164,35 +169,56 @@ def _mass_runs(q: Question, value: str, seeds: tuple[int, ...] = (0,)) -> list[l
     return [list(run_mass_filter(seg.observations, params, seed)) for seed in seeds]
 
 
+def _median_over_seeds(q: Question, value: str, of: Callable[[list], float]) -> float:
+    return float(np.median([of(run) for run in _mass_runs(q, value, MASS_SEEDS)]))
+
+
 def mean_ess(q: Question) -> str:
-    return trend(*[float(np.mean([s.ess for s in _mass_runs(q, v)[0]])) for v in q.values])
+    """Trend of the run's mean ESS (median over ``MASS_SEEDS``)."""
+    return trend(*[_median_over_seeds(q, v, lambda r: float(np.mean([s.ess for s in r])))
+                   for v in q.values])
 
 
 def final_sigma(q: Question) -> str:
-    return trend(*[_mass_runs(q, v)[0][-1].mass_std_kg for v in q.values])
+    """Trend of the final mass σ (median over ``MASS_SEEDS``)."""
+    return trend(*[_median_over_seeds(q, v, lambda r: r[-1].mass_std_kg) for v in q.values])
 
 
 def final_estimate(q: Question) -> str:
-    """``same`` when the final mean and σ are identical, else the trend of σ."""
-    a, b = (_mass_runs(q, v)[0][-1] for v in q.values)
-    if (a.mass_mean_kg, a.mass_std_kg) == (b.mass_mean_kg, b.mass_std_kg):
+    """``same`` when the final mean and σ are identical at every seed of ``MASS_SEEDS`` (the
+    same seed on both sides: a setting the filter ignores changes no number), else the trend
+    of the median σ."""
+    a, b = ([r[-1] for r in _mass_runs(q, v, MASS_SEEDS)] for v in q.values)
+    if all((x.mass_mean_kg, x.mass_std_kg) == (y.mass_mean_kg, y.mass_std_kg)
+           for x, y in zip(a, b, strict=True)):
         return "same"
-    return trend(a.mass_std_kg, b.mass_std_kg)
+    return trend(float(np.median([x.mass_std_kg for x in a])),
+                 float(np.median([y.mass_std_kg for y in b])))
+
+
+SEED_SPREAD_FACTOR = 2.5  # "beyond": the move is this many times what another seed does
 
 
 def against_seeds(q: Question) -> str:
-    """How far the final mean moves between the two values, against 3 seeds' spread."""
-    runs = _mass_runs(q, q.values[0], seeds=(0, 1, 2))
-    spread = float(np.std([r[-1].mass_mean_kg for r in runs]))
-    moved = abs(_mass_runs(q, q.values[1])[0][-1].mass_mean_kg - runs[0][-1].mass_mean_kg)
+    """How far the final mean moves between the two values, against what another seed moves
+    it: the median over ``SPREAD_SEEDS`` of |m_a(s) − m_b(s)| (same seed, the two values)
+    against the median over seed pairs of |m_a(s) − m_a(s′)|. ``within`` up to
+    ``SEED_SPREAD_FACTOR`` times. Measured over 20 seeds with numpy's default and its baseline
+    SIMD kernels, multinomial against systematic: 0.5 and 0.3 for seeds 0–7, at most 1.7 over
+    3,000 other sets of 8 of the 20; one seed against three seeds' σ, as this measure once was,
+    failed for one seed in five."""
+    a, b = ([r[-1].mass_mean_kg for r in _mass_runs(q, v, SPREAD_SEEDS)] for v in q.values)
+    moved = float(np.median(np.abs(np.subtract(a, b))))
     if moved == 0.0:
         return "same"
-    return "within" if moved <= 3.0 * spread else "beyond"
+    spread = float(np.median([abs(x - y) for i, x in enumerate(a) for y in a[i + 1:]]))
+    return "within" if moved <= SEED_SPREAD_FACTOR * spread else "beyond"
 
 
 def steps_resampling(q: Question) -> str:
-    """``all``, ``some`` or ``none`` of the steps after the first resample."""
-    done = [bool(s.extra.get("resampled", True)) for s in _mass_runs(q, q.values[0])[0][1:]]
+    """``all``, ``some`` or ``none`` of the steps after the first, over ``MASS_SEEDS``'s runs."""
+    done = [bool(s.extra.get("resampled", True))
+            for run in _mass_runs(q, q.values[0], MASS_SEEDS) for s in run[1:]]
     return "all" if all(done) else ("some" if any(done) else "none")
 
 
