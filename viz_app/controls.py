@@ -48,6 +48,11 @@ KERNEL_NOTE = ("*Kernel σ is off: it sets the random walk of eq. 40 (the paper 
                "Liu–West draws its spread from the cloud itself.*")
 
 
+class Refused(ValueError):
+    """A value the controls refused (out of range, not an option); the tab is told, with the
+    range, and the server logs one line, no traceback."""
+
+
 class Guard:
     """The tab's lock, its "the program is writing handles" flag, and every callback's wrapper.
 
@@ -77,13 +82,13 @@ class Guard:
 
     def read_or_revert(self, controls: Any, current: Any, what: str) -> Any:
         """``controls.read(current)``: new settings from the handles; a refused value puts
-        ``current`` back in the handles and raises ValueError naming ``what``."""
+        ``current`` back in the handles and raises :class:`Refused` naming ``what``."""
         try:
             return controls.read(current)
         except ValueError as exc:
             with self.writing():
                 controls.show(current)
-            raise ValueError(f"{what}: {exc}") from None
+            raise Refused(f"{what}: {exc}") from None
 
     def callback(self, action: Callable[[], None], *, locked: bool = True
                  ) -> Callable[[Any], None]:
@@ -99,6 +104,9 @@ class Guard:
                     if self._depth:
                         return  # the program's own write, not the user's
                     action()
+            except Refused as exc:  # a value out of its range: the user's, not a fault
+                log.info("refused: %s", exc)
+                self._notify("Not applied", str(exc))
             except Exception as exc:
                 log.warning("callback failed: %s\n%s", exc, traceback.format_exc())
                 self._notify("Not applied", str(exc))
