@@ -2,11 +2,11 @@
 
 Neither paper does this. The climb is cut into pieces (``segment.successive_windows``: every
 straight climb above 1,500 ft in consecutive pieces of at most 120 s, plus the take-off segment
-when the aircraft is seen from lift-off). The particle filter runs on each piece and gives a
-mass m_k ± σ_k at the piece's middle t_k. The fuel burnt from the reference time t_ref to t_k,
-F_k = ∫ FuelFlow dt with openap's ``FuelFlow(ac).enroute(mass, tas, alt, vs, dT)`` along the
-observed seconds (at the mass m_k; TAS from the air vector, else the ground speed), turns it into
-a take-off mass M_k = m_k + F_k.
+when the track shows its lift-off, ``core.mass.liftoff``). The particle filter runs on each
+piece and gives a mass m_k ± σ_k at the piece's middle t_k. The fuel burnt from the
+reference time t_ref to t_k, F_k = ∫ FuelFlow dt with openap's ``FuelFlow(ac).enroute(mass,
+tas, alt, vs, dT)`` along the observed seconds (at the mass m_k; TAS from the air vector, else
+the ground speed), turns it into a take-off mass M_k = m_k + F_k.
 
 t_ref is the lift-off (the first second 100 ft above the lowest report) for an aircraft seen
 below 5,000 ft, else its first report: the mass reported is the mass at t_ref.
@@ -33,6 +33,7 @@ import pandas as pd
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import MassEstimate, _with_changes, estimate_mass
+from core.mass.liftoff import liftoff_evidence
 from core.mass.segment import (
     NO_CLIMB,
     TAKEOFF_MIN_AGL_FT,
@@ -200,7 +201,8 @@ def estimate_whole_climb(flight: Flight, settings: MassSettings | None = None, *
     settings = _with_changes(settings, changes)
     target = climb_target(flight, target)
     sec, _ = per_second(flight, target, wind_profile)
-    windows = [("takeoff", w) for w in [takeoff_window(sec)] if w is not None]
+    shown = liftoff_evidence(flight.track(target)).shown  # a take-off piece only after one
+    windows = [("takeoff", w) for w in [takeoff_window(sec) if shown else None] if w is not None]
     windows += [("longest", w) for w in successive_windows(sec)]
     windows = windows[:max_pieces]
     if not windows:

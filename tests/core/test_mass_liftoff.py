@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from core import load_flight
-from core.mass import MassSettings, prepare_mass_run, simulate_climb
+from core.mass import MassSettings, estimate_whole_climb, prepare_mass_run, simulate_climb
 from core.mass.liftoff import airports_near, liftoff_evidence
 from tests.conftest import SAMPLES
 from viz_app.cli import main
@@ -104,3 +104,14 @@ def test_the_cli_says_which_segment_and_why(tmp_path: Path, capsys) -> None:
                      r"within 10 NM \(EHAM, -11 ft\), \d+ kt: not a lift-off", text.out + text.err)
     mass = json.loads(out.read_text())["mass"]
     assert mass["segment_choice"] == "longest" and "not a lift-off" in mass["segment_reason"]
+
+
+def test_the_whole_climb_has_no_take_off_piece_without_a_lift_off(tmp_path: Path) -> None:
+    frame = simulate_climb("A320", 66000.0, 0.97, duration_s=300, start_alt_ft=2000.0,
+                           start_tas_kt=200.0, hold="speed")
+    whole = estimate_whole_climb(_flight(frame, tmp_path / "w.csv"), particles=500)
+    assert whole.pieces and all(p.segment_choice == "longest" for p in whole.pieces)
+    takeoff = simulate_climb("A320", 66000.0, 0.97, duration_s=150, start_alt_ft=0.0,
+                             start_tas_kt=160.0, hold="speed", takeoff=True, flap_deg=10.0)
+    first = estimate_whole_climb(_flight(takeoff, tmp_path / "t.csv"), particles=500).pieces[0]
+    assert first.segment_choice == "takeoff"
