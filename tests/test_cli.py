@@ -81,12 +81,20 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys):
     chosen = replace(run.params, noise=NOISE_MODELS[mass["noise_model"]])
     ref = segment_posterior(run.segment.observations, chosen)
     assert mass["segment_posterior"]["mass_kg"] == pytest.approx(ref.mass_kg)
-    assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
+    # the whole climb's posterior on the climb's first part (3 s a piece; the whole to FL340
+    # took a minute, twice)
+    import pandas as pd
+
+    low = tmp_path / "climb_low.csv"
+    frame = pd.read_csv(path)
+    frame[frame["altitude"] <= 20_000].to_csv(low, index=False)
+    assert main(["estimate", "--flight", str(low), "--aircraft", "a320", "--particles", "2000",
                  "--segment-choice", "whole", "--segment-posterior", "--piece-thrust-error",
                  "0.08", "--json", str(out)]) == 0
     climb = json.loads(out.read_text())["mass"]["climb_posterior"]
-    ref = climb_posterior(flight, MassSettings(particles=2000), aircraft="a320",
-                          wind_profile=estimate_wind(flight, WindSettings()),
+    low_flight = load_flight(low)
+    ref = climb_posterior(low_flight, MassSettings(particles=2000), aircraft="a320",
+                          wind_profile=estimate_wind(low_flight, WindSettings()),
                           piece_thrust_error=0.08)
     assert climb["mass_kg"] == pytest.approx(ref.mass_kg)
     assert len(climb["pieces"]) == len(ref.pieces) >= 2
