@@ -69,20 +69,16 @@ def airports_near(lat: float, lon: float, radius_nm: float = AIRPORT_RADIUS_NM) 
     return near.sort_values("nm", kind="mergesort")
 
 
-def liftoff_evidence(reports: pd.DataFrame, climb_start_t: float | None = None) -> LiftOff:
-    """The module's rule on one aircraft's reports (canonical columns, time order).
-
-    ``climb_start_t``: unix s where the first climb starts (reports after it are not looked at
-    for ground evidence); None: the lowest report's time.
-    """
+def liftoff_evidence(reports: pd.DataFrame) -> LiftOff:
+    """The module's rule on one aircraft's reports (canonical columns, time order); ground
+    evidence counts up to the lowest report, where the climb starts."""
     alt = reports["altitude"].to_numpy(dtype=float)
     if not np.isfinite(alt).any():
         return LiftOff(False, "no altitude: not a lift-off")
     low = int(np.nanargmin(alt))
     low_ft = float(alt[low])
     t = reports["timestamp"].to_numpy(dtype=float)
-    until = t[low] if climb_start_t is None else max(climb_start_t, t[low])
-    before = t <= until
+    before = t <= t[low]
     band = before & (alt <= low_ft + LOW_BAND_FT)
     if "onground" in reports and (reports["onground"].to_numpy(dtype=float)[before] > 0.5).any():
         return LiftOff(True, "reports on the ground before the climb: lift-off")
