@@ -23,6 +23,7 @@ from pandas.api.types import union_categoricals
 
 from core.errors import FlightDataError
 from core.limits import file_cap
+from core.regular_file import file_kind
 
 REQUIRED = ("timestamp", "icao24", "latitude", "longitude", "altitude")
 HEX_FIELD = re.compile(r"[0-9A-Fa-f]{6}|[0-9A-Fa-f]{14}|[0-9A-Fa-f]{28}")  # icao24 or a frame
@@ -52,10 +53,7 @@ def read_bytes(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES") -> bytes:
         os.close(fd)
         if stat.S_ISDIR(mode):
             raise FlightDataError(path, "is a folder, not a flight file")
-        kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
-                if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
-                if stat.S_ISSOCK(mode) else "not a regular file")
-        raise FlightDataError(path, f"is {kind}; give a regular flight file")
+        raise FlightDataError(path, f"is {file_kind(mode)}; give a regular flight file")
     with os.fdopen(fd, "rb") as f:
         os.set_blocking(fd, True)
         size = os.fstat(fd).st_size

@@ -18,7 +18,8 @@ class NotReadable(ValueError):
     """The file is not a regular file, or is over its cap; ``str()`` says which, in words."""
 
 
-def _kind(mode: int) -> str:
+def file_kind(mode: int) -> str:
+    """What a file that is not a regular one is, in words ("a named pipe")."""
     if stat.S_ISDIR(mode):
         return "a folder"
     if stat.S_ISFIFO(mode):
@@ -39,7 +40,7 @@ def read_regular(path: Path, max_bytes: int) -> bytes:
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
-            raise NotReadable(f"is {_kind(mode)}, not a regular file")
+            raise NotReadable(f"is {file_kind(mode)}, not a regular file")
         os.set_blocking(fd, True)
         chunks: list[bytes] = []
         total = 0
