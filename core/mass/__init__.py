@@ -39,17 +39,15 @@ from core.mass.estimate import (
     run_prepared,
 )
 from core.mass.filter import (
-    ETA_ALLOWANCE_SIGMAS,
-    FilterParams,
     FilterState,
     MassSnapshot,
-    Observation,
     initialise,
     run_mass_filter,
     step,
 )
 from core.mass.liftoff import LiftOff, liftoff_evidence
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
+from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 from core.mass.performance import Performance, known_types, performance, usable_types
 from core.mass.segment import (
     NO_CLIMB,

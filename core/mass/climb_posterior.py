@@ -40,7 +40,7 @@ import numpy as np
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import _with_changes, prepare_mass_run
-from core.mass.filter import FilterParams
+from core.mass.params import FilterParams
 from core.mass.segment import NotApplicable, WindProfile, per_second, successive_windows
 from core.mass.segment_posterior import FINE_DROP, SegmentPosterior, pieces_posterior, prior_density
 from core.mass.settings import MassSettings

@@ -24,7 +24,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 import core.mass.fused as fused
-from core.mass.kernel import DTYPE, gaussian
+from core.mass.kernel import gaussian
+from core.mass.params import DTYPE
 
 MIN_SPLIT = 1 << 18  # numbers; below, the worker costs more than it gives
 _POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="normals")

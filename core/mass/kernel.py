@@ -7,16 +7,10 @@ of Liu & West (2001), a documented deviation from eq. 40 explained in ``core.mas
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from core.mass.dynamics import PointMassState
-
-if TYPE_CHECKING:
-    from core.mass.filter import FilterParams
-
-DTYPE = np.float32  # particles are float32 (core.mass.filter)
+from core.mass.params import DTYPE, FilterParams
 
 
 def gaussian(rng: np.random.Generator, n: int) -> np.ndarray:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from core.mass.dynamics import PointMassState
-from core.mass.kernel import DTYPE
 from core.mass.noise import Observable
+from core.mass.params import DTYPE
 
 
 def log_likelihood(p: PointMassState, y: np.ndarray, var: np.ndarray) -> np.ndarray:

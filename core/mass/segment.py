@@ -57,8 +57,8 @@ import pandas as pd
 from core.errors import ParameterError
 from core.flight import Flight
 from core.geo import to_enu
-from core.mass.filter import Observation
 from core.mass.noise import OBSERVABLES, Observable, summarise_category
+from core.mass.params import Observation
 from core.mass.temperature import temperature_deviation, temperature_source
 from core.mass.window import SegmentWindow
 from core.timegrid import EMPTY_GAP_S, interpolate_reports, seconds_grid

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.mass.dynamics import Conditions, PointMassState, advance, ridge_eta
-from core.mass.filter import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 from core.mass.noise import Y0_FALLBACK, Observable
+from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 
 COARSE_HALF_WIDTH = 0.08  # η either side of the ridge centre, first pass
 COARSE_POINTS = 33

@@ -8,7 +8,7 @@ import numpy as np
 
 from core.mass.consistency import StepConsistency
 from core.mass.dynamics import PointMassState
-from core.mass.kernel import DTYPE
+from core.mass.params import DTYPE
 
 
 @dataclass(frozen=True)
