@@ -7,9 +7,9 @@ FLIGHT ?= sample_flights/sample.csv
 export OPENBLAS_NUM_THREADS ?= 1
 
 LOCK   := requirements/locked.txt
-# What `make lock` resolves: the app, its `reproduce`, `test` and `lock` extras, and the build
-# backend, each with the hashes of its files (README, "Install").
-EXTRAS := --extra reproduce --extra test --extra lock
+# What `make lock` resolves: the app, its `reproduce`, `test`, `lock` and `docs` extras, and the
+# build backend, each with the hashes of its files (README, "Install").
+EXTRAS := --extra reproduce --extra test --extra lock --extra docs
 
 .PHONY: run test test-cpu lint bench clean lock
 
