@@ -3,15 +3,15 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 FLIGHT ?= sample_flights/sample.csv
-# Small-matrix BLAS threading is slower than one thread for this work (see README).
+# Small-matrix BLAS threading is slower than one thread for this work (docs/development.md).
 export OPENBLAS_NUM_THREADS ?= 1
 
 LOCK   := requirements/locked.txt
 # What `make lock` resolves: the app, its `reproduce`, `test`, `lock` and `docs` extras, and the
-# build backend, each with the hashes of its files (README, "Install").
+# build backend, each with the hashes of its files (docs/getting-started.md, "Install").
 EXTRAS := --extra reproduce --extra test --extra lock --extra docs
 
-.PHONY: run test test-cpu lint bench clean lock
+.PHONY: run test test-cpu lint bench docs clean lock
 
 # The venv holds exactly the versions of the lock (pip refuses a file whose hash is not in it);
 # the project itself goes in editable, without fetching its build backend again.
@@ -35,7 +35,7 @@ run: $(BIN)/viz-app
 	$(BIN)/viz-app --flight $(FLIGHT)
 
 # ruff's formatter is not part of lint: the code keeps its aligned continuation lines, which
-# `ruff format` would rewrite in most files (README, "Development").
+# `ruff format` would rewrite in most files (docs/development.md, "Tests").
 lint: $(BIN)/viz-app
 	$(BIN)/ruff check core viz_app tests benchmarks scripts
 	$(BIN)/mypy --strict core
@@ -47,7 +47,7 @@ test: lint
 # The tests that state a particle-filter outcome (a mass, a coverage, a collapse, a lesson's
 # claim), rerun with another CPU's arithmetic: numpy's kernels above the x86-64-v2 baseline
 # off and numba compiling for a generic CPU. Each claim is a property over seeds, so it must
-# hold here too (README, "Tests").
+# hold here too (docs/development.md, "Tests").
 CPU_TESTS ?= -m montecarlo
 test-cpu: $(BIN)/viz-app
 	NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4" NUMBA_CPU_NAME=generic \
@@ -56,5 +56,10 @@ test-cpu: $(BIN)/viz-app
 bench: $(BIN)/viz-app
 	$(BIN)/python benchmarks/run_all.py
 
+# The documentation site from docs/ (mkdocs.yml): strict, so a broken link or a missing page
+# fails the build. The CLI reference and the limits table are generated from the code.
+docs: $(BIN)/viz-app
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build site *.egg-info
