@@ -37,9 +37,9 @@ run: $(BIN)/viz-app
 # ruff's formatter is not part of lint: the code keeps its aligned continuation lines, which
 # `ruff format` would rewrite in most files (docs/development.md, "Tests").
 lint: $(BIN)/viz-app
-	$(BIN)/ruff check core viz_app tests benchmarks scripts
+	$(BIN)/ruff check core viz_app reproduce tests benchmarks scripts docs/hooks
 	$(BIN)/mypy --strict core
-	$(BIN)/mypy viz_app
+	$(BIN)/mypy viz_app reproduce
 
 test: lint
 	$(BIN)/python -m pytest

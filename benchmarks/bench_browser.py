@@ -25,9 +25,15 @@ import time
 from typing import Any
 
 from benchmarks.report import record
-from tests.viz_app.browser import CANVAS_COLOURS_JS, CHROMIUM, chromium_page, element, wait_until
-from viz_app.server import build_app
-from viz_app.session import Session
+from tests.viz_app.browser.chromium import (
+    CANVAS_COLOURS_JS,
+    CHROMIUM,
+    chromium_page,
+    element,
+    wait_until,
+)
+from viz_app.server.serve import build_app
+from viz_app.session.session import Session
 
 SAMPLE = "sample_flights/sample.csv"
 PRESSES = 5

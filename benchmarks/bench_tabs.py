@@ -36,9 +36,9 @@ def rss_mb() -> float:
 def one_mode(mode: str, clients: int, flight: Path, particles: int, target: str | None,
              aircraft: str | None) -> dict:
     from tests.viz_app.fake_client import FakeClient
-    from tests.viz_app.test_session import args_for
-    from viz_app.run_cache import RunCache
-    from viz_app.server import build_app
+    from tests.viz_app.session.test_session import args_for
+    from viz_app.server.serve import build_app
+    from viz_app.shared.run_cache import RunCache
 
     class Isolated(RunCache):  # every ask computes anew
         def wind(self, settings, compute):

@@ -23,7 +23,7 @@ nacv           TC 19                                        last known value of 
 callsign       TC 1-4 identification; BDS 2,0               last known value of the aircraft
 ============== ============================================ ====================================
 
-Choices (documented in the README):
+Choices (documented in docs/data.md):
 
 - Frames are sorted by (timestamp, frame) and exact duplicates dropped before decoding, so that
   the stateful decoder (``pyModeS.PipeDecoder``) sees the same sequence whatever order the file

@@ -5,7 +5,7 @@ traffic/OpenSky conventions), plus a local east/north/up frame in metres. Bad ro
 counted by reason and reported; a file that cannot be read at all raises
 :class:`core.errors.FlightDataError` with a one-line message naming the file, row and column.
 
-Canonical columns (the project CSV schema, see README):
+Canonical columns (the project CSV schema, see docs/data.md):
 
 ============== ====== ==========================================================
 column         unit   meaning

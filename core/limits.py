@@ -1,8 +1,11 @@
 """One table of the numeric limits of every option and control, and of the input files.
 
-The command-line parsers (``type=LIMITS["alpha"].parse``) and the app's sliders
-(``LIMITS["alpha"].lo`` / ``.hi``) read the same :data:`LIMITS`, so a value the app refuses is
-one the CLI refuses too. The README lists them (``python -m core.limits`` prints the table).
+The settings objects check their fields against it when they are made
+(:class:`core.wind.WindSettings`, :class:`core.mass.MassSettings`: :func:`check_fields`), and
+both the command line and the app make their settings that way, so a value the app refuses is
+one the CLI refuses too, with the same words. The command-line parsers also take their
+``type=`` from it (``LIMITS["alpha"].parse``). The docs list them (``python -m core.limits``
+prints the table).
 
 Input-file caps (:data:`FILE_CAPS`) are checked before memory is spent on the file; each can be
 changed with an environment variable of the same name (``VIZ_APP_MAX_ROWS=20000000``).
@@ -12,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import numbers
 import os
 from dataclasses import dataclass
 
@@ -42,22 +46,23 @@ class Limit:
 
     def problem(self, value: object) -> str | None:
         """Why ``value`` is refused (without the option's name), or None."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                or not math.isfinite(float(value)):  # numpy's numbers are Real too
             return f"{value}: not a number ({self.what} must be {self.describe()})"
-        if self.integer and value != int(value):
-            return f"{value:g}: not a whole number ({self.what} must be {self.describe()})"
-        below = value <= self.lo if self.lo_open else value < self.lo
-        if below or value > self.hi:
-            return f"{value:g}: out of range ({self.what} must be {self.describe()})"
+        x = float(value)
+        if self.integer and x != int(x):
+            return f"{x:g}: not a whole number ({self.what} must be {self.describe()})"
+        below = x <= self.lo if self.lo_open else x < self.lo
+        if below or x > self.hi:
+            return f"{x:g}: out of range ({self.what} must be {self.describe()})"
         return None
 
     def check(self, value: object, where: str | None = None) -> float:
         """``value`` when inside the range; else :class:`ParameterError` naming the range."""
         why = self.problem(value)
-        if why is not None or not isinstance(value, (int, float)):
+        if why is not None or not isinstance(value, numbers.Real):
             raise ParameterError(f"{where or self.option} {why}")
-        return int(value) if self.integer else float(value)
+        return int(float(value)) if self.integer else float(value)
 
     def parse(self, text: str) -> float:
         """argparse ``type=``: the text as a number in range (whole numbers accept ``1e5``)."""
@@ -97,6 +102,8 @@ LIMITS: dict[str, Limit] = _limits(
     Limit("--particles", 2, 10_000_000, "-", "the particle count", integer=True),
     Limit("--seed", 0, 2**32 - 1, "-", "the seed", integer=True),
     Limit("--kernel-sigma", 0.0, 1000.0, "kg", "the kernel σ on the mass"),
+    Limit("--thrust-error", 0.0, 0.5, "-", "σ_T, the thrust model's relative error"),
+    Limit("--piece-thrust-error", 0.0, 0.5, "-", "the thrust error of each climb piece"),
     Limit("--segment", 0.0, 4102444800.0, "s", "a segment time (unix s or s since the "
           "aircraft's first report)"),
     # simulator
@@ -107,6 +114,15 @@ LIMITS: dict[str, Limit] = _limits(
     Limit("--port", 1, 65535, "-", "the port", integer=True),
     Limit("time", -1e9, 1e9, "s", "the playback time"),  # hi/lo narrowed to the file's span
 )
+
+def check_fields(settings: object, fields: dict[str, str]) -> None:
+    """Each ``settings.<field>`` inside ``LIMITS[<limit>]`` (``fields``: field → limit; a field
+    that is None is not checked); :class:`ParameterError` naming the field otherwise."""
+    for field, limit in fields.items():
+        value = getattr(settings, field)
+        if value is not None:
+            LIMITS[limit].check(value, field)
+
 
 # The filter keeps P of every second with reports: memory grows with the square of the bins.
 MAX_BINS = 100
@@ -187,7 +203,7 @@ UNIX_S_MAX = 4102444800.0  # 2100-01-01
 
 
 def markdown_table() -> str:
-    """The README's table of limits."""
+    """The table of docs/data.md of limits."""
     rows = ["| option | range | meaning |", "|---|---|---|"]
     rows += [f"| `{lim.option}` | {lim.describe()} | {lim.what} |" for lim in LIMITS.values()
              if lim.option != "time"]

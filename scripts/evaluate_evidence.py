@@ -1,4 +1,5 @@
-"""Does ``--noise-model evidence`` find the noise of a flight? Prints the table of the README.
+"""Does ``--noise-model evidence`` find the noise of a flight? Prints the table of
+docs/models/mass.md.
 
 Simulated climbs (``core.mass.simulate``) with each of n1–n4 as the true noise, NACp/NACv
 columns removed (so ``auto`` would say n3), several seeds with different mass, thrust setting

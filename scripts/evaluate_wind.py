@@ -1,4 +1,4 @@
-"""Hold-out evaluation of the wind filter on the Schiphol hour (the README's table).
+"""Hold-out evaluation of the wind filter on the Schiphol hour (the table of docs/models/wind.md).
 
     python -m scripts.evaluate_wind [--seeds 3-12] [--q Q --r-alt R --alpha A ...]
 """

@@ -1,5 +1,5 @@
-"""The README's whole-climb figure: each piece's m–η ridge over the mass at lift-off, where they
-cross, and the whole climb's posterior, on two simulated climbs and a recorded one.
+"""The whole-climb figure of docs/guide/app.md: each piece's m–η ridge over the mass at lift-off,
+where they cross, and the whole climb's posterior, on two simulated climbs and a recorded one.
 
     python -m scripts.plot_climb_ridges [--out docs/climb_ridges.png]
 

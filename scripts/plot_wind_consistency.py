@@ -1,5 +1,5 @@
-"""The README's consistency figure: NIS over time for the default and the tuned wind settings, and
-the likelihood surface over R_alt and Q.
+"""The consistency figure of docs/models/wind.md: NIS over time for the default and the tuned wind
+settings, and the likelihood surface over R_alt and Q.
 
     python -m scripts.plot_wind_consistency [--flight F] [--out docs/wind_consistency.png]
 

@@ -1,11 +1,12 @@
-"""The README's pictures of the app, taken in Debian's Chromium at 1366×768 (a class laptop).
+"""The pictures of docs/guide/app.md of the app, taken in Debian's Chromium at 1366×768 (a class
+laptop).
 
     .venv/bin/python -m scripts.readme_screenshots   # docs/scene_legend.png, docs/learn.png
 
 ``scene_legend.png``: the terminal-area scene of ``sample_flights/sample.csv`` a few minutes in,
 with the scene legend open. ``learn.png``: the Learn tab on the covariance heat map at the
 second whose update is largest. The classroom picture (``docs/classroom.png``) comes from
-``tests/viz_app/test_browser_classroom.py`` with ``VIZ_APP_SCREENSHOT_DIR`` set.
+``tests/viz_app/browser/test_classroom.py`` with ``VIZ_APP_SCREENSHOT_DIR`` set.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import time
 from pathlib import Path
 
 from tests.conftest import SAMPLES
-from tests.viz_app.browser import chromium_page, wait_until
-from tests.viz_app.test_session import args_for
-from viz_app.server import build_app
+from tests.viz_app.browser.chromium import chromium_page, wait_until
+from tests.viz_app.session.test_session import args_for
+from viz_app.server.serve import build_app
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

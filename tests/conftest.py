@@ -13,7 +13,8 @@ SAMPLES = ROOT / "sample_flights"
 SCHIPHOL = SAMPLES / "schiphol_20170111_1200-1300UTC.csv.gz"
 SHARED_DATA = ROOT.parent / "shared" / "data"
 
-# Small-matrix BLAS threading only costs time here (see README): one thread for the tests.
+# Small-matrix BLAS threading only costs time here (see docs/development.md): one thread for the
+# tests.
 threadpool_limits(1)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 

@@ -114,7 +114,7 @@ def cmd_reproduce(argv: Sequence[str]) -> int:
 
 
 def cmd_serve(argv: Sequence[str]) -> int:
-    from viz_app.server import add_serve_arguments, serve
+    from viz_app.server.serve import add_serve_arguments, serve
 
     p = _Parser(
         prog="viz-app", description="Browser tutor for the wind-profile Kalman filter and the "

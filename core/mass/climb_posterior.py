@@ -1,10 +1,10 @@
 """One take-off mass from the whole climb without a kernel: the pieces' evidence multiplied.
 
-One climb segment fixes the m–η ridge, not the place on it (README, "Simulated flights"): the
-prior decides. Successive pieces of the same climb each have a ridge, and the ridges differ,
-because the induced drag (∝ m²/ρv²) weighs differently against the thrust (∝ η) at each
-altitude and speed. With m and η the same over the climb, only where the ridges cross do
-all pieces fit at once. This module multiplies the pieces' likelihoods
+One climb segment fixes the m–η ridge, not the place on it (docs/models/mass.md, "Simulated
+flights"): the prior decides. Successive pieces of the same climb each have a ridge, and the ridges
+differ, because the induced drag (∝ m²/ρv²) weighs differently against the thrust (∝ η) at each
+altitude and speed. With m and η the same over the climb, only where the ridges cross do all pieces
+fit at once. This module multiplies the pieces' likelihoods
 (:func:`core.mass.segment_posterior.pieces_posterior`):
 
     p(m_ref, η | y) ∝ π(m_ref, η) · Π_k p(y_k | m_ref − F(t), η)
@@ -18,7 +18,7 @@ all pieces fit at once. This module multiplies the pieces' likelihoods
   observed seconds at the middle of [OEW, MTOW] (the flow's dependence on the mass moves F by
   well under 0.1 % of the mass over a climb); the EKF steps fly at m_ref − F(t);
 - η: the climb's thrust setting, shared by the pieces; the crossing needs the thrust model's
-  error to be the same along the climb, and openap's is not on recorded climbs (README,
+  error to be the same along the climb, and openap's is not on recorded climbs (docs/models/mass.md,
   "Thrust model"). So each piece's η is the climb's η times (1 + δ_k), δ_k ~ N(0, σ_piece²)
   independent (``piece_thrust_error``), on top of the common τ ~ N(1, σ_T²) of the prior.
   Each piece's log-likelihood at a mass is quadratic in η near its maximum (an EKF's evidence

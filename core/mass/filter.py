@@ -16,7 +16,8 @@ Resampling every step is the paper's (Algorithm 1). ``FilterParams.resample_belo
 resamples only when ESS < r·N and otherwise carries the normalised weights into the next
 step (w_t ∝ w_{t−1} p(y_t | x_t)); the kernel still moves every particle every step. A
 documented deviation: it slows the collapse of the (static) m, η onto few ancestors, which
-is what makes runs with different seeds disagree by more than their reported σ (README).
+is what makes runs with different seeds disagree by more than their reported σ
+(docs/models/mass.md).
 
 Kernel on m and η (``FilterParams.kernel``):
 
@@ -30,9 +31,10 @@ Kernel on m and η (``FilterParams.kernel``):
   covariance; V is floored at 1 % of the paper's kernel variance so a collapsed cloud can
   still spread. δ = 0.8 (a = 0.875, h = 0.48), lower than Liu & West's 0.95–0.99: the 8-dim
   likelihood leaves an ESS of ~10 % every step, and a larger h regenerates the (m, η)
-  diversity that each resampling loses (measured on V.A: README). Either kernel forgets
+  diversity that each resampling loses (measured on V.A: docs/models/mass.md). Either kernel forgets
   what the segment's start says about the place along the m–η ridge, which then follows
-  eq. 27's prior (measured: README, ``scripts/mass_reference_posterior.py``). The heading
+  eq. 27's prior (measured: docs/models/mass.md, ``scripts/mass_reference_posterior.py``). The
+  heading
   kernel (σ_ψ) is the paper's in both.
 
 Algorithm 1 weighs at t = 0 first; here the initial particles (lines 1–11) are already drawn

@@ -10,7 +10,7 @@ eq. 18–19, the kernel of eq. 40 (paper or Liu–West, whose moments the caller
 beforehand), eq. 27's bounds and eq. 39. The transcendentals (the density's power, cos and sin
 of the heading kernel) are numpy's own, computed before the pass: numpy's SIMD versions are
 faster than numba's scalar ones, and so the pass gives the numpy step's results bit for bit
-(``tests/core/test_mass_fused.py``), and a seeded run the same estimates on either path.
+(``tests/core/mass/test_fused.py``), and a seeded run the same estimates on either path.
 Resampling and the gather after it are compiled in ``core.mass.fused_resample``.
 
 It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,

@@ -14,7 +14,7 @@ halves, the second on a worker thread (numpy releases the GIL in its generators 
 Anything else falls back to ``kernel.gaussian``: another bit generator, a PCG64 holding half a
 64-bit draw (none of the filter's draws leaves one), one numba thread (``NUMBA_NUM_THREADS=1``,
 the one setting for all the step's threads), fewer than 2¹⁸ numbers.
-``tests/core/test_mass_fused.py`` checks the numbers and the state after against it.
+``tests/core/mass/test_fused.py`` checks the numbers and the state after against it.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The same ancestors as ``core.resampling.residual`` from the same random numbers (R + 1 standard
 exponentials, none when R = 0), so a seeded run is the same on the compiled and the numpy path
-(``tests/core/test_mass_fused.py``). What differs is how they are found:
+(``tests/core/mass/test_fused.py``). What differs is how they are found:
 
 - the R residual draws are counted per particle in one forward walk over the residuals' and
   the sorted uniforms' cumulative sums (the numpy path: chunked ``searchsorted``, then

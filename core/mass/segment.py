@@ -39,7 +39,7 @@ abatement procedures reduce from 800 ft), and the lowest report may lie 100–30
 runway. A segment that ran on past the reduction read its last seconds with take-off thrust:
 on ``sample.csv`` (take-off configuration to ~1,450 ft) the ESS fell from ~1,500 to 1 in the
 last second and the answer was +12.7 % ± 43 kg; ended at 1,300 ft, ten seeds at 10,000
-particles are all covered (tests/core/test_mass_collapse.py); and
+particles are all covered (tests/core/mass/test_collapse.py); and
 the whole climb in successive pieces (:func:`successive_windows`, combined into one take-off
 mass by ``core.mass.whole_climb``). A user segment is taken as given: unix
 seconds, or seconds since the aircraft's first report, as its

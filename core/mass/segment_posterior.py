@@ -1,7 +1,8 @@
 """The posterior of (m, η) on one climb segment without a kernel: a check on the particle filter.
 
 The particle filter moves m and η with a kernel at every step (eq. 40 or Liu–West), and so
-forgets what the start of the segment said about the place along the m–η ridge (README, "What
+forgets what the start of the segment said about the place along the m–η ridge
+(docs/models/mass.md, "What
 either kernel costs"). This module computes what the same model, data and prior say with m and
 η held fixed, as static parameters:
 
@@ -19,13 +20,11 @@ either kernel costs"). This module computes what the same model, data and prior 
   reduced-thrust take-off band), times τ ~ N(1, σ_T²) cut at ±2.5 σ_T (the thrust-model error;
   ``core.mass.filter``).
 
-The grid: ``masses`` cell centres over [OEW, MTOW]; at each mass, η is searched coarsely
-around the ridge (eq. 21 solved for η at every second, :func:`ridge_centre`), then finely
-around the coarse maximum, over the η the coarse pass found within ``FINE_DROP`` nats of it at
-that mass (the likelihood's width in η at one mass is ~0.001–0.005); each node's weight
-carries its row's η step.
-This is not in the paper: it is a tool to tell a kernel's bias from what the data allow.
-"""
+The grid: ``masses`` cell centres over [OEW, MTOW]; at each mass, η is searched coarsely around the
+ridge (eq. 21 solved for η at every second, :func:`ridge_centre`), then finely around the coarse
+maximum, over the η the coarse pass found within ``FINE_DROP`` nats of it at that mass (the
+likelihood's width in η at one mass is ~0.001–0.005); each node's weight carries its row's η step.
+This is not in the paper: it is a tool to tell a kernel's bias from what the data allow."""
 
 from __future__ import annotations
 

@@ -15,6 +15,7 @@ import numbers
 from dataclasses import dataclass
 
 from core.errors import ParameterError
+from core.limits import LIMITS, check_fields
 from core.mass.noise import NOISE_MODELS
 from core.resampling import RESAMPLERS
 
@@ -24,8 +25,9 @@ MIN_PARTICLES = 2
 PAPER_KERNEL_MASS_FRACTION = 0.004  # σ_m = 0.004 (MTOW − OEW), eq. 40, IV-A
 PAPER_KERNEL_ETA = 0.004 * 0.15  # σ_η, eq. 40
 PAPER_KERNEL_HEADING_DEG = 1.0  # σ_ψ, eq. 40
-THRUST_ERROR = 0.10  # σ_T default: relative error of openap's thrust (README, measured)
-MAX_THRUST_ERROR = 0.5
+THRUST_ERROR = 0.10  # σ_T default: relative error of openap's thrust (docs/models/mass.md,
+# measured)
+MAX_THRUST_ERROR = LIMITS["thrust_error"].hi
 REDUCED_TAKEOFF_FLOOR = 0.75  # reduced take-off thrust ≥ 75 % of rated (AC 25-13, AMC 25-13)
 SEGMENT_CHOICES = ("auto", "takeoff", "longest", "whole")
 DEFAULT_SEGMENT_CHOICE = "auto"  # take-off segment when seen from lift-off, else longest
@@ -46,7 +48,8 @@ class MassSettings:
     - ``thrust_error``: σ_T, the relative error of the thrust model in [0, 0.5]; it widens
       eq. 27's bounds on η (``core.mass.filter``).
     - ``particles``: N; the default is the paper's million, at which the take-off segment's ±2σ
-      covers the recorded mass in 52 of 60 runs against 5 of 8 at 100k (README, "Real flights").
+      covers the recorded mass in 52 of 60 runs against 5 of 8 at 100k (docs/models/mass.md, "Real
+      flights").
     - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
     - ``takeoff_eta_floor``: η_TO, the lowest take-off thrust setting (reduced or derated
       take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1], e.g.
@@ -54,7 +57,8 @@ class MassSettings:
     """
 
     noise_model: str = "auto"
-    particles: int = 1_000_000  # the paper's size: ±2σ covers 87 % of recorded take-offs (README)
+    particles: int = 1_000_000  # the paper's size: ±2σ covers 87 % of recorded take-offs
+    # (docs/models/mass.md)
     resampling: str = "residual"
     seed: int = 0
     kernel: str = "liu-west"
@@ -83,9 +87,9 @@ class MassSettings:
         _number("sigma_kernel_psi_deg", self.sigma_kernel_psi_deg, positive=False)
         _number("resample_below", self.resample_below, positive=False)
         _number("thrust_error", self.thrust_error, positive=False)
-        if self.thrust_error > MAX_THRUST_ERROR:
-            raise ParameterError(f"thrust_error must be in [0, {MAX_THRUST_ERROR:g}], got "
-                                 f"{self.thrust_error!r}")
+        check_fields(self, {"particles": "particles", "seed": "seed",
+                            "sigma_kernel_mass_kg": "kernel_sigma",
+                            "thrust_error": "thrust_error"})
         floor = self.takeoff_eta_floor
         if floor is not None and not (isinstance(floor, numbers.Real)
                                       and not isinstance(floor, bool) and 0.0 < floor <= 1.0):

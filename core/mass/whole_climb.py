@@ -241,7 +241,7 @@ def estimate_segments(flight: Flight, settings: MassSettings | None = None, *,
     "whole" without a ``segment``: :func:`estimate_whole_climb`. Otherwise
     :func:`estimate_mass`, whose :func:`prepare_mass_run` resolves "auto": the take-off
     segment when the aircraft is seen from lift-off, else the longest straight climb above
-    1,500 ft (README: the take-off segment was the closest on the recorded flights).
+    1,500 ft (docs/models/mass.md: the take-off segment was the closest on the recorded flights).
     """
     settings = _with_changes(settings, changes)
     if settings.segment_choice == "whole" and segment is None:

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.flight import Flight
+from core.limits import check_fields
 from core.timegrid import EMPTY_GAP_S
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction
 from core.wind.bins import AltitudeBins
@@ -38,7 +39,7 @@ class WindSettings:
 
     bin_ft: float = 500.0
     top_ft: float = 10000.0
-    r_alt: float = 25.0  # (m/s)², see DEFAULTS in the README
+    r_alt: float = 25.0  # (m/s)², see docs/models/wind.md
     alpha: float = 0.5  # (m/s)² per NM, eq. (10), the paper's value
     q: float = 0.001  # (m/s)² per second, eq. (12): about 1.9 m/s of drift an hour
     p0: float = 100.0  # (m/s)², "large initial P"
@@ -54,6 +55,8 @@ class WindSettings:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant}")
         if not self.direction_scale > 0:
             raise ValueError(f"direction_scale must be > 0, got {self.direction_scale}")
+        check_fields(self, {"alpha": "alpha", "q": "q", "r_alt": "r_alt", "bin_ft": "bin_ft",
+                            "top_ft": "top_ft", "max_distance_nm": "max_distance_nm"})
         AltitudeBins(self.bin_ft, self.top_ft)  # validates
         _ = self.speed_params  # validates the variances
 

@@ -240,7 +240,7 @@ def test_baw3ak_climb_to_fl340_with_nacp9_nacv1(baw3ak: pd.DataFrame) -> None:
     minute = climb.groupby(climb["timestamp"] // 60)["altitude"].median()
     assert (minute.diff().dropna() > -100).all()  # monotone-ish, minute by minute
     both = (climb["tas"].notna() & climb["heading"].notna()).mean()
-    assert both > 0.6  # README: Comm-B TAS and heading about 68 % of the climb
+    assert both > 0.6  # docs/data.md: Comm-B TAS and heading about 68 % of the climb
     drift = ((climb["heading"] - climb["track"] + 180) % 360 - 180).abs()
     assert drift.median() < 10.0  # true heading close to the ground track (drift angle)
     assert (climb["tas"] - climb["groundspeed"]).abs().max() < adsb.TAS_GS_TOL_KT

@@ -13,7 +13,6 @@ from core import LIMITS, Flight, ParameterError, ProgressBar, check_particles
 from core.mass import (
     EVIDENCE,
     KERNELS,
-    MAX_THRUST_ERROR,
     NOISE_CHOICES,
     NOISE_MODELS,
     PIECE_THRUST_ERROR,
@@ -82,7 +81,8 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "take-off thrust and flaps), longest (longest straight climb above "
                    "1,500 ft) or whole (the whole climb in pieces, one take-off mass); default "
                    f"{d.segment_choice} (takeoff when seen from lift-off, else longest)")
-    g.add_argument("--thrust-error", type=float, default=d.thrust_error, metavar="SIGMA",
+    g.add_argument("--thrust-error", type=LIMITS["thrust_error"], default=d.thrust_error,
+                   metavar="SIGMA",
                    help="relative error σ_T of the thrust model (default "
                    f"{d.thrust_error:g}, measured on recorded A320 climbs; 0.02 suits a flight "
                    "simulated with openap's physics)")
@@ -91,9 +91,10 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                         "(core.mass.segment_posterior; about 3 s); with --segment-choice "
                         "whole, the whole climb's posterior of the take-off mass "
                         "(core.mass.climb_posterior; about 3 s a piece)")
-    g.add_argument("--piece-thrust-error", type=float, default=PIECE_THRUST_ERROR,
-                   metavar="SIGMA", help="for the whole climb's posterior: the thrust model's "
-                   "error that changes from piece to piece (default "
+    g.add_argument("--piece-thrust-error", type=LIMITS["piece_thrust_error"],
+                   default=PIECE_THRUST_ERROR, metavar="SIGMA",
+                   help="for the whole climb's posterior: the thrust model's error that "
+                   "changes from piece to piece (default "
                    f"{PIECE_THRUST_ERROR:g}; 0.005 suits a flight simulated with openap's "
                    "physics)")
 
@@ -101,15 +102,9 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
 def run_estimate(args: argparse.Namespace, flight: Flight,
                  wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
-    check_particles(args.particles)
-    LIMITS["seed"].check(args.seed)
-    if not 0.0 <= args.thrust_error <= MAX_THRUST_ERROR:
-        raise ParameterError(f"--thrust-error must be in [0, {MAX_THRUST_ERROR:g}], got "
-                             f"{args.thrust_error:g}")
-    sigma = getattr(args, "piece_thrust_error", PIECE_THRUST_ERROR)
-    if not 0.0 <= sigma <= MAX_THRUST_ERROR:
-        raise ParameterError(f"--piece-thrust-error must be in [0, {MAX_THRUST_ERROR:g}], got "
-                             f"{sigma:g}")
+    check_particles(args.particles)  # the settings check the rest (core.limits)
+    sigma = LIMITS["piece_thrust_error"].check(
+        getattr(args, "piece_thrust_error", PIECE_THRUST_ERROR), "--piece-thrust-error")
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel,
                             thrust_error=args.thrust_error, segment_choice=args.segment_choice)

@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from core import ParameterError
-from viz_app.reproduce import figures, report
-from viz_app.reproduce.runner import (
+from reproduce import figures, report
+from reproduce.runner import (
     Round,
     dask_client,
     finished_rounds,
@@ -145,7 +145,7 @@ def _finite(x: Any) -> Any:
 def _reproduce_wind(args: argparse.Namespace) -> int:
     from core import load_flight
     from core.wind import wind_observations
-    from viz_app.reproduce import wind
+    from reproduce import wind
 
     path = args.flight or DEFAULT_WIND_FLIGHT
     flight = load_flight(path)
@@ -180,7 +180,7 @@ def _flight_key(path: Path) -> str:
 
 
 def _reproduce_mass(args: argparse.Namespace) -> int:
-    from viz_app.reproduce import mass
+    from reproduce import mass
 
     size = MASS_SIZES["quick" if args.quick else "full"]
     sizes = {k: v for k, v in size.items() if k != "particles"}
@@ -236,7 +236,7 @@ def _print_done(out: Path, lines: list[str]) -> None:
 
 def run_reproduce(args: argparse.Namespace) -> int:
     if not args.report_only:
-        require_dask()  # before any work: one line naming the extra (README, "Install")
+        require_dask()  # before any work: one line naming the extra (docs/getting-started.md)
     if args.experiment == "wind":
         return _reproduce_wind(args)
     return _reproduce_mass(args)

@@ -12,18 +12,16 @@ from core.wind import (
     MAX_EVALUATIONS,
     VARIANTS,
     HoldoutScore,
-    OwnTrack,
     TuneData,
     TuneResult,
     WindEstimate,
     WindSettings,
-    airborne,
     estimate_wind,
-    ground_station,
     score,
     truth_beside,
     tune_wind,
 )
+from viz_app.shared.own_track_args import float_list, own_track_from_args
 
 
 def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) -> None:
@@ -72,20 +70,10 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
                        help="JSON: one profile row every SECONDS from the first observation")
 
 
-def _floats(text: str, n: int, option: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise ParameterError(f"{option} {text}: expected {n} comma-separated numbers")
-    return values
-
-
 def settings_from_args(args: argparse.Namespace) -> WindSettings:
     nominal = None
     if args.nominal:
-        v0, h0, d0 = _floats(args.nominal, 3, "--nominal")
+        v0, h0, d0 = float_list(args.nominal, 3, "--nominal")
         nominal = (LIMITS["nominal_V0"].check(v0, "--nominal V0"),
                    LIMITS["nominal_h0"].check(h0, "--nominal h0"),
                    LIMITS["nominal_direction"].check(d0, "--nominal direction"))
@@ -106,15 +94,6 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
     except ValueError as exc:
         raise ParameterError(str(exc)) from None
     return settings
-
-
-def own_track_from_args(args: argparse.Namespace, flight: Flight) -> OwnTrack:
-    if getattr(args, "own", None):
-        return airborne(flight, args.own)
-    if getattr(args, "ground", None):
-        lat, lon = _floats(args.ground, 2, "--ground")
-        return ground_station(flight, lat, lon)
-    return ground_station(flight)
 
 
 def tune_from_args(settings: WindSettings, data: TuneData, label: str = "tuning the wind filter"

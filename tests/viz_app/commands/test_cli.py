@@ -1,0 +1,147 @@
+"""``viz-app estimate`` end to end on the bundled samples, and its answers to bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT, SAMPLES, SCHIPHOL
+from viz_app.cli import main
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "viz_app.cli", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_estimate_schiphol_writes_wind_json(tmp_path, capsys):
+    out = tmp_path / "est.json"
+    assert main(["estimate", "--flight", str(SCHIPHOL), "--json", str(out),
+                 "--profile-every", "120"]) == 0
+    data = json.loads(out.read_text())
+    wind = data["wind"]
+    assert set(wind) >= {"altitude_ft", "times", "speed_ms", "speed_var", "direction_deg",
+                         "direction_var", "observations_used"}
+    assert np.diff(wind["times"])[0] == 120.0
+    assert np.asarray(wind["speed_ms"]).shape == (len(wind["times"]), len(wind["altitude_ft"]))
+    assert "mass" not in data  # no type codes in this file, and the summary says why
+    text = capsys.readouterr().out
+    assert "mass: not estimated" in text and "wind:" in text
+
+
+def test_estimate_decoded_climb_gives_both_keys(tmp_path):
+    out = tmp_path / "climb.json"
+    assert main(["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"),
+                 "--aircraft", "a320", "--particles", "5000", "--seed", "1",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    mass = data["mass"]
+    assert mass["icao24"] == "400f99" and mass["typecode"] == "A320" and mass["seed"] == 1
+    assert 42_600 <= mass["mass_kg"] <= 78_000  # within [OEW, MTOW] of the A320
+    assert len(mass["history"]["t"]) == len(mass["history"]["mass_kg"]) > 30
+    assert "wind" in data
+
+
+def test_estimate_with_the_segment_posterior(tmp_path, capsys):
+    """--segment-posterior adds the posterior without the kernel, the same as the core's on the
+    same segment (with the wind profile the command used); for the whole climb, the core's
+    posterior of the whole climb."""
+    from dataclasses import replace
+
+    from core import load_flight
+    from core.mass import (
+        NOISE_MODELS,
+        MassSettings,
+        climb_posterior,
+        prepare_mass_run,
+        segment_posterior,
+    )
+    from core.wind import WindSettings, estimate_wind
+
+    path = SAMPLES / "climb_BAW3AK_LFBO.csv"
+    out = tmp_path / "climb.json"
+    assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
+                 "--segment-posterior", "--json", str(out)]) == 0
+    post = json.loads(out.read_text())["mass"]["segment_posterior"]
+    flight = load_flight(path)
+    run = prepare_mass_run(flight, MassSettings(particles=2000), aircraft="a320",
+                           wind_profile=estimate_wind(flight, WindSettings()))
+    ref = segment_posterior(run.segment.observations, run.params)
+    assert post["mass_kg"] == pytest.approx(ref.mass_kg) and post["eta"] == pytest.approx(
+        ref.eta_mean)
+    assert "segment posterior without the kernel: m = " in capsys.readouterr().out
+    # under "evidence" the posterior takes the noise model the evidence chose
+    assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
+                 "--noise-model", "evidence", "--segment-posterior", "--json", str(out)]) == 0
+    mass = json.loads(out.read_text())["mass"]
+    chosen = replace(run.params, noise=NOISE_MODELS[mass["noise_model"]])
+    ref = segment_posterior(run.segment.observations, chosen)
+    assert mass["segment_posterior"]["mass_kg"] == pytest.approx(ref.mass_kg)
+    # the whole climb's posterior on the climb's first part (3 s a piece; the whole to FL340
+    # took a minute, twice)
+    import pandas as pd
+
+    low = tmp_path / "climb_low.csv"
+    frame = pd.read_csv(path)
+    frame[frame["altitude"] <= 20_000].to_csv(low, index=False)
+    assert main(["estimate", "--flight", str(low), "--aircraft", "a320", "--particles", "2000",
+                 "--segment-choice", "whole", "--segment-posterior", "--piece-thrust-error",
+                 "0.08", "--json", str(out)]) == 0
+    climb = json.loads(out.read_text())["mass"]["climb_posterior"]
+    low_flight = load_flight(low)
+    ref = climb_posterior(low_flight, MassSettings(particles=2000), aircraft="a320",
+                          wind_profile=estimate_wind(low_flight, WindSettings()),
+                          piece_thrust_error=0.08)
+    assert climb["mass_kg"] == pytest.approx(ref.mass_kg)
+    assert len(climb["pieces"]) == len(ref.pieces) >= 2
+    assert "whole climb's posterior without the kernel" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["estimate", "--flight", "no/such/file.csv"], "file not found"),
+    (["estimate", "--flight", "pyproject.toml"], "pyproject.toml"),
+    (["estimate", "--flight", str(SCHIPHOL), "--ground", "95,4"], "out of range"),
+    (["estimate", "--flight", str(SCHIPHOL), "--own", "ffffff"], "no such aircraft"),
+    (["estimate", "--flight", str(SCHIPHOL), "--bin-ft", "0"], "--bin-ft: 0: out of range"),
+    (["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"), "--aircraft", "XYZ1"],
+     "unknown aircraft type"),
+    (["estimate", "--flight", str(SCHIPHOL), "--profile-every", "nan", "--json", "x.json"],
+     "--profile-every: nan: not a number"),
+    (["estimate", "--flight", str(SCHIPHOL), "--alpha", "-1"], "--alpha: -1: out of range"),
+    (["estimate", "--flight", str(SAMPLES / "climb_BAW3AK_LFBO.csv"), "--piece-thrust-error",
+      "-1"], "--piece-thrust-error: -1: out of range"),
+    (["estimate", "--flight", str(SCHIPHOL), "--nominal", "nan,1000,270"], "--nominal"),
+    (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "the port must be 1 to 65,535"),
+    (["--flight", "no/such/file.csv"], "file not found"),
+])
+def test_bad_input_exit_2_one_line_no_traceback(args, needle):
+    res = _run(*args)
+    assert res.returncode == 2
+    err = res.stderr.strip()
+    assert "Traceback" not in res.stderr
+    assert len(err.splitlines()) == 1 and err.startswith("viz-app: error:") and needle in err
+
+
+def test_opensky_without_icao24_and_a_broken_truth_file(tmp_path):
+    osky = tmp_path / "os.csv"
+    osky.write_text("time,lat,lon,baroaltitude\n1,52,4,1000\n")
+    res = _run("estimate", "--flight", str(osky))
+    assert res.returncode == 2 and "without the column icao24" in res.stderr
+    flight = tmp_path / "f.csv"
+    flight.write_text((SAMPLES / "sample.csv").read_text())
+    (tmp_path / "f_wind_truth.csv").write_text("timestamp,altitude_ft,wind_speed_ms,"
+                                                 "wind_direction_deg\n1,0,calm,270\n")
+    res = _run("estimate", "--flight", str(flight), "--particles", "100")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "row 2, column 'wind_speed_ms'" in res.stderr
+
+
+def test_json_write_failure_keeps_nothing_half_written(tmp_path):
+    target = tmp_path / "missing_dir" / "out.json"
+    res = _run("estimate", "--flight", str(SCHIPHOL), "--json", str(target))
+    assert res.returncode == 2 and "cannot write" in res.stderr
+    assert not target.exists()

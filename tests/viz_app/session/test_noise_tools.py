@@ -1,0 +1,153 @@
+"""The noise-model tools in a real session (headless viser server, websocket clients): the
+consistency panels follow the sliders, the evidence of n1–n4 after a run, the A/B compare tab.
+The oracle is the core run independently with the same settings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.flight import load_flight
+from core.mass.estimate import estimate_mass
+from core.wind.estimate import estimate_wind
+from tests.viz_app.conftest import args_for, tab, wait_for
+from viz_app.server.serve import build_app
+from viz_app.tabs.learn.tab import CONSISTENCY_STAGE
+
+
+def click(handle) -> None:
+    """What a browser click does: the button's callbacks, in this thread."""
+    for cb in list(handle._impl.update_cb):
+        cb(None)
+
+
+@pytest.fixture(scope="module")
+def climb_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from core.mass.simulate import simulate_climb
+
+    df = simulate_climb("A320", 65000.0, 0.96, noise="n2", seed=3, duration_s=60,
+                        wind=(5.0, -3.0))
+    path = tmp_path_factory.mktemp("sim") / "climb.csv"
+    df.drop(columns=["nacp", "nacv"]).to_csv(path, index=False)  # auto: n3
+    return path
+
+
+@pytest.fixture(scope="module")
+def climb_app(climb_file: Path):
+    app = build_app(args_for(climb_file, particles=1000))
+    yield app
+    app.stop()
+
+
+def finished(s) -> bool:
+    r = s.mass.runner
+    return not r.running and r.done
+
+
+def test_wind_consistency_follows_the_sliders(climb_app) -> None:
+    with tab(climb_app) as s:
+        s.wind.controls.alpha.value = 2.0
+        oracle = estimate_wind(climb_app.data.flight, s.wind.settings, climb_app.data.own)
+        inn = oracle.runs["speed"].innovations()
+        panel = s.noise_tools.wind_panel
+        assert np.allclose(panel.nis.data[3], np.maximum(inn.nis / inn.m, 1e-4))
+        assert f"{oracle.log_likelihood:,.1f}" in panel.numbers.content
+
+
+@pytest.mark.montecarlo  # an outcome over seeds: `make test-cpu` reruns it
+def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path) -> None:
+    with tab(climb_app) as s:
+        wait_for(lambda: finished(s), timeout=60)
+        wait_for(lambda: s.noise_tools.evidence is not None, timeout=60)
+        ev = s.noise_tools.evidence
+        assert list(ev) == ["n1", "n2", "n3", "n4"] and s.mass.runner.params.noise.name == "n3"
+        assert s.noise_tools.mass_panel.models_plot.visible
+        own = sum(x.consistency.log_evidence for x in s.mass.runner.snapshots)
+        assert ev["n3"]["log_evidence"] == pytest.approx(own)
+        flight = load_flight(climb_file)
+        n2 = estimate_mass(flight, noise_model="n2", particles=1000, seed=0,
+                           wind_profile=s.wind.estimate)
+        assert ev["n2"]["log_evidence"] == n2.log_evidence  # same seed and data: same run
+        assert max(ev, key=lambda n: ev[n]["log_evidence"]) == "n2"  # the simulated noise
+        # "evidence" in the dropdown: the four first, then the best is played
+        s.mass.controls.noise.value = "evidence"
+        wait_for(lambda: finished(s) and s.noise_tools.evidence is not None, timeout=90)
+        assert s.mass.runner.params.noise.name == "n2"
+        s.learn.controls.stage.value = CONSISTENCY_STAGE
+        text = s.learn.controls.text.content
+        assert "The data favour **n2**" in text and "<math" in text
+
+
+def test_compare_tab_pins_a_and_follows_b(climb_app) -> None:
+    with tab(climb_app) as s:
+        wait_for(lambda: finished(s), timeout=60)
+        cmp = s.noise_tools.compare
+        click(cmp.pin)
+        assert cmp.a is not None and cmp.a.wind is s.wind.estimate
+        a_wind = s.wind.estimate
+        s.wind.controls.r_alt.value = 5.0  # B: another R_alt ...
+        s.mass.controls.seed.value = 7  # ... and seed, which the comparison overrides with A's
+        s.mass.controls.noise.value = "n4"  # ... and noise model
+        assert cmp.b.wind is s.wind.estimate and cmp.b.wind is not a_wind
+        wait_for(lambda: cmp.wait(1) and cmp.b.mass is not None
+                 and cmp.b.mass.noise_model == "n4", timeout=90)
+        assert cmp.a.mass.noise_model == "n3" and cmp.b.mass.seed == 0  # A's seed
+        text = cmp.table.content
+        assert f"{a_wind.log_likelihood:,.1f}" in text
+        assert f"{s.wind.estimate.log_likelihood:,.1f}" in text
+        assert "R_alt 5" in text and "seed 0 (A's)" in text
+        assert [x["label"] for x in cmp.mass.series][1::3] == ["A", "B"]
+        assert {tr.name for tr in cmp.profiles.figure.data if tr.name} == {"A ±2σ", "B ±2σ"}
+        click(cmp.clear)
+        assert cmp.a is None
+
+
+def _schiphol_head(tmp_path: Path, seconds: float) -> Path:
+    import pandas as pd
+
+    from tests.conftest import SCHIPHOL
+
+    df = pd.read_csv(SCHIPHOL)
+    path = tmp_path / f"schiphol_{seconds:.0f}s.csv"
+    df[df.timestamp < df.timestamp.min() + seconds].to_csv(path, index=False)
+    return path
+
+
+def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
+    from core.wind.tuning import TuneData, tune_wind
+
+    app = build_app(args_for(_schiphol_head(tmp_path, 300.0)))
+    try:
+        with tab(app) as s:
+            start = s.wind.settings
+            nt = s.noise_tools
+            click(nt.wind_panel.tune)
+            wait_for(lambda: not nt.tune_thread.is_alive(), timeout=120)
+            oracle = tune_wind(TuneData.from_flight(app.data.flight, start, app.data.own),
+                               start)
+            assert oracle.ok and nt.tune_result.settings == oracle.settings
+            assert s.wind.settings.r_alt == oracle.settings.r_alt == s.wind.controls.r_alt.value
+            c = s.wind.controls
+            assert c.alpha.value == oracle.settings.alpha and c.q.value == oracle.settings.q
+            assert c.q.max >= c.q.value and c.alpha.step <= c.alpha.value  # it shows
+            assert s.wind.estimate.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
+            assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
+            assert not nt.wind_panel.tune.disabled
+    finally:
+        app.stop()
+
+
+def test_too_few_reports_to_tune_keep_the_settings(tmp_path: Path) -> None:
+    app = build_app(args_for(_schiphol_head(tmp_path, 20.0)))
+    try:
+        with tab(app) as s:
+            start = s.wind.settings
+            click(s.noise_tools.wind_panel.tune)
+            wait_for(lambda: not s.noise_tools.tune_thread.is_alive(), timeout=60)
+            status = s.noise_tools.wind_panel.tune_status.content
+            assert status.startswith("**Not tuned:** too few reports") and "\n" not in status
+            assert s.wind.settings == start
+    finally:
+        app.stop()

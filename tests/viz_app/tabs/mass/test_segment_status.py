@@ -1,0 +1,56 @@
+"""The Mass tab says which segment the filter flies and why (core.mass.liftoff)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from core.mass import simulate_climb
+from tests.conftest import SAMPLES
+from tests.viz_app.conftest import args_for, done, tab, wait_for
+from viz_app.server.serve import build_app
+
+
+def _status_after_run(path: Path) -> str:
+    app = build_app(args_for(path, particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            wait_for(lambda: done(s) and s.mass.runner.run is not None, 60)
+            return str(s.mass.controls.status.content)
+    finally:
+        app.stop()
+
+
+def test_the_sample_says_take_off_and_its_evidence() -> None:
+    status = _status_after_run(SAMPLES / "sample.csv")
+    assert "Takeoff segment: lowest report" in status and "EHAM" in status
+    assert status.endswith("lift-off")
+
+
+def test_a_climb_first_seen_in_the_air_says_why_it_is_not_a_take_off(tmp_path: Path) -> None:
+    frame = simulate_climb("A320", 66000.0, 0.97, duration_s=90, start_alt_ft=2000.0,
+                           start_tas_kt=200.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    status = _status_after_run(tmp_path / "air.csv")
+    assert "Longest segment: lowest report" in status and "not a lift-off" in status
+
+
+def test_a_collapsed_cloud_is_named_in_the_status_and_the_cloud(tmp_path: Path) -> None:
+    """n1 on an n2 recording at 1,000 particles: the weights rest on one or two particles at
+    every one of the last 10 steps (5 of 5 seeds measured)."""
+    frame = simulate_climb("A320", 65000.0, 0.96, noise="n2", seed=3, duration_s=60,
+                           wind=(5.0, -3.0))
+    frame.to_csv(tmp_path / "c.csv", index=False)
+    app = build_app(args_for(tmp_path / "c.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            wait_for(lambda: done(s), 60)
+            s.mass.controls.noise.value = "n1"
+            wait_for(lambda: done(s) and s.mass.runner.settings.noise_model == "n1", 60)
+            status = str(s.mass.controls.status.content)
+            assert "Warning, collapsed cloud: ESS" in status and "more particles" in status
+            title = s.mass.panel.cloud_plot.figure.layout.title.text
+            assert ": collapsed" in title
+    finally:
+        app.stop()

@@ -1,1 +1,0 @@
-"""GUI panels of the app: the wind panel (this package) and the mass panel."""

@@ -1,0 +1,1 @@
+"""The Learn tab: each filter stage with the papers' equations, the step's numbers and questions."""
