@@ -23,8 +23,7 @@ SCHIPHOL = ROOT / "sample_flights" / "schiphol_20170111_1200-1300UTC.csv.gz"
 
 
 def main() -> None:
-    from tests.viz_app.server.test_view_links import join
-    from tests.viz_app.session.test_session import args_for, wait_for
+    from tests.viz_app.conftest import args_for, join, wait_for
     from viz_app.server.serve import build_app
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

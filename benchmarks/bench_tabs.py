@@ -35,8 +35,8 @@ def rss_mb() -> float:
 
 def one_mode(mode: str, clients: int, flight: Path, particles: int, target: str | None,
              aircraft: str | None) -> dict:
+    from tests.viz_app.conftest import args_for
     from tests.viz_app.fake_client import FakeClient
-    from tests.viz_app.session.test_session import args_for
     from viz_app.server.serve import build_app
     from viz_app.shared.run_cache import RunCache
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from tests.conftest import SAMPLES
 from tests.viz_app.browser.chromium import chromium_page, wait_until
-from tests.viz_app.session.test_session import args_for
+from tests.viz_app.conftest import args_for
 from viz_app.server.serve import build_app
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"

@@ -78,6 +78,20 @@ def test_headless_parts_import_no_gui() -> None:
     assert not bad, "; ".join(sorted(set(bad)))
 
 
+def test_no_test_module_is_imported() -> None:
+    """Helpers shared by tests live in ``conftest.py`` files or helper modules, never in a test
+    module another file imports (tests, scripts and benchmarks alike)."""
+    bad = []
+    for folder in ("tests", "scripts", "benchmarks"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for n in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                names = ([a.name for a in n.names] if isinstance(n, ast.Import)
+                         else [n.module or ""] if isinstance(n, ast.ImportFrom) else [])
+                bad += [f"{path.relative_to(ROOT)} imports {m}" for m in names
+                        if m.startswith("tests.") and m.rpartition(".")[2].startswith("test_")]
+    assert not bad, "; ".join(bad)
+
+
 def test_the_checks_find_what_they_look_for() -> None:
     """A planted circle, a folder circle and a tab importing another are found."""
     assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

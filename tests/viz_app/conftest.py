@@ -147,3 +147,13 @@ def snapshots(climb):
     params = FilterParams(perf=performance("B737"), noise=NOISE_MODELS["n3"], particles=1500,
                           display_max=500)
     return list(run_mass_filter(seg.observations, params, seed=2))
+
+
+def join(app: App, *clients: tuple[str, str | None]) -> list[Session]:
+    """Sessions of clients opening (path, cookie), connected all at once, in their order."""
+    before = set(app.sessions)
+    out = [FakeClient(app.port, p, c) for p, c in clients]
+    wait_for(lambda: len(set(app.sessions) - before) == len(out), timeout=120)
+    new = sorted(set(app.sessions) - before)
+    app.test_clients = getattr(app, "test_clients", []) + out  # type: ignore[attr-defined]
+    return [app.sessions[c] for c in new]

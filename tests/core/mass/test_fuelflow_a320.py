@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
@@ -11,8 +9,9 @@ from core.flight import load_flight
 from core.mass.estimate import estimate_mass
 from core.mass.performance import isa_density, performance
 from core.units import FPM, FT, G0, KT
+from tests.conftest import SAMPLES
 
-SAMPLE = Path(__file__).resolve().parents[3] / "sample_flights" / "climb_fuelflow_a320.csv"
+SAMPLE = SAMPLES / "climb_fuelflow_a320.csv"
 A320 = performance("A320")
 
 

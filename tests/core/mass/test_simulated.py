@@ -158,9 +158,11 @@ def test_whole_climb_fuel_against_the_recorded_a320() -> None:
     """openap FuelFlow along the recorded climb against its recorded weight loss."""
     from core.flight import load_flight
     from core.mass.segment import per_second
-    from tests.core.mass.test_fuelflow_a320 import SAMPLE as PATH
+    from tests.conftest import SAMPLES
 
-    sec, _ = per_second(load_flight(PATH), "a320ff")
+    path = SAMPLES / "climb_fuelflow_a320.csv"
+
+    sec, _ = per_second(load_flight(path), "a320ff")
     ref = reference_row(sec)
     end = len(sec) - 200
     recorded = float(sec["mass"].iloc[ref] - sec["mass"].iloc[end])

@@ -20,8 +20,7 @@ from websockets.http11 import Request, Response
 
 from core import ParameterError
 from tests.conftest import SAMPLES
-from tests.viz_app.conftest import args_for, done, wait_for
-from tests.viz_app.fake_client import FakeClient
+from tests.viz_app.conftest import args_for, done, join, wait_for
 from viz_app.server.classroom import changed_fields, slack_for
 from viz_app.server.links import Routes, lead_cookie, same_token, view_query
 from viz_app.server.presets import load_presets, read_preset
@@ -77,16 +76,6 @@ def test_an_overlong_query_is_refused_whole() -> None:
 
 
 # --- on a running app -------------------------------------------------------------------------
-
-
-def join(app: App, *clients: tuple[str, str | None]) -> list[Session]:
-    """Sessions of clients opening (path, cookie), connected all at once, in their order."""
-    before = set(app.sessions)
-    out = [FakeClient(app.port, p, c) for p, c in clients]
-    wait_for(lambda: len(set(app.sessions) - before) == len(out), timeout=120)
-    new = sorted(set(app.sessions) - before)
-    app.test_clients = getattr(app, "test_clients", []) + out  # type: ignore[attr-defined]
-    return [app.sessions[c] for c in new]
 
 
 @pytest.fixture(scope="module")
