@@ -84,7 +84,8 @@ class FileChoice:
         own_label = next((k for k, v in self.own_by_label.items() if v == own_key),
                          next(iter(self.own_by_label)))
         mb = file_cap(UPLOAD_CAP) / 2**20
-        with gui.add_folder("Flight", order=0.0):
+        # closed: the tabs start high in the panel; its title names the file
+        with gui.add_folder(f"Flight: {name}", order=0.0, expand_by_default=False):
             self.file = gui.add_dropdown(
                 "Flight file", library.names(client.client_id), initial_value=name,
                 hint="the bundled samples, the file the server was started with, and the files "

@@ -153,13 +153,15 @@ class App:
         return None if self.classroom is None else LEAD + self.classroom.token
 
     def _tools(self, client: viser.ClientHandle, name: str, start: ViewState,
-               errors: list[str]) -> Callable[[Session], ViewTools]:
-        """The builder of a tab's links, presets and classroom part (on file ``name``)."""
+               errors: list[str], expand: bool = False) -> Callable[[Session], ViewTools]:
+        """The builder of a tab's links, presets and classroom part (on file ``name``;
+        ``expand``: its folder open, e.g. for the note of the preset that opened the file)."""
         origin, lead = self._entries.get(client.client_id, ("", False))
         files = FileLink(name, self.default_file, self.library.names,
                          lambda n, v, preset: self._switch_view(client, n, v, preset))
         return lambda s: ViewTools(s, start, errors, origin=origin, presets=self.presets,
-                                   classroom=self.classroom, lead=lead, files=files)
+                                   classroom=self.classroom, lead=lead, files=files,
+                                   expand=expand)
 
     def _switch_view(self, client: viser.ClientHandle, name: str, view: ViewState,
                      preset: str | None = None) -> None:
@@ -172,7 +174,7 @@ class App:
                 new.tools.choose_preset(preset)
             else:
                 new.tools.apply_view(view)
-        self.switch_file(client, name, carry=carry)
+        self.switch_file(client, name, carry=carry, expand_tools=preset is not None)
 
     def _tab_report(self, nonce: str, label: str) -> bool:
         with self._lock:
@@ -202,14 +204,14 @@ class App:
         self._start(client, data, name, None, start.without("file"), errors)
 
     def _start(self, client: viser.ClientHandle, data: AppData, name: str, own: str | None,
-               start: ViewState | None = None, errors: list[str] | None = None
-               ) -> Session | None:
+               start: ViewState | None = None, errors: list[str] | None = None,
+               expand_tools: bool = False) -> Session | None:
         """A new session of ``client`` on ``data`` (file ``name``, own track ``own``), opening
         on ``start`` (a link's view; ``errors``: what the link refused)."""
         try:
             session = Session(data, client, self.server,
                               tools=self._tools(client, name, start or ViewState(),
-                                                errors or []))
+                                                errors or [], expand_tools))
             choice = FileChoice(client, self.library, name, own, session, self.switch_file)
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
@@ -227,7 +229,8 @@ class App:
     # --- switching a tab's file (the tab's GUI and scene are rebuilt; other tabs go on) -------
 
     def switch_file(self, client: viser.ClientHandle, name: str, own: str | None = None,
-                    carry: Callable[[Session, Session], None] | None = None) -> Session | None:
+                    carry: Callable[[Session, Session], None] | None = None,
+                    expand_tools: bool = False) -> Session | None:
         """Open ``name`` (a name of :attr:`library`) with own track ``own`` in ``client``'s tab.
 
         The file is loaded (with progress in a notification) before anything of the tab is
@@ -256,7 +259,7 @@ class App:
         client.gui.reset()
         client.scene.reset()
         aim_camera(client.camera, data.flight)
-        new = self._start(client, data, name, own)
+        new = self._start(client, data, name, own, expand_tools=expand_tools)
         if new is None and old is not None and old_choice is not None \
                 and client.client_id in self.server.get_clients():  # back to what it showed
             client.gui.reset()

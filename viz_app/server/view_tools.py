@@ -49,7 +49,10 @@ class ViewTools:
     def __init__(self, s: Session, start: ViewState, errors: list[str], origin: str = "",
                  presets: Mapping[str, Preset] | None = None,
                  classroom: Classroom | None = None, lead: bool = False,
-                 files: FileLink | None = None) -> None:
+                 files: FileLink | None = None, expand: bool = False) -> None:
+        """``expand``: the folder starts open (else closed, so that the tabs start high in the
+        panel), e.g. so that the note of a preset that opened this tab's file is in sight
+        after the rebuild."""
         self.s, self.origin, self.files = s, origin.rstrip("/"), files
         self.presets = dict(presets or {})
         self.classroom, self.lead = classroom, lead and classroom is not None
@@ -62,7 +65,9 @@ class ViewTools:
         self.tab = ActiveTab(gui, s.tab_labels, order=order - 0.05)
         title = ("Classroom: you lead" if self.lead else
                  "Classroom and links" if classroom is not None else "Link and presets")
-        with gui.add_folder(title, order=order, expand_by_default=classroom is not None):
+        # the lead's box stays open: it shows the class's answers
+        self.folder = gui.add_folder(title, order=order, expand_by_default=expand or self.lead)
+        with self.folder:
             self.class_text = gui.add_markdown("")
             self.follow_box = None
             if classroom is not None and not self.lead:

@@ -34,7 +34,7 @@ from core.wind import WindEstimate, WindSettings, WindSnapshot
 from viz_app.scene.terminal import TerminalScene, aim_camera
 from viz_app.session.legend import add_legend
 from viz_app.session.noise_tools import NoiseDebugging
-from viz_app.session.tour import Tour
+from viz_app.session.tour import CLIMB_STEPS, STEPS, Tour
 from viz_app.shared.app_data import AppData
 from viz_app.shared.guard import Guard
 from viz_app.shared.playback import Playback, PlaybackControls
@@ -100,7 +100,9 @@ class Session:
         with tabs.add_tab("Export"):
             self.exports = ExportTab(gui, client, self.guard, self.state, self._record,
                                      self.plots)
-        self.tour = Tour(gui, self.guard, self, order=tabs.order - 0.5)  # above the tabs
+        # above the tabs; a file of one aircraft gets the mass filter's tour
+        steps = CLIMB_STEPS if len(app.flight.aircraft) == 1 and app.mass_available else STEPS
+        self.tour = Tour(gui, self.guard, self, order=tabs.order - 0.5, steps=steps)
         # links, presets, classroom (viz_app.server.view_tools): they may set the view below
         self.tools = tools(self) if tools is not None else None
         self._ready = True
@@ -160,6 +162,13 @@ class Session:
         except ValueError:
             return None
         return None if est is None else est.t0 + k - self.app.t_start
+
+    def climb_start(self) -> float | None:
+        seg = self.mass.runner.target_segment()
+        return None if seg is None else seg[0] - self.app.t_start
+
+    def set_noise_model(self, model: str) -> None:
+        self.mass.controls.noise.value = model  # runs its callback: one new run
 
     # --- what the parts read from each other --------------------------------------------------
 

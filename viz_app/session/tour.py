@@ -44,6 +44,13 @@ class Guided(Protocol):
         """The second whose update moved the wind estimate most (seconds since the file's
         start), or None without an estimate or a report."""
 
+    def climb_start(self) -> float | None:
+        """The start of the mass filter's climb segment (seconds since the file's start), or
+        None without one."""
+
+    def set_noise_model(self, model: str) -> None:
+        """Pick the Mass tab's noise model (an option of its dropdown)."""
+
 
 @dataclass(frozen=True)
 class TourStep:
@@ -77,6 +84,51 @@ def _alpha(s: Guided) -> None:
     s.open_tab("Wind")
 
 
+def _climb(s: Guided) -> None:
+    s.aim(close=False)
+    s.open_tab("Mass")
+
+
+def _cloud_narrows(s: Guided) -> None:
+    t = s.climb_start()
+    if t is not None:
+        s.seek(t)
+    s.open_tab("Mass")
+    s.play("1×")
+
+
+def _weight(s: Guided) -> None:
+    s.pause()
+    s.show_stage("mass: weight")
+    s.open_tab("Learn")
+
+
+def _narrow_noise(s: Guided) -> None:
+    s.set_noise_model("n1")
+    s.open_tab("Mass")
+
+
+CLIMB_STEPS: tuple[TourStep, ...] = (
+    TourStep("One climb",
+             "One aircraft's climb, coloured by altitude. The Mass tab, now open, runs the "
+             "particle filter of Sun et al. on a straight piece of it: each point of the cloud "
+             "is a guess of the mass m and the thrust setting η. Press **Next**.", _climb),
+    TourStep("The cloud narrows",
+             "Playing from the segment's start at 1×: at every second the observed climb "
+             "weighs the guesses, and the cloud draws in along the m–η ridge (a heavier "
+             "aircraft with more thrust climbs alike). The ±2σ band of m over time narrows "
+             "with it.", _cloud_narrows),
+    TourStep("One step, step by step",
+             "Paused. The Learn tab, now open, shows *weight*: how far each particle's "
+             "predicted position and speeds lie from the observation, in units of the noise "
+             "model's σ (eq. 39), sets its weight.", _weight),
+    TourStep("Too little noise assumed",
+             "The noise model is now n1, which assumes more precise ADS-B than most "
+             "transponders give: fewer particles keep weight, and the Mass tab's evidence and "
+             "coverage (below the plots) tell whether the model fits the data. Compare it "
+             "with n2 or n3.", _narrow_noise),
+)
+
 STEPS: tuple[TourStep, ...] = (
     TourStep("The terminal area",
              "Tracks coloured by altitude, aircraft in the air now, and over the station a "
@@ -103,10 +155,12 @@ class Tour:
     """The tour's folder: the step's text, Back and Next."""
 
     def __init__(self, gui: viser.GuiApi, guard: Guard, session: Guided,
-                 order: float | None = None) -> None:
-        """``order``: where the folder goes in the panel (viser's order; None: at the end)."""
-        self.session, self.step = session, 0
-        with gui.add_folder("Guided tour", expand_by_default=True, order=order):
+                 order: float | None = None, steps: tuple[TourStep, ...] = STEPS) -> None:
+        """``order``: where the folder goes in the panel (viser's order; None: at the end);
+        ``steps``: the tour (:data:`STEPS` for a terminal area, :data:`CLIMB_STEPS` for a
+        single climb)."""
+        self.session, self.step, self.steps = session, 0, steps
+        with gui.add_folder("Guided tour: start here", expand_by_default=False, order=order):
             self.text = gui.add_markdown("")
             self.back = gui.add_button("◀ Back", hint="The previous step")
             self.next = gui.add_button("Next ▶", hint="The next step: moves the controls")
@@ -116,12 +170,12 @@ class Tour:
 
     def go(self, step: int) -> None:
         """Show step ``step`` (clipped) and do what it does."""
-        self.step = int(np.clip(step, 0, len(STEPS) - 1))
-        STEPS[self.step].act(self.session)
+        self.step = int(np.clip(step, 0, len(self.steps) - 1))
+        self.steps[self.step].act(self.session)
         self._show()
 
     def _show(self) -> None:
-        st = STEPS[self.step]
-        self.text.content = f"**{self.step + 1}/{len(STEPS)} · {st.title}.** {st.text}"
+        st, n = self.steps[self.step], len(self.steps)
+        self.text.content = f"**{self.step + 1}/{n} · {st.title}.** {st.text}"
         self.back.disabled = self.step == 0
-        self.next.disabled = self.step == len(STEPS) - 1
+        self.next.disabled = self.step == n - 1

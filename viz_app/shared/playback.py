@@ -42,7 +42,7 @@ class PlaybackControls:
             clock = gui.add_markdown("")
             time_slider = gui.add_slider("Time (s)", 0, max(duration_s, 1), 1, 0)
             play = gui.add_button("Play", hint="Play / pause the time")
-            with gui.add_folder("Step", expand_by_default=True):
+            with gui.add_folder("Step", expand_by_default=False):
                 back = gui.add_button("◀ Step back", hint="One second back")
                 forward = gui.add_button("Step forward ▶", hint="One second on")
             speed_dd = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=speed)

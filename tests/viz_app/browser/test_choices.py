@@ -87,6 +87,7 @@ def test_switch_file_type_and_click_in_chromium(browser_ok: None, tmp_path: Path
             # a hostile upload (binary, a path for a name): the one-line error, the tab stays
             bad = tmp_path / "evil.csv"
             bad.write_bytes(bytes(range(256)) * 64)
+            page.get_by_text("Flight: sample.csv", exact=True).click()  # closed at first
             with page.expect_file_chooser() as chooser:
                 page.get_by_role("button", name="Upload a flight file", exact=True).click()
             chooser.value.set_files(str(bad))
@@ -102,6 +103,7 @@ def test_switch_file_type_and_click_in_chromium(browser_ok: None, tmp_path: Path
             wait_until(lambda: (s := _session(app, cid)) is not None and s is not first
                        and s.app.flight.path.name == CLIMB, timeout=PAGE_TIMEOUT_MS / 1000)
             s = app.sessions[cid]
+            page.get_by_text(f"Flight: {CLIMB}", exact=True).click()  # the rebuilt tab's folder
             page.get_by_text(f"{len(s.app.flight.aircraft)} aircraft over "
                              f"{s.app.duration_s / 60:.0f} min").first.wait_for()
             # the profile plot of the new file (a new plot element, with its own bins)

@@ -161,6 +161,7 @@ def test_follower_moves_with_the_lead_tab() -> None:
             lead_page.get_by_role("tab", name="Learn", exact=True).click()
             _shot(lead_page, "classroom-lead-counts")
             # unticked: the follower keeps its own view
+            follower_page.get_by_text("Classroom and links", exact=True).click()  # closed
             follower_page.get_by_text("Follow the instructor", exact=True).click()
             wait_until(lambda: not f.tools.following(), timeout=WAIT_S)
             time.sleep(0.1)

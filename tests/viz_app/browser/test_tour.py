@@ -48,6 +48,7 @@ def test_tour_first_steps_in_chromium() -> None:
             wait_until(lambda: app.sessions, timeout=180)
             (s,) = app.sessions.values()
             tour = s.tour
+            page.get_by_text("Guided tour: start here", exact=True).click()  # closed at first
             wait_until(lambda: _step_shown(page, 1), timeout=180)
             nxt = page.get_by_role("button", name="Next ▶", exact=True)
             back = page.get_by_role("button", name="◀ Back", exact=True)

@@ -313,6 +313,7 @@ def test_a_preset_on_another_file_opens_it_with_its_note(plain_app: App) -> None
     holds it. (The filter's own answer over seeds: test_mass_takeoff_prior.py.)"""
     title = "Take-off: heavier, or reduced thrust?"
     (s,) = join(plain_app, ("/", None))
+    assert not _tools(s).folder._impl.props.expand_by_default  # closed: the tabs start high
     with s.lock:
         _tools(s).preset.value = title
     cid = s.client.client_id
@@ -320,6 +321,8 @@ def test_a_preset_on_another_file_opens_it_with_its_note(plain_app: App) -> None
     new = plain_app.sessions[cid]
     assert new.app.flight.path.name == "climb_fuelflow_a320.csv"
     assert title in str(_tools(new).note.content) and _tools(new).refused == []
+    # the rebuilt tab opens the folder on the note (viser's folder props, as the client gets)
+    assert _tools(new).folder._impl.props.expand_by_default
     m = new.mass
     assert (m.settings.particles, m.settings.seed, m.settings.takeoff_eta_floor) == (10000, 1,
                                                                                      None)

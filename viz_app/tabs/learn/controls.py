@@ -6,6 +6,18 @@ from dataclasses import dataclass
 
 import viser
 
+LABEL_CHARS = 46  # what the question dropdown shows in a 1366-px window's panel
+
+
+def question_label(i: int, prompt: str, width: int = LABEL_CHARS) -> str:
+    """"n. prompt" cut at a word to fit ``width`` characters, with "…" when cut (the whole
+    question is shown under the dropdown)."""
+    text = f"{i + 1}. {prompt}"
+    if len(text) <= width:
+        return text
+    cut = text[:width - 1].rsplit(" ", 1)[0].rstrip(" ,.;:—–")
+    return cut + "…"
+
 
 @dataclass
 class LearnControls:
@@ -23,7 +35,7 @@ class LearnControls:
         stage = gui.add_dropdown("Stage", tuple(stages), initial_value=stages[0])
         text = gui.add_markdown("")
         with gui.add_folder("Predict, then reveal", expand_by_default=True):
-            labels = tuple(f"{i + 1}. {q[:48]}" for i, q in enumerate(questions))
+            labels = tuple(question_label(i, q) for i, q in enumerate(questions))
             question = gui.add_dropdown("Question", labels, initial_value=labels[0])
             question_text = gui.add_markdown("")
             answer = gui.add_dropdown("Your answer", ("?",), initial_value="?")

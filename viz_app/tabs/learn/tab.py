@@ -29,7 +29,7 @@ from viz_app.tabs.learn.lessons import (
     wind_lesson,
     wind_questions,
 )
-from viz_app.tabs.learn.lessons.consistency import consistency_questions
+from viz_app.tabs.learn.lessons.consistency import STAGE_LABEL, consistency_questions
 from viz_app.tabs.learn.lessons.first_steps import (
     largest_update_second,
     scalar_steps,
@@ -50,7 +50,14 @@ from viz_app.tabs.learn.widgets import LessonWidgets
 log = logging.getLogger("viz_app")
 
 WIND, MASS, CONSISTENCY = "wind", "mass", "consistency"
-CONSISTENCY_STAGE = "consistency: NIS and evidence"  # viz_app.tabs.learn.lessons.consistency
+CONSISTENCY_STAGE = STAGE_LABEL
+
+
+def in_stage_order(questions: list[Question], stages: list[str]) -> list[Question]:
+    """The questions sorted by their stage's place in ``stages`` (stable; a question of no
+    listed stage goes last)."""
+    rank = {s: i for i, s in enumerate(stages)}
+    return sorted(questions, key=lambda q: rank.get(q.stage, len(stages)))
 
 
 class LearnTab:
@@ -68,20 +75,22 @@ class LearnTab:
         self._stage_of = {f"wind: {s}": (WIND, s) for s in WIND_STAGES}
         if with_mass:
             self._stage_of |= {f"mass: {s}": (MASS, s) for s in MASS_STAGES}
-        self.questions: list[Question] = wind_questions() + (mass_questions() if with_mass
-                                                             else [])
+        questions: list[Question] = wind_questions() + (mass_questions() if with_mass
+                                                        else [])
         if consistency is not None:
             self._stage_of[CONSISTENCY_STAGE] = (CONSISTENCY, CONSISTENCY_STAGE)
-            self.questions += consistency_questions()
+            questions += consistency_questions()
+        self.questions = in_stage_order(questions, [s for _, s in self._stage_of.values()])
         self.controls = c = LearnControls.build(gui, list(self._stage_of),
                                                 [q.prompt for q in self.questions])
         self._question_of = dict(zip(c.question.options, self.questions, strict=True))
         self._choice_of: dict[str, int | None] = {}
-        self.widgets = w = LessonWidgets(gui, order=float(c.text.order) + 0.1)
+        # the stage's numbers and plot between the stage and its text, high in the tab
+        self.widgets = w = LessonWidgets(gui, order=float(c.text.order) - 0.5)
         for slider in w.sliders.values():
             slider.on_update(guard.callback(self.show))
         w.jump.on_click(guard.callback(self.jump))
-        c.stage.on_update(guard.callback(self.show))
+        c.stage.on_update(guard.callback(self.on_stage))
         c.question.on_update(guard.callback(self.show_question))
         c.reveal.on_click(guard.callback(self.reveal))
         self.show_question()
@@ -152,6 +161,23 @@ class LearnTab:
         if picked not in self._choice_of:
             raise ValueError(f"answer {picked!r} is not one of the choices")
         self.controls.feedback.content = self._question().reveal(self._choice_of[picked])
+
+    def on_stage(self) -> None:
+        """A new stage: its lesson, and its first question when the one shown is another
+        stage's."""
+        self.show()
+        label = str(self.controls.stage.value)
+        if label not in self._stage_of:
+            return
+        stage = self._stage_of[label][1]
+        if self._question().stage == stage:
+            return
+        for option, q in self._question_of.items():
+            if q.stage == stage:
+                with self.guard.writing():
+                    self.controls.question.value = option
+                self.show_question()
+                return
 
     def show(self) -> None:
         """The chosen stage at the current step."""

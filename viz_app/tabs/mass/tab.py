@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import Any
 
 import viser
 
@@ -47,6 +48,13 @@ class MassTab:
                                  self.choose)
         self.controls = c = MassControls.build(gui, self.settings)
         self.panel = MassPanel(gui, scene)
+        # the cloud first, under the run's status and above the settings
+        first = float(c.noise.order)
+        first_part: tuple[Any, ...] = (self.panel.cloud_plot, self.panel.autoscale,
+                                       self.panel.show_posterior, self.panel.status,
+                                       self.panel.progress_bar)
+        for k, h in enumerate(first_part):
+            h.order = first - 0.5 + 0.05 * k
         self.climb = ClimbPanel(gui)
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))

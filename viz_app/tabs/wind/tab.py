@@ -37,6 +37,7 @@ class WindTab:
         self.controls = WindControls.build(gui, self.settings)
         bins = (self.estimate.bins if self.estimate is not None else self.settings.bins)
         self.panel = WindPanel(gui, bins.altitude_ft, app.t_start, app.duration_s)
+        self.panel.profile.order = self.controls.alpha.order - 0.5  # the tab's first plot first
         c = self.controls
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))

@@ -131,8 +131,9 @@ def test_learn_tab_starts_gently_and_selects_by_name(sample_app: App) -> None:
         learn.show()
         assert w.plot.visible and w.sliders["r"].visible
         assert not w.sliders["report_alt_ft"].visible and not w.jump.visible
-        # the widgets lie between the stage text and the questions
-        assert learn.controls.text.order < w.folder.order < w.plot.order
+        # the widgets lie between the stage dropdown and its text (the plot high in the tab)
+        c = learn.controls
+        assert c.stage.order < w.folder.order < w.plot.order < c.text.order
         w.sliders["r"].value = 16.0  # runs the callback as a browser change would
         text = learn.controls.text.content  # K = 26/(26 + 16) = 0.619
         assert "<mn>0.619</mn>" in text and "8 + 0.619·(12 − 8)" in text

@@ -21,6 +21,7 @@ from viz_app.tabs.learn.lessons import Question
 from viz_app.tabs.learn.lessons.mathml import frac, math, mi, mn, mo, paren, row, sub, subsup, sup
 
 STAGE = "consistency"
+STAGE_LABEL = "consistency: NIS and evidence"  # the Learn tab's stage: its questions' stage
 LOG = mi("log", normal=True)
 
 NIS = math(row(mi("NIS", normal=True), mo("="), sup(mi("e"), mi("T")), sup(mi("S"), mn(-1)),
@@ -153,20 +154,20 @@ def consistency_questions() -> list[Question]:
                  "down?", ["Up", "Down", "It stays the same"], 0,
                  "NIS = eᵀS⁻¹e with S = CPCᵀ + R (eq. 13): a smaller R makes S smaller while "
                  "the innovations hardly change, so NIS grows. Above 1 per report, the filter "
-                 "claims more certainty than its innovations show."),
+                 "claims more certainty than its innovations show.", stage=STAGE_LABEL),
         Question("The particle filter assumes n1 on a flight with n3's noise. How many "
                  "observation components fall inside the predictive 95 % interval?",
                  ["About 95 %", "Far fewer than 95 %", "Nearly all"], 1,
                  "The cloud predicts the observations with n1's small σ (eq. 28), but they "
                  "scatter with n3's: most fall outside, and the log evidence is far lower than "
-                 "with n3."),
+                 "with n3.", stage=STAGE_LABEL),
         Question("You run n1–n4 with the same seed on a flight whose noise is n2. Which has "
                  "the highest log evidence?", ["n1: the sharpest model", "n2",
                                                "n4: the widest model covers everything"], 1,
                  "Too narrow a model pays for every observation outside its spread; too wide "
                  "a model pays for the normalising constant −½ log(2πσ²) of eq. 39 on every "
-                 "component. The evidence is highest near the true noise."),
+                 "component. The evidence is highest near the true noise.", stage=STAGE_LABEL),
     ]
 
 
-__all__ = ["STAGE", "consistency_lesson", "consistency_questions"]
+__all__ = ["STAGE", "STAGE_LABEL", "consistency_lesson", "consistency_questions"]

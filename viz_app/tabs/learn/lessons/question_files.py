@@ -32,6 +32,8 @@ from pathlib import Path
 
 QUESTIONS_DIR = Path(__file__).resolve().parent / "questions"
 REQUIRED = ("question", "choices", "answer", "measure", "control", "values", "effects")
+# Keys that are the question's own, not passed to its measure
+OWN = (*REQUIRED, "stage")
 
 
 class QuestionFileError(ValueError):
@@ -52,6 +54,7 @@ class Question:
     effects: tuple[str, ...] = ()
     extra: dict[str, str] = field(default_factory=dict)
     source: str = ""
+    stage: str = ""  # the Learn stage it belongs to (a stage name, e.g. "R from d")
 
     def reveal(self, picked: int | None) -> str:
         """Markdown feedback for the choice ``picked`` (None: just the answer)."""
@@ -122,13 +125,13 @@ def parse_question(text: str, source: str = "<text>") -> Question:
         raise QuestionFileError(f"{source}: {len(effects)} effects for {len(choices)} choices")
     if len(set(choices)) != len(choices) or len(choices) < 2:
         raise QuestionFileError(f"{source}: give two or more different choices")
-    extra = {k: _scalar(str(v)) for k, v in meta.items() if k not in REQUIRED}
+    extra = {k: _scalar(str(v)) for k, v in meta.items() if k not in OWN}
     return Question(prompt=_scalar(str(meta["question"])), choices=choices,
                     answer=choices.index(answer),
                     explanation=" ".join("\n".join(lines[end:]).split()),
                     measure=_scalar(str(meta["measure"])), control=_scalar(str(meta["control"])),
                     values=tuple(listed("values")), effects=tuple(effects), extra=extra,
-                    source=source)
+                    source=source, stage=_scalar(str(meta.get("stage", ""))))
 
 
 @functools.cache
