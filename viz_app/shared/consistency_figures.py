@@ -25,7 +25,7 @@ import numpy as np
 import plotly.graph_objects as go
 
 WINDOW_S = 300.0  # running window of the NIS numbers
-NIS_FLOOR = 1e-4  # NIS/m below this is drawn at it (log axis)
+NIS_FLOOR = 1e-3  # NIS/m below this is drawn at it (log axis; 1e-4 read "0" there)
 COLOURS = {"speed": "#1f77b4", "direction": "#ff7f0e", "east": "#1f77b4", "north": "#ff7f0e"}
 BAND = "rgba(44, 160, 44, 0.18)"
 MODEL_COLOURS = {"n1": "#440154", "n2": "#31688e", "n3": "#35b779", "n4": "#b5a300"}

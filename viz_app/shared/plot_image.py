@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import re
+import textwrap
 from collections.abc import Sequence
 from typing import Any
 
@@ -23,6 +24,7 @@ from matplotlib.figure import Figure  # drawn without pyplot: no display, no glo
 
 COLUMNS = 4  # plots per row under the scene
 CELL_IN = (4.0, 3.4)  # width, height of one plot (inches, at DPI)
+TITLE_CHARS = 54  # of a 9-pt title in a cell's width (400 px)
 DPI = 100
 DASHES = {"dash": "--", "dot": ":", "dashdot": "-.", "longdash": "--", "solid": "-"}
 SYMBOLS = {"circle": "o", "x": "x", "cross": "P", "diamond": "D", "square": "s",
@@ -49,6 +51,21 @@ def _text(s: Any) -> str:
     """Plot text without plotly's HTML tags; ``$`` kept literal (no mathtext)."""
     t = re.sub(r"<br\s*/?>", "\n", str(s or ""))
     return re.sub(r"<[^>]+>", "", t).replace("$", r"\$")
+
+
+def _fit(text: str, chars: int) -> str:
+    """``text`` with each line wrapped at ``chars`` characters (a cell's width)."""
+    return "\n".join(textwrap.fill(line, chars) if line else line for line in text.split("\n"))
+
+
+def trim_sky(scene: np.ndarray, tol: float = 2.0) -> np.ndarray:
+    """The scene picture without the rows of one colour at its top and bottom (the empty sky
+    and ground a render of another aspect leaves)."""
+    rgb = scene[..., :3].astype(np.int16)
+    busy = np.flatnonzero(np.abs(rgb - rgb[:, :1]).max(axis=(1, 2)) > tol)
+    if busy.size == 0:
+        return scene
+    return scene[busy[0]:busy[-1] + 1]
 
 
 def _cmap(scale: Any) -> mcolors.Colormap:
@@ -122,8 +139,8 @@ def draw_plotly(fig: Figure, rect: tuple[float, float, float, float], plot: Any)
     """Draw a plotly figure into ``rect`` (figure fraction: left, bottom, width, height)."""
     layout = plot.layout
     left, bottom, width, height = rect
-    title = _text(layout.title.text)
-    top = height * (0.80 if "\n" in title else 0.86)
+    title = _fit(_text(layout.title.text), TITLE_CHARS)
+    top = height * (0.86 - 0.06 * title.count("\n"))
     shown = [t for t in plot.data if t.showlegend is not False and t.name]
     base = 0.34 if shown else 0.20  # room for the legend under the axes
     axes: dict[tuple[str, str], Axes] = {}
@@ -172,8 +189,12 @@ def draw_plotly(fig: Figure, rect: tuple[float, float, float, float], plot: Any)
 def draw_uplot(fig: Figure, rect: tuple[float, float, float, float], plot: Any) -> None:
     """Draw a viser uPlot chart (its data, series, bands, scales, axes) into ``rect``."""
     left, bottom, width, height = rect
-    ax = fig.add_axes((left + 0.16 * width, bottom + 0.18 * height, 0.72 * width,
-                       0.66 * height))
+    labelled = [s for s in plot.series[1:] if s.get("label")]
+    legend = plot.legend or {}
+    keyed = legend.get("show", True) and 0 < len(labelled) <= 8
+    base = 0.30 if keyed else 0.18  # room for the legend under the axes, not over the curves
+    ax = fig.add_axes((left + 0.16 * width, bottom + base * height, 0.72 * width,
+                       (0.84 - base) * height))
     ax.tick_params(labelsize=7)
     data = [np.asarray(d, dtype=float) for d in plot.data]
     series = list(plot.series)
@@ -222,12 +243,16 @@ def draw_uplot(fig: Figure, rect: tuple[float, float, float, float], plot: Any) 
             other[scale].tick_params(labelsize=7)
         elif label:
             ax.set_ylabel(label, fontsize=8)
-    labelled = [s for s in series[1:] if s.get("label")]
-    legend = plot.legend or {}
-    if legend.get("show", True) and 0 < len(labelled) <= 6:
-        ax.legend(fontsize=6, loc="best", frameon=False)
-    fig.text(left + width / 2, bottom + height * 0.99, _text(plot.title), ha="center",
-             va="top", fontsize=9)
+    if keyed:
+        handles, names = [], []
+        for a in (ax, *other.values()):
+            h, n = a.get_legend_handles_labels()
+            handles += h
+            names += n
+        fig.legend(handles, names, fontsize=6, loc="lower center", ncol=4, frameon=False,
+                   bbox_to_anchor=(left + width / 2, bottom), bbox_transform=fig.transFigure)
+    fig.text(left + width / 2, bottom + height * 0.99, _fit(_text(plot.title), TITLE_CHARS),
+             ha="center", va="top", fontsize=9)
 
 
 # --- the composed picture ---------------------------------------------------------------------
@@ -237,10 +262,19 @@ def compose_png(scene: np.ndarray | None, plots: Sequence[Any], header: str = ""
     """One PNG: ``header`` (a line of text), the scene picture (H×W×3 or ×4 uint8) at the
     full width, and under it ``plots`` (viser plotly or uPlot handles) in rows of
     :data:`COLUMNS`."""
+    buf = io.BytesIO()
+    compose_figure(scene, plots, header).savefig(buf, format="png", dpi=DPI, facecolor="white")
+    return buf.getvalue()
+
+
+def compose_figure(scene: np.ndarray | None, plots: Sequence[Any], header: str = ""
+                   ) -> Figure:
+    """The matplotlib figure :func:`compose_png` saves."""
     from viser import GuiPlotlyHandle
 
     cols = COLUMNS
     rows = -(-len(plots) // cols)
+    scene = None if scene is None else trim_sky(scene)
     width_in = CELL_IN[0] * cols
     scene_in = 0.0 if scene is None else width_in * scene.shape[0] / scene.shape[1]
     head_in = 0.45 if header else 0.1
@@ -260,9 +294,8 @@ def compose_png(scene: np.ndarray | None, plots: Sequence[Any], header: str = ""
             draw_plotly(fig, rect, plot.figure)
         else:
             draw_uplot(fig, rect, plot)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, facecolor="white")
-    return buf.getvalue()
+    return fig
 
 
-__all__ = ["COLUMNS", "colour", "compose_png", "draw_plotly", "draw_uplot"]
+__all__ = ["COLUMNS", "colour", "compose_figure", "compose_png", "draw_plotly", "draw_uplot",
+           "trim_sky"]

@@ -52,7 +52,7 @@ def test_wind_consistency_follows_the_sliders(climb_app) -> None:
         oracle = estimate_wind(climb_app.data.flight, s.wind.settings, climb_app.data.own)
         inn = oracle.runs["speed"].innovations()
         panel = s.noise_tools.wind_panel
-        assert np.allclose(panel.nis.data[3], np.maximum(inn.nis / inn.m, 1e-4))
+        assert np.allclose(panel.nis.data[3], np.maximum(inn.nis / inn.m, 1e-3))
         assert f"{oracle.log_likelihood:,.1f}" in panel.numbers.content
 
 

@@ -28,6 +28,7 @@ import viser.uplot as up
 from core.mass import MassEstimate
 from core.wind import WindEstimate, WindSettings
 from viz_app.shared.consistency_figures import innovations_of
+from viz_app.shared.uplots import add_uplot
 from viz_app.tabs.compare.plots import mass_columns, nis_columns, profile_figure
 
 log = logging.getLogger("viz_app")
@@ -155,7 +156,7 @@ class ComparePanel:
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.table = gui.add_markdown("*Nothing pinned yet.*")
         self.profiles = gui.add_plotly(go.Figure(), aspect=1.0, config={"displayModeBar": False})
-        self.nis = gui.add_uplot((np.zeros(2), np.zeros(2)),
+        self.nis = add_uplot(gui, (np.zeros(2), np.zeros(2)),
                                  (up.Series(label="min"), up.Series(label="NIS/m")),
                                  title="NIS/m, 5-minute running mean: A dashed, B solid",
                                  scales={"x": up.Scale(time=False), "y": up.Scale(distr=3)},
@@ -164,11 +165,17 @@ class ComparePanel:
         z = (np.zeros(1), np.zeros(1))
         s0 = (up.Series(label="t (s)"), up.Series(label="–"))
         common = dict(scales={"x": up.Scale(time=False)}, axes=AXES, aspect=1.8)
-        self.mass = gui.add_uplot(z, s0, title="Mass m (t) ±2σ: A dashed, B solid", **common)
-        self.eta = gui.add_uplot(z, s0, title="Thrust setting η ±2σ: A and B", **common)
-        self.ess = gui.add_uplot(z, s0, title="Effective sample size: A and B", **common)
-        self.evidence = gui.add_uplot(z, s0, title="Log evidence log p̂(y₁:ₜ | y₀): A and B",
+        self.mass = add_uplot(gui, z, s0, title="Mass m (t) ±2σ: A dashed, B solid", **common)
+        self.eta = add_uplot(gui, z, s0, title="Thrust setting η ±2σ: A and B", **common)
+        self.ess = add_uplot(gui, z, s0, title="Effective sample size: A and B", **common)
+        self.evidence = add_uplot(gui, z, s0, title="Log evidence log p̂(y₁:ₜ | y₀): A and B",
                                       **common)
+        self.plots = (self.profiles, self.nis, self.mass, self.eta, self.ess, self.evidence)
+        self._show_plots(False)  # no empty axes before anything is pinned
+
+    def _show_plots(self, shown: bool) -> None:
+        for p in self.plots:
+            p.visible = shown
 
     # --- actions ----------------------------------------------------------------------------
 
@@ -184,6 +191,7 @@ class ComparePanel:
                 self.a.mass, self.a.mass_key = old_b.mass, old_b.mass_key  # the same run
             self.clear.disabled = False
             self.pin.label = "Pin current as A (again)"
+            self._show_plots(True)
         self.set_b(wind, wind_settings, mass_settings)
 
     def clear_a(self) -> None:
@@ -194,6 +202,7 @@ class ComparePanel:
             self.pin.label = "Pin current as A"
             self.progress.visible = False
             self.table.content = "*Nothing pinned yet.*"
+            self._show_plots(False)
 
     def set_b(self, wind: WindEstimate | None, wind_settings: WindSettings,
               mass_settings: dict | None) -> None:

@@ -76,6 +76,8 @@ class ClimbPanel:
             "Whole climb: every piece's ridge", False,
             hint="Each 120-s piece of the climb has its own m–η ridge; where they cross is the "
                  "mass the whole climb says (about 3 s a piece to compute)")
+        # while nothing is computed: a line of text, not an empty plot with placeholder axes
+        self.note = gui.add_markdown("", visible=False)
         self.plot = gui.add_plotly(ridges_figure(None), aspect=1.1, visible=False,
                                    config={"displayModeBar": False})
         self.drawn: tuple[int, str] | None = None  # what the figure shows (id of the posterior)
@@ -84,9 +86,11 @@ class ClimbPanel:
         """Draw ``post`` (or ``note``) while ticked; hide the figure when not."""
         with self._lock:
             ticked = bool(self.show_climb.value)
-            self.plot.visible = ticked
+            self.plot.visible = ticked and post is not None
+            self.note.visible = ticked and post is None
+            self.note.content = f"*Whole climb's ridges: {note or 'computing…'}*"
             key = (id(post), note)
-            if not ticked or key == self.drawn:
+            if not ticked or post is None or key == self.drawn:
                 return
             self.plot.figure = ridges_figure(post, note, truth_eta)
             self.drawn = key

@@ -12,6 +12,7 @@ import plotly.graph_objects as go
 import viser.uplot as up
 
 from viz_app.shared.consistency_figures import evidence_figure, mass_consistency_history
+from viz_app.shared.uplots import add_uplot
 
 
 class MassConsistencyPanel:
@@ -20,15 +21,13 @@ class MassConsistencyPanel:
     def __init__(self, gui: Any) -> None:
         self.gui = gui
         self._lock = threading.Lock()
-        self.evidence_plot = gui.add_uplot(
-            (np.zeros(1),) * 2,
+        self.evidence_plot = add_uplot(gui, (np.zeros(1),) * 2,
             (up.Series(label="t (s)"),
              up.Series(label="log evidence", stroke="#6a3d9a", width=2)),
             title="Log evidence log p̂(y₁:ₜ | y₀) (higher: the data fit the model better)",
             scales={"x": up.Scale(time=False)},
             axes=(up.Axis(label="t (s)"), up.Axis(size=62)), aspect=2.0)
-        self.coverage_plot = gui.add_uplot(
-            (np.zeros(1),) * 4,
+        self.coverage_plot = add_uplot(gui, (np.zeros(1),) * 4,
             (up.Series(label="t (s)"),
              up.Series(label="this step", stroke="#1f77b4", width=0,
                        points=up.Series_Points(show=True, size=4, fill="#1f77b4")),

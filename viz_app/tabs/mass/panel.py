@@ -34,6 +34,7 @@ import viser
 import viser.uplot as uplot
 
 from core.mass import COLLAPSE_ESS, MassSnapshot, SegmentPosterior
+from viz_app.shared.uplots import add_uplot
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
 SCENE_CAP = 10_000  # particles drawn in the 3-D scene at most (~0.2 s in a software browser)
@@ -139,8 +140,7 @@ class MassPanel:
         self.posterior_note = ""  # shown in the cloud's subtitle while ticked
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
-        self.ess_plot = gui.add_uplot(
-            data=(np.zeros(1),) * 3,
+        self.ess_plot = add_uplot(gui, data=(np.zeros(1),) * 3,
             series=(uplot.Series(label="t (s)"),
                     uplot.Series(label="ESS", stroke="#1f77b4", width=2),
                     uplot.Series(label="N", stroke="#888888", dash=(4.0, 4.0))),
@@ -153,8 +153,7 @@ class MassPanel:
     def _series_plot(self, title: str, unit: str) -> viser.GuiUplotHandle:
         """Mean, ±2σ band, min–max envelope and truth of one quantity (7 series)."""
         z = np.zeros(1)
-        return self.gui.add_uplot(
-            data=(z,) * 7,
+        return add_uplot(self.gui, data=(z,) * 7,
             series=self._series(unit, truth=False),
             bands=(uplot.Band(series=(3, 2), fill=BAND), uplot.Band(series=(5, 4), fill=ENVELOPE)),
             title=title, scales=segment_scale(self.span_s), axes=time_axes(), aspect=2.0)

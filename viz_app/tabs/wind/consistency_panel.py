@@ -12,6 +12,7 @@ import plotly.graph_objects as go
 import viser.uplot as up
 
 from viz_app.shared.consistency_figures import BAND, COLOURS, consistency_markdown, nis_series
+from viz_app.shared.uplots import LEGEND, add_uplot
 
 
 class WindConsistencyPanel:
@@ -22,8 +23,7 @@ class WindConsistencyPanel:
         self._lock = threading.Lock()
         self._names: tuple[str, ...] = ()
         self.numbers = gui.add_markdown("*Consistency: no wind estimate yet.*")
-        self.nis = gui.add_uplot(
-            (np.zeros(2),) * 4,
+        self.nis = add_uplot(gui, (np.zeros(2),) * 4,
             (up.Series(label="min"), up.Series(label="95 % low"), up.Series(label="95 % high"),
              up.Series(label="NIS/m")),
             title="NIS/m per second and its 95 % χ² band", aspect=1.4)
@@ -56,16 +56,16 @@ class WindConsistencyPanel:
                 for name in names:
                     series.append(up.Series(label=f"{name}, 5-min mean", stroke=COLOURS[name],
                                             width=2))
-                series.append(up.Series(label="1", stroke="#444444", width=1, dash=(4.0, 4.0)))
+                series.append(up.Series(label="NIS/m = 1", stroke="#444444", width=1,
+                                        dash=(4.0, 4.0)))
                 self.nis.series = tuple(series)
                 self.nis.bands = (up.Band(series=(2, 1), fill=BAND),)
                 self.nis.scales = {"x": up.Scale(time=False), "y": up.Scale(distr=3)}
                 self.nis.axes = (up.Axis(label="minutes"),
                                  up.Axis(label="NIS / m (log)", size=55))
-                self.nis.legend = up.Legend(show=False)
-                first, second = names[0], names[-1]
-                self.nis.title = (f"NIS/m per second ({first} blue, {second} orange dots), "
-                                  "5-min mean (lines), 95 % χ² band (green)")
+                self.nis.legend = LEGEND
+                # the legend keys the series: a title that fits the panel
+                self.nis.title = "NIS/m per second, 5-min mean, 95 % χ² band"
             cols = [data["min"], data["lower"], data["upper"]]
             cols += [data[n] for n in names] + [data[f"{n}_running"] for n in names]
             cols.append(np.ones_like(data["min"]))

@@ -31,6 +31,7 @@ from plotly.subplots import make_subplots
 
 from core.wind import WindEstimate
 from viz_app.scene.geometry import altitude_rgb
+from viz_app.shared.uplots import LEGEND, add_uplot
 
 RECENT_S = 300.0
 MAX_TIME_POINTS = 400
@@ -74,16 +75,14 @@ class WindPanel:
         self.profile = gui.add_plotly(go.Figure(), aspect=1.0,
                                       config={"displayModeBar": False})
         self._sigma_alts = np.asarray(bins_ft, dtype=float)
-        self.sigma = gui.add_uplot(
-            (x, *([nan] * len(bins_ft))), _sigma_series(self._sigma_alts),
+        self.sigma = add_uplot(gui, (x, *([nan] * len(bins_ft))), _sigma_series(self._sigma_alts),
             title="√P per bin over time (m/s)", aspect=1.6,
-            scales={"x": time_scale(self.span_min)}, legend=up.Legend(show=False),
+            scales={"x": time_scale(self.span_min)}, legend=LEGEND,
             axes=(up.Axis(label="minutes since the first report", space=50),
                   up.Axis(size=45)))
         self.bin = gui.add_dropdown("Bin for Fig. 12 (ft)", [f"{a:.0f}" for a in bins_ft],
                                     initial_value=f"{bins_ft[min(4, len(bins_ft) - 1)]:.0f}")
-        self.fig12 = gui.add_uplot(
-            (x, nan, nan),
+        self.fig12 = add_uplot(gui, (x, nan, nan),
             (up.Series(label="min"),
              up.Series(label="e (m/s)", stroke="#1f77b4", width=0,
                        points=up.Series_Points(show=True, size=3, fill="#1f77b4")),

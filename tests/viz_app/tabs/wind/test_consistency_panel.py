@@ -20,9 +20,9 @@ def test_wind_panel_draws_the_cores_nis_and_band(server, schiphol_wind) -> None:
     data = panel.nis.data
     m = inn.m.astype(float)
     assert np.allclose(data[0], inn.k / 60.0)
-    assert np.allclose(data[1], np.maximum(chi2.ppf(0.025, inn.m) / m, 1e-4))  # scipy oracle
+    assert np.allclose(data[1], np.maximum(chi2.ppf(0.025, inn.m) / m, 1e-3))  # scipy oracle
     assert np.allclose(data[2], chi2.ppf(0.975, inn.m) / m)
-    assert np.allclose(data[3], np.maximum(inn.nis / m, 1e-4))
+    assert np.allclose(data[3], np.maximum(inn.nis / m, 1e-3))
     labels = [s["label"] for s in panel.nis.series]
     assert labels[3:5] == ["speed NIS/m", "direction NIS/m"] and len(data) == len(labels)
     text = panel.numbers.content
