@@ -11,6 +11,10 @@
   second, and the simulated seconds the page's time slider advanced per wall second (10
   means keeping up with 10×). The wall time runs from Play to the last reading (Playwright's
   calls wait on the busy page, so it exceeds ``PLAY_S``).
+- Time to the first drawn scene at 1366×768, for the first tab of a fresh server and for a
+  tenth opened while nine are connected (headless websocket clients: in a class each browser
+  draws on its own machine): from the page's ``goto`` until the 3-D canvas shows the scene
+  (more than 20 colours) and until the Wind tab's profile plot is drawn.
 - The machine's load average is printed: on a shared 2-core machine the figures move with it.
 
     python -m benchmarks.bench_browser
@@ -21,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import tempfile
 import time
 from typing import Any
 
@@ -28,6 +33,7 @@ from benchmarks.report import record
 from tests.viz_app.browser.chromium import (
     CANVAS_COLOURS_JS,
     CHROMIUM,
+    FLAGS,
     chromium_page,
     element,
     wait_until,
@@ -39,6 +45,7 @@ SAMPLE = "sample_flights/sample.csv"
 PRESSES = 5
 GAP_S = 0.3
 PLAY_S = 5.0
+TABS = 10
 
 WATCH_JS = """([plot, clock]) => {
   window.__kd = null; window.__mut = null; window.__clock = 0;
@@ -115,11 +122,59 @@ def playback(page: Any, s: Session) -> dict[str, float]:
             "page_sim_s_per_s": (v1 - v0) / dt, "wall_s": dt}
 
 
+def _first_draw(url: str) -> tuple[float, float]:
+    """(seconds to the drawn scene, seconds to the drawn profile plot) of a page opening
+    ``url`` in a fresh Chromium at 1366×768."""
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
+            viewport={"width": 1366, "height": 768})
+        try:
+            page = ctx.pages[0] if ctx.pages else ctx.new_page()
+            t0 = time.perf_counter()
+            page.goto(url)
+            wait_until(lambda: page.evaluate(CANVAS_COLOURS_JS) > 20, timeout=300)
+            scene = time.perf_counter() - t0
+            plot = page.locator(".js-plotly-plot").first
+            wait_until(lambda: "profile at" in plot.inner_html(), timeout=300)
+            return scene, time.perf_counter() - t0
+        finally:
+            ctx.close()
+
+
+def first_draws(others: int = TABS - 1) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Time to the first draw of the first tab of a fresh server, and of a tab opened while
+    ``others`` more are connected (headless websocket clients: in a class each browser draws
+    on its own machine, the server serves them all)."""
+    from tests.viz_app.fake_client import FakeClient
+
+    app = open_app(10_000)
+    try:
+        first = _first_draw(f"http://127.0.0.1:{app.port}")
+        clients = [FakeClient(app.port) for _ in range(others)]
+        wait_until(lambda: len(app.sessions) >= others, timeout=300)
+        try:
+            later = _first_draw(f"http://127.0.0.1:{app.port}")
+        finally:
+            for c in clients:
+                c.close()
+    finally:
+        app.stop()
+    return first, later
+
+
 def main() -> None:
     if not CHROMIUM.exists():
         raise SystemExit(f"{CHROMIUM} missing (apt-get install chromium)")
     rows: list[tuple[str, str]] = []
     figures: list[tuple[str, float, str]] = []
+    for k, (scene, plot) in zip((1, TABS), first_draws(), strict=True):
+        figures.append((f"tab {k}: page load → scene drawn", scene, "s"))
+        figures.append((f"tab {k}: page load → profile plot drawn", plot, "s"))
+        rows.append((f"tab {k} (1366×768): page load → scene drawn / profile plot drawn",
+                     f"{scene:.1f} s / {plot:.1f} s"))
     for particles in (10_000, 100_000):
         app = open_app(particles)
         try:

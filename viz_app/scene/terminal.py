@@ -27,7 +27,8 @@ from numpy.typing import NDArray
 from core import Flight
 from core.units import NM
 from core.wind import OwnTrack, WindEstimate
-from viz_app.scene.geometry import altitude_rgb, ramp_rgb, to_scene, yaw_wxyz
+from viz_app.scene.geometry import KFT_PER_UNIT, altitude_rgb, ramp_rgb, to_scene, yaw_wxyz
+from viz_app.scene.hit_targets import HitTargets
 from viz_app.scene.runway import Runway
 from viz_app.scene.traffic import TrafficAt
 
@@ -87,6 +88,7 @@ class TerminalScene:
         self.on_pick: Callable[[str], None] | None = None
         self._shown: tuple[NDArray[np.object_], NDArray[np.float32]] = (
             np.zeros(0, dtype=object), np.zeros((0, 3), np.float32))
+        self.hits = HitTargets(scene)  # invisible spheres: a target a person can click
 
     # --- static ------------------------------------------------------------------------------
 
@@ -163,13 +165,15 @@ class TerminalScene:
 
     # --- following the time ------------------------------------------------------------------
 
-    def show_traffic(self, now: TrafficAt) -> int:
-        """Meshes of the aircraft in the air at the time; returns how many."""
+    def show_traffic(self, now: TrafficAt, recent: Sequence[TrafficAt] = ()) -> int:
+        """Meshes of the aircraft in the air at the time (``recent``: where they were in the
+        last minute, for the click targets); returns how many."""
         n = len(now.icao24)
         if n == 0:
-            h = self.scene.get_handle_by_name("/aircraft")
-            if h is not None:
-                h.visible = False
+            for name in ("/aircraft", "/aircraft_hit", "/aircraft_picked"):
+                h = self.scene.get_handle_by_name(name)
+                if h is not None:
+                    h.visible = False
             self._shown = (now.icao24, np.zeros((0, 3), np.float32))
             return 0
         pos = to_scene(now.east_m, now.north_m, now.alt_ft)
@@ -187,7 +191,28 @@ class TerminalScene:
         self._shown = (now.icao24, pos)
         if self.on_pick is not None:
             handle.on_click(self._clicked)
+            self.hits.show(now, recent).on_click(self._hit_clicked)
         return n
+
+    def _hit_clicked(self, event: viser.SceneNodePointerEvent[Any]) -> None:
+        self.hit(event.instance_index)
+
+    def hit(self, index: int | None) -> str | None:
+        """A click on click-target sphere ``index``: label its aircraft, pick it (returns its
+        ICAO address; None when the index names no sphere)."""
+        icao = self.hits.owner(index)
+        icaos, pos = self._shown
+        at = np.flatnonzero(icaos == icao)
+        if icao is None or not at.size:
+            return None
+        p = pos[int(at[0])]
+        alt_ft = float(p[2]) * 1000.0 * KFT_PER_UNIT
+        self.scene.add_label("/aircraft_picked", f"{icao} · {alt_ft:,.0f} ft",
+                             position=(float(p[0]), float(p[1]), float(p[2]) + 0.6),
+                             font_screen_scale=0.9)
+        if self.on_pick is not None:
+            self.on_pick(icao)
+        return icao
 
     def picked(self, origin: Sequence[float], direction: Sequence[float],
                index: int | None = None) -> str | None:

@@ -31,6 +31,7 @@ import viser
 
 from core.mass import FilterParams, MassSettings, MassSnapshot
 from core.wind import WindEstimate, WindSettings, WindSnapshot
+from viz_app.scene.hit_targets import RECENT_S
 from viz_app.scene.terminal import TerminalScene, aim_camera
 from viz_app.session.legend import add_legend
 from viz_app.session.noise_tools import NoiseDebugging
@@ -237,7 +238,9 @@ class Session:
         with self.lock:
             t = self.now
             with self.client.atomic():
-                n = self.terminal.show_traffic(self.app.traffic.at(t))
+                traffic = self.app.traffic
+                n = self.terminal.show_traffic(traffic.at(t),
+                                               [traffic.at(t - dt) for dt in RECENT_S])
                 self.terminal.show_wind(self.wind.estimate, t)
             self.wind.show(t)
             if self.wind.estimate is not self._wind_seen:

@@ -43,10 +43,12 @@ def test_every_tab_reads_at_1366x768(name: str, kw: dict) -> None:
             (s,) = app.sessions.values()
             wait_until(lambda: s.wind.estimate is not None and s.mass.runner.done,
                        timeout=180)
-            time.sleep(1.0)
-            _shot(page, f"{Path(name).stem}-start")
-            top = tabs_top(page)
-            assert top is not None and top <= TABS_MAX_PX, f"the tabs start at {top} px"
+            # the panel settles as the last GUI messages arrive: its layout once settled
+            try:
+                wait_until(lambda: (t := tabs_top(page)) is not None and t <= TABS_MAX_PX,
+                           timeout=20)
+            finally:
+                _shot(page, f"{Path(name).stem}-start")
             problems = []
             for label in ("Wind", "Mass", "Compare", "Learn"):
                 page.get_by_role("tab", name=label, exact=True).click()

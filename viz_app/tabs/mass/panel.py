@@ -290,8 +290,10 @@ class MassPanel:
             fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers",
                                      marker=dict(symbol="x", size=12, color="#d62728"),
                                      hovertemplate="truth<extra></extra>"))
-        state = (f"ESS {snap.ess:,.0f}: collapsed" if snap.ess < COLLAPSE_ESS
-                 else f"ESS {snap.ess:,.0f}")
+        # the collapse state: the ESS and how many ancestors the shown particles descend from
+        anc = int(np.unique(np.asarray(snap.ancestors)).size)
+        state = f"ESS {snap.ess:,.0f}, {anc:,} ancestors" + (
+            ": collapsed" if snap.ess < COLLAPSE_ESS else "")
         if self.limits is not None and not self.autoscale.value:
             lo, hi = self.limits
             pad = 0.02 * (hi - lo)

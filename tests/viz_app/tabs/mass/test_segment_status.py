@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
+
+import numpy as np
 
 from core.mass import simulate_climb
 from tests.conftest import SAMPLES
@@ -52,5 +55,10 @@ def test_a_collapsed_cloud_is_named_in_the_status_and_the_cloud(tmp_path: Path) 
             assert "Warning, collapsed cloud: ESS" in status and "more particles" in status
             title = s.mass.panel.cloud_plot.figure.layout.title.text
             assert ": collapsed" in title
+            # and how few ancestors the shown particles descend from (the snapshot's own)
+            shown = s.mass.snapshot_shown()
+            k = int(re.search(r"([\d,]+) ancestors", title)[1].replace(",", ""))
+            assert shown is not None and k == np.unique(shown.ancestors).size
+            assert k < 0.2 * shown.ancestors.size
     finally:
         app.stop()
