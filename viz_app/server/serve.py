@@ -174,7 +174,7 @@ class App:
                 new.tools.choose_preset(preset)
             else:
                 new.tools.apply_view(view)
-        self.switch_file(client, name, carry=carry, expand_tools=preset is not None)
+        self.switch_file(client, name, carry=carry, expand_tools=True)  # its note in sight
 
     def _tab_report(self, nonce: str, label: str) -> bool:
         with self._lock:

@@ -66,7 +66,9 @@ class ViewTools:
         title = ("Classroom: you lead" if self.lead else
                  "Classroom and links" if classroom is not None else "Link and presets")
         # the lead's box stays open: it shows the class's answers
-        self.folder = gui.add_folder(title, order=order, expand_by_default=expand or self.lead)
+        opened_on_link = bool(start.given()) or bool(errors)
+        self.folder = gui.add_folder(title, order=order,
+                                     expand_by_default=expand or self.lead or opened_on_link)
         with self.folder:
             self.class_text = gui.add_markdown("")
             self.follow_box = None
@@ -107,6 +109,8 @@ class ViewTools:
         errors = self.refused = self._errors + self._apply(view)
         if errors:
             s.notify("Not all of the link applied", "; ".join(errors))
+            if not self.closed:  # kept in sight under the link, after the notice closes
+                self.note.content = "*Not applied from the link:* " + "; ".join(errors)
         if not self.closed:
             self.show_link()
 
@@ -130,6 +134,8 @@ class ViewTools:
         errors = self.refused = self._apply(view)
         if errors:
             self.s.notify("Not all of the view applied", "; ".join(errors))
+            if not self.closed:  # kept in sight under the link, after the notice closes
+                self.note.content = "*Not applied from the link:* " + "; ".join(errors)
 
     def view(self) -> ViewState:
         """This tab's view now."""

@@ -113,6 +113,10 @@ def test_bad_values_are_refused_with_a_message_and_the_rest_applied(class_app: A
                 "target=zzzzzz", "type=XYZ1", "question=99", "speed=7", "file=", "bogus=",
                 "sigma_t=2", "takeoff ", "ess=-1"):
         assert key in refused, key
+    # what was refused stays in sight: the links folder opens on it, under the link
+    assert _tools(s).folder._impl.props.expand_by_default
+    assert "Not applied from the link" in str(_tools(s).note.content)
+    assert "q=-1" in str(_tools(s).note.content)
     assert s.wind.settings.alpha == 2.0 and s.wind.settings.q == 0.001  # q kept its value
     assert s.wind.settings.bin_ft == 500.0 and s.mass.settings.seed == 4
     assert s.mass.settings.particles == 1000 and s.mass.settings.noise_model == "auto"

@@ -150,6 +150,7 @@ class LearnTab:
         with self.guard.writing():
             q, c = self._question(), self.controls
             c.question_text.content = f"**{q.prompt}**"
+            c.question.hint = q.prompt  # the whole question on hover of a cut label
             self._choice_of = {"?": None} | {f"{chr(65 + i)}. {ch}": i
                                              for i, ch in enumerate(q.choices)}
             c.answer.options = tuple(self._choice_of)
