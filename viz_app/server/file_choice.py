@@ -3,7 +3,7 @@ filter measures distances from.
 
 - *Flight file*: the server's files (the ``--flight`` file and the bundled samples) and the
   files this tab uploaded; picking one rebuilds the tab on it.
-- *Upload a flight file*: read by the core with its limits (:mod:`viz_app.server.flight_library`); a
+- *Upload a flight file*: read by the core with its limits (:mod:`viz_app.shared.flight_library`); a
   refused file leaves the tab on its file with the core's one-line error as a notification.
 - *Own track*: a ground station at the file's reference point, or any aircraft of the file. It
   sets d in R = R_alt + α·d (eq. 10 of the wind paper); changing it reruns the wind filter for
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import viser
 
 from core import file_cap
-from viz_app.server.flight_library import GROUND, UPLOAD_CAP, FlightLibrary, safe_file_name
+from viz_app.shared.flight_library import GROUND, UPLOAD_CAP, FlightLibrary, safe_file_name
 from viz_app.tabs.mass.choice import aircraft_labels
 
 if TYPE_CHECKING:

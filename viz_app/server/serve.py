@@ -24,7 +24,6 @@ from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flig
 from viz_app.scene.terminal import aim_camera
 from viz_app.server.classroom import Classroom
 from viz_app.server.file_choice import FileChoice
-from viz_app.server.flight_library import FlightLibrary
 from viz_app.server.links import (
     LEAD,
     Handshakes,
@@ -48,6 +47,7 @@ from viz_app.server.view_state import ViewState, decode
 from viz_app.server.view_tools import FileLink, ViewTools
 from viz_app.session.session import AppData, Session
 from viz_app.shared.app_data import TAB_PARTICLES
+from viz_app.shared.flight_library import FlightLibrary
 from viz_app.shared.own_track_args import own_track_from_args
 
 log = logging.getLogger("viz_app")

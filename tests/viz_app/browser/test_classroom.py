@@ -103,7 +103,7 @@ def test_deep_link_restores_its_view() -> None:
             # the link of this view, in the page, says the same (on the Mass tab now)
             page.get_by_role("tab", name="Mass", exact=True).click()
             wait_until(lambda: s.tools.tab.current == "Mass", timeout=WAIT_S)
-            page.get_by_text("Link and presets", exact=True).click()
+            # the links folder is open: the tab opened on a link
             page.get_by_role("button", name="Link to this view", exact=True).click()
             wait_until(lambda: "tab=mass" in _link_in_page(page), timeout=WAIT_S)
             for part in ("t=600", "alpha=2.5", "bin=1000", "seed=7", "lesson=wind-s-and-k"):

@@ -121,7 +121,7 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             # Wind tab: the NIS plot and its numbers are in the page
             numbers = _show(page, "Log-likelihood of these settings")
             assert f"{s.wind.estimate.log_likelihood:,.1f}" in numbers.inner_text()
-            _show(page, "NIS/m per second (")
+            _show(page, "NIS/m per second, 5-min mean")
             page.screenshot(path=str(out.with_name(out.stem + "_nis.png")), clip=PANEL)
 
             # Mass tab: the evidence of n1–n4 after the run

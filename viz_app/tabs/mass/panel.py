@@ -287,7 +287,7 @@ class MassPanel:
             note = self._add_posterior(fig)
         mt, et = truth.get("mass_kg"), truth.get("eta")
         if mt is not None and et is not None:
-            fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers",
+            fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers", name="truth",
                                      marker=dict(symbol="x", size=12, color="#d62728"),
                                      hovertemplate="truth<extra></extra>"))
         # the collapse state: the ESS and how many ancestors the shown particles descend from
@@ -303,8 +303,9 @@ class MassPanel:
             if out is not None:
                 fig.add_trace(out[0])
                 state += f"; {out[1]:,} outside the axes, drawn at the edge (▲)"
+        dense = "; grey: the density of all" if len(m) > CLOUD_CAP else ""
         fig.update_layout(title_text=f"Particles (m, η)<br><sup>{len(keep):,} of {snap.n:,} "
-                                     f"shown, {state}; colour: weight{note}</sup>")
+                                     f"shown, {state}; colour: weight{dense}{note}</sup>")
         return fig
 
     def _add_posterior(self, fig: go.Figure) -> str:

@@ -13,7 +13,7 @@ import pytest
 
 from core import FlightDataError, ParameterError
 from tests.conftest import SAMPLES
-from viz_app.server.flight_library import (
+from viz_app.shared.flight_library import (
     GROUND,
     MAX_UPLOADS_PER_OWNER,
     FlightLibrary,
