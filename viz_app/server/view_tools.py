@@ -108,9 +108,7 @@ class ViewTools:
                 view = view.merged(lead_view.without("file") if self.lead else lead_view)
         errors = self.refused = self._errors + self._apply(view)
         if errors:
-            s.notify("Not all of the link applied", "; ".join(errors))
-            if not self.closed:  # kept in sight under the link, after the notice closes
-                self.note.content = "*Not applied from the link:* " + "; ".join(errors)
+            self._refused_note("Not all of the link applied", errors)
         if not self.closed:
             self.show_link()
 
@@ -133,9 +131,13 @@ class ViewTools:
         """Put ``view`` on the tab, with a notice of what it refused."""
         errors = self.refused = self._apply(view)
         if errors:
-            self.s.notify("Not all of the view applied", "; ".join(errors))
-            if not self.closed:  # kept in sight under the link, after the notice closes
-                self.note.content = "*Not applied from the link:* " + "; ".join(errors)
+            self._refused_note("Not all of the view applied", errors)
+
+    def _refused_note(self, title: str, errors: list[str]) -> None:
+        """A notice of what a link refused, kept in sight under the link after it closes."""
+        self.s.notify(title, "; ".join(errors))
+        if not self.closed:
+            self.note.content = "*Not applied from the link:* " + "; ".join(errors)
 
     def view(self) -> ViewState:
         """This tab's view now."""

@@ -1,32 +1,19 @@
 """What a person sees of each plot in the page: text cut by the plot's box, a hover legend of
 "--" values, a plot without a key; and where the tabs and the first plot sit in the window.
 
-uPlot draws its texts on a canvas: ``INIT_JS`` (installed before the page loads) records each
-``fillText`` with its font size and baseline, so a tick label cut at the canvas' top is found
-too. plotly draws SVG: its title, tick and legend texts are compared with the plot's box.
+uPlot draws its texts on a canvas: ``plot_probe.INIT_JS`` (installed before the page loads)
+records each ``fillText`` with its font size and baseline, so a tick label cut at the canvas'
+top is found too. plotly draws SVG: its title, tick and legend texts are compared with the
+plot's box.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-INIT_JS = """(() => {
-  const P = CanvasRenderingContext2D.prototype;
-  const fill = P.fillText, clear = P.clearRect;
-  const texts = new WeakMap(); window.__panelTexts = texts;
-  P.clearRect = function (x, y, w, h) {
-    if (this.canvas && x <= 0 && y <= 0 && w >= this.canvas.width - 1) texts.set(this.canvas, []);
-    return clear.apply(this, arguments); };
-  P.fillText = function (text, x, y) {
-    const c = this.canvas;
-    if (c && c.closest && c.closest('.uplot')) {
-      const m = this.getTransform(); const list = texts.get(c) || []; texts.set(c, list);
-      const px = parseFloat((this.font.match(/([\\d.]+)px/) || [0, 10])[1]);
-      list.push({text: String(text), x: m.a * x + m.c * y + m.e, y: m.b * x + m.d * y + m.f,
-                 w: this.measureText(String(text)).width, h: px, align: this.textAlign,
-                 base: this.textBaseline, rotated: m.b !== 0 || m.c !== 0}); }
-    return fill.apply(this, arguments); };
-})();"""
+from tests.viz_app.browser.plot_probe import INIT_JS
+
+__all__ = ["INIT_JS", "plots", "tabs_top"]
 
 PLOTS_JS = """() => {
  const out = [];
@@ -35,7 +22,7 @@ PLOTS_JS = """() => {
    if (!shown(u)) continue;
    const c = u.querySelector('canvas'), t = u.querySelector('.u-title'), probs = [];
    if (t && t.scrollWidth > t.clientWidth + 1) probs.push('title cut: ' + t.textContent);
-   for (const x of (window.__panelTexts.get(c) || [])) {
+   for (const x of (window.__uplotTexts.get(c) || [])) {
      if (x.rotated || !x.text.trim()) continue;
      const left = x.align === 'right' ? x.x - x.w : x.align === 'center' ? x.x - x.w / 2 : x.x;
      const top = x.base === 'middle' ? x.y - x.h / 2

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 # Each uPlot canvas keeps the texts of its last full redraw (a clearRect of the whole canvas
-# starts a new one).
+# starts a new one), with their font size (px) and baseline.
 INIT_JS = """(() => {
   const P = CanvasRenderingContext2D.prototype;
   const fill = P.fillText, clear = P.clearRect;
@@ -27,9 +27,10 @@ INIT_JS = """(() => {
     if (c && c.closest && c.closest('.uplot')) {
       const m = this.getTransform();
       const list = texts.get(c) || []; texts.set(c, list);
+      const px = parseFloat((this.font.match(/([\\d.]+)px/) || [0, 10])[1]);
       list.push({text: String(text), x: m.a * x + m.c * y + m.e, y: m.b * x + m.d * y + m.f,
-                 w: this.measureText(String(text)).width, align: this.textAlign,
-                 rotated: m.b !== 0 || m.c !== 0});
+                 w: this.measureText(String(text)).width, h: px, align: this.textAlign,
+                 base: this.textBaseline, rotated: m.b !== 0 || m.c !== 0});
     }
     return fill.apply(this, arguments);
   };
