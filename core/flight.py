@@ -51,6 +51,7 @@ from core.errors import FlightDataError, count_dropped
 from core.flight_files import FRAME_COLUMNS, REQUIRED, read_bytes, read_csv, read_json_lines
 from core.geo import to_enu
 from core.limits import UNIX_S_MAX
+from core.time_outliers import far_from_rest
 from core.units import FPM, FT, KT
 
 OPTIONAL_TEXT = ("callsign", "typecode", "temperature_source")
@@ -93,6 +94,8 @@ OPENSKY = {
     "callsign": ("callsign", None),
     "onground": ("onground", None),
 }
+# rows set aside by core.time_outliers, under this reason
+FAR_IN_TIME = "far in time from the rest of the file"
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
 
@@ -325,6 +328,32 @@ def _unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
     return t
 
 
+def _set_aside_far_times(table: pd.DataFrame, keep: pd.Series, lines: pd.Series,
+                         dropped: dict[str, int], notes: list[str]) -> None:
+    """Rows far in time from the rest (:mod:`core.time_outliers`) set aside, counted and named
+    in a note (their lines and times, and the span the rest lies in)."""
+    rows = np.flatnonzero(keep.to_numpy())
+    t = table["timestamp"].to_numpy(dtype=float)[rows]
+    aside, first, last = far_from_rest(t)
+    n = int(aside.sum())
+    if n == 0:
+        return
+    count_dropped(dropped, FAR_IN_TIME, n)
+    keep.iloc[rows[aside]] = False
+    line = lines.to_numpy()
+    named = ", ".join((f"line {int(line[r])} at " if line[r] else "") + _utc(tr)
+                      for r, tr in zip(rows[aside][:3], t[aside][:3], strict=True))
+    more = f" and {n - 3} more" if n > 3 else ""
+    end = _utc(last)
+    if end[:10] == _utc(first)[:10]:
+        end = end[11:]
+    notes.append(f"far in time: {named}{more} (the rest lies within {_utc(first)} - {end})")
+
+
+def _utc(t: float) -> str:
+    return pd.Timestamp(t, unit="s", tz="UTC").strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
 def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
            notes: list[str]) -> pd.DataFrame:
     table = table.copy(deep=False)  # new columns replace, never overwrite, the caller's
@@ -356,6 +385,7 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
         reject("timestamp not finite", pd.Series(np.isinf(t), index=table.index), "timestamp")
         reject("timestamp out of range [1970, 2100)",
                pd.Series((t < 0.0) | (t >= UNIX_S_MAX), index=table.index), "timestamp")
+    _set_aside_far_times(table, keep, lines, dropped, notes)
     icao, valid = _clean_icao24(table["icao24"])
     reject("icao24 not 6 hex digits", ~valid, "icao24")
     table["icao24"] = icao

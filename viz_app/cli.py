@@ -16,6 +16,7 @@ from typing import NoReturn
 from core import FlightDataError, ParameterError, limit_blas_threads, write_output
 
 EXIT_BAD_INPUT = 2
+EXIT_OUT_OF_MEMORY = 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -139,6 +140,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (FlightDataError, ParameterError) as exc:
         print(f"viz-app: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError:
+        # the readers and filters keep to the budget in docs/data.md; this is the last guard
+        print("viz-app: error: out of memory: the input or the settings need more memory "
+              "than this machine has (see the memory budget in the docs' flight data page)",
+              file=sys.stderr)
+        return EXIT_OUT_OF_MEMORY
     except KeyboardInterrupt as exc:
         print(f"viz-app: interrupted{f': {exc}' if str(exc) else ''}", file=sys.stderr)
         return 130

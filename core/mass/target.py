@@ -26,6 +26,7 @@ from core.mass.segment import (
     MIN_CLIMB_FPM,
     MIN_LENGTH_S,
 )
+from core.timegrid import EMPTY_GAP_S
 from core.units import FPM, FT, KT
 
 _PAD = 5  # NaN seconds after each aircraft: the half-width of the track and median windows
@@ -38,27 +39,38 @@ class _Seconds:
         # reports sorted by (aircraft, time), stable: the per-aircraft path's mergesort
         order = np.lexsort((t, codes))
         self.order, self.codes, self.t = order, codes[order], t[order]
-        starts = np.searchsorted(self.codes, np.arange(n_aircraft + 1))
-        seen = starts[1:] > starts[:-1]
-        tmin = np.full(n_aircraft, np.nan)
-        tmax = np.full(n_aircraft, np.nan)
-        tmin[seen] = self.t[starts[:-1][seen]]
-        tmax[seen] = self.t[starts[1:][seen] - 1]
-        first = np.where(seen, np.ceil(tmin), 0.0)
-        length = np.where(seen, np.maximum(np.floor(tmax) - first + 1.0, 0.0), 0.0)
-        length = length.astype(np.int64)
+        # each aircraft's grid is timegrid.seconds_grid of its reports: whole seconds, except
+        # that a gap longer than EMPTY_GAP_S keeps one second (no allocation per second of
+        # the span between a stray report and the rest)
+        t_ok = self.t
+        new_piece = np.ones(t_ok.size, dtype=bool)
+        new_piece[1:] = (self.codes[1:] != self.codes[:-1]) | (np.diff(t_ok) > EMPTY_GAP_S)
+        head = np.flatnonzero(new_piece)
+        tail = np.r_[head[1:] - 1, t_ok.size - 1].astype(np.int64)
+        piece_ac = self.codes[head]
+        piece_first = np.ceil(t_ok[head])
+        piece_len = np.maximum(np.floor(t_ok[tail]) - piece_first + 1.0, 0.0).astype(np.int64)
+        followed = np.zeros(head.size, dtype=bool)
+        followed[:-1] = piece_ac[1:] == piece_ac[:-1]
+        piece_len += followed  # the gap's one second, after the piece
+        length = np.bincount(piece_ac, weights=piece_len, minlength=n_aircraft).astype(np.int64)
         self.length = length
         self.block = np.concatenate([[0], np.cumsum(length + _PAD)])  # block starts
         size = int(self.block[-1])
         self.size = size
         self.aircraft = np.full(size, -1, dtype=np.int64)  # -1: padding
         self.grid = np.full(size, np.nan)
-        for_row = np.repeat(np.arange(n_aircraft), length)
-        offset = np.arange(for_row.size) - np.repeat(np.cumsum(length) - length, length)
-        rows = self.block[for_row] + offset
+        # a piece's place in its aircraft's block: the lengths of the pieces before it
+        before = np.cumsum(piece_len) - piece_len
+        first_of_ac = np.searchsorted(piece_ac, piece_ac)  # pieces are sorted by aircraft
+        piece_at = self.block[piece_ac] + before - before[first_of_ac]
+        of_piece = np.repeat(np.arange(head.size), piece_len)
+        offset = np.arange(of_piece.size) - np.repeat(before, piece_len)
+        rows = piece_at[of_piece] + offset
+        for_row = piece_ac[of_piece]
         self.rows = rows  # positions of the real seconds
         self.aircraft[rows] = for_row
-        self.grid[rows] = first[for_row] + offset
+        self.grid[rows] = piece_first[of_piece] + offset
         # integer search keys: aircraft·span + second (exact for any timestamps)
         base = np.floor(np.nanmin(self.t)) if self.t.size else 0.0
         self.base = base

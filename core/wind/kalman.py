@@ -151,7 +151,8 @@ class JointRun:
         self.t, self.alt_ft, self.d_nm = t, alt_ft, d_nm
         self.Y = np.asarray(Y, dtype=float).reshape(len(t), len(channels))
         self.X0 = np.asarray(X0, dtype=float).reshape(bins.n, len(channels))
-        self.C = bins.c_matrix(alt_ft)  # eq. (6)-(7), one row per observation
+        # eq. (6)-(7): C's two weights per observation; its dense rows are made per second
+        self._ci, self._cw = bins.weights(alt_ft)
         self.r = params.r_alt + params.alpha * d_nm  # eq. (10)-(11), in the base unit
         k_obs = np.floor(t - self.t0).astype(np.int64)
         self.k_steps, starts = np.unique(k_obs, return_index=True)
@@ -168,8 +169,12 @@ class JointRun:
         self._z = np.empty((len(t), F))
         self._diag_l = np.empty(len(t))
         self.bias_prior = np.zeros((len(t), F))  # the prior bias of each report's aircraft
-        self._E: list[NDArray[np.float64]] = []  # per update step: [C P | e] of the bins
-        self._S: list[NDArray[np.float64]] = []  # per update step: S, eq. (13)
+        # per update step, [C P | e] of the bins and S (eq. 13), kept only with bias slots (the
+        # bins' prior alone cannot give them back); without, :meth:`step_terms` recomputes them
+        # from the stored posteriors, so memory does not grow with the square of the reports
+        # in a second (10⁶ reports of 400 aircraft: 1.6 GB of S)
+        self._E: list[NDArray[np.float64]] = []
+        self._S: list[NDArray[np.float64]] = []
         self._run()
         scale = np.array([c for c, _ in channels])
         m = self.m_steps.astype(float)
@@ -191,11 +196,6 @@ class JointRun:
         M[:n, N:] = -self.X0
         if slots is not None:
             M[n:N, n:N] = np.eye(B) * p.bias_var  # stationary prior of every bias slot
-            C = np.zeros((len(self.t), N))
-            C[:, :n] = self.C
-            C[np.arange(len(self.t)), n + slots.slot] = 1.0  # y = C x + b_aircraft + v
-        else:
-            C = self.C
         # A writable view of P's diagonal inside M, for eq. (12) without fancy indexing.
         p_diag = np.lib.stride_tricks.as_strided(M, shape=(n,), strides=((N + F + 1) * 8,))
         Y, r, bounds = self.Y, self.r, self.bounds.tolist()
@@ -208,7 +208,7 @@ class JointRun:
             if slots is not None:
                 slots.predict(M, n, k - k_prev, s, p.bias_var, p.bias_tau_s)
             lo, hi = bounds[s], bounds[s + 1]
-            Cs = C[lo:hi]
+            Cs = self.c_rows(lo, hi, N)
             T = np.dot(Cs, M)  # [C P | -C x]: eq. (8) with the sign of M
             if B:
                 self.bias_prior[lo:hi] = -np.dot(Cs[:, n:], M[n:N, N:])
@@ -242,11 +242,55 @@ class JointRun:
                     Ms[s, :, :n] = M[:n, :n]
                     Ms[s, :, n:] = M[:n, N:]
                     E_list.append(np.hstack([T[:, :n], T[:, N:]]))
+                    S_list.append(S)
                 else:
                     Ms[s] = M
-                    E_list.append(T)
-                S_list.append(S)
             k_prev = k
+
+    def c_rows(self, lo: int, hi: int, width: int | None = None) -> NDArray[np.float64]:
+        """Dense rows lo..hi of C (eq. 6), ``width`` columns: the bins, then (with bias slots)
+        a 1 in each report's aircraft slot (y = C x + b_aircraft + v)."""
+        n = self.bins.n
+        m = hi - lo
+        c = np.zeros((m, n if width is None else width))
+        rows = np.arange(m)
+        i, w = self._ci[lo:hi], self._cw[lo:hi]
+        c[rows, i] = 1.0 - w
+        c[rows, i + 1] = w
+        if self.slots is not None and c.shape[1] > n:
+            c[rows, n + self.slots.slot[lo:hi]] = 1.0
+        return c
+
+    def step_terms(self, s: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``[C P | e]`` of the bins and S = C P Cᵀ + R (eq. 8-13) of update step s, as the
+        pass computed them: stored with bias slots, else recomputed from the posterior of
+        step s - 1 plus Q over the seconds between (eq. 12)."""
+        if self.slots is not None:
+            return self._E[s], self._S[s]
+        n, q = self.bins.n, self.params.q
+        F = len(self.channels)
+        if s > 0:
+            M = self.Ms[s - 1].copy()
+            k_prev = int(self.k_steps[s - 1])
+        else:
+            M = np.zeros((n, n + F))
+            M[:, :n] = np.eye(n) * self.params.p0
+            M[:, n:] = -self.X0
+            k_prev = -1
+        diag = np.arange(n)
+        M[diag, diag] += (int(self.k_steps[s]) - k_prev) * q  # eq. (12)
+        lo, hi = int(self.bounds[s]), int(self.bounds[s + 1])
+        Cs = self.c_rows(lo, hi)
+        T = np.dot(Cs, M)
+        T[:, n:] += self.Y[lo:hi]
+        for f, (_, wrap) in enumerate(self.channels):
+            if wrap:
+                e = T[:, n + f]
+                np.remainder(e + 180.0, 360.0, out=e)
+                e -= 180.0
+        S = np.dot(T[:, :n], Cs.T)
+        S.flat[:: hi - lo + 1] += self.r[lo:hi]
+        return T, S
 
 
 class WindFilterRun:
@@ -346,8 +390,8 @@ class WindFilterRun:
                 alt_ft=empty, y=empty, d_nm=empty, C=np.zeros((0, n)), y_hat=empty, e=empty,
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
         lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
-        C = self.joint.C[lo:hi]
-        T, S = self.joint._E[s], self.joint._S[s]
+        C = self.joint.c_rows(lo, hi)
+        T, S = self.joint.step_terms(s)
         K = np.linalg.solve(S, T[:, :n]).T  # eq. (14): P Cᵀ S⁻¹ (S symmetric)
         return WindSnapshot(
             k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),

@@ -35,7 +35,7 @@ def _filterpy_loop(bins, params, t, alt, y, d, x0, t0):
     kf.F = np.eye(n)
     kf.Q = np.eye(n) * params.q
     k_obs = np.floor(t - t0).astype(int)
-    out = []
+    out, terms = [], {}
     for k in range(k_obs[-1] + 1):
         kf.predict()
         sel = k_obs == k
@@ -43,7 +43,9 @@ def _filterpy_loop(bins, params, t, alt, y, d, x0, t0):
             H = bins.c_matrix(alt[sel])
             R = np.diag(params.r_alt + params.alpha * d[sel])
             kf.update(y[sel].reshape(-1, 1), R=R, H=H)
+            terms[k] = (kf.S.copy(), kf.K.copy(), kf.y.ravel().copy())
         out.append((kf.x.ravel().copy(), kf.P.copy()))
+    _filterpy_loop.terms = terms  # type: ignore[attr-defined]
     return out
 
 
@@ -62,6 +64,13 @@ def test_equals_filterpy_on_random_sequences(seed):
         snap = run.snapshot(k)
         np.testing.assert_allclose(snap.x, x_ref, rtol=0, atol=1e-9)
         np.testing.assert_allclose(snap.P, P_ref, rtol=0, atol=1e-9)
+        if k in _filterpy_loop.terms:  # S, K and e of eq. (9), (13), (14), rebuilt on request
+            S_ref, K_ref, e_ref = _filterpy_loop.terms[k]
+            np.testing.assert_allclose(snap.S, S_ref, rtol=1e-10, atol=1e-9)
+            np.testing.assert_allclose(snap.K, K_ref, rtol=1e-8, atol=1e-9)
+            np.testing.assert_allclose(snap.e, e_ref, rtol=0, atol=1e-9)
+        else:
+            assert snap.S.shape == (0, 0)
         x_fast, var_fast = run.state_at(k)
         np.testing.assert_allclose(x_fast, x_ref, atol=1e-9)
         np.testing.assert_allclose(var_fast, np.diag(P_ref), atol=1e-9)
@@ -168,3 +177,27 @@ def test_joint_run_equals_separate_filters():
             np.testing.assert_allclose(a.P, b.P, atol=1e-9 * max(1.0, np.abs(b.P).max()))
             np.testing.assert_allclose(a.K, b.K, atol=1e-12)
             np.testing.assert_allclose(a.e, b.e, atol=1e-9)
+
+
+def test_memory_grows_with_the_reports_not_their_square_per_second():
+    # 4,000 reports: 400 a second for 10 s against 20 a second for 200 s. Keeping each
+    # second's S (m × m) would cost 13 MB against 0.6 MB; the run keeps P per second only
+    import tracemalloc
+
+    rng = np.random.default_rng(1)
+    bins = AltitudeBins(500.0, 10000.0)
+    params = WindFilterParams(r_alt=4.0, alpha=0.2, q=0.01, p0=100.0)
+    x0 = power_law(bins.altitude_ft, 8.0, 1500.0)
+    peaks = {}
+    for per_second in (20, 400):
+        seconds = 4000 // per_second
+        t = 1000.0 + np.repeat(np.arange(seconds), per_second) + 0.5
+        alt = rng.uniform(0, 10000.0, t.size)
+        y, d = rng.normal(10, 3, t.size), rng.uniform(0, 20, t.size)
+        tracemalloc.start()
+        run = WindFilterRun(bins, params, t, alt, y, d, x0, t0=1000.0)
+        peaks[per_second] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert run.snapshot(seconds - 1).S.shape == (per_second, per_second)
+    # the second of 400 reports needs its S (1.3 MB) while it is computed, not for ever
+    assert peaks[400] < 1.5 * peaks[20] + (3 << 20), peaks

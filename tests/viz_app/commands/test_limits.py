@@ -75,3 +75,16 @@ def test_every_limit_refuses_its_edges_and_accepts_inside():
         assert lim.problem(lim.lo - 1) is not None
         mid = (lim.lo + lim.hi) / 2
         assert lim.problem(round(mid) if lim.integer else mid) is None
+
+
+def test_memory_exhaustion_ends_in_one_line_not_a_traceback(monkeypatch, capsys):
+    # the last guard behind the readers' budget: whatever stage runs out of memory
+    import core
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(core, "load_flight", exhausted)
+    assert main(["estimate", "--flight", CLIMB]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("viz-app: error: out of memory") and "\n" not in err
