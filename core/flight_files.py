@@ -31,11 +31,13 @@ FRAME_COLUMNS = ("frame", "rawmsg", "msg", "hex", "raw")
 
 
 READ_CHUNK = 1 << 24
+GUNZIP_PIECE = 1 << 20  # text expanded per step: a cap is checked every MiB
 
 
 def read_bytes(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES") -> bytes:
     """The file's bytes (gunzipped), refused before reading when it is not a regular file or
-    over the caps of :data:`core.limits.FILE_CAPS` (``byte_cap``: a further byte cap)."""
+    over the caps of :data:`core.limits.FILE_CAPS` (``byte_cap``: a further byte cap), and
+    while reading as soon as a cap is passed (:class:`_Intake`)."""
     max_bytes, cap = file_cap("VIZ_APP_MAX_BYTES"), "VIZ_APP_MAX_BYTES"
     if file_cap(byte_cap) < max_bytes:
         max_bytes, cap = file_cap(byte_cap), byte_cap
@@ -60,36 +62,95 @@ def read_bytes(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES") -> bytes:
         if size > max_bytes:
             raise FlightDataError(path, f"{size:,} bytes, over the limit of {max_bytes:,} "
                                         f"({cap})")
+        intake = _Intake(path, max_bytes, cap)
         try:
             head = f.read(2)
-            data = _gunzip(path, f, max_bytes, cap) if head == b"\x1f\x8b" else head + f.read()
+            if head == b"\x1f\x8b":
+                _gunzip(path, f, intake)
+            else:
+                intake.add(head)
+                while chunk := f.read(READ_CHUNK):
+                    intake.add(chunk)
         except OSError as exc:
             raise FlightDataError(path, f"cannot read ({exc.strerror or exc})") from None
+    data = intake.bytes()
     if not data.strip():
         raise FlightDataError(path, "file is empty")
     _check_text(path, data[:65536])
-    rows, max_rows = data.count(b"\n"), file_cap("VIZ_APP_MAX_ROWS")
-    if rows > max_rows:
-        raise FlightDataError(path, f"{rows:,} lines, over the limit of {max_rows:,} rows "
-                                    f"(VIZ_APP_MAX_ROWS)")
     return data
 
 
-def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int, cap: str) -> bytes:
-    """Decompress gzip member after member, refusing as soon as the output passes the cap."""
-    out = bytearray()
+# A gzip file whose text is over BOMB_RATIO times its compressed size (past BOMB_MIN_BYTES) is
+# refused as it expands: flight data compresses 4-6 times (the Schiphol hour: 4.1, generated
+# traffic: 5.9); a file of one repeated line, 1,000 times.
+BOMB_RATIO = 100
+BOMB_MIN_BYTES = 64 << 20
+
+
+class _Intake:
+    """The bytes of a file as they arrive, with the caps checked on every piece: the byte cap,
+    the row cap (lines counted as they come), the line-length cap and, for gzip, the ratio of
+    text to compressed bytes. Memory then never holds more than the caps allow."""
+
+    def __init__(self, path: Path, max_bytes: int, cap: str) -> None:
+        self.path, self.max_bytes, self.cap = path, max_bytes, cap
+        self.max_rows = file_cap("VIZ_APP_MAX_ROWS")
+        self.max_line = file_cap("VIZ_APP_MAX_LINE_BYTES")
+        self.pieces: list[bytes] = []
+        self.size = 0
+        self.rows = 0
+        self.line_start = 0  # offset of the current line's first byte
+        self.checked = False  # the first 64 KiB checked as text (a binary file stops there)
+
+    def room(self) -> int:
+        return self.max_bytes + 1 - self.size
+
+    def add(self, piece: bytes, compressed: int = 0) -> None:
+        if not piece:
+            return
+        path = self.path
+        self.pieces.append(piece)
+        self.size += len(piece)
+        if self.size > self.max_bytes:
+            raise FlightDataError(path, f"decompresses to more than {self.max_bytes:,} bytes, "
+                                        f"the limit ({self.cap})" if compressed else
+                                  f"more than {self.max_bytes:,} bytes, the limit ({self.cap})")
+        if compressed and self.size > BOMB_MIN_BYTES and self.size > BOMB_RATIO * compressed:
+            raise FlightDataError(path, f"decompresses to over {BOMB_RATIO} times its size "
+                                        f"({self.size:,} bytes from {compressed:,} so far): a "
+                                        f"compression bomb, not flight data")
+        if not self.checked and self.size >= 65536:
+            _check_text(path, b"".join(self.pieces)[:65536])
+            self.checked = True
+        lines = piece.count(b"\n")
+        self.rows += lines
+        if self.rows > self.max_rows:
+            raise FlightDataError(path, f"more than {self.max_rows:,} lines, the row limit "
+                                        f"(VIZ_APP_MAX_ROWS)")
+        if lines:
+            self.line_start = self.size - (len(piece) - piece.rfind(b"\n") - 1)
+        if self.size - self.line_start > self.max_line:
+            raise FlightDataError(path, f"line {self.rows + 1:,} is longer than "
+                                        f"{self.max_line:,} bytes, the limit "
+                                        f"(VIZ_APP_MAX_LINE_BYTES)", row=None)
+
+    def bytes(self) -> bytes:
+        data = b"".join(self.pieces)
+        self.pieces = []
+        return data
+
+
+def _gunzip(path: Path, f: io.BufferedReader, intake: _Intake) -> None:
+    """Decompress gzip member after member into ``intake``, which refuses as soon as a cap is
+    passed."""
     inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
     pending = b"\x1f\x8b" + f.read(READ_CHUNK)
-    checked = False  # a binary file is refused after its first 64 KiB, not its whole size
+    taken = 0  # compressed bytes the decompressor has taken so far
     try:
         while pending:
-            out += inflate.decompress(pending, max_bytes + 1 - len(out))
-            if len(out) > max_bytes:
-                raise FlightDataError(path, f"decompresses to more than {max_bytes:,} bytes, "
-                                            f"the limit ({cap})")
-            if not checked and len(out) >= 65536:
-                _check_text(path, bytes(out[:65536]))
-                checked = True
+            text = inflate.decompress(pending, min(intake.room(), GUNZIP_PIECE))
+            taken += len(pending) - len(inflate.unconsumed_tail) - len(inflate.unused_data)
+            intake.add(text, max(taken, 1))
             if inflate.unconsumed_tail:
                 pending = inflate.unconsumed_tail
             elif inflate.eof:  # another member may follow
@@ -103,7 +164,6 @@ def _gunzip(path: Path, f: io.BufferedReader, max_bytes: int, cap: str) -> bytes
                     raise FlightDataError(path, "broken gzip file (it ends early)")
     except zlib.error as exc:
         raise FlightDataError(path, f"broken gzip file ({exc})") from None
-    return bytes(out)
 
 
 def _check_text(path: Path, head: bytes) -> None:

@@ -189,6 +189,7 @@ FILE_CAPS: dict[str, FileCap] = {c.name: c for c in (
     FileCap("VIZ_APP_MAX_UPLOAD_BYTES", 64 << 20, "bytes", "size of a file uploaded in the app "
             "(as sent and after gunzip)"),
     FileCap("VIZ_APP_MAX_ROWS", 20_000_000, "rows", "rows of a flight file"),
+    FileCap("VIZ_APP_MAX_LINE_BYTES", 1 << 20, "bytes", "length of one line of a flight file"),
     FileCap("VIZ_APP_MAX_COLUMNS", 200, "columns", "columns of a flight file"),
     FileCap("VIZ_APP_MAX_JSON_DEPTH", 8, "levels", "nesting of a JSON-lines record"),
 )}

@@ -18,6 +18,7 @@ import pytest
 
 from core.errors import FlightDataError
 from core.flight import load_flight
+from core.flight_files import BOMB_MIN_BYTES
 from core.mass.segment import per_second
 from tests.conftest import SAMPLES
 
@@ -138,7 +139,7 @@ def test_row_and_column_caps_apply_before_parsing(tmp_path, monkeypatch):
     monkeypatch.setenv("VIZ_APP_MAX_ROWS", "100")
     with pytest.raises(FlightDataError) as exc:
         load_flight(_write(tmp_path, HEADER + "\n".join(_rows(500)) + "\n"))
-    assert "501 lines, over the limit of 100 rows (VIZ_APP_MAX_ROWS)" in _one_line(exc)
+    assert "more than 100 lines, the row limit (VIZ_APP_MAX_ROWS)" in _one_line(exc)
     monkeypatch.delenv("VIZ_APP_MAX_ROWS")
     wide = HEADER.strip() + "," + ",".join(f"c{i}" for i in range(500_000)) + "\n"
     path = _write(tmp_path, wide + "1,abcdef,52,4,1000" + "," * 500_000 + "\n")
@@ -147,3 +148,62 @@ def test_row_and_column_caps_apply_before_parsing(tmp_path, monkeypatch):
         load_flight(path)
     assert "500,005 columns, over the limit of 200" in _one_line(exc)
     assert time.perf_counter() - t < 10.0  # refused from the header, not parsed for minutes
+
+
+def _gzip_of(path: Path, piece: bytes, total: int, head: bytes = b"") -> Path:
+    """A gzip file of ``head`` then ``piece`` repeated to ``total`` bytes, written in pieces."""
+    with gzip.open(path, "wb", compresslevel=9) as f:
+        f.write(head)
+        block = piece * max(1, (1 << 20) // len(piece))
+        for _ in range(total // len(block)):
+            f.write(block)
+    return path
+
+
+@pytest.mark.parametrize(("shape", "needle", "total", "stop"), [
+    ("one endless field", "line 2 is longer than 1,048,576 bytes", 24 << 20, 1 << 20),
+    ("valid rows", "a compression bomb", 160 << 20, BOMB_MIN_BYTES),
+    ("many members", "a compression bomb", 160 << 20, BOMB_MIN_BYTES),
+    ("one endless JSON line", "line 1 is longer than 1,048,576 bytes", 24 << 20, 1 << 20),
+])
+def test_bombs_are_refused_as_they_expand(tmp_path, shape, needle, total, stop):
+    # text far under the default 4 GiB byte cap: the reader must stop where ``stop`` says
+    path = tmp_path / "bomb.gz"
+    if shape == "one endless field":
+        _gzip_of(path, b"9" * 4096, total, head=HEADER.encode() + b"1717243200,abcdef,")
+    elif shape == "valid rows":
+        _gzip_of(path, b"1717243200,abcdef,52.3,4.7,1000\n", total, head=HEADER.encode())
+    elif shape == "many members":
+        member = gzip.compress(b"1717243200,abcdef,52.3,4.7,1000\n" * 30_000, compresslevel=9)
+        with path.open("wb") as f:
+            f.write(gzip.compress(HEADER.encode()))
+            for _ in range(total // (30_000 * 32)):
+                f.write(member)
+    else:
+        _gzip_of(path, b'"x": 1, ' * 512, total, head=b'{"timestamp": 1717243200, ')
+    assert path.stat().st_size < total / 100
+    tracemalloc.start()
+    t = time.perf_counter()
+    with pytest.raises(FlightDataError) as exc:
+        load_flight(path)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert needle in _one_line(exc)
+    # stopped near ``stop`` (plus one 16 MiB piece of text), not after all of ``total``
+    assert peak < 2 * stop + (20 << 20) < total
+    assert time.perf_counter() - t < 20
+
+
+def test_a_plain_file_of_one_endless_line_is_refused_as_it_is_read(tmp_path):
+    path = tmp_path / "long.csv"
+    with path.open("wb") as f:
+        f.write(HEADER.encode())
+        for _ in range(64):
+            f.write(b"9" * (1 << 20))
+    tracemalloc.start()
+    with pytest.raises(FlightDataError) as exc:
+        load_flight(path)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert "line 2 is longer than 1,048,576 bytes" in _one_line(exc)
+    assert peak < 40 << 20  # one read piece (16 MiB) and the line so far, not 64 MiB
