@@ -36,7 +36,7 @@ def filterpy_loop(run: WindFilterRun) -> None:
         if s is not None:
             lo, hi = run.joint.bounds[s], run.joint.bounds[s + 1]
             kf.update(run.y[lo:hi].reshape(-1, 1), R=np.diag(run.r[lo:hi]),
-                      H=run.joint.C[lo:hi])
+                      H=run.joint.c_rows(lo, hi))
 
 
 def synthetic(hours: float, rate_per_s: float, rng: np.random.Generator):

@@ -294,11 +294,16 @@ def _distinct(column: pd.Series) -> tuple[np.ndarray, pd.Series]:
 
 def _per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Series:
     """``fn`` applied once per distinct value of a text column (a file has few aircraft and
-    many rows), as a ``string`` column of the same index."""
+    many rows), as a categorical column of the same index: one string per distinct value, not
+    per row (10⁶ rows of a text column: 2 MB, not 61 MB). Its categories are sorted, so that
+    sorting by it is sorting by the text."""
     codes, uniques = _distinct(column)
     mapped = fn(uniques).astype("string")
-    values = np.append(mapped.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
-    return pd.Series(pd.array(values[codes], dtype="string"), index=column.index)
+    new_codes, categories = pd.factorize(mapped, sort=True, use_na_sentinel=True)
+    codes = np.where(codes >= 0, np.append(new_codes, -1)[codes], -1)
+    return pd.Series(pd.Categorical.from_codes(codes, categories=pd.Index(categories,
+                                                                           dtype=object)),
+                     index=column.index)
 
 
 def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:
@@ -407,7 +412,9 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
             reject(f"{col} out of range [{lo:g}, {hi:g}]", (parsed < lo) | (parsed > hi), col)
     for col in OPTIONAL_TEXT:
         table[col] = (_per_value(table[col], lambda v: v.astype("string").str.strip())
-                      if col in table else pd.Series(pd.NA, index=table.index, dtype="string"))
+                      if col in table else pd.Series(pd.Categorical.from_codes(
+                          np.full(len(table), -1), categories=pd.Index([], dtype=object)),
+                          index=table.index))
     table["typecode"] = _per_value(table["typecode"], lambda v: v.str.upper())
     table = table[keep].drop(columns="line")
     table = table[list(CANONICAL)]

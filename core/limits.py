@@ -215,3 +215,18 @@ def markdown_table() -> str:
 
 if __name__ == "__main__":
     print(markdown_table())
+
+
+# The memory budget of ``viz-app estimate``: resident memory at its peak, for any input of
+# ``rows`` rows (the readers, the wind filter and the target search keep to it; the mass
+# filter's particles, about BYTES_PER_PARTICLE each, are within it at the default count).
+# benchmarks/bench_large_input.py measures it on files of several shapes.
+MEMORY_BUDGET_PER_MILLION_ROWS = 1.5e9
+# What the row-proportional stages may take per row (the rest of the budget: the imports,
+# about 190 MB, and a million particles, about 220 MB); tests/core/test_memory_budget.py.
+BYTES_PER_ROW = 1000
+
+
+def memory_budget_bytes(rows: int) -> float:
+    """1.5 GB up to 10⁶ rows, linear above."""
+    return MEMORY_BUDGET_PER_MILLION_ROWS * max(1.0, rows / 1e6)

@@ -117,6 +117,9 @@ def _frozen(a: NDArray[np.floating]) -> NDArray[np.float64]:
     return out
 
 
+CHECKPOINT_STEPS = 32  # steps between the kept copies of M (JointRun.replay)
+
+
 class JointRun:
     """Filters that share C, R up to a scale, Q up to the same scale, and P0 likewise.
 
@@ -153,6 +156,7 @@ class JointRun:
         self.X0 = np.asarray(X0, dtype=float).reshape(bins.n, len(channels))
         # eq. (6)-(7): C's two weights per observation; its dense rows are made per second
         self._ci, self._cw = bins.weights(alt_ft)
+        self._cw_low = 1.0 - self._cw
         self.r = params.r_alt + params.alpha * d_nm  # eq. (10)-(11), in the base unit
         k_obs = np.floor(t - self.t0).astype(np.int64)
         self.k_steps, starts = np.unique(k_obs, return_index=True)
@@ -164,17 +168,25 @@ class JointRun:
             self.slots = BiasSlots.assign(np.asarray(aircraft), t, k_obs, self.k_steps)
         self.keep = keep
         F = len(channels)
-        self.Ms = np.empty((len(self.k_steps) if keep else 0, bins.n, bins.n + F))
+        steps = len(self.k_steps) if keep else 0
+        # What a run keeps per second with data is the posterior x and the diagonal of P; the
+        # whole of M = [P | -X] only every CHECKPOINT_STEPS steps, from which any step is
+        # replayed on request (:meth:`replay`): the same operations on the same numbers, so the
+        # same result to the last bit. A run of 10⁶ seconds with data then keeps 0.6 GB, not
+        # 3.9 GB (21 bins) or 82 GB (100 bins); S and [C P | e], m × m per second, are never
+        # kept (10⁶ reports of 400 aircraft: 1.6 GB).
+        self.x_steps = np.empty((steps, bins.n, F))  # X(k|k)
+        self.var_steps = np.empty((steps, bins.n))  # diag P(k|k)
+        self._checkpoints: list[NDArray[np.float64]] = []  # M before step j·CHECKPOINT_STEPS
         # z = L⁻¹ e and diag L of every report (rows of its second), for NIS and log det S
         self._z = np.empty((len(t), F))
         self._diag_l = np.empty(len(t))
-        self.bias_prior = np.zeros((len(t), F))  # the prior bias of each report's aircraft
-        # per update step, [C P | e] of the bins and S (eq. 13), kept only with bias slots (the
-        # bins' prior alone cannot give them back); without, :meth:`step_terms` recomputes them
-        # from the stored posteriors, so memory does not grow with the square of the reports
-        # in a second (10⁶ reports of 400 aircraft: 1.6 GB of S)
-        self._E: list[NDArray[np.float64]] = []
-        self._S: list[NDArray[np.float64]] = []
+        # the prior bias of each report's aircraft (bias slots only; else 0, kept as no rows)
+        self.bias_prior = np.zeros((len(t) if self.slots is not None else 0, F))
+        self._n, self._N = bins.n, self._width
+        self._bounds = self.bounds.tolist()
+        self._wrapped = [f for f, (_, wrap) in enumerate(channels) if wrap]
+        self._row_start = np.arange(int(self.m_steps.max()))
         self._run()
         scale = np.array([c for c, _ in channels])
         m = self.m_steps.astype(float)
@@ -184,114 +196,121 @@ class JointRun:
         self.logdet = logdet[:, None] + m[:, None] * np.log(scale)  # log det (c S)
         self.log_lik = -0.5 * (self.nis + self.logdet + m[:, None] * LOG_2PI)  # log N(e; 0, S)
 
-    def _run(self) -> None:
-        n, q, p = self.bins.n, self.params.q, self.params
-        F = len(self.channels)
-        slots = self.slots
-        B = 0 if slots is None else slots.n_slots
-        N = n + B
-        wrapped = [N + f for f, (_, w) in enumerate(self.channels) if w]
+    @property
+    def _width(self) -> int:
+        """N: the bins, and the bias slots when there are."""
+        return self.bins.n + (0 if self.slots is None else self.slots.n_slots)
+
+    def _initial_m(self) -> NDArray[np.float64]:
+        n, N, F, p = self.bins.n, self._width, len(self.channels), self.params
         M = np.zeros((N, N + F))
         M[:n, :n] = np.eye(n) * p.p0
         M[:n, N:] = -self.X0
-        if slots is not None:
-            M[n:N, n:N] = np.eye(B) * p.bias_var  # stationary prior of every bias slot
-        # A writable view of P's diagonal inside M, for eq. (12) without fancy indexing.
-        p_diag = np.lib.stride_tricks.as_strided(M, shape=(n,), strides=((N + F + 1) * 8,))
-        Y, r, bounds = self.Y, self.r, self.bounds.tolist()
-        Z, diag_l = self._z, self._diag_l
+        if self.slots is not None:
+            M[n:N, n:N] = np.eye(N - n) * p.bias_var  # stationary prior of every bias slot
+        return M
+
+    def _run(self) -> None:
+        n, N = self.bins.n, self._width
+        M = self._initial_m()
         keep = self.keep
-        Ms, E_list, S_list = self.Ms, self._E, self._S
+        x_steps, var_steps = self.x_steps, self.var_steps
+        diag = np.arange(n)
+        p_diag = self._diagonal_view(M)
+        advance = self._advance
         k_prev = -1
         for s, k in enumerate(self.k_steps.tolist()):
-            p_diag += (k - k_prev) * q  # eq. (12), once per second since the last update
-            if slots is not None:
-                slots.predict(M, n, k - k_prev, s, p.bias_var, p.bias_tau_s)
-            lo, hi = bounds[s], bounds[s + 1]
-            Cs = self.c_rows(lo, hi, N)
-            T = np.dot(Cs, M)  # [C P | -C x]: eq. (8) with the sign of M
-            if B:
-                self.bias_prior[lo:hi] = -np.dot(Cs[:, n:], M[n:N, N:])
-            T[:, N:] += Y[lo:hi]  # e = y - C x, eq. (9)
-            for j in wrapped:  # direction: e to [-180, 180)
-                e = T[:, j]
-                np.remainder(e + 180.0, 360.0, out=e)
-                e -= 180.0
-            S = np.dot(T[:, :N], Cs.T)  # eq. (13): C P Cᵀ ...
-            if hi - lo == 1:
-                S += r[lo]  # ... + R(k)
-                sd = np.sqrt(S[0, 0])
-                WZ = T / sd
-                diag_l[lo] = sd
-            else:
-                S.flat[:: hi - lo + 1] += r[lo:hi]  # ... + R(k)
-                L, info = dpotrf(S, lower=1, clean=0)  # S = L Lᵀ
-                if info != 0:
-                    raise np.linalg.LinAlgError("S is not positive definite")
-                WZ, _ = dtrtrs(L, T, lower=1)  # [W | z] = L⁻¹ [C P | e]
-                diag_l[lo:hi] = L.diagonal()
-            W = WZ[:, :N]
-            Z[lo:hi] = WZ[:, N:]
-            # eq. (14)-(16) with K = P Cᵀ S⁻¹ = Wᵀ L⁻¹: (I - K C) P = P - Wᵀ W, whose product
-            # numpy computes as a symmetric rank-m update (exactly symmetric P), and
-            # x + K e = x + Wᵀ z
-            M[:, :N] -= W.T @ W
-            M[:, N:] -= np.dot(W.T, WZ[:, N:])
+            if keep and s % CHECKPOINT_STEPS == 0:
+                self._checkpoints.append(M.copy())
+            advance(M, p_diag, s, k - k_prev)
             if keep:
-                if B:
-                    Ms[s, :, :n] = M[:n, :n]
-                    Ms[s, :, n:] = M[:n, N:]
-                    E_list.append(np.hstack([T[:, :n], T[:, N:]]))
-                    S_list.append(S)
-                else:
-                    Ms[s] = M
+                np.negative(M[:n, N:], out=x_steps[s])
+                var_steps[s] = M[diag, diag]
             k_prev = k
+
+    def _diagonal_view(self, M: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A writable view of P's diagonal inside M, for eq. (12) without fancy indexing."""
+        return np.lib.stride_tricks.as_strided(M, shape=(self.bins.n,),
+                                               strides=((M.shape[1] + 1) * 8,))
+
+    def _advance(self, M: NDArray[np.float64], p_diag: NDArray[np.float64], s: int, gap: int
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Update step s on ``M = [P | -X]`` in place (``p_diag``: the view of its diagonal),
+        ``gap`` seconds after the step before: eq. (12), then (8)-(16). Returns ``[C P | e]``
+        and S (eq. 13) of the step."""
+        n, q, p = self._n, self.params.q, self.params
+        slots = self.slots
+        N = self._N
+        B = N - n
+        p_diag += gap * q  # eq. (12), once per second since the last update
+        if slots is not None:
+            slots.predict(M, n, gap, s, p.bias_var, p.bias_tau_s)
+        lo, hi = self._bounds[s], self._bounds[s + 1]
+        Cs = self.c_rows(lo, hi, N)
+        T = np.dot(Cs, M)  # [C P | -C x]: eq. (8) with the sign of M
+        if B:
+            self.bias_prior[lo:hi] = -np.dot(Cs[:, n:], M[n:N, N:])
+        T[:, N:] += self.Y[lo:hi]  # e = y - C x, eq. (9)
+        for f in self._wrapped:  # direction: e to [-180, 180)
+            e = T[:, N + f]
+            np.remainder(e + 180.0, 360.0, out=e)
+            e -= 180.0
+        S = np.dot(T[:, :N], Cs.T)  # eq. (13): C P Cᵀ ...
+        r = self.r
+        if hi - lo == 1:
+            S += r[lo]  # ... + R(k)
+            sd = np.sqrt(S[0, 0])
+            WZ = T / sd
+            self._diag_l[lo] = sd
+        else:
+            S.flat[:: hi - lo + 1] += r[lo:hi]  # ... + R(k)
+            L, info = dpotrf(S, lower=1, clean=0)  # S = L Lᵀ
+            if info != 0:
+                raise np.linalg.LinAlgError("S is not positive definite")
+            WZ, _ = dtrtrs(L, T, lower=1)  # [W | z] = L⁻¹ [C P | e]
+            self._diag_l[lo:hi] = L.diagonal()
+        W = WZ[:, :N]
+        self._z[lo:hi] = WZ[:, N:]
+        # eq. (14)-(16) with K = P Cᵀ S⁻¹ = Wᵀ L⁻¹: (I - K C) P = P - Wᵀ W, whose product
+        # numpy computes as a symmetric rank-m update (exactly symmetric P), and
+        # x + K e = x + Wᵀ z
+        M[:, :N] -= W.T @ W
+        M[:, N:] -= np.dot(W.T, WZ[:, N:])
+        return T, S
+
+    def replay(self, s: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                      NDArray[np.float64], NDArray[np.float64]]:
+        """Step s again from the checkpoint before it: M before its eq. (12), M after its
+        update (bins only: n × (n + F)), and its ``[C P | e]`` (bins' columns) and S."""
+        if not self.keep:
+            raise ValueError("a run made with keep=False keeps no states to replay")
+        j = s // CHECKPOINT_STEPS
+        M = self._checkpoints[j].copy()
+        first = j * CHECKPOINT_STEPS
+        k_prev = int(self.k_steps[first - 1]) if first > 0 else -1
+        ks = self.k_steps.tolist()
+        p_diag = self._diagonal_view(M)
+        for u in range(first, s):
+            self._advance(M, p_diag, u, ks[u] - k_prev)
+            k_prev = ks[u]
+        before = M.copy()
+        T, S = self._advance(M, p_diag, s, ks[s] - k_prev)
+        n, N = self.bins.n, self._width
+        keep_cols = np.r_[0:n, N:M.shape[1]]
+        return before[:n][:, keep_cols], M[:n][:, keep_cols], T[:, keep_cols], S
 
     def c_rows(self, lo: int, hi: int, width: int | None = None) -> NDArray[np.float64]:
         """Dense rows lo..hi of C (eq. 6), ``width`` columns: the bins, then (with bias slots)
         a 1 in each report's aircraft slot (y = C x + b_aircraft + v)."""
-        n = self.bins.n
-        m = hi - lo
-        c = np.zeros((m, n if width is None else width))
-        rows = np.arange(m)
-        i, w = self._ci[lo:hi], self._cw[lo:hi]
-        c[rows, i] = 1.0 - w
-        c[rows, i + 1] = w
-        if self.slots is not None and c.shape[1] > n:
-            c[rows, n + self.slots.slot[lo:hi]] = 1.0
-        return c
-
-    def step_terms(self, s: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``[C P | e]`` of the bins and S = C P Cᵀ + R (eq. 8-13) of update step s, as the
-        pass computed them: stored with bias slots, else recomputed from the posterior of
-        step s - 1 plus Q over the seconds between (eq. 12)."""
-        if self.slots is not None:
-            return self._E[s], self._S[s]
-        n, q = self.bins.n, self.params.q
-        F = len(self.channels)
-        if s > 0:
-            M = self.Ms[s - 1].copy()
-            k_prev = int(self.k_steps[s - 1])
-        else:
-            M = np.zeros((n, n + F))
-            M[:, :n] = np.eye(n) * self.params.p0
-            M[:, n:] = -self.X0
-            k_prev = -1
-        diag = np.arange(n)
-        M[diag, diag] += (int(self.k_steps[s]) - k_prev) * q  # eq. (12)
-        lo, hi = int(self.bounds[s]), int(self.bounds[s + 1])
-        Cs = self.c_rows(lo, hi)
-        T = np.dot(Cs, M)
-        T[:, n:] += self.Y[lo:hi]
-        for f, (_, wrap) in enumerate(self.channels):
-            if wrap:
-                e = T[:, n + f]
-                np.remainder(e + 180.0, 360.0, out=e)
-                e -= 180.0
-        S = np.dot(T[:, :n], Cs.T)
-        S.flat[:: hi - lo + 1] += self.r[lo:hi]
-        return T, S
-
+        n = self._n
+        width = n if width is None else width
+        c = np.zeros((hi - lo) * width)
+        flat = self._row_start[: hi - lo] * width + self._ci[lo:hi]  # (row, i), row-major
+        c[flat] = self._cw_low[lo:hi]
+        c[flat + 1] = self._cw[lo:hi]
+        if self.slots is not None and width > n:
+            c[self._row_start[: hi - lo] * width + n + self.slots.slot[lo:hi]] = 1.0
+        return c.reshape(hi - lo, width)
 
 class WindFilterRun:
     """A whole run of one filter over time-ordered observations (one channel of a JointRun).
@@ -317,8 +336,7 @@ class WindFilterRun:
         self.y = joint.Y[:, channel]
         self.x0 = joint.X0[:, channel]
         self.r = joint.r * self.scale
-        n = joint.bins.n
-        self.xs = -joint.Ms[:, :, n + channel]  # posterior x of each update step
+        self.xs = joint.x_steps[:, :, channel]  # posterior x of each update step
 
     @classmethod
     def channels_of(cls, joint: JointRun, params: list[WindFilterParams]) -> list[WindFilterRun]:
@@ -340,9 +358,6 @@ class WindFilterRun:
         """The run's mean NIS/m, share inside the 95 % bounds and total log-likelihood."""
         return self.innovations().summary()
 
-    def _P(self, s: int) -> NDArray[np.float64]:
-        return self.joint.Ms[s, :, : self.bins.n] * self.scale
-
     # --- reading the run ---------------------------------------------------------------------
 
     def _last_update(self, k: int) -> int:
@@ -360,9 +375,8 @@ class WindFilterRun:
         s = np.searchsorted(self.k_steps, k, side="right") - 1
         before = s < 0
         sc = np.maximum(s, 0)
-        n = self.bins.n
         x = self.xs[sc].copy()
-        var = np.diagonal(self.joint.Ms[sc, :, :n], axis1=1, axis2=2) * self.scale
+        var = self.joint.var_steps[sc] * self.scale
         gap = (k - self.k_steps[sc]).astype(float)
         var = var + gap[:, None] * self.params.q
         x[before] = self.x0
@@ -377,8 +391,12 @@ class WindFilterRun:
         s = self._last_update(k)
         has_data = s >= 0 and int(self.k_steps[s]) == k
         prev = s - 1 if has_data else s
+        if s >= 0:  # the step replayed from its checkpoint: M before and after, e and S
+            before, after, T, S = self.joint.replay(s)
         if prev >= 0:
-            x_prev, P_prev, k_prev = self.xs[prev], self._P(prev), int(self.k_steps[prev])
+            M_prev = before if has_data else after
+            x_prev, P_prev = self.xs[prev], M_prev[:, :n] * self.scale
+            k_prev = int(self.k_steps[prev])
         else:
             x_prev, P_prev, k_prev = self.x0, np.eye(n) * self.params.p0, -1
         P_prior = P_prev + np.eye(n) * (k - k_prev) * q  # eq. (12)
@@ -391,14 +409,14 @@ class WindFilterRun:
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
         lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
         C = self.joint.c_rows(lo, hi)
-        T, S = self.joint.step_terms(s)
         K = np.linalg.solve(S, T[:, :n]).T  # eq. (14): P Cᵀ S⁻¹ (S symmetric)
         return WindSnapshot(
             k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
-            x=_frozen(self.xs[s]), P=_frozen(self._P(s)), obs=np.arange(lo, hi),
+            x=_frozen(self.xs[s]), P=_frozen(after[:, :n] * self.scale), obs=np.arange(lo, hi),
             alt_ft=_frozen(self.alt_ft[lo:hi]), y=_frozen(self.y[lo:hi]),
             d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(C),
-            y_hat=_frozen(C @ x_prev + self.joint.bias_prior[lo:hi, self.channel]),  # eq. (8)
+            y_hat=_frozen(C @ x_prev + (self.joint.bias_prior[lo:hi, self.channel]  # eq. (8)
+                                        if self.joint.slots is not None else 0.0)),
             e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
             S=_frozen(S * self.scale), K=_frozen(K))
 

@@ -201,3 +201,27 @@ def test_memory_grows_with_the_reports_not_their_square_per_second():
         assert run.snapshot(seconds - 1).S.shape == (per_second, per_second)
     # the second of 400 reports needs its S (1.3 MB) while it is computed, not for ever
     assert peaks[400] < 1.5 * peaks[20] + (3 << 20), peaks
+
+
+def test_a_run_keeps_x_and_the_variances_per_second_not_p():
+    # one report a second for 5,000 s: P (21 × 22 floats) per second would be 18 MB
+    import tracemalloc
+
+    rng = np.random.default_rng(2)
+    bins = AltitudeBins(500.0, 10000.0)
+    params = WindFilterParams(r_alt=4.0, alpha=0.2, q=0.01, p0=100.0)
+    seconds = 5_000
+    t = 1000.0 + np.arange(seconds) + 0.5
+    alt = rng.uniform(0, 10000.0, seconds)
+    y, d = rng.normal(10, 3, seconds), rng.uniform(0, 20, seconds)
+    x0 = power_law(bins.altitude_ft, 8.0, 1500.0)
+    tracemalloc.start()
+    run = WindFilterRun(bins, params, t, alt, y, d, x0, t0=1000.0)
+    kept = tracemalloc.get_traced_memory()[0]
+    tracemalloc.stop()
+    assert kept < 0.25 * seconds * bins.n * (bins.n + 1) * 8
+    # and any second is still there in full: the last one, replayed from its checkpoint
+    last = run.snapshot(seconds - 1)
+    x, var = run.state_at(seconds - 1)
+    np.testing.assert_array_equal(last.x, x)
+    np.testing.assert_array_equal(np.diag(last.P), var)
