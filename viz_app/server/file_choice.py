@@ -5,6 +5,10 @@ filter measures distances from.
   files this tab uploaded; picking one rebuilds the tab on it.
 - *Upload a flight file*: read by the core with its limits (:mod:`viz_app.shared.flight_library`); a
   refused file leaves the tab on its file with the core's one-line error as a notification.
+  The transfer itself is kept within the cap as it arrives (:mod:`viz_app.server.upload_limits`:
+  a refused transfer never reaches the tab but for its refusal, :meth:`FileChoice.refuse`);
+  the browser's own upload notice ends when the file has been read, never as "uploaded
+  successfully" for a refused one, and a refused file's bytes are let go with its button.
 - *Own track*: a ground station at the file's reference point, or any aircraft of the file. It
   sets d in R = R_alt + α·d (eq. 10 of the wind paper); changing it reruns the wind filter for
   this tab (the tab is rebuilt on the same file and keeps its time, wind settings and mass
@@ -29,6 +33,7 @@ from viz_app.shared.flight_library import GROUND, UPLOAD_CAP, FlightLibrary, saf
 from viz_app.tabs.mass.choice import aircraft_labels
 
 if TYPE_CHECKING:
+    from viz_app.server.upload_limits import UploadGate
     from viz_app.session.session import Session
 
 log = logging.getLogger("viz_app")
@@ -71,29 +76,29 @@ class FileChoice:
     """The folder's controls in one tab; ``switch`` is ``App.switch_file``."""
 
     def __init__(self, client: viser.ClientHandle, library: FlightLibrary, name: str,
-                 own: str | None, session: Session, switch: Switch) -> None:
+                 own: str | None, session: Session, switch: Switch,
+                 uploads: UploadGate | None = None) -> None:
         self.client, self.library, self.name, self._switch = client, library, name, switch
+        self._uploads = uploads  # the server's transfers: told when a file was read
         self.session = session
         self._busy = threading.Lock()
         self._writing = False  # the program puts a dropdown back: its callback does nothing
         self.last_notice = ""  # the last error shown (tests)
+        self._accepted = False  # the upload being read was taken
         self.closed = False  # the tab was rebuilt: these handles are gone
         gui = client.gui
         self.own_by_label = own_options(library, name, session)
         own_key = library.own_key(name, own)
         own_label = next((k for k, v in self.own_by_label.items() if v == own_key),
                          next(iter(self.own_by_label)))
-        mb = file_cap(UPLOAD_CAP) / 2**20
         # closed: the tabs start high in the panel; its title names the file
-        with gui.add_folder(f"Flight: {name}", order=0.0, expand_by_default=False):
+        self._folder = gui.add_folder(f"Flight: {name}", order=0.0, expand_by_default=False)
+        with self._folder:
             self.file = gui.add_dropdown(
                 "Flight file", library.names(client.client_id), initial_value=name,
                 hint="the bundled samples, the file the server was started with, and the files "
                      "this tab uploaded; picking one rebuilds this tab on it")
-            self.upload = gui.add_upload_button(
-                "Upload a flight file", icon=viser.Icon.UPLOAD,
-                hint=f"CSV, OpenSky, raw Mode-S frames or JSON lines, gzipped or not, up to "
-                     f"{mb:,.0f} MB; only this tab sees it")
+            self.upload = self._upload_button()
             self.own = gui.add_dropdown(
                 "Own track", tuple(self.own_by_label), initial_value=own_label,
                 hint="where the wind filter measures the distance d of each report from: "
@@ -101,8 +106,19 @@ class FileChoice:
             self.status = gui.add_markdown(self._summary())
         self.own_key = self.own_by_label[own_label]
         self.file.on_update(self._guarded(self._on_file))
-        self.upload.on_upload(lambda _event: self.receive(self.upload.value))
         self.own.on_update(self._guarded(self._on_own))
+
+    def _upload_button(self, order: float | None = None) -> viser.GuiUploadButtonHandle:
+        """The upload button (call inside the folder)."""
+        mb = file_cap(UPLOAD_CAP) / 2**20
+        button = self.client.gui.add_upload_button(
+            "Upload a flight file", icon=viser.Icon.UPLOAD, order=order,
+            hint=f"CSV, OpenSky, raw Mode-S frames or JSON lines, gzipped or not, up to "
+                 f"{mb:,.0f} MB; only this tab sees it")
+        button.on_upload(lambda _event: self.receive(button.value))
+        if self._uploads is not None:
+            self._uploads.expect_verdict(self.client.client_id, self.client.gui, button)
+        return button
 
     def _summary(self) -> str:
         d = self.session.app
@@ -151,7 +167,29 @@ class FileChoice:
 
     def receive(self, up: viser.UploadedFile) -> None:
         """An uploaded file arrived (viser's thread pool; tests call it with a file)."""
-        self._guarded(lambda _event: self._read_upload(up))(None)
+        self._accepted = False
+        try:
+            self._guarded(lambda _event: self._read_upload(up))(None)
+        finally:
+            self._settle()
+
+    def refuse(self, filename: str, reason: str) -> None:
+        """The server refused the transfer of ``filename`` before it was whole (too large,
+        too slow, ...): the refusal alone, the tab untouched."""
+        self._notify("Upload refused", f"{safe_file_name(filename)}: {reason}", seconds=15.0)
+
+    def _settle(self) -> None:
+        """Tell the server's transfers whether the file was taken (once per file). viser keeps
+        the last file in its button: after a refused one the button is replaced, so that the
+        refused bytes go."""
+        if self._uploads is None or not self._uploads.settle(
+                self.client.client_id, self.client.gui, self.upload, self._accepted):
+            return
+        if not self._accepted and not self.closed:
+            old = self.upload
+            with self._folder:
+                self.upload = self._upload_button(order=old.order)
+            old.remove()
 
     def _read_upload(self, up: viser.UploadedFile) -> None:
         self._disable(f"Reading the upload **{safe_file_name(up.name)}**…")  # no raw name: markdown
@@ -166,6 +204,8 @@ class FileChoice:
             self._notify("Upload refused", str(exc), seconds=15.0)
             return
         note.remove()
+        self._accepted = True
+        self._settle()  # the browser's upload notice ends before the tab is rebuilt on it
         self._open(name, None, None)
 
     def _open(self, name: str, own: str | None, carry: Callable[..., None] | None) -> None:

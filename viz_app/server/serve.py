@@ -22,6 +22,7 @@ import viser
 
 from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flight
 from viz_app.scene.terminal import aim_camera
+from viz_app.server.checked_gui import check_inputs
 from viz_app.server.classroom import Classroom
 from viz_app.server.file_choice import FileChoice
 from viz_app.server.links import (
@@ -43,6 +44,7 @@ from viz_app.server.origin import (
     primary_address,
 )
 from viz_app.server.presets import Preset, load_presets
+from viz_app.server.upload_limits import UploadGate
 from viz_app.server.view_state import ViewState, decode
 from viz_app.server.view_tools import FileLink, ViewTools
 from viz_app.session.session import AppData, Session
@@ -128,6 +130,8 @@ class App:
                                             verbose=False)
         self.routes.port = self.server.get_port()  # the lead cookie is named for it
         self.handshakes = Handshakes(self.server)  # before _connect: it reads them
+        self.uploads = UploadGate(self._upload_refused)  # transfers kept within the cap
+        self._check_inputs(self.server.gui)
         self.server.gui.configure_theme(control_width="large", dark_mode=False,
                                         show_logo=False, show_share_button=share,
                                         brand_color=(31, 119, 180))
@@ -176,6 +180,20 @@ class App:
                 new.tools.apply_view(view)
         self.switch_file(client, name, carry=carry, expand_tools=True)  # its note in sight
 
+    def _check_inputs(self, gui: viser.GuiApi) -> None:
+        """Uploads and typed values checked as they arrive, before viser keeps them."""
+        check_inputs(gui, self.uploads, self._value_refused)
+
+    def _upload_refused(self, client_id: int, filename: str, reason: str) -> None:
+        choice = self.choices.get(client_id)
+        if choice is not None:
+            choice.refuse(filename, reason)
+
+    def _value_refused(self, client_id: int, text: str) -> None:
+        session = self.sessions.get(client_id)
+        if session is not None:
+            session.guard.refuse(text)
+
     def _tab_report(self, nonce: str, label: str) -> bool:
         with self._lock:
             sessions = list(self.sessions.values())
@@ -185,6 +203,7 @@ class App:
     def _connect(self, client: viser.ClientHandle) -> None:
         """A new tab: on the file, time, tab and settings of its link (its handshake's path),
         leading the class when its cookie holds the token."""
+        self._check_inputs(client.gui)  # before the tab has any control
         request = self.handshakes.pop(client.client_id)
         query = view_query(request.path) if request is not None else None
         start, errors = decode(query) if query else (ViewState(), [])
@@ -212,7 +231,8 @@ class App:
             session = Session(data, client, self.server,
                               tools=self._tools(client, name, start or ViewState(),
                                                 errors or [], expand_tools))
-            choice = FileChoice(client, self.library, name, own, session, self.switch_file)
+            choice = FileChoice(client, self.library, name, own, session, self.switch_file,
+                                self.uploads)
         except Exception:  # the other tabs and the server go on
             log.exception("session of client %s failed to start", client.client_id)
             return None
@@ -278,6 +298,7 @@ class App:
             if session is None:
                 self._gone.add(client.client_id)
         self.library.forget_owner(client.client_id)
+        self.uploads.forget(client.client_id)
         if session is not None:
             session.close()
         # glibc keeps the freed pages of a session's threads in their arenas: give them back

@@ -16,7 +16,10 @@ size is checked before anything is written (``VIZ_APP_MAX_UPLOAD_BYTES``, which 
 gunzipped bytes), the name is reduced to a plain file name, the bytes are written only inside
 the library's temporary folder, one upload is read at a time, and a refused file raises the
 core's one-line :class:`core.FlightDataError` naming the file as the user called it. An upload
-is listed only for the tab (``owner``) that sent it, at most ``MAX_UPLOADS_PER_OWNER`` each.
+is listed only for the tab (``owner``) that sent it, at most ``MAX_UPLOADS_PER_OWNER`` each,
+and numbered among the uploads read ("(upload 2)"): a refused one takes no number. Before any
+of this, the server keeps the transfer itself within the cap as its parts arrive
+(:mod:`viz_app.server.upload_limits`).
 
 ``own`` keys: ``None`` is the file's own default (the ``--own``/``--ground`` choice for the
 ``--flight`` file, a ground station at the file's reference point for the others);
@@ -26,6 +29,7 @@ is listed only for the tab (``owner``) that sent it, at most ``MAX_UPLOADS_PER_O
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 import shutil
 import tempfile
@@ -35,7 +39,7 @@ from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from pathlib import Path
 
-from core import Flight, FlightDataError, file_cap, load_flight
+from core import Flight, FlightDataError, ParameterError, file_cap, load_flight
 from core.wind import OwnTrack, airborne, ground_station
 from viz_app.shared.app_data import TAB_PARTICLES, AppData
 from viz_app.shared.once_per_key import OncePerKey
@@ -50,6 +54,10 @@ MAX_ENTRIES = 4  # (file, own track) entries held
 ENTRY_MASS_BYTES = MASS_BYTES // MAX_FILES
 MAX_UPLOADS_PER_OWNER = 2
 UPLOAD_CAP = "VIZ_APP_MAX_UPLOAD_BYTES"
+# an upload that gets no part for this long is dropped (viz_app.server.upload_limits); the
+# browser sends 512 KiB parts: 30 s leaves room for a connection down to about 20 kB/s
+UPLOAD_IDLE = "VIZ_APP_UPLOAD_IDLE_S"
+UPLOAD_IDLE_S = 30.0
 FLIGHT_SUFFIXES = (".csv", ".csv.gz", ".json", ".jsonl", ".jsonl.gz", ".txt", ".gz")
 
 Progress = Callable[[str], None]
@@ -73,6 +81,20 @@ def bundled_samples(folder: Path = SAMPLES) -> list[Path]:
         return []
     return sorted(p for p in folder.iterdir() if p.is_file() and p.name.endswith(
         (".csv", ".csv.gz", ".jsonl")) and "_wind_truth" not in p.name)
+
+
+def upload_idle_s() -> float:
+    """Seconds an upload may go without a part: ``VIZ_APP_UPLOAD_IDLE_S``, else 30."""
+    text = os.environ.get(UPLOAD_IDLE)
+    if text is None:
+        return UPLOAD_IDLE_S
+    try:
+        value = float(text)
+    except ValueError:
+        raise ParameterError(f"{UPLOAD_IDLE}={text!r}: expected a number of seconds") from None
+    if not 0 < value < float("inf"):
+        raise ParameterError(f"{UPLOAD_IDLE}={text!r}: must be positive")
+    return value
 
 
 def safe_file_name(name: str) -> str:
@@ -246,15 +268,17 @@ class FlightLibrary:
             folder = Path(tempfile.mkdtemp(prefix="upload-", dir=self._folder()))
             path = folder / shown
             path.write_bytes(content)
-            with self._lock:
-                self._uploads += 1
-                name = f"{shown} (upload {self._uploads})"
+            with self._lock:  # numbered when read: a refused file leaves the count as it was
+                number = self._uploads + 1  # (one upload is read at a time)
+                name = f"{shown} (upload {number})"
                 self._sources[name] = FlightSource(name, path, owner=owner)
             try:
                 self.get(name, progress=progress)
             except Exception as exc:
                 self._drop(name)
                 raise FlightDataError(shown, _without_folder(str(exc), path)) from None
+            with self._lock:
+                self._uploads = number
             self._trim_uploads(owner)
             return name
         finally:

@@ -8,6 +8,11 @@ tab's handles into a new frozen settings object (``dataclasses.replace`` of the 
 value outside a widget's range or choices raises ValueError, since a browser can send anything)
 and hands it to the tab's owner, which reruns once when it differs from what it has.
 
+A value typed into a box outside the control's range never reaches a callback: the server
+refuses it before viser stores it (``viz_app/server/typed_values.py``) and tells the tab through
+:meth:`Guard.refuse`, the refusal the callbacks use for a value the settings refuse, with the one
+wording of :func:`outside`.
+
 The program writes handles only inside :meth:`Guard.writing`. viser runs ``on_update``
 callbacks synchronously when Python assigns ``handle.value``; under the guard those callbacks
 return at once, so a Reset that writes six handles applies the defaults once, not six times.
@@ -57,6 +62,12 @@ class Guard:
         """A notice in the tab (from any thread)."""
         self._notify(title, body)
 
+    def refuse(self, text: str) -> None:
+        """A value the tab does not take (out of range, not an option), the user's, not a
+        fault: one line in the log, no traceback, and ``text`` in the tab's notice."""
+        log.info("refused: %s", text)
+        self._notify("Not applied", text)
+
     @contextmanager
     def writing(self) -> Iterator[None]:
         """Handles written in this block do not run their callbacks' actions."""
@@ -92,8 +103,7 @@ class Guard:
                         return  # the program's own write, not the user's
                     action()
             except Refused as exc:  # a value out of its range: the user's, not a fault
-                log.info("refused: %s", exc)
-                self._notify("Not applied", str(exc))
+                self.refuse(str(exc))
             except Exception as exc:
                 log.warning("callback failed: %s\n%s", exc, traceback.format_exc())
                 self._notify("Not applied", str(exc))
@@ -107,8 +117,18 @@ def check_range(name: str, handle: Any) -> float:
     command line checks with too)."""
     v = float(handle.value)
     if not handle.min <= v <= handle.max:  # also refuses NaN
-        raise ValueError(f"{name} = {handle.value} is outside {handle.min}..{handle.max}")
+        raise ValueError(outside(name, handle.value, handle.min, handle.max))
     return v
+
+
+def outside(name: str, value: object, lo: object, hi: object) -> str:
+    """The one wording of a value outside a control's range (``None``: no bound that side):
+    "R_alt = 100.0 is outside 0.25..25.0"."""
+    if lo is None:
+        return f"{name} = {value} is over its maximum {hi}"
+    if hi is None:
+        return f"{name} = {value} is under its minimum {lo}"
+    return f"{name} = {value} is outside {lo}..{hi}"
 
 
 def check_choice(name: str, handle: Any) -> str:
