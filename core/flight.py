@@ -49,9 +49,9 @@ import pandas as pd
 
 from core.errors import FlightDataError, count_dropped
 from core.flight_files import FRAME_COLUMNS, REQUIRED, read_bytes, read_csv, read_json_lines
+from core.flight_times import parse_time, set_aside_far_times, unix_seconds
 from core.geo import to_enu
 from core.limits import UNIX_S_MAX
-from core.time_outliers import far_from_rest
 from core.units import FPM, FT, KT
 
 OPTIONAL_TEXT = ("callsign", "typecode", "temperature_source")
@@ -94,8 +94,6 @@ OPENSKY = {
     "callsign": ("callsign", None),
     "onground": ("onground", None),
 }
-# rows set aside by core.time_outliers, under this reason
-FAR_IN_TIME = "far in time from the rest of the file"
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
 
@@ -180,7 +178,7 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
             raise FlightDataError(path, f"raw frames in column '{frame_col}' but no timestamp "
                                         f"column (one of {', '.join(TIME_COLUMNS)})")
         frames = pd.DataFrame({
-            "timestamp": _unix_seconds(_parse_time(raw[time_col]), notes),
+            "timestamp": unix_seconds(parse_time(raw[time_col]), notes),
             "frame": raw[frame_col].astype("string").str.strip(),
             "line": line_of_row,
         })
@@ -260,19 +258,6 @@ def _from_opensky(raw: pd.DataFrame, columns: dict[str, str]) -> pd.DataFrame:
 # --- cleaning ------------------------------------------------------------------------------
 
 
-def _parse_time(values: pd.Series) -> pd.Series:
-    """Unix seconds from numbers or ISO 8601 strings; NaN where neither parses."""
-    numeric = pd.to_numeric(values, errors="coerce")
-    text = values.notna() & numeric.isna()
-    if text.any():
-        iso = pd.to_datetime(values[text].astype(str), utc=True, errors="coerce",
-                             format="ISO8601")
-        seconds = (iso - pd.Timestamp("1970-01-01", tz="UTC")).dt.total_seconds()
-        numeric = numeric.astype(float)
-        numeric[text] = seconds
-    return numeric.astype(float)
-
-
 def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series | np.ndarray,
            path: Path, column: str, *, fatal_if_all: bool = True) -> None:
     n = int(bad.sum())
@@ -317,48 +302,6 @@ def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:
             pd.Series(np.append(ok, False)[codes], index=column.index))
 
 
-def _unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
-    """Unix seconds; a file whose median time is too large for seconds since 1970-2100 but
-    fits as milliseconds, microseconds or nanoseconds is converted (and a note says so)."""
-    finite = t[np.isfinite(t.to_numpy(dtype=float))]
-    if finite.empty:
-        return t
-    median = float(finite.median())
-    if median < UNIX_S_MAX:
-        return t
-    for unit, factor in (("milliseconds", 1e3), ("microseconds", 1e6), ("nanoseconds", 1e9)):
-        if 0.0 <= median / factor < UNIX_S_MAX:
-            notes.append(f"timestamps read as unix {unit}")
-            return t / factor
-    return t
-
-
-def _set_aside_far_times(table: pd.DataFrame, keep: pd.Series, lines: pd.Series,
-                         dropped: dict[str, int], notes: list[str]) -> None:
-    """Rows far in time from the rest (:mod:`core.time_outliers`) set aside, counted and named
-    in a note (their lines and times, and the span the rest lies in)."""
-    rows = np.flatnonzero(keep.to_numpy())
-    t = table["timestamp"].to_numpy(dtype=float)[rows]
-    aside, first, last = far_from_rest(t)
-    n = int(aside.sum())
-    if n == 0:
-        return
-    count_dropped(dropped, FAR_IN_TIME, n)
-    keep.iloc[rows[aside]] = False
-    line = lines.to_numpy()
-    named = ", ".join((f"line {int(line[r])} at " if line[r] else "") + _utc(tr)
-                      for r, tr in zip(rows[aside][:3], t[aside][:3], strict=True))
-    more = f" and {n - 3} more" if n > 3 else ""
-    end = _utc(last)
-    if end[:10] == _utc(first)[:10]:
-        end = end[11:]
-    notes.append(f"far in time: {named}{more} (the rest lies within {_utc(first)} - {end})")
-
-
-def _utc(t: float) -> str:
-    return pd.Timestamp(t, unit="s", tz="UTC").strftime("%Y-%m-%d %H:%M:%S UTC")
-
-
 def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
            notes: list[str]) -> pd.DataFrame:
     table = table.copy(deep=False)  # new columns replace, never overwrite, the caller's
@@ -381,16 +324,16 @@ def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
             raise FlightDataError(path, "column has no values", column=col)
         reject(f"missing {col}", table[col].isna(), col)
     if fmt != "modes":
-        parsed = _parse_time(table["timestamp"])
+        parsed = parse_time(table["timestamp"])
         reject("timestamp does not parse", parsed.isna() & table["timestamp"].notna(), "timestamp")
-        parsed = _unix_seconds(parsed, notes)
+        parsed = unix_seconds(parsed, notes)
         table["timestamp"] = parsed
     t = table["timestamp"].to_numpy(dtype=float)
     with np.errstate(invalid="ignore"):
         reject("timestamp not finite", pd.Series(np.isinf(t), index=table.index), "timestamp")
         reject("timestamp out of range [1970, 2100)",
                pd.Series((t < 0.0) | (t >= UNIX_S_MAX), index=table.index), "timestamp")
-    _set_aside_far_times(table, keep, lines, dropped, notes)
+    set_aside_far_times(table, keep, lines, dropped, notes)
     icao, valid = _clean_icao24(table["icao24"])
     reject("icao24 not 6 hex digits", ~valid, "icao24")
     table["icao24"] = icao

@@ -34,11 +34,11 @@ from core.wind.kalman import (
     JointRun,
     WindFilterParams,
     WindFilterRun,
-    WindSnapshot,
     power_law,
 )
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, airborne, ground_station
+from core.wind.snapshot import WindSnapshot
 from core.wind.step import WindFilterState, predict, run_by_steps, start_state, update
 from core.wind.truth import WindTruthTable, truth_beside, truth_path
 from core.wind.tuning import (

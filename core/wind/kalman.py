@@ -41,6 +41,7 @@ from scipy.linalg.lapack import dpotrf, dtrtrs
 from core.wind.aircraft_bias import BiasSlots
 from core.wind.bins import AltitudeBins
 from core.wind.consistency import Consistency, Innovations, chi2_bounds
+from core.wind.snapshot import WindSnapshot, frozen
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 POWER_LAW_P = 1.0 / 7.0  # eq. (1), neutral atmosphere
@@ -87,34 +88,6 @@ def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
     """Eq. (1): V = V0 (h / h0)^p, the initial profile through (h0, V0)."""
     h0 = max(float(h0_ft), MIN_REFERENCE_FT)
     return v0 * (np.maximum(alt_ft, 0.0) / h0) ** p
-
-
-@dataclass(frozen=True)
-class WindSnapshot:
-    """Everything of one second of one filter, for the tutor, the plots and the tests."""
-
-    k: int  # step number, seconds since t0
-    t: float  # unix s at the start of the second
-    x_prior: NDArray[np.float64]  # x(k|k-1) = x(k-1|k-1), A = I
-    P_prior: NDArray[np.float64]  # P(k|k-1), eq. (12)
-    x: NDArray[np.float64]  # x(k|k)
-    P: NDArray[np.float64]  # P(k|k)
-    obs: NDArray[np.intp]  # indices of the observations used (into the run's inputs)
-    alt_ft: NDArray[np.float64]
-    y: NDArray[np.float64]  # eq. (5)
-    d_nm: NDArray[np.float64]  # distance to the own track, eq. (10)
-    C: NDArray[np.float64]  # eq. (6), dense (m, n)
-    y_hat: NDArray[np.float64]  # eq. (8)
-    e: NDArray[np.float64]  # eq. (9)
-    R: NDArray[np.float64]  # eq. (10), diagonal (m,)
-    S: NDArray[np.float64]  # eq. (13)
-    K: NDArray[np.float64]  # eq. (14)
-
-
-def _frozen(a: NDArray[np.floating]) -> NDArray[np.float64]:
-    out = np.array(a, dtype=np.float64)
-    out.setflags(write=False)
-    return out
 
 
 CHECKPOINT_STEPS = 32  # steps between the kept copies of M (JointRun.replay)
@@ -403,22 +376,22 @@ class WindFilterRun:
         empty = np.zeros(0)
         if not has_data:
             return WindSnapshot(
-                k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
-                x=_frozen(x_prev), P=_frozen(P_prior), obs=np.zeros(0, dtype=np.intp),
+                k=k, t=self.t0 + k, x_prior=frozen(x_prev), P_prior=frozen(P_prior),
+                x=frozen(x_prev), P=frozen(P_prior), obs=np.zeros(0, dtype=np.intp),
                 alt_ft=empty, y=empty, d_nm=empty, C=np.zeros((0, n)), y_hat=empty, e=empty,
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
         lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
         C = self.joint.c_rows(lo, hi)
         K = np.linalg.solve(S, T[:, :n]).T  # eq. (14): P Cᵀ S⁻¹ (S symmetric)
         return WindSnapshot(
-            k=k, t=self.t0 + k, x_prior=_frozen(x_prev), P_prior=_frozen(P_prior),
-            x=_frozen(self.xs[s]), P=_frozen(after[:, :n] * self.scale), obs=np.arange(lo, hi),
-            alt_ft=_frozen(self.alt_ft[lo:hi]), y=_frozen(self.y[lo:hi]),
-            d_nm=_frozen(self.d_nm[lo:hi]), C=_frozen(C),
-            y_hat=_frozen(C @ x_prev + (self.joint.bias_prior[lo:hi, self.channel]  # eq. (8)
+            k=k, t=self.t0 + k, x_prior=frozen(x_prev), P_prior=frozen(P_prior),
+            x=frozen(self.xs[s]), P=frozen(after[:, :n] * self.scale), obs=np.arange(lo, hi),
+            alt_ft=frozen(self.alt_ft[lo:hi]), y=frozen(self.y[lo:hi]),
+            d_nm=frozen(self.d_nm[lo:hi]), C=frozen(C),
+            y_hat=frozen(C @ x_prev + (self.joint.bias_prior[lo:hi, self.channel]  # eq. (8)
                                         if self.joint.slots is not None else 0.0)),
-            e=_frozen(T[:, n + self.channel]), R=_frozen(self.r[lo:hi]),
-            S=_frozen(S * self.scale), K=_frozen(K))
+            e=frozen(T[:, n + self.channel]), R=frozen(self.r[lo:hi]),
+            S=frozen(S * self.scale), K=frozen(K))
 
     def snapshots(self, k_end: int | None = None) -> Iterator[WindSnapshot]:
         """Every second from 0 to ``k_end`` (default: the last second with data)."""

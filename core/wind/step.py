@@ -25,7 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from core.vectors import wrap_deg
 from core.wind.bins import AltitudeBins
-from core.wind.kalman import WindFilterParams, WindSnapshot
+from core.wind.kalman import WindFilterParams
+from core.wind.snapshot import WindSnapshot
 
 
 @dataclass(frozen=True)

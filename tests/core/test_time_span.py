@@ -15,10 +15,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from core.flight import FAR_IN_TIME, load_flight
+from core.flight import load_flight
+from core.flight_times import FAR_IN_TIME, far_from_rest
 from core.mass.segment import per_second
 from core.mass.target import climb_lengths
-from core.time_outliers import far_from_rest
 from core.wind.estimate import estimate_wind
 from tests.conftest import SAMPLES
 

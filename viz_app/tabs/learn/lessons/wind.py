@@ -45,7 +45,7 @@ def wind_lesson(snapshot: WindSnapshot | None, est: WindEstimate | None, stage: 
                 quantity: str | None = None, numbers: LessonNumbers | None = None) -> str:
     """Markdown (with MathML) for one stage of the wind filter at ``snapshot``'s second.
 
-    ``snapshot`` is a :class:`core.wind.kalman.WindSnapshot` of the run ``est.runs[quantity]``
+    ``snapshot`` is a :class:`core.wind.snapshot.WindSnapshot` of the run ``est.runs[quantity]``
     (default: "speed", or the first run of the components variant); ``est`` a ``WindEstimate``.
     The one- and two-bin stages use ``numbers`` (the learner's own, default
     :class:`LessonNumbers`), not the flight.
