@@ -8,7 +8,7 @@ import re
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -35,28 +35,66 @@ CANVAS_COLOURS_JS = """() => {
 }"""
 
 
+# The Chromium that ``shared_browser()`` launched: while it runs, ``context()`` opens a context in
+# it instead of launching a browser per page (the browser tests share one: 2 s a launch).
+_SHARED: Any = None
+
+
+@contextmanager
+def shared_browser() -> Iterator[Any]:
+    """One Chromium for every page opened inside the block, each page in a browser context of its
+    own: its own cookies, storage and cache, as a fresh profile gives."""
+    global _SHARED
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=FLAGS, headless=True)
+        _SHARED = browser
+        try:
+            yield browser
+        finally:
+            _SHARED = None
+            browser.close()
+
+
+@contextmanager
+def context(width: int = 1600, height: int = 1000,
+            init_script: str | None = None) -> Iterator[Any]:
+    """A fresh browser context with one blank page (``ctx.pages[0]``): in the shared Chromium
+    when ``shared_browser()`` runs, else in a Chromium launched for it on a fresh profile."""
+    viewport = {"width": width, "height": height}
+    with ExitStack() as stack:
+        if _SHARED is not None:
+            ctx = _SHARED.new_context(viewport=viewport)
+            stack.callback(ctx.close)
+        else:
+            from playwright.sync_api import sync_playwright
+
+            profile = stack.enter_context(tempfile.TemporaryDirectory())
+            pw = stack.enter_context(sync_playwright())
+            ctx = pw.chromium.launch_persistent_context(
+                profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
+                viewport=viewport)
+            stack.callback(ctx.close)
+        ctx.set_default_timeout(PAGE_TIMEOUT_MS)
+        if init_script:
+            ctx.add_init_script(init_script)
+        if not ctx.pages:
+            ctx.new_page()
+        yield ctx
+
+
 @contextmanager
 def chromium_page(url: str, width: int = 1600, height: int = 1000,
                   init_script: str | None = None, connect_s: float | None = None) -> Iterator[Any]:
-    from playwright.sync_api import sync_playwright
-
-    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
-            viewport={"width": width, "height": height})
-        try:
-            ctx.set_default_timeout(PAGE_TIMEOUT_MS)
-            if init_script:
-                ctx.add_init_script(init_script)
-            page = ctx.pages[0] if ctx.pages else ctx.new_page()
-            page.goto(url)
-            # viser's panel says "Connected" until the server's theme gives its label
-            # ("viz-app"): a loaded machine can miss the first, so either will do
-            page.get_by_text(READY).first.wait_for(
-                timeout=PAGE_TIMEOUT_MS if connect_s is None else connect_s * 1000)
-            yield page
-        finally:
-            ctx.close()
+    with context(width, height, init_script) as ctx:
+        page = ctx.pages[0]
+        page.goto(url)
+        # viser's panel says "Connected" until the server's theme gives its label
+        # ("viz-app"): a loaded machine can miss the first, so either will do
+        page.get_by_text(READY).first.wait_for(
+            timeout=PAGE_TIMEOUT_MS if connect_s is None else connect_s * 1000)
+        yield page
 
 
 def wait_until(pred: Callable[[], object], timeout: float = 60.0, every: float = 0.02) -> float:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -16,10 +16,9 @@ import pytest
 
 from tests.conftest import SAMPLES
 from tests.viz_app.browser.chromium import (
-    CHROMIUM,
-    FLAGS,
     PAGE_TIMEOUT_MS,
     READY,
+    context,
     element,
     wait_until,
 )
@@ -42,22 +41,15 @@ def _shot(page: Any, name: str) -> None:
 
 @contextmanager
 def browser() -> Iterator[Any]:
-    """One Chromium; ``open(url)`` gives a page in a context of its own (own cookies)."""
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=str(CHROMIUM), args=FLAGS, headless=True)
-        try:
-            def open_page(url: str) -> Any:
-                ctx = b.new_context(viewport={"width": 1366, "height": 900})
-                ctx.set_default_timeout(PAGE_TIMEOUT_MS)
-                page = ctx.new_page()
-                page.goto(url)
-                page.get_by_text(READY).first.wait_for()
-                return page
-            yield open_page
-        finally:
-            b.close()
+    """``open(url)`` gives a page in a context of its own (own cookies), in the tests' shared
+    Chromium; every context closes at the end of the block."""
+    with ExitStack() as stack:
+        def open_page(url: str) -> Any:
+            page = stack.enter_context(context(1366, 900)).pages[0]
+            page.goto(url)
+            page.get_by_text(READY).first.wait_for()
+            return page
+        yield open_page
 
 
 def _new_session(app: App, before: set[int]) -> Session:

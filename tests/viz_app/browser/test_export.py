@@ -13,7 +13,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -28,10 +27,8 @@ from PIL import Image
 from tests.conftest import SAMPLES
 from tests.viz_app.browser.chromium import (
     CANVAS_COLOURS_JS,
-    CHROMIUM,
-    FLAGS,
-    PAGE_TIMEOUT_MS,
     chromium_page,
+    context,
     wait_until,
 )
 from tests.viz_app.conftest import args_for, screenshot_cells
@@ -50,19 +47,10 @@ def _shot(page, name: str) -> None:
 @contextmanager
 def _plain_page(url: str) -> Iterator[Any]:
     """A page of ``url`` (no viser server behind it: no "Connected" to wait for)."""
-    from playwright.sync_api import sync_playwright
-
-    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            profile, executable_path=str(CHROMIUM), args=FLAGS, headless=True,
-            viewport={"width": 1366, "height": 768})
-        try:
-            ctx.set_default_timeout(PAGE_TIMEOUT_MS)
-            page = ctx.pages[0] if ctx.pages else ctx.new_page()
-            page.goto(url)
-            yield page
-        finally:
-            ctx.close()
+    with context(1366, 768) as ctx:
+        page = ctx.pages[0]
+        page.goto(url)
+        yield page
 
 
 def _below(page, button: str, text: str) -> None:
