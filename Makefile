@@ -41,8 +41,12 @@ lint: $(BIN)/viz-app
 	$(BIN)/mypy --strict core
 	$(BIN)/mypy viz_app reproduce
 
+# Two pytest-xdist workers, one a core: the browser tests in order on one worker, sharing one
+# Chromium, while the other takes the rest module by module (tests/conftest.py says how).
+# TEST_WORKERS=0 runs the suite in this one process, as before.
+TEST_WORKERS ?= 2
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 # The tests that state a particle-filter outcome (a mass, a coverage, a collapse, a lesson's
 # claim), rerun with another CPU's arithmetic: numpy's kernels above the x86-64-v2 baseline
