@@ -159,8 +159,9 @@ def traces(path: Path) -> dict[str, Any]:
     k_steps = run.k_steps
     step = max(1, len(k_steps) // 600)  # at most ~600 points per trace
     t_min, e_b, k_b, p_b = [], [], [], []
-    for k in k_steps[::step].tolist():
-        snap = run.snapshot(int(k))
+    for s, snap in enumerate(run.update_snapshots()):  # one pass, not a replay per step
+        if s % step:
+            continue
         near = np.abs(snap.alt_ft - bins.altitude_ft[b]) <= settings.bin_ft
         t_min.append((snap.t - est.t0) / 60.0)
         p_b.append(float(snap.P[b, b]))

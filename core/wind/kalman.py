@@ -32,7 +32,6 @@ innovation e is wrapped to [-180, 180) (eq. 9). Reported directions are reduced 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,55 +40,13 @@ from scipy.linalg.lapack import dpotrf, dtrtrs
 from core.wind.aircraft_bias import BiasSlots
 from core.wind.bins import AltitudeBins
 from core.wind.consistency import Consistency, Innovations, chi2_bounds
+from core.wind.params import MIN_REFERENCE_FT as MIN_REFERENCE_FT
+from core.wind.params import POWER_LAW_P as POWER_LAW_P
+from core.wind.params import WindFilterParams as WindFilterParams
+from core.wind.params import power_law as power_law
 from core.wind.snapshot import WindSnapshot, frozen
 
 LOG_2PI = float(np.log(2.0 * np.pi))
-POWER_LAW_P = 1.0 / 7.0  # eq. (1), neutral atmosphere
-MIN_REFERENCE_FT = 100.0  # eq. (1) needs h0 > 0; a lower first report is taken at 100 ft
-
-
-@dataclass(frozen=True)
-class WindFilterParams:
-    """Noise parameters of one filter, in the squared unit of its state per the stated unit."""
-
-    r_alt: float = 25.0  # R_alt, eq. (10): variance of a report on the own track
-    alpha: float = 0.5  # α, eq. (10): variance added per NM of distance from the own track
-    q: float = 0.001  # Q = q·I, eq. (12): variance added per second
-    p0: float = 100.0  # initial P = p0·I ("set high", III.A)
-    wrap: bool = False  # angles: wrap innovations to ±180°
-    bias_var: float = 0.0  # per-aircraft bias, stationary variance (0: off, the paper)
-    bias_tau_s: float = 600.0  # per-aircraft bias, correlation time (AR(1))
-
-    def __post_init__(self) -> None:
-        if not self.bias_tau_s > 0:
-            raise ValueError(f"bias_tau_s must be > 0, got {self.bias_tau_s}")
-        for name in ("r_alt", "alpha", "q", "p0", "bias_var"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be a finite number, got {getattr(self, name)}")
-        for name in ("alpha", "q", "bias_var"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if not self.r_alt > 0:
-            # R = R_alt + α·d is 0 for a report on the own track (d = 0): two such reports in
-            # one second at one altitude, or one once P has shrunk, make S singular (eq. 13)
-            raise ValueError(f"R_alt must be above 0, got {self.r_alt:g}: a report on the own "
-                             f"track would have R = 0 and S = C P Cᵀ + R could be singular")
-        if not self.p0 > 0:
-            raise ValueError(f"p0 must be > 0, got {self.p0}")
-
-    def scaled(self, factor: float, *, wrap: bool) -> WindFilterParams:
-        """The same parameters in another unit: every variance multiplied by ``factor``."""
-        return WindFilterParams(self.r_alt * factor, self.alpha * factor, self.q * factor,
-                                self.p0 * factor, wrap, self.bias_var * factor, self.bias_tau_s)
-
-
-def power_law(alt_ft: NDArray[np.float64], v0: float, h0_ft: float,
-              p: float = POWER_LAW_P) -> NDArray[np.float64]:
-    """Eq. (1): V = V0 (h / h0)^p, the initial profile through (h0, V0)."""
-    h0 = max(float(h0_ft), MIN_REFERENCE_FT)
-    return v0 * (np.maximum(alt_ft, 0.0) / h0) ** p
-
-
 CHECKPOINT_STEPS = 32  # steps between the kept copies of M (JointRun.replay)
 
 
@@ -272,6 +229,22 @@ class JointRun:
         keep_cols = np.r_[0:n, N:M.shape[1]]
         return before[:n][:, keep_cols], M[:n][:, keep_cols], T[:, keep_cols], S
 
+    def replay_all(self) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64],
+                                           NDArray[np.float64], NDArray[np.float64]]]:
+        """:meth:`replay` of every step in order, in one pass from the start."""
+        if not self.keep:
+            raise ValueError("a run made with keep=False keeps no states to replay")
+        M = self._initial_m()
+        p_diag = self._diagonal_view(M)
+        n, N = self.bins.n, self._width
+        cols = np.r_[0:n, N:M.shape[1]]
+        k_prev = -1
+        for s, k in enumerate(self.k_steps.tolist()):
+            before = M[:n][:, cols]
+            T, S = self._advance(M, p_diag, s, k - k_prev)
+            yield before, M[:n][:, cols], T[:, cols], S
+            k_prev = k
+
     def c_rows(self, lo: int, hi: int, width: int | None = None) -> NDArray[np.float64]:
         """Dense rows lo..hi of C (eq. 6), ``width`` columns: the bins, then (with bias slots)
         a 1 in each report's aircraft slot (y = C x + b_aircraft + v)."""
@@ -357,17 +330,28 @@ class WindFilterRun:
         return x, var
 
     def snapshot(self, k: int) -> WindSnapshot:
-        """The immutable record of second k (0 <= k)."""
+        """The immutable record of second k (0 <= k): its update step replayed from the
+        checkpoint before it (:meth:`JointRun.replay`; :meth:`update_snapshots` for all)."""
         if k < 0:
             raise IndexError(f"second {k} is before the first observation")
-        n, q = self.bins.n, self.params.q
         s = self._last_update(k)
+        return self._snapshot(k, s, self.joint.replay(s) if s >= 0 else None)
+
+    def update_snapshots(self) -> Iterator[WindSnapshot]:
+        """The snapshot of every second with data, in order, in one pass over the run."""
+        for s, step in enumerate(self.joint.replay_all()):
+            yield self._snapshot(int(self.k_steps[s]), s, step)
+
+    def _snapshot(self, k: int, s: int, step: tuple[NDArray[np.float64], ...] | None
+                  ) -> WindSnapshot:
+        """Second k from update step s (the last at or before k) and its replay ``step``."""
+        n, q = self.bins.n, self.params.q
         has_data = s >= 0 and int(self.k_steps[s]) == k
         prev = s - 1 if has_data else s
-        if s >= 0:  # the step replayed from its checkpoint: M before and after, e and S
-            before, after, T, S = self.joint.replay(s)
+        before, after, T, S = step if step is not None else (None, None, None, None)
         if prev >= 0:
             M_prev = before if has_data else after
+            assert M_prev is not None
             x_prev, P_prev = self.xs[prev], M_prev[:, :n] * self.scale
             k_prev = int(self.k_steps[prev])
         else:
@@ -380,6 +364,7 @@ class WindFilterRun:
                 x=frozen(x_prev), P=frozen(P_prior), obs=np.zeros(0, dtype=np.intp),
                 alt_ft=empty, y=empty, d_nm=empty, C=np.zeros((0, n)), y_hat=empty, e=empty,
                 R=empty, S=np.zeros((0, 0)), K=np.zeros((n, 0)))
+        assert after is not None and T is not None and S is not None
         lo, hi = self.joint.bounds[s], self.joint.bounds[s + 1]
         C = self.joint.c_rows(lo, hi)
         K = np.linalg.solve(S, T[:, :n]).T  # eq. (14): P Cᵀ S⁻¹ (S symmetric)
@@ -394,7 +379,11 @@ class WindFilterRun:
             S=frozen(S * self.scale), K=frozen(K))
 
     def snapshots(self, k_end: int | None = None) -> Iterator[WindSnapshot]:
-        """Every second from 0 to ``k_end`` (default: the last second with data)."""
+        """Every second from 0 to ``k_end`` (default: the last second with data), in one pass."""
         last = self.n_steps - 1 if k_end is None else k_end
+        steps = self.joint.replay_all()
+        s, step = -1, None
         for k in range(last + 1):
-            yield self.snapshot(k)
+            while s + 1 < len(self.k_steps) and int(self.k_steps[s + 1]) <= k:
+                s, step = s + 1, next(steps)
+            yield self._snapshot(k, s, step)

@@ -60,6 +60,15 @@ def test_equals_filterpy_on_random_sequences(seed):
     run = WindFilterRun(bins, params, t, alt, y, d, x0, t0=1000.0)
     expected = _filterpy_loop(bins, params, t, alt, y, d, x0, 1000.0)
     assert run.n_steps == len(expected)
+    # the one-pass readers give what a snapshot replayed from its checkpoint gives
+    every = list(run.snapshots())
+    updates = {snap.k: snap for snap in run.update_snapshots()}
+    assert len(every) == run.n_steps and sorted(updates) == run.k_steps.tolist()
+    for k in (0, 31, 32, 33, len(expected) // 2, len(expected) - 1):
+        one = run.snapshot(k)
+        for other in (every[k], updates.get(k, every[k])):
+            for name in ("x", "P", "P_prior", "S", "K", "e", "y_hat", "C"):
+                np.testing.assert_array_equal(getattr(other, name), getattr(one, name))
     for k, (x_ref, P_ref) in enumerate(expected):
         snap = run.snapshot(k)
         np.testing.assert_allclose(snap.x, x_ref, rtol=0, atol=1e-9)

@@ -118,8 +118,8 @@ class WindPanel:
         key = "speed" if "speed" in est.runs else "east"
         run = est.runs[key]
         t, e, K = [], [], []
-        for k in run.k_steps.tolist():
-            snap = run.snapshot(int(k))
+        for snap in run.update_snapshots():  # one pass over the run, in order
+            k = snap.k
             w = snap.C[:, j]
             if not (w > 0).any():
                 continue
