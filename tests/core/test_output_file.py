@@ -57,7 +57,10 @@ def test_a_failed_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path):
 
 WRITER = """
 import sys, time
+import signal
 from core.output_file import open_output
+# Ctrl-C as in a terminal, even when the test runs in a background job that ignores SIGINT
+signal.signal(signal.SIGINT, signal.default_int_handler)
 with open_output(sys.argv[1], "--out") as f:
     f.write("partial " * 100000)
     f.flush()
