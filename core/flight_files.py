@@ -76,7 +76,8 @@ def read_bytes(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES") -> bytes:
     data = intake.bytes()
     if not data.strip():
         raise FlightDataError(path, "file is empty")
-    _check_text(path, data[:65536])
+    if not intake.checked:  # a file shorter than the 64 KiB the intake checks as they come
+        _check_text(path, data[:65536])
     return data
 
 
@@ -132,7 +133,7 @@ class _Intake:
         if self.size - self.line_start > self.max_line:
             raise FlightDataError(path, f"line {self.rows + 1:,} is longer than "
                                         f"{self.max_line:,} bytes, the limit "
-                                        f"(VIZ_APP_MAX_LINE_BYTES)", row=None)
+                                        f"(VIZ_APP_MAX_LINE_BYTES)")
 
     def bytes(self) -> bytes:
         data = b"".join(self.pieces)

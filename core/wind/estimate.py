@@ -302,7 +302,7 @@ def select_observations(flight: Flight, settings: WindSettings, own: OwnTrack,
         unused[f"farther than {settings.max_distance_nm:g} NM from the own track"] = int(
             (inside & ~near).sum())
     keep = inside & near
-    obs = obs_all if keep.all() else obs_all.subset(keep)  # frozen: shared when all kept
+    obs = obs_all.subset(keep)
     if len(obs) == 0:
         raise ValueError("no wind observations within the profile's altitudes and area"
                          + (f" ({', '.join(f'{n} {w}' for w, n in unused.items())})"

@@ -212,38 +212,34 @@ class JointRun:
                                       NDArray[np.float64], NDArray[np.float64]]:
         """Step s again from the checkpoint before it: M before its eq. (12), M after its
         update (bins only: n × (n + F)), and its ``[C P | e]`` (bins' columns) and S."""
-        if not self.keep:
-            raise ValueError("a run made with keep=False keeps no states to replay")
-        j = s // CHECKPOINT_STEPS
-        M = self._checkpoints[j].copy()
-        first = j * CHECKPOINT_STEPS
-        k_prev = int(self.k_steps[first - 1]) if first > 0 else -1
-        ks = self.k_steps.tolist()
-        p_diag = self._diagonal_view(M)
-        for u in range(first, s):
-            self._advance(M, p_diag, u, ks[u] - k_prev)
-            k_prev = ks[u]
-        before = M.copy()
-        T, S = self._advance(M, p_diag, s, ks[s] - k_prev)
-        n, N = self.bins.n, self._width
-        keep_cols = np.r_[0:n, N:M.shape[1]]
-        return before[:n][:, keep_cols], M[:n][:, keep_cols], T[:, keep_cols], S
+        first = s // CHECKPOINT_STEPS * CHECKPOINT_STEPS
+        for u, step in enumerate(self._steps_from(first), start=first):
+            if u == s:
+                return step
+        raise IndexError(f"update step {s} of a run of {len(self.k_steps)}")
 
     def replay_all(self) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64],
                                            NDArray[np.float64], NDArray[np.float64]]]:
         """:meth:`replay` of every step in order, in one pass from the start."""
+        return self._steps_from(0)
+
+    def _steps_from(self, first: int) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64],
+                                                        NDArray[np.float64], NDArray[np.float64]]]:
+        """The steps from ``first`` (a multiple of CHECKPOINT_STEPS) on, rerun from its
+        checkpoint: (M before, M after, [C P | e], S) of each, bins only."""
         if not self.keep:
             raise ValueError("a run made with keep=False keeps no states to replay")
-        M = self._initial_m()
+        M = self._checkpoints[first // CHECKPOINT_STEPS].copy()
         p_diag = self._diagonal_view(M)
         n, N = self.bins.n, self._width
         cols = np.r_[0:n, N:M.shape[1]]
-        k_prev = -1
-        for s, k in enumerate(self.k_steps.tolist()):
+        ks = self.k_steps.tolist()
+        k_prev = ks[first - 1] if first > 0 else -1
+        for s in range(first, len(ks)):
             before = M[:n][:, cols]
-            T, S = self._advance(M, p_diag, s, k - k_prev)
+            T, S = self._advance(M, p_diag, s, ks[s] - k_prev)
             yield before, M[:n][:, cols], T[:, cols], S
-            k_prev = k
+            k_prev = ks[s]
 
     def c_rows(self, lo: int, hi: int, width: int | None = None) -> NDArray[np.float64]:
         """Dense rows lo..hi of C (eq. 6), ``width`` columns: the bins, then (with bias slots)

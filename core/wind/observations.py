@@ -56,7 +56,10 @@ class WindObservations:
         return len(self.t)
 
     def subset(self, keep: NDArray[np.bool_]) -> WindObservations:
-        """The observations where ``keep`` is true (same rejection counts)."""
+        """The observations where ``keep`` is true (same rejection counts); these same
+        (frozen) observations when all are kept, without a copy."""
+        if keep.all():
+            return self
         return WindObservations(
             **{name: getattr(self, name)[keep] for name in _ARRAYS}, rejected=dict(self.rejected))
 

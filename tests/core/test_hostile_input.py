@@ -41,6 +41,17 @@ def _one_line(exc: pytest.ExceptionInfo[FlightDataError]) -> str:
     return text
 
 
+def _refused(path: Path) -> tuple[str, int]:
+    """The one-line refusal of ``path`` and the peak of traced allocations on the way to it."""
+    tracemalloc.start()
+    try:
+        with pytest.raises(FlightDataError) as exc:
+            load_flight(path)
+        return _one_line(exc), tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
 def test_infinite_and_implausible_timestamps_are_dropped_and_counted(tmp_path):
     rows = _rows(20)
     rows[3] = "inf,abcdef,52.1,4.7,1000"
@@ -126,12 +137,8 @@ def test_a_gzip_bomb_is_refused_before_it_is_expanded(tmp_path, monkeypatch):
     path.write_bytes(gzip.compress(raw, compresslevel=9))
     del raw
     assert path.stat().st_size < 1 << 20
-    tracemalloc.start()
-    with pytest.raises(FlightDataError) as exc:
-        load_flight(path)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    assert "decompresses to more than 8,388,608 bytes" in _one_line(exc)
+    text, peak = _refused(path)
+    assert "decompresses to more than 8,388,608 bytes" in text
     assert peak < 3 * (8 << 20)  # stopped at the cap, not after 64 MiB
 
 
@@ -182,13 +189,9 @@ def test_bombs_are_refused_as_they_expand(tmp_path, shape, needle, total, stop):
     else:
         _gzip_of(path, b'"x": 1, ' * 512, total, head=b'{"timestamp": 1717243200, ')
     assert path.stat().st_size < total / 100
-    tracemalloc.start()
     t = time.perf_counter()
-    with pytest.raises(FlightDataError) as exc:
-        load_flight(path)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    assert needle in _one_line(exc)
+    text, peak = _refused(path)
+    assert needle in text
     # stopped near ``stop`` (plus one 16 MiB piece of text), not after all of ``total``
     assert peak < 2 * stop + (20 << 20) < total
     assert time.perf_counter() - t < 20
@@ -200,10 +203,6 @@ def test_a_plain_file_of_one_endless_line_is_refused_as_it_is_read(tmp_path):
         f.write(HEADER.encode())
         for _ in range(64):
             f.write(b"9" * (1 << 20))
-    tracemalloc.start()
-    with pytest.raises(FlightDataError) as exc:
-        load_flight(path)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    assert "line 2 is longer than 1,048,576 bytes" in _one_line(exc)
+    text, peak = _refused(path)
+    assert "line 2 is longer than 1,048,576 bytes" in text
     assert peak < 40 << 20  # one read piece (16 MiB) and the line so far, not 64 MiB

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import io
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -59,9 +59,11 @@ def wait_for(pred, timeout: float = 20.0) -> None:
     raise AssertionError("condition not met in time")
 
 
-def connect(app: App) -> tuple[FakeClient, Session]:
+def connect(app: App, client: Callable[[int], FakeClient] = FakeClient
+            ) -> tuple[FakeClient, Session]:
+    """A fake tab (``client``: FakeClient or a subclass) on ``app``, and its session."""
     before = set(app.sessions)
-    c = FakeClient(app.port)
+    c = client(app.port)
     wait_for(lambda: set(app.sessions) - before)
     (cid,) = set(app.sessions) - before
     return c, app.sessions[cid]

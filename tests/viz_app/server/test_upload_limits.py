@@ -100,11 +100,9 @@ def app() -> Iterator[App]:
 
 
 def recorded_tab(app: App) -> tuple[Recorder, Session]:
-    before = set(app.sessions)
-    a = Recorder(app.port)
-    wait_for(lambda: set(app.sessions) - before)
-    (cid,) = set(app.sessions) - before
-    return a, app.sessions[cid]
+    tab, session = connect(app, Recorder)
+    assert isinstance(tab, Recorder)
+    return tab, session
 
 
 @pytest.fixture(scope="module")
