@@ -55,9 +55,11 @@ def test_type_picked_in_the_app_runs_the_filter(hour: App) -> None:
         m = s.mass
         m.choice.aircraft.value = "A320"
         assert m.available and m.runner.generation == 2  # the old run stopped, one started
-        wait_for(lambda: len(m.runner.snapshots) > 3, timeout=60)
+        # the status follows the runner's news, which lands just after each snapshot
+        wait_for(lambda: len(m.runner.snapshots) > 3 and "A320" in m.controls.status.content,
+                 timeout=60)
         assert m.runner.params.perf.typecode == "A320"
-        assert not m.controls.noise.disabled and "A320" in m.controls.status.content
+        assert not m.controls.noise.disabled
         m.choice.aircraft.value = "not a type"  # forged: refused, the run goes on
         assert m.runner.generation == 2 and m.runner.aircraft == "A320"
 
