@@ -48,38 +48,21 @@ import numpy as np
 import pandas as pd
 
 from core.errors import FlightDataError, count_dropped
+from core.flight_clean import (  # noqa: F401  (the schema, also read from here)
+    CANONICAL,
+    FLAG_WORDS,
+    LIMITS,
+    OPTIONAL_NUMERIC,
+    OPTIONAL_TEXT,
+    clean,
+    count_rows,
+    in_order,
+)
 from core.flight_files import FRAME_COLUMNS, REQUIRED, read_bytes, read_csv, read_json_lines
-from core.flight_times import parse_time, set_aside_far_times, unix_seconds
+from core.flight_times import parse_time, unix_seconds
 from core.geo import to_enu
 from core.limits import UNIX_S_MAX
 from core.units import FPM, FT, KT
-
-OPTIONAL_TEXT = ("callsign", "typecode", "temperature_source")
-OPTIONAL_NUMERIC = (
-    "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
-    "wind_speed", "wind_direction", "mass", "thrust_setting", "temperature", "onground",
-)
-# The on-ground flag as traffic and OpenSky write it (bool, or text): 1 on the ground, 0 not.
-FLAG_WORDS = {"true": 1.0, "false": 0.0, "1": 1.0, "0": 0.0, "1.0": 1.0, "0.0": 0.0}
-CANONICAL: tuple[str, ...] = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
-
-# Plausibility limits; a value outside drops its row (counted under the column's name).
-LIMITS: dict[str, tuple[float, float]] = {
-    "latitude": (-90.0, 90.0),
-    "longitude": (-180.0, 180.0),
-    "altitude": (-2000.0, 60000.0),
-    "groundspeed": (0.0, 1000.0),
-    "tas": (0.0, 1000.0),
-    "track": (-360.0, 360.0),
-    "heading": (-360.0, 360.0),
-    "vertical_rate": (-20000.0, 20000.0),
-    "wind_speed": (0.0, 400.0),
-    "wind_direction": (-360.0, 360.0),
-    "nacp": (0.0, 11.0),
-    "nacv": (0.0, 4.0),
-    "temperature": (-100.0, 60.0),  # °C, static air temperature
-    "onground": (0.0, 1.0),
-}
 
 # OpenSky state-vector columns -> (canonical column, factor to the canonical unit).
 OPENSKY = {
@@ -144,6 +127,17 @@ class Flight:
         return text
 
 
+@dataclass
+class Reports:
+    """A file's rows in canonical columns, before cleaning: what :func:`read_reports` gives."""
+
+    table: pd.DataFrame  # canonical columns as read, and "line" (0: no line, decoded frames)
+    fmt: str
+    rows_in: int
+    dropped: dict[str, int] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
 def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
                 progress: Callable[[int, int], None] | None = None,
                 byte_cap: str = "VIZ_APP_MAX_BYTES") -> Flight:
@@ -156,50 +150,60 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     Raises :class:`FlightDataError` when nothing usable can be read.
     """
     path = Path(path)
-    data = read_bytes(path, byte_cap)
-    first = data.lstrip()[:1]
-    if first == b"[":
-        raise FlightDataError(path, "a JSON array; expected JSON lines (one object per line) "
-                                    "or CSV")
-    if first == b"{":
-        raw, line_of_row = read_json_lines(path, data)
-    else:
-        raw, line_of_row = read_csv(path, data)
-    del data
-    columns = {str(c).lower().strip(): c for c in raw.columns}
+    rep = read_reports(path, byte_cap, progress)
+    table, _ = clean(rep.table, path, rep.dropped, rep.fmt, rep.notes)
+    table = in_order(table, rep.dropped)
+    if table.empty:
+        raise FlightDataError(path, "no usable reports: every row was dropped ("
+                              + ", ".join(f"{n} {why}" for why, n in rep.dropped.items()) + ")")
+    if origin is None:
+        origin = implied_origin(table)
+    return Flight(frame=with_enu(table, origin), path=path, fmt=rep.fmt, rows_in=rep.rows_in,
+                  dropped=rep.dropped, origin=(float(origin[0]), float(origin[1])),
+                  notes=tuple(rep.notes))
+
+
+def with_enu(table: pd.DataFrame, origin: tuple[float, float]) -> pd.DataFrame:
+    """``table`` with east_m, north_m (local ENU around ``origin``) and up_m added."""
+    enu = to_enu(table["latitude"].to_numpy(), table["longitude"].to_numpy(),
+                 table["altitude"].to_numpy() * FT, *origin)
+    table["east_m"], table["north_m"] = enu[0], enu[1]
+    table["up_m"] = table["altitude"].to_numpy() * FT
+    return table
+
+
+def read_reports(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES",
+                 progress: Callable[[int, int], None] | None = None,
+                 raw: tuple[pd.DataFrame, np.ndarray] | None = None,
+                 frames_refused: str | None = None) -> Reports:
+    """A file's rows in canonical columns, its format detected by content; ``raw``: the
+    table and line numbers when already read (a Parquet part). Raw Mode-S frames are decoded,
+    or refused with the reason ``frames_refused``."""
+    if raw is None:
+        data = read_bytes(path, byte_cap)
+        first = data.lstrip()[:1]
+        if first == b"[":
+            raise FlightDataError(path, "a JSON array; expected JSON lines (one object per "
+                                        "line) or CSV")
+        raw = read_json_lines(path, data) if first == b"{" else read_csv(path, data)
+        del data
+    table, line_of_row = raw
+    raw = None
+    columns = {str(c).lower().strip(): c for c in table.columns}
     dropped: dict[str, int] = {}
     notes: list[str] = []
+    rows_in = len(table)
     frame_col = next((columns[c] for c in FRAME_COLUMNS if c in columns), None)
+    if frame_col is not None and frames_refused is not None:
+        raise FlightDataError(path, frames_refused)
     if frame_col is not None:
-        from core.adsb import decode_frames  # pyModeS is only needed for raw frames
-
-        time_col = next((columns[c] for c in TIME_COLUMNS if c in columns), None)
-        if time_col is None:
-            raise FlightDataError(path, f"raw frames in column '{frame_col}' but no timestamp "
-                                        f"column (one of {', '.join(TIME_COLUMNS)})")
-        frames = pd.DataFrame({
-            "timestamp": unix_seconds(parse_time(raw[time_col]), notes),
-            "frame": raw[frame_col].astype("string").str.strip(),
-            "line": line_of_row,
-        })
-        bad_time = frames["timestamp"].isna()
-        _count(dropped, "timestamp does not parse", bad_time, frames["line"], path, time_col)
-        frames = frames[~bad_time]
-        t = frames["timestamp"].to_numpy(dtype=float)
-        out_of_range = pd.Series(~np.isfinite(t) | (t < 0.0) | (t >= UNIX_S_MAX),
-                                 index=frames.index)
-        _count(dropped, "timestamp out of range [1970, 2100)", out_of_range, frames["line"],
-               path, time_col)
-        frames = frames[~out_of_range]
-        decoded, decode_dropped = decode_frames(frames, path, progress=progress)
-        for why, n in decode_dropped.items():
-            count_dropped(dropped, why, n)
-        table, fmt = decoded, "modes"
+        table, fmt = _decoded(path, table, line_of_row, columns, frame_col, dropped, notes,
+                              progress), "modes"
         table["line"] = 0
     elif {"time", "lat", "lon", "baroaltitude"} <= set(columns):
         if "icao24" not in columns:
             raise FlightDataError(path, "OpenSky state vectors without the column icao24")
-        table, fmt = _from_opensky(raw, columns), "opensky"
+        table, fmt = _from_opensky(table, columns), "opensky"
         table["line"] = line_of_row
     else:
         missing = [c for c in REQUIRED if c not in columns]
@@ -208,24 +212,40 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
                 path, f"missing required column(s) {', '.join(missing)}; expected the project "
                       f"CSV ({', '.join(REQUIRED)}, ...), OpenSky state vectors or raw Mode-S "
                       f"frames")
-        table = pd.DataFrame({c: raw[columns[c]] for c in CANONICAL if c in columns})
+        table = pd.DataFrame({c: table[columns[c]] for c in CANONICAL if c in columns})
         table["line"] = line_of_row
         fmt = "project"
-    rows_in = len(raw)
-    del raw  # the table holds what is needed of it
-    table = _clean(table, path, dropped, fmt, notes)
-    if table.empty:
-        raise FlightDataError(path, "no usable reports: every row was dropped ("
-                              + ", ".join(f"{n} {why}" for why, n in dropped.items()) + ")")
-    if origin is None:
-        origin = implied_origin(table)
-    enu = to_enu(table["latitude"].to_numpy(), table["longitude"].to_numpy(),
-                 table["altitude"].to_numpy() * FT, *origin)
-    table["east_m"], table["north_m"] = enu[0], enu[1]
-    table["up_m"] = table["altitude"].to_numpy() * FT
-    return Flight(frame=table, path=path, fmt=fmt, rows_in=rows_in,
-                  dropped=dropped, origin=(float(origin[0]), float(origin[1])),
-                  notes=tuple(notes))
+    return Reports(table, fmt, rows_in, dropped, notes)
+
+
+def _decoded(path: Path, raw: pd.DataFrame, line_of_row: np.ndarray, columns: dict[str, str],
+             frame_col: str, dropped: dict[str, int], notes: list[str],
+             progress: Callable[[int, int], None] | None) -> pd.DataFrame:
+    """Raw Mode-S frames decoded into reports (pyModeS, :mod:`core.adsb`)."""
+    from core.adsb import decode_frames  # pyModeS is only needed for raw frames
+
+    time_col = next((columns[c] for c in TIME_COLUMNS if c in columns), None)
+    if time_col is None:
+        raise FlightDataError(path, f"raw frames in column '{frame_col}' but no timestamp "
+                                    f"column (one of {', '.join(TIME_COLUMNS)})")
+    frames = pd.DataFrame({
+        "timestamp": unix_seconds(parse_time(raw[time_col]), notes),
+        "frame": raw[frame_col].astype("string").str.strip(),
+        "line": line_of_row,
+    })
+    bad_time = frames["timestamp"].isna()
+    count_rows(dropped, "timestamp does not parse", bad_time, frames["line"], path, time_col)
+    frames = frames[~bad_time]
+    t = frames["timestamp"].to_numpy(dtype=float)
+    out_of_range = pd.Series(~np.isfinite(t) | (t < 0.0) | (t >= UNIX_S_MAX),
+                             index=frames.index)
+    count_rows(dropped, "timestamp out of range [1970, 2100)", out_of_range, frames["line"],
+               path, time_col)
+    frames = frames[~out_of_range]
+    decoded, decode_dropped = decode_frames(frames, path, progress=progress)
+    for why, n in decode_dropped.items():
+        count_dropped(dropped, why, n)
+    return decoded
 
 
 def implied_origin(table: pd.DataFrame) -> tuple[float, float]:
@@ -249,129 +269,10 @@ def _from_opensky(raw: pd.DataFrame, columns: dict[str, str]) -> pd.DataFrame:
         values = raw[columns[src]]
         if factor is not None and dst != "timestamp":
             values = pd.to_numeric(values, errors="coerce") * factor
-            # keep unparsable text visible to _clean: it re-parses and counts
+            # keep unparsable text visible to clean(): it re-parses and counts
             values = values.where(values.notna() | raw[columns[src]].isna(), np.inf)
         out[dst] = values
     return pd.DataFrame(out)
 
 
 # --- cleaning ------------------------------------------------------------------------------
-
-
-def _count(dropped: dict[str, int], why: str, bad: pd.Series, lines: pd.Series | np.ndarray,
-           path: Path, column: str, *, fatal_if_all: bool = True) -> None:
-    n = int(bad.sum())
-    if n == 0:
-        return
-    if fatal_if_all and n == len(bad):
-        first = int(np.asarray(lines)[np.argmax(bad.to_numpy())])
-        raise FlightDataError(path, f"{why} in every row", row=first or None, column=column)
-    count_dropped(dropped, why, n)
-
-
-def _distinct(column: pd.Series) -> tuple[np.ndarray, pd.Series]:
-    """Codes (-1: missing) and distinct values of a text column; categories are used as read."""
-    if isinstance(column.dtype, pd.CategoricalDtype):
-        return column.cat.codes.to_numpy(), pd.Series(column.cat.categories, dtype=object)
-    codes, uniques = pd.factorize(column, use_na_sentinel=True)
-    return codes, pd.Series(uniques, dtype=object)
-
-
-def _per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Series:
-    """``fn`` applied once per distinct value of a text column (a file has few aircraft and
-    many rows), as a categorical column of the same index: one string per distinct value, not
-    per row (10⁶ rows of a text column: 2 MB, not 61 MB). Its categories are sorted, so that
-    sorting by it is sorting by the text."""
-    codes, uniques = _distinct(column)
-    mapped = fn(uniques).astype("string")
-    new_codes, categories = pd.factorize(mapped, sort=True, use_na_sentinel=True)
-    codes = np.where(codes >= 0, np.append(new_codes, -1)[codes], -1)
-    return pd.Series(pd.Categorical.from_codes(codes, categories=pd.Index(categories,
-                                                                           dtype=object)),
-                     index=column.index)
-
-
-def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:
-    """Addresses stripped and in lower case, and whether each is 6 hex digits (tested once
-    per distinct address)."""
-    codes, uniques = _distinct(column)
-    clean = uniques.astype("string").str.strip().str.lower()
-    ok = clean.str.fullmatch(r"[0-9a-f]{6}").fillna(False).to_numpy(dtype=bool)
-    values = np.append(clean.to_numpy(dtype=object, na_value=pd.NA), pd.NA)
-    return (pd.Series(pd.array(values[codes], dtype="string"), index=column.index),
-            pd.Series(np.append(ok, False)[codes], index=column.index))
-
-
-def _clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
-           notes: list[str]) -> pd.DataFrame:
-    table = table.copy(deep=False)  # new columns replace, never overwrite, the caller's
-    lines = table["line"]
-    keep = pd.Series(True, index=table.index)
-
-    def reject(why: str, bad: pd.Series, column: str) -> None:
-        nonlocal keep
-        bad = bad & keep
-        if bad.any() and int(bad.sum()) == int(keep.sum()):
-            first = int(lines[bad].iloc[0])
-            raise FlightDataError(path, f"{why} in every remaining row", row=first or None,
-                                  column=column)
-        if bad.any():
-            count_dropped(dropped, why, int(bad.sum()))
-            keep &= ~bad
-
-    for col in REQUIRED:
-        if table[col].isna().all():
-            raise FlightDataError(path, "column has no values", column=col)
-        reject(f"missing {col}", table[col].isna(), col)
-    if fmt != "modes":
-        parsed = parse_time(table["timestamp"])
-        reject("timestamp does not parse", parsed.isna() & table["timestamp"].notna(), "timestamp")
-        parsed = unix_seconds(parsed, notes)
-        table["timestamp"] = parsed
-    t = table["timestamp"].to_numpy(dtype=float)
-    with np.errstate(invalid="ignore"):
-        reject("timestamp not finite", pd.Series(np.isinf(t), index=table.index), "timestamp")
-        reject("timestamp out of range [1970, 2100)",
-               pd.Series((t < 0.0) | (t >= UNIX_S_MAX), index=table.index), "timestamp")
-    set_aside_far_times(table, keep, lines, dropped, notes)
-    icao, valid = _clean_icao24(table["icao24"])
-    reject("icao24 not 6 hex digits", ~valid, "icao24")
-    table["icao24"] = icao
-    for col in ("latitude", "longitude", "altitude", *OPTIONAL_NUMERIC):
-        if col not in table:
-            table[col] = np.nan
-            continue
-        given = table[col].notna()
-        if col == "onground":
-            words = table[col].astype("string").str.strip().str.lower()
-            table[col] = words.map(FLAG_WORDS).where(given, np.nan).astype(object)
-            table.loc[given & table[col].isna(), col] = "?"  # counted below as not parsing
-        parsed = pd.to_numeric(table[col], errors="coerce").astype(float)
-        reject(f"{col} does not parse", given & ~np.isfinite(parsed.fillna(0.0)) | (
-            given & parsed.isna()), col)
-        table[col] = parsed
-        if col in LIMITS:
-            lo, hi = LIMITS[col]
-            reject(f"{col} out of range [{lo:g}, {hi:g}]", (parsed < lo) | (parsed > hi), col)
-    for col in OPTIONAL_TEXT:
-        table[col] = (_per_value(table[col], lambda v: v.astype("string").str.strip())
-                      if col in table else pd.Series(pd.Categorical.from_codes(
-                          np.full(len(table), -1), categories=pd.Index([], dtype=object)),
-                          index=table.index))
-    table["typecode"] = _per_value(table["typecode"], lambda v: v.str.upper())
-    table = table[keep].drop(columns="line")
-    table = table[list(CANONICAL)]
-    # Sort by time, then by every column, so a shuffled file gives the same table. When no
-    # two rows share a (time, aircraft), the first two keys decide and no row is a duplicate.
-    codes, _ = pd.factorize(table["icao24"], sort=True)
-    t = table["timestamp"].to_numpy(dtype=float)
-    order = np.lexsort((codes, t))
-    ties = (np.diff(t[order]) == 0) & (np.diff(codes[order]) == 0)
-    if not ties.any():
-        return table.iloc[order].reset_index(drop=True)
-    before = len(table)
-    table = table.drop_duplicates()
-    count_dropped(dropped, "exact duplicates", before - len(table))
-    # Sort by time, then by every column, so a shuffled file gives the same table.
-    table = table.sort_values(list(CANONICAL), kind="mergesort", na_position="last")
-    return table.reset_index(drop=True)

@@ -12,6 +12,8 @@ span of 99 % of its rows), and the per-second work then skips the empty years
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
@@ -25,32 +27,56 @@ SHARE = 0.99
 MARGIN_S = 3600.0
 
 
+@dataclass(frozen=True)
+class KeptTimes:
+    """The groups of reports kept by the rule of the module docstring: their spans (first,
+    last time, in order) and the first and last kept time."""
+
+    spans: NDArray[np.float64]  # (groups, 2)
+    first: float
+    last: float
+
+    def holds(self, t: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each time lies in a kept group."""
+        i = np.searchsorted(self.spans[:, 0], t, side="right") - 1
+        ok = i >= 0
+        ok[ok] = t[ok] <= self.spans[i[ok], 1]
+        return ok
+
+
+def kept_times(s: NDArray[np.float64], counts: NDArray[np.int64], share: float = SHARE,
+               margin_s: float = MARGIN_S) -> KeptTimes:
+    """The rule on distinct times ``s`` (sorted) with how many rows have each: the same answer
+    as on the rows themselves, so that parts of a file can send their counts, not their rows."""
+    if s.size == 0:
+        return KeptTimes(np.zeros((0, 2)), np.nan, np.nan)
+    upto = np.cumsum(counts)
+    before = upto - counts
+    k = max(1, int(np.ceil(share * upto[-1])))
+    starts = np.flatnonzero(before + k <= upto[-1])
+    ends = np.searchsorted(upto, before[starts] + k, side="left")  # the k-th row from a start
+    i = int(np.argmin(s[ends] - s[starts]))  # the first of the shortest spans
+    lo, hi = s[starts[i]] - margin_s, s[ends[i]] + margin_s
+    # groups of reports separated by more than margin_s; a group is set aside only whole
+    cut = np.flatnonzero(np.diff(s) > margin_s)
+    first = s[np.concatenate([[0], cut + 1])]
+    last = s[np.concatenate([cut, [s.size - 1]])]
+    inside = ~((last < lo) | (first > hi))
+    spans = np.column_stack([first[inside], last[inside]])
+    return KeptTimes(spans, float(spans[0, 0]), float(spans[-1, 1]))
+
+
 def far_from_rest(t: NDArray[np.float64], share: float = SHARE, margin_s: float = MARGIN_S
                   ) -> tuple[NDArray[np.bool_], float, float]:
     """Which of the finite times ``t`` to set aside, and the kept span (first, last time).
 
     ``t`` in any order; the answer is in the same order. O(n log n) time, O(n) memory.
     """
-    n = t.size
-    if n == 0:
+    if t.size == 0:
         return np.zeros(0, dtype=bool), np.nan, np.nan
-    order = np.argsort(t, kind="stable")
-    s = t[order]
-    k = max(1, int(np.ceil(share * n)))
-    widths = s[k - 1:] - s[: n - k + 1]
-    i = int(np.argmin(widths))
-    lo, hi = s[i] - margin_s, s[i + k - 1] + margin_s
-    # groups of reports separated by more than margin_s; a group is set aside only whole
-    group = np.concatenate([[0], np.cumsum(np.diff(s) > margin_s)])
-    first = np.full(group[-1] + 1, np.inf)
-    last = np.full(group[-1] + 1, -np.inf)
-    np.minimum.at(first, group, s)
-    np.maximum.at(last, group, s)
-    outside = (last < lo) | (first > hi)
-    aside = np.empty(n, dtype=bool)
-    aside[order] = outside[group]
-    kept = s[~outside[group]]
-    return aside, float(kept[0]), float(kept[-1])
+    s, inverse, counts = np.unique(t, return_inverse=True, return_counts=True)
+    kept = kept_times(s, counts, share, margin_s)
+    return ~kept.holds(s)[inverse], kept.first, kept.last
 
 
 def parse_time(values: pd.Series) -> pd.Series:
@@ -83,25 +109,38 @@ def unix_seconds(t: pd.Series, notes: list[str]) -> pd.Series:
 
 
 def set_aside_far_times(table: pd.DataFrame, keep: pd.Series, lines: pd.Series,
-                         dropped: dict[str, int], notes: list[str]) -> None:
-    """Rows far in time from the rest (:func:`far_from_rest`) set aside, counted and named
-    in a note (their lines and times, and the span the rest lies in)."""
+                         dropped: dict[str, int], notes: list[str] | None,
+                         kept: KeptTimes | None = None, part: str = "") -> list[str]:
+    """Rows far in time from the rest set aside and counted; the first three named (``part``
+    before their line: a part of a file). ``kept``: the groups of the whole file, when this
+    table is a part of it; without it, of this table (:func:`far_from_rest`). The note naming
+    them (:func:`far_note`) goes into ``notes`` unless that is None."""
     rows = np.flatnonzero(keep.to_numpy())
     t = table["timestamp"].to_numpy(dtype=float)[rows]
-    aside, first, last = far_from_rest(t)
+    if kept is None:
+        kept = kept_times(*np.unique(t, return_counts=True))
+    aside = ~kept.holds(t)
     n = int(aside.sum())
     if n == 0:
-        return
+        return []
     count_dropped(dropped, FAR_IN_TIME, n)
     keep.iloc[rows[aside]] = False
     line = lines.to_numpy()
-    named = ", ".join((f"line {int(line[r])} at " if line[r] else "") + _utc(tr)
-                      for r, tr in zip(rows[aside][:3], t[aside][:3], strict=True))
+    named = [(f"{part}line {int(line[r])} at " if line[r] else "") + _utc(tr)
+             for r, tr in zip(rows[aside][:3], t[aside][:3], strict=True)]
+    if notes is not None:
+        notes.append(far_note(named, n, kept))
+    return named
+
+
+def far_note(named: list[str], n: int, kept: KeptTimes) -> str:
+    """The note on ``n`` rows set aside, the first three of them ``named``."""
     more = f" and {n - 3} more" if n > 3 else ""
-    end = _utc(last)
-    if end[:10] == _utc(first)[:10]:
+    end = _utc(kept.last)
+    if end[:10] == _utc(kept.first)[:10]:
         end = end[11:]
-    notes.append(f"far in time: {named}{more} (the rest lies within {_utc(first)} - {end})")
+    return f"far in time: {', '.join(named[:3])}{more} (the rest lies within " \
+           f"{_utc(kept.first)} - {end})"
 
 
 def _utc(t: float) -> str:
