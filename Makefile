@@ -9,7 +9,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 LOCK   := requirements/locked.txt
 # What `make lock` resolves: the app, its `reproduce`, `test`, `lock` and `docs` extras, and the
 # build backend, each with the hashes of its files (docs/getting-started.md, "Install").
-EXTRAS := --extra reproduce --extra test --extra lock --extra docs
+EXTRAS := --extra reproduce --extra parts --extra test --extra lock --extra docs
 
 .PHONY: run test test-cpu lint bench docs clean lock
 
