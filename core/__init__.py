@@ -4,7 +4,8 @@ Nothing in ``core`` imports viser or any GUI: the browser app reads the snapshot
 
 The public API (what the app and a user's script import; the rest is internal):
 
-- ``core``: :func:`load_flight` and :class:`Flight`, the user-facing errors, the progress bar,
+- ``core``: :func:`load_flight` and :class:`Flight`, a file in parts on Dask
+  (:func:`is_parts`, :func:`list_parts`, :func:`read_parts`), the user-facing errors, the progress bar,
   the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`)
   and of input files (:func:`file_cap`),
   safe output files (:func:`open_output`, :func:`write_output`), small input files read
@@ -28,10 +29,12 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from core.errors import FlightDataError, ParameterError
     from core.flight import Flight, load_flight
+    from core.flight_parts import is_parts, list_parts
     from core.geo import from_enu, to_enu
     from core.limits import LIMITS, check_bins, check_particles, file_cap
     from core.magnetic import declination_deg
     from core.output_file import open_output, write_output
+    from core.parts_on_dask import read_parts
     from core.progress import ProgressBar
     from core.regular_file import NotReadable, read_regular
     from core.scenario_tma import TARGET_CALLSIGN, TARGET_ICAO24, simulate_tma, write_tma
@@ -39,7 +42,9 @@ if TYPE_CHECKING:
 
 _WHERE = {
     "FlightDataError": "core.errors", "ParameterError": "core.errors",
-    "Flight": "core.flight", "load_flight": "core.flight",
+    "Flight": "core.flight", "load_flight": "core.flight", "is_parts": "core.flight_parts",
+    "list_parts": "core.flight_parts",
+    "read_parts": "core.parts_on_dask",
     "from_enu": "core.geo", "to_enu": "core.geo",
     "declination_deg": "core.magnetic",
     "LIMITS": "core.limits", "check_bins": "core.limits", "check_particles": "core.limits",
@@ -54,9 +59,9 @@ _WHERE = {
 
 __all__ = ["LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError",
            "NotReadable", "ParameterError", "ProgressBar", "check_bins", "check_particles",
-           "declination_deg", "file_cap", "from_enu", "limit_blas_threads", "load_flight",
-           "open_output", "read_regular", "simulate_tma", "to_enu", "write_output",
-           "write_tma"]
+           "declination_deg", "file_cap", "from_enu", "is_parts", "limit_blas_threads",
+           "list_parts", "load_flight", "open_output", "read_parts", "read_regular", "simulate_tma",
+           "to_enu", "write_output", "write_tma"]
 
 
 def __getattr__(name: str) -> object:

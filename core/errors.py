@@ -15,8 +15,18 @@ class FlightDataError(ValueError):
             where += f", column '{column}'"
         super().__init__(f"{where}: {problem}")
         self.path = path
+        self.problem = problem
         self.row = row
         self.column = column
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # pickled as it was made: a part of a file read on a Dask worker raises it there
+        return (_flight_data_error, (self.path, self.problem, self.row, self.column))
+
+
+def _flight_data_error(path: object, problem: str, row: int | None, column: str | None
+                       ) -> FlightDataError:
+    return FlightDataError(path, problem, row=row, column=column)
 
 
 class ParameterError(ValueError):

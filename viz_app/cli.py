@@ -28,29 +28,41 @@ class _Parser(argparse.ArgumentParser):
 
 def _estimate_parser() -> argparse.ArgumentParser:
     from viz_app.commands.mass import add_estimate_arguments
+    from viz_app.commands.parts import add_parts_arguments
     from viz_app.commands.wind import add_wind_arguments
 
     p = _Parser(prog="viz-app estimate",
                                 description="Run both filters headless on a flight file.")
-    p.add_argument("--flight", required=True, type=Path, help="flight file (CSV, JSON lines)")
+    p.add_argument("--flight", required=True, type=Path,
+                   help="flight file (CSV, JSON lines), or a folder or quoted glob of its parts "
+                        "(CSV, JSON lines, Parquet) read on Dask")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the estimates as JSON")
     add_wind_arguments(p)
     add_estimate_arguments(p)
+    add_parts_arguments(p)
     return p
 
 
 def cmd_estimate(argv: Sequence[str]) -> int:
-    from core import ProgressBar, load_flight
+    from core import ProgressBar, is_parts, load_flight
     from viz_app.commands.mass import run_estimate
     from viz_app.commands.wind import run_wind
 
     args = _estimate_parser().parse_args(argv)
-    flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
-    print(flight.report())
-    wind, lines = run_wind(args, flight)
-    print("\n".join(lines))
-    mass, mass_lines = run_estimate(args, flight, wind)
-    print("\n".join(mass_lines))
+    if is_parts(args.flight):
+        from viz_app.commands.parts import run_parts
+
+        lines, wind, mass = run_parts(args)
+        print("\n".join(lines))
+    else:
+        if args.scheduler or args.workers:
+            raise ParameterError("--scheduler and --workers are for a --flight FOLDER of parts")
+        flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
+        print(flight.report())
+        wind, lines = run_wind(args, flight)
+        print("\n".join(lines))
+        mass, mass_lines = run_estimate(args, flight, wind)
+        print("\n".join(mass_lines))
     if args.json:
         out: dict[str, object] = {}
         if wind is not None:

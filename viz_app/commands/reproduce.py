@@ -40,7 +40,7 @@ MAX_ROUNDS = 100_000
 MAX_PARTICLES = 10_000_000
 
 
-def _positive_int(text: str, upper: int) -> int:
+def positive_int(text: str, upper: int) -> int:
     try:
         n = int(text)
     except ValueError:
@@ -60,15 +60,15 @@ def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
                         "recorded mass to add to the bundled one")
     parser.add_argument("--quick", action="store_true",
                         help="fewer rounds and particles: a few minutes on 2 cores")
-    parser.add_argument("--rounds", type=lambda s: _positive_int(s, MAX_ROUNDS), metavar="R",
+    parser.add_argument("--rounds", type=lambda s: positive_int(s, MAX_ROUNDS), metavar="R",
                         help="rounds of every round-based experiment (default: by --quick)")
-    parser.add_argument("--particles", type=lambda s: _positive_int(s, MAX_PARTICLES),
+    parser.add_argument("--particles", type=lambda s: positive_int(s, MAX_PARTICLES),
                         metavar="N", help="mass: particles per run (default: by --quick)")
     parser.add_argument("--kernel", default="liu-west", choices=("liu-west", "paper"),
                         help="mass: kernel on m and η (default liu-west; paper: eq. 40)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="an existing Dask scheduler (default: a local cluster)")
-    parser.add_argument("--workers", type=lambda s: _positive_int(s, 1024), metavar="N",
+    parser.add_argument("--workers", type=lambda s: positive_int(s, 1024), metavar="N",
                         help="local cluster size (default: all cores)")
     parser.add_argument("--report-only", action="store_true",
                         help="compute nothing: report the rounds already in --out (partial)")

@@ -15,6 +15,7 @@ from core.wind import (
     TuneData,
     TuneResult,
     WindEstimate,
+    WindObservations,
     WindSettings,
     estimate_wind,
     score,
@@ -106,8 +107,13 @@ def tune_from_args(settings: WindSettings, data: TuneData, label: str = "tuning 
         bar.close()
 
 
-def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | None, list[str]]:
+def run_wind(args: argparse.Namespace, flight: Flight,
+             observations: WindObservations | None = None
+             ) -> tuple[WindEstimate | None, list[str]]:
     """The wind estimate, or None with the reason when the file has no usable winds.
+
+    ``observations``: the file's wind observations, when known (a file in parts, whose
+    ``flight`` holds only the own track's aircraft).
 
     With ``--tune-wind`` the settings are first fitted to the file (:mod:`core.wind.tuning`); the
     estimate's settings are the chosen ones, and :attr:`WindEstimate.tuning` holds the fit.
@@ -118,10 +124,11 @@ def run_wind(args: argparse.Namespace, flight: Flight) -> tuple[WindEstimate | N
     tuning = None
     try:
         if getattr(args, "tune_wind", False):
-            tuning = tune_from_args(settings, TuneData.from_flight(flight, settings, own))
+            tuning = tune_from_args(settings, TuneData.from_flight(flight, settings, own,
+                                                                    observations))
             lines += tuning.lines()
             settings = tuning.settings
-        est = estimate_wind(flight, settings, own)
+        est = estimate_wind(flight, settings, own, observations)
     except ValueError as exc:
         return None, [*lines, f"wind: not estimated: {exc}"]
     est.tuning = tuning
