@@ -89,10 +89,12 @@ def write_traffic(path: Path, rows: int, seed: int = 0, per_aircraft: int = 3600
             written += n
 
 
-def run_estimate(path: Path, particles: int | None) -> tuple[float, float, int, str]:
+def run_estimate(path: Path, particles: int | None, extra: list[str] | None = None
+                 ) -> tuple[float, float, int, str]:
     """Wall seconds, peak resident MB, exit status and first output line of one
-    ``viz-app estimate`` in a fresh process."""
-    cmd = [sys.executable, "-m", "viz_app.cli", "estimate", "--flight", str(path)]
+    ``viz-app estimate`` in a fresh process (its largest process: it or a child)."""
+    cmd = [sys.executable, "-m", "viz_app.cli", "estimate", "--flight", str(path),
+           *(extra or [])]
     if particles is not None:
         cmd += ["--particles", str(particles)]
     t = time.perf_counter()
