@@ -5,7 +5,8 @@ Nothing in ``core`` imports viser or any GUI: the browser app reads the snapshot
 The public API (what the app and a user's script import; the rest is internal):
 
 - ``core``: :func:`load_flight` and :class:`Flight`, a file in parts on Dask
-  (:func:`is_parts`, :func:`list_parts`, :func:`read_parts`), the user-facing errors, the progress bar,
+  (:func:`is_parts`, :func:`list_parts`, :func:`read_parts`), the user-facing errors, the
+  progress bar,
   the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`)
   and of input files (:func:`file_cap`),
   safe output files (:func:`open_output`, :func:`write_output`), small input files read

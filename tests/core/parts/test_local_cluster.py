@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("dask.distributed")
 
-from reproduce.runner import dask_client  # noqa: E402
+from reproduce.runner import dask_client
 
 LISTEN = "0A"
 
