@@ -151,7 +151,8 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     """
     path = Path(path)
     rep = read_reports(path, byte_cap, progress)
-    table, _ = clean(rep.table, path, rep.dropped, rep.fmt, rep.notes)
+    table, rep.table = rep.table, pd.DataFrame()  # the rows as read go once they are cleaned
+    table, _ = clean(table, path, rep.dropped, rep.fmt, rep.notes)
     table = in_order(table, rep.dropped)
     if table.empty:
         raise FlightDataError(path, "no usable reports: every row was dropped ("
