@@ -206,9 +206,10 @@ class NoiseDebugging:
         try:
             for i, name in enumerate(others):
                 def step(k: int, total: int, i: int = i) -> None:
-                    if not current():
-                        raise Superseded
-                    panel.models_running(i * total + k, len(others) * total)
+                    with self.lock:  # close() takes it: the tab's handles outlive this write
+                        if not current():
+                            raise Superseded
+                        panel.models_running(i * total + k, len(others) * total)
 
                 one = dataclasses.replace(
                     run, params=dataclasses.replace(run.params, noise=NOISE_MODELS[name]),
