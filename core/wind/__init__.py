@@ -44,16 +44,20 @@ from core.wind.truth import WindTruthTable, truth_beside, truth_path
 from core.wind.tuning import (
     BOUNDS,
     MAX_EVALUATIONS,
+    HeldOutCheck,
     LikelihoodSurface,
     TuneData,
     TuneResult,
     likelihood_surface,
     tune_wind,
+    with_bias,
 )
+from core.wind.tuning_check import FIT_EVALUATIONS, checked_tuning
 
 __all__ = [
     "BOUNDS",
     "DIRECTION_SCALE",
+    "FIT_EVALUATIONS",
     "MAX_EVALUATIONS",
     "METHODS",
     "MIN_REFERENCE_FT",
@@ -63,6 +67,7 @@ __all__ = [
     "AltitudeBins",
     "BiasSlots",
     "Consistency",
+    "HeldOutCheck",
     "HoldoutResult",
     "HoldoutScore",
     "Innovations",
@@ -81,6 +86,7 @@ __all__ = [
     "WindSnapshot",
     "WindTruthTable",
     "airborne",
+    "checked_tuning",
     "chi2_bounds",
     "estimate_wind",
     "ground_station",
@@ -101,4 +107,5 @@ __all__ = [
     "update",
     "uv_from_speed_direction",
     "wind_observations",
+    "with_bias",
 ]

@@ -26,7 +26,7 @@ from core.flight import Flight
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction, wrap_deg
 from core.wind.estimate import WindSettings, estimate_wind, initial_state
 from core.wind.observations import WindObservations, wind_observations
-from core.wind.own_track import ground_station
+from core.wind.own_track import OwnTrack, ground_station
 from core.wind.tuning import TuneData
 
 METHODS = ("filter", "power law", "persistence", "bin mean 10 min")
@@ -79,12 +79,13 @@ def _window_baselines(train: WindObservations, t: NDArray[np.float64], h: NDArra
 
 def holdout(flight: Flight, settings: WindSettings | None = None, fraction: float = 0.2,
             seed: int = 0, observations: WindObservations | None = None,
-            tune: Callable[[WindSettings, TuneData], WindSettings] | None = None
-            ) -> HoldoutResult:
+            tune: Callable[[WindSettings, TuneData], WindSettings] | None = None,
+            own: OwnTrack | None = None) -> HoldoutResult:
     """One split: ``fraction`` of the aircraft (drawn with ``seed``) held out.
 
     ``tune``, when given, chooses the filter's settings from the training aircraft alone
     (e.g. :func:`core.wind.tuning.tune_wind`), so the held-out reports play no part in them.
+    ``own``: the own track (default: the ground station of the file).
     """
     settings = settings or WindSettings()
     obs = observations if observations is not None else wind_observations(flight)
@@ -95,9 +96,18 @@ def holdout(flight: Flight, settings: WindSettings | None = None, fraction: floa
     rng = np.random.default_rng(seed)
     n_test = min(max(1, round(fraction * len(aircraft))), len(aircraft) - 1)
     test_ac = set(rng.choice(aircraft, size=n_test, replace=False))
+    return held_out(flight, settings, obs, test_ac, seed, tune, own)
+
+
+def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
+             test_ac: set[str], seed: int = 0,
+             tune: Callable[[WindSettings, TuneData], WindSettings] | None = None,
+             own: OwnTrack | None = None) -> HoldoutResult:
+    """The aircraft ``test_ac`` held out of ``obs`` (:func:`holdout`, a split given)."""
+    aircraft = set(obs.icao24)
     is_test = np.array([a in test_ac for a in obs.icao24])
     train, test = obs.subset(~is_test), obs.subset(is_test)
-    own = ground_station(flight)
+    own = own or ground_station(flight)
     if tune is not None:
         settings = tune(settings, TuneData.from_flight(flight, settings, own, observations=train))
     est = estimate_wind(flight, settings, own, observations=train)

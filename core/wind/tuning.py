@@ -1,4 +1,7 @@
-"""Noise settings from the data: maximise the innovation log-likelihood (``--tune-wind``).
+"""Noise settings from the data: maximise the innovation log-likelihood.
+
+``--tune-wind`` and *Tune from data* fit with the per-aircraft bias on and keep the fit only when
+it predicts aircraft left out of the profile better (:mod:`core.wind.tuning_check`).
 
 For a linear-Gaussian state-space model the innovations e(k) ~ N(0, S(k)) are independent, so
 Σₖ log N(e(k); 0, S(k)) (:mod:`core.wind.consistency`) is the exact log-likelihood of all reports
@@ -59,6 +62,9 @@ MIN_SECONDS = 30
 MIN_DISTANCE_SPREAD_NM = 2.0
 MAX_EVALUATIONS = 300
 FD_STEP = 1e-4  # log10 units
+# where a fit starts the per-aircraft bias when it is off: (m/s)² and s, a few m/s lasting
+# minutes (heading and airspeed offsets of Mode-S winds, core.wind.aircraft_bias)
+BIAS_START = (4.0, 600.0)
 
 Progress = Callable[[int, int], None]
 
@@ -101,6 +107,35 @@ class TuneData:
 
 
 @dataclass(frozen=True)
+class HeldOutCheck:
+    """Vector RMS (m/s) on the reports of aircraft held out of the fit: the filter with the
+    given and with the fitted settings, and the baselines (``core.wind.tuning_check``)."""
+
+    given: float
+    tuned: float
+    baselines: dict[str, float]
+    n_reports: int
+    n_aircraft: int  # each held out once
+    fitted: dict[str, float]  # the fit's values, kept or not
+
+    @property
+    def better(self) -> bool:
+        return self.tuned < self.given
+
+    def line(self) -> str:
+        rest = ", ".join(f"{name} {v:.2f}" for name, v in self.baselines.items())
+        return (f"vector RMS on aircraft left out of the profile ({self.n_reports} reports, each "
+                f"of {self.n_aircraft} aircraft left out once): fitted {self.tuned:.2f} m/s, "
+                f"given {self.given:.2f}; {rest}")
+
+    def to_json(self) -> dict[str, object]:
+        return {"given": round(self.given, 4), "tuned": round(self.tuned, 4),
+                "baselines": {k: round(v, 4) for k, v in self.baselines.items()},
+                "reports": self.n_reports, "aircraft": self.n_aircraft,
+                "fitted": self.fitted}
+
+
+@dataclass(frozen=True)
 class TuneResult:
     settings: WindSettings  # the chosen settings, or the given ones when the fit failed
     start: WindSettings
@@ -111,15 +146,18 @@ class TuneResult:
     start_log_likelihood: float
     n_evaluations: int
     seconds: float
+    check: HeldOutCheck | None = None  # the fit scored on aircraft it did not see
 
     def lines(self) -> list[str]:
+        check = [f"  {self.check.line()}"] if self.check is not None else []
         if not self.ok:
-            return [f"wind tuning: {self.message}"]
+            return [f"wind tuning: {self.message}", *check]
         chosen = ", ".join(f"{name} {getattr(self.settings, name):.4g} {UNITS[name]}"
                            for name in self.fitted)
         return [f"wind tuning: {chosen}",
                 f"  log-likelihood {self.start_log_likelihood:.1f} -> {self.log_likelihood:.1f} "
-                f"({self.n_evaluations} filter runs, {self.seconds:.1f} s; {self.message})"]
+                f"({self.n_evaluations} filter runs, {self.seconds:.1f} s; {self.message})",
+                *check]
 
     def to_json(self) -> dict[str, object]:
         return {
@@ -130,12 +168,21 @@ class TuneResult:
             "start_log_likelihood": round(self.start_log_likelihood, 4),
             "start": {name: getattr(self.start, name) for name in self.fitted},
             "evaluations": self.n_evaluations, "seconds": round(self.seconds, 3),
+            "held_out": self.check.to_json() if self.check is not None else None,
         }
 
 
 def _with(settings: WindSettings, names: list[str], z: NDArray[np.float64]) -> WindSettings:
     values: dict[str, Any] = {name: float(10.0**v) for name, v in zip(names, z, strict=True)}
     return replace(settings, **values)
+
+
+def with_bias(settings: WindSettings) -> WindSettings:
+    """``settings`` with the per-aircraft bias on (from :data:`BIAS_START` when it is off): the
+    model a fit needs for Mode-S winds, whose errors last a whole track."""
+    if settings.bias_var > 0:
+        return settings
+    return replace(settings, bias_var=BIAS_START[0], bias_tau_s=BIAS_START[1])
 
 
 def tune_wind(data: TuneData, start: WindSettings, progress: Progress | None = None,

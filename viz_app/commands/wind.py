@@ -9,18 +9,21 @@ import numpy as np
 
 from core import LIMITS, Flight, ParameterError, ProgressBar, check_bins
 from core.wind import (
-    MAX_EVALUATIONS,
+    FIT_EVALUATIONS,
     VARIANTS,
     HoldoutScore,
+    OwnTrack,
     TuneData,
     TuneResult,
     WindEstimate,
     WindObservations,
     WindSettings,
+    checked_tuning,
     estimate_wind,
     score,
     truth_beside,
     tune_wind,
+    with_bias,
 )
 from viz_app.shared.own_track_args import float_list, own_track_from_args
 
@@ -62,9 +65,11 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
     g.add_argument("--bias-tau-s", type=float, default=d.bias_tau_s, metavar="SECONDS",
                    help="per-aircraft bias: correlation time (default %(default)s)")
     g.add_argument("--tune-wind", action="store_true",
-                   help="choose R_alt, Q, α (and the direction scale, the bias settings when "
-                        "on) by maximising the innovation log-likelihood of the file"
-                        + ("" if own_track else "; in each split, of its training aircraft"))
+                   help="choose R_alt, Q, α, the direction scale and a per-aircraft bias by "
+                        "maximising the innovation log-likelihood"
+                        + ("; kept only when it predicts the reports of aircraft held out of "
+                           "the fit better than the given settings" if own_track
+                           else "; in each split, of its training aircraft"))
     if own_track:
         g.add_argument("--profile-every", type=LIMITS["profile_every"], default=60.0,
                        metavar="SECONDS",
@@ -97,12 +102,14 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
     return settings
 
 
-def tune_from_args(settings: WindSettings, data: TuneData, label: str = "tuning the wind filter"
-                   ) -> TuneResult:
-    """``--tune-wind``: the fit, with a progress bar on stderr (of the most runs it may take)."""
-    bar = ProgressBar(MAX_EVALUATIONS, label)
+def tune_from_args(flight: Flight, settings: WindSettings, own: OwnTrack,
+                   observations: WindObservations | None,
+                   label: str = "tuning the wind filter") -> TuneResult:
+    """``--tune-wind``: the fit checked on held-out aircraft (:func:`core.wind.checked_tuning`),
+    with a progress bar on stderr (of the most runs it may take)."""
+    bar = ProgressBar(FIT_EVALUATIONS, label)
     try:
-        return tune_wind(data, settings, progress=bar)
+        return checked_tuning(flight, settings, own, observations, progress=bar)
     finally:
         bar.close()
 
@@ -124,8 +131,7 @@ def run_wind(args: argparse.Namespace, flight: Flight,
     tuning = None
     try:
         if getattr(args, "tune_wind", False):
-            tuning = tune_from_args(settings, TuneData.from_flight(flight, settings, own,
-                                                                    observations))
+            tuning = tune_from_args(flight, settings, own, observations)
             lines += tuning.lines()
             settings = tuning.settings
         est = estimate_wind(flight, settings, own, observations)
@@ -170,7 +176,7 @@ def run_score(args: argparse.Namespace, flight: Flight) -> HoldoutScore:
     tune = None
     if args.tune_wind:
         def tune(s: WindSettings, data: TuneData) -> WindSettings:
-            return tune_wind(data, s).settings
+            return tune_wind(data, with_bias(s)).settings  # the fit --tune-wind makes
     try:
         return score(flight, settings, args.holdout_share, args.splits, args.seed, tune,
                      progress=ProgressBar(args.splits, "scoring splits"))

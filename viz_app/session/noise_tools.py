@@ -8,8 +8,9 @@ The session builds the widgets inside its tabs (:meth:`NoiseDebugging.build_wind
 request or the tab's closing supersedes it; what it finds goes back to the session through the
 callbacks given at construction (``apply_wind`` moves the wind sliders).
 
-- Tune from data: ``core.wind.tuning.tune_wind`` (L-BFGS-B on the innovation log-likelihood),
-  then ``likelihood_surface`` on a :data:`SURFACE_POINTS`² grid around the result (R_alt × α,
+- Tune from data: ``core.wind.checked_tuning`` (L-BFGS-B on the innovation log-likelihood
+  with a per-aircraft bias, applied only when it predicts the aircraft left out of the profile
+  better than the current settings), then ``likelihood_surface`` on a :data:`SURFACE_POINTS`² grid around the result (R_alt × α,
   or R_alt × Q when α is not fitted); progress shows in the Wind tab, the page stays live.
 - Evidence of n1–n4: after each particle-filter run the three other models are run on the same
   seed and segment (the run's own numbers are read from its snapshots, not run again); with the
@@ -46,8 +47,8 @@ from core.wind import (
     WindEstimate,
     WindObservations,
     WindSettings,
+    checked_tuning,
     likelihood_surface,
-    tune_wind,
 )
 from viz_app.shared.consistency_figures import surface_figure
 from viz_app.tabs.compare.panel import ComparePanel
@@ -260,14 +261,16 @@ class NoiseDebugging:
                              f"*Likelihood surface: {k} of {total} runs…*")
 
         try:
-            data = TuneData.from_flight(self.flight, start, self.own, self.observations,
-                                        self.d_nm)
-            result = tune_wind(data, start, fit_progress)
+            result = checked_tuning(self.flight, start, self.own, self.observations,
+                                    fit_progress)
             self.tune_result = result
             if not result.ok:
                 if panel is not None and live():
-                    panel.tuning(None, f"**Not tuned:** {result.message}")
+                    check = f" {result.check.line()}." if result.check is not None else ""
+                    panel.tuning(None, f"**Not tuned:** {result.message}.{check}")
                 return
+            data = TuneData.from_flight(self.flight, result.settings, self.own,
+                                        self.observations, self.d_nm)
             if live():
                 self.apply_wind(result.settings)
             y_name = "alpha" if "alpha" in result.fitted else "q"
@@ -290,9 +293,10 @@ class NoiseDebugging:
             best=(chosen.r_alt, getattr(chosen, y_name)),
             current=(start.r_alt, getattr(start, y_name))))
         values = ", ".join(f"{n} {getattr(chosen, n):.4g}" for n in result.fitted)
+        check = f" {result.check.line()}." if result.check is not None else ""
         panel.tuning(None, f"**Tuned:** {values}; log-likelihood {result.start_log_likelihood:,.1f}"
                            f" → {result.log_likelihood:,.1f} ({result.n_evaluations} filter runs,"
-                           f" {result.seconds:.1f} s). The sliders moved there.")
+                           f" {result.seconds:.1f} s).{check} The sliders moved there.")
 
     # --- A/B compare ------------------------------------------------------------------------
 

@@ -12,9 +12,11 @@ from viz_app.cli import main
 
 
 @pytest.mark.slow
-def test_tune_wind_finds_the_sample_noise(tmp_path, capsys):
+def test_tune_wind_finds_the_sample_noise_and_keeps_it_only_if_it_predicts_better(
+        tmp_path, capsys):
     """sample.csv's winds carry white noise of 2 m/s and 5° (core.scenario_tma): R_alt 4 (m/s)²
-    and a direction scale of 25/4 deg² per (m/s)²."""
+    and a direction scale of 25/4 deg² per (m/s)². The fit finds them; the settings move only
+    when they predict the aircraft left out of the profile better than the defaults."""
     frame = pd.read_csv(SAMPLES / "sample.csv")
     half = tmp_path / "half.csv"  # the first 30 minutes: enough reports, half the time
     frame[frame["timestamp"] < frame["timestamp"].min() + 1800].to_csv(half, index=False)
@@ -22,14 +24,16 @@ def test_tune_wind_finds_the_sample_noise(tmp_path, capsys):
     assert main(["estimate", "--flight", str(half), "--tune-wind", "--particles", "1000",
                  "--json", str(out)]) == 0
     wind = json.loads(out.read_text())["wind"]
-    s = wind["settings"]
-    assert s["tuned"] is True and wind["tuning"]["ok"] is True
-    assert 2.0 < s["r_alt"] < 8.0
-    assert 6.25 / 2 < s["direction_scale"] < 6.25 * 2
-    for c in wind["consistency"].values():
-        assert 0.9 < c["nis_mean"] < 1.1 and c["nis_inside_95"] > 0.9
-    assert wind["tuning"]["log_likelihood"] > wind["tuning"]["start_log_likelihood"]
-    assert "wind tuning: r_alt" in capsys.readouterr().out
+    check = wind["tuning"]["held_out"]
+    assert 2.0 < check["fitted"]["r_alt"] < 8.0
+    assert 6.25 / 2 < check["fitted"]["direction_scale"] < 6.25 * 2
+    assert check["fitted"]["bias_var"] < 1.0  # no lasting error in these reports
+    better = check["tuned"] < check["given"]
+    assert wind["settings"]["tuned"] is better and wind["tuning"]["ok"] is better
+    assert (wind["settings"]["r_alt"] == check["fitted"]["r_alt"]) is better
+    text = capsys.readouterr().out
+    assert "vector RMS on aircraft left out of the profile" in text
+    assert ("keeping the given settings" in text) is not better
 
 
 def test_tune_wind_with_too_few_reports_keeps_the_defaults(tmp_path, capsys):

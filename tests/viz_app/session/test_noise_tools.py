@@ -116,7 +116,7 @@ def _schiphol_head(tmp_path: Path, seconds: float) -> Path:
 
 
 def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
-    from core.wind.tuning import TuneData, tune_wind
+    from core.wind import checked_tuning
 
     app = build_app(args_for(_schiphol_head(tmp_path, 300.0)))
     try:
@@ -125,15 +125,17 @@ def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
             nt = s.noise_tools
             click(nt.wind_panel.tune)
             wait_for(lambda: not nt.tune_thread.is_alive(), timeout=120)
-            oracle = tune_wind(TuneData.from_flight(app.data.flight, start, app.data.own),
-                               start)
-            assert oracle.ok and nt.tune_result.settings == oracle.settings
+            oracle = checked_tuning(app.data.flight, start, app.data.own, nt.observations)
+            # these five minutes: the fit predicts the aircraft left out of the profile better
+            assert oracle.ok and oracle.check is not None and oracle.check.better
+            assert nt.tune_result.settings == oracle.settings
             assert s.wind.settings.r_alt == oracle.settings.r_alt == s.wind.controls.r_alt.value
             c = s.wind.controls
             assert c.alpha.value == oracle.settings.alpha and c.q.value == oracle.settings.q
             assert c.q.max >= c.q.value and c.alpha.step <= c.alpha.value  # it shows
             assert s.wind.estimate.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
             assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
+            assert "left out of the profile" in nt.wind_panel.tune_status.content
             assert not nt.wind_panel.tune.disabled
     finally:
         app.stop()
