@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 LEVEL = 0.95
 
@@ -34,9 +34,16 @@ def chi2_bounds(m: NDArray[np.int64], level: float = LEVEL
     m = np.asarray(m, dtype=np.int64)
     uniq, inv = np.unique(m, return_inverse=True)
     tail = (1.0 - level) / 2.0
-    lo = chi2.ppf(tail, uniq)
-    hi = chi2.ppf(1.0 - tail, uniq)
+    lo, hi = (_chi2_ppf(p, uniq) for p in (tail, 1.0 - tail))
     return lo[inv].reshape(m.shape), hi[inv].reshape(m.shape)
+
+
+def _chi2_ppf(p: float, df: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``scipy.stats.chi2.ppf(p, df)``, as it computes it (2 P⁻¹(df/2, p)), NaN where df <= 0:
+    without loading scipy.stats, a fifth of a second of every command's start."""
+    with np.errstate(invalid="ignore"):
+        out = 2.0 * gammaincinv(df / 2.0, p)
+    return np.where(df > 0, out, np.nan)
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize
 
 from core.flight import Flight
 from core.wind.estimate import WindSettings, run_filters, select_observations
@@ -188,6 +187,8 @@ def with_bias(settings: WindSettings) -> WindSettings:
 def tune_wind(data: TuneData, start: WindSettings, progress: Progress | None = None,
               max_evaluations: int = MAX_EVALUATIONS) -> TuneResult:
     """The settings of highest innovation log-likelihood (see the module docstring)."""
+    from scipy.optimize import minimize  # only here: a third of a second of every start
+
     clock = time.perf_counter()
     names = data.parameters(start)
     m, k = len(data.obs), data.n_seconds

@@ -8,8 +8,8 @@ import argparse
 from core import ParameterError
 from core.wind import WindEstimate
 from viz_app.commands.mass import parse_segment, run_estimate
-from viz_app.commands.reproduce import positive_int
 from viz_app.commands.wind import run_wind
+from viz_app.shared.arg_types import positive_int
 
 MISSING = ("--flight FOLDER reads its parts on Dask, with pyarrow for Parquet; they are not "
            "installed: pip install 'viz-app[parts]'")

@@ -29,6 +29,7 @@ from reproduce.runner import (
     run_rounds,
     write_atomic,
 )
+from viz_app.shared.arg_types import positive_int
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_flights"
 DEFAULT_WIND_FLIGHT = SAMPLES / "sample.csv"
@@ -40,14 +41,6 @@ MAX_ROUNDS = 100_000
 MAX_PARTICLES = 10_000_000
 
 
-def positive_int(text: str, upper: int) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if not 1 <= n <= upper:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number of 1 to {upper:,}")
-    return n
 
 
 def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:

@@ -137,3 +137,12 @@ def test_running_means_over_a_window():
     np.testing.assert_allclose(mean, [ratio[0], ratio[:2].mean(), ratio[1:3].mean(), ratio[3]])
     np.testing.assert_allclose(inside, [float(inn.inside[0]), inn.inside[:2].mean(),
                                         inn.inside[1:3].mean(), float(inn.inside[3])])
+
+
+def test_chi2_bounds_are_scipy_stats_own_numbers() -> None:
+    """chi2_bounds computes chi2.ppf as scipy.stats does, without loading scipy.stats."""
+    m = np.arange(0, 400)
+    lo, hi = chi2_bounds(m)
+    tail = (1.0 - 0.95) / 2.0
+    np.testing.assert_array_equal(lo, chi2.ppf(tail, m))  # NaN at m = 0 on both sides
+    np.testing.assert_array_equal(hi, chi2.ppf(1.0 - tail, m))
