@@ -1,0 +1,61 @@
+"""The whole ``viz-app estimate`` command, start-up included, against filterpy's loops over the
+same wind filters: 10 hours of terminal-area traffic, 240 aircraft (``benchmarks.traffic``).
+
+Printed: the command's wall time in a fresh process (best of a few; its mass filter on 1,000
+particles, so that the wind side dominates), its start-up alone (``viz-app estimate --help``:
+the imports the command loads before any work), and the time of filterpy's ``KalmanFilter``
+looping over both wind filters of the same reports in this process (best of a few). The ratio
+says how many times faster the whole command is than the loops alone.
+
+    python -m benchmarks.bench_command
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from threadpoolctl import threadpool_limits
+
+from benchmarks.bench_wind import filterpy_loop
+from benchmarks.report import record
+from benchmarks.timing import best_time_s
+from benchmarks.traffic import write_traffic
+from core.flight import load_flight
+from core.wind.estimate import WindSettings, estimate_wind
+
+
+def command_s(argv: list[str], repeats: int = 3) -> float:
+    """Best wall time of ``viz-app ARGV`` in a fresh process."""
+    def once() -> None:
+        subprocess.run([sys.executable, "-m", "viz_app.cli", *argv], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return best_time_s(once, repeats)
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_traffic(Path(tmp) / "ten_hours.csv", hours=10, per_hour=24)
+        flight = load_flight(path)
+        wind = estimate_wind(flight, WindSettings())
+        with threadpool_limits(1):
+            loops = sum(best_time_s(lambda r=run: filterpy_loop(r), 2)
+                        for run in wind.runs.values())
+        start = command_s(["estimate", "--help"])
+        t = time.perf_counter()
+        whole = command_s(["estimate", "--flight", str(path), "--particles", "1000"])
+        print(f"ten hours, {len(flight.aircraft)} aircraft, {len(flight.frame):,} reports, "
+              f"{len(wind.observations):,} wind observations used "
+              f"(measured in {time.perf_counter() - t:.0f} s)")
+        print(f"  viz-app estimate, whole command: {whole:6.2f} s   of which start-up "
+              f"{start:5.2f} s")
+        print(f"  filterpy loops, both wind filters: {loops:6.2f} s   ratio {loops / whole:4.1f}x")
+        record("command", "viz-app estimate, ten hours of 240 aircraft", whole, "s",
+               baseline="filterpy loops", ratio=loops / whole)
+
+
+if __name__ == "__main__":
+    main()
