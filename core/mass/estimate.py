@@ -41,6 +41,7 @@ from core.mass.segment import (
     takeoff_window,
 )
 from core.mass.settings import MassSettings
+from core.mass.snapshot import MassSnapshot
 from core.mass.target import pick_target
 from core.mass.window import SegmentWindow
 
@@ -269,10 +270,14 @@ def estimate_mass(flight: Flight, settings: MassSettings | None = None, *,
     return choose_by_evidence(run, progress)
 
 
-def choose_by_evidence(run: MassRun,
-                       progress: Callable[[int, int], None] | None = None) -> MassEstimate:
-    """Run n1–n4 on ``run``'s segment with its seed; the highest log evidence wins."""
+def choose_by_evidence(run: MassRun, progress: Callable[[int, int], None] | None = None,
+                       snapshots: list[MassSnapshot] | None = None) -> MassEstimate:
+    """Run n1–n4 on ``run``'s segment with its seed; the highest log evidence wins.
+
+    ``snapshots``, when given, receives the winner's snapshots, so that whoever shows the run
+    need not run it a fifth time; only the best run so far keeps its snapshots meanwhile."""
     runs: dict[str, MassEstimate] = {}
+    kept: list[MassSnapshot] = []  # the leader's
     names = list(NOISE_MODELS)
     for k, name in enumerate(names):
         def part(i: int, total: int, k: int = k) -> None:
@@ -281,15 +286,26 @@ def choose_by_evidence(run: MassRun,
 
         one = replace(run, params=replace(run.params, noise=NOISE_MODELS[name]),
                       settings=replace(run.settings, noise_model=name))
-        runs[name] = run_prepared(one, part)
-    finite = {k: v.log_evidence for k, v in runs.items() if np.isfinite(v.log_evidence)}
-    best = max(finite, key=finite.__getitem__) if finite else names[-1]
+        mine: list[MassSnapshot] | None = [] if snapshots is not None else None
+        runs[name] = run_prepared(one, part, mine)
+        if mine is not None and _best(runs, names) == name:  # the lead changes to it, or not
+            kept = mine
+    best = _best(runs, names)
+    if snapshots is not None:
+        snapshots.extend(kept)
     return replace(runs[best], evidence={k: v.evidence_summary() for k, v in runs.items()})
 
 
-def run_prepared(run: MassRun,
-                 progress: Callable[[int, int], None] | None = None) -> MassEstimate:
-    """One filter run of a prepared segment and parameters (seed: ``run.settings``)."""
+def _best(runs: dict[str, MassEstimate], names: list[str]) -> str:
+    """The run of highest finite log evidence (the first of equals), else the last model."""
+    finite = {k: v.log_evidence for k, v in runs.items() if np.isfinite(v.log_evidence)}
+    return max(finite, key=finite.__getitem__) if finite else names[len(runs) - 1]
+
+
+def run_prepared(run: MassRun, progress: Callable[[int, int], None] | None = None,
+                 keep: list[MassSnapshot] | None = None) -> MassEstimate:
+    """One filter run of a prepared segment and parameters (seed: ``run.settings``); its
+    snapshots appended to ``keep`` when given."""
     seed = run.settings.seed
     seg, params = run.segment, run.params
     perf, noise, target = params.perf, params.noise, seg.icao24
@@ -299,6 +315,8 @@ def run_prepared(run: MassRun,
     steps = []
     total_evidence = 0.0
     for snap in run_mass_filter(seg.observations, params, seed, progress):
+        if keep is not None:
+            keep.append(snap)
         c = snap.consistency
         total_evidence += c.log_evidence
         hist["t"].append(float(snap.t - seg.t0))

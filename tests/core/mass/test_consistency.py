@@ -193,3 +193,33 @@ def test_liu_west_kernel_on_a_cloud_of_two_ancestors() -> None:
     assert np.isfinite(moved.mass_kg).all() and np.unique(moved.mass_kg).size > 2
     # the mean is kept but for the particles the kernel pushes below OEW (clipped, eq. 27)
     assert moved.mass_kg.mean() == pytest.approx(m.mean(), rel=0.01)
+
+
+def test_evidence_mode_runs_four_filters_and_keeps_the_winners_snapshots(
+        tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Four runs, not five: the winner's snapshots come from its own evidence run, the same as
+    a run of the winner alone (same seed and data)."""
+    import core.mass.estimate as estimate
+    from core.mass.estimate import choose_by_evidence, prepare_mass_run, run_prepared
+
+    flight = _flight_without_nac(tmp_path, "n2", 1)
+    run = prepare_mass_run(flight, target="5ab737", segment=FIRST_60S, particles=1500, seed=0,
+                           noise_model="evidence")
+    calls = []
+    real = estimate.run_mass_filter
+
+    def counted(*args, **kw):
+        calls.append(args[1].noise.name)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(estimate, "run_mass_filter", counted)
+    kept: list = []
+    est = choose_by_evidence(run, snapshots=kept)
+    assert calls == list(NOISE_MODELS)
+    alone: list = []
+    winner = run_prepared(estimate.replace(
+        run, params=estimate.replace(run.params, noise=NOISE_MODELS[est.noise_model]),
+        settings=estimate.replace(run.settings, noise_model=est.noise_model)), keep=alone)
+    assert len(kept) == len(alone) == len(est.history["t"])
+    assert [s.mass_mean_kg for s in kept] == [s.mass_mean_kg for s in alone]
+    assert winner.log_evidence == est.log_evidence

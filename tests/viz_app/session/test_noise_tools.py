@@ -57,7 +57,8 @@ def test_wind_consistency_follows_the_sliders(climb_app) -> None:
 
 
 @pytest.mark.montecarlo  # an outcome over seeds: `make test-cpu` reruns it
-def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path) -> None:
+def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
     with tab(climb_app) as s:
         wait_for(lambda: finished(s), timeout=60)
         wait_for(lambda: s.noise_tools.evidence is not None, timeout=60)
@@ -71,10 +72,21 @@ def test_evidence_of_the_four_models_after_a_run(climb_app, climb_file: Path) ->
                            wind_profile=s.wind.estimate)
         assert ev["n2"]["log_evidence"] == n2.log_evidence  # same seed and data: same run
         assert max(ev, key=lambda n: ev[n]["log_evidence"]) == "n2"  # the simulated noise
-        # "evidence" in the dropdown: the four first, then the best is played
+        # "evidence" in the dropdown: the four run, the best one's snapshots are played
+        import core.mass.estimate as estimate
+        import viz_app.tabs.mass.runner as runner
+
+        runs: list[str] = []
+        for module in (estimate, runner):
+            def counted(*args, real=module.run_mass_filter, **kw):
+                runs.append(args[1].noise.name)
+                return real(*args, **kw)
+            monkeypatch.setattr(module, "run_mass_filter", counted)
         s.mass.controls.noise.value = "evidence"
         wait_for(lambda: finished(s) and s.noise_tools.evidence is not None, timeout=90)
         assert s.mass.runner.params.noise.name == "n2"
+        assert runs == ["n1", "n2", "n3", "n4"]  # four filters, not five
+        assert len(s.mass.runner.snapshots) == len(s.mass.runner.run.segment.observations)
         s.learn.controls.stage.value = CONSISTENCY_STAGE
         text = s.learn.controls.text.content
         assert "The data favour **n2**" in text and "<math" in text

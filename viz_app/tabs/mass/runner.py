@@ -15,7 +15,7 @@ import dataclasses
 import logging
 import threading
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterable
 from typing import TypeVar
 
 import numpy as np
@@ -173,13 +173,15 @@ class MassRunner:
             run = prepare_mass_run(self.app.flight, settings, target=key[0],  # type: ignore[index]
                                    aircraft=key[1], wind_profile=wind)  # type: ignore[index]
             evidence = None
-            if run.settings.noise_model == EVIDENCE:  # n1–n4 first, then the best is played
+            snapshots: Iterable[MassSnapshot] | None = None
+            if run.settings.noise_model == EVIDENCE:  # n1–n4, then the best one's snapshots
                 def still(_k: int, _n: int) -> None:
                     if shared.followers <= 0:
                         raise _Abandoned
 
-                est = choose_by_evidence(run, still)
-                evidence, best = est.evidence, est.noise_model
+                kept: list[MassSnapshot] = []
+                est = choose_by_evidence(run, still, kept)
+                evidence, best, snapshots = est.evidence, est.noise_model, kept
                 run = dataclasses.replace(
                     run, params=dataclasses.replace(run.params, noise=NOISE_MODELS[best]),
                     settings=dataclasses.replace(run.settings, noise_model=best))
@@ -189,7 +191,9 @@ class MassRunner:
                 truth = {"mass_kg": seg.truth_mass_kg, "eta": seg.truth_eta}
             shared.publish(truth=truth, segment=(seg.t0, seg.t1), params=run.params,
                            total=len(seg.observations), run=run, evidence=evidence)
-            for snap in run_mass_filter(seg.observations, run.params, settings.seed):
+            if snapshots is None:
+                snapshots = run_mass_filter(seg.observations, run.params, settings.seed)
+            for snap in snapshots:
                 with shared.changed:
                     if shared.followers <= 0:
                         shared.error = "abandoned"  # nobody reads it: stop, compute anew later
