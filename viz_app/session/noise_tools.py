@@ -10,11 +10,12 @@ callbacks given at construction (``apply_wind`` moves the wind sliders).
 
 - Tune from data: ``core.wind.checked_tuning`` (L-BFGS-B on the innovation log-likelihood
   with a per-aircraft bias, applied only when it predicts the aircraft left out of the profile
-  better than the current settings), then ``likelihood_surface`` on a :data:`SURFACE_POINTS`² grid around the result (R_alt × α,
-  or R_alt × Q when α is not fitted); progress shows in the Wind tab, the page stays live.
+  better than the current settings), then ``likelihood_surface`` on a
+  :data:`SURFACE_POINTS`² grid around the result (R_alt × α, or R_alt × Q when α is not
+  fitted); progress shows in the Wind tab, the page stays live.
 - Evidence of n1–n4: after each particle-filter run the three other models are run on the same
   seed and segment (the run's own numbers are read from its snapshots, not run again); with the
-  noise model "evidence" the four run first and the best is played.
+  noise model "evidence" the four run first and the best one's snapshots are played.
 """
 
 from __future__ import annotations
