@@ -24,9 +24,11 @@ from core.mass import (
     SegmentWindow,
     WholeClimbEstimate,
     WindProfile,
+    choose_by_evidence,
     climb_posterior,
     estimate_segments,
     prepare_mass_run,
+    run_prepared,
     segment_posterior,
 )
 
@@ -108,20 +110,31 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel,
                             thrust_error=args.thrust_error, segment_choice=args.segment_choice)
+    segment = parse_segment(args.segment)
+    posterior = getattr(args, "segment_posterior", False)
+    run = None
     try:
-        est = estimate_segments(
-            flight, settings, target=args.target, aircraft=args.aircraft,
-            segment=parse_segment(args.segment), wind_profile=wind_profile,
-            progress=ProgressBar(1, "mass filter"))
+        bar = ProgressBar(1, "mass filter")
+        if posterior and not (settings.segment_choice == "whole" and segment is None):
+            # the run prepared once, for the filter and the posterior (estimate_mass's steps)
+            run = prepare_mass_run(flight, settings, target=args.target,
+                                   aircraft=args.aircraft, segment=segment,
+                                   wind_profile=wind_profile)
+            est: MassEstimate | WholeClimbEstimate = (
+                choose_by_evidence(run, bar) if settings.noise_model == EVIDENCE
+                else run_prepared(run, bar))
+        else:
+            est = estimate_segments(flight, settings, target=args.target,
+                                    aircraft=args.aircraft, segment=segment,
+                                    wind_profile=wind_profile, progress=bar)
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     out, lines = est.to_json(), est.summary_lines()
-    if getattr(args, "segment_posterior", False):
-        if not isinstance(est, MassEstimate):
+    if posterior:
+        if run is None or not isinstance(est, MassEstimate):
+            assert isinstance(est, WholeClimbEstimate)
             return out, lines + _climb_posterior(args, flight, settings, est, out,
                                                  wind_profile, sigma)
-        run = prepare_mass_run(flight, settings, target=args.target, aircraft=args.aircraft,
-                               segment=parse_segment(args.segment), wind_profile=wind_profile)
         params = run.params
         if settings.noise_model == EVIDENCE:  # the model the evidence chose, as the estimate
             params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])

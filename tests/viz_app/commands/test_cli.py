@@ -46,11 +46,13 @@ def test_estimate_decoded_climb_gives_both_keys(tmp_path):
     assert "wind" in data
 
 
-def test_estimate_with_the_segment_posterior(tmp_path, capsys):
+def test_estimate_with_the_segment_posterior(tmp_path, capsys, monkeypatch):
     """--segment-posterior adds the posterior without the kernel, the same as the core's on the
-    same segment (with the wind profile the command used); for the whole climb, the core's
-    posterior of the whole climb."""
+    same segment (with the wind profile the command used), from the run prepared once; for the
+    whole climb, the core's posterior of the whole climb."""
     from dataclasses import replace
+
+    import viz_app.commands.mass as command
 
     from core import load_flight
     from core.mass import (
@@ -64,8 +66,17 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys):
 
     path = SAMPLES / "climb_BAW3AK_LFBO.csv"
     out = tmp_path / "climb.json"
+    import core.mass.estimate as estimate
+
+    prepared = []
+    real_prepare = command.prepare_mass_run
+    for module in (command, estimate):  # the command's calls and estimate_mass's
+        monkeypatch.setattr(module, "prepare_mass_run",
+                            lambda *a, **kw: prepared.append(1) or real_prepare(*a, **kw))
     assert main(["estimate", "--flight", str(path), "--aircraft", "a320", "--particles", "2000",
                  "--segment-posterior", "--json", str(out)]) == 0
+    assert prepared == [1]  # once, for the filter and the posterior
+    monkeypatch.undo()
     post = json.loads(out.read_text())["mass"]["segment_posterior"]
     flight = load_flight(path)
     run = prepare_mass_run(flight, MassSettings(particles=2000), aircraft="a320",
