@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 
@@ -86,18 +87,31 @@ class SegmentPosterior:
         return self.weights.sum(axis=1)
 
 
+@overload
 def ridge_centre(observations: Sequence[Observation], params: FilterParams,
-                 mass_kg: float) -> float:
-    """η of the m–η ridge at ``mass_kg``: eq. 21 solved for η at every observed second, with
-    the airspeed's straight-line trend as the acceleration, averaged."""
+                 mass_kg: float) -> float: ...
+
+
+@overload
+def ridge_centre(observations: Sequence[Observation], params: FilterParams,
+                 mass_kg: np.ndarray) -> np.ndarray: ...
+
+
+def ridge_centre(observations: Sequence[Observation], params: FilterParams,
+                 mass_kg: float | np.ndarray) -> float | np.ndarray:
+    """η of the m–η ridge at ``mass_kg`` (one mass, or an array of them at once): eq. 21
+    solved for η at every observed second, with the airspeed's straight-line trend as the
+    acceleration, averaged."""
     obs = [o for o in observations if np.isfinite([o.z_m, o.vgx_ms, o.vgy_ms, o.vz_ms]).all()]
     t = np.array([o.t for o in obs])
     va = np.array([np.hypot(o.vgx_ms - _or0(o.vwx_ms), o.vgy_ms - _or0(o.vwy_ms)) for o in obs])
     accel = float(np.polyfit(t - t[0], va, 1)[0]) if len(obs) > 1 else 0.0
-    etas = [ridge_eta(np.array([mass_kg]), params.perf, o.z_m, float(np.hypot(v, o.vz_ms)),
-                      o.vz_ms, accel, params.conditions(o))[0]
-            for o, v in zip(obs, va, strict=True)]
-    return float(np.mean(etas))
+    masses = np.atleast_1d(np.asarray(mass_kg, dtype=np.float64))
+    etas = np.stack([ridge_eta(masses, params.perf, o.z_m, float(np.hypot(v, o.vz_ms)),
+                               o.vz_ms, accel, params.conditions(o))
+                     for o, v in zip(obs, va, strict=True)], axis=1)  # (masses, seconds)
+    centre = etas.mean(axis=1)
+    return float(centre[0]) if np.ndim(mass_kg) == 0 else centre
 
 
 def _finite(ll: np.ndarray) -> np.ndarray:
@@ -146,6 +160,7 @@ def _initial(y0: Observation, params: FilterParams, nodes: int
 # state order of the EKF: x, y, z, v_ax, v_ay, v_z, v_wx, v_wy; observation order: Observable
 OBSERVE = np.eye(8)
 OBSERVE[Observable.VGX, 6] = OBSERVE[Observable.VGY, 7] = 1.0  # ṽ_g = v_a + v_w (eq. 34)
+OBSERVED_STATES = [np.flatnonzero(row) for row in OBSERVE]  # the states each observable sums
 
 
 def log_likelihood(observations: Sequence[Observation], params: FilterParams,
@@ -174,19 +189,23 @@ def log_likelihood(observations: Sequence[Observation], params: FilterParams,
         m = m0 - burnt[:, i - 1]
 
         def f(s: np.ndarray, dt: float = dt, cond: Conditions = cond,
-              alpha: np.ndarray = alpha, m: np.ndarray = m) -> np.ndarray:
+              alpha: np.ndarray = alpha, m: np.ndarray = m, e: np.ndarray = e) -> np.ndarray:
             st = PointMassState(m, e, *(s[:, k] for k in range(8)))
             nx = advance(st, params.perf, dt, cond)  # eq. 13–17
             return np.column_stack([nx.x_m, nx.y_m, nx.z_m, nx.vax_ms, nx.vay_ms,
                                     s[:, 5:8] * alpha])  # eq. 18–19, their mean
 
-        fx = f(x)
+        # f at x and at x + h e_k for the forward-difference Jacobian, in one call
+        hs = [1e-5 * max(1.0, float(np.abs(x[:, k]).mean())) for k in range(8)]
+        stacked = np.repeat(x[None], 9, axis=0)
+        for k, h in enumerate(hs):
+            stacked[k + 1, :, k] += h
+        out = f(stacked.reshape(9 * nodes, 8), m=np.tile(m, 9), e=np.tile(e, 9),
+                ).reshape(9, nodes, 8)
+        fx = out[0]
         jac = np.empty((nodes, 8, 8))
-        for k in range(8):
-            h = 1e-5 * max(1.0, float(np.abs(x[:, k]).mean()))
-            xp = x.copy()
-            xp[:, k] += h
-            jac[:, :, k] = (f(xp) - fx) / h
+        for k, h in enumerate(hs):
+            jac[:, :, k] = (out[k + 1] - fx) / h
         q = np.zeros((nodes, 8, 8))
         for k, sigma in zip((5, 6, 7), (ar.sigma_vz, ar.sigma_wx, ar.sigma_wy), strict=True):
             q[:, k, k] = sigma * sigma * dt
@@ -196,22 +215,30 @@ def log_likelihood(observations: Sequence[Observation], params: FilterParams,
         y = o.vector.copy()
         y[Observable.X] -= ox
         y[Observable.Y] -= oy
-        seen = np.isfinite(y)
-        if not seen.any():
+        if not np.isfinite(y).any():
             continue
-        h_obs = OBSERVE[seen]
-        r = np.diag((params.noise.sigmas ** 2 + np.asarray(o.extra_var))[seen])
-        innovation = y[seen][None, :] - x @ h_obs.T
-        s_cov = h_obs @ p @ h_obs.T + r
-        s_inv = np.linalg.inv(s_cov)
-        _, logdet = np.linalg.slogdet(s_cov)
-        total -= 0.5 * (np.einsum("gi,gij,gj->g", innovation, s_inv, innovation) + logdet
-                        + seen.sum() * np.log(2.0 * np.pi))
-        gain = p @ h_obs.T @ s_inv
-        x = x + np.einsum("gij,gj->gi", gain, innovation)
-        p = p - gain @ h_obs @ p
-        p = 0.5 * (p + p.transpose(0, 2, 1))
+        x, p, ll = update(x, p, y, params.noise.sigmas ** 2 + np.asarray(o.extra_var))
+        total += ll
     return total
+
+
+def update(x: np.ndarray, p: np.ndarray, y: np.ndarray, r: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The EKF's measurement update of every node: (x, P, log N(y; h(x), S)) after the finite
+    components of ``y`` (observation order) with variances ``r``. R is diagonal, so the
+    components go in one at a time, a scalar S each and no matrix inverse: the same update and
+    likelihood as all at once. ``p`` is updated in place."""
+    ll = np.zeros(x.shape[0])
+    for j in np.flatnonzero(np.isfinite(y)):
+        cols = OBSERVED_STATES[j]
+        hp = p[:, cols[0], :] if len(cols) == 1 else p[:, cols, :].sum(axis=1)  # h P
+        s_var = hp[:, cols].sum(axis=1) + r[j]  # h P hᵀ + r
+        innovation = y[j] - x[:, cols].sum(axis=1)
+        ll -= 0.5 * (innovation * innovation / s_var + np.log(s_var) + np.log(2.0 * np.pi))
+        gain = hp / s_var[:, None]  # P hᵀ / S (P symmetric)
+        x = x + gain * innovation[:, None]
+        p -= gain[:, :, None] * hp[:, None, :]
+    return x, 0.5 * (p + p.transpose(0, 2, 1)), ll
 
 
 def segment_posterior(observations: Sequence[Observation], params: FilterParams,
@@ -239,8 +266,7 @@ def pieces_posterior(pieces: Sequence[Piece], params: FilterParams, masses: int 
     perf = params.perf
     step = (perf.mtow_kg - perf.oew_kg) / masses
     grid_m = perf.oew_kg + (np.arange(masses) + 0.5) * step
-    centres = np.array([[ridge_centre(obs, params, float(mk - _mean(fuel))) for mk in grid_m]
-                        for obs, fuel in pieces])
+    centres = np.array([ridge_centre(obs, params, grid_m - _mean(fuel)) for obs, fuel in pieces])
     low = centres.min(axis=0) - COARSE_HALF_WIDTH
     span = centres.max(axis=0) + COARSE_HALF_WIDTH - low
     points = max(COARSE_POINTS, int(np.ceil(span.max() / COARSE_STEP)) + 1)

@@ -92,7 +92,7 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="also give the segment posterior of (m, η) without the kernel "
                         "(core.mass.segment_posterior; about 3 s); with --segment-choice "
                         "whole, the whole climb's posterior of the take-off mass "
-                        "(core.mass.climb_posterior; about 3 s a piece)")
+                        "(core.mass.climb_posterior; about 1.5 s a piece)")
     g.add_argument("--piece-thrust-error", type=LIMITS["piece_thrust_error"],
                    default=PIECE_THRUST_ERROR, metavar="SIGMA",
                    help="for the whole climb's posterior: the thrust model's error that "

@@ -194,3 +194,30 @@ def test_c550_posterior_is_where_the_data_put_it_not_where_the_kernel_drifts() -
     post = segment_posterior(obs, params)
     assert abs(post.mass_kg / truth - 1) < 0.03
     assert abs(post.eta_mean - 0.98) < 0.015
+
+
+def test_the_one_at_a_time_update_is_filterpys_joint_update() -> None:
+    """The EKF's update, a component at a time, against filterpy's update of all observed
+    components at once (H with ṽ_g = v_a + v_w), node by node: state, covariance, likelihood."""
+    from filterpy.kalman import KalmanFilter
+
+    from core.mass.segment_posterior import OBSERVE, update
+
+    rng = np.random.default_rng(5)
+    nodes = 4
+    a = rng.normal(size=(nodes, 8, 8))
+    p = a @ a.transpose(0, 2, 1) + 0.5 * np.eye(8)
+    x = rng.normal(size=(nodes, 8))
+    y = rng.normal(size=8)
+    y[[1, 6]] = np.nan  # not observed this second
+    r = rng.uniform(0.5, 2.0, 8)
+    new_x, new_p, ll = update(x.copy(), p.copy(), y, r)
+    seen = np.isfinite(y)
+    for g in range(nodes):
+        kf = KalmanFilter(dim_x=8, dim_z=int(seen.sum()))
+        kf.x, kf.P = x[g].reshape(8, 1).copy(), p[g].copy()
+        kf.H, kf.R = OBSERVE[seen], np.diag(r[seen])
+        kf.update(y[seen].reshape(-1, 1))
+        np.testing.assert_allclose(new_x[g], kf.x.ravel(), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(new_p[g], kf.P, rtol=1e-9, atol=1e-12)
+        assert ll[g] == pytest.approx(kf.log_likelihood, rel=1e-10)
