@@ -52,8 +52,8 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys, monkeypatch):
     whole climb, the core's posterior of the whole climb."""
     from dataclasses import replace
 
+    import core.mass.estimate as estimate
     import viz_app.commands.mass as command
-
     from core import load_flight
     from core.mass import (
         NOISE_MODELS,
@@ -66,8 +66,6 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys, monkeypatch):
 
     path = SAMPLES / "climb_BAW3AK_LFBO.csv"
     out = tmp_path / "climb.json"
-    import core.mass.estimate as estimate
-
     prepared = []
     real_prepare = command.prepare_mass_run
     for module in (command, estimate):  # the command's calls and estimate_mass's
