@@ -40,7 +40,7 @@ Added by the loader: ``east_m``, ``north_m`` (local ENU around :attr:`Flight.ori
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,15 +116,26 @@ class Flight:
 
     def report(self) -> str:
         """One line: what was read and what was dropped, by reason."""
-        kept = len(self.frame)
-        text = (f"{self.path.name}: {self.fmt} format, {kept} reports of "
-                f"{self.frame['icao24'].nunique()} aircraft")
-        if self.dropped:
-            reasons = ", ".join(f"{n} {why}" for why, n in sorted(self.dropped.items()))
-            text += f"; dropped {sum(self.dropped.values())} rows ({reasons})"
-        for note in self.notes:
-            text += f"; {note}"
-        return text
+        return report_line(f"{self.path.name}: {self.fmt} format, {len(self.frame)} reports of "
+                           f"{self.frame['icao24'].nunique()} aircraft", self.dropped,
+                           self.notes)
+
+
+def report_line(head: str, dropped: Mapping[str, int], notes: Sequence[str]) -> str:
+    """``head``, then what was dropped, by reason, and the notes (:meth:`Flight.report`)."""
+    text = head
+    if dropped:
+        reasons = ", ".join(f"{n} {why}" for why, n in sorted(dropped.items()))
+        text += f"; dropped {sum(dropped.values())} rows ({reasons})"
+    for note in notes:
+        text += f"; {note}"
+    return text
+
+
+def no_usable_reports(path: object, dropped: Mapping[str, int]) -> FlightDataError:
+    """The error of a file whose every row was dropped, with the reasons."""
+    return FlightDataError(path, "no usable reports: every row was dropped ("
+                           + ", ".join(f"{n} {why}" for why, n in dropped.items()) + ")")
 
 
 @dataclass
@@ -155,8 +166,7 @@ def load_flight(path: str | Path, origin: tuple[float, float] | None = None,
     table, _ = clean(table, path, rep.dropped, rep.fmt, rep.notes)
     table = in_order(table, rep.dropped)
     if table.empty:
-        raise FlightDataError(path, "no usable reports: every row was dropped ("
-                              + ", ".join(f"{n} {why}" for why, n in rep.dropped.items()) + ")")
+        raise no_usable_reports(path, rep.dropped)
     if origin is None:
         origin = implied_origin(table)
     return Flight(frame=with_enu(table, origin), path=path, fmt=rep.fmt, rows_in=rep.rows_in,

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from core.errors import FlightDataError, ParameterError
-from core.flight import Flight, implied_origin
+from core.errors import ParameterError
+from core.flight import Flight, implied_origin, no_usable_reports, report_line
 from core.flight_parts import (
     LOW_FT,
     OBS_COLUMNS,
@@ -100,14 +100,9 @@ class PartsFlight:
 
     def report(self) -> str:
         """One line, as :meth:`core.flight.Flight.report` for one file."""
-        text = (f"{self.spec}: {len(self.paths)} parts, {self.fmt} format, {self.reports} "
-                f"reports of {len(self.aircraft)} aircraft")
-        if self.dropped:
-            reasons = ", ".join(f"{n} {why}" for why, n in sorted(self.dropped.items()))
-            text += f"; dropped {sum(self.dropped.values())} rows ({reasons})"
-        for note in self.notes:
-            text += f"; {note}"
-        return text
+        return report_line(f"{self.spec}: {len(self.paths)} parts, {self.fmt} format, "
+                           f"{self.reports} reports of {len(self.aircraft)} aircraft",
+                           self.dropped, self.notes)
 
     @property
     def names(self) -> list[str]:
@@ -162,8 +157,7 @@ def read_parts(spec: Path, client: Any) -> PartsFlight:
     dropped = merged_counts(p.dropped for p in infos)
     kept_rows = sum(p.rows_in for p in infos) - sum(dropped.values())
     if kept_rows == 0:
-        raise FlightDataError(spec, "no usable reports: every row was dropped ("
-                              + ", ".join(f"{n} {why}" for why, n in dropped.items()) + ")")
+        raise no_usable_reports(spec, dropped)
     frame = dd.from_delayed(client.map(_table, cleaned), meta=empty_table(),
                             verify_meta=False).shuffle("icao24").persist()
     del cleaned
