@@ -10,10 +10,12 @@ on the Schiphol hour it predicted held-out aircraft 46 % worse than the defaults
 1. models the lasting errors: the per-aircraft bias (:mod:`core.wind.aircraft_bias`) is on,
    and its variance and correlation time are fitted with R_alt, Q, α (a random effect per
    aircraft, estimated in the same likelihood);
-2. is made on the aircraft of a split that leaves :data:`HOLDOUT_SHARE` of them out
-   (:func:`core.wind.evaluation.holdout`, seed :data:`CHECK_SEED`), and scored on the reports
-   of those left out, beside the given settings and the baselines;
-3. is kept only when its held-out vector RMS is below the given settings'; otherwise the
+2. is scored on aircraft left out of the profile: the aircraft in :data:`FOLDS` groups
+   (:func:`folds`, seed :data:`CHECK_SEED`), each left out once and its reports predicted
+   from the others' (:func:`core.wind.evaluation.held_out`), with the fitted and with the
+   given settings, beside the baselines. The settings are fitted on all aircraft, so this
+   checks the settings, not their fit (``viz-app score --tune-wind`` fits each split apart);
+3. is kept only when its pooled vector RMS is below the given settings'; otherwise the
    result says so and keeps the given settings.
 
 A file with fewer than :data:`MIN_AIRCRAFT` aircraft with winds cannot spare any: the fit is
@@ -33,6 +35,7 @@ from core.wind.evaluation import held_out
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack
 from core.wind.tuning import (
+    BOUNDS,
     MAX_EVALUATIONS,
     HeldOutCheck,
     Progress,
@@ -81,8 +84,7 @@ def held_out_check(flight: Flight, given: WindSettings, tuned: WindSettings,
     if n == 0:
         return None
     rms = {k: math.sqrt(v / n) for k, v in sums.items()}
-    fitted = {k: float(getattr(tuned, k)) for k in ("r_alt", "q", "alpha", "direction_scale",
-                                                     "bias_var", "bias_tau_s")}
+    fitted = {k: float(getattr(tuned, k)) for k in BOUNDS}
     return HeldOutCheck(rms.pop("given"), rms.pop("tuned"), rms, n, len(set(obs.icao24)),
                         fitted)
 
