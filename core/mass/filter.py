@@ -62,8 +62,12 @@ Choices where the paper is silent (documented and tested):
 - Observations missing at a step (NaN) are left out of eq. 39 for that step. An observation may
   carry extra variance (``extra_var``, e.g. the wind profile's) added to Σ_n's diagonal.
 - Kernel on heading (line 27): the airspeed vector is rotated by dψ, its magnitude kept.
-- Gaussian draws are Box–Muller from float32 uniforms (3× faster than numpy's float32 normal
-  here; tails are cut at ±5.8 σ, immaterial for a process and kernel noise).
+- Gaussian draws are Box–Muller from float32 uniforms (tails cut at ±5.8 σ, immaterial for a
+  process and kernel noise): at initialisation from the run's generator
+  (``kernel.gaussian``), at each step from Philox streams keyed by a draw of that generator,
+  one per chunk of particles, with ln, cos and sin in float32 arithmetic
+  (``core.mass.normals``), so that the compiled pass draws them itself, on every core, and a
+  run is the same for any number of threads.
 - Particles are float32 (mass too: its step is 0.004 kg at 60 t; the kernel σ is 130 kg),
   positions relative to the first observation to keep them small. Means and standard
   deviations of m and η are accumulated in float64.
@@ -81,7 +85,6 @@ from dataclasses import dataclass
 import numpy as np
 
 import core.mass.fused as fused
-import core.mass.fused_draws as fused_draws
 import core.mass.fused_resample as fused_resample
 from core.mass.consistency import StepConsistency, evidence_increment, predictive_pit
 from core.mass.dynamics import (
@@ -93,6 +96,7 @@ from core.mass.dynamics import (
 from core.mass.kernel import gaussian, liu_west, liu_west_moments
 from core.mass.likelihood import log_likelihood
 from core.mass.noise import Y0_FALLBACK, Observable
+from core.mass.normals import cos_sin, step_key, step_normals
 from core.mass.params import DTYPE, ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 from core.mass.settings import KERNELS
 from core.mass.snapshot import MassSnapshot, predicted_observation, weighted_mean_std
@@ -165,7 +169,7 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
     np.clip(eta, low.astype(DTYPE), DTYPE(high), out=eta)
     dpsi = z[2 * n:]
     dpsi *= DTYPE(np.deg2rad(params.sigma_kernel_psi_deg))  # line 26
-    c, s = np.cos(dpsi), np.sin(dpsi)
+    c, s = cos_sin(dpsi)  # the compiled pass's arithmetic cos and sin (core.mass.normals)
     # lines 27–28: rotate v_a by dψ (ψ clockwise from north): |v_a| kept
     vax = p.vax_ms * c + p.vay_ms * s
     vay = p.vay_ms * c - p.vax_ms * s
@@ -173,13 +177,15 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
 
 
 def propagate_weigh(p: PointMassState, params: FilterParams, dt: float, cond: Conditions,
-                    eps: np.ndarray, y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None
+                    key: np.ndarray, y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None
                     ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
-    """Lines 18–28 and 13 of Algorithm 1 with the 6N normals ``eps``: (prior after the kernel,
-    log p(y_t | x_t) float32, E[h(x_t)] under the previous weights ``prev_w``).
+    """Lines 18–28 and 13 of Algorithm 1 with the 6N normals of the Philox ``key``
+    (``normals.step_normals``): (prior after the kernel, log p(y_t | x_t) float32, E[h(x_t)]
+    under the previous weights ``prev_w``).
 
-    One compiled pass (``core.mass.fused``) when ``params.compiled`` and numba is installed,
-    else the numpy functions, which are its reference.
+    One compiled pass (``core.mass.fused``), which draws the normals itself, when
+    ``params.compiled`` and numba is installed, else the numpy functions, which are its
+    reference.
     """
     n = len(p)
     if params.compiled and fused.AVAILABLE:
@@ -188,10 +194,11 @@ def propagate_weigh(p: PointMassState, params: FilterParams, dt: float, cond: Co
         moments = liu_west_moments(p, params, prev_w)[:4] if params.kernel == "liu-west" \
             else None
         return fused.propagate_weigh(
-            p, params.perf, params.ar, dt, cond, eps,
+            p, params.perf, params.ar, dt, cond, key,
             fused.kernel_coefficients(params.kernel, params.kernel_m, params.sigma_kernel_eta,
                                       moments),
             params.eta_band(), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var, prev_w)
+    eps = step_normals(key, n).reshape(-1)
     prior = propagate(p, params.perf, params.ar, dt, eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
                       cond)  # eq. 13–26, lines 18–20
     prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28 (eps changed)
@@ -207,14 +214,14 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     if dt <= 0.0:
         raise ValueError(f"observations must move forward in time (dt = {dt} s)")
     compiled = params.compiled and fused.AVAILABLE
-    eps = (fused_draws.normals if compiled else gaussian)(rng, 6 * n)  # the same numbers
+    key = step_key(rng)  # the step's normals: Philox streams per chunk (core.mass.normals)
     prev_w = None if state.log_weights is None else np.exp(state.log_weights)
     y = obs.vector
     y[Observable.X] -= state.origin_xy[0]
     y[Observable.Y] -= state.origin_xy[1]
     var = params.noise.sigmas ** 2 + np.asarray(obs.extra_var)  # eq. 38 (+ profile variance)
     prior, logw, pred = propagate_weigh(state.particles, params, dt, params.conditions(obs),
-                                        eps, y, var, prev_w)
+                                        key, y, var, prev_w)
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
         logw = logw + state.log_weights
     w, log_sum = normalise_log_weights(logw)  # line 14, log-sum-exp

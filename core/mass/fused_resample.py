@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from core.mass.dynamics import STATE_FIELDS, PointMassState
-from core.mass.fused import CHUNK, PARALLEL_LOCK
+from core.mass.fused import PARALLEL_LOCK
+from core.mass.normals import CHUNK
 
 try:  # optional, as in core.mass.fused
     import numba

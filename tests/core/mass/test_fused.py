@@ -9,16 +9,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from core.mass import fused, fused_draws, fused_resample
+from core.mass import fused, fused_resample
 from core.mass.dynamics import STATE_FIELDS, Conditions, PointMassState
 from core.mass.filter import (
     FilterParams,
     Observation,
-    gaussian,
     propagate_weigh,
     run_mass_filter,
 )
 from core.mass.noise import NOISE_MODELS
+from core.mass.normals import step_key
 from core.resampling import residual
 from tests.conftest import ROOT
 from tests.core.mass.conftest import B737, N, assert_same, cloud, sim_observations
@@ -29,11 +29,10 @@ pytestmark = [pytest.mark.skipif(not fused.AVAILABLE, reason="numba not installe
 
 def both(params: FilterParams, p: PointMassState, cond: Conditions, y: np.ndarray,
          prev_w: np.ndarray | None, seed: int = 0):
-    eps = gaussian(np.random.default_rng(seed), 6 * len(p))
+    key = step_key(np.random.default_rng(seed))
     var = params.noise.sigmas ** 2 + np.linspace(0.0, 2.0, 8)
-    ref = propagate_weigh(p, replace(params, compiled=False), 1.0, cond, eps.copy(), y, var,
-                          prev_w)
-    new = propagate_weigh(p, params, 1.0, cond, eps.copy(), y, var, prev_w)
+    ref = propagate_weigh(p, replace(params, compiled=False), 1.0, cond, key, y, var, prev_w)
+    new = propagate_weigh(p, params, 1.0, cond, key, y, var, prev_w)
     return ref, new
 
 
@@ -68,32 +67,6 @@ def test_pass_in_several_chunks_equals_the_numpy_functions() -> None:
     prev_w = rng.random(n) ** 4
     ref, new = both(params, p, Conditions(), y, prev_w / prev_w.sum())
     assert_same(ref, new)
-
-
-@pytest.mark.parametrize("n", [6 * 70_000, 6 * 70_000 + 1, 3 * fused_draws.MIN_SPLIT + 3, 100])
-@pytest.mark.parametrize("generator", ["pcg64", "pcg64 with half a draw kept", "mt19937"])
-def test_normals_on_two_threads_are_the_numpy_step_s(n: int, generator: str) -> None:
-    """The same numbers as kernel.gaussian, and the generator left in the same state."""
-    def make() -> np.random.Generator:
-        if generator == "mt19937":
-            return np.random.Generator(np.random.MT19937(4))
-        rng = np.random.default_rng(4)
-        if generator != "pcg64":
-            rng.random(1, dtype=np.float32)  # leaves the other 32 bits for the next draw
-        return rng
-    a, b = make(), make()
-    for _ in range(2):
-        np.testing.assert_array_equal(fused_draws.normals(b, n), gaussian(a, n))
-        sa, sb = a.bit_generator.state, b.bit_generator.state
-        if generator == "mt19937":
-            np.testing.assert_array_equal(sb["state"]["key"], sa["state"]["key"])
-            assert sb["state"]["pos"] == sa["state"]["pos"]
-        else:  # the kept 32 bits matter only while has_uint32 says so
-            assert (sb["state"], sb["has_uint32"]) == (sa["state"], sa["has_uint32"])
-            assert not sa["has_uint32"] or sb["uinteger"] == sa["uinteger"]
-        np.testing.assert_array_equal(b.random(3, dtype=np.float32),
-                                      a.random(3, dtype=np.float32))
-        np.testing.assert_array_equal(b.standard_exponential(3), a.standard_exponential(3))
 
 
 def test_residual_resampling_draws_the_same_ancestors() -> None:

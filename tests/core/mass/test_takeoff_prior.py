@@ -18,8 +18,9 @@ from core.mass import (
     simulate_climb,
 )
 from core.mass.dynamics import Conditions
-from core.mass.filter import FilterParams, gaussian, propagate_weigh
+from core.mass.filter import FilterParams, propagate_weigh
 from core.mass.noise import NOISE_MODELS
+from core.mass.normals import step_key
 from core.mass.performance import performance
 from core.wind import estimate_wind
 from scripts.evaluate_mass import SimCase, _takeoff, simulate_case
@@ -68,13 +69,12 @@ def test_compiled_step_keeps_the_takeoff_band_as_numpy() -> None:
     p = params(takeoff_thrust=True, thrust_error=0.10, kernel="paper", takeoff_eta_floor=0.75,
                sigma_kernel_eta=0.2)  # a wide kernel, so that the bounds clip
     cloud_ = cloud(np.random.default_rng(3))
-    eps = gaussian(np.random.default_rng(4), 6 * len(cloud_))
+    key = step_key(np.random.default_rng(4))
     y = np.array([0.0, 0.0, 2000.0, 140.0, 10.0, 12.0, 3.0, -2.0])
     var = p.noise.sigmas ** 2
     cond = Conditions(takeoff=True)
-    ref = propagate_weigh(cloud_, replace(p, compiled=False), 1.0, cond, eps.copy(), y, var,
-                          None)
-    new = propagate_weigh(cloud_, p, 1.0, cond, eps.copy(), y, var, None)
+    ref = propagate_weigh(cloud_, replace(p, compiled=False), 1.0, cond, key, y, var, None)
+    new = propagate_weigh(cloud_, p, 1.0, cond, key, y, var, None)
     assert_same(ref, new)
     eta = new[0].eta
     assert eta.min() == pytest.approx(0.75 * 0.75, abs=1e-6)  # clipped at the flat floor
