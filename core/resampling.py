@@ -242,6 +242,8 @@ def normalise_log_weights(logw: ArrayLike) -> tuple[NDArray[np.float64], float]:
 
     Log-sum-exp around the maximum, so log-weights like −1e5 (exp underflows to 0) still give
     weights that sum to one. ``-inf`` entries get weight 0; NaN, ``+inf`` or all ``-inf`` raise.
+    float32 log-weights (the particle filter's) take their exp in float32, as precise as they
+    are themselves, and 3× faster; the sum and the division are float64.
     """
     lw = np.asarray(logw)
     if lw.ndim != 1 or lw.size == 0:
@@ -249,8 +251,13 @@ def normalise_log_weights(logw: ArrayLike) -> tuple[NDArray[np.float64], float]:
     m = float(lw.max())  # float32 log-weights: the same maximum as of their float64 values
     if not np.isfinite(m):
         raise ValueError(f"log-weights need a finite maximum, got {m}")
-    w = np.subtract(lw, m, dtype=np.float64)  # in float64, into one new array
-    np.exp(w, out=w)
+    if lw.dtype == np.float32:  # exp in float32 (SIMD), no less precise than the inputs:
+        e = np.subtract(lw, np.float32(m))  # exp(lw ± |lw| ε₃₂); below e⁻¹⁰³ of the maximum
+        np.exp(e, out=e)  # a weight underflows to 0 (in float64: e⁻⁷⁴⁵)
+        w = e.astype(np.float64)
+    else:
+        w = np.subtract(lw, m, dtype=np.float64)  # in float64, into one new array
+        np.exp(w, out=w)
     s = float(w.sum())  # ≥ 1: the maximum contributes exp(0)
     w /= s
     return w, m + float(np.log(s))

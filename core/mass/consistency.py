@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import ndtr
 
-from core.mass.dynamics import PointMassState
+from core.mass.dynamics import STATE_FIELDS, PointMassState
 
 PIT_MAX_PARTICLES = 16_384  # Monte Carlo error of F_j below 0.004
 INSIDE_LOW, INSIDE_HIGH = 0.025, 0.975  # central 95 % interval
@@ -95,10 +95,11 @@ def predictive_pit(prior: PointMassState, y: np.ndarray, var: np.ndarray,
         w = np.asarray(w_prev, dtype=np.float64)[idx]
         w = w / w.sum()
     out = np.full(8, np.nan)
-    for j, h in enumerate(predicted_components(prior)):
+    sub = PointMassState(**{f: getattr(prior, f)[idx] for f in STATE_FIELDS})  # views
+    for j, h in enumerate(predicted_components(sub)):
         if not np.isfinite(y[j]):
             continue
-        z = (np.float64(y[j]) - np.asarray(h[idx], dtype=np.float64)) / np.sqrt(var[j])
+        z = (np.float64(y[j]) - np.asarray(h, dtype=np.float64)) / np.sqrt(var[j])
         cdf = ndtr(z)
         out[j] = float(cdf.mean()) if w is None else float(np.dot(w, cdf))
     return out

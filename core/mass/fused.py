@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import os
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -59,22 +60,28 @@ F32 = np.float32
 # that survives fork() (not GNU OpenMP): worker processes forked from a process that ran a
 # filter run filters too. NUMBA_THREADING_LAYER and NUMBA_NUM_THREADS set by the user win.
 PARALLEL_LOCK = threading.Lock()
+DENSITY_SPLIT = 1 << 17  # particles from which the density is computed on two threads
+_POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="density")
 if AVAILABLE and "NUMBA_THREADING_LAYER" not in os.environ:
     numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 
 
 def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, consts,  # type: ignore[no-untyped-def]
                 kern, y, ys, scale, use):
-    """The loop over the particles lo..hi−1 of chunk ``chunk`` (compiled by numba when
-    available): Σ w_prev h(x) there (float64, eight sums). Arrays float32 unless named
-    otherwise.
+    """The particles lo..hi−1 of chunk ``chunk`` (compiled by numba when available): Σ w_prev
+    h(x) there (float64, eight sums). Arrays float32 unless named otherwise.
 
     key (2,) uint64: the step's Philox key (``core.mass.normals``), whose normals (v_z, w_x,
-    w_y, kernel m, kernel η, ψ) are drawn here, ``normals.SUB`` particles at a time; state,
-    out: tuples of the ten state arrays (n,); rho_: density at the state's altitude; logw
-    (n,); prev_w (n,) float64, or (0,) for 1/n; table (alt, tas, roc) thrust (N); consts,
-    kern: scalars (see ``propagate_weigh``); y, ys, scale (8,): the observation relative to
-    the origin, y·scale and √(½/σ²); use (8,) bool: observed.
+    w_y, kernel m, kernel η, ψ) are drawn here; state, out: tuples of the ten state arrays
+    (n,); rho_: density at the state's altitude; logw (n,); prev_w (n,) float64, or (0,) for
+    1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see ``propagate_weigh``);
+    y, ys, scale (8,): the observation relative to the origin, y·scale and √(½/σ²); use (8,)
+    bool: observed.
+
+    ``normals.SUB`` particles at a time, in cache: the normals, then each equation as its own
+    loop over those particles, each loop reading and writing few enough arrays for the
+    compiler to run it on SIMD lanes (one loop over everything it does not vectorise), then
+    the sums, in particle order.
     """
     m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
@@ -82,6 +89,12 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
     (dt, half_s, cd0, k, a_vz, s_vz, a_wx, s_wx, a_wy, s_wy, oew, mtow,
      low_widen, high, eta_slope, sigma_psi) = consts
     c_m, a_m, l00, c_e, a_e, l10, l11 = kern
+    u0, u1, u2, u3, u4, u5, u6, u7 = use[0], use[1], use[2], use[3], use[4], use[5], use[6], \
+        use[7]
+    q0, q1, q2, q3, q4, q5, q6, q7 = scale[0], scale[1], scale[2], scale[3], scale[4], \
+        scale[5], scale[6], scale[7]
+    p0, p1, p2, p5, p6, p7 = ys[0], ys[1], ys[2], ys[5], ys[6], ys[7]
+    y3, y4 = y[3], y[4]
     n_alt, n_tas, n_roc = table.shape
     lim_z, lim_v, lim_r = F32(n_alt - 1.0001), F32(n_tas - 1.0001), F32(n_roc - 1.0001)
     inv_alt, inv_tas, inv_roc = F32(1.0 / (ALT_STEP_FT * FT)), F32(1.0 / (TAS_STEP_KT * KT)), \
@@ -94,100 +107,120 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
     raw = np.empty(3 * SUB, np.uint64)
     eps = np.empty(PER_PARTICLE * SUB, np.float32)
+    acc = np.empty(SUB, np.float32)
+    thrust = np.empty(SUB, np.float32)
+    frac_z = np.empty(SUB, np.float32)
+    frac_v = np.empty(SUB, np.float32)
+    frac_r = np.empty(SUB, np.float32)
+    cell = np.empty(SUB, np.int32)
+    flat = table.ravel()
+    n_tas32, n_roc32, plane = np.int32(n_tas), np.int32(n_roc), n_tas * n_roc
+    va1 = np.empty(SUB, np.float32)
+    vb1 = np.empty(SUB, np.float32)
     for sub in range(lo, hi, SUB):
-        normals_block(key[0], key[1], np.uint64(chunk), (sub - lo) * PER_PARTICLE // 8,
-                      min(SUB, hi - sub), raw, eps)
-        for i in range(sub, min(sub + SUB, hi)):
-            e6 = PER_PARTICLE * (i - sub)
-            m, eta, x, yy, z = m_[i], e_[i], x_[i], y_[i], z_[i]
-            vax, vay, vz, vwx, vwy = vax_[i], vay_[i], vz_[i], vwx_[i], vwy_[i]
-            # eq. 20–26: acceleration at the state of t−1
-            va2 = vax * vax + vay * vay
-            v2 = vz * vz + va2
-            rho = rho_[i]
-            qs = rho * half_s * v2
-            v = np.sqrt(v2)
-            # thrust table at (z, v, |v_z|): performance.grid_coordinates + interpolate_table
-            fz = z * inv_alt
+        mm = min(SUB, hi - sub)
+        normals_block(key[0], key[1], np.uint64(chunk), (sub - lo) * PER_PARTICLE // 8, mm,
+                      raw, eps)
+        top = sub + mm  # views of this sub-block: indices from 0, which numba knows are ≥ 0
+        m, e, x, yy, z = m_[sub:top], e_[sub:top], x_[sub:top], y_[sub:top], z_[sub:top]
+        vax, vay, vz = vax_[sub:top], vay_[sub:top], vz_[sub:top]
+        vwx, vwy, rho = vwx_[sub:top], vwy_[sub:top], rho_[sub:top]
+        m1, e1, x1, y1, z1 = m_o[sub:top], e_o[sub:top], x_o[sub:top], y_o[sub:top], z_o[sub:top]
+        vax2, vay2, vz1 = vax_o[sub:top], vay_o[sub:top], vz_o[sub:top]
+        vwx1, vwy1, lw = vwx_o[sub:top], vwy_o[sub:top], logw[sub:top]
+        for j in range(mm):  # the thrust table's cell at (z, v, |v_z|): grid_coordinates
+            v = np.sqrt(vz[j] * vz[j] + (vax[j] * vax[j] + vay[j] * vay[j]))
+            fz = z[j] * inv_alt
             if fz > brk:
                 fz += one
             fv = (v - v0) * inv_tas
-            fr = abs(vz) * inv_roc
+            fr = abs(vz[j]) * inv_roc
             fz = min(max(fz, zero), lim_z)
             fv = min(max(fv, zero), lim_v)
             fr = min(max(fr, zero), lim_r)
-            iz, iv, ir = int(fz), int(fv), int(fr)
-            fz -= F32(iz)  # float32, as numpy's in-place arithmetic (an int would promote)
-            fv -= F32(iv)
-            fr -= F32(ir)
-            c00 = table[iz, iv, ir] + (table[iz, iv, ir + 1] - table[iz, iv, ir]) * fr
-            c01 = table[iz, iv + 1, ir] + (table[iz, iv + 1, ir + 1] - table[iz, iv + 1, ir]) * fr
-            c10 = table[iz + 1, iv, ir] + (table[iz + 1, iv, ir + 1] - table[iz + 1, iv, ir]) * fr
-            c11 = table[iz + 1, iv + 1, ir] + (table[iz + 1, iv + 1, ir + 1]
-                                               - table[iz + 1, iv + 1, ir]) * fr
+            iz, iv, ir = np.int32(fz), np.int32(fv), np.int32(fr)
+            frac_z[j] = fz - F32(iz)  # float32, as numpy's in-place arithmetic
+            frac_v[j] = fv - F32(iv)
+            frac_r[j] = fr - F32(ir)
+            cell[j] = (iz * n_tas32 + iv) * n_roc32 + ir
+        for j in range(mm):  # trilinear in that cell (interpolate_table): table reads, scalar
+            b, fr, fv = cell[j], frac_r[j], frac_v[j]
+            c00 = flat[b] + (flat[b + 1] - flat[b]) * fr
+            c01 = flat[b + n_roc] + (flat[b + n_roc + 1] - flat[b + n_roc]) * fr
+            b += plane
+            c10 = flat[b] + (flat[b + 1] - flat[b]) * fr
+            c11 = flat[b + n_roc] + (flat[b + n_roc + 1] - flat[b + n_roc]) * fr
             c00 += (c01 - c00) * fv
             c10 += (c11 - c10) * fv
-            thrust = (c00 + (c10 - c00) * fz) * eta
-            lift = m * g0
+            thrust[j] = (c00 + (c10 - c00) * frac_z[j]) * e[j]
+        for j in range(mm):  # eq. 20–26: acceleration at the state of t−1
+            va2 = vax[j] * vax[j] + vay[j] * vay[j]
+            v2 = vz[j] * vz[j] + va2
+            qs = rho[j] * half_s * v2
+            lift = m[j] * g0
             drag = qs * cd0 + lift * lift * k / qs
-            acc = ((thrust - drag) / m - vz / v * g0) / np.sqrt(va2)
-            # eq. 15–17, then eq. 18–19 on v_z and the wind of t−1
-            x1 = x + (vax + vwx) * dt
-            y1 = yy + (vay + vwy) * dt
-            z1 = z + vz * dt
-            vax1 = vax + acc * vax * dt
-            vay1 = vay + acc * vay * dt
-            vz1 = vz * a_vz + s_vz * eps[e6]
-            vwx1 = vwx * a_wx + s_wx * eps[e6 + 1]
-            vwy1 = vwy * a_wy + s_wy * eps[e6 + 2]
-            # eq. 40, lines 21–28: kernel on m and η, bounds of eq. 27, heading rotated by dψ
-            z0 = eps[e6 + 3]
-            m1 = (m - c_m) * a_m + c_m + z0 * l00
-            m1 = min(max(m1, oew), mtow)
-            e1 = (eta - c_e) * a_e + c_e + z0 * l10 + eps[e6 + 4] * l11
-            low = (one - eta_slope * (mtow - m1) / span) * low_widen
-            e1 = min(max(e1, low), high)
-            c, s = cos_sin_scalar(eps[e6 + 5] * sigma_psi)
-            vax2 = vax1 * c + vay1 * s
-            vay2 = vay1 * c - vax1 * s
-            m_o[i], e_o[i], x_o[i], y_o[i], z_o[i] = m1, e1, x1, y1, z1
-            vax_o[i], vay_o[i], vz_o[i], vwx_o[i], vwy_o[i] = vax2, vay2, vz1, vwx1, vwy1
+            acc[j] = ((thrust[j] - drag) / m[j] - vz[j] / np.sqrt(v2) * g0) / np.sqrt(va2)
+        for j in range(mm):  # eq. 15–17
+            x1[j] = x[j] + (vax[j] + vwx[j]) * dt
+            y1[j] = yy[j] + (vay[j] + vwy[j]) * dt
+            z1[j] = z[j] + vz[j] * dt
+        for j in range(mm):
+            va1[j] = vax[j] + acc[j] * vax[j] * dt
+            vb1[j] = vay[j] + acc[j] * vay[j] * dt
+        for j in range(mm):  # eq. 18–19 on v_z and the wind of t−1
+            vz1[j] = vz[j] * a_vz + s_vz * eps[PER_PARTICLE * j]
+            vwx1[j] = vwx[j] * a_wx + s_wx * eps[PER_PARTICLE * j + 1]
+            vwy1[j] = vwy[j] * a_wy + s_wy * eps[PER_PARTICLE * j + 2]
+        for j in range(mm):  # eq. 40, lines 21–28: kernel on m and η, bounds of eq. 27
+            z0 = eps[PER_PARTICLE * j + 3]
+            mk = (m[j] - c_m) * a_m + c_m + z0 * l00
+            mk = min(max(mk, oew), mtow)
+            ek = (e[j] - c_e) * a_e + c_e + z0 * l10 + eps[PER_PARTICLE * j + 4] * l11
+            low = (one - eta_slope * (mtow - mk) / span) * low_widen
+            m1[j] = mk
+            e1[j] = min(max(ek, low), high)
+        for j in range(mm):  # line 27–28: the airspeed rotated by the heading kernel's dψ
+            c, s = cos_sin_scalar(eps[PER_PARTICLE * j + 5] * sigma_psi)
+            vax2[j] = va1[j] * c + vb1[j] * s
+            vay2[j] = vb1[j] * c - va1[j] * s
+        for j in range(mm):
             # eq. 39 with diagonal Σ: −Σ_j ((h_j − y_j) √(½/σ_j²))², observed j only
-            lw = zero
-            if use[0]:
-                r = x1 * scale[0] - ys[0]
-                lw -= r * r
-            if use[1]:
-                r = y1 * scale[1] - ys[1]
-                lw -= r * r
-            if use[2]:
-                r = z1 * scale[2] - ys[2]
-                lw -= r * r
-            if use[3]:
-                r = (vax2 + vwx1 - y[3]) * scale[3]
-                lw -= r * r
-            if use[4]:
-                r = (vay2 + vwy1 - y[4]) * scale[4]
-                lw -= r * r
-            if use[5]:
-                r = vz1 * scale[5] - ys[5]
-                lw -= r * r
-            if use[6]:
-                r = vwx1 * scale[6] - ys[6]
-                lw -= r * r
-            if use[7]:
-                r = vwy1 * scale[7] - ys[7]
-                lw -= r * r
-            logw[i] = lw
-            w = inv_n if equal else prev_w[i]
-            s0 += w * x1
-            s1 += w * y1
-            s2 += w * z1
-            s3 += w * vax2
-            s4 += w * vay2
-            s5 += w * vz1
-            s6 += w * vwx1
-            s7 += w * vwy1
+            lwj = zero
+            if u0:
+                r = x1[j] * q0 - p0
+                lwj -= r * r
+            if u1:
+                r = y1[j] * q1 - p1
+                lwj -= r * r
+            if u2:
+                r = z1[j] * q2 - p2
+                lwj -= r * r
+            if u3:
+                r = (vax2[j] + vwx1[j] - y3) * q3
+                lwj -= r * r
+            if u4:
+                r = (vay2[j] + vwy1[j] - y4) * q4
+                lwj -= r * r
+            if u5:
+                r = vz1[j] * q5 - p5
+                lwj -= r * r
+            if u6:
+                r = vwx1[j] * q6 - p6
+                lwj -= r * r
+            if u7:
+                r = vwy1[j] * q7 - p7
+                lwj -= r * r
+            lw[j] = lwj
+        for j in range(mm):  # E_prev[h(x_t)], in particle order
+            w = inv_n if equal else prev_w[sub + j]
+            s0 += w * x1[j]
+            s1 += w * y1[j]
+            s2 += w * z1[j]
+            s3 += w * vax2[j]
+            s4 += w * vay2[j]
+            s5 += w * vz1[j]
+            s6 += w * vwx1[j]
+            s7 += w * vwy1[j]
     return s0, s1, s2, s3, s4, s5, s6, s7
 
 
@@ -208,6 +241,16 @@ if AVAILABLE:
                           consts, kern, y, ys, scale, use)
             for j in range(8):
                 partial[c, j] = sums[j]
+
+
+def _density(z: np.ndarray, dT_k: float) -> np.ndarray:
+    """``air_density(z, dT_k)``, element-wise, in two halves on two threads from
+    ``DENSITY_SPLIT`` particles (numpy's power releases the GIL): the same numbers."""
+    if z.size < DENSITY_SPLIT or threads() < 2:
+        return air_density(z, dT_k)
+    half = z.size // 2
+    second = _POOL.submit(air_density, z[half:], dT_k)
+    return np.concatenate([air_density(z[:half], dT_k), second.result()])
 
 
 def threads() -> int:
@@ -259,7 +302,7 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     scale = np.sqrt(0.5 / var).astype(F32)
     y0 = np.where(use, y, 0.0)
     ys = np.array([F32(y0[j] * scale[j]) for j in range(8)], dtype=F32)  # as log_likelihood
-    rho = air_density(state[4], cond.dT_k)  # the numpy step's own density: identical bits
+    rho = _density(state[4], cond.dT_k)  # the numpy step's own density: identical bits
     partial = np.empty((-(-n // CHUNK), 8))
     args = (np.asarray(key, dtype=np.uint64), state, rho, out, logw,
             np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),

@@ -98,8 +98,13 @@ def air_density(z_m: np.ndarray, dT_k: float = 0.0) -> np.ndarray:
     """
     rho = isa_density(z_m)
     if dT_k:
-        t_isa = isa_temperature(z_m).astype(rho.dtype, copy=False)
-        rho *= t_isa / (t_isa + rho.dtype.type(dT_k))
+        f = rho.dtype.type  # T_ISA in the particles' float type: no float64 round trip
+        t_isa = np.minimum(np.asarray(z_m, dtype=rho.dtype), f(H_TROPO))
+        t_isa *= f(-LAPSE)
+        t_isa += f(T0_ISA)
+        denominator = t_isa + f(dT_k)
+        t_isa /= denominator
+        rho *= t_isa
     return rho
 
 

@@ -235,16 +235,27 @@ def test_normalise_log_weights_at_a_million_particles():
     assert effective_sample_size(w) >= 1.0
 
 
-def test_normalise_float32_log_weights_as_their_float64_values():
-    """The filter's float32 log-weights are normalised in float64: the same bits as converting
-    them first (the plain formula, written out here)."""
-    logw = (-0.5 * (np.random.default_rng(4).standard_normal(10_000) * 20.0) ** 2)
+def test_normalise_float32_log_weights_to_their_own_precision():
+    """The filter's float32 log-weights take their exp in float32: each weight is the plain
+    float64 formula's to the precision of its float32 log-weight, (|d| + 4) ε₃₂ with d the
+    distance from the maximum, and exactly 0 only where that formula is below e⁻¹⁰³."""
+    logw = (-0.5 * (np.random.default_rng(4).standard_normal(10_000) * 5.0) ** 2)
     logw = logw.astype(np.float32)
     w, log_z = normalise_log_weights(logw)
     lw = logw.astype(np.float64)
-    e = np.exp(lw - lw.max())
-    np.testing.assert_array_equal(w, e / e.sum())
-    assert w.dtype == np.float64 and log_z == lw.max() + np.log(e.sum())
+    d = lw - lw.max()
+    e = np.exp(d)
+    exact = e / e.sum()
+    kept = d > -87.0
+    assert kept.sum() > 9000 and (~kept).sum() > 50  # both regimes are in the test
+    eps = float(np.finfo(np.float32).eps)
+    assert np.all(np.abs(w[kept] / exact[kept] - 1.0) <= (np.abs(d[kept]) + 4.0) * eps)
+    assert np.all(w[d < -104.0] == 0.0) and np.all(w[d > -103.0] > 0.0)
+    assert w.dtype == np.float64 and w.sum() == pytest.approx(1.0, abs=1e-12)
+    assert log_z == pytest.approx(lw.max() + np.log(e.sum()), abs=1e-6)
+    w64, log_z64 = normalise_log_weights(lw)  # float64 input: the float64 formula, exactly
+    np.testing.assert_array_equal(w64, exact)
+    assert log_z64 == lw.max() + np.log(e.sum())
 
 
 @pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.array([-np.inf, -np.inf]),
