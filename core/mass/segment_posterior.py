@@ -16,6 +16,8 @@ either kernel costs"). This module computes what the same model, data and prior 
   (``scripts/mass_reference_posterior.py``; they agree to about 1 nat near the ridge, tested).
   The initial covariance is the particle filter's (Algorithm 1 line 9: N(y_0, Σ_n), the
   airspeed drawn as ground speed minus wind); the Jacobian is taken by forward differences.
+  The covariance's time update and the measurement update run compiled
+  (``core.mass.ekf_compiled``) when ``FilterParams.compiled`` and numba is installed.
 - π(m, η): the filter's prior: m ~ U(OEW, MTOW) (line 6), η ~ U(η_min(m), 1) (eq. 27, or the
   reduced-thrust take-off band), times τ ~ N(1, σ_T²) cut at ±2.5 σ_T (the thrust-model error;
   ``core.mass.filter``).
@@ -34,7 +36,8 @@ from typing import overload
 
 import numpy as np
 
-from core.mass.dynamics import Conditions, PointMassState, advance, ridge_eta
+import core.mass.ekf_compiled as ekf_compiled
+from core.mass.dynamics import Conditions, PointMassState, acceleration, ridge_eta
 from core.mass.noise import Y0_FALLBACK, Observable
 from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 
@@ -180,6 +183,9 @@ def log_likelihood(observations: Sequence[Observation], params: FilterParams,
     x, p = _initial(observations[0], params, nodes)
     ox, oy = observations[0].x_m, observations[0].y_m
     sigma_psi = np.deg2rad(params.sigma_kernel_psi_deg)
+    compiled = params.compiled and ekf_compiled.AVAILABLE  # else numpy's, its reference
+    if compiled:
+        p = np.ascontiguousarray(p.transpose(1, 2, 0))  # node-last (8, 8, G)
     total = np.zeros(nodes)
     t_prev = observations[0].t
     for i, o in enumerate(observations[1:], start=1):
@@ -188,38 +194,65 @@ def log_likelihood(observations: Sequence[Observation], params: FilterParams,
         alpha = np.array([ar.alpha_vz, ar.alpha_wx, ar.alpha_wy]) ** dt
         m = m0 - burnt[:, i - 1]
 
-        def f(s: np.ndarray, dt: float = dt, cond: Conditions = cond,
-              alpha: np.ndarray = alpha, m: np.ndarray = m, e: np.ndarray = e) -> np.ndarray:
-            st = PointMassState(m, e, *(s[:, k] for k in range(8)))
-            nx = advance(st, params.perf, dt, cond)  # eq. 13–17
-            return np.column_stack([nx.x_m, nx.y_m, nx.z_m, nx.vax_ms, nx.vay_ms,
-                                    s[:, 5:8] * alpha])  # eq. 18–19, their mean
-
-        # f at x and at x + h e_k for the forward-difference Jacobian, in one call
-        hs = [1e-5 * max(1.0, float(np.abs(x[:, k]).mean())) for k in range(8)]
-        stacked = np.repeat(x[None], 9, axis=0)
-        for k, h in enumerate(hs):
-            stacked[k + 1, :, k] += h
-        out = f(stacked.reshape(9 * nodes, 8), m=np.tile(m, 9), e=np.tile(e, 9),
-                ).reshape(9, nodes, 8)
-        fx = out[0]
-        jac = np.empty((nodes, 8, 8))
-        for k, h in enumerate(hs):
-            jac[:, :, k] = (out[k + 1] - fx) / h
-        q = np.zeros((nodes, 8, 8))
-        for k, sigma in zip((5, 6, 7), (ar.sigma_vz, ar.sigma_wx, ar.sigma_wy), strict=True):
-            q[:, k, k] = sigma * sigma * dt
+        fx, jac = _moved(x, m, e, params, dt, cond, alpha)
+        q_diag = np.zeros(8)
+        q_diag[5:8] = np.array([ar.sigma_vz, ar.sigma_wx, ar.sigma_wy]) ** 2 * dt
         g = np.column_stack([fx[:, 4], -fx[:, 3]])  # d v_a / d ψ (lines 26–28)
-        q[:, 3:5, 3:5] += sigma_psi ** 2 * g[:, :, None] * g[:, None, :]
-        x, p = fx, jac @ p @ jac.transpose(0, 2, 1) + q
+        if compiled:  # node-last: J[i, k, g]
+            p = ekf_compiled.predict(p, jac, q_diag, g.T, sigma_psi ** 2)
+        else:
+            q = np.zeros((nodes, 8, 8))
+            q[:, np.arange(8), np.arange(8)] = q_diag
+            q[:, 3:5, 3:5] += sigma_psi ** 2 * g[:, :, None] * g[:, None, :]
+            jg = jac.transpose(2, 0, 1)
+            p = jg @ p @ jg.transpose(0, 2, 1) + q
+        x = fx
         y = o.vector.copy()
         y[Observable.X] -= ox
         y[Observable.Y] -= oy
         if not np.isfinite(y).any():
             continue
-        x, p, ll = update(x, p, y, params.noise.sigmas ** 2 + np.asarray(o.extra_var))
-        total += ll
+        r = params.noise.sigmas ** 2 + np.asarray(o.extra_var)
+        if compiled:
+            xt = np.ascontiguousarray(x.T)
+            total += ekf_compiled.update(xt, p, y, r, OBSERVED_STATES)
+            x = xt.T
+        else:
+            x, p, ll = update(x, p, y, r)
+            total += ll
     return total
+
+
+def _moved(x: np.ndarray, m: np.ndarray, e: np.ndarray, params: FilterParams, dt: float,
+           cond: Conditions, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """f(x) of eq. 13–19 (their mean, (G, 8)) and its Jacobian node-last, J[i, k, g].
+
+    Only the acceleration of eq. 20–26 is not linear: it depends on z, v_ax, v_ay, v_z, whose
+    columns take forward differences of it (five evaluations in one call); the others are
+    eq. 15–19's coefficients.
+    """
+    nodes = x.shape[0]
+    hs = [1e-5 * max(1.0, float(np.abs(x[:, k]).mean())) for k in range(8)]
+    moved = (2, 3, 4, 5)  # z, v_ax, v_ay, v_z
+    s = np.repeat(x[None], 5, axis=0)
+    for i, k in enumerate(moved, start=1):
+        s[i, :, k] += hs[k]
+    s = s.reshape(5 * nodes, 8)
+    st = PointMassState(np.tile(m, 5), np.tile(e, 5), *(s[:, k] for k in range(8)))
+    ax, ay = (a.reshape(5, nodes) for a in acceleration(st, params.perf, cond))
+    fx = np.column_stack([x[:, 0] + (x[:, 3] + x[:, 6]) * dt, x[:, 1] + (x[:, 4] + x[:, 7]) * dt,
+                          x[:, 2] + x[:, 5] * dt, x[:, 3] + ax[0] * dt, x[:, 4] + ay[0] * dt,
+                          x[:, 5:8] * alpha])  # eq. 15–17, then 18–19's mean
+    jac = np.zeros((8, 8, nodes))
+    jac[np.arange(8), np.arange(8)] = 1.0
+    for k, j in ((3, 0), (6, 0), (4, 1), (7, 1), (5, 2)):  # eq. 15–16: position, altitude
+        jac[j, k] = dt
+    for i, k in enumerate(moved, start=1):  # eq. 17: v_a + a(z, v_a, v_z) dt
+        jac[3, k] += (ax[i] - ax[0]) / hs[k] * dt
+        jac[4, k] += (ay[i] - ay[0]) / hs[k] * dt
+    for k, a_k in zip((5, 6, 7), alpha, strict=True):  # eq. 18–19
+        jac[k, k] = a_k
+    return fx, jac
 
 
 def update(x: np.ndarray, p: np.ndarray, y: np.ndarray, r: np.ndarray

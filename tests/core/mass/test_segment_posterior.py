@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
 
-from core.mass import initialise, prepare_mass_run, step
+from core.mass import ekf_compiled, initialise, prepare_mass_run, step
 from core.mass.dynamics import PointMassState, propagate
 from core.mass.segment_posterior import (
     OBSERVE,
@@ -221,3 +221,42 @@ def test_the_one_at_a_time_update_is_filterpys_joint_update() -> None:
         np.testing.assert_allclose(new_x[g], kf.x.ravel(), rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(new_p[g], kf.P, rtol=1e-9, atol=1e-12)
         assert ll[g] == pytest.approx(kf.log_likelihood, rel=1e-10)
+
+
+@pytest.mark.skipif(not ekf_compiled.AVAILABLE, reason="numba not installed")
+def test_the_compiled_ekf_arithmetic_is_numpys(b737) -> None:
+    """The compiled time update (over J's nonzero entries, P's upper triangle) and measurement
+    update, node-last, against numpy's products and ``update``; and a whole segment's
+    log-likelihood on either path."""
+    from core.mass.segment_posterior import OBSERVED_STATES, update
+
+    rng = np.random.default_rng(6)
+    nodes = 37
+    a = rng.normal(size=(nodes, 8, 8))
+    p = a @ a.transpose(0, 2, 1) + 0.5 * np.eye(8)
+    jac = rng.normal(size=(nodes, 8, 8)) * (rng.random((8, 8)) < 0.4)  # structural zeros
+    q_diag, g, q_psi = rng.uniform(0.0, 1.0, 8), rng.normal(size=(nodes, 2)), 0.3
+    q = np.zeros((nodes, 8, 8))
+    q[:, np.arange(8), np.arange(8)] = q_diag
+    q[:, 3:5, 3:5] += q_psi * g[:, :, None] * g[:, None, :]
+    expected = jac @ p @ jac.transpose(0, 2, 1) + q
+    last = ekf_compiled.predict(np.ascontiguousarray(p.transpose(1, 2, 0)),
+                                jac.transpose(1, 2, 0), q_diag, g.T, q_psi)
+    np.testing.assert_allclose(last.transpose(2, 0, 1), expected, rtol=1e-12, atol=1e-12)
+    x = rng.normal(size=(nodes, 8))
+    y = rng.normal(size=8)
+    y[[2, 7]] = np.nan
+    r = rng.uniform(0.5, 2.0, 8)
+    ref_x, ref_p, ref_ll = update(x.copy(), p.copy(), y, r)
+    xt, pt = np.ascontiguousarray(x.T), np.ascontiguousarray(p.transpose(1, 2, 0))
+    ll = ekf_compiled.update(xt, pt, y, r, OBSERVED_STATES)
+    np.testing.assert_allclose(xt.T, ref_x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(pt.transpose(2, 0, 1), ref_p, rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(ll, ref_ll, rtol=1e-12)
+    obs, params, truth = b737
+    masses = np.linspace(0.9, 1.1, 15) * truth
+    eta = np.full(15, ridge_centre(obs, params, truth))
+    fast = log_likelihood(obs, params, masses, eta)
+    slow = log_likelihood(obs, replace(params, compiled=False), masses, eta)
+    assert np.ptp(slow) > 10.0  # the nodes differ: a real comparison
+    np.testing.assert_allclose(fast, slow, rtol=1e-9)
