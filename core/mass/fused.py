@@ -243,7 +243,7 @@ if AVAILABLE:
                 partial[c, j] = sums[j]
 
 
-def _density(z: np.ndarray, dT_k: float) -> np.ndarray:
+def density(z: np.ndarray, dT_k: float) -> np.ndarray:
     """``air_density(z, dT_k)``, element-wise, in two halves on two threads from
     ``DENSITY_SPLIT`` particles (numpy's power releases the GIL): the same numbers."""
     if z.size < DENSITY_SPLIT or threads() < 2:
@@ -302,7 +302,7 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     scale = np.sqrt(0.5 / var).astype(F32)
     y0 = np.where(use, y, 0.0)
     ys = np.array([F32(y0[j] * scale[j]) for j in range(8)], dtype=F32)  # as log_likelihood
-    rho = _density(state[4], cond.dT_k)  # the numpy step's own density: identical bits
+    rho = density(state[4], cond.dT_k)  # the numpy step's own density: identical bits
     partial = np.empty((-(-n // CHUNK), 8))
     args = (np.asarray(key, dtype=np.uint64), state, rho, out, logw,
             np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),

@@ -129,13 +129,24 @@ def _gather(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-un
         o9[k] = a9[j]
 
 
+def _gather_serial(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-untyped-def]
+                   o0, o1, o2, o3, o4, o5, o6, o7, o8, o9):
+    """:func:`_gather` on the calling thread. A function of its own: numba's disk cache keys
+    a function by its name and place, not by ``parallel``, so one function compiled both
+    ways can load the parallel code for the serial call (seen: two threads in it abort)."""
+    for k in range(index.size):
+        j = index[k]
+        o0[k], o1[k], o2[k], o3[k], o4[k] = a0[j], a1[j], a2[j], a3[j], a4[j]
+        o5[k], o6[k], o7[k], o8[k], o9[k] = a5[j], a6[j], a7[j], a8[j], a9[j]
+
+
 if AVAILABLE:
     _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
     _split, _count = _jit(_residual_split), _jit(_count_residual_draws)
     _ancestors_only = _jit(_ancestors)
     _take_threads = numba.njit(cache=True, nogil=True, error_model="numpy",
                                parallel=True)(_gather)
-    _take = _jit(_gather)  # prange is range here
+    _take = _jit(_gather_serial)
     prange = numba.prange
 else:  # pragma: no cover - depends on the installation
     prange = range  # type: ignore[misc]

@@ -148,7 +148,9 @@ def test_the_number_of_threads_changes_nothing() -> None:
 
 def test_filters_in_several_threads_at_once() -> None:
     """The app runs filters in threads: numba's parallel calls are taken one at a time (the
-    workqueue layer aborts the process on concurrent calls), and each run is as if alone."""
+    workqueue layer aborts the process on concurrent calls), and each run is as if alone,
+    with many particles and with few (whose gather must be serial code, also when loaded from
+    numba's disk cache)."""
     code = ("import threading\n"
             "from tests.core.mass.conftest import sim_observations\n"
             "from core.mass.filter import FilterParams, run_mass_filter\n"
@@ -157,13 +159,15 @@ def test_filters_in_several_threads_at_once() -> None:
             "p = FilterParams(perf=performance('B737'), noise=NOISE_MODELS['n2'], "
             "particles=70000)\n"
             "obs = sim_observations(6)\n"
-            "run = lambda s: [x.mass_mean_kg for x in run_mass_filter(obs, p, seed=s)]\n"
-            "alone = [run(s) for s in range(3)]\n"
-            "out = {}\n"
-            "ts = [threading.Thread(target=lambda s=s: out.update({s: run(s)})) "
+            "small = p.__class__(**{**p.__dict__, 'particles': 2000})\n"
+            "run = lambda s, q=p: [x.mass_mean_kg for x in run_mass_filter(obs, q, seed=s)]\n"
+            "for q in (p, small):  # the gather on numba's threads, and on the caller's\n"
+            "    alone = [run(s, q) for s in range(3)]\n"
+            "    out = {}\n"
+            "    ts = [threading.Thread(target=lambda s=s: out.update({s: run(s, q)})) "
             "for s in range(3)]\n"
-            "[t.start() for t in ts]; [t.join() for t in ts]\n"
-            "assert [out[s] for s in range(3)] == alone, (out, alone)\n"
+            "    [t.start() for t in ts]; [t.join() for t in ts]\n"
+            "    assert [out[s] for s in range(3)] == alone, (out, alone)\n"
             "import numba; print(numba.threading_layer())\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, timeout=300)
