@@ -11,6 +11,10 @@
   second, and the simulated seconds the page's time slider advanced per wall second (10
   means keeping up with 10×). The wall time runs from Play to the last reading (Playwright's
   calls wait on the busy page, so it exceeds ``PLAY_S``).
+- Mass control to redraw at 10k and 100k particles (the tab's default), paused in the target's
+  climb: a click on another noise model until the mass/thrust cloud plot changes in the page
+  (the restarted filter's first snapshot drawn), timed in the page; median of the five models
+  in ``MODELS``, each run left to finish before the next.
 - Time to the first drawn scene at 1366×768, for the first tab of a fresh server and for a
   tenth opened while nine are connected (headless websocket clients: in a class each browser
   draws on its own machine): from the page's ``goto`` until the 3-D canvas shows the scene
@@ -122,6 +126,47 @@ def playback(page: Any, s: Session) -> dict[str, float]:
             "page_sim_s_per_s": (v1 - v0) / dt, "wall_s": dt}
 
 
+CLOUD_JS = """() => {
+  window.__pick = null; window.__cloud = null;
+  for (const kind of ['pointerdown', 'mousedown', 'click']) {
+    document.addEventListener(kind, (e) => {
+      if (window.__pick === null && e.target.closest('[role=option]')) {
+        window.__pick = performance.now(); window.__cloud = null; }
+    }, true);
+  }
+  new MutationObserver((records) => {  // viser may replace the plot's nodes: watch the page
+    if (window.__pick === null || window.__cloud !== null) return;
+    for (const r of records) {
+      const el = r.target.nodeType === 1 ? r.target : r.target.parentElement;
+      const plot = el && el.closest('.js-plotly-plot');
+      if (plot && plot.textContent.includes('Particles (m')) {
+        window.__cloud = performance.now(); return; }
+    }
+  }).observe(document.body, {subtree: true, childList: true, attributes: true,
+                             characterData: true});
+}"""
+MODELS = ("n3", "n1", "n4", "n2", "n3")
+
+
+def mass_control_latency(page: Any, s: Session) -> list[float]:
+    """Seconds from picking another noise model (the option's click, in the page) to the
+    mass/thrust cloud's first change: the restarted filter's first snapshot drawn."""
+    page.evaluate(CLOUD_JS)
+    out = []
+    for model in MODELS:
+        page.evaluate("window.__pick = null; window.__cloud = null;")
+        gen = s.mass.runner.generation
+        page.get_by_role("combobox", name="Noise model", exact=True).click()
+        page.get_by_role("option", name=model, exact=True).click()
+        wait_until(lambda g=gen: s.mass.runner.generation > g, timeout=30)
+        wait_until(lambda: page.evaluate("window.__pick !== null && window.__cloud !== null"),
+                   timeout=60)
+        out.append(page.evaluate("(window.__cloud - window.__pick) / 1000"))
+        wait_until(lambda: s.mass.runner.done, timeout=300)
+        time.sleep(GAP_S)
+    return out
+
+
 def _first_draw(url: str) -> tuple[float, float]:
     """(seconds to the drawn scene, seconds to the drawn profile plot) of a page opening
     ``url`` in a fresh Chromium at 1366×768."""
@@ -200,6 +245,12 @@ def main() -> None:
                              f"{p['page_clock_updates_per_s']:.1f}"))
                 rows.append(("  page time slider, simulated s per wall s",
                              f"{p['page_sim_s_per_s']:.1f}"))
+                lat = mass_control_latency(page, s)
+                figures.append((f"noise model → cloud redraw, {particles:,} particles (median)",
+                                1000 * statistics.median(lat), "ms"))
+                rows.append((f"noise model → cloud redraw, {particles:,} particles, median of "
+                             f"{len(lat)}", f"{1000 * statistics.median(lat):.0f} ms (min "
+                             f"{1000 * min(lat):.0f}, max {1000 * max(lat):.0f})"))
         finally:
             app.stop()
     w = max(len(k) for k, _ in rows)

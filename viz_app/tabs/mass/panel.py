@@ -225,12 +225,12 @@ class MassPanel:
             self._last = (snapshots, upto, truth)
             upto = int(np.clip(upto, 0, len(snapshots) - 1))
             truth = truth or {}
-            h = self._history(snapshots, upto)
             snap = snapshots[upto]
+            self.cloud_plot.figure = self._cloud_figure(snap, truth)  # first: the one watched
+            h = self._history(snapshots, upto)
             self._draw_series(self.mass_plot, h, "m", truth.get("mass_kg"), "kg")
             self._draw_series(self.eta_plot, h, "eta", truth.get("eta"), "")
             self.ess_plot.data = (h["t"], h["ess"], h["n"])
-            self.cloud_plot.figure = self._cloud_figure(snap, truth)
             self._draw_scene(snap)
             self.status.content = (
                 f"Step {upto} of {len(snapshots) - 1}, t = {h['t'][-1]:.0f} s: "
@@ -271,7 +271,7 @@ class MassPanel:
                                      y=0.5 * (ye[1:] + ye[:-1]), colorscale="Greys",
                                      showscale=False, opacity=0.6, hoverinfo="skip"))
         keep = stride_subsample(len(m), CLOUD_CAP)
-        fig.add_trace(go.Scatter(
+        fig.add_trace(go.Scattergl(  # WebGL: 2,000 SVG markers took 0.4–0.9 s to redraw
             x=m[keep], y=e[keep], mode="markers",
             marker=dict(size=4, color=w[keep], colorscale="Viridis", cmin=0.0, cmax=1.0,
                         colorbar=dict(title="w / max w", thickness=10)),

@@ -48,7 +48,7 @@ def test_show_sets_the_snapshots_means(server, real_snapshots) -> None:
     np.testing.assert_allclose(panel.ess_plot.data[1], [s.ess for s in used])
     assert real_snapshots[upto].mass_mean_kg != real_snapshots[0].mass_mean_kg
     # the cloud plot draws the step's particles, coloured by weight (max weight = 1)
-    scatter = next(tr for tr in panel.cloud_plot.figure.data if tr.type == "scatter")
+    scatter = next(tr for tr in panel.cloud_plot.figure.data if tr.type == "scattergl")
     np.testing.assert_allclose(scatter.x, real_snapshots[upto].particles.mass_kg, rtol=1e-6)
     assert max(scatter.marker.color) == pytest.approx(1.0)
 
@@ -79,7 +79,7 @@ def test_large_clouds_are_subsampled_to_the_cap(server) -> None:
     panel = MassPanel(server.gui, server.scene, scene_units_per_m=0.001)
     panel.show(snaps, 2, None)
     types = [tr.type for tr in panel.cloud_plot.figure.data]
-    assert types == ["heatmap", "scatter"]  # a density under the subsample
+    assert types == ["heatmap", "scattergl"]  # a density under the subsample
     scatter = panel.cloud_plot.figure.data[1]
     keep = stride_subsample(20_000, CLOUD_CAP)
     assert len(scatter.x) == len(keep) <= CLOUD_CAP
