@@ -5,8 +5,9 @@ numpy step it is tested against (``FilterParams(compiled=False)``), in turn at e
 same climb, BLAS limited to one thread as the ``viz-app`` command does. Compared also
 with a straightforward numpy step of the same model (float64, no
 in-place arithmetic, ``rng.choice``-style multinomial resampling, openap-free but otherwise the
-same equations) and with filterpy's resamplers. Prints particle-steps/s and the peak memory of
-the 1M-particle filter (tracemalloc: numpy allocations).
+same equations) and with filterpy's resamplers. Prints particle-steps/s, the 1M-particle step
+by stage against the machine's copy bandwidth (``benchmarks.step_stages``) and the peak memory
+of the 1M-particle filter (tracemalloc: numpy allocations).
 
     .venv/bin/python -m benchmarks.bench_particle_filter
 """
@@ -22,6 +23,7 @@ import numpy as np
 
 import core.mass.fused as fused
 from benchmarks.report import record
+from benchmarks.step_stages import print_stage_table
 from core.mass.filter import FilterParams, initialise, run_mass_filter, step
 from core.mass.noise import NOISE_MODELS
 from core.mass.performance import isa_density, performance
@@ -173,6 +175,10 @@ def main() -> None:
         record("particle_filter", f"one step, {n:,} particles, one thread (median)",
                1e3 * r["one"], "ms", baseline="numpy step", ratio=r["numpy"] / r["one"])
     print(f"load average after: {os.getloadavg()[0]:.1f}")
+    whole = print_stage_table(obs, FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
+                                                particles=1_000_000, kernel="liu-west"))
+    record("particle_filter", "one step, 1,000,000 particles, stage table's run (median)",
+           1e3 * whole, "ms")
 
     print("\nresampling 1M weights (ms)")
     rng = np.random.default_rng(1)
