@@ -1,8 +1,9 @@
 """Random draws of the particle filter and the Liu–West kernel on (m, η).
 
-:func:`gaussian` gives the filter's standard normals (Box–Muller from float32 uniforms, 3× faster
-than numpy's float32 normal here; tails cut at ±5.8 σ). :func:`liu_west` is the shrinkage kernel
-of Liu & West (2001), a documented deviation from eq. 40 explained in ``core.mass.filter``.
+:func:`gaussian` gives the initial cloud's standard normals (Box–Muller from float32 uniforms,
+3× faster than numpy's float32 normal here; tails cut at ±5.8 σ); each step's come from
+``core.mass.normals``. :func:`liu_west` is the shrinkage kernel of Liu & West (2001), a
+documented deviation from eq. 40 explained in ``core.mass.filter``.
 """
 
 from __future__ import annotations
