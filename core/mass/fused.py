@@ -80,8 +80,9 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
 
     ``normals.SUB`` particles at a time, in cache: the normals, then each equation as its own
     loop over those particles, each loop reading and writing few enough arrays for the
-    compiler to run it on SIMD lanes (one loop over everything it does not vectorise), then
-    the sums, in particle order.
+    compiler to run it on SIMD lanes (one loop over everything stayed scalar), the thrust
+    table's reads in a loop of their own (which stays scalar), then the sums, in particle
+    order.
     """
     m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out

@@ -60,6 +60,7 @@ _M0L, _M0H, _M1L, _M1H = _M0 & _LOW, _M0 >> _S32, _M1 & _LOW, _M1 >> _S32
 _ATANH = tuple(F32(2.0 / (2 * k + 1)) for k in range(6))  # 2, 2/3, …, 2/11
 _LN2_HI, _LN2_LO = F32(0.693359375), F32(-2.12194440e-4)
 _SQRT2 = F32(np.sqrt(2.0))
+_HALVINGS = tuple((F32(2.0 ** b), F32(2.0 ** -b), F32(b)) for b in (16, 8, 4, 2, 1))
 _TURN = F32(2.0 * np.pi / (1 << 24))  # radians per step of the 24-bit angle
 # Taylor coefficients of sin (x³ … x⁹) and cos (x² … x¹⁰)
 _SIN = tuple(F32((-1) ** k / float(np.prod(np.arange(1, 2 * k + 2)))) for k in range(1, 5))
@@ -92,10 +93,10 @@ def log_one_minus(k: np.ndarray) -> np.ndarray:
     """ln(1 − k 2⁻²⁴) (float32) for the integers 0 ≤ k < 2²⁴."""
     m = (U32(1 << 24) - np.asarray(k, dtype=U32)).astype(F32)  # j = 1 … 2²⁴, exact
     f = np.full_like(m, F32(-24.0))
-    for b in (16, 8, 4, 2, 1):  # j = 2^e m with m in [1, 2): exact scalings by powers of 2
-        up = m >= F32(2.0 ** b)
-        m = np.where(up, m * F32(2.0 ** -b), m)
-        f = np.where(up, f + F32(b), f)
+    for limit, scale, bits in _HALVINGS:  # j = 2^e m, m in [1, 2): exact scalings by 2^-b
+        up = m >= limit
+        m = np.where(up, m * scale, m)
+        f = np.where(up, f + bits, f)
     up = m > _SQRT2
     m = np.where(up, m * F32(0.5), m)
     f = np.where(up, f + F32(1.0), f)
@@ -220,21 +221,10 @@ def _normal_pair(radius_word: Any, angle_word: Any) -> Any:
     """:func:`box_muller` of one pair of words, operation for operation."""
     m = F32(np.uint32(1 << 24) - (radius_word >> np.uint32(8)))
     f = F32(-24.0)
-    up = m >= F32(65536.0)
-    m = m * F32(2.0 ** -16) if up else m
-    f = f + F32(16.0) if up else f
-    up = m >= F32(256.0)
-    m = m * F32(2.0 ** -8) if up else m
-    f = f + F32(8.0) if up else f
-    up = m >= F32(16.0)
-    m = m * F32(2.0 ** -4) if up else m
-    f = f + F32(4.0) if up else f
-    up = m >= F32(4.0)
-    m = m * F32(2.0 ** -2) if up else m
-    f = f + F32(2.0) if up else f
-    up = m >= F32(2.0)
-    m = m * F32(0.5) if up else m
-    f = f + F32(1.0) if up else f
+    for limit, scale, bits in _HALVINGS:  # log_one_minus's exact scalings, unrolled by LLVM
+        up = m >= limit
+        m = m * scale if up else m
+        f = f + bits if up else f
     up = m > _SQRT2
     m = m * F32(0.5) if up else m
     f = f + F32(1.0) if up else f
