@@ -34,6 +34,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from core.mass.density32 import particle_density
 from core.mass.performance import DragPolar, Performance, air_density
 from core.units import G0
 
@@ -152,7 +153,8 @@ def acceleration(state: PointMassState, perf: Performance,
     va2 += tmp
     np.multiply(vz, vz, out=tmp)
     tmp += va2  # v², eq. 26
-    qs = air_density(z, cond.dT_k)
+    # float32 particles: the arithmetic density the compiled pass computes too (same bits)
+    qs = particle_density(z, cond.dT_k) if dtype is np.float32 else air_density(z, cond.dT_k)
     qs *= dtype(0.5 * perf.wing_area_m2)
     qs *= tmp  # ½ ρ v² S
     v = np.sqrt(tmp, out=tmp)  # eq. 26

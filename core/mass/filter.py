@@ -100,7 +100,8 @@ from core.mass.normals import cos_sin, step_key, step_normals
 from core.mass.params import DTYPE, ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 from core.mass.settings import KERNELS
 from core.mass.snapshot import MassSnapshot, predicted_observation, weighted_mean_std
-from core.resampling import RESAMPLERS, effective_sample_size, normalise_log_weights, resample
+from core.mass.step_weights import cloud_moments, normalise
+from core.resampling import RESAMPLERS, resample
 from core.thinning import every_kth
 
 
@@ -177,33 +178,37 @@ def _kernel(p: PointMassState, params: FilterParams, z: np.ndarray,
 
 
 def propagate_weigh(p: PointMassState, params: FilterParams, dt: float, cond: Conditions,
-                    key: np.ndarray, y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None
-                    ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
+                    key: np.ndarray, y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None,
+                    every: int = 0
+                    ) -> tuple[PointMassState, np.ndarray, np.ndarray, PointMassState | None]:
     """Lines 18–28 and 13 of Algorithm 1 with the 6N normals of the Philox ``key``
     (``normals.step_normals``): (prior after the kernel, log p(y_t | x_t) float32, E[h(x_t)]
-    under the previous weights ``prev_w``).
+    under the previous weights ``prev_w``, the prior's particles 0, every, 2·every, … for the
+    display, or None at every = 0).
 
     One compiled pass (``core.mass.fused``), which draws the normals itself, when
     ``params.compiled`` and numba is installed, else the numpy functions, which are its
     reference.
     """
-    n = len(p)
     if params.compiled and fused.AVAILABLE:
         if params.kernel not in KERNELS:
             raise ValueError(f"unknown kernel {params.kernel!r}: paper or liu-west")
-        moments = liu_west_moments(p, params, prev_w)[:4] if params.kernel == "liu-west" \
-            else None
+        moments = liu_west_moments(p.mass_kg, p.eta, params, prev_w)[:4] \
+            if params.kernel == "liu-west" else None
         return fused.propagate_weigh(
             p, params.perf, params.ar, dt, cond, key,
             fused.kernel_coefficients(params.kernel, params.kernel_m, params.sigma_kernel_eta,
                                       moments),
-            params.eta_band(), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var, prev_w)
+            params.eta_band(), float(np.deg2rad(params.sigma_kernel_psi_deg)), y, var, prev_w,
+            every)
+    n = len(p)
     eps = step_normals(key, n).reshape(-1)
     prior = propagate(p, params.perf, params.ar, dt, eps[:n], eps[n:2 * n], eps[2 * n:3 * n],
                       cond)  # eq. 13–26, lines 18–20
     prior = _kernel(prior, params, eps[3 * n:], prev_w)  # eq. 40, lines 21–28 (eps changed)
     pred = predicted_observation(prior, None if prev_w is None else prev_w.astype(DTYPE))
-    return prior, log_likelihood(prior, y, var), pred  # eq. 39, line 13
+    sample = prior.take(np.arange(0, n, every)) if every > 0 else None
+    return prior, log_likelihood(prior, y, var), pred, sample  # eq. 39, line 13
 
 
 def step(state: FilterState, obs: Observation, params: FilterParams,
@@ -220,35 +225,33 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     y[Observable.X] -= state.origin_xy[0]
     y[Observable.Y] -= state.origin_xy[1]
     var = params.noise.sigmas ** 2 + np.asarray(obs.extra_var)  # eq. 38 (+ profile variance)
-    prior, logw, pred = propagate_weigh(state.particles, params, dt, params.conditions(obs),
-                                        key, y, var, prev_w)
+    shown = every_kth(n, params.display_max)
+    every = int(shown[1]) if shown.size > 1 else n
+    prior, logw, pred, shown_particles = propagate_weigh(
+        state.particles, params, dt, params.conditions(obs), key, y, var, prev_w,
+        every)  # the display subsample: every_kth's particles
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
         logw = logw + state.log_weights
-    w, log_sum = normalise_log_weights(logw)  # line 14, log-sum-exp
+    w, log_sum = normalise(logw)  # line 14, log-sum-exp
     consistency = StepConsistency(
         log_evidence=evidence_increment(log_sum, y, var, n, state.log_weights is not None),
         pit=predictive_pit(prior, y, var, prev_w))
-    ess = effective_sample_size(w)
-    w32 = w.astype(DTYPE)
-    m_mean, m_std = weighted_mean_std(w32, prior.mass_kg)
-    e_mean, e_std = weighted_mean_std(w32, prior.eta)
+    ess, m_mean, m_std, e_mean, e_std = cloud_moments(w, prior.mass_kg, prior.eta)  # eq. 8
     resampled = params.resamples(ess)
-    if resampled:
-        if compiled and params.resampling == "residual":  # lines 15–17, the same draws
-            posterior, ancestors = fused_resample.residual_take(prior, w, rng)
-        else:
-            ancestors = resample(params.resampling, w, rng)  # lines 15–17
-            posterior = fused_resample.take(prior, ancestors) if compiled \
-                else prior.take(ancestors)
+    if resampled:  # lines 15–17, the same draws on either path
+        ancestors = fused_resample.residual(w, rng) \
+            if compiled and params.resampling == "residual" \
+            else resample(params.resampling, w, rng)
+        posterior = fused_resample.take(prior, ancestors) if compiled \
+            else prior.take(ancestors)
         carried = None
     else:  # ESS high enough: keep the weighted cloud (module docstring)
         ancestors = np.arange(n, dtype=np.int64)
         with np.errstate(divide="ignore"):
             posterior, carried = prior, np.log(w)
-    shown = every_kth(n, params.display_max)
     logw_shown = np.log(np.maximum(w[shown], np.finfo(np.float64).tiny))
     logw_shown[w[shown] == 0.0] = -np.inf
-    shown_particles = prior.take(shown)
+    assert shown_particles is not None
     shown_particles = shown_particles.replace(
         x_m=shown_particles.x_m + DTYPE(state.origin_xy[0]),
         y_m=shown_particles.y_m + DTYPE(state.origin_xy[1]))

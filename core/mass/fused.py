@@ -8,10 +8,10 @@ the thrust table read at the particle's altitude, airspeed and vertical rate (tr
 ``performance.interpolate_table``), eq. 18–19, the kernel of eq. 40 (paper or Liu–West, whose
 moments the caller takes beforehand), eq. 27's bounds and eq. 39. The normals are drawn in
 the pass, ``normals.SUB`` particles at a time, from the chunk's Philox stream
-(``core.mass.normals``, whose arithmetic ln, cos and sin the numpy step uses too); the density's
-power is numpy's own, computed before the pass. So the pass gives the numpy step's results
-bit for bit (``tests/core/mass/test_fused.py``), and a seeded run the same estimates on either
-path.
+(``core.mass.normals``, whose arithmetic ln, cos and sin the numpy step uses too), and the
+density is ``core.mass.density32``'s arithmetic, as in the numpy step. So the pass gives the
+numpy step's results bit for bit (``tests/core/mass/test_fused.py``), and a seeded run the
+same estimates on either path.
 Resampling and the gather after it are compiled in ``core.mass.fused_resample``.
 
 It also sums the prior's predicted observation E[h(x_t)] under the previous weights (eq. 8,
@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -44,7 +43,6 @@ from core.mass.performance import (
     TAS_STEP_KT,
     DragPolar,
     Performance,
-    air_density,
 )
 from core.units import FPM, FT, G0, KT
 
@@ -60,29 +58,28 @@ F32 = np.float32
 # that survives fork() (not GNU OpenMP): worker processes forked from a process that ran a
 # filter run filters too. NUMBA_THREADING_LAYER and NUMBA_NUM_THREADS set by the user win.
 PARALLEL_LOCK = threading.Lock()
-DENSITY_SPLIT = 1 << 17  # particles from which the density is computed on two threads
-_POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="density")
 if AVAILABLE and "NUMBA_THREADING_LAYER" not in os.environ:
     numba.config.THREADING_LAYER = "forksafe"  # type: ignore[attr-defined]
 
 
-def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, consts,  # type: ignore[no-untyped-def]
-                kern, y, ys, scale, use):
+def _pass_range(chunk, lo, hi, key, state, dT, out, logw, prev_w, table, consts,  # type: ignore[no-untyped-def]
+                kern, y, ys, scale, use, every, sample):
     """The particles lo..hi−1 of chunk ``chunk`` (compiled by numba when available): Σ w_prev
     h(x) there (float64, eight sums). Arrays float32 unless named otherwise.
 
     key (2,) uint64: the step's Philox key (``core.mass.normals``), whose normals (v_z, w_x,
     w_y, kernel m, kernel η, ψ) are drawn here; state, out: tuples of the ten state arrays
-    (n,); rho_: density at the state's altitude; logw (n,); prev_w (n,) float64, or (0,) for
-    1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see ``propagate_weigh``);
-    y, ys, scale (8,): the observation relative to the origin, y·scale and √(½/σ²); use (8,)
-    bool: observed.
+    (n,); dT: the temperature deviation (K) of the density; logw (n,); prev_w (n,) float64,
+    or (0,) for 1/n; table (alt, tas, roc) thrust (N); consts, kern: scalars (see
+    ``propagate_weigh``); y, ys, scale (8,): the observation relative to the origin, y·scale
+    and √(½/σ²); use (8,) bool: observed; every, sample: the new states of every ``every``-th
+    particle (0, 1·every, …) into the ten arrays ``sample`` (every = 0: none).
 
-    ``normals.SUB`` particles at a time, in cache: the normals, then each equation as its own
-    loop over those particles, each loop reading and writing few enough arrays for the
-    compiler to run it on SIMD lanes (one loop over everything stayed scalar), the thrust
-    table's reads in a loop of their own (which stays scalar), then the sums, in particle
-    order.
+    ``normals.SUB`` particles at a time, in cache: the normals, the density
+    (``core.mass.density32``), then each equation as its own loop over those particles, each
+    loop reading and writing few enough arrays for the compiler to run it on SIMD lanes (one
+    loop over everything stayed scalar), the thrust table's reads in a loop of their own
+    (which stays scalar), then the sums, in particle order.
     """
     m_, e_, x_, y_, z_, vax_, vay_, vz_, vwx_, vwy_ = state
     m_o, e_o, x_o, y_o, z_o, vax_o, vay_o, vz_o, vwx_o, vwy_o = out
@@ -118,6 +115,9 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
     n_tas32, n_roc32, plane = np.int32(n_tas), np.int32(n_roc), n_tas * n_roc
     va1 = np.empty(SUB, np.float32)
     vb1 = np.empty(SUB, np.float32)
+    rho = np.empty(SUB, np.float32)
+    rho_bits = np.empty(SUB, np.uint32)
+    two_k = rho_bits.view(np.float32)
     for sub in range(lo, hi, SUB):
         mm = min(SUB, hi - sub)
         normals_block(key[0], key[1], np.uint64(chunk), (sub - lo) * PER_PARTICLE // 8, mm,
@@ -125,10 +125,14 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
         top = sub + mm  # views of this sub-block: indices from 0, which numba knows are ≥ 0
         m, e, x, yy, z = m_[sub:top], e_[sub:top], x_[sub:top], y_[sub:top], z_[sub:top]
         vax, vay, vz = vax_[sub:top], vay_[sub:top], vz_[sub:top]
-        vwx, vwy, rho = vwx_[sub:top], vwy_[sub:top], rho_[sub:top]
+        vwx, vwy = vwx_[sub:top], vwy_[sub:top]
         m1, e1, x1, y1, z1 = m_o[sub:top], e_o[sub:top], x_o[sub:top], y_o[sub:top], z_o[sub:top]
         vax2, vay2, vz1 = vax_o[sub:top], vay_o[sub:top], vz_o[sub:top]
         vwx1, vwy1, lw = vwx_o[sub:top], vwy_o[sub:top], logw[sub:top]
+        for j in range(mm):  # density32.particle_density, less its last product (2^k)
+            rho[j], rho_bits[j] = density_scaled(z[j], dT)
+        for j in range(mm):
+            rho[j] *= two_k[j]
         for j in range(mm):  # the thrust table's cell at (z, v, |v_z|): grid_coordinates
             v = np.sqrt(vz[j] * vz[j] + (vax[j] * vax[j] + vay[j] * vay[j]))
             fz = z[j] * inv_alt
@@ -184,6 +188,12 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
             c, s = cos_sin_scalar(eps[PER_PARTICLE * j + 5] * sigma_psi)
             vax2[j] = va1[j] * c + vb1[j] * s
             vay2[j] = vb1[j] * c - va1[j] * s
+        if every > 0:  # the display subsample, from the cache
+            for i in range(-(-sub // every) * every, top, every):
+                j, r = i - sub, i // every
+                sample[0][r], sample[1][r], sample[2][r], sample[3][r] = m1[j], e1[j], x1[j], y1[j]
+                sample[4][r], sample[5][r], sample[6][r] = z1[j], vax2[j], vay2[j]
+                sample[7][r], sample[8][r], sample[9][r] = vz1[j], vwx1[j], vwy1[j]
         for j in range(mm):
             # eq. 39 with diagonal Σ: −Σ_j ((h_j − y_j) √(½/σ_j²))², observed j only
             lwj = zero
@@ -226,32 +236,23 @@ def _pass_range(chunk, lo, hi, key, state, rho_, out, logw, prev_w, table, const
 
 
 if AVAILABLE:
+    from core.mass.density32 import density_scaled
     from core.mass.normals import cos_sin_scalar, normals_block
 
     _range = numba.njit(cache=True, nogil=True, error_model="numpy")(_pass_range)
 
     @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-    def _chunks(key, state, rho_, out, logw, partial, prev_w, table, consts,  # type: ignore[no-untyped-def]
-                kern, y, ys, scale, use):
+    def _chunks(key, state, dT, out, logw, partial, prev_w, table, consts,  # type: ignore[no-untyped-def]
+                kern, y, ys, scale, use, every, sample):
         """:func:`_pass_range` over the chunks of ``CHUNK`` particles, on numba's threads;
         partial (chunks, 8): each chunk's sums, added up in chunk order by the caller."""
-        n = state[0].size
+        n = logw.size
         for c in numba.prange(partial.shape[0]):
             lo = c * CHUNK
-            sums = _range(c, lo, min(lo + CHUNK, n), key, state, rho_, out, logw, prev_w, table,
-                          consts, kern, y, ys, scale, use)
+            sums = _range(c, lo, min(lo + CHUNK, n), key, state, dT, out, logw, prev_w,
+                          table, consts, kern, y, ys, scale, use, every, sample)
             for j in range(8):
                 partial[c, j] = sums[j]
-
-
-def density(z: np.ndarray, dT_k: float) -> np.ndarray:
-    """``air_density(z, dT_k)``, element-wise, in two halves on two threads from
-    ``DENSITY_SPLIT`` particles (numpy's power releases the GIL): the same numbers."""
-    if z.size < DENSITY_SPLIT or threads() < 2:
-        return air_density(z, dT_k)
-    half = z.size // 2
-    second = _POOL.submit(air_density, z[half:], dT_k)
-    return np.concatenate([air_density(z[:half], dT_k), second.result()])
 
 
 def threads() -> int:
@@ -273,10 +274,11 @@ def kernel_coefficients(kernel: str, kernel_m: float, kernel_eta: float,
 def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: float,
                     cond: Conditions, key: np.ndarray, kern: tuple[float, ...],
                     eta_bounds: tuple[float, float, float], sigma_psi_rad: float,
-                    y: np.ndarray,
-                    var: np.ndarray, prev_w: np.ndarray | None
-                    ) -> tuple[PointMassState, np.ndarray, np.ndarray]:
-    """The compiled pass: (prior after the kernel, log p(y_t | x_t) float32, E_prev[h(x_t)]).
+                    y: np.ndarray, var: np.ndarray, prev_w: np.ndarray | None,
+                    every: int = 0
+                    ) -> tuple[PointMassState, np.ndarray, np.ndarray, PointMassState | None]:
+    """The compiled pass: (prior after the kernel, log p(y_t | x_t) float32, E_prev[h(x_t)],
+    the prior's particles 0, every, 2·every, … for the display, or None at every = 0).
 
     ``key``: the step's Philox key, whose normals (``normals.step_normals``) the pass draws
     chunk by chunk; ``kern`` from
@@ -303,12 +305,12 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
     scale = np.sqrt(0.5 / var).astype(F32)
     y0 = np.where(use, y, 0.0)
     ys = np.array([F32(y0[j] * scale[j]) for j in range(8)], dtype=F32)  # as log_likelihood
-    rho = density(state[4], cond.dT_k)  # the numpy step's own density: identical bits
     partial = np.empty((-(-n // CHUNK), 8))
-    args = (np.asarray(key, dtype=np.uint64), state, rho, out, logw,
+    sample = tuple(np.empty(-(-n // every) if every > 0 else 0, dtype=F32) for _ in STATE_FIELDS)
+    args = (np.asarray(key, dtype=np.uint64), state, F32(cond.dT_k), out, logw,
             np.empty(0) if prev_w is None else np.asarray(prev_w, dtype=np.float64),
             np.ascontiguousarray(table, dtype=F32), consts, tuple(F32(c) for c in kern),
-            y0.astype(F32), ys, scale, use)
+            y0.astype(F32), ys, scale, use, np.int64(every), sample)
     if partial.shape[0] == 1:  # one chunk: no threads to start
         partial[0] = _range(0, 0, n, *args)
     else:
@@ -316,4 +318,4 @@ def propagate_weigh(p: PointMassState, perf: Performance, ar: ARParams, dt: floa
             _chunks(*args[:5], partial, *args[5:])
     s = partial.sum(axis=0)  # chunk by chunk, in order
     pred = np.array([s[0], s[1], s[2], s[3] + s[6], s[4] + s[7], s[5], s[6], s[7]])
-    return PointMassState(*out), logw, pred
+    return PointMassState(*out), logw, pred, PointMassState(*sample) if every > 0 else None

@@ -8,12 +8,13 @@ exponentials, none when R = 0), so a seeded run is the same on the compiled and 
   the sorted uniforms' cumulative sums (the numpy path: chunked ``searchsorted``, then
   ``bincount``), with a sentinel instead of a bounds test;
 - the sorted ancestor of slot k is #{i : C_i ≤ k} (C the cumulative copy counts), found as a
-  running sum of marks, without a branch per copy (a loop over each particle's copies
-  mispredicts about once a particle: 3× slower here);
+  running maximum of the last particle at each C_i, without a branch per copy (a loop over
+  each particle's copies mispredicts about once a particle: 3× slower here);
 - the ten resampled states are gathered in one walk over the ancestors, on numba's threads
   from ``PARALLEL_MIN`` particles.
 
-:func:`take` is the gather alone, for the other resampling schemes (drawn by numpy).
+:func:`residual` gives the ancestors and :func:`take` the gathered states (for every scheme:
+the others draw their ancestors in numpy).
 """
 
 from __future__ import annotations
@@ -96,19 +97,19 @@ def _count_residual_draws(resid, expo, copies):  # type: ignore[no-untyped-def]
     copies[last] += r - k
 
 
-def _ancestors(copies, ancestors):  # type: ignore[no-untyped-def]
+def _ancestors(copies, top, ancestors):  # type: ignore[no-untyped-def]
     """The sorted ancestors from the copy counts: slot k's is #{i : C_i ≤ k} (C the
-    cumulative counts), a running sum of marks[C_i] += 1, without a branch per copy."""
-    n = copies.size
-    marks = np.zeros(n + 1, dtype=np.int64)
+    cumulative counts) = max{i : C_i ≤ k} + 1, a running maximum of top[C_i] = i (``top``:
+    n + 1 entries of −1). Plain stores: a count per slot (``+= 1``) waits on the store before
+    it whenever slots repeat, which they do for every particle without copies (3× slower)."""
     slot = 0
-    for i in range(n):
+    for i in range(copies.size):
         slot += copies[i]
-        marks[slot] += 1
-    j = 0
-    for k in range(n):
-        j += marks[k]
-        ancestors[k] = j
+        top[slot] = i
+    j = -1
+    for k in range(ancestors.size):
+        j = max(j, top[k])
+        ancestors[k] = j + 1
 
 
 def _gather(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, index,  # type: ignore[no-untyped-def]
@@ -177,17 +178,8 @@ def residual(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """``core.resampling.residual`` compiled: the same ancestors from the same draws."""
     copies = _copies(weights, rng)
     ancestors = np.empty(copies.size, dtype=np.int64)
-    _ancestors_only(copies, ancestors)
+    _ancestors_only(copies, np.full(copies.size + 1, -1, dtype=np.int64), ancestors)
     return ancestors
-
-
-def residual_take(p: PointMassState, weights: np.ndarray, rng: np.random.Generator
-                  ) -> tuple[PointMassState, np.ndarray]:
-    """(``p.take(a)``, a) with a = ``residual(weights, rng)``, the gather in the same pass."""
-    if len(p) != np.asarray(weights).size:
-        raise ValueError(f"{len(p)} particles but {np.asarray(weights).size} weights")
-    ancestors = residual(weights, rng)
-    return take(p, ancestors), ancestors
 
 
 def take(p: PointMassState, index: np.ndarray) -> PointMassState:

@@ -32,9 +32,11 @@ def gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
     return out[:n]
 
 
-def liu_west_moments(p: PointMassState, params: FilterParams, w: np.ndarray | None
+def liu_west_moments(mass: np.ndarray, eta: np.ndarray, params: FilterParams,
+                     w: np.ndarray | None
                      ) -> tuple[float, float, float, np.ndarray, np.ndarray, np.ndarray]:
-    """a, θ̄_m, θ̄_η, the Cholesky factor L of h² V, and the centred m − θ̄_m, η − θ̄_η.
+    """a, θ̄_m, θ̄_η, the Cholesky factor L of h² V, and the centred m − θ̄_m, η − θ̄_η, of the
+    cloud's masses and thrust settings.
 
     The Liu–West step's moments, shared by :func:`liu_west` and the compiled step
     (``core.mass.fused``). Moments in float32 on centred values (mass σ ~ 10³ kg against a
@@ -48,12 +50,15 @@ def liu_west_moments(p: PointMassState, params: FilterParams, w: np.ndarray | No
     def mean(x: np.ndarray) -> float:
         return float(x.mean()) if w32 is None else float(np.dot(w32, x))
 
-    mu_m, mu_e = mean(p.mass_kg), mean(p.eta)
-    dm = p.mass_kg - DTYPE(mu_m)
-    de = p.eta - DTYPE(mu_e)
-    V01 = mean(dm * de)
-    V00 = mean(np.square(dm))
-    V11 = mean(np.square(de))
+    def mean_product(x: np.ndarray, y: np.ndarray) -> float:  # no temporary when unweighted
+        return float(np.dot(x, y)) / x.size if w32 is None else float(np.dot(w32, x * y))
+
+    mu_m, mu_e = mean(mass), mean(eta)
+    dm = mass - DTYPE(mu_m)
+    de = eta - DTYPE(mu_e)
+    V01 = mean_product(dm, de)
+    V00 = mean_product(dm, dm)
+    V11 = mean_product(de, de)
     # floor at the paper's kernel σ² /100 so a collapsed cloud can still spread
     V00 = max(V00, 1e-2 * params.kernel_m ** 2)
     V11 = max(V11, 1e-2 * params.sigma_kernel_eta ** 2)
@@ -68,7 +73,7 @@ def liu_west(p: PointMassState, params: FilterParams, z: np.ndarray,
              w: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """(m, η) moved by the Liu–West kernel: a θ + (1 − a) θ̄ + N(0, h² V) (``core.mass.filter``)."""
     n = len(p)
-    a, mu_m, mu_e, L, dm, de = liu_west_moments(p, params, w)
+    a, mu_m, mu_e, L, dm, de = liu_west_moments(p.mass_kg, p.eta, params, w)
     prod = np.empty_like(dm)
     # a θ + (1 − a) θ̄ = θ̄ + a (θ − θ̄), on the centred values in place
     dm *= DTYPE(a)

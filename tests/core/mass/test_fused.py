@@ -31,8 +31,8 @@ def both(params: FilterParams, p: PointMassState, cond: Conditions, y: np.ndarra
          prev_w: np.ndarray | None, seed: int = 0):
     key = step_key(np.random.default_rng(seed))
     var = params.noise.sigmas ** 2 + np.linspace(0.0, 2.0, 8)
-    ref = propagate_weigh(p, replace(params, compiled=False), 1.0, cond, key, y, var, prev_w)
-    new = propagate_weigh(p, params, 1.0, cond, key, y, var, prev_w)
+    ref = propagate_weigh(p, replace(params, compiled=False), 1.0, cond, key, y, var, prev_w)[:3]
+    new = propagate_weigh(p, params, 1.0, cond, key, y, var, prev_w)[:3]
     return ref, new
 
 
@@ -83,22 +83,26 @@ def test_residual_resampling_draws_the_same_ancestors() -> None:
         fused_resample.residual(np.array([0.5, -0.1, 0.6]), rng)
 
 
-def test_resampling_and_gather_in_one_pass_equal_numpy() -> None:
-    """The fused resample-and-gather: numpy's ancestors and ``p.take`` of them, bit for bit."""
+def test_compiled_resampling_and_gather_equal_numpy() -> None:
+    """The compiled residual resampling and gather: numpy's ancestors and ``p.take`` of them,
+    bit for bit, with the gather on the threads; the residuals near the start, near the end,
+    on half the particles, or absorbed in the cumulative sum."""
     rng = np.random.default_rng(8)
     n = 2 * fused.CHUNK + 7
     p = cloud(rng, n=n)
-    for w in (rng.random(n) ** 12, np.r_[np.zeros(n - 3), 1.0, 2.0, 0.5], np.ones(n)):
+    tiny = np.r_[1.0, np.full(n - 1, 1e-18)]  # residuals below the sum's round-off
+    for w in (rng.random(n) ** 12, np.r_[np.zeros(n - 3), 1.0, 2.0, 0.5], np.ones(n),
+              np.r_[1.0, 3.0, np.zeros(n - 2)], np.r_[rng.random(n // 2) ** 40,
+                                                      np.zeros(n - n // 2)], tiny):
         w = w / w.sum()
         for seed in range(2):
-            posterior, ancestors = fused_resample.residual_take(p, w, np.random.default_rng(seed))
+            ancestors = fused_resample.residual(w, np.random.default_rng(seed))
+            posterior = fused_resample.take(p, ancestors)
             expected = residual(w, np.random.default_rng(seed))
             np.testing.assert_array_equal(ancestors, expected)
             for f in STATE_FIELDS:
                 np.testing.assert_array_equal(getattr(posterior, f),
                                               getattr(p, f)[expected], err_msg=f)
-    with pytest.raises(ValueError, match=f"{n} particles but 3 weights"):
-        fused_resample.residual_take(p, np.ones(3) / 3, rng)
 
 
 @pytest.mark.parametrize("resample_below", [1.0, 0.05])
@@ -121,6 +125,20 @@ def test_same_seed_same_run(resample_below: float) -> None:
     # numpy's default and its baseline SIMD kernels: at most 4.1 %); the final σ of one
     # seed is a draw (0.36–0.84 of the initial σ over seeds 0–19), not asked
     assert min(s.ess for s in runs[0][1:]) < 0.2 * params.particles
+
+
+def test_display_subsample_from_the_pass_equals_numpy() -> None:
+    """The pass writes every k-th particle for the display, across chunk and sub-block edges
+    (k not dividing them)."""
+    obs = sim_observations(4)
+    params = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=2 * fused.CHUNK + 5,
+                          kernel="liu-west", display_max=777)
+    runs = [list(run_mass_filter(obs, replace(params, compiled=c), seed=3)) for c in (True,
+                                                                                     False)]
+    for a, b in zip(*runs, strict=True):
+        assert a.particles.mass_kg.size == b.display_index.size > 700
+        for f in STATE_FIELDS:
+            np.testing.assert_array_equal(getattr(a.particles, f), getattr(b.particles, f))
 
 
 @pytest.mark.skipif(not fused.AVAILABLE or fused.numba.config.NUMBA_NUM_THREADS < 2,

@@ -73,8 +73,8 @@ def test_compiled_step_keeps_the_takeoff_band_as_numpy() -> None:
     y = np.array([0.0, 0.0, 2000.0, 140.0, 10.0, 12.0, 3.0, -2.0])
     var = p.noise.sigmas ** 2
     cond = Conditions(takeoff=True)
-    ref = propagate_weigh(cloud_, replace(p, compiled=False), 1.0, cond, key, y, var, None)
-    new = propagate_weigh(cloud_, p, 1.0, cond, key, y, var, None)
+    ref = propagate_weigh(cloud_, replace(p, compiled=False), 1.0, cond, key, y, var, None)[:3]
+    new = propagate_weigh(cloud_, p, 1.0, cond, key, y, var, None)[:3]
     assert_same(ref, new)
     eta = new[0].eta
     assert eta.min() == pytest.approx(0.75 * 0.75, abs=1e-6)  # clipped at the flat floor
