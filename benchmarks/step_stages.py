@@ -1,13 +1,13 @@
 """The compiled 1M-particle step by stage, against the machine's copy bandwidth.
 
 Each stage of ``filter.step`` is timed on its own, in turn, from the same cloud (median of
-``REPEAT``; the pass as ``filter.propagate_weigh`` less the moments and density it computes
-first), with the bytes it must move through memory inside the step: the particles' ten
-float32 states, the log-weights, the float64 weights, the ancestors. The bound is those bytes
-at the copy bandwidth measured here (``np.copyto`` between two 256 MB arrays, read + write),
-so "× bound" says how far a stage is from the memory bound. The draws take no memory inside
-the pass (they stay in cache, ``normals.SUB`` particles at a time); they are also timed alone,
-on one thread, as the pass's own drawing code.
+``REPEAT``; the pass as ``filter.propagate_weigh`` less the moments it computes first), with
+the bytes it must move through memory inside the step: the particles' ten float32 states, the
+log-weights, the float64 weights, the ancestors. The bound is those bytes at the copy
+bandwidth measured here (``np.copyto`` between two 256 MB arrays, read + write), so "× bound"
+says how far a stage is from the memory bound. The draws take no memory inside the pass (they
+stay in cache, ``normals.SUB`` particles at a time); they are also timed alone, on one thread,
+as the pass's own drawing code.
 
     .venv/bin/python -m benchmarks.step_stages
 """
@@ -23,12 +23,10 @@ import core.mass.fused as fused
 import core.mass.fused_resample as fused_resample
 from core.mass.consistency import predictive_pit
 from core.mass.filter import FilterParams, FilterState, initialise, propagate_weigh, step
-from core.mass.fused import density as fused_density
 from core.mass.kernel import liu_west_moments
 from core.mass.noise import NOISE_MODELS
 from core.mass.normals import compiled_step_normals, step_key
-from core.mass.snapshot import weighted_mean_std
-from core.resampling import effective_sample_size, normalise_log_weights
+from core.mass.step_weights import cloud_moments, normalise
 
 REPEAT = 9
 MB = 1e6
@@ -66,24 +64,20 @@ def stage_times(state: FilterState, obs: list, params: FilterParams, k: int
     var = params.noise.sigmas ** 2
     cond = params.conditions(obs[k])
     key = step_key(np.random.default_rng(k))
-    prior, logw, _ = propagate_weigh(p, params, 1.0, cond, key, y, var, None)
-    w, _ = normalise_log_weights(logw)
-    w32 = w.astype(np.float32)
-    rng = np.random.default_rng(0)
-    ancestors = fused_resample.residual(w, rng)
+    every = max(1, -(-n // params.display_max))
+    prior, logw, _, _ = propagate_weigh(p, params, 1.0, cond, key, y, var, None, every)
+    w, _ = normalise(logw)
+    ancestors = fused_resample.residual(w, np.random.default_rng(0))
     s4, s8 = 4 * n, 8 * n  # one float32 and one float64 array
     with_threads = fused.threads()
-    moments = _median(lambda: liu_west_moments(p, params, None))
-    density = _median(lambda: fused_density(p.z_m, cond.dT_k))
-    both = _median(lambda: propagate_weigh(p, params, 1.0, cond, key, y, var, None))
+    moments = _median(lambda: liu_west_moments(p.mass_kg, p.eta, params, None))
+    both = _median(lambda: propagate_weigh(p, params, 1.0, cond, key, y, var, None, every))
     rows = [
         ("Liu–West moments (m, η)", moments, 2 * s4),
-        ("density at each altitude", density, 2 * s4),
-        ("pass: draws, propagate, kernel, weigh (*)", both - moments - density, 20 * s4),
-        ("log-sum-exp weights", _median(lambda: normalise_log_weights(logw)), s4 + s8),
-        ("ESS, mean and σ of m, η", _median(lambda: (
-            effective_sample_size(w), w.astype(np.float32), weighted_mean_std(w32, prior.mass_kg),
-            weighted_mean_std(w32, prior.eta))), 2 * s8 + s4 + 2 * s4),
+        ("pass: draws, ρ, propagate, kernel, weigh (*)", both - moments, 20 * s4),
+        ("weights (exp, sum, divide)", _median(lambda: normalise(logw)), s4 + 3 * s8),
+        ("ESS, mean and σ of m, η", _median(lambda: cloud_moments(w, prior.mass_kg, prior.eta)),
+         s8 + 2 * s4),
         ("predictive PIT", _median(lambda: predictive_pit(prior, y, var, None)), 0),
         ("resample: residual ancestors", _median(
             lambda: fused_resample.residual(w, np.random.default_rng(0))), 2 * s8),
@@ -131,7 +125,8 @@ def print_stage_table(obs: list, params: FilterParams, k: int = 5) -> float:
           f"{(whole - timed) / whole:6.0%}")
     print(f"{'whole step':<46} {1e3 * whole:7.1f} {1:6.0%} {moved / MB:9.0f} "
           f"{1e3 * moved / bw:9.2f} {whole / (moved / bw):8.1f}")
-    print("(*) filter.propagate_weigh less the two rows above, which it computes first")
+    print("(*) filter.propagate_weigh less the row above, which it computes first; the pass "
+          "also writes the display subsample")
     return whole
 
 
