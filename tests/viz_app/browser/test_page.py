@@ -138,7 +138,7 @@ def test_noise_tools_in_chromium(browser_ok: None, tmp_path: Path) -> None:
             a_r_alt = s.wind.settings.r_alt
             # B: R_alt to its lowest, noise model n4, in the Wind and Mass tabs
             page.get_by_role("tab", name="Wind", exact=True).click()
-            thumb = element(page, s.wind.controls.r_alt).get_by_role("slider")
+            thumb = element(page, s.wind.controls.r_alt_log).get_by_role("slider")
             thumb.focus()
             thumb.press("Home")
             wait_until(lambda: s.wind.settings.r_alt < a_r_alt)

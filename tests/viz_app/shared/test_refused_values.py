@@ -22,12 +22,12 @@ def test_an_out_of_range_box_is_refused_in_one_line(caplog: pytest.LogCaptureFix
                                 notices.append((title, body)))
             before = s.wind.settings.r_alt
             with caplog.at_level(logging.DEBUG, logger="viz_app"):
-                s.wind.controls.r_alt.value = 100.0  # typed into the slider's box
+                s.wind.controls.r_alt.value = 1e5  # typed into R_alt's box
             assert s.wind.settings.r_alt == before == s.wind.controls.r_alt.value
             assert notices and notices[-1][0] == "Not applied"
-            assert "R_alt = 100.0 is outside" in notices[-1][1] and "25.0" in notices[-1][1]
+            assert "R_alt = 100000.0 is outside" in notices[-1][1] and "10000.0" in notices[-1][1]
             text = caplog.text
-            assert "refused: wind settings: R_alt = 100.0 is outside" in text
+            assert "refused: wind settings: R_alt = 100000.0 is outside" in text
             assert "Traceback" not in text and "callback failed" not in text
     finally:
         app.stop()

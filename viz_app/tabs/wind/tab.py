@@ -17,7 +17,7 @@ import viser
 
 from core.wind import WindEstimate, WindSettings, WindSnapshot, estimate_wind
 from viz_app.shared.app_data import AppData
-from viz_app.shared.guard import Guard
+from viz_app.shared.guard import Guard, Refused, check_range
 from viz_app.tabs.wind.controls import WindControls
 from viz_app.tabs.wind.panel import WindPanel, WindTruth
 
@@ -41,6 +41,7 @@ class WindTab:
         c = self.controls
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))
+        c.r_alt_log.on_update(guard.callback(self.on_log_slider))
         c.reset.on_click(guard.callback(self.reset))
         self.panel.bin.on_update(guard.callback(self._on_bin))
         c.status.content = self.status()
@@ -69,6 +70,19 @@ class WindTab:
             new = self.guard.read_or_revert(self.controls, self.settings, "wind settings")
             self.apply(new)
 
+    def on_log_slider(self) -> None:
+        """The log₁₀ R_alt slider moved: R_alt's box to its value, then as any control."""
+        with self.guard.lock:
+            try:
+                check_range("log₁₀ R_alt", self.controls.r_alt_log)
+            except ValueError as exc:  # a forged value: put the slider back
+                with self.guard.writing():
+                    self.controls.show(self.settings)
+                raise Refused(f"wind settings: {exc}") from None
+            with self.guard.writing():
+                self.controls.follow_log()
+            self.on_control()
+
     def reset(self) -> None:
         """The default settings, in the handles and in one rerun."""
         with self.guard.writing():
@@ -91,6 +105,7 @@ class WindTab:
                 raise
             if self.estimate is not None:
                 with self.guard.writing():
+                    self.controls.follow_box(new.r_alt)  # the slider follows a typed R_alt
                     if new.bin_ft != old.bin_ft:  # the bin choices of Fig. 12 first
                         self.panel.set_estimate(self.estimate)
                     self.on_change()

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.limits import LIMITS
 from core.wind.estimate import WindSettings, estimate_wind
 from tests.viz_app.conftest import click, profile_tips, tab
 from viz_app.scene.terminal import ARROW_NM_PER_MS
@@ -62,3 +63,24 @@ def test_one_wind_rerun_per_user_action(schiphol_app: App) -> None:
             WindSettings().alpha, WindSettings().q, WindSettings().r_alt, "500")
         c.alpha.value = -1.0  # refused: no rerun, the handle back to the settings
         assert w.reruns == n + 5 and c.alpha.value == WindSettings().alpha
+
+
+def test_r_alt_over_its_decades_and_a_fitted_alpha_as_it_is(schiphol_app: App) -> None:
+    """R_alt's log slider reaches the command line's range and moves the exact box with it;
+    a typed R_alt moves the slider; α keeps five decimals (a fitted 0.00084 is not 0.00)."""
+    with tab(schiphol_app) as s:
+        w, c = s.wind, s.wind.controls
+        c.r_alt_log.value = 3.5  # 10^3.5
+        assert w.settings.r_alt == c.r_alt.value == 3160.0 and w.estimate is not None
+        assert w.estimate.settings.r_alt == 3160.0
+        c.r_alt_log.value = 4.0
+        assert w.settings.r_alt == 10000.0 == max(LIMITS["r_alt"].hi, 0)
+        c.r_alt.value = 100.0  # typed: accepted, the slider follows
+        assert w.settings.r_alt == 100.0 and c.r_alt_log.value == 2.0
+        c.r_alt_log.value = -2.0
+        assert w.settings.r_alt == 0.01
+        c.alpha.value = 0.00084
+        assert w.settings.alpha == 0.00084 and c.alpha.step <= 1e-5
+        n = w.reruns
+        c.r_alt_log.value = 1.0  # one move of the slider: one rerun
+        assert w.reruns == n + 1 and w.settings.r_alt == 10.0
