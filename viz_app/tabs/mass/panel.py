@@ -46,6 +46,7 @@ POSTERIOR = "#d62fa0"  # the segment posterior (magenta)
 POSTERIOR_BAND = "rgba(214, 47, 160, 0.3)"  # its ±2σ along the ridge
 Y_AXIS_PX = 62  # room for "100,000" left of a time plot
 ETA_RANGE = (0.8, 1.0)  # η_min(m) of eq. 27 spans [0.8, 1]
+SUBTITLE_CHARS = 64  # a line of the cloud's subtitle: the panel's width at 1366 × 768
 
 
 def time_axes() -> tuple[uplot.Axis, uplot.Axis]:
@@ -304,8 +305,10 @@ class MassPanel:
                 fig.add_trace(out[0])
                 state += f"; {out[1]:,} outside the axes, drawn at the edge (▲)"
         dense = "; grey: the density of all" if len(m) > CLOUD_CAP else ""
-        fig.update_layout(title_text=f"Particles (m, η)<br><sup>{len(keep):,} of {snap.n:,} "
-                                     f"shown, {state}; colour: weight{dense}{note}</sup>")
+        words = f"{len(keep):,} of {snap.n:,} shown, {state}; colour: weight{dense}{note}"
+        lines = clause_lines(words, SUBTITLE_CHARS)  # a title does not wrap by itself
+        fig.update_layout(title_text="Particles (m, η)<br>" + "<br>".join(
+            f"<sup>{line}</sup>" for line in lines), margin=dict(t=36 + 14 * len(lines)))
         return fig
 
     def _add_posterior(self, fig: go.Figure) -> str:
@@ -363,6 +366,19 @@ def _ridge(snap: MassSnapshot, w: np.ndarray) -> tuple[np.ndarray, np.ndarray] |
 
 __all__ = ["CLOUD_CAP", "SCENE_CAP", "MassPanel", "history", "relative_weights",
            "stride_subsample"]
+
+
+def clause_lines(text: str, width: int) -> list[str]:
+    """``text``'s clauses (split at "; ") packed into lines of at most ``width`` characters
+    (a longer clause keeps a line of its own): a line breaks between clauses, never inside
+    one, so "19,990 ancestors" or ": collapsed" stay whole."""
+    lines: list[str] = []
+    for clause in text.split("; "):
+        if lines and len(lines[-1]) + 2 + len(clause) <= width:
+            lines[-1] += "; " + clause
+        else:
+            lines.append(clause)
+    return lines
 
 
 def _clamp_outside(m: np.ndarray, eta: np.ndarray, m_range: tuple[float, float],

@@ -11,6 +11,7 @@ from core.mass import simulate_climb
 from tests.conftest import SAMPLES
 from tests.viz_app.conftest import args_for, done, tab, wait_for
 from viz_app.server.serve import build_app
+from viz_app.tabs.mass.panel import SUBTITLE_CHARS, clause_lines
 
 
 def _status_after_run(path: Path) -> str:
@@ -62,3 +63,16 @@ def test_a_collapsed_cloud_is_named_in_the_status_and_the_cloud(tmp_path: Path) 
             assert k < 0.2 * shown.ancestors.size
     finally:
         app.stop()
+
+
+def test_the_cloud_subtitle_breaks_between_clauses() -> None:
+    """At 1366 × 768 the panel holds about 64 characters a line: the subtitle is packed into
+    such lines, breaking only between clauses."""
+    text = ("2,000 of 100,000 shown, ESS 71,795, 19,990 ancestors; 697 outside the axes, drawn "
+            "at the edge (▲); colour: weight; grey: the density of all")
+    lines = clause_lines(text, SUBTITLE_CHARS)
+    assert "; ".join(lines) == text and len(lines) == 3
+    assert all(len(line) <= SUBTITLE_CHARS for line in lines)
+    assert lines[0].endswith("19,990 ancestors")
+    assert clause_lines("one clause far longer than the width", 10) == [
+        "one clause far longer than the width"]
