@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from core.mass.exp32 import exp_reduced, pow2
+from core.mass.exp32 import exp_reduced, horner, pow2
 from core.mass.performance import H_TROPO, LAPSE, R_AIR, RHO0, T0_ISA, T_TROPO
 from core.units import G0
 
@@ -42,21 +42,13 @@ _NEG_LAPSE, _T0, _RHO0 = F32(-LAPSE), F32(T0_ISA), F32(RHO0)
 _ATANH = tuple(F32(2.0 / (2 * k + 1)) for k in range(6))  # 2, 2/3, …, 2/11
 
 
-def _horner(z: np.ndarray, coef: tuple[np.float32, ...]) -> np.ndarray:
-    out = np.full_like(z, coef[-1])
-    for c in coef[-2::-1]:
-        out *= z
-        out += c
-    return out
-
-
 def particle_density(z_m: np.ndarray, dT_k: float) -> np.ndarray:
     """ρ (kg/m³, float32) at pressure altitudes ``z_m`` with the temperature ISA + ``dT_k``."""
     z = np.clip(np.asarray(z_m, dtype=F32), _ZMIN, _ZMAX)
     zt = np.minimum(z, _HT)
     theta = F32(1.0) + zt * _SLOPE
     s = (theta - F32(1.0)) / (theta + F32(1.0))
-    x = (_horner(s * s, _ATANH) * s) * _POWER + np.maximum(z - _HT, F32(0.0)) * _STRATO
+    x = (horner(s * s, _ATANH) * s) * _POWER + np.maximum(z - _HT, F32(0.0)) * _STRATO
     e_r, k = exp_reduced(x)
     t_isa = zt * _NEG_LAPSE + _T0
     return ((e_r * _RHO0) * (t_isa / (t_isa + F32(dT_k)))) * pow2(k)
@@ -81,8 +73,9 @@ def _density_scaled(z: Any, dT: Any) -> Any:
 
 
 def _density_block(z: Any, dT: Any, scaled: Any, bits: Any, out: Any) -> None:
-    """out[j] = the density at z[j]; scaled (float32) and bits (uint32), scratch of the same
-    size. The pass's own code (it calls the same two loops), for the tests."""
+    """out[j] = the density at z[j] for j < z.size; scaled (float32) and bits (uint32),
+    scratch at least as long. The compiled pass calls it for each of its sub-blocks, and
+    :func:`compiled_density` for the tests."""
     for j in range(z.size):
         scaled[j], bits[j] = density_scaled(z[j], dT)
     two_k = bits.view(np.float32)
@@ -95,12 +88,12 @@ if numba is not None:
 
     density_scaled = numba.njit(cache=True, nogil=True, error_model="numpy",
                                 inline="always")(_density_scaled)
-    _block = numba.njit(cache=True, nogil=True, error_model="numpy")(_density_block)
+    density_block = numba.njit(cache=True, nogil=True, error_model="numpy")(_density_block)
 
 
 def compiled_density(z_m: np.ndarray, dT_k: float) -> np.ndarray:
     """:func:`particle_density` by the compiled pass's code (for tests)."""
     z = np.ascontiguousarray(z_m, dtype=F32)
     out, scaled = np.empty_like(z), np.empty_like(z)
-    _block(z, F32(dT_k), scaled, np.empty(z.size, np.uint32), out)
+    density_block(z, F32(dT_k), scaled, np.empty(z.size, np.uint32), out)
     return out

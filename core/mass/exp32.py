@@ -29,16 +29,22 @@ LOG2E = F32(1.0 / np.log(2.0))
 LN2_HI, LN2_LO = F32(0.693359375), F32(-2.12194440e-4)
 
 
+def horner(z: np.ndarray, coef: tuple[np.float32, ...]) -> np.ndarray:
+    """coef[0] + z (coef[1] + z (…)), Horner, in float32 (the numpy side of the series here,
+    in ``core.mass.density32`` and in ``core.mass.normals``)."""
+    out = np.full_like(z, coef[-1])
+    for c in coef[-2::-1]:
+        out *= z
+        out += c
+    return out
+
+
 def exp_reduced(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(e^r, k) of exp x = 2^k e^r for float32 x (module docstring); k float32 integers."""
     x = np.asarray(x, dtype=F32)
     k = np.floor(x * LOG2E + F32(0.5))
     r = (x - k * LN2_HI) - k * LN2_LO
-    p = np.full_like(r, TAYLOR[-1])
-    for c in TAYLOR[-2::-1]:
-        p *= r
-        p += c
-    return p, k
+    return horner(r, TAYLOR), k
 
 
 def pow2(k: np.ndarray) -> np.ndarray:

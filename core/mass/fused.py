@@ -116,8 +116,8 @@ def _pass_range(chunk, lo, hi, key, state, dT, out, logw, prev_w, table, consts,
     va1 = np.empty(SUB, np.float32)
     vb1 = np.empty(SUB, np.float32)
     rho = np.empty(SUB, np.float32)
+    rho_scaled = np.empty(SUB, np.float32)
     rho_bits = np.empty(SUB, np.uint32)
-    two_k = rho_bits.view(np.float32)
     for sub in range(lo, hi, SUB):
         mm = min(SUB, hi - sub)
         normals_block(key[0], key[1], np.uint64(chunk), (sub - lo) * PER_PARTICLE // 8, mm,
@@ -129,10 +129,7 @@ def _pass_range(chunk, lo, hi, key, state, dT, out, logw, prev_w, table, consts,
         m1, e1, x1, y1, z1 = m_o[sub:top], e_o[sub:top], x_o[sub:top], y_o[sub:top], z_o[sub:top]
         vax2, vay2, vz1 = vax_o[sub:top], vay_o[sub:top], vz_o[sub:top]
         vwx1, vwy1, lw = vwx_o[sub:top], vwy_o[sub:top], logw[sub:top]
-        for j in range(mm):  # density32.particle_density, less its last product (2^k)
-            rho[j], rho_bits[j] = density_scaled(z[j], dT)
-        for j in range(mm):
-            rho[j] *= two_k[j]
+        density_block(z, dT, rho_scaled, rho_bits, rho)  # density32.particle_density
         for j in range(mm):  # the thrust table's cell at (z, v, |v_z|): grid_coordinates
             v = np.sqrt(vz[j] * vz[j] + (vax[j] * vax[j] + vay[j] * vay[j]))
             fz = z[j] * inv_alt
@@ -236,7 +233,7 @@ def _pass_range(chunk, lo, hi, key, state, dT, out, logw, prev_w, table, consts,
 
 
 if AVAILABLE:
-    from core.mass.density32 import density_scaled
+    from core.mass.density32 import density_block
     from core.mass.normals import cos_sin_scalar, normals_block
 
     _range = numba.njit(cache=True, nogil=True, error_model="numpy")(_pass_range)

@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from core.mass.exp32 import horner
+
 try:  # optional: the numpy functions are the reference
     import numba
 except ImportError:  # pragma: no cover - depends on the installation
@@ -80,15 +82,6 @@ def philox_words(key: np.ndarray, chunk: int, count: int) -> np.ndarray:
     return words[:count]
 
 
-def _poly(z: np.ndarray, coef: tuple[np.float32, ...]) -> np.ndarray:
-    """coef[0] + z (coef[1] + z (…)), Horner, in float32."""
-    out = np.full_like(z, coef[-1])
-    for c in coef[-2::-1]:
-        out *= z
-        out += c
-    return out
-
-
 def log_one_minus(k: np.ndarray) -> np.ndarray:
     """ln(1 − k 2⁻²⁴) (float32) for the integers 0 ≤ k < 2²⁴."""
     m = (U32(1 << 24) - np.asarray(k, dtype=U32)).astype(F32)  # j = 1 … 2²⁴, exact
@@ -101,15 +94,15 @@ def log_one_minus(k: np.ndarray) -> np.ndarray:
     m = np.where(up, m * F32(0.5), m)
     f = np.where(up, f + F32(1.0), f)
     s = (m - F32(1.0)) / (m + F32(1.0))
-    ln_m = _poly(s * s, _ATANH) * s
+    ln_m = horner(s * s, _ATANH) * s
     return f * _LN2_HI + (ln_m + f * _LN2_LO)
 
 
 def _quarter(x: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """cos, sin of x + q π/2 (|x| ≤ π/4; q float32 integers, 0 … 4)."""
     z = x * x
-    s = x + x * (z * _poly(z, _SIN))
-    c = F32(1.0) + z * _poly(z, _COS)
+    s = x + x * (z * horner(z, _SIN))
+    c = F32(1.0) + z * horner(z, _COS)
     odd = (q == F32(1.0)) | (q == F32(3.0))
     cos, sin = np.where(odd, s, c), np.where(odd, c, s)
     cos = np.where((q == F32(1.0)) | (q == F32(2.0)), -cos, cos)
