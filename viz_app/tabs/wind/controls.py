@@ -14,14 +14,18 @@ from typing import Any
 
 import viser
 
+from core import LIMITS
 from core.wind import WindSettings
 from viz_app.shared.guard import check_choice, check_range
 
 BIN_WIDTHS = ("250", "500", "1000")
-R_ALT_MIN, R_ALT_MAX = 0.01, 10000.0  # (m/s)²; R_alt = 0 can make S singular (core.limits)
+# R_alt = 0 can make S singular (core.limits): the box starts at 0.01; it ends where the
+# command line's range does
+R_ALT_MIN, R_ALT_MAX = 0.01, LIMITS["r_alt"].hi  # (m/s)²
 LOG_STEP = 0.01  # of the log₁₀ R_alt slider
 ALPHA_STEP = 1e-5  # (m/s)²/NM
-DECADES = tuple((float(e), f"{10.0 ** e:g}") for e in range(-2, 5))
+DECADES = tuple((float(e), f"{10.0 ** e:g}")
+                for e in range(round(math.log10(R_ALT_MIN)), round(math.log10(R_ALT_MAX)) + 1))
 
 
 def log_position(r_alt: float) -> float:
