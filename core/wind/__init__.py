@@ -16,6 +16,14 @@ from core.vectors import speed_direction_from_uv, uv_from_speed_direction
 from core.wind.aircraft_bias import VISIT_GAP_S, BiasSlots
 from core.wind.bins import AltitudeBins
 from core.wind.consistency import Consistency, Innovations, chi2_bounds
+from core.wind.defaults import DEFAULTS as NOISE_DEFAULTS
+from core.wind.defaults import (
+    NOISE_FIELDS,
+    KindDefaults,
+    defaults_for,
+    report_kind,
+    with_kind_defaults,
+)
 from core.wind.estimate import (
     DIRECTION_SCALE,
     VARIANTS,
@@ -61,6 +69,8 @@ __all__ = [
     "MAX_EVALUATIONS",
     "METHODS",
     "MIN_REFERENCE_FT",
+    "NOISE_DEFAULTS",
+    "NOISE_FIELDS",
     "POWER_LAW_P",
     "VARIANTS",
     "VISIT_GAP_S",
@@ -72,6 +82,7 @@ __all__ = [
     "HoldoutScore",
     "Innovations",
     "JointRun",
+    "KindDefaults",
     "LikelihoodSurface",
     "OwnTrack",
     "ProfileAt",
@@ -88,6 +99,7 @@ __all__ = [
     "airborne",
     "checked_tuning",
     "chi2_bounds",
+    "defaults_for",
     "estimate_wind",
     "ground_station",
     "holdout",
@@ -95,6 +107,7 @@ __all__ = [
     "likelihood_surface",
     "power_law",
     "predict",
+    "report_kind",
     "run_by_steps",
     "run_filters",
     "score",
@@ -108,4 +121,5 @@ __all__ = [
     "uv_from_speed_direction",
     "wind_observations",
     "with_bias",
+    "with_kind_defaults",
 ]

@@ -25,11 +25,12 @@ from core.timegrid import EMPTY_GAP_S
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction
 from core.wind.bins import AltitudeBins
 from core.wind.consistency import Consistency
+from core.wind.defaults import DEFAULTS, with_kind_defaults
 from core.wind.kalman import JointRun, WindFilterParams, WindFilterRun, power_law
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, ground_station
 
-DIRECTION_SCALE = 36.0  # (deg per m/s)², see module docstring
+DIRECTION_SCALE = DEFAULTS["derived"].direction_scale  # (deg per m/s)², see module docstring
 VARIANTS = ("speed_direction", "components")
 
 
@@ -39,9 +40,10 @@ class WindSettings:
 
     bin_ft: float = 500.0
     top_ft: float = 10000.0
-    r_alt: float = 25.0  # (m/s)², see docs/models/wind.md
-    alpha: float = 0.5  # (m/s)² per NM, eq. (10), the paper's value
-    q: float = 0.001  # (m/s)² per second, eq. (12): about 1.9 m/s of drift an hour
+    # R_alt, α, Q: Mode-S-derived winds' defaults (core.wind.defaults has each kind's)
+    r_alt: float = DEFAULTS["derived"].r_alt  # (m/s)², eq. (10)
+    alpha: float = DEFAULTS["derived"].alpha  # (m/s)² per NM, eq. (10), the paper's value
+    q: float = DEFAULTS["derived"].q  # (m/s)² per second, eq. (12)
     p0: float = 100.0  # (m/s)², "large initial P"
     variant: str = "speed_direction"
     max_distance_nm: float = 20.0  # reports farther from the own track are outside the area
@@ -106,6 +108,7 @@ class WindEstimate:
     runs: dict[str, WindFilterRun]
     unused: dict[str, int] = field(default_factory=dict)
     tuning: Any = None  # core.wind.tuning.TuneResult when the settings were fitted to the file
+    defaults: dict[str, object] | None = None  # which kind's defaults were used (CLI)
 
     @property
     def bins(self) -> AltitudeBins:
@@ -240,6 +243,7 @@ class WindEstimate:
             "settings": {**self.settings.to_json(), "tuned": bool(self.tuning is not None
                                                                   and self.tuning.ok)},
             **({"tuning": self.tuning.to_json()} if self.tuning is not None else {}),
+            **({"noise_defaults": self.defaults} if self.defaults is not None else {}),
             "consistency": {name: c.to_json() for name, c in self.consistency().items()},
         }
 
@@ -344,8 +348,11 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
 
     ``observations`` and their distances ``d_nm`` to ``own`` may be given when already known:
     neither depends on the settings, so a rerun with new settings need not compute them again.
+    ``settings`` None: the defaults for the reports' kind (:mod:`core.wind.defaults`).
     """
-    settings = settings or WindSettings()
+    if settings is None:
+        observations = observations if observations is not None else wind_observations(flight)
+        settings = with_kind_defaults(WindSettings(), observations)
     own = own or ground_station(flight)
     obs, d, unused = select_observations(flight, settings, own, observations, d_nm)
     joint, params = run_filters(settings, obs, d)

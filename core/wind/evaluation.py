@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from core.flight import Flight
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction, wrap_deg
+from core.wind.defaults import with_kind_defaults
 from core.wind.estimate import WindSettings, estimate_wind, initial_state
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, ground_station
@@ -87,8 +88,9 @@ def holdout(flight: Flight, settings: WindSettings | None = None, fraction: floa
     (e.g. :func:`core.wind.tuning.tune_wind`), so the held-out reports play no part in them.
     ``own``: the own track (default: the ground station of the file).
     """
-    settings = settings or WindSettings()
     obs = observations if observations is not None else wind_observations(flight)
+    if settings is None:
+        settings = with_kind_defaults(WindSettings(), obs)
     aircraft = np.array(sorted(set(obs.icao24)), dtype=object)
     if len(aircraft) < 2:
         raise ValueError(f"leave-aircraft-out scoring needs at least 2 aircraft with winds, "
@@ -192,13 +194,17 @@ class HoldoutScore:
 def score(flight: Flight, settings: WindSettings | None = None, share: float = 0.2,
           splits: int = 10, seed: int = 0,
           tune: Callable[[WindSettings, TuneData], WindSettings] | None = None,
-          progress: Callable[[int, int], None] | None = None) -> HoldoutScore:
+          progress: Callable[[int, int], None] | None = None,
+          observations: WindObservations | None = None) -> HoldoutScore:
     """``splits`` leave-aircraft-out splits with seeds ``seed``, ``seed + 1``, ...
+
+    ``settings`` None: the defaults for the reports' kind (:mod:`core.wind.defaults`).
 
     Raises ValueError when no split could be scored.
     """
-    settings = settings or WindSettings()
-    obs = wind_observations(flight)
+    obs = observations if observations is not None else wind_observations(flight)
+    if settings is None:
+        settings = with_kind_defaults(WindSettings(), obs)
     results, skipped = [], []
     seeds = tuple(range(seed, seed + splits))
     for i, s in enumerate(seeds):

@@ -10,6 +10,8 @@ import numpy as np
 from core import LIMITS, Flight, ParameterError, ProgressBar, check_bins
 from core.wind import (
     FIT_EVALUATIONS,
+    NOISE_DEFAULTS,
+    NOISE_FIELDS,
     VARIANTS,
     HoldoutScore,
     OwnTrack,
@@ -19,13 +21,21 @@ from core.wind import (
     WindObservations,
     WindSettings,
     checked_tuning,
+    defaults_for,
     estimate_wind,
     score,
     truth_beside,
     tune_wind,
+    wind_observations,
     with_bias,
+    with_kind_defaults,
 )
 from viz_app.shared.own_track_args import float_list, own_track_from_args
+
+
+def _by_kind(name: str) -> str:
+    """The option's default for each kind of report, for its help."""
+    return ", ".join(f"{getattr(k, name):g} for {k.label}" for k in NOISE_DEFAULTS.values())
 
 
 def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) -> None:
@@ -38,13 +48,14 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
         own.add_argument("--own", metavar="ICAO24",
                          help="airborne mode: this aircraft's track is the own track")
     d = WindSettings()
-    g.add_argument("--alpha", type=LIMITS["alpha"], default=d.alpha,
-                   help="α, (m/s)² added to R per NM from the own track, eq. 10 "
-                        "(default %(default)s)")
-    g.add_argument("--q", type=LIMITS["q"], default=d.q,
-                   help="Q, (m/s)² added to P per second, eq. 12 (default %(default)s)")
-    g.add_argument("--r-alt", type=LIMITS["r_alt"], default=d.r_alt,
-                   help="R_alt, (m/s)² of a report on the own track, eq. 10 (default %(default)s)")
+    g.add_argument("--alpha", type=LIMITS["alpha"], default=None,
+                   help="α, (m/s)² added to R per NM from the own track, eq. 10 (default "
+                        + _by_kind("alpha") + ")")
+    g.add_argument("--q", type=LIMITS["q"], default=None,
+                   help="Q, (m/s)² added to P per second, eq. 12 (default " + _by_kind("q") + ")")
+    g.add_argument("--r-alt", type=LIMITS["r_alt"], default=None,
+                   help="R_alt, (m/s)² of a report on the own track, eq. 10 (default "
+                        + _by_kind("r_alt") + ")")
     g.add_argument("--bin-ft", type=LIMITS["bin_ft"], default=d.bin_ft,
                    help="altitude bin width (ft)")
     g.add_argument("--top-ft", type=LIMITS["top_ft"], default=d.top_ft,
@@ -56,9 +67,9 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
     g.add_argument("--nominal", metavar="V0_MS,H0_FT,DIR_DEG",
                    help="start the power law (eq. 1) from this nominal wind instead of the "
                         "first observation")
-    g.add_argument("--direction-scale", type=float, default=d.direction_scale,
+    g.add_argument("--direction-scale", type=float, default=None,
                    help="direction filter variances = speed filter's times this, "
-                        "(deg per m/s)² (default %(default)s)")
+                        "(deg per m/s)² (default " + _by_kind("direction_scale") + ")")
     g.add_argument("--bias-var", type=float, default=d.bias_var, metavar="VAR",
                    help="per-aircraft bias (beyond the paper): its variance, (m/s)²; "
                         "0 = off (default %(default)s)")
@@ -76,7 +87,20 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
                        help="JSON: one profile row every SECONDS from the first observation")
 
 
-def settings_from_args(args: argparse.Namespace) -> WindSettings:
+def given_noise(args: argparse.Namespace) -> frozenset[str]:
+    """The noise settings (R_alt, α, Q) given on the command line; the rest follow the kind."""
+    return frozenset(name for name in NOISE_FIELDS if getattr(args, name, None) is not None)
+
+
+def settings_from_args(args: argparse.Namespace,
+                       observations: WindObservations | None = None) -> WindSettings:
+    """The settings of the options; R_alt, α, Q and the direction scale not given: the
+    defaults for the kind of ``observations`` (Mode-S-derived winds' when None)."""
+    base = WindSettings()
+    noise: dict[str, float] = {}
+    for name in NOISE_FIELDS:
+        given = getattr(args, name, None)
+        noise[name] = float(getattr(base, name) if given is None else given)
     nominal = None
     if args.nominal:
         v0, h0, d0 = float_list(args.nominal, 3, "--nominal")
@@ -84,22 +108,38 @@ def settings_from_args(args: argparse.Namespace) -> WindSettings:
                    LIMITS["nominal_h0"].check(h0, "--nominal h0"),
                    LIMITS["nominal_direction"].check(d0, "--nominal direction"))
     LIMITS["profile_every"].check(getattr(args, "profile_every", 60.0))
-    for option in ("alpha", "q", "r_alt", "bin_ft", "top_ft", "max_distance_nm"):
+    for option in ("bin_ft", "top_ft", "max_distance_nm"):
         LIMITS[option].check(getattr(args, option))  # also when args come from elsewhere
-    for option in ("direction_scale", "bias_var", "bias_tau_s"):
+    for option in ("r_alt", "alpha", "q"):
+        LIMITS[option].check(noise[option])
+    if not math.isfinite(noise["direction_scale"]):
+        raise ParameterError("--direction-scale must be a number")
+    for option in ("bias_var", "bias_tau_s"):
         if not math.isfinite(getattr(args, option)):
             raise ParameterError(f"--{option.replace('_', '-')} must be a number")
     check_bins(args.bin_ft, args.top_ft)
     try:
-        settings = WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=args.r_alt,
-                                alpha=args.alpha, q=args.q, variant=args.variant,
+        settings = WindSettings(bin_ft=args.bin_ft, top_ft=args.top_ft, r_alt=noise["r_alt"],
+                                alpha=noise["alpha"], q=noise["q"], variant=args.variant,
                                 max_distance_nm=args.max_distance_nm, nominal=nominal,
-                                direction_scale=args.direction_scale, bias_var=args.bias_var,
+                                direction_scale=noise["direction_scale"], bias_var=args.bias_var,
                                 bias_tau_s=args.bias_tau_s)
         _ = settings.speed_params, settings.direction_params  # α, Q, R_alt >= 0
     except ValueError as exc:
         raise ParameterError(str(exc)) from None
+    if observations is not None:
+        settings = with_kind_defaults(settings, observations, given_noise(args))
     return settings
+
+
+def defaults_note(args: argparse.Namespace, observations: WindObservations
+                  ) -> tuple[str, dict[str, object]] | None:
+    """The line and JSON that say which kind's defaults are in use (None: all given)."""
+    used = [name for name in NOISE_FIELDS if name not in given_noise(args)]
+    if not used:
+        return None
+    d = defaults_for(observations)
+    return f"wind settings: {d.line()}", {**d.to_json(), "used_for": used}
 
 
 def tune_from_args(flight: Flight, settings: WindSettings, own: OwnTrack,
@@ -125,19 +165,22 @@ def run_wind(args: argparse.Namespace, flight: Flight,
     With ``--tune-wind`` the settings are first fitted to the file (:mod:`core.wind.tuning`); the
     estimate's settings are the chosen ones, and :attr:`WindEstimate.tuning` holds the fit.
     """
-    settings = settings_from_args(args)
+    obs = observations if observations is not None else wind_observations(flight)
+    settings = settings_from_args(args, obs)
     own = own_track_from_args(args, flight)
-    lines: list[str] = []
+    note = defaults_note(args, obs)
+    lines: list[str] = [note[0]] if note is not None else []
     tuning = None
     try:
         if getattr(args, "tune_wind", False):
             tuning = tune_from_args(flight, settings, own, observations)
             lines += tuning.lines()
             settings = tuning.settings
-        est = estimate_wind(flight, settings, own, observations)
+        est = estimate_wind(flight, settings, own, obs)
     except ValueError as exc:
         return None, [*lines, f"wind: not estimated: {exc}"]
     est.tuning = tuning
+    est.defaults = note[1] if note is not None else None
     lines += est.summary_lines()
     truth = truth_beside(flight.path)
     if truth is not None:
@@ -172,13 +215,14 @@ def run_score(args: argparse.Namespace, flight: Flight) -> HoldoutScore:
         raise ParameterError(f"--holdout-share {args.holdout_share}: must be between 0 and 1")
     if not 1 <= args.splits <= 1000:
         raise ParameterError(f"--splits {args.splits}: must be 1 to 1000")
-    settings = settings_from_args(args)
+    obs = wind_observations(flight)
+    settings = settings_from_args(args, obs)
     tune = None
     if args.tune_wind:
         def tune(s: WindSettings, data: TuneData) -> WindSettings:
             return tune_wind(data, with_bias(s)).settings  # the fit --tune-wind makes
     try:
         return score(flight, settings, args.holdout_share, args.splits, args.seed, tune,
-                     progress=ProgressBar(args.splits, "scoring splits"))
+                     progress=ProgressBar(args.splits, "scoring splits"), observations=obs)
     except ValueError as exc:
         raise ParameterError(f"{flight.path.name}: cannot score: {exc}") from None

@@ -12,7 +12,17 @@ import numpy as np
 
 from core import Flight
 from core.mass import NO_CLIMB, pick_target
-from core.wind import OwnTrack, WindObservations, WindTruthTable, truth_beside, wind_observations
+from core.wind import (
+    KindDefaults,
+    OwnTrack,
+    WindObservations,
+    WindSettings,
+    WindTruthTable,
+    defaults_for,
+    truth_beside,
+    wind_observations,
+    with_kind_defaults,
+)
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.traffic import Traffic
 from viz_app.shared.run_cache import RunCache
@@ -62,6 +72,15 @@ class AppData:
                    t_start=float(np.floor(t.min())),
                    duration_s=int(np.ceil(t.max()) - np.floor(t.min())),
                    mass_note=note, particles=particles, wind_truth=truth_beside(flight.path))
+
+    @property
+    def wind_defaults(self) -> WindSettings:
+        """The wind settings a tab starts with: R_alt, α, Q of the file's kind of report."""
+        return with_kind_defaults(WindSettings(), self.observations)
+
+    @property
+    def wind_kind(self) -> KindDefaults:
+        return defaults_for(self.observations)
 
     @property
     def mass_available(self) -> bool:

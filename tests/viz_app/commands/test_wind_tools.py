@@ -7,6 +7,7 @@ import json
 import pandas as pd
 import pytest
 
+from core.wind import NOISE_DEFAULTS
 from tests.conftest import SAMPLES, SCHIPHOL
 from viz_app.cli import main
 
@@ -45,8 +46,12 @@ def test_tune_wind_with_too_few_reports_keeps_the_defaults(tmp_path, capsys):
     out = tmp_path / "few.json"
     assert main(["estimate", "--flight", str(path), "--tune-wind", "--json", str(out)]) == 0
     wind = json.loads(out.read_text())["wind"]
-    assert wind["settings"]["tuned"] is False and wind["settings"]["r_alt"] == 25.0
-    assert "too few reports to tune" in capsys.readouterr().out
+    # reported winds: that kind's defaults, said so in the JSON and the summary
+    assert wind["settings"]["tuned"] is False
+    assert wind["settings"]["r_alt"] == NOISE_DEFAULTS["reported"].r_alt
+    assert wind["noise_defaults"]["kind"] == "reported"
+    text = capsys.readouterr().out
+    assert "too few reports to tune" in text and "defaults for reported" in text
 
 
 def test_score_prints_a_table_and_writes_json(tmp_path, capsys):
@@ -72,3 +77,15 @@ def test_score_bad_input_exit_2_one_line(args, needle, capsys):
     assert main(["score", "--flight", str(SCHIPHOL), *args]) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and "\n" not in err and err.startswith("viz-app: error:")
+
+
+def test_estimate_keeps_a_given_r_alt_and_takes_the_rest_from_the_kind(tmp_path, capsys):
+    out = tmp_path / "e.json"
+    assert main(["estimate", "--flight", str(SAMPLES / "sample.csv"), "--r-alt", "25",
+                 "--json", str(out)]) == 0
+    wind = json.loads(out.read_text())["wind"]
+    reported = NOISE_DEFAULTS["reported"]
+    assert wind["settings"]["r_alt"] == 25.0
+    assert (wind["settings"]["alpha"], wind["settings"]["q"]) == (reported.alpha, reported.q)
+    assert wind["noise_defaults"]["used_for"] == ["alpha", "q", "direction_scale"]
+    assert "wind settings: defaults for reported" in capsys.readouterr().out

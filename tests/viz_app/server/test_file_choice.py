@@ -4,6 +4,7 @@ scene makes it the mass target. The oracle for the wind runs is the core run on 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 
 import numpy as np
@@ -135,7 +136,8 @@ def test_own_track_reruns_the_wind_filter_and_keeps_the_time(app: App) -> None:
         assert new is not s and new.app.own.icao24 == icao
         assert new.app.flight is s.app.flight  # same file, not read again
         assert new.playback.time_s == 900 and new.wind.settings.alpha == 2.0
-        ref = estimate_wind(s.app.flight, WindSettings(alpha=2.0), airborne(s.app.flight, icao))
+        ref = estimate_wind(s.app.flight, dataclasses.replace(s.app.wind_defaults, alpha=2.0),
+                            airborne(s.app.flight, icao))
         est = new.wind.estimate
         assert est is not None
         np.testing.assert_allclose(last_state(est), last_state(ref), rtol=1e-9)

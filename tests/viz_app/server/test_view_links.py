@@ -117,14 +117,15 @@ def test_bad_values_are_refused_with_a_message_and_the_rest_applied(class_app: A
     assert _tools(s).folder._impl.props.expand_by_default
     assert "Not applied from the link" in str(_tools(s).note.content)
     assert "q=-1" in str(_tools(s).note.content)
-    assert s.wind.settings.alpha == 2.0 and s.wind.settings.q == 0.001  # q kept its value
+    q0 = class_app.data.wind_defaults.q  # q kept its value, the file's kind's default
+    assert s.wind.settings.alpha == 2.0 and s.wind.settings.q == q0
     assert s.wind.settings.bin_ft == 500.0 and s.mass.settings.seed == 4
     assert s.mass.settings.particles == 1000 and s.mass.settings.noise_model == "auto"
     assert (s.mass.settings.thrust_error, s.mass.settings.takeoff_eta_floor) == (0.1, None)
     assert s.learn.controls.stage.value == "wind: R from d"
     assert s.mass.runner.target == class_app.data.target
     # the controls hold what the tab runs with
-    assert float(s.wind.controls.q.value) == 0.001 and s.wind.controls.bin_ft.value == "500"
+    assert float(s.wind.controls.q.value) == q0 and s.wind.controls.bin_ft.value == "500"
 
 
 def test_the_link_shown_opens_the_same_view(class_app: App) -> None:

@@ -28,7 +28,7 @@ class WindTab:
     def __init__(self, app: AppData, gui: viser.GuiApi, guard: Guard,
                  on_change: Callable[[], None]) -> None:
         self.app, self.guard, self.on_change = app, guard, on_change
-        self.settings = WindSettings()
+        self.settings = app.wind_defaults
         self.estimate: WindEstimate | None = None
         self.error = ""
         self.seconds = 0.0  # how long the last run took
@@ -84,10 +84,10 @@ class WindTab:
             self.on_control()
 
     def reset(self) -> None:
-        """The default settings, in the handles and in one rerun."""
+        """The defaults for the file's kind of report, in the handles and in one rerun."""
         with self.guard.writing():
-            self.controls.show(WindSettings())
-        self.apply(WindSettings())
+            self.controls.show(self.app.wind_defaults)
+        self.apply(self.app.wind_defaults)
 
     def apply(self, new: WindSettings) -> None:
         """Rerun with ``new`` (nothing when it is what the estimate has) and redraw."""
@@ -148,4 +148,5 @@ class WindTab:
         w = self.estimate
         return (f"{len(w.observations):,} reports of {len(set(w.observations.icao24))} aircraft "
                 f"over {w.n_steps:,} s; own track: {w.own.label}; rerun in "
-                f"{1000 * self.seconds:.0f} ms")
+                f"{1000 * self.seconds:.0f} ms; *Reset* gives the defaults for "
+                f"{self.app.wind_kind.label}")
