@@ -52,6 +52,7 @@ from core.wind.truth import WindTruthTable, truth_beside, truth_path
 from core.wind.tuning import (
     BOUNDS,
     MAX_EVALUATIONS,
+    OBJECTIVES,
     HeldOutCheck,
     LikelihoodSurface,
     TuneData,
@@ -71,6 +72,7 @@ __all__ = [
     "MIN_REFERENCE_FT",
     "NOISE_DEFAULTS",
     "NOISE_FIELDS",
+    "OBJECTIVES",
     "POWER_LAW_P",
     "VARIANTS",
     "VISIT_GAP_S",

@@ -1,6 +1,7 @@
 """Noise settings from the data: maximise the innovation log-likelihood.
 
-``--tune-wind`` and *Tune from data* fit with the per-aircraft bias on and keep the fit only when
+``--tune-wind`` and *Tune from data* fit this way (with the per-aircraft bias on) for reported
+winds, minimise the leave-aircraft-out score for Mode-S-derived ones, and keep the fit only when
 it predicts aircraft left out of the profile better (:mod:`core.wind.tuning_check`).
 
 For a linear-Gaussian state-space model the innovations e(k) ~ N(0, S(k)) are independent, so
@@ -56,6 +57,12 @@ BOUNDS: dict[str, tuple[float, float]] = {
 }
 UNITS = {"r_alt": "(m/s)²", "q": "(m/s)²/s", "alpha": "(m/s)²/NM", "direction_scale": "deg²/(m/s)²",
          "bias_var": "(m/s)²", "bias_tau_s": "s"}
+# what a fit maximises or minimises: the innovation likelihood (this module) or the
+# leave-aircraft-out score (core.wind.held_out_tuning); "auto" chooses by the kind of report
+OBJECTIVES = ("likelihood", "held-out")
+METHODS = {"likelihood": "L-BFGS-B on log10 of each setting, innovation log-likelihood",
+           "held-out": "Nelder-Mead on log10 Q, leave-aircraft-out vector RMS, then all "
+                       "variances scaled to the left-out errors"}
 MIN_REPORTS = 60
 MIN_SECONDS = 30
 MIN_DISTANCE_SPREAD_NM = 2.0
@@ -146,6 +153,14 @@ class TuneResult:
     n_evaluations: int
     seconds: float
     check: HeldOutCheck | None = None  # the fit scored on aircraft it did not see
+    objective: str = "likelihood"  # or "held-out" (core.wind.held_out_tuning)
+
+    def what(self) -> str:
+        """What the fit changed, one clause (for the CLI and the tab)."""
+        if self.objective == OBJECTIVES[1]:
+            return f"{self.message} ({self.n_evaluations} filter runs, {self.seconds:.1f} s)"
+        return (f"log-likelihood {self.start_log_likelihood:.1f} -> {self.log_likelihood:.1f} "
+                f"({self.n_evaluations} filter runs, {self.seconds:.1f} s; {self.message})")
 
     def lines(self) -> list[str]:
         check = [f"  {self.check.line()}"] if self.check is not None else []
@@ -153,15 +168,13 @@ class TuneResult:
             return [f"wind tuning: {self.message}", *check]
         chosen = ", ".join(f"{name} {getattr(self.settings, name):.4g} {UNITS[name]}"
                            for name in self.fitted)
-        return [f"wind tuning: {chosen}",
-                f"  log-likelihood {self.start_log_likelihood:.1f} -> {self.log_likelihood:.1f} "
-                f"({self.n_evaluations} filter runs, {self.seconds:.1f} s; {self.message})",
-                *check]
+        return [f"wind tuning ({self.objective}): {chosen}", f"  {self.what()}", *check]
 
     def to_json(self) -> dict[str, object]:
         return {
             "ok": self.ok, "message": self.message, "fitted": list(self.fitted),
-            "method": "L-BFGS-B on log10 of each setting, innovation log-likelihood",
+            "objective": self.objective,
+            "method": METHODS[self.objective],
             "bounds": {name: list(BOUNDS[name]) for name in self.fitted},
             "log_likelihood": round(self.log_likelihood, 4),
             "start_log_likelihood": round(self.start_log_likelihood, 4),

@@ -1,25 +1,30 @@
-"""``--tune-wind`` and *Tune from data*: a fit that is kept only when it predicts aircraft it
-has not seen better than the given settings.
+"""``--tune-wind`` and *Tune from data*: a fit to the data's kind, kept only when it predicts
+aircraft it has not seen better than the given settings.
 
 The innovation likelihood of :mod:`core.wind.tuning` treats every report's error as new each
 second. Mode-S winds carry errors that last for an aircraft's track (its heading and airspeed
 offsets), and under that likelihood a fit shrinks R until every aircraft's offset is believed:
 on the Schiphol hour it predicted held-out aircraft 46 % worse than the defaults (6.76 against
-4.64 m/s vector RMS over five splits). So the fit here
+4.64 m/s vector RMS over five splits). The per-aircraft bias as a random effect in the same
+likelihood repairs most of that loss, not all (4.54 against 4.30 over ten splits). So the fit
+here
 
-1. models the lasting errors: the per-aircraft bias (:mod:`core.wind.aircraft_bias`) is on,
-   and its variance and correlation time are fitted with R_alt, Q, α (a random effect per
-   aircraft, estimated in the same likelihood);
+1. chooses its objective (:func:`choose_objective`): for Mode-S-derived winds the
+   leave-aircraft-out score itself, minimised (:mod:`core.wind.held_out_tuning`); for reported
+   (AMDAR-style) winds, whose errors are the white noise the likelihood assumes, the
+   likelihood with the per-aircraft bias on (:mod:`core.wind.aircraft_bias`; its variance and
+   correlation time fitted with R_alt, Q, α, the direction scale);
 2. is scored on aircraft left out of the profile: the aircraft in :data:`FOLDS` groups
-   (:func:`folds`, seed :data:`CHECK_SEED`), each left out once and its reports predicted
-   from the others' (:func:`core.wind.evaluation.held_out`), with the fitted and with the
-   given settings, beside the baselines. The settings are fitted on all aircraft, so this
-   checks the settings, not their fit (``viz-app score --tune-wind`` fits each split apart);
+   (:func:`folds`, seed :data:`CHECK_SEED`, other groups than the held-out fit's), each left
+   out once and its reports predicted from the others' (:func:`core.wind.evaluation.held_out`),
+   with the fitted and with the given settings, beside the baselines. The settings are fitted
+   on all aircraft, so this checks the settings, not their fit (``viz-app score --tune-wind``
+   fits each split on its training aircraft alone);
 3. is kept only when its pooled vector RMS is below the given settings'; otherwise the
    result says so and keeps the given settings.
 
 A file with fewer than :data:`MIN_AIRCRAFT` aircraft with winds cannot spare any: the fit is
-made on all of them, and the result says it was not checked.
+the likelihood's, made on all of them, and the result says it was not checked.
 """
 
 from __future__ import annotations
@@ -27,16 +32,19 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-import numpy as np
-
 from core.flight import Flight
+from core.wind.defaults import report_kind
 from core.wind.estimate import WindSettings
 from core.wind.evaluation import held_out
+from core.wind.held_out_tuning import MIN_AIRCRAFT, LeaveOutScore, aircraft_groups, fit_score
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack
 from core.wind.tuning import (
     BOUNDS,
     MAX_EVALUATIONS,
+    MIN_REPORTS,
+    MIN_SECONDS,
+    OBJECTIVES,
     HeldOutCheck,
     Progress,
     TuneData,
@@ -50,15 +58,12 @@ FOLDS = 5
 # variance and time), and its bound: the sample's 30 minutes converge in 302
 FIT_EVALUATIONS = 2 * MAX_EVALUATIONS
 CHECK_SEED = 0
-MIN_AIRCRAFT = 5
 
 
 def folds(obs: WindObservations, k: int = FOLDS, seed: int = CHECK_SEED) -> list[set[str]]:
     """The aircraft in ``k`` groups of about equal size (shuffled with ``seed``): each is held
     out once."""
-    aircraft = np.array(sorted(set(obs.icao24)), dtype=object)
-    order = np.random.default_rng(seed).permutation(len(aircraft))
-    return [set(aircraft[order[i::k]]) for i in range(min(k, len(aircraft)))]
+    return aircraft_groups(obs, k, seed)
 
 
 def held_out_check(flight: Flight, given: WindSettings, tuned: WindSettings,
@@ -89,14 +94,49 @@ def held_out_check(flight: Flight, given: WindSettings, tuned: WindSettings,
                         fitted)
 
 
+def choose_objective(objective: str, obs: WindObservations) -> str:
+    """``"auto"``: the leave-aircraft-out score for Mode-S-derived winds (errors that last
+    for an aircraft's track, which the likelihood misreads) when there are enough aircraft to
+    leave some out, the likelihood for reported (AMDAR-style) winds, whose white errors are
+    what the likelihood assumes."""
+    if objective != "auto":
+        if objective not in OBJECTIVES:
+            raise ValueError(f"tuning objective must be auto or one of {', '.join(OBJECTIVES)}, "
+                             f"got {objective!r}")
+        return objective
+    enough = len(set(obs.icao24)) >= MIN_AIRCRAFT
+    return "held-out" if report_kind(obs) == "derived" and enough else "likelihood"
+
+
+def fit_held_out(flight: Flight, start: WindSettings, obs: WindObservations,
+                 own: OwnTrack | None, progress: Progress | None) -> TuneResult:
+    """The leave-aircraft-out fit (:mod:`core.wind.held_out_tuning`) as a :class:`TuneResult`
+    (the log-likelihoods beside it are of the paper's model, for reference)."""
+    fit = fit_score(LeaveOutScore(flight, obs, start, own), start, progress)
+    try:
+        data = TuneData.from_flight(flight, start, own, obs)
+        ll0, ll = data.log_likelihood(start), data.log_likelihood(fit.settings)
+    except ValueError:
+        ll0 = ll = math.nan
+    return TuneResult(fit.settings, start, fit.names, fit.ok, fit.message, ll, ll0, fit.runs,
+                      fit.seconds, objective="held-out")
+
+
 def checked_tuning(flight: Flight, start: WindSettings, own: OwnTrack | None = None,
                    observations: WindObservations | None = None,
-                   progress: Progress | None = None, bias: bool = True) -> TuneResult:
-    """The fit of the module docstring (``bias=False``: the white-noise likelihood alone)."""
+                   progress: Progress | None = None, bias: bool = True,
+                   objective: str = "auto") -> TuneResult:
+    """The fit of the module docstring (``bias=False``: the white-noise likelihood alone;
+    ``objective``: see :func:`choose_objective`)."""
     obs = observations if observations is not None else wind_observations(flight)
-    begin = with_bias(start) if bias else start
-    result = tune_wind(TuneData.from_flight(flight, begin, own, obs), begin, progress,
-                       FIT_EVALUATIONS)
+    data = TuneData.from_flight(flight, start, own, obs)
+    enough = len(data.obs) >= MIN_REPORTS and data.n_seconds >= MIN_SECONDS
+    if choose_objective(objective, obs) == "held-out" and enough:
+        result = fit_held_out(flight, start, obs, own, progress)
+    else:  # (too few reports: the likelihood's fit says so in its words)
+        begin = with_bias(start) if bias else start
+        result = tune_wind(TuneData.from_flight(flight, begin, own, obs), begin, progress,
+                           FIT_EVALUATIONS)
     if not result.ok:
         return replace(result, settings=start)
     n_aircraft = len(set(obs.icao24))

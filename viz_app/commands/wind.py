@@ -12,6 +12,7 @@ from core.wind import (
     FIT_EVALUATIONS,
     NOISE_DEFAULTS,
     NOISE_FIELDS,
+    OBJECTIVES,
     VARIANTS,
     HoldoutScore,
     OwnTrack,
@@ -25,9 +26,7 @@ from core.wind import (
     estimate_wind,
     score,
     truth_beside,
-    tune_wind,
     wind_observations,
-    with_bias,
     with_kind_defaults,
 )
 from viz_app.shared.own_track_args import float_list, own_track_from_args
@@ -76,11 +75,15 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
     g.add_argument("--bias-tau-s", type=float, default=d.bias_tau_s, metavar="SECONDS",
                    help="per-aircraft bias: correlation time (default %(default)s)")
     g.add_argument("--tune-wind", action="store_true",
-                   help="choose R_alt, Q, α, the direction scale and a per-aircraft bias by "
-                        "maximising the innovation log-likelihood"
+                   help="choose R_alt, Q and α from the data (--tune-objective; the "
+                        "likelihood also fits the direction scale and a per-aircraft bias)"
                         + ("; kept only when it predicts the reports of aircraft held out of "
                            "the fit better than the given settings" if own_track
                            else "; in each split, of its training aircraft"))
+    g.add_argument("--tune-objective", choices=("auto", *OBJECTIVES), default="auto",
+                   help="what --tune-wind fits to: the innovation likelihood, the "
+                        "leave-aircraft-out score (held-out), or auto: held-out for Mode-S-"
+                        "derived winds, likelihood for reported winds (default auto)")
     if own_track:
         g.add_argument("--profile-every", type=LIMITS["profile_every"], default=60.0,
                        metavar="SECONDS",
@@ -144,12 +147,14 @@ def defaults_note(args: argparse.Namespace, observations: WindObservations
 
 def tune_from_args(flight: Flight, settings: WindSettings, own: OwnTrack,
                    observations: WindObservations | None,
-                   label: str = "tuning the wind filter") -> TuneResult:
+                   label: str = "tuning the wind filter", objective: str = "auto"
+                   ) -> TuneResult:
     """``--tune-wind``: the fit checked on held-out aircraft (:func:`core.wind.checked_tuning`),
     with a progress bar on stderr (of the most runs it may take)."""
     bar = ProgressBar(FIT_EVALUATIONS, label)
     try:
-        return checked_tuning(flight, settings, own, observations, progress=bar)
+        return checked_tuning(flight, settings, own, observations, progress=bar,
+                              objective=objective)
     finally:
         bar.close()
 
@@ -173,7 +178,8 @@ def run_wind(args: argparse.Namespace, flight: Flight,
     tuning = None
     try:
         if getattr(args, "tune_wind", False):
-            tuning = tune_from_args(flight, settings, own, observations)
+            tuning = tune_from_args(flight, settings, own, obs,
+                                    objective=getattr(args, "tune_objective", "auto"))
             lines += tuning.lines()
             settings = tuning.settings
         est = estimate_wind(flight, settings, own, obs)
@@ -220,7 +226,9 @@ def run_score(args: argparse.Namespace, flight: Flight) -> HoldoutScore:
     tune = None
     if args.tune_wind:
         def tune(s: WindSettings, data: TuneData) -> WindSettings:
-            return tune_wind(data, with_bias(s)).settings  # the fit --tune-wind makes
+            # the fit --tune-wind makes, checked as it checks, on the training aircraft alone
+            return checked_tuning(flight, s, observations=data.obs,
+                                  objective=args.tune_objective).settings
     try:
         return score(flight, settings, args.holdout_share, args.splits, args.seed, tune,
                      progress=ProgressBar(args.splits, "scoring splits"), observations=obs)

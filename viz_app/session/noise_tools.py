@@ -8,9 +8,10 @@ The session builds the widgets inside its tabs (:meth:`NoiseDebugging.build_wind
 request or the tab's closing supersedes it; what it finds goes back to the session through the
 callbacks given at construction (``apply_wind`` moves the wind sliders).
 
-- Tune from data: ``core.wind.checked_tuning`` (L-BFGS-B on the innovation log-likelihood
-  with a per-aircraft bias, applied only when it predicts the aircraft left out of the profile
-  better than the current settings), then ``likelihood_surface`` on a
+- Tune from data: ``core.wind.checked_tuning`` (for Mode-S-derived winds the
+  leave-aircraft-out score minimised, for reported winds the innovation log-likelihood with a
+  per-aircraft bias; applied only when it predicts the aircraft left out of the profile better
+  than the current settings), then ``likelihood_surface`` on a
   :data:`SURFACE_POINTS`² grid around the result (R_alt × α, or R_alt × Q when α is not
   fitted); progress shows in the Wind tab, the page stays live.
 - Evidence of n1–n4: after each particle-filter run the three other models are run on the same
@@ -252,7 +253,7 @@ class NoiseDebugging:
                 raise Superseded
             if panel is not None:
                 panel.tuning(TUNE_SHARE * k / max(total, 1),
-                             f"*Tuning from data: likelihood run {k} (at most {total})…*")
+                             f"*Tuning from data: run {k} (at most {total})…*")
 
         def surface_progress(k: int, total: int) -> None:
             if not live():
@@ -295,9 +296,8 @@ class NoiseDebugging:
             current=(start.r_alt, getattr(start, y_name))))
         values = ", ".join(f"{n} {getattr(chosen, n):.4g}" for n in result.fitted)
         check = f" {result.check.line()}." if result.check is not None else ""
-        panel.tuning(None, f"**Tuned:** {values}; log-likelihood {result.start_log_likelihood:,.1f}"
-                           f" → {result.log_likelihood:,.1f} ({result.n_evaluations} filter runs,"
-                           f" {result.seconds:.1f} s).{check} The sliders moved there.")
+        panel.tuning(None, f"**Tuned:** {values} (objective: {result.objective}); "
+                           f"{result.what()}.{check} The sliders moved there.")
 
     # --- A/B compare ------------------------------------------------------------------------
 

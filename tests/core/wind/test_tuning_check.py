@@ -65,7 +65,8 @@ def test_every_aircraft_is_left_out_once() -> None:
 def test_a_fit_that_predicts_unseen_aircraft_worse_is_not_applied(
         schiphol_flight: Flight) -> None:
     start = WindSettings()
-    white = checked_tuning(schiphol_flight, start, bias=False)  # the likelihood of the paper
+    white = checked_tuning(schiphol_flight, start, bias=False,  # the likelihood of the paper
+                           objective="likelihood")
     check = white.check
     assert check is not None and check.n_reports > 5000
     assert check.tuned > check.given  # as measured before: R shrinks to the aircraft's offsets

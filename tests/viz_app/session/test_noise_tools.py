@@ -130,7 +130,7 @@ def _schiphol_head(tmp_path: Path, seconds: float) -> Path:
 def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
     from core.wind import checked_tuning
 
-    app = build_app(args_for(_schiphol_head(tmp_path, 300.0)))
+    app = build_app(args_for(_schiphol_head(tmp_path, 600.0)))
     try:
         with tab(app) as s:
             start = s.wind.settings
@@ -138,7 +138,8 @@ def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
             click(nt.wind_panel.tune)
             wait_for(lambda: not nt.tune_thread.is_alive(), timeout=120)
             oracle = checked_tuning(app.data.flight, start, app.data.own, nt.observations)
-            # these five minutes: the fit predicts the aircraft left out of the profile better
+            # these ten minutes of Mode-S winds: the leave-aircraft-out fit predicts the
+            # aircraft left out of the profile better
             assert oracle.ok and oracle.check is not None and oracle.check.better
             assert nt.tune_result.settings == oracle.settings
             assert s.wind.settings.r_alt == oracle.settings.r_alt == s.wind.controls.r_alt.value
@@ -148,6 +149,7 @@ def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
             assert s.wind.estimate.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
             assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
             assert "left out of the profile" in nt.wind_panel.tune_status.content
+            assert "objective: held-out" in nt.wind_panel.tune_status.content
             assert not nt.wind_panel.tune.disabled
     finally:
         app.stop()
