@@ -2,10 +2,11 @@
 same wind filters: 10 hours of terminal-area traffic, 240 aircraft (``benchmarks.traffic``).
 
 Printed: the command's wall time in a fresh process (best of a few; its mass filter on 1,000
-particles, so that the wind side dominates), its start-up alone (``viz-app estimate --help``:
-the imports the command loads before any work), and the time of filterpy's ``KalmanFilter``
-looping over both wind filters of the same reports in this process (best of a few). The ratio
-says how many times faster the whole command is than the loops alone.
+particles), its start-up alone (``viz-app estimate --help``: the imports the command loads
+before any work), the wind filters' own run in this process (``estimate_wind``, compiled pass
+loaded), and the time of filterpy's ``KalmanFilter`` looping over both wind filters of the
+same reports in this process (best of a few). The ratios say how many times faster the whole
+command, and the filters alone, are than the loops.
 
     python -m benchmarks.bench_command
 """
@@ -26,6 +27,7 @@ from benchmarks.timing import best_time_s
 from benchmarks.traffic import write_traffic
 from core.flight import load_flight
 from core.wind.estimate import WindSettings, estimate_wind
+from core.wind.observations import wind_observations
 
 
 def command_s(argv: list[str], repeats: int = 3) -> float:
@@ -40,10 +42,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = write_traffic(Path(tmp) / "ten_hours.csv", hours=10, per_hour=24)
         flight = load_flight(path)
-        wind = estimate_wind(flight, WindSettings())
+        obs = wind_observations(flight)
+        wind = estimate_wind(flight, WindSettings(), observations=obs)
         with threadpool_limits(1):
             loops = sum(best_time_s(lambda r=run: filterpy_loop(r), 2)
                         for run in wind.runs.values())
+            filters = best_time_s(
+                lambda: estimate_wind(flight, WindSettings(), observations=obs), 5)
         start = command_s(["estimate", "--help"])
         t = time.perf_counter()
         whole = command_s(["estimate", "--flight", str(path), "--particles", "1000"])
@@ -53,8 +58,12 @@ def main() -> None:
         print(f"  viz-app estimate, whole command: {whole:6.2f} s   of which start-up "
               f"{start:5.2f} s")
         print(f"  filterpy loops, both wind filters: {loops:6.2f} s   ratio {loops / whole:4.1f}x")
+        print(f"  the wind filters alone (estimate_wind): {filters:6.3f} s   ratio "
+              f"{loops / filters:5.1f}x")
         record("command", "viz-app estimate, ten hours of 240 aircraft", whole, "s",
                baseline="filterpy loops", ratio=loops / whole)
+        record("command", "estimate_wind, ten hours of 240 aircraft", filters, "s",
+               baseline="filterpy loops", ratio=loops / filters)
 
 
 if __name__ == "__main__":

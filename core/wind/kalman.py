@@ -39,6 +39,7 @@ from scipy.linalg.lapack import dpotrf, dtrtrs
 
 from core.wind.aircraft_bias import BiasSlots
 from core.wind.bins import AltitudeBins
+from core.wind.compiled_pass import advance_step, inputs, run_pass
 from core.wind.consistency import Consistency, Innovations, chi2_bounds
 from core.wind.params import MIN_REFERENCE_FT as MIN_REFERENCE_FT
 from core.wind.params import POWER_LAW_P as POWER_LAW_P
@@ -67,14 +68,16 @@ class JointRun:
     With ``aircraft`` given and ``params.bias_var > 0`` the state gains one bias per aircraft in
     view (:mod:`core.wind.aircraft_bias`, not in the paper): N = n + B, the stored states and
     covariances stay those of the n bins. ``keep=False`` stores no states (a likelihood-only pass
-    for tuning).
+    for tuning). Without bias slots the pass runs compiled (:mod:`core.wind.compiled_pass`);
+    ``compiled=False`` runs the numpy and LAPACK steps below instead.
     """
 
     def __init__(self, bins: AltitudeBins, params: WindFilterParams, t: NDArray[np.float64],
                  alt_ft: NDArray[np.float64], Y: NDArray[np.float64], d_nm: NDArray[np.float64],
                  X0: NDArray[np.float64], t0: float | None = None,
                  channels: tuple[tuple[float, bool], ...] = ((1.0, False),),
-                 aircraft: NDArray[np.object_] | None = None, keep: bool = True) -> None:
+                 aircraft: NDArray[np.object_] | None = None, keep: bool = True,
+                 compiled: bool = True) -> None:
         if not len(t):
             raise ValueError("a wind filter run needs at least one observation")
         if np.any(np.diff(t) < 0):
@@ -97,14 +100,14 @@ class JointRun:
         if aircraft is not None and params.bias_var > 0:
             self.slots = BiasSlots.assign(np.asarray(aircraft), t, k_obs, self.k_steps)
         self.keep = keep
+        # compiled (core.wind.compiled_pass) unless bias slots widen the state or the caller
+        # asks for the numpy and LAPACK pass, the reference the tests compare it with
+        self.compiled = compiled and self.slots is None
         F = len(channels)
         steps = len(self.k_steps) if keep else 0
-        # What a run keeps per second with data is the posterior x and the diagonal of P; the
-        # whole of M = [P | -X] only every CHECKPOINT_STEPS steps, from which any step is
-        # replayed on request (:meth:`replay`): the same operations on the same numbers, so the
-        # same result to the last bit. A run of 10⁶ seconds with data then keeps 0.6 GB, not
-        # 3.9 GB (21 bins) or 82 GB (100 bins); S and [C P | e], m × m per second, are never
-        # kept (10⁶ reports of 400 aircraft: 1.6 GB).
+        # Kept per second with data: x and diag P; M = [P | -X] every CHECKPOINT_STEPS steps,
+        # from which :meth:`replay` reruns any step to the same bits. 10⁶ seconds with data
+        # keep 0.6 GB, not 3.9 GB (21 bins); S and [C P | e] are never kept.
         self.x_steps = np.empty((steps, bins.n, F))  # X(k|k)
         self.var_steps = np.empty((steps, bins.n))  # diag P(k|k)
         self._checkpoints: list[NDArray[np.float64]] = []  # M before step j·CHECKPOINT_STEPS
@@ -117,6 +120,8 @@ class JointRun:
         self._bounds = self.bounds.tolist()
         self._wrapped = [f for f, (_, wrap) in enumerate(channels) if wrap]
         self._row_start = np.arange(int(self.m_steps.max()))
+        if self.compiled:
+            self._data = inputs(self._ci, self._cw, self.r, self.Y, [w for _, w in channels])
         self._run()
         scale = np.array([c for c, _ in channels])
         m = self.m_steps.astype(float)
@@ -141,6 +146,12 @@ class JointRun:
         return M
 
     def _run(self) -> None:
+        if self.compiled:
+            self._checkpoints = run_pass(
+                self._initial_m(), self._n, float(self.params.q), self.k_steps, self.bounds,
+                self._data, self.keep, CHECKPOINT_STEPS, self.x_steps, self.var_steps, self._z,
+                self._diag_l)
+            return
         n, N = self.bins.n, self._width
         M = self._initial_m()
         keep = self.keep
@@ -170,6 +181,9 @@ class JointRun:
         and S (eq. 13) of the step."""
         n, q, p = self._n, self.params.q, self.params
         slots = self.slots
+        if self.compiled:  # the compiled step, as the compiled pass ran it
+            return advance_step(M, gap * q, n, self._bounds[s], self._bounds[s + 1],
+                                self._data, self._z, self._diag_l)
         N = self._N
         B = N - n
         p_diag += gap * q  # eq. (12), once per second since the last update

@@ -234,3 +234,31 @@ def test_a_run_keeps_x_and_the_variances_per_second_not_p():
     x, var = run.state_at(seconds - 1)
     np.testing.assert_array_equal(last.x, x)
     np.testing.assert_array_equal(np.diag(last.P), var)
+
+
+@pytest.mark.parametrize("keep", [True, False])
+def test_the_compiled_pass_equals_the_numpy_pass(keep):
+    """The compiled pass against the numpy and LAPACK steps it replaced (two channels, one
+    wrapped; seconds of one to several reports): states, variances, innovations, NIS and
+    log-likelihood, and a replayed step equals the stored one exactly."""
+    from core.wind.kalman import JointRun
+
+    rng = np.random.default_rng(5)
+    bins = AltitudeBins(500.0, 8000.0)
+    t, alt, y, d = _random_sequence(rng, bins, 900)
+    Y = np.column_stack([y, (y * 25.0) % 360.0])
+    X0 = np.column_stack([np.full(bins.n, 8.0), np.full(bins.n, 200.0)])
+    p = WindFilterParams(r_alt=3.0, alpha=0.3, q=0.004, p0=80.0)
+    kw = {"channels": ((1.0, False), (36.0, True)), "keep": keep}
+    fast = JointRun(bins, p, t, alt, Y, d, X0, **kw)
+    ref = JointRun(bins, p, t, alt, Y, d, X0, compiled=False, **kw)
+    assert fast.compiled and not ref.compiled and int(fast.m_steps.max()) >= 3
+    for name in ("x_steps", "var_steps", "nis", "log_lik"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), rtol=1e-10,
+                                   atol=1e-10, err_msg=name)
+    if keep:
+        s = len(fast.k_steps) // 2
+        _, after, _, _ = fast.replay(s)
+        n = bins.n
+        np.testing.assert_array_equal(-after[:, n:], fast.x_steps[s])
+        np.testing.assert_array_equal(np.diagonal(after[:, :n]), fast.var_steps[s])
