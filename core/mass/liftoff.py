@@ -26,8 +26,9 @@ the summary and the JSON ("lowest report 2,010 ft above the lowest airport withi
 from __future__ import annotations
 
 import functools
+import importlib.util
 from dataclasses import dataclass
-from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -51,10 +52,17 @@ class LiftOff:
 
 @functools.cache
 def airports() -> pd.DataFrame:
-    """openap's airport table: icao, lat, lon (deg), alt (ft, elevation)."""
-    path = resources.files("openap") / "data" / "nav" / "airports.csv"
-    with resources.as_file(path) as p:
-        return pd.read_csv(p, usecols=["icao", "lat", "lon", "alt"])
+    """openap's airport table: icao, lat, lon (deg), alt (ft, elevation).
+
+    Found through the package's location, without importing openap: its ``__init__`` loads
+    every module (scipy.signal among them), most of a second that a run whose mass filter
+    stops before the performance model would spend for nothing."""
+    spec = importlib.util.find_spec("openap")
+    if spec is None or not spec.submodule_search_locations:
+        raise ModuleNotFoundError("openap is not installed")
+    folder = Path(next(iter(spec.submodule_search_locations)))
+    return pd.read_csv(folder / "data" / "nav" / "airports.csv",
+                       usecols=["icao", "lat", "lon", "alt"])
 
 
 def airports_near(lat: float, lon: float, radius_nm: float = AIRPORT_RADIUS_NM) -> pd.DataFrame:
