@@ -217,11 +217,12 @@ def _fly(plan: _Plan, end_s: float) -> pd.DataFrame:
 
 
 def _reports(plan: _Plan, truth: pd.DataFrame, rng: np.random.Generator,
-             origin: tuple[float, float], every_s: int, wind_sigma_ms: float | None
+             origin: tuple[float, float], every_s: int, wind_sigma_ms: float | None,
+             polar: tuple[float, float] = (WIND_SPEED_SIGMA_MS, WIND_DIRECTION_SIGMA_DEG)
              ) -> pd.DataFrame:
     """Noisy reports of a kinematic truth, thinned to one every ``every_s`` seconds.
 
-    ``wind_sigma_ms``: None for AMDAR-style polar noise, else that σ per wind component.
+    ``wind_sigma_ms``: None for AMDAR-style noise of σ ``polar`` (m/s, deg), else σ per component.
     """
     tr = truth.iloc[int(rng.integers(every_s))::every_s].reset_index(drop=True)
     n = len(tr)
@@ -236,8 +237,8 @@ def _reports(plan: _Plan, truth: pd.DataFrame, rng: np.random.Generator,
     wu, wv = tr["wu"].to_numpy(), tr["wv"].to_numpy()
     if wind_sigma_ms is None:  # AMDAR: speed and direction errors
         s, d = speed_direction_from_uv(wu, wv)
-        s = np.maximum(s + WIND_SPEED_SIGMA_MS * rng.standard_normal(n), 0.0)
-        wu, wv = uv_from_speed_direction(s, d + WIND_DIRECTION_SIGMA_DEG * rng.standard_normal(n))
+        s = np.maximum(s + polar[0] * rng.standard_normal(n), 0.0)
+        wu, wv = uv_from_speed_direction(s, d + polar[1] * rng.standard_normal(n))
     else:
         wu = wu + wind_sigma_ms * rng.standard_normal(n)
         wv = wv + wind_sigma_ms * rng.standard_normal(n)
@@ -351,9 +352,12 @@ def _target(typecode: str, mass_kg: float, eta: float, noise: str, rng: np.rando
 
 def simulate_tma(seed: int = 0, origin: tuple[float, float] = SCHIPHOL_ARP,
                  duration_s: int = 3600, target_type: str = "B737", mass_kg: float = 60000.0,
-                 eta: float = 0.96, noise: str = "n2", every_s: int = REPORT_EVERY_S
+                 eta: float = 0.96, noise: str = "n2", every_s: int = REPORT_EVERY_S,
+                 wind_noise: tuple[float, float] = (WIND_SPEED_SIGMA_MS, WIND_DIRECTION_SIGMA_DEG),
                  ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The terminal-area hour of the module docstring: (reports, truth profile).
+
+    ``wind_noise``: the kinematic aircraft's wind σ, speed (m/s) and direction (deg).
 
     Reports are cut to [T0, T0 + duration_s], sorted by time then icao24, rounded (ROUND).
     The target's ``target_type``/``mass_kg``/``eta``/``noise`` go to ``simulate_climb``
@@ -372,7 +376,7 @@ def simulate_tma(seed: int = 0, origin: tuple[float, float] = SCHIPHOL_ARP,
         truth = _fly(plan, float(duration_s))
         truth = truth[truth["t"] >= 0.0]
         if len(truth) > every_s:
-            parts.append(_reports(plan, truth, rng, origin, every_s, None))
+            parts.append(_reports(plan, truth, rng, origin, every_s, None, wind_noise))
     parts.append(_target(target_type, mass_kg, eta, key, rng, origin, seed))
     frame = pd.concat(parts, ignore_index=True)
     frame = frame[frame["timestamp"] <= T0 + duration_s]

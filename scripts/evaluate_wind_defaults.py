@@ -19,11 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-import core.scenario_tma as tma
-from core import load_flight
-from core.scenario_wind import T0, truth_uv
-from core.wind import NOISE_DEFAULTS, WindSettings, estimate_wind, wind_observations
-from tests.core.wind.test_tuning import BINS_TOP, TRUE, _profile_rms, _simulated
+from core import load_flight, write_tma
+from core.wind import (
+    NOISE_DEFAULTS,
+    WindSettings,
+    estimate_wind,
+    truth_beside,
+    uv_from_speed_direction,
+    wind_observations,
+)
+from tests.core.wind.simulation import BINS_TOP, TRUE, profile_rms, simulated_components
 
 CHOSEN_ON = 3
 SEEDS = range(1, 7)
@@ -36,37 +41,46 @@ def _kind(name: str) -> dict[str, float]:
 
 
 def tma_rms(path: Path, settings: WindSettings) -> float:
+    """Vector RMS (m/s) of the previous second's profile at each report against the truth
+    written beside the file (every 60 s, linear in altitude), after the first minute."""
     flight = load_flight(path)
+    truth = truth_beside(path)
+    assert truth is not None, path
     est = estimate_wind(flight, settings, observations=wind_observations(flight))
     o = est.observations
-    u, v, _, _ = est.vector_at(o.t - 1.0, o.alt_ft)
-    tu, tv = truth_uv(o.t - T0, o.alt_ft)
     late = o.t - est.t0 >= 60.0  # after the first minute's start-up
-    return float(np.sqrt(np.mean((u - tu)[late] ** 2 + (v - tv)[late] ** 2)))
+    t, h = o.t[late], o.alt_ft[late]
+    u, v, _, _ = est.vector_at(t - 1.0, h)
+    row = np.clip(np.searchsorted(truth.t, t, side="right") - 1, 0, len(truth.t) - 1)
+    tu, tv = np.empty(len(t)), np.empty(len(t))
+    for i in np.unique(row):
+        sel = row == i
+        su, sv = uv_from_speed_direction(truth.speed_ms[i], truth.direction_deg[i])
+        tu[sel], tv[sel] = np.interp(h[sel], truth.alt_ft, su), np.interp(h[sel], truth.alt_ft, sv)
+    return float(np.sqrt(np.mean((u - tu) ** 2 + (v - tv) ** 2)))
 
 
 def main() -> None:
     rows: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for speed, direction in NOISES:
-            tma.WIND_SPEED_SIGMA_MS, tma.WIND_DIRECTION_SIGMA_DEG = speed, direction
             # the true R and α; the truth drifts smoothly, so Q has no true value: the paper's
             # filter's 0.001 (about 1.9 m/s an hour)
             true = {"r_alt": speed**2, "alpha": 0.0, "q": 0.001}
             for seed in SEEDS:
                 path = Path(tmp) / f"tma_{speed}_{seed}.csv"
-                tma.write_tma(path, seed=seed)
+                write_tma(path, seed=seed, wind_noise=(speed, direction))
                 ref = tma_rms(path, WindSettings(**true))
                 for name in ("reported", "derived"):
                     ratio = tma_rms(path, WindSettings(**_kind(name))) / ref
                     rows.setdefault(f"tma {speed} m/s {direction}° {name}", []).append(ratio)
     for seed in range(1, 2 * len(SEEDS)):
-        data, east, north = _simulated(seed)
-        ref = _profile_rms(WindSettings(top_ft=BINS_TOP, variant="components", p0=4.0, **TRUE),
+        data, east, north = simulated_components(seed)
+        ref = profile_rms(WindSettings(top_ft=BINS_TOP, variant="components", p0=4.0, **TRUE),
                            data, east, north)
         for name in ("reported", "derived"):
             s = WindSettings(top_ft=BINS_TOP, variant="components", p0=4.0, **_kind(name))
-            rows.setdefault(f"model sims {name}", []).append(_profile_rms(s, data, east, north)
+            rows.setdefault(f"model sims {name}", []).append(profile_rms(s, data, east, north)
                                                              / ref)
     print(f"profile RMS / the true-noise filter's (chosen on seeds 1-{CHOSEN_ON}; "
           f"checked on the rest)")

@@ -7,7 +7,7 @@ different size and shape, so one R cannot suit both:
   ("3 kts, representing the average FMS noise", paper IV.B), so R_alt = 1.5² = 2.25 (m/s)².
   α 0.1 and Q 0.003 give the profile closest to the known truth on simulated AMDAR-style
   reports: the terminal-area scenario's hours and the filter's own model with α 0.2, Q 0.004
-  (``python -m scripts.evaluate_wind_defaults``: within 1.05× of a filter given the true
+  (``python -m scripts.evaluate_wind_defaults``: within 1.08× of a filter given the true
   noise, where the Mode-S defaults are 1.3–1.7× from it). Direction scale 16 (deg per m/s)²:
   1.5 m/s across a 14 m/s wind is 6° (it scales every variance of the direction filter alike,
   so it sets the direction's ±2σ and NIS, not its estimate).
@@ -24,14 +24,16 @@ at their defaults follow the kind.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
 from core.wind.observations import WindObservations
 
 if TYPE_CHECKING:
-    from core.wind.estimate import WindSettings
+    from _typeshed import DataclassInstance
+
+    Settings = TypeVar("Settings", bound=DataclassInstance)  # core.wind.estimate.WindSettings
 
 NOISE_FIELDS = ("r_alt", "alpha", "q", "direction_scale")
 
@@ -78,8 +80,8 @@ def defaults_for(obs: WindObservations) -> KindDefaults:
     return DEFAULTS[report_kind(obs)]
 
 
-def with_kind_defaults(settings: WindSettings, obs: WindObservations,
-                       given: frozenset[str] = frozenset()) -> WindSettings:
+def with_kind_defaults(settings: Settings, obs: WindObservations,
+                       given: frozenset[str] = frozenset()) -> Settings:
     """``settings`` with R_alt, α and Q of the reports' kind, except those named in ``given``."""
     d = defaults_for(obs)
     return replace(settings, **{name: getattr(d, name) for name in NOISE_FIELDS

@@ -14,7 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from core.vectors import speed_direction_from_uv
 from core.wind.bins import AltitudeBins
+from core.wind.estimate import WindSettings, run_filters
+from core.wind.kalman import WindFilterRun
+from core.wind.observations import WindObservations
+from core.wind.tuning import TuneData
 
 
 @dataclass(frozen=True)
@@ -59,3 +64,42 @@ def simulate_reports(rng: np.random.Generator, bins: AltitudeBins, seconds: int,
     order = np.argsort(t, kind="stable")
     arr = [np.asarray(v)[order] for v in (t, alt, y, d)]
     return SimulatedReports(*arr, np.asarray(ac, dtype=object)[order], x0, truth)
+
+
+# --- east and north components of reports with the model's white noise (tuning tests) -------
+
+BINS_TOP = 5000.0
+TRUE = {"r_alt": 2.25, "alpha": 0.2, "q": 0.004}  # 1.5 m/s on the own track, as in paper IV.B
+
+
+def simulated_components(seed: int, seconds: int = 1800, derived: bool = True,
+                         **kw: float) -> tuple[TuneData, SimulatedReports, SimulatedReports]:
+    """East and north components drawn independently from the model with the TRUE noise
+    (``derived``: the reports' kind, Mode-S-derived or reported)."""
+    rng = np.random.default_rng(seed)
+    settings = WindSettings(top_ft=BINS_TOP, variant="components")
+    east = simulate_reports(rng, settings.bins, seconds, **TRUE, **kw)
+    north = simulate_reports(np.random.default_rng(seed + 1000), settings.bins, seconds, **TRUE,
+                             **kw)
+    # north on the same reports: redraw its values at east's times and altitudes
+    rng2 = np.random.default_rng(seed + 2000)
+    k = np.floor(east.t).astype(int)
+    c = settings.bins.c_matrix(east.alt_ft)
+    v = np.einsum("ij,ij->i", c, north.truth[k]) + rng2.normal(
+        0.0, np.sqrt(TRUE["r_alt"] + TRUE["alpha"] * east.d_nm))
+    u = east.y
+    speed, direction = speed_direction_from_uv(u, v)
+    m = len(u)
+    obs = WindObservations(east.t, east.aircraft, east.alt_ft, np.zeros(m), np.zeros(m), speed,
+                           direction, u, v, np.full(m, derived))
+    return TuneData(obs, east.d_nm), east, north
+
+
+def profile_rms(settings: WindSettings, data: TuneData, east: SimulatedReports,
+                north: SimulatedReports) -> float:
+    """RMS over all seconds and bins of the estimate against the true components."""
+    joint, params = run_filters(settings, data.obs, data.d_nm)
+    runs = WindFilterRun.channels_of(joint, params)
+    k = np.arange(len(east.truth))
+    err = [runs[0].states_at(k)[0] - east.truth, runs[1].states_at(k)[0] - north.truth]
+    return float(np.sqrt(np.mean(np.square(err))))

@@ -16,7 +16,7 @@ from core.wind import (
     with_kind_defaults,
 )
 from tests.conftest import SAMPLES
-from tests.core.wind.test_tuning import BINS_TOP, TRUE, _profile_rms, _simulated
+from tests.core.wind.simulation import BINS_TOP, TRUE, profile_rms, simulated_components
 
 
 def _kind(name: str) -> dict[str, float]:
@@ -47,10 +47,10 @@ def test_reported_defaults_are_near_the_true_noise_where_the_mode_s_ones_are_not
     choose the defaults), the reported kind's defaults give a profile within 1.2x of the
     filter given the true noise; Mode-S's do not."""
     for seed in (21, 22):
-        data, east, north = _simulated(seed)
+        data, east, north = simulated_components(seed, derived=False)
         base = {"top_ft": BINS_TOP, "variant": "components", "p0": 4.0}
-        true = _profile_rms(WindSettings(**base, **TRUE), data, east, north)
-        reported = _profile_rms(WindSettings(**base, **_kind("reported")), data, east, north)
-        derived = _profile_rms(WindSettings(**base, **_kind("derived")), data, east, north)
+        true = profile_rms(WindSettings(**base, **TRUE), data, east, north)
+        reported = profile_rms(WindSettings(**base, **_kind("reported")), data, east, north)
+        derived = profile_rms(WindSettings(**base, **_kind("derived")), data, east, north)
         assert reported < 1.2 * true, (seed, reported, true)
         assert derived > 1.2 * true, (seed, derived, true)
