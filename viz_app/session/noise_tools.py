@@ -85,6 +85,14 @@ def summary_of_snapshots(snapshots: list) -> dict[str, float | None]:
             "mass_std_kg": last.mass_std_kg, "eta": last.eta_mean, "eta_std": last.eta_std}
 
 
+def _spanning(a: float, b: float, points: int = SURFACE_POINTS + 2) -> np.ndarray:
+    """Log-spaced values over a and b with a factor √SURFACE_SPAN beyond each (a Q of 0 counts
+    as 1e-7, the fit's lower bound)."""
+    a, b = max(a, 1e-7), max(b, 1e-7)
+    lo, hi = min(a, b) / SURFACE_SPAN**0.5, max(a, b) * SURFACE_SPAN**0.5
+    return np.logspace(np.log10(lo), np.log10(hi), points)
+
+
 class NoiseDebugging:
     """The noise-model tools of one session (module docstring)."""
 
@@ -275,10 +283,17 @@ class NoiseDebugging:
                                         self.observations, self.d_nm)
             if live():
                 self.apply_wind(result.settings)
-            y_name = "alpha" if "alpha" in result.fitted else "q"
-            surf = likelihood_surface(data, result.settings, "r_alt", y_name=y_name,
-                                      points=SURFACE_POINTS, span=SURFACE_SPAN,
-                                      progress=surface_progress)
+            if result.objective == "held-out":  # R_alt × Q, over both the fit and the start
+                y_name = "q"
+                xs, ys = (_spanning(getattr(start, n), getattr(result.settings, n))
+                          for n in ("r_alt", "q"))
+                surf = likelihood_surface(data, result.settings, "r_alt", xs, "q", ys,
+                                          progress=surface_progress)
+            else:
+                y_name = "alpha" if "alpha" in result.fitted else "q"
+                surf = likelihood_surface(data, result.settings, "r_alt", y_name=y_name,
+                                          points=SURFACE_POINTS, span=SURFACE_SPAN,
+                                          progress=surface_progress)
         except Superseded:
             return
         except Exception as exc:  # one line in the tab, the server goes on
@@ -293,7 +308,8 @@ class NoiseDebugging:
         panel.show_surface(surface_figure(
             surf.x, surf.y, surf.log_lik, x_label=labels["r_alt"], y_label=labels[y_name],
             best=(chosen.r_alt, getattr(chosen, y_name)),
-            current=(start.r_alt, getattr(start, y_name))))
+            current=(start.r_alt, getattr(start, y_name)),
+            best_label="fit" if result.objective == "held-out" else "best"))
         values = ", ".join(f"{n} {getattr(chosen, n):.4g}" for n in result.fitted)
         check = f" {result.check.line()}." if result.check is not None else ""
         panel.tuning(None, f"**Tuned:** {values} (objective: {result.objective}); "

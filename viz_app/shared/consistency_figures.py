@@ -101,7 +101,8 @@ def consistency_markdown(est: Any, t_now: float | None = None) -> str:
 
 def surface_figure(x: np.ndarray, y: np.ndarray, loglik: np.ndarray, *, x_label: str,
                    y_label: str, best: tuple[float, float] | None = None,
-                   current: tuple[float, float] | None = None) -> go.Figure:
+                   current: tuple[float, float] | None = None,
+                   best_label: str = "best") -> go.Figure:
     """The log-likelihood over a grid of two settings (rows: y, columns: x), log-log axes.
 
     Shown relative to its maximum (0 at the best; −2 is about the edge of a 95 % region for
@@ -116,7 +117,7 @@ def surface_figure(x: np.ndarray, y: np.ndarray, loglik: np.ndarray, *, x_label:
         hovertemplate=f"{x_label} %{{x:.3g}}<br>{y_label} %{{y:.3g}}<br>Δ %{{z:.1f}}"
                       "<extra></extra>"))
     if best is not None:
-        fig.add_trace(go.Scatter(x=[best[0]], y=[best[1]], mode="markers", name="best",
+        fig.add_trace(go.Scatter(x=[best[0]], y=[best[1]], mode="markers", name=best_label,
                                  marker=dict(symbol="star", size=14, color="#d62728")))
     if current is not None:
         fig.add_trace(go.Scatter(x=[current[0]], y=[current[1]], mode="markers",

@@ -150,6 +150,10 @@ def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
             assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
             assert "left out of the profile" in nt.wind_panel.tune_status.content
             assert "objective: held-out" in nt.wind_panel.tune_status.content
+            # the NIS plot's x range is the data's minutes (uPlot's own ran to 8e7 after a fit)
+            x_min = nt.wind_panel.nis.data[0]
+            assert nt.wind_panel.nis.scales["x"]["range"] == (0.0, float(x_min[-1])) != (0, 0)
+            assert "fit" in {t.name for t in nt.wind_panel.surface.figure.data}
             assert not nt.wind_panel.tune.disabled
     finally:
         app.stop()

@@ -27,8 +27,10 @@ class WindConsistencyPanel:
             (up.Series(label="min"), up.Series(label="95 % low"), up.Series(label="95 % high"),
              up.Series(label="NIS/m")),
             title="NIS/m per second and its 95 % χ² band", aspect=1.4)
-        self.tune = gui.add_button("Tune from data", hint="Fit R_alt, α and Q by the innovation "
-                                   "log-likelihood of this file, then move the sliders there")
+        self.tune = gui.add_button("Tune from data", hint="Fit R_alt, α and Q to this file (Mode-S "
+                                   "winds: the leave-aircraft-out score; reported winds: the "
+                                   "likelihood); the sliders move there if the fit predicts "
+                                   "aircraft left out of the profile better")
         self.tune_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.tune_status = gui.add_markdown("")
         self.surface = gui.add_plotly(go.Figure(), aspect=1.2, config={"displayModeBar": False},
@@ -60,12 +62,16 @@ class WindConsistencyPanel:
                                         dash=(4.0, 4.0)))
                 self.nis.series = tuple(series)
                 self.nis.bands = (up.Band(series=(2, 1), fill=BAND),)
-                self.nis.scales = {"x": up.Scale(time=False), "y": up.Scale(distr=3)}
                 self.nis.axes = (up.Axis(label="minutes"),
                                  up.Axis(label="NIS / m (log)", size=55))
                 self.nis.legend = LEGEND
                 # the legend keys the series: a title that fits the panel
                 self.nis.title = "NIS/m per second, 5-min mean, 95 % χ² band"
+            # the x range from the data, not uPlot's own: after a fit, drawn while the progress
+            # bar and the surface came and went, uPlot's range ran to 8·10⁷ minutes (1366×768)
+            self.nis.scales = {"x": up.Scale(time=False, range=(0.0, max(float(data["min"][-1]),
+                                                                         1.0 / 60.0))),
+                               "y": up.Scale(distr=3)}
             cols = [data["min"], data["lower"], data["upper"]]
             cols += [data[n] for n in names] + [data[f"{n}_running"] for n in names]
             cols.append(np.ones_like(data["min"]))
@@ -90,3 +96,4 @@ class WindConsistencyPanel:
         with self._lock:
             self.surface.figure = fig
             self.surface.visible = True
+

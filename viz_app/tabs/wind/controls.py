@@ -1,8 +1,9 @@
 """The Wind tab's handles: α, Q, R_alt, the bin width, Reset, read into a ``WindSettings``.
 
-R_alt spans decades (0.01 … 10⁴ (m/s)², the command line's range): its box holds the exact
-value, the slider beside it moves it on a log scale (log₁₀ R_alt, a mark at each decade).
-α's slider steps in 10⁻⁵, so a fitted α such as 0.00084 shows as it is.
+R_alt and Q span decades (R_alt 0.01 … 10⁴ (m/s)², the command line's range; Q 10⁻⁷ … 0.1,
+where a Q fitted to Mode-S winds lies near 10⁻⁵): each has a box with the exact value and a
+slider under it that moves it on a log scale (log₁₀, a mark at each decade). α's slider steps
+in 10⁻⁵, so a fitted α such as 0.00084 shows as it is.
 """
 
 from __future__ import annotations
@@ -22,27 +23,59 @@ BIN_WIDTHS = ("250", "500", "1000")
 # R_alt = 0 can make S singular (core.limits): the box starts at 0.01; it ends where the
 # command line's range does
 R_ALT_MIN, R_ALT_MAX = 0.01, LIMITS["r_alt"].hi  # (m/s)²
-LOG_STEP = 0.01  # of the log₁₀ R_alt slider
+Q_LOG_MIN, Q_MAX = 1e-7, 0.1  # (m/s)²/s: the log slider's lower end (the box takes 0), the top
+LOG_STEP = 0.01  # of the log₁₀ sliders
 ALPHA_STEP = 1e-5  # (m/s)²/NM
-DECADES = tuple((float(e), f"{10.0 ** e:g}")
-                for e in range(round(math.log10(R_ALT_MIN)), round(math.log10(R_ALT_MAX)) + 1))
+
+
+@dataclass(frozen=True)
+class LogScale:
+    """A log₁₀ slider over [lo, hi] for a box that holds the exact value."""
+
+    lo: float
+    hi: float
+
+    @property
+    def range(self) -> tuple[float, float]:
+        return math.log10(self.lo), math.log10(self.hi)
+
+    @property
+    def marks(self) -> tuple[tuple[float, str], ...]:
+        """A mark at each decade."""
+        a, b = self.range
+        return tuple((float(e), f"{10.0 ** e:g}") for e in range(round(a), round(b) + 1))
+
+    def position(self, value: float) -> float:
+        """The slider's position for a value (clipped to its range)."""
+        a, b = self.range
+        return round(min(max(math.log10(max(value, self.lo)), a), b), 2)
+
+    @staticmethod
+    def value_at(position: float) -> float:
+        """The value a position stands for, to three significant digits."""
+        return float(f"{10.0 ** position:.3g}")
+
+
+R_ALT_SCALE = LogScale(R_ALT_MIN, R_ALT_MAX)
+Q_SCALE = LogScale(Q_LOG_MIN, Q_MAX)
+DECADES = R_ALT_SCALE.marks
 
 
 def log_position(r_alt: float) -> float:
     """The log slider's position for an R_alt (clipped to its range)."""
-    lo, hi = math.log10(R_ALT_MIN), math.log10(R_ALT_MAX)
-    return round(min(max(math.log10(max(r_alt, R_ALT_MIN)), lo), hi), 2)
+    return R_ALT_SCALE.position(r_alt)
 
 
 def r_alt_at(position: float) -> float:
     """The R_alt a log slider position stands for, to three significant digits."""
-    return float(f"{10.0 ** position:.3g}")
+    return LogScale.value_at(position)
 
 
 @dataclass
 class WindControls:
     alpha: viser.GuiSliderHandle[float]
-    q: viser.GuiSliderHandle[float]
+    q: viser.GuiNumberHandle[float]
+    q_log: viser.GuiSliderHandle[float]
     r_alt: viser.GuiNumberHandle[float]
     r_alt_log: viser.GuiSliderHandle[float]
     bin_ft: viser.GuiDropdownHandle[str]
@@ -54,13 +87,14 @@ class WindControls:
         return cls(
             alpha=gui.add_slider("α (per NM)", 0.0, 5.0, ALPHA_STEP, s.alpha,
                                  hint="(m/s)² added to R per NM from the own track, eq. 10"),
-            q=gui.add_slider("Q", 0.0, 0.1, 0.001, s.q,
+            q=gui.add_number("Q", s.q, min=0.0, max=Q_MAX, step=Q_LOG_MIN,
                              hint="(m/s)² added to P every second, eq. 12"),
+            q_log=gui.add_slider("log₁₀ Q", *Q_SCALE.range, LOG_STEP, Q_SCALE.position(s.q),
+                                 marks=Q_SCALE.marks, hint="Q on a log scale: one mark per decade"),
             r_alt=gui.add_number("R_alt", s.r_alt, min=R_ALT_MIN, max=R_ALT_MAX, step=R_ALT_MIN,
                                  hint="(m/s)² of a report on the own track, eq. 10"),
-            r_alt_log=gui.add_slider("log₁₀ R_alt", math.log10(R_ALT_MIN),
-                                     math.log10(R_ALT_MAX), LOG_STEP, log_position(s.r_alt),
-                                     marks=DECADES,
+            r_alt_log=gui.add_slider("log₁₀ R_alt", *R_ALT_SCALE.range, LOG_STEP,
+                                     log_position(s.r_alt), marks=DECADES,
                                      hint="R_alt on a log scale: one mark per decade"),
             bin_ft=gui.add_dropdown("Bin width (ft)", BIN_WIDTHS,
                                     initial_value=f"{s.bin_ft:.0f}"),
@@ -71,6 +105,11 @@ class WindControls:
     def inputs(self) -> tuple[Any, ...]:
         """The handles a settings object is read from."""
         return (self.alpha, self.q, self.r_alt, self.bin_ft)
+
+    def logs(self) -> dict[str, tuple[Any, Any, LogScale]]:
+        """Each log slider by name: (slider, its box, its scale)."""
+        return {"log₁₀ R_alt": (self.r_alt_log, self.r_alt, R_ALT_SCALE),
+                "log₁₀ Q": (self.q_log, self.q, Q_SCALE)}
 
     def read(self, current: WindSettings) -> WindSettings:
         """The handles' values over ``current``; ValueError when one is outside its control
@@ -86,15 +125,19 @@ class WindControls:
         """Put the handles to ``s`` (call inside :meth:`Guard.writing`)."""
         self.alpha.value, self.q.value, self.r_alt.value = s.alpha, s.q, s.r_alt
         self.r_alt_log.value = log_position(s.r_alt)
+        self.q_log.value = Q_SCALE.position(s.q)
         self.bin_ft.value = f"{s.bin_ft:.0f}"
 
-    def follow_box(self, r_alt: float) -> None:
-        """The log slider to an R_alt typed in the box; nothing when the slider already
-        stands for it (the change came from the slider: a later drag is not undone). Call
+    def follow_box(self, s: WindSettings) -> None:
+        """The log sliders to the values typed in their boxes; nothing where a slider already
+        stands for its value (the change came from it: a later drag is not undone). Call
         inside :meth:`Guard.writing`."""
-        if r_alt_at(float(self.r_alt_log.value)) != r_alt:
-            self.r_alt_log.value = log_position(r_alt)
+        for slider, box, scale in self.logs().values():
+            value = float(box.value)
+            if scale.value_at(float(slider.value)) != value:
+                slider.value = scale.position(value)
 
-    def follow_log(self) -> None:
-        """The box to the log slider's R_alt (call inside :meth:`Guard.writing`)."""
-        self.r_alt.value = r_alt_at(float(self.r_alt_log.value))
+    def follow_log(self, name: str) -> None:
+        """The box to its log slider's value (call inside :meth:`Guard.writing`)."""
+        slider, box, scale = self.logs()[name]
+        box.value = scale.value_at(float(slider.value))

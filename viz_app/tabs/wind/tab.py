@@ -9,6 +9,7 @@ changes coalesce. :attr:`WindTab.reruns` counts the filter runs (tests).
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 
@@ -41,7 +42,8 @@ class WindTab:
         c = self.controls
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))
-        c.r_alt_log.on_update(guard.callback(self.on_log_slider))
+        for name, (slider, _, _) in c.logs().items():
+            slider.on_update(guard.callback(functools.partial(self.on_log_slider, name)))
         c.reset.on_click(guard.callback(self.reset))
         self.panel.bin.on_update(guard.callback(self._on_bin))
         c.status.content = self.status()
@@ -70,17 +72,17 @@ class WindTab:
             new = self.guard.read_or_revert(self.controls, self.settings, "wind settings")
             self.apply(new)
 
-    def on_log_slider(self) -> None:
-        """The log₁₀ R_alt slider moved: R_alt's box to its value, then as any control."""
+    def on_log_slider(self, name: str = "log₁₀ R_alt") -> None:
+        """A log₁₀ slider moved: its box to its value, then as any control."""
         with self.guard.lock:
             try:
-                check_range("log₁₀ R_alt", self.controls.r_alt_log)
+                check_range(name, self.controls.logs()[name][0])
             except ValueError as exc:  # a forged value: put the slider back
                 with self.guard.writing():
                     self.controls.show(self.settings)
                 raise Refused(f"wind settings: {exc}") from None
             with self.guard.writing():
-                self.controls.follow_log()
+                self.controls.follow_log(name)
             self.on_control()
 
     def reset(self) -> None:
@@ -105,7 +107,7 @@ class WindTab:
                 raise
             if self.estimate is not None:
                 with self.guard.writing():
-                    self.controls.follow_box(new.r_alt)  # the slider follows a typed R_alt
+                    self.controls.follow_box(new)  # the log sliders follow typed values
                     if new.bin_ft != old.bin_ft:  # the bin choices of Fig. 12 first
                         self.panel.set_estimate(self.estimate)
                     self.on_change()

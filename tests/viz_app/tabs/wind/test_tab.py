@@ -67,7 +67,8 @@ def test_one_wind_rerun_per_user_action(schiphol_app: App) -> None:
 
 def test_r_alt_over_its_decades_and_a_fitted_alpha_as_it_is(schiphol_app: App) -> None:
     """R_alt's log slider reaches the command line's range and moves the exact box with it;
-    a typed R_alt moves the slider; α keeps five decimals (a fitted 0.00084 is not 0.00)."""
+    a typed R_alt moves the slider; α keeps five decimals (a fitted 0.00084 is not 0.00), Q
+    seven (a Q fitted to Mode-S winds, 1.5e-5, is not 0.000)."""
     with tab(schiphol_app) as s:
         w, c = s.wind, s.wind.controls
         c.r_alt_log.value = 3.5  # 10^3.5
@@ -81,6 +82,12 @@ def test_r_alt_over_its_decades_and_a_fitted_alpha_as_it_is(schiphol_app: App) -
         assert w.settings.r_alt == 0.01
         c.alpha.value = 0.00084
         assert w.settings.alpha == 0.00084 and c.alpha.step <= 1e-5
+        c.q.value = 1.52e-5  # typed: exact in the box, the log slider follows
+        assert w.settings.q == 1.52e-5 and c.q.step <= 1e-7 and c.q_log.value == -4.82
+        c.q_log.value = -5.0  # dragged: the box follows
+        assert w.settings.q == c.q.value == 1e-5
+        c.q.value = 0.0  # no drift at all: the box takes it, the slider rests at its end
+        assert w.settings.q == 0.0 and c.q_log.value == c.q_log.min == -7.0
         n = w.reruns
         c.r_alt_log.value = 1.0  # one move of the slider: one rerun
         assert w.reruns == n + 1 and w.settings.r_alt == 10.0
