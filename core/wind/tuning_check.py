@@ -24,7 +24,9 @@ here
    result says so and keeps the given settings.
 
 A file with fewer than :data:`MIN_AIRCRAFT` aircraft with winds cannot spare any: the fit is
-the likelihood's, made on all of them, and the result says it was not checked.
+the likelihood's, made on all of them. For reported winds it is applied and the result says it
+was not checked; for Mode-S-derived winds, where the likelihood is known to mislead, it is not
+applied (a single climb's own winds: R_alt fell to its bound, 0.01).
 """
 
 from __future__ import annotations
@@ -140,13 +142,19 @@ def checked_tuning(flight: Flight, start: WindSettings, own: OwnTrack | None = N
     if not result.ok:
         return replace(result, settings=start)
     n_aircraft = len(set(obs.icao24))
-    if n_aircraft < MIN_AIRCRAFT:
-        return replace(result, message=f"{result.message}; not checked on held-out aircraft "
-                                       f"(the file has {n_aircraft} with winds)")
-    check = held_out_check(flight, start, result.settings, obs, own)
+    check = (held_out_check(flight, start, result.settings, obs, own)
+             if n_aircraft >= MIN_AIRCRAFT else None)
     if check is None:
+        why = (f"the file has {n_aircraft} aircraft with winds, {MIN_AIRCRAFT} needed"
+               if n_aircraft < MIN_AIRCRAFT else "none has a report in the area")
+        if report_kind(obs) == "derived":  # the likelihood misleads on these: not unchecked
+            return replace(result, settings=start, ok=False,
+                           message=f"not applied: a fit to Mode-S-derived winds is applied only "
+                                   f"when it predicts aircraft left out of the profile better, "
+                                   f"and it cannot be checked here ({why}): keeping the given "
+                                   f"settings")
         return replace(result, message=f"{result.message}; not checked on held-out aircraft "
-                                       f"(none has a report in the area)")
+                                       f"({why})")
     result = replace(result, check=check)
     if not check.better:
         return replace(result, settings=start, ok=False,

@@ -5,14 +5,18 @@ profile worse than the given settings is reported and not applied."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from core import load_flight
 from core.flight import Flight
 from core.wind.estimate import WindSettings
-from core.wind.observations import WindObservations, speed_direction_from_uv
+from core.wind.observations import WindObservations, speed_direction_from_uv, wind_observations
 from core.wind.tuning import TuneData, tune_wind, with_bias
 from core.wind.tuning_check import FIT_EVALUATIONS, checked_tuning, folds
+from tests.conftest import SAMPLES
 from tests.core.wind.simulation import simulate_reports
 
 BINS_TOP = 5000.0
@@ -74,3 +78,19 @@ def test_a_fit_that_predicts_unseen_aircraft_worse_is_not_applied(
     assert "worse than the given settings" in white.message
     assert check.fitted["r_alt"] < start.r_alt / 4  # the fit itself moved far
     assert set(check.baselines) == {"power law", "persistence", "bin mean 10 min"}
+
+
+def test_an_unchecked_fit_to_mode_s_winds_is_not_applied() -> None:
+    """One climb's own Mode-S-derived winds: too few aircraft to leave some out, so the
+    likelihood's fit (which takes R_alt to its bound there) is reported, not applied; the same
+    reports marked as reported winds get the fit, said to be unchecked."""
+    flight = load_flight(SAMPLES / "climb_qar_a320.csv")
+    obs = wind_observations(flight)
+    start = WindSettings()
+    derived = checked_tuning(flight, start, observations=obs)
+    assert not derived.ok and derived.settings == start and derived.check is None
+    assert "cannot be checked here" in derived.message and "1 aircraft" in derived.message
+    reported = checked_tuning(flight, start, observations=dataclasses.replace(
+        obs, derived=np.zeros(len(obs), dtype=bool)))
+    assert reported.ok and reported.settings != start
+    assert "not checked on held-out aircraft" in reported.message
