@@ -123,9 +123,14 @@ Then
 
 so NIS/m averages 1, and NIS lies inside its two-sided 95 % χ² band in 95 % of the seconds.
 The sum of the innovations' log densities is the likelihood of the noise settings, what
-"Tune from data" maximises:
+"Tune from data" maximises for reported (AMDAR-style) winds:
 
 {LOGLIK}
+
+It counts each report's error as new. A Mode-S-derived wind's error (the aircraft's heading
+and airspeed offsets) lasts for its whole track, and there the likelihood prefers a profile
+that chases every aircraft. For those winds "Tune from data" minimises instead the error of
+predicting aircraft left out of the profile.
 
 {_wind_numbers(est, t_now)}
 
