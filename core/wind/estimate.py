@@ -340,6 +340,12 @@ def run_filters(settings: WindSettings, obs: WindObservations, d: NDArray[np.flo
     return joint, params
 
 
+def default_settings(observations: WindObservations) -> WindSettings:
+    """The settings of a run given none: R_alt, α, Q and the direction scale of the reports'
+    kind (:mod:`core.wind.defaults`), the rest :class:`WindSettings`' own."""
+    return with_kind_defaults(WindSettings(), observations)
+
+
 def estimate_wind(flight: Flight, settings: WindSettings | None = None,
                   own: OwnTrack | None = None,
                   observations: WindObservations | None = None,
@@ -352,7 +358,7 @@ def estimate_wind(flight: Flight, settings: WindSettings | None = None,
     """
     if settings is None:
         observations = observations if observations is not None else wind_observations(flight)
-        settings = with_kind_defaults(WindSettings(), observations)
+        settings = default_settings(observations)
     own = own or ground_station(flight)
     obs, d, unused = select_observations(flight, settings, own, observations, d_nm)
     joint, params = run_filters(settings, obs, d)

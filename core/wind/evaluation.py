@@ -24,8 +24,7 @@ from numpy.typing import NDArray
 
 from core.flight import Flight
 from core.vectors import speed_direction_from_uv, uv_from_speed_direction, wrap_deg
-from core.wind.defaults import with_kind_defaults
-from core.wind.estimate import WindSettings, estimate_wind, initial_state
+from core.wind.estimate import WindSettings, default_settings, estimate_wind, initial_state
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack, ground_station
 from core.wind.tuning import TuneData
@@ -90,7 +89,7 @@ def holdout(flight: Flight, settings: WindSettings | None = None, fraction: floa
     """
     obs = observations if observations is not None else wind_observations(flight)
     if settings is None:
-        settings = with_kind_defaults(WindSettings(), obs)
+        settings = default_settings(obs)
     aircraft = np.array(sorted(set(obs.icao24)), dtype=object)
     if len(aircraft) < 2:
         raise ValueError(f"leave-aircraft-out scoring needs at least 2 aircraft with winds, "
@@ -204,7 +203,7 @@ def score(flight: Flight, settings: WindSettings | None = None, share: float = 0
     """
     obs = observations if observations is not None else wind_observations(flight)
     if settings is None:
-        settings = with_kind_defaults(WindSettings(), obs)
+        settings = default_settings(obs)
     results, skipped = [], []
     seeds = tuple(range(seed, seed + splits))
     for i, s in enumerate(seeds):

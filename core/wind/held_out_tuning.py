@@ -68,6 +68,7 @@ def aircraft_groups(obs: WindObservations, k: int, seed: int) -> list[set[str]]:
 @dataclass(frozen=True)
 class _Fold:
     train: WindObservations
+    train_d_nm: NDArray[np.float64]  # the training reports' distance to the own track
     aircraft: NDArray[np.object_]  # icao24 of the left-out reports the fold predicts
     t: NDArray[np.float64]
     alt_ft: NDArray[np.float64]
@@ -100,7 +101,7 @@ class LeaveOutScore:
             test = out & inside & (obs.t - t_first >= 1.0)
             if not test.any() or out.all():
                 continue
-            self.folds.append(_Fold(obs.subset(~out), obs.icao24[test], obs.t[test],
+            self.folds.append(_Fold(obs.subset(~out), d[~out], obs.icao24[test], obs.t[test],
                                     obs.alt_ft[test], d[test], obs.u_ms[test], obs.v_ms[test]))
         self.runs = 0
 
@@ -108,17 +109,14 @@ class LeaveOutScore:
     def n_reports(self) -> int:
         return sum(len(f.t) for f in self.folds)
 
-    def names(self) -> list[str]:
-        """The settings step 1 moves."""
-        return ["r_alt"]
-
     def predict(self, settings: WindSettings) -> Prediction:
         """Each fold's left-out reports predicted by the others' profile of the second before."""
         sq, ratio, n = 0.0, 0.0, 0
         for fold in self.folds:
             self.runs += 1
             try:
-                est = estimate_wind(self.flight, settings, self.own, observations=fold.train)
+                est = estimate_wind(self.flight, settings, self.own, observations=fold.train,
+                                    d_nm=fold.train_d_nm)
             except ValueError:  # no training report in the area: this fold predicts nothing
                 continue
             keep = fold.t - est.t0 >= 1.0
@@ -157,20 +155,17 @@ def fit_score(score: LeaveOutScore, start: WindSettings, progress: Progress | No
     from scipy.optimize import minimize  # only here: a third of a second of every start
 
     clock = time.perf_counter()
-    names = score.names()
     fitted = ("r_alt", "alpha", "q")
     if len(score.folds) < 2:
         return ScoreFit(start, fitted, math.nan, math.nan, 1.0, 0, 0.0, False,
                         "too few aircraft with reports in the area to leave some out: keeping "
                         "the given settings")
-    lo, hi = np.log10([SEARCH_R_ALT[0]]), np.log10([SEARCH_R_ALT[1]])
-    z0 = np.clip(np.log10([max(getattr(start, n), 1e-300) for n in names]), lo, hi)
+    lo, hi = np.log10(SEARCH_R_ALT)
+    z0 = float(np.clip(np.log10(start.r_alt), lo, hi))  # step 1 moves log10 R_alt alone
     calls = [0]
 
     def settings_at(z: NDArray[np.float64]) -> WindSettings:
-        values: dict[str, Any] = {n: float(10.0 ** v)
-                                  for n, v in zip(names, np.clip(z, lo, hi), strict=True)}
-        return replace(start, **values)
+        return replace(start, r_alt=float(10.0 ** np.clip(z[0], lo, hi)))
 
     def objective(z: NDArray[np.float64]) -> float:
         calls[0] += 1
@@ -179,17 +174,14 @@ def fit_score(score: LeaveOutScore, start: WindSettings, progress: Progress | No
         f = score(settings_at(z))
         return f if math.isfinite(f) else 1e9
 
-    f0 = objective(z0)
+    f0 = objective(np.array([z0]))
     if not math.isfinite(f0) or f0 >= 1e9:
         return ScoreFit(start, fitted, math.nan, math.nan, 1.0, score.runs,
                         time.perf_counter() - clock, False,
                         "no left-out report could be predicted: keeping the given settings")
-    steps = [FIRST_STEP if z0[i] + FIRST_STEP <= hi[i] else -FIRST_STEP
-             for i in range(len(names))]
-    simplex = np.vstack([z0, *(z0 + steps[i] * np.eye(len(names))[i]
-                               for i in range(len(names)))])
-    res = minimize(objective, z0, method="Nelder-Mead",
-                   options={"maxfev": max_runs - 2, "initial_simplex": simplex,
+    step = FIRST_STEP if z0 + FIRST_STEP <= hi else -FIRST_STEP
+    res = minimize(objective, np.array([z0]), method="Nelder-Mead",
+                   options={"maxfev": max_runs - 2, "initial_simplex": [[z0], [z0 + step]],
                             "xatol": 0.02, "fatol": 1e-3})
     best = settings_at(res.x)
     scale = score.predict(best).spread

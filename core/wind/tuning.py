@@ -61,8 +61,8 @@ UNITS = {"r_alt": "(m/s)²", "q": "(m/s)²/s", "alpha": "(m/s)²/NM", "direction
 # leave-aircraft-out score (core.wind.held_out_tuning); "auto" chooses by the kind of report
 OBJECTIVES = ("likelihood", "held-out")
 METHODS = {"likelihood": "L-BFGS-B on log10 of each setting, innovation log-likelihood",
-           "held-out": "Nelder-Mead on log10 Q, leave-aircraft-out vector RMS, then all "
-                       "variances scaled to the left-out errors"}
+           "held-out": "Nelder-Mead on log10 R_alt (Q, alpha fixed), leave-aircraft-out vector "
+                       "RMS, then all variances scaled to the left-out errors"}
 MIN_REPORTS = 60
 MIN_SECONDS = 30
 MIN_DISTANCE_SPREAD_NM = 2.0
@@ -94,6 +94,11 @@ class TuneData:
     @property
     def n_seconds(self) -> int:
         return len(np.unique(np.floor(self.obs.t)))
+
+    @property
+    def too_few(self) -> bool:
+        """Fewer than :data:`MIN_REPORTS` reports or :data:`MIN_SECONDS` seconds with data."""
+        return len(self.obs) < MIN_REPORTS or self.n_seconds < MIN_SECONDS
 
     def log_likelihood(self, settings: WindSettings) -> float:
         """Σ log N(e; 0, S) of both filters under ``settings`` (same bins and area)."""
@@ -157,7 +162,7 @@ class TuneResult:
 
     def what(self) -> str:
         """What the fit changed, one clause (for the CLI and the tab)."""
-        if self.objective == OBJECTIVES[1]:
+        if self.objective == "held-out":
             return f"{self.message} ({self.n_evaluations} filter runs, {self.seconds:.1f} s)"
         return (f"log-likelihood {self.start_log_likelihood:.1f} -> {self.log_likelihood:.1f} "
                 f"({self.n_evaluations} filter runs, {self.seconds:.1f} s; {self.message})")
@@ -205,7 +210,7 @@ def tune_wind(data: TuneData, start: WindSettings, progress: Progress | None = N
     clock = time.perf_counter()
     names = data.parameters(start)
     m, k = len(data.obs), data.n_seconds
-    if m < MIN_REPORTS or k < MIN_SECONDS:
+    if data.too_few:
         ll = data.log_likelihood(start) if m else math.nan
         return TuneResult(start, start, tuple(names), False,
                           f"too few reports to tune ({m} reports in {k} s within the profile's "

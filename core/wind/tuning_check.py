@@ -44,8 +44,6 @@ from core.wind.own_track import OwnTrack
 from core.wind.tuning import (
     BOUNDS,
     MAX_EVALUATIONS,
-    MIN_REPORTS,
-    MIN_SECONDS,
     OBJECTIVES,
     HeldOutCheck,
     Progress,
@@ -110,18 +108,26 @@ def choose_objective(objective: str, obs: WindObservations) -> str:
     return "held-out" if report_kind(obs) == "derived" and enough else "likelihood"
 
 
-def fit_held_out(flight: Flight, start: WindSettings, obs: WindObservations,
+def fit_held_out(flight: Flight, start: WindSettings, obs: WindObservations, data: TuneData,
                  own: OwnTrack | None, progress: Progress | None) -> TuneResult:
-    """The leave-aircraft-out fit (:mod:`core.wind.held_out_tuning`) as a :class:`TuneResult`
-    (the log-likelihoods beside it are of the paper's model, for reference)."""
+    """The leave-aircraft-out fit (:mod:`core.wind.held_out_tuning`) on the file's reports
+    ``obs`` as a :class:`TuneResult`; ``data``: those in the area, for the log-likelihoods
+    beside it (of the paper's model, for reference)."""
     fit = fit_score(LeaveOutScore(flight, obs, start, own), start, progress)
     try:
-        data = TuneData.from_flight(flight, start, own, obs)
         ll0, ll = data.log_likelihood(start), data.log_likelihood(fit.settings)
     except ValueError:
         ll0 = ll = math.nan
     return TuneResult(fit.settings, start, fit.names, fit.ok, fit.message, ll, ll0, fit.runs,
                       fit.seconds, objective="held-out")
+
+
+def _not_applied(result: TuneResult, start: WindSettings, why: str) -> TuneResult:
+    """A fit to Mode-S-derived winds that cannot be checked on aircraft left out."""
+    return replace(result, settings=start, ok=False,
+                   message=f"not applied: a fit to Mode-S-derived winds is applied only when it "
+                           f"predicts aircraft left out of the profile better, and it cannot be "
+                           f"checked here ({why}): keeping the given settings")
 
 
 def checked_tuning(flight: Flight, start: WindSettings, own: OwnTrack | None = None,
@@ -131,28 +137,28 @@ def checked_tuning(flight: Flight, start: WindSettings, own: OwnTrack | None = N
     """The fit of the module docstring (``bias=False``: the white-noise likelihood alone;
     ``objective``: see :func:`choose_objective`)."""
     obs = observations if observations is not None else wind_observations(flight)
-    data = TuneData.from_flight(flight, start, own, obs)
-    enough = len(data.obs) >= MIN_REPORTS and data.n_seconds >= MIN_SECONDS
-    if choose_objective(objective, obs) == "held-out" and enough:
-        result = fit_held_out(flight, start, obs, own, progress)
+    chosen = choose_objective(objective, obs)
+    data = TuneData.from_flight(flight, start, own, obs)  # the area: the same for every fit
+    n_aircraft = len(set(obs.icao24))
+    derived = report_kind(obs) == "derived"
+    few = f"the file has {n_aircraft} aircraft with winds, {MIN_AIRCRAFT} needed"
+    if derived and n_aircraft < MIN_AIRCRAFT and not data.too_few:  # no fit could be applied
+        ll = data.log_likelihood(start)
+        unfitted = TuneResult(start, start, tuple(data.parameters(start)), False, "", ll, ll, 1,
+                              0.0)
+        return _not_applied(unfitted, start, few)
+    if chosen == "held-out" and not data.too_few:
+        result = fit_held_out(flight, start, obs, data, own, progress)
     else:  # (too few reports: the likelihood's fit says so in its words)
-        begin = with_bias(start) if bias else start
-        result = tune_wind(TuneData.from_flight(flight, begin, own, obs), begin, progress,
-                           FIT_EVALUATIONS)
+        result = tune_wind(data, with_bias(start) if bias else start, progress, FIT_EVALUATIONS)
     if not result.ok:
         return replace(result, settings=start)
-    n_aircraft = len(set(obs.icao24))
     check = (held_out_check(flight, start, result.settings, obs, own)
              if n_aircraft >= MIN_AIRCRAFT else None)
     if check is None:
-        why = (f"the file has {n_aircraft} aircraft with winds, {MIN_AIRCRAFT} needed"
-               if n_aircraft < MIN_AIRCRAFT else "none has a report in the area")
-        if report_kind(obs) == "derived":  # the likelihood misleads on these: not unchecked
-            return replace(result, settings=start, ok=False,
-                           message=f"not applied: a fit to Mode-S-derived winds is applied only "
-                                   f"when it predicts aircraft left out of the profile better, "
-                                   f"and it cannot be checked here ({why}): keeping the given "
-                                   f"settings")
+        why = few if n_aircraft < MIN_AIRCRAFT else "none has a report in the area"
+        if derived:  # the likelihood misleads on these: not unchecked
+            return _not_applied(result, start, why)
         return replace(result, message=f"{result.message}; not checked on held-out aircraft "
                                        f"({why})")
     result = replace(result, check=check)

@@ -18,10 +18,10 @@ from core.wind import (
     WindObservations,
     WindSettings,
     WindTruthTable,
+    default_settings,
     defaults_for,
     truth_beside,
     wind_observations,
-    with_kind_defaults,
 )
 from viz_app.scene.runway import Runway, estimate_runways
 from viz_app.scene.traffic import Traffic
@@ -76,7 +76,7 @@ class AppData:
     @property
     def wind_defaults(self) -> WindSettings:
         """The wind settings a tab starts with: R_alt, α, Q of the file's kind of report."""
-        return with_kind_defaults(WindSettings(), self.observations)
+        return default_settings(self.observations)
 
     @property
     def wind_kind(self) -> KindDefaults:
