@@ -11,9 +11,10 @@ callbacks given at construction (``apply_wind`` moves the wind sliders).
 - Tune from data: ``core.wind.checked_tuning`` (for Mode-S-derived winds the
   leave-aircraft-out score minimised, for reported winds the innovation log-likelihood with a
   per-aircraft bias; applied only when it predicts the aircraft left out of the profile better
-  than the current settings), then ``likelihood_surface`` on a
-  :data:`SURFACE_POINTS`² grid around the result (R_alt × α, or R_alt × Q when α is not
-  fitted); progress shows in the Wind tab, the page stays live.
+  than the current settings), then ``likelihood_surface``: for a leave-aircraft-out fit over
+  R_alt × Q spanning the fit and the settings before it, else on a :data:`SURFACE_POINTS`²
+  grid around the result (R_alt × α, or R_alt × Q when α is not fitted); progress shows in the
+  Wind tab, the page stays live.
 - Evidence of n1–n4: after each particle-filter run the three other models are run on the same
   seed and segment (the run's own numbers are read from its snapshots, not run again); with the
   noise model "evidence" the four run first and the best one's snapshots are played.
@@ -43,6 +44,7 @@ from core.mass import (
     run_prepared,
 )
 from core.wind import (
+    BOUNDS,
     OwnTrack,
     TuneData,
     TuneResult,
@@ -87,8 +89,8 @@ def summary_of_snapshots(snapshots: list) -> dict[str, float | None]:
 
 def _spanning(a: float, b: float, points: int = SURFACE_POINTS + 2) -> np.ndarray:
     """Log-spaced values over a and b with a factor √SURFACE_SPAN beyond each (a Q of 0 counts
-    as 1e-7, the fit's lower bound)."""
-    a, b = max(a, 1e-7), max(b, 1e-7)
+    as the fit's lower bound of Q)."""
+    a, b = max(a, BOUNDS["q"][0]), max(b, BOUNDS["q"][0])
     lo, hi = min(a, b) / SURFACE_SPAN**0.5, max(a, b) * SURFACE_SPAN**0.5
     return np.logspace(np.log10(lo), np.log10(hi), points)
 

@@ -96,4 +96,3 @@ class WindConsistencyPanel:
         with self._lock:
             self.surface.figure = fig
             self.surface.visible = True
-

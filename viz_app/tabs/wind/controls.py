@@ -58,17 +58,6 @@ class LogScale:
 
 R_ALT_SCALE = LogScale(R_ALT_MIN, R_ALT_MAX)
 Q_SCALE = LogScale(Q_LOG_MIN, Q_MAX)
-DECADES = R_ALT_SCALE.marks
-
-
-def log_position(r_alt: float) -> float:
-    """The log slider's position for an R_alt (clipped to its range)."""
-    return R_ALT_SCALE.position(r_alt)
-
-
-def r_alt_at(position: float) -> float:
-    """The R_alt a log slider position stands for, to three significant digits."""
-    return LogScale.value_at(position)
 
 
 @dataclass
@@ -94,7 +83,7 @@ class WindControls:
             r_alt=gui.add_number("R_alt", s.r_alt, min=R_ALT_MIN, max=R_ALT_MAX, step=R_ALT_MIN,
                                  hint="(m/s)² of a report on the own track, eq. 10"),
             r_alt_log=gui.add_slider("log₁₀ R_alt", *R_ALT_SCALE.range, LOG_STEP,
-                                     log_position(s.r_alt), marks=DECADES,
+                                     R_ALT_SCALE.position(s.r_alt), marks=R_ALT_SCALE.marks,
                                      hint="R_alt on a log scale: one mark per decade"),
             bin_ft=gui.add_dropdown("Bin width (ft)", BIN_WIDTHS,
                                     initial_value=f"{s.bin_ft:.0f}"),
@@ -106,10 +95,10 @@ class WindControls:
         """The handles a settings object is read from."""
         return (self.alpha, self.q, self.r_alt, self.bin_ft)
 
-    def logs(self) -> dict[str, tuple[Any, Any, LogScale]]:
-        """Each log slider by name: (slider, its box, its scale)."""
-        return {"log₁₀ R_alt": (self.r_alt_log, self.r_alt, R_ALT_SCALE),
-                "log₁₀ Q": (self.q_log, self.q, Q_SCALE)}
+    def logs(self) -> dict[str, tuple[Any, Any, LogScale, str]]:
+        """Each log slider by name: (slider, its box, its scale, its setting)."""
+        return {"log₁₀ R_alt": (self.r_alt_log, self.r_alt, R_ALT_SCALE, "r_alt"),
+                "log₁₀ Q": (self.q_log, self.q, Q_SCALE, "q")}
 
     def read(self, current: WindSettings) -> WindSettings:
         """The handles' values over ``current``; ValueError when one is outside its control
@@ -124,20 +113,20 @@ class WindControls:
     def show(self, s: WindSettings) -> None:
         """Put the handles to ``s`` (call inside :meth:`Guard.writing`)."""
         self.alpha.value, self.q.value, self.r_alt.value = s.alpha, s.q, s.r_alt
-        self.r_alt_log.value = log_position(s.r_alt)
-        self.q_log.value = Q_SCALE.position(s.q)
+        for slider, _, scale, name in self.logs().values():
+            slider.value = scale.position(getattr(s, name))
         self.bin_ft.value = f"{s.bin_ft:.0f}"
 
     def follow_box(self, s: WindSettings) -> None:
-        """The log sliders to the values typed in their boxes; nothing where a slider already
-        stands for its value (the change came from it: a later drag is not undone). Call
-        inside :meth:`Guard.writing`."""
-        for slider, box, scale in self.logs().values():
-            value = float(box.value)
+        """The log sliders to the values ``s`` has (typed in their boxes); nothing where a
+        slider already stands for its value (the change came from it: a later drag is not
+        undone). Call inside :meth:`Guard.writing`."""
+        for slider, _, scale, name in self.logs().values():
+            value = float(getattr(s, name))
             if scale.value_at(float(slider.value)) != value:
                 slider.value = scale.position(value)
 
     def follow_log(self, name: str) -> None:
         """The box to its log slider's value (call inside :meth:`Guard.writing`)."""
-        slider, box, scale = self.logs()[name]
+        slider, box, scale, _ = self.logs()[name]
         box.value = scale.value_at(float(slider.value))

@@ -42,7 +42,7 @@ class WindTab:
         c = self.controls
         for h in c.inputs:
             h.on_update(guard.callback(self.on_control))
-        for name, (slider, _, _) in c.logs().items():
+        for name, (slider, *_) in c.logs().items():
             slider.on_update(guard.callback(functools.partial(self.on_log_slider, name)))
         c.reset.on_click(guard.callback(self.reset))
         self.panel.bin.on_update(guard.callback(self._on_bin))
@@ -72,7 +72,7 @@ class WindTab:
             new = self.guard.read_or_revert(self.controls, self.settings, "wind settings")
             self.apply(new)
 
-    def on_log_slider(self, name: str = "log₁₀ R_alt") -> None:
+    def on_log_slider(self, name: str) -> None:
         """A log₁₀ slider moved: its box to its value, then as any control."""
         with self.guard.lock:
             try:
