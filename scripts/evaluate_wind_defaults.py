@@ -25,7 +25,6 @@ from core.wind import (
     WindSettings,
     estimate_wind,
     truth_beside,
-    uv_from_speed_direction,
     wind_observations,
 )
 from tests.core.wind.simulation import BINS_TOP, TRUE, profile_rms, simulated_components
@@ -33,11 +32,6 @@ from tests.core.wind.simulation import BINS_TOP, TRUE, profile_rms, simulated_co
 CHOSEN_ON = 3
 SEEDS = range(1, 7)
 NOISES = ((2.0, 5.0), (1.5, 4.0))  # speed m/s, direction deg per report
-
-
-def _kind(name: str) -> dict[str, float]:
-    d = NOISE_DEFAULTS[name]
-    return {"r_alt": d.r_alt, "alpha": d.alpha, "q": d.q}
 
 
 def tma_rms(path: Path, settings: WindSettings) -> float:
@@ -52,12 +46,11 @@ def tma_rms(path: Path, settings: WindSettings) -> float:
     t, h = o.t[late], o.alt_ft[late]
     u, v, _, _ = est.vector_at(t - 1.0, h)
     row = np.clip(np.searchsorted(truth.t, t, side="right") - 1, 0, len(truth.t) - 1)
-    tu, tv = np.empty(len(t)), np.empty(len(t))
-    for i in np.unique(row):
+    err = np.empty(len(t))
+    for i in np.unique(row):  # the reports of each truth row, at that row's time
         sel = row == i
-        su, sv = uv_from_speed_direction(truth.speed_ms[i], truth.direction_deg[i])
-        tu[sel], tv[sel] = np.interp(h[sel], truth.alt_ft, su), np.interp(h[sel], truth.alt_ft, sv)
-    return float(np.sqrt(np.mean((u - tu) ** 2 + (v - tv) ** 2)))
+        err[sel] = truth.vector_error(float(truth.t[i]), h[sel], u[sel], v[sel])
+    return float(np.sqrt(np.mean(err**2)))
 
 
 def main() -> None:
@@ -72,14 +65,15 @@ def main() -> None:
                 write_tma(path, seed=seed, wind_noise=(speed, direction))
                 ref = tma_rms(path, WindSettings(**true))
                 for name in ("reported", "derived"):
-                    ratio = tma_rms(path, WindSettings(**_kind(name))) / ref
+                    ratio = tma_rms(path, WindSettings(**NOISE_DEFAULTS[name].settings())) / ref
                     rows.setdefault(f"tma {speed} m/s {direction}° {name}", []).append(ratio)
     for seed in range(1, 2 * len(SEEDS)):
         data, east, north = simulated_components(seed)
         ref = profile_rms(WindSettings(top_ft=BINS_TOP, variant="components", p0=4.0, **TRUE),
                            data, east, north)
         for name in ("reported", "derived"):
-            s = WindSettings(top_ft=BINS_TOP, variant="components", p0=4.0, **_kind(name))
+            s = WindSettings(top_ft=BINS_TOP, variant="components", p0=4.0,
+                             **NOISE_DEFAULTS[name].settings())
             rows.setdefault(f"model sims {name}", []).append(profile_rms(s, data, east, north)
                                                              / ref)
     print(f"profile RMS / the true-noise filter's (chosen on seeds 1-{CHOSEN_ON}; "

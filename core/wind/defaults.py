@@ -55,6 +55,10 @@ class KindDefaults:
                 f"(m/s)²/NM, Q {self.q:g} (m/s)²/s, direction scale {self.direction_scale:g} "
                 f"({self.source})")
 
+    def settings(self) -> dict[str, float]:
+        """R_alt, α, Q and the direction scale by their :class:`WindSettings` names."""
+        return {name: getattr(self, name) for name in NOISE_FIELDS}
+
     def to_json(self) -> dict[str, object]:
         return {"kind": self.kind, "r_alt": self.r_alt, "alpha": self.alpha, "q": self.q,
                 "direction_scale": self.direction_scale, "source": self.source}
@@ -83,6 +87,5 @@ def defaults_for(obs: WindObservations) -> KindDefaults:
 def with_kind_defaults(settings: Settings, obs: WindObservations,
                        given: frozenset[str] = frozenset()) -> Settings:
     """``settings`` with R_alt, α and Q of the reports' kind, except those named in ``given``."""
-    d = defaults_for(obs)
-    return replace(settings, **{name: getattr(d, name) for name in NOISE_FIELDS
+    return replace(settings, **{name: v for name, v in defaults_for(obs).settings().items()
                                 if name not in given})

@@ -19,11 +19,6 @@ from tests.conftest import SAMPLES
 from tests.core.wind.simulation import BINS_TOP, TRUE, profile_rms, simulated_components
 
 
-def _kind(name: str) -> dict[str, float]:
-    d = NOISE_DEFAULTS[name]
-    return {"r_alt": d.r_alt, "alpha": d.alpha, "q": d.q}
-
-
 def test_the_kind_is_the_reports_majority_and_given_settings_stay():
     obs = wind_observations(load_flight(SAMPLES / "sample.csv"))
     assert report_kind(obs) == "reported"
@@ -50,7 +45,9 @@ def test_reported_defaults_are_near_the_true_noise_where_the_mode_s_ones_are_not
         data, east, north = simulated_components(seed, derived=False)
         base = {"top_ft": BINS_TOP, "variant": "components", "p0": 4.0}
         true = profile_rms(WindSettings(**base, **TRUE), data, east, north)
-        reported = profile_rms(WindSettings(**base, **_kind("reported")), data, east, north)
-        derived = profile_rms(WindSettings(**base, **_kind("derived")), data, east, north)
+        reported = profile_rms(WindSettings(**base, **NOISE_DEFAULTS["reported"].settings()),
+                               data, east, north)
+        derived = profile_rms(WindSettings(**base, **NOISE_DEFAULTS["derived"].settings()),
+                              data, east, north)
         assert reported < 1.2 * true, (seed, reported, true)
         assert derived > 1.2 * true, (seed, derived, true)
