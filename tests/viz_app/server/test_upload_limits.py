@@ -275,6 +275,7 @@ def test_a_typed_value_outside_its_range_is_refused_without_a_traceback(
     boxes = [  # (handle, value typed, what the notice says)
         (sa.wind.controls.r_alt, 1e5, "R_alt = 100000.0 is outside 0.01..10000.0"),
         (sa.wind.controls.r_alt_log, 9, "log₁₀ R_alt = 9.0 is outside -2.0..4.0"),
+        (sa.wind.controls.q_log, 3, "log₁₀ Q = 3.0 is outside -7.0..-1.0"),
         (sa.learn.widgets.sliders["p0"], 4100, "P₀ (m/s)² = 4100.0 is outside 0.5..400.0"),
         (sa.mass.controls.seed, 2**40, "Seed = 1099511627776 is outside 0..2147483647"),
         (sa.playback.controls.time_slider, -5, "Time (s) = -5 is outside 0.."),
