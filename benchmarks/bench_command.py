@@ -1,18 +1,21 @@
 """The whole ``viz-app estimate`` command, start-up included, against filterpy's loops over the
 same wind filters: 10 hours of terminal-area traffic, 240 aircraft (``benchmarks.traffic``).
 
-Printed: the command's wall time in a fresh process (best of a few; its mass filter on 1,000
-particles), its start-up alone (``viz-app estimate --help``: the imports the command loads
-before any work), the wind filters' own run in this process (``estimate_wind``, compiled pass
-loaded), and the time of filterpy's ``KalmanFilter`` looping over both wind filters of the
-same reports in this process (best of a few). The ratios say how many times faster the whole
-command, and the filters alone, are than the loops.
+Printed: the command's wall time in a fresh process (its mass filter on 1,000 particles), once
+with an empty performance cache (``core.mass.performance_cache``: openap imported, the thrust
+tables built and stored) and then with it filled (best of a few); its start-up alone
+(``viz-app estimate --help``: the imports the command loads before any work); the wind
+filters' own run in this process (``estimate_wind``, compiled pass loaded); and the time of
+filterpy's ``KalmanFilter`` looping over both wind filters of the same reports in this
+process (best of a few). The ratios say how many times faster the whole command, and the
+filters alone, are than the loops.
 
     python -m benchmarks.bench_command
 """
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -30,10 +33,13 @@ from core.wind.estimate import WindSettings, estimate_wind
 from core.wind.observations import wind_observations
 
 
-def command_s(argv: list[str], repeats: int = 3) -> float:
-    """Best wall time of ``viz-app ARGV`` in a fresh process."""
+def command_s(argv: list[str], cache: Path, repeats: int = 3) -> float:
+    """Best wall time of ``viz-app ARGV`` in a fresh process, with the performance cache
+    ``cache``."""
+    env = {**os.environ, "VIZ_APP_CACHE_DIR": str(cache)}
+
     def once() -> None:
-        subprocess.run([sys.executable, "-m", "viz_app.cli", *argv], check=True,
+        subprocess.run([sys.executable, "-m", "viz_app.cli", *argv], check=True, env=env,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return best_time_s(once, repeats)
 
@@ -49,14 +55,18 @@ def main() -> None:
                         for run in wind.runs.values())
             filters = best_time_s(
                 lambda: estimate_wind(flight, WindSettings(), observations=obs), 5)
-        start = command_s(["estimate", "--help"])
+        cache = Path(tmp) / "cache"
+        start = command_s(["estimate", "--help"], cache)
         t = time.perf_counter()
-        whole = command_s(["estimate", "--flight", str(path), "--particles", "1000"])
+        argv = ["estimate", "--flight", str(path), "--particles", "1000"]
+        cold = command_s(argv, cache, repeats=1)
+        whole = command_s(argv, cache)
         print(f"ten hours, {len(flight.aircraft)} aircraft, {len(flight.frame):,} reports, "
               f"{len(wind.observations):,} wind observations used "
               f"(measured in {time.perf_counter() - t:.0f} s)")
         print(f"  viz-app estimate, whole command: {whole:6.2f} s   of which start-up "
-              f"{start:5.2f} s")
+              f"{start:5.2f} s   (first run, performance cache empty: {cold:5.2f} s, ratio "
+              f"{loops / cold:4.1f}x)")
         print(f"  filterpy loops, both wind filters: {loops:6.2f} s   ratio {loops / whole:4.1f}x")
         print(f"  the wind filters alone (estimate_wind): {filters:6.3f} s   ratio "
               f"{loops / filters:5.1f}x")

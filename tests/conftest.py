@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -17,6 +20,10 @@ SHARED_DATA = ROOT.parent / "shared" / "data"
 # tests.
 threadpool_limits(1)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# The performance records (core.mass.performance_cache) of this run only, not the user's.
+_CACHE = tempfile.mkdtemp(prefix="viz-app-test-cache-")
+os.environ.setdefault("VIZ_APP_CACHE_DIR", _CACHE)
+atexit.register(shutil.rmtree, _CACHE, True)
 
 
 @pytest.fixture(scope="session")

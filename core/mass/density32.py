@@ -1,7 +1,7 @@
 """The particles' air density in float32 arithmetic, the same bits in numpy and in the pass.
 
 ρ = ρ₀ θ^b · T_ISA / (T_ISA + dT), θ = 1 − L z / T₀ (z at most the tropopause), b = g/(R L) − 1,
-and above the tropopause × exp(−g (z − 11 km)/(R T₁₁)): ``performance.air_density``, with
+and above the tropopause × exp(−g (z − 11 km)/(R T₁₁)): ``atmosphere.air_density``, with
 the power written as exp(b ln θ):
 
 - ln θ = 2 atanh s, s = (θ − 1)/(θ + 1), by its series to s¹¹ (|s| ≤ 0.142 for the clamped
@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from core.mass.atmosphere import H_TROPO, LAPSE, R_AIR, RHO0, T0_ISA, T_TROPO
 from core.mass.exp32 import exp_reduced, horner, pow2
-from core.mass.performance import H_TROPO, LAPSE, R_AIR, RHO0, T0_ISA, T_TROPO
 from core.units import G0
 
 try:  # optional: the numpy function is the reference

@@ -26,12 +26,12 @@ the summary and the JSON ("lowest report 2,010 ft above the lowest airport withi
 from __future__ import annotations
 
 import functools
-import importlib.util
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from core.mass.performance_cache import openap_folder
 
 ROLL_MAX_KT = 80.0
 LOW_BAND_FT = 300.0
@@ -57,11 +57,7 @@ def airports() -> pd.DataFrame:
     Found through the package's location, without importing openap: its ``__init__`` loads
     every module (scipy.signal among them), most of a second that a run whose mass filter
     stops before the performance model would spend for nothing."""
-    spec = importlib.util.find_spec("openap")
-    if spec is None or not spec.submodule_search_locations:
-        raise ModuleNotFoundError("openap is not installed")
-    folder = Path(next(iter(spec.submodule_search_locations)))
-    return pd.read_csv(folder / "data" / "nav" / "airports.csv",
+    return pd.read_csv(openap_folder() / "data" / "nav" / "airports.csv",
                        usecols=["icao", "lat", "lon", "alt"])
 
 

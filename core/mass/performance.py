@@ -26,9 +26,9 @@ checks random points); outside the grid the nearest edge value is used. The take
 The table is read at the particle's own altitude, airspeed and vertical rate, and at the
 temperature deviation of the observation (the same for every particle at a step).
 
-Atmosphere. Altitudes are barometric (pressure altitude, ISA). With a known static air
-temperature T the density is ρ = p_ISA(z) / (R T) (:func:`air_density`), else ISA.
-``isa_density`` is the ISA special case (dT = 0).
+The atmosphere (ISA, or ISA + dT) is ``core.mass.atmosphere``'s, re-exported here. Each type's
+record is kept on disk (``core.mass.performance_cache``), so a later run reads it back instead
+of importing openap.
 """
 
 from __future__ import annotations
@@ -40,17 +40,16 @@ from typing import Any
 import numpy as np
 
 from core.errors import ParameterError
-from core.units import FPM, FT, G0, KT
-
-# ISA constants (ISO 2533)
-RHO0 = 1.225  # kg/m³, sea-level density
-P0 = 101325.0  # Pa, sea-level pressure
-T0_ISA = 288.15  # K, sea-level temperature
-LAPSE = 0.0065  # K/m, troposphere lapse rate
-R_AIR = 287.05287  # J/(kg K), specific gas constant of dry air
-H_TROPO = 11000.0  # m, tropopause
-T_TROPO = T0_ISA - LAPSE * H_TROPO  # K, 216.65
-RHO_TROPO = RHO0 * (T_TROPO / T0_ISA) ** (G0 / (R_AIR * LAPSE) - 1.0)
+from core.mass.atmosphere import air_density, isa_density, isa_temperature
+from core.mass.performance_cache import (
+    key,
+    load_polar,
+    load_record,
+    openap_folder,
+    save_polar,
+    save_record,
+)
+from core.units import FPM, FT, KT
 
 # Thrust grid (see the module docstring)
 ALT_STEP_FT, ALT_MAX_FT = 500.0, 45000.0
@@ -64,48 +63,6 @@ TABLE_ROC_FPM = np.arange(0.0, ROC_MAX_FPM + 1.0, ROC_STEP_FPM)
 TABLE_DT_K = np.arange(DT_MIN_K, DT_MAX_K + 0.1, DT_STEP_K)
 _BREAK_INDEX = round(ALT_BREAK_FT / ALT_STEP_FT)  # 60
 THRUST_ROC_FPM = 1500.0  # ft/min, climb rate assumed where a caller gives none
-
-
-def isa_density(z_m: np.ndarray) -> np.ndarray:
-    """ISA air density (kg/m³) at geopotential altitude ``z_m`` (m), troposphere and above.
-
-    Keeps the dtype of ``z_m`` (float32 in the particle filter).
-    """
-    z = np.asarray(z_m)
-    dtype = z.dtype if z.dtype in (np.float32, np.float64) else np.dtype(np.float64)
-    z = z.astype(dtype, copy=False)
-    exponent = dtype.type(G0 / (R_AIR * LAPSE) - 1.0)
-    rho = np.minimum(z, dtype.type(H_TROPO))
-    rho *= dtype.type(-LAPSE / T0_ISA)
-    rho += dtype.type(1.0)
-    np.power(rho, exponent, out=rho)
-    rho *= dtype.type(RHO0)
-    if z.size and float(z.max()) > H_TROPO:  # lower stratosphere: isothermal
-        rho *= np.exp(dtype.type(-G0 / (R_AIR * T_TROPO)) * np.maximum(z - H_TROPO, 0.0))
-    return rho
-
-
-def isa_temperature(z_m: np.ndarray | float) -> np.ndarray:
-    """ISA static temperature (K) at pressure altitude ``z_m`` (m)."""
-    return T0_ISA - LAPSE * np.minimum(np.asarray(z_m, dtype=np.float64), H_TROPO)
-
-
-def air_density(z_m: np.ndarray, dT_k: float = 0.0) -> np.ndarray:
-    """Density (kg/m³) at pressure altitude ``z_m`` (m) with the temperature ISA + ``dT_k``.
-
-    ρ = p_ISA(z) / (R (T_ISA(z) + dT)) = ρ_ISA(z) · T_ISA(z) / (T_ISA(z) + dT): the pressure is
-    fixed by the barometric altitude, the temperature is the real one. Keeps the dtype.
-    """
-    rho = isa_density(z_m)
-    if dT_k:
-        f = rho.dtype.type  # T_ISA in the particles' float type: no float64 round trip
-        t_isa = np.minimum(np.asarray(z_m, dtype=rho.dtype), f(H_TROPO))
-        t_isa *= f(-LAPSE)
-        t_isa += f(T0_ISA)
-        denominator = t_isa + f(dT_k)
-        t_isa /= denominator
-        rho *= t_isa
-    return rho
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,18 +236,33 @@ class Performance:
         return _polar(self.typecode, round(float(flap_deg), 3), bool(gear_down))
 
 
+@functools.cache
+def _cache_key() -> str:
+    return key((TABLE_ALT_FT, TABLE_TAS_KT, TABLE_ROC_FPM, TABLE_DT_K,
+                      np.array([ALT_BREAK_FT, ALT_BREAK_FT + 1e-6])))
+
+
 @functools.lru_cache(maxsize=256)
 def _polar(code: str, flap_deg: float, gear_down: bool) -> DragPolar:
-    """openap's ``Drag.nonclean`` polar, read back from two openap calls at one q S.
+    """The clean polar of the type's record, or a flap and gear polar: stored, else openap's."""
+    if flap_deg == 0.0 and not gear_down:
+        perf = _performance(code)
+        return DragPolar(perf.cd0, perf.k)
+    stored = load_polar(code, _cache_key(), flap_deg, gear_down)
+    if stored is None:
+        stored = _openap_polar(code, flap_deg, gear_down)
+        save_polar(code, _cache_key(), flap_deg, gear_down, *stored)
+    return DragPolar(stored[0], stored[1], flap_deg, gear_down)
+
+
+def _openap_polar(code: str, flap_deg: float, gear_down: bool) -> tuple[float, float]:
+    """openap's ``Drag.nonclean`` polar (C_d0, k), read back from two openap calls at one q S.
 
     D = q S (C_d0 + k C_L²) is linear in C_L²: two masses at the same speed and altitude give
     C_d0 and k exactly, whatever openap's formulas for the flap and gear increments.
     """
     import openap
 
-    if flap_deg == 0.0 and not gear_down:
-        d = openap.prop.aircraft(code.lower())["drag"]
-        return DragPolar(float(d["cd0"]), float(d["k"]))
     drag = openap.Drag(code.lower())
     tas_kt, alt_ft = 150.0, 0.0
     masses = np.array([20000.0, 60000.0])
@@ -302,14 +274,19 @@ def _polar(code: str, flap_deg: float, gear_down: bool) -> DragPolar:
     cl2 = (masses * openap.aero.g0 / qs_openap) ** 2
     cd = d / qs_openap
     k = (cd[1] - cd[0]) / (cl2[1] - cl2[0])
-    return DragPolar(float(cd[0] - k * cl2[0]), float(k), flap_deg, gear_down)
+    return float(cd[0] - k * cl2[0]), float(k)
+
+
+@functools.cache
+def _known_types() -> tuple[str, ...]:
+    files = sorted(str(f) for f in (openap_folder() / "data" / "aircraft").glob("*.yml"))
+    return tuple(sorted(f[-8:-4].upper() for f in files))
 
 
 def known_types() -> list[str]:
-    """openap's aircraft types, upper case."""
-    from openap import prop
-
-    return sorted(t.upper() for t in prop.available_aircraft())
+    """openap's aircraft types, upper case: its aircraft files, listed as
+    ``openap.prop.available_aircraft`` does, without importing openap."""
+    return list(_known_types())
 
 
 def performance(typecode: str) -> Performance:
@@ -374,25 +351,40 @@ def build_thrust_tables(code: str) -> tuple[ThrustTable, ThrustTable]:
     return ThrustTable(climb), ThrustTable(np.ascontiguousarray(to))
 
 
-@functools.lru_cache(maxsize=64)
-def _performance(code: str) -> Performance:
+def _openap_record(code: str) -> tuple[dict[str, np.ndarray], dict[str, object]]:
+    """A type's record from openap: its thrust tables, and its limits, wing and clean polar."""
     from openap import prop
 
     ac = prop.aircraft(code.lower())
     limits = ac.get("limits", ac)
     climb, takeoff = build_thrust_tables(code)
-    return Performance(
-        typecode=code,
-        name=str(ac.get("aircraft", code)),
-        oew_kg=float(limits["OEW"]),
-        mtow_kg=float(limits["MTOW"]),
-        wing_area_m2=float(ac["wing"]["area"]),
-        cd0=float(ac["drag"]["cd0"]),
-        k=float(ac["drag"]["k"]),
-        engine=str(ac.get("engine", {}).get("default", "")),
-        climb_table=climb,
-        takeoff_table=takeoff,
-    )
+    fields = {"name": str(ac.get("aircraft", code)), "oew_kg": float(limits["OEW"]),
+              "mtow_kg": float(limits["MTOW"]), "wing_area_m2": float(ac["wing"]["area"]),
+              "cd0": float(ac["drag"]["cd0"]), "k": float(ac["drag"]["k"]),
+              "engine": str(ac.get("engine", {}).get("default", ""))}
+    # the take-off table is flat in roc: one roc column is stored
+    return {"climb": climb.values, "takeoff": takeoff.values[:, :, :1, :]}, fields
+
+
+def _from_record(code: str, arrays: dict[str, np.ndarray], fields: dict[str, object]
+                 ) -> Performance:
+    takeoff = np.repeat(arrays["takeoff"], len(TABLE_ROC_FPM), axis=2)
+    return Performance(typecode=code, climb_table=ThrustTable(arrays["climb"]),
+                       takeoff_table=ThrustTable(takeoff), **fields)  # type: ignore[arg-type]
+
+
+@functools.lru_cache(maxsize=64)
+def _performance(code: str) -> Performance:
+    """The type's stored record (``core.mass.performance_cache``), else openap's, stored."""
+    stored = load_record(code, _cache_key())
+    if stored is not None:
+        try:
+            return _from_record(code, *stored)
+        except (KeyError, TypeError, ValueError):  # a record of another layout: build it again
+            pass
+    arrays, fields = _openap_record(code)
+    save_record(code, _cache_key(), arrays, fields)
+    return _from_record(code, arrays, fields)
 
 
 __all__ = ["DragPolar", "Performance", "ThrustTable", "air_density", "grid_coordinates",
