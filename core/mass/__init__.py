@@ -13,7 +13,8 @@ Step by step: :func:`prepare_mass_run` gives the segment and the :class:`FilterP
 :func:`run_mass_filter` yields a :class:`MassSnapshot` per second (or :func:`initialise` and
 :func:`step` by hand). :func:`segment_posterior` gives what the segment and the prior say about
 (m, η) without the kernel, a check on the filter's answer; :func:`climb_posterior` multiplies
-the evidence of every piece of the climb into one take-off mass.
+the evidence of every piece of the climb into one take-off mass; :func:`segment_separation`
+says whether a segment's data separate m and η at all.
 """
 
 from core.mass.climb_posterior import PIECE_THRUST_ERROR, ClimbPosterior, climb_posterior
@@ -63,6 +64,7 @@ from core.mass.segment_posterior import (
     ridge_centre,
     segment_posterior,
 )
+from core.mass.separation import Separation, segment_separation, separation_of
 from core.mass.settings import (
     DEFAULT_SEGMENT_CHOICE,
     KERNELS,
@@ -116,6 +118,7 @@ __all__ = [
     "PointMassState",
     "SegmentPosterior",
     "SegmentWindow",
+    "Separation",
     "StepConsistency",
     "WholeClimbEstimate",
     "WindProfile",
@@ -146,6 +149,8 @@ __all__ = [
     "run_mass_filter",
     "run_prepared",
     "segment_posterior",
+    "segment_separation",
+    "separation_of",
     "simulate_climb",
     "step",
     "usable_types",

@@ -30,6 +30,8 @@ from core.mass import (
     prepare_mass_run,
     run_prepared,
     segment_posterior,
+    segment_separation,
+    separation_of,
 )
 
 SEGMENT_FORMS = "T0,T1 in unix s, or +S0,+S1 in s since the aircraft's first report"
@@ -115,8 +117,8 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     run = None
     try:
         bar = ProgressBar(1, "mass filter")
-        if posterior and not (settings.segment_choice == "whole" and segment is None):
-            # the run prepared once, for the filter and the posterior (estimate_mass's steps)
+        if not (settings.segment_choice == "whole" and segment is None):
+            # the run prepared once, for the filter, the separation and the posterior
             run = prepare_mass_run(flight, settings, target=args.target,
                                    aircraft=args.aircraft, segment=segment,
                                    wind_profile=wind_profile)
@@ -130,15 +132,23 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
     out, lines = est.to_json(), est.summary_lines()
-    if posterior:
-        if run is None or not isinstance(est, MassEstimate):
-            assert isinstance(est, WholeClimbEstimate)
-            return out, lines + _climb_posterior(args, flight, settings, est, out,
-                                                 wind_profile, sigma)
-        params = run.params
-        if settings.noise_model == EVIDENCE:  # the model the evidence chose, as the estimate
-            params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
-        post = segment_posterior(run.segment.observations, params)
+    if run is None or not isinstance(est, MassEstimate):
+        assert isinstance(est, WholeClimbEstimate)
+        return out, lines + (_climb_posterior(args, flight, settings, est, out, wind_profile,
+                                              sigma) if posterior else [])
+    params = run.params
+    if settings.noise_model == EVIDENCE:  # the model the evidence chose, as the estimate
+        params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
+    obs = run.segment.observations
+    post = segment_posterior(obs, params) if posterior else None
+    sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
+           else segment_separation(obs, params))
+    if sep is not None:
+        out["separation"] = sep.to_json()
+        if sep.note() and not est.collapsed:  # after the answer it qualifies
+            at = next(i for i, line in enumerate(lines) if line.startswith("mass: m = "))
+            lines.insert(at + 1, f"mass: NOTE {sep.note()}")
+    if post is not None:
         out["segment_posterior"] = {"mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
                                     "eta": post.eta_mean, "eta_std": post.eta_std}
         lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "

@@ -154,3 +154,20 @@ def test_json_write_failure_keeps_nothing_half_written(tmp_path):
     res = _run("estimate", "--flight", str(SCHIPHOL), "--json", str(target))
     assert res.returncode == 2 and "cannot write" in res.stderr
     assert not target.exists()
+
+
+def test_estimate_says_when_the_segment_does_not_separate_m_and_eta(tmp_path, capsys):
+    """The sample's 16-s take-off: a NOTE after the answer and ``separation`` in the JSON; its
+    119-s climb separates them: no note."""
+    out = tmp_path / "e.json"
+    args = ["estimate", "--flight", str(SAMPLES / "sample.csv"), "--particles", "20000"]
+    assert main([*args, "--json", str(out)]) == 0
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("mass:")]
+    at = next(i for i, x in enumerate(lines) if x.startswith("mass: m = "))
+    assert lines[at + 1].startswith("mass: NOTE the 16-s segment does not separate m and η")
+    assert "from the prior" in lines[at + 1]
+    sep = json.loads(out.read_text())["mass"]["separation"]
+    assert sep["separated"] is False and sep["share_of_mass_range"] > 0.9
+    assert main([*args, "--segment-choice", "longest", "--json", str(out)]) == 0
+    assert "NOTE" not in capsys.readouterr().out
+    assert json.loads(out.read_text())["mass"]["separation"]["separated"] is True

@@ -15,7 +15,13 @@ from typing import Any
 
 import viser
 
-from core.mass import MassSettings, MassSnapshot, climb_segment, collapse_of
+from core.mass import (
+    MassSettings,
+    MassSnapshot,
+    climb_segment,
+    collapse_of,
+    separation_of,
+)
 from core.wind import WindEstimate
 from viz_app.shared.app_data import AppData
 from viz_app.shared.guard import Guard
@@ -177,9 +183,8 @@ class MassTab:
             c.progress.value = 100.0 * len(r.snapshots) / max(r.total, 1)
             if self.panel is not None:
                 self.panel.progress(len(r.snapshots), r.total)
+        r.want_posterior()  # once the run is done: the cloud's check, and the separation note
         c.status.content = self.status()
-        if self.panel.show_posterior.value:
-            r.want_posterior()
         self.panel.set_posterior(r.posterior, r.posterior_note)
         self.on_climb_box()
         self.show()
@@ -242,6 +247,9 @@ class MassTab:
                if r.run is not None and r.run.segment_reason else "")
         note = collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
         seg += f"  \n**Warning, {note}.**" if note else ""
+        if not note and r.posterior is not None and r.segment is not None:
+            apart = separation_of(r.posterior, r.segment[1] - r.segment[0]).note()
+            seg += f"  \n**Note, {apart}** (the cloud's dashed line)." if apart else ""
         return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = {s.mass_mean_kg:,.0f} ± "
                 f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
                 f"ESS {s.ess:,.0f} of {s.n:,}{seg}")

@@ -76,3 +76,19 @@ def test_the_cloud_subtitle_breaks_between_clauses() -> None:
     assert lines[0].endswith("19,990 ancestors")
     assert clause_lines("one clause far longer than the width", 10) == [
         "one clause far longer than the width"]
+
+
+def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
+    """Once the run is done, the segment posterior is computed for the note (not only when its
+    box is ticked), and the status names the ridge."""
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            wait_for(lambda: done(s) and s.mass.runner.posterior is not None, 60)
+            wait_for(lambda: "does not separate" in str(s.mass.controls.status.content), 10)
+            status = str(s.mass.controls.status.content)
+            assert "Note, the 16-s segment does not separate m and η" in status
+            assert "the cloud's dashed line" in status
+    finally:
+        app.stop()
