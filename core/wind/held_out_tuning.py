@@ -58,6 +58,13 @@ SEARCH_R_ALT = (1e-2, 1e4)  # (m/s)², the command line's range: step 2 scales i
 MIN_AIRCRAFT = 5
 
 
+def held_out_bounds() -> dict[str, tuple[float, float]]:
+    """The fit's ranges: R_alt's search (step 1), and the bounds that step 2's common scale of
+    R_alt, α and Q is clipped to."""
+    return {"r_alt": (SEARCH_R_ALT[0], max(SEARCH_R_ALT[1], BOUNDS["r_alt"][1])),
+            "alpha": BOUNDS["alpha"], "q": BOUNDS["q"]}
+
+
 def aircraft_groups(obs: WindObservations, k: int, seed: int) -> list[set[str]]:
     """The aircraft in ``k`` groups of about equal size (shuffled with ``seed``)."""
     aircraft = np.array(sorted(set(obs.icao24)), dtype=object)

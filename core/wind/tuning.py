@@ -159,6 +159,7 @@ class TuneResult:
     seconds: float
     check: HeldOutCheck | None = None  # the fit scored on aircraft it did not see
     objective: str = "likelihood"  # or "held-out" (core.wind.held_out_tuning)
+    bounds: dict[str, tuple[float, float]] | None = None  # the fit's ranges; None: BOUNDS
 
     def what(self) -> str:
         """What the fit changed, one clause (for the CLI and the tab)."""
@@ -180,7 +181,7 @@ class TuneResult:
             "ok": self.ok, "message": self.message, "fitted": list(self.fitted),
             "objective": self.objective,
             "method": METHODS[self.objective],
-            "bounds": {name: list(BOUNDS[name]) for name in self.fitted},
+            "bounds": {name: list((self.bounds or BOUNDS)[name]) for name in self.fitted},
             "log_likelihood": round(self.log_likelihood, 4),
             "start_log_likelihood": round(self.start_log_likelihood, 4),
             "start": {name: getattr(self.start, name) for name in self.fitted},

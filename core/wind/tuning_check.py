@@ -38,7 +38,13 @@ from core.flight import Flight
 from core.wind.defaults import report_kind
 from core.wind.estimate import WindSettings
 from core.wind.evaluation import held_out
-from core.wind.held_out_tuning import MIN_AIRCRAFT, LeaveOutScore, aircraft_groups, fit_score
+from core.wind.held_out_tuning import (
+    MIN_AIRCRAFT,
+    LeaveOutScore,
+    aircraft_groups,
+    fit_score,
+    held_out_bounds,
+)
 from core.wind.observations import WindObservations, wind_observations
 from core.wind.own_track import OwnTrack
 from core.wind.tuning import (
@@ -119,7 +125,7 @@ def fit_held_out(flight: Flight, start: WindSettings, obs: WindObservations, dat
     except ValueError:
         ll0 = ll = math.nan
     return TuneResult(fit.settings, start, fit.names, fit.ok, fit.message, ll, ll0, fit.runs,
-                      fit.seconds, objective="held-out")
+                      fit.seconds, objective="held-out", bounds=held_out_bounds())
 
 
 def _not_applied(result: TuneResult, start: WindSettings, why: str) -> TuneResult:

@@ -79,9 +79,11 @@ def test_fitted_on_some_aircraft_it_predicts_the_others_better(schiphol_flight: 
     ``viz-app score --tune-wind``), each fitted on its training aircraft alone. On average the
     tuned profile predicts the held-out aircraft better than the defaults and every baseline."""
     obs = wind_observations(schiphol_flight)
+    results = []
 
     def tune(s: WindSettings, data: TuneData) -> WindSettings:
-        return checked_tuning(schiphol_flight, s, observations=data.obs).settings
+        results.append(checked_tuning(schiphol_flight, s, observations=data.obs))
+        return results[-1].settings
 
     tuned, given = [], []
     for seed in range(3):
@@ -93,3 +95,8 @@ def test_fitted_on_some_aircraft_it_predicts_the_others_better(schiphol_flight: 
     assert tuned_mean < mean["filter"] - 0.1, (tuned_mean, mean)
     for baseline in ("power law", "persistence", "bin mean 10 min"):
         assert tuned_mean < mean[baseline], (baseline, tuned_mean, mean)
+    for r in results:  # the JSON states the ranges this fit searched, and its values lie in them
+        out = r.to_json()
+        assert out["objective"] == "held-out" and out["bounds"]["r_alt"] == [0.01, 10000.0]
+        for name, (lo, hi) in out["bounds"].items():
+            assert lo <= getattr(r.settings, name) <= hi, name
