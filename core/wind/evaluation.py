@@ -12,6 +12,10 @@ second (strictly before the report). Compared, on the reports where every method
   bin of the altitude (a strong, simple baseline that the paper does not discuss).
 
 RMS errors: speed (m/s), direction (deg, wrapped), vector (m/s, magnitude of the difference).
+Coverage: the share of held-out reports inside the filter's predictive 95 % circle, the
+profile's variance there plus the report's own R = R_alt + α d (d from the own track) on each
+component: |e|² ≤ χ²₂(0.95) (σ_u² + σ_v² + 2R)/2. A profile whose ±2σ is honest for aircraft it
+has not seen covers about 95 %.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from core.wind.own_track import OwnTrack, ground_station
 from core.wind.tuning import TuneData
 
 METHODS = ("filter", "power law", "persistence", "bin mean 10 min")
+CHI2_2_95 = -2.0 * float(np.log(0.05))  # χ²₂'s 95 % point, 5.991
 
 
 @dataclass(frozen=True)
@@ -40,11 +45,13 @@ class HoldoutResult:
     rms: dict[str, dict[str, float]]  # method -> {"speed", "direction", "vector"}
     settings: WindSettings | None = None  # the filter's (tuned on the training aircraft or given)
     seed: int = 0
+    coverage: float = float("nan")  # of the held-out reports, inside the predictive 95 % circle
 
     def to_json(self) -> dict[str, object]:
         return {"seed": self.seed, "reports": self.n_reports,
                 "train_aircraft": self.n_train_aircraft, "test_aircraft": self.n_test_aircraft,
                 "rms": {m: {k: round(v, 4) for k, v in r.items()} for m, r in self.rms.items()},
+                "filter_inside_95": round(self.coverage, 4),
                 "settings": self.settings.to_json() if self.settings is not None else None}
 
     def table(self) -> str:
@@ -53,6 +60,8 @@ class HoldoutResult:
                  f"{'method':<18}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"]
         for m, r in self.rms.items():
             lines.append(f"{m:<18}{r['speed']:>10.2f}{r['direction']:>10.1f}{r['vector']:>12.2f}")
+        lines.append(f"filter's predictive 95 % circle: {100 * self.coverage:.0f} % of the "
+                     "held-out reports inside")
         return "\n".join(lines)
 
 
@@ -117,7 +126,7 @@ def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
     test = test.subset(inside & (np.floor(test.t - est.t0) >= 1))
     t, h = test.t, test.alt_ft
 
-    u_f, v_f, _, _ = est.vector_at(t - 1.0, h)  # the previous second's estimate
+    u_f, v_f, var_u, var_v = est.vector_at(t - 1.0, h)  # the previous second's estimate
     x0 = initial_state(settings, est.observations)
     bins = settings.bins
     if "speed" in x0:
@@ -143,8 +152,11 @@ def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
             "vector": float(np.sqrt(np.mean((u[ok] - test.u_ms[ok]) ** 2
                                             + (v[ok] - test.v_ms[ok]) ** 2))),
         }
+    r = settings.r_alt + settings.alpha * own.distance_nm(test.east_m, test.north_m)[ok]
+    e2 = (u_f[ok] - test.u_ms[ok]) ** 2 + (v_f[ok] - test.v_ms[ok]) ** 2
+    covered = float(np.mean(e2 <= CHI2_2_95 * (var_u[ok] + var_v[ok] + 2.0 * r) / 2.0))
     return HoldoutResult(int(ok.sum()), len(aircraft) - len(test_ac), len(test_ac), rms,
-                         settings, seed)
+                         settings, seed, covered)
 
 
 @dataclass(frozen=True)
@@ -163,6 +175,10 @@ class HoldoutScore:
     def n_reports(self) -> int:
         return sum(r.n_reports for r in self.splits)
 
+    def coverage(self) -> float:
+        """Mean share of held-out reports inside the filter's predictive 95 % circle."""
+        return float(np.mean([r.coverage for r in self.splits]))
+
     def mean(self) -> dict[str, dict[str, float]]:
         return {m: {k: float(np.mean([r.rms[m][k] for r in self.splits]))
                     for k in ("speed", "direction", "vector")} for m in METHODS}
@@ -178,6 +194,8 @@ class HoldoutScore:
             mark = "  <- best" if m == best else ""
             lines.append(f"{m:<18}{r['speed']:>10.2f}{r['direction']:>10.1f}"
                          f"{r['vector']:>12.2f}{mark}")
+        lines.append(f"filter's predictive 95 % circle: {100 * self.coverage():.0f} % of the "
+                     "held-out reports inside (mean over splits)")
         lines += [f"  skipped: {why}" for why in self.skipped]
         return "\n".join(lines)
 
@@ -187,6 +205,7 @@ class HoldoutScore:
                 "reports": self.n_reports,
                 "mean_rms": {m: {k: round(v, 4) for k, v in r.items()}
                              for m, r in self.mean().items()},
+                "filter_inside_95": round(self.coverage(), 4),
                 "splits": [r.to_json() for r in self.splits], "skipped": list(self.skipped)}
 
 

@@ -95,6 +95,10 @@ def test_fitted_on_some_aircraft_it_predicts_the_others_better(schiphol_flight: 
     assert tuned_mean < mean["filter"] - 0.1, (tuned_mean, mean)
     for baseline in ("power law", "persistence", "bin mean 10 min"):
         assert tuned_mean < mean[baseline], (baseline, tuned_mean, mean)
+    # its ±2σ, scaled to the training aircraft's errors, holds for the unseen ones (the
+    # defaults' R of 25 (m/s)² is wider than they need: nearly every report inside)
+    coverage = np.mean([r.coverage for r in tuned])
+    assert 0.90 <= coverage <= 0.98 < np.mean([r.coverage for r in given]), coverage
     for r in results:  # the JSON states the ranges this fit searched, and its values lie in them
         out = r.to_json()
         assert out["objective"] == "held-out" and out["bounds"]["r_alt"] == [0.01, 10000.0]
