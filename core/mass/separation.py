@@ -51,6 +51,13 @@ class Separation:
                 "where the answer sits on the ridge comes from the prior (eq. 27's band of η), "
                 "not from the data")
 
+    def short(self) -> str:
+        """:meth:`note` in a line of the Mass tab ("" when the segment separates them)."""
+        if self.separated:
+            return ""
+        return (f"the {self.segment_s:.0f}-s segment does not separate m and η: the prior "
+                "places the answer on the dashed ridge")
+
     def to_json(self) -> dict[str, object]:
         return {"separated": self.separated, "share_of_mass_range": self.share,
                 "masses_fitting_kg": [self.lowest_kg, self.highest_kg],

@@ -92,7 +92,7 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "simulated with openap's physics)")
     g.add_argument("--segment-posterior", action="store_true",
                    help="also give the segment posterior of (m, η) without the kernel "
-                        "(core.mass.segment_posterior; about 3 s); with --segment-choice "
+                        "(core.mass.segment_posterior; under 1 s); with --segment-choice "
                         "whole, the whole climb's posterior of the take-off mass "
                         "(core.mass.climb_posterior; about 1.5 s a piece)")
     g.add_argument("--piece-thrust-error", type=LIMITS["piece_thrust_error"],

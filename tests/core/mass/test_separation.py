@@ -31,12 +31,13 @@ def test_the_rule_on_hand_made_profiles() -> None:
     assert (flat.lowest_kg, flat.highest_kg) == (OEW, MTOW)  # the cells' edges
     assert "16-s segment does not separate m and η" in flat.note()
     assert "40,000–70,000 kg (100 % of OEW–MTOW)" in flat.note()
+    assert flat.short().startswith("the 16-s segment does not separate m and η")
     masses = _posterior(np.zeros(CELLS)).masses_kg
     sigma = 2_000.0  # a profile of a Gaussian likelihood: within 1.92 nats is ±1.96 σ
     peaked = separation_of(_posterior(-0.5 * ((masses - 55_000.0) / sigma) ** 2), 120.0)
     inside = np.abs(masses - 55_000.0) <= sigma * np.sqrt(2 * PROFILE_DROP)
     assert peaked.share == pytest.approx(inside.mean()) and peaked.share < UNSEPARATED_SHARE
-    assert peaked.separated and peaked.note() == ""
+    assert peaked.separated and peaked.note() == "" == peaked.short()
     assert peaked.lowest_kg == pytest.approx(masses[inside].min() - 500.0)
     one_end = separation_of(_posterior(np.where(masses > 52_000.0, 0.0, -5.0)), 60.0)
     assert not one_end.separated and one_end.lowest_kg == pytest.approx(52_000.0)  # 60 %

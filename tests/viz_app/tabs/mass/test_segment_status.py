@@ -88,7 +88,7 @@ def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
             wait_for(lambda: done(s) and s.mass.runner.posterior is not None, 60)
             wait_for(lambda: "does not separate" in str(s.mass.controls.status.content), 10)
             status = str(s.mass.controls.status.content)
-            assert "Note, the 16-s segment does not separate m and η" in status
-            assert "the cloud's dashed line" in status
+            assert "Note:** the 16-s segment does not separate m and η" in status
+            assert "the dashed ridge" in status
     finally:
         app.stop()
