@@ -128,6 +128,9 @@ class HeldOutCheck:
     n_reports: int
     n_aircraft: int  # each held out once
     fitted: dict[str, float]  # the fit's values, kept or not
+    # of those reports, inside the filter's predictive 95 % circle (core.wind.evaluation)
+    given_inside: float = float("nan")
+    tuned_inside: float = float("nan")
 
     @property
     def better(self) -> bool:
@@ -137,13 +140,15 @@ class HeldOutCheck:
         rest = ", ".join(f"{name} {v:.2f}" for name, v in self.baselines.items())
         return (f"vector RMS on aircraft left out of the profile ({self.n_reports} reports, each "
                 f"of {self.n_aircraft} aircraft left out once): fitted {self.tuned:.2f} m/s, "
-                f"given {self.given:.2f}; {rest}")
+                f"given {self.given:.2f}; {rest}; inside the 95 % circle: fitted "
+                f"{100 * self.tuned_inside:.0f} %, given {100 * self.given_inside:.0f} %")
 
     def to_json(self) -> dict[str, object]:
         return {"given": round(self.given, 4), "tuned": round(self.tuned, 4),
                 "baselines": {k: round(v, 4) for k, v in self.baselines.items()},
                 "reports": self.n_reports, "aircraft": self.n_aircraft,
-                "fitted": self.fitted}
+                "fitted": self.fitted, "given_inside_95": round(self.given_inside, 4),
+                "tuned_inside_95": round(self.tuned_inside, 4)}
 
 
 @dataclass(frozen=True)

@@ -79,6 +79,7 @@ def held_out_check(flight: Flight, given: WindSettings, tuned: WindSettings,
     others'), pooled over the reports, and the baselines'; None when no fold has a held-out
     report in the area."""
     sums: dict[str, float] = {}
+    inside = {"given": 0.0, "tuned": 0.0}
     n = 0
     for group in folds(obs):
         try:
@@ -89,6 +90,8 @@ def held_out_check(flight: Flight, given: WindSettings, tuned: WindSettings,
         if t.n_reports != g.n_reports:  # the same reports, or no comparison
             continue
         n += g.n_reports
+        inside["given"] += g.n_reports * g.coverage
+        inside["tuned"] += t.n_reports * t.coverage
         for m, v in {**g.rms, "tuned": t.rms["filter"]}.items():
             key = "given" if m == "filter" else m
             sums[key] = sums.get(key, 0.0) + g.n_reports * v["vector"] ** 2
@@ -97,7 +100,7 @@ def held_out_check(flight: Flight, given: WindSettings, tuned: WindSettings,
     rms = {k: math.sqrt(v / n) for k, v in sums.items()}
     fitted = {k: float(getattr(tuned, k)) for k in BOUNDS}
     return HeldOutCheck(rms.pop("given"), rms.pop("tuned"), rms, n, len(set(obs.icao24)),
-                        fitted)
+                        fitted, inside["given"] / n, inside["tuned"] / n)
 
 
 def choose_objective(objective: str, obs: WindObservations) -> str:

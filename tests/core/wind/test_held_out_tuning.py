@@ -104,3 +104,6 @@ def test_fitted_on_some_aircraft_it_predicts_the_others_better(schiphol_flight: 
         assert out["objective"] == "held-out" and out["bounds"]["r_alt"] == [0.01, 10000.0]
         for name, (lo, hi) in out["bounds"].items():
             assert lo <= getattr(r.settings, name) <= hi, name
+        check = r.check  # and the check on the folds of its own aircraft says the same
+        assert check is not None and 0.90 <= check.tuned_inside < check.given_inside, check
+        assert f"fitted {100 * check.tuned_inside:.0f} %" in check.line()
