@@ -64,10 +64,12 @@ class Separation:
                 "profile_drop_nats": PROFILE_DROP, "unseparated_share": UNSEPARATED_SHARE}
 
 
-def separation_of(post: SegmentPosterior, segment_s: float) -> Separation:
-    """The module's rule on a segment posterior."""
+def separation_of(post: SegmentPosterior, segment_s: float) -> Separation | None:
+    """The module's rule on a segment posterior (None when no node has a finite likelihood)."""
     ll = np.where(np.isfinite(post.log_likelihood), post.log_likelihood, -np.inf)
     profile = ll.max(axis=1)
+    if not np.isfinite(profile.max()):
+        return None
     within = profile >= profile.max() - PROFILE_DROP
     share = float(np.mean(within))
     m = post.masses_kg
@@ -78,7 +80,8 @@ def separation_of(post: SegmentPosterior, segment_s: float) -> Separation:
 
 def segment_separation(observations: Sequence[Observation], params: FilterParams
                        ) -> Separation | None:
-    """The rule on a segment's observations (None with fewer than two)."""
+    """The rule on a segment's observations (None with fewer than two, or no finite
+    likelihood)."""
     if len(observations) < 2:
         return None
     return separation_of(segment_posterior(observations, params, MASSES),

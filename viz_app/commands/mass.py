@@ -141,8 +141,12 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
     obs = run.segment.observations
     post = segment_posterior(obs, params) if posterior else None
-    sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
-           else segment_separation(obs, params))
+    try:  # a check on the answer: when it cannot be made, the answer stands without it
+        sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
+               else segment_separation(obs, params))
+    except ValueError as why:
+        sep = None
+        lines.append(f"mass: whether the segment separates m and η not judged: {why}")
     if sep is not None:
         out["separation"] = sep.to_json()
         if sep.note() and not est.collapsed:  # after the answer it qualifies

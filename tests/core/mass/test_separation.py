@@ -39,6 +39,11 @@ def test_the_rule_on_hand_made_profiles() -> None:
     assert peaked.share == pytest.approx(inside.mean()) and peaked.share < UNSEPARATED_SHARE
     assert peaked.separated and peaked.note() == "" == peaked.short()
     assert peaked.lowest_kg == pytest.approx(masses[inside].min() - 500.0)
+    flat_post = _posterior(np.zeros(CELLS))
+    nothing = SegmentPosterior(flat_post.masses_kg, flat_post.eta,
+                               np.full_like(flat_post.log_likelihood, -np.inf), flat_post.prior,
+                               flat_post.weights)
+    assert separation_of(nothing, 10.0) is None  # no node fits the data at all
     one_end = separation_of(_posterior(np.where(masses > 52_000.0, 0.0, -5.0)), 60.0)
     assert not one_end.separated and one_end.lowest_kg == pytest.approx(52_000.0)  # 60 %
     assert one_end.to_json()["masses_fitting_kg"] == [one_end.lowest_kg, MTOW]

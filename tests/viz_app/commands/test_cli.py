@@ -171,3 +171,18 @@ def test_estimate_says_when_the_segment_does_not_separate_m_and_eta(tmp_path, ca
     assert main([*args, "--segment-choice", "longest", "--json", str(out)]) == 0
     assert "NOTE" not in capsys.readouterr().out
     assert json.loads(out.read_text())["mass"]["separation"]["separated"] is True
+
+
+def test_a_separation_check_that_cannot_be_made_leaves_the_answer(tmp_path, capsys, monkeypatch):
+    import viz_app.commands.mass as command
+
+    def fails(*_a, **_k):
+        raise ValueError("no finite likelihood on this segment")
+
+    monkeypatch.setattr(command, "segment_separation", fails)
+    out = tmp_path / "e.json"
+    assert main(["estimate", "--flight", str(SAMPLES / "sample.csv"), "--particles", "2000",
+                 "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "mass: m = " in text and "not judged: no finite likelihood" in text
+    assert "separation" not in json.loads(out.read_text())["mass"]

@@ -248,7 +248,8 @@ class MassTab:
         note = collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
         seg += f"  \n**Warning, {note}.**" if note else ""
         if not note and r.posterior is not None and r.segment is not None:
-            apart = separation_of(r.posterior, r.segment[1] - r.segment[0]).short()
+            sep = separation_of(r.posterior, r.segment[1] - r.segment[0])
+            apart = sep.short() if sep is not None else ""
             seg += f"  \n**Note:** {apart}." if apart else ""
         return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = {s.mass_mean_kg:,.0f} ± "
                 f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
