@@ -65,6 +65,14 @@ class HoldoutResult:
         return "\n".join(lines)
 
 
+def predictive_variance(settings: WindSettings, var_u: NDArray[np.float64],
+                        var_v: NDArray[np.float64], d_nm: NDArray[np.float64]
+                        ) -> NDArray[np.float64]:
+    """σ_u² + σ_v² + 2R: the variance of a report's vector error against the profile, R =
+    R_alt + α d (eq. 10–11) taken on each component."""
+    return var_u + var_v + 2.0 * (settings.r_alt + settings.alpha * d_nm)
+
+
 def _window_baselines(train: WindObservations, t: NDArray[np.float64], h: NDArray[np.float64],
                       half_bin: float) -> tuple[NDArray[np.float64], ...]:
     """Persistence and 10-min bin mean (u, v) for each test report (NaN where none)."""
@@ -121,9 +129,10 @@ def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
     if tune is not None:
         settings = tune(settings, TuneData.from_flight(flight, settings, own, observations=train))
     est = estimate_wind(flight, settings, own, observations=train)
-    inside = (settings.bins.contains(test.alt_ft)
-              & (own.distance_nm(test.east_m, test.north_m) <= settings.max_distance_nm))
-    test = test.subset(inside & (np.floor(test.t - est.t0) >= 1))
+    d_nm = own.distance_nm(test.east_m, test.north_m)
+    kept = (settings.bins.contains(test.alt_ft) & (d_nm <= settings.max_distance_nm)
+            & (np.floor(test.t - est.t0) >= 1))
+    test, d_nm = test.subset(kept), d_nm[kept]
     t, h = test.t, test.alt_ft
 
     u_f, v_f, var_u, var_v = est.vector_at(t - 1.0, h)  # the previous second's estimate
@@ -152,9 +161,9 @@ def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
             "vector": float(np.sqrt(np.mean((u[ok] - test.u_ms[ok]) ** 2
                                             + (v[ok] - test.v_ms[ok]) ** 2))),
         }
-    r = settings.r_alt + settings.alpha * own.distance_nm(test.east_m, test.north_m)[ok]
     e2 = (u_f[ok] - test.u_ms[ok]) ** 2 + (v_f[ok] - test.v_ms[ok]) ** 2
-    covered = float(np.mean(e2 <= CHI2_2_95 * (var_u[ok] + var_v[ok] + 2.0 * r) / 2.0))
+    var = predictive_variance(settings, var_u[ok], var_v[ok], d_nm[ok])
+    covered = float(np.mean(e2 <= CHI2_2_95 * var / 2.0))
     return HoldoutResult(int(ok.sum()), len(aircraft) - len(test_ac), len(test_ac), rms,
                          settings, seed, covered)
 

@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from core.flight import Flight
 from core.wind.estimate import WindSettings, estimate_wind
+from core.wind.evaluation import predictive_variance
 from core.wind.observations import WindObservations
 from core.wind.own_track import OwnTrack, ground_station
 from core.wind.tuning import BOUNDS, Progress
@@ -129,9 +130,9 @@ class LeaveOutScore:
             keep = fold.t - est.t0 >= 1.0
             u, v, var_u, var_v = est.vector_at(fold.t[keep] - 1.0, fold.alt_ft[keep])
             e2 = (u - fold.u_ms[keep]) ** 2 + (v - fold.v_ms[keep]) ** 2
-            r = settings.r_alt + settings.alpha * fold.d_nm[keep]
             sq += float(np.sum(e2))
-            ratio += float(np.sum(e2 / (var_u + var_v + 2.0 * r)))
+            ratio += float(np.sum(e2 / predictive_variance(settings, var_u, var_v,
+                                                           fold.d_nm[keep])))
             n += int(keep.sum())
         if n == 0:
             return Prediction(math.nan, math.nan, 0)
