@@ -191,10 +191,9 @@ class MassTab:
         self._on_step()
 
     def on_posterior_box(self) -> None:
-        """The segment posterior ticked or not: compute it once the run is done, redraw."""
+        """The segment posterior ticked or not: redraw (``_on_run`` asks for it once the run
+        is done, ticked or not)."""
         with self.guard.lock:
-            if self.panel.show_posterior.value:
-                self.runner.want_posterior()
             self.panel.set_posterior(self.runner.posterior, self.runner.posterior_note)
             self.show()
 
