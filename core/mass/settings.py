@@ -48,8 +48,7 @@ class MassSettings:
     - ``thrust_error``: σ_T, the relative error of the thrust model in [0, 0.5]; it widens
       eq. 27's bounds on η (``core.mass.filter``).
     - ``particles``: N; the default is the paper's million, at which the take-off segment's ±2σ
-      covers the recorded mass in 52 of 60 runs against 5 of 8 at 100k (docs/models/mass.md, "Real
-      flights").
+      covers the recorded mass in 59 of 60 runs (docs/models/mass.md, "Real flights").
     - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
     - ``takeoff_eta_floor``: η_TO, the lowest take-off thrust setting (reduced or derated
       take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1], e.g.
@@ -57,7 +56,7 @@ class MassSettings:
     """
 
     noise_model: str = "auto"
-    particles: int = 1_000_000  # the paper's size: ±2σ covers 87 % of recorded take-offs
+    particles: int = 1_000_000  # the paper's size: ±2σ covers 98 % of recorded take-offs
     # (docs/models/mass.md)
     resampling: str = "residual"
     seed: int = 0
