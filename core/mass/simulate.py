@@ -57,12 +57,18 @@ class OpenapPhysics:
     """openap's thrust and drag for one type, at pressure altitude and ISA + dT (docstring)."""
 
     def __init__(self, typecode: str, flap_deg: float = 0.0, gear_down: bool = False,
-                 takeoff: bool = False) -> None:
+                 takeoff: bool = False, wing_area_m2: float | None = None) -> None:
         import openap
 
         self.thrust = openap.Thrust(typecode.lower())
         self.drag = openap.Drag(typecode.lower())
         self.flap_deg, self.gear_down, self.takeoff = flap_deg, gear_down, takeoff
+        if wing_area_m2 is not None:  # a variant's wing, same span: k = S / (π e b²) ∝ S
+            ac = self.drag.aircraft
+            ratio = wing_area_m2 / float(ac["wing"]["area"])
+            self.drag.aircraft = {**ac, "wing": {**ac["wing"], "area": wing_area_m2}}
+            self.drag.polar = {**self.drag.polar, "clean": {
+                **self.drag.polar["clean"], "k": self.drag.polar["clean"]["k"] * ratio}}
 
     def max_thrust(self, tas_ms: float, z_m: float, vz_ms: float, dT_k: float) -> float:
         if self.takeoff:
@@ -104,7 +110,8 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
                    hold: str = "climb_rate", dT_k: float = 0.0,
                    temperature_column: bool = False, nac: bool = True, flap_deg: float = 0.0,
                    gear_down: bool = False, takeoff: bool = False,
-                   thrust_factor: float = 1.0, fuel_burn: bool = False) -> pd.DataFrame:
+                   thrust_factor: float = 1.0, fuel_burn: bool = False,
+                   wing_area_m2: float | None = None) -> pd.DataFrame:
     """Simulate a straight climb (module docstring); one row per second, ``duration_s + 1``.
 
     ``wind`` is (east, north) in m/s or a function of (t_s, z_m). ``noise_scale`` multiplies
@@ -113,6 +120,9 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     the engines deliver τ times openap's thrust: a thrust-model error on purpose (the file's
     ``thrust_setting`` stays η). ``fuel_burn``: the mass falls by openap's
     ``FuelFlow.at_thrust`` of the thrust delivered (the ``mass`` column then varies per row).
+    ``wing_area_m2``: fly a variant of the type with this wing area and openap's span (its
+    induced-drag factor k scaled by the area, k = S/(π e b²)), e.g. the Model 550 Citation II's
+    30.0 m² where openap's C550 has the S550's 31.83: a drag-model error on purpose.
     ``frame.attrs["end_state"]``: the true state one second after the last row (x_m, y_m from
     the origin, z_m, tas_ms, vz_ms, mass_kg), to fly on from. Raises ParameterError for a
     mass outside [OEW, MTOW], η outside [η_min(m), 1] (eq. 27; with ``takeoff`` [0.75, 1], a
@@ -134,7 +144,11 @@ def simulate_climb(typecode: str, mass_kg: float, eta: float, noise: str = "n2",
     if duration_s < 1:
         raise ParameterError(f"duration must be at least 1 s, got {duration_s}")
     wind_at = wind if callable(wind) else (lambda _t, _z, w=wind: (float(w[0]), float(w[1])))
-    physics = OpenapPhysics(perf.typecode, flap_deg, gear_down, takeoff)
+    if wing_area_m2 is not None and not 0.5 * perf.wing_area_m2 <= wing_area_m2 \
+            <= 2.0 * perf.wing_area_m2:
+        raise ParameterError(f"wing area {wing_area_m2:g} m² is not a variant of the "
+                             f"{perf.typecode}'s {perf.wing_area_m2:g} m² (half to twice)")
+    physics = OpenapPhysics(perf.typecode, flap_deg, gear_down, takeoff, wing_area_m2)
     eta_true = eta * thrust_factor
     fuel_flow = None
     if fuel_burn:

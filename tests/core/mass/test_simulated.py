@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from core.errors import ParameterError
 from core.mass import estimate_mass
 from core.mass.dynamics import Conditions, PointMassState, acceleration
 from core.mass.performance import performance
@@ -61,6 +62,29 @@ def test_filter_model_is_openap_physics_to_a_thousandth(typecode: str, mass: flo
     if dT:  # without the temperature the model is off by far more
         _, a_isa = acceleration(s, perf, Conditions())
         assert abs(a_isa[0] - a_sim) > 5 * abs(a_filter[0] - a_sim)
+
+
+def test_a_variant_wing_changes_the_drag_as_its_polar_says() -> None:
+    """The Model 550's 30.0 m² on openap's C550 (31.83 m², the S550's): drag = q S cd0 +
+    k' L²/(q S) with k' = k S/S_openap (the same span), worked out here from openap's polar."""
+    import openap
+
+    base, variant = OpenapPhysics("C550"), OpenapPhysics("C550", wing_area_m2=30.0)
+    polar, s0 = openap.Drag("c550").polar["clean"], float(performance("C550").wing_area_m2)
+    mass, v, z = 6000.0, 190 * KT, 3000 * FT
+    q = 0.5 * float(openap.aero.density(z)) * v * v
+    for physics, area in ((base, s0), (variant, 30.0)):
+        k = polar["k"] * area / s0
+        expected = q * area * polar["cd0"] + k * (mass * G0) ** 2 / (q * area)
+        assert physics.drag_force(mass, v, z, 0.0, 0.0) == pytest.approx(expected, rel=1e-5)
+    assert variant.drag_force(mass, v, z, 0.0, 0.0) < 0.97 * base.drag_force(mass, v, z, 0.0, 0.0)
+    frame = simulate_climb("C550", 6000.0, 0.97, duration_s=20, start_alt_ft=3000.0,
+                           start_tas_kt=190.0, hold="speed", wing_area_m2=30.0, noise_scale=0.0)
+    same = simulate_climb("C550", 6000.0, 0.97, duration_s=20, start_alt_ft=3000.0,
+                          start_tas_kt=190.0, hold="speed", noise_scale=0.0)
+    assert frame["altitude"].iloc[-1] > same["altitude"].iloc[-1]  # less drag: climbs faster
+    with pytest.raises(ParameterError, match="not a variant"):
+        simulate_climb("C550", 6000.0, 0.97, wing_area_m2=100.0)
 
 
 @pytest.fixture(scope="module")
