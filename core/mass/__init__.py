@@ -17,6 +17,8 @@ the evidence of every piece of the climb into one take-off mass; :func:`segment_
 says whether a segment's data separate m and η at all.
 """
 
+from core.mass.answer import ANSWERS, FILTER, POSTERIOR, FilterAnswer, answerer
+from core.mass.answer import why as answer_why
 from core.mass.climb_posterior import PIECE_THRUST_ERROR, ClimbPosterior, climb_posterior
 from core.mass.collapse import COLLAPSE_ESS, Collapse, collapse_of
 from core.mass.consistency import StepConsistency, coverage
@@ -33,6 +35,7 @@ from core.mass.estimate import (
     EVIDENCE,
     MassEstimate,
     MassRun,
+    answered_by_posterior,
     choose_by_evidence,
     converged_after,
     estimate_mass,
@@ -82,10 +85,12 @@ from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
+    "ANSWERS",
     "COLLAPSE_ESS",
     "DEFAULT_SEGMENT_CHOICE",
     "ETA_ALLOWANCE_SIGMAS",
     "EVIDENCE",
+    "FILTER",
     "KERNELS",
     "MAX_THRUST_ERROR",
     "NOISE_CHOICES",
@@ -93,6 +98,7 @@ __all__ = [
     "NO_CLIMB",
     "OBSERVABLES",
     "PIECE_THRUST_ERROR",
+    "POSTERIOR",
     "REDUCED_TAKEOFF_FLOOR",
     "RESAMPLERS",
     "SEGMENT_CHOICES",
@@ -103,6 +109,7 @@ __all__ = [
     "ClimbPosterior",
     "ClimbSegment",
     "Collapse",
+    "FilterAnswer",
     "FilterParams",
     "FilterState",
     "LiftOff",
@@ -122,6 +129,9 @@ __all__ = [
     "StepConsistency",
     "WholeClimbEstimate",
     "WindProfile",
+    "answer_why",
+    "answered_by_posterior",
+    "answerer",
     "choose_by_evidence",
     "climb_posterior",
     "climb_segment",

@@ -23,6 +23,7 @@ import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
+from core.mass.answer import FILTER, POSTERIOR, FilterAnswer
 from core.mass.collapse import Collapse, collapse_of
 from core.mass.consistency import coverage
 from core.mass.dynamics import TABLE_IV, fit_ar_params
@@ -40,6 +41,7 @@ from core.mass.segment import (
     per_second,
     takeoff_window,
 )
+from core.mass.segment_posterior import SegmentPosterior
 from core.mass.settings import MassSettings
 from core.mass.snapshot import MassSnapshot
 from core.mass.target import pick_target
@@ -79,6 +81,9 @@ class MassEstimate:
     predictive_inside_95: float | None = None
     evidence: dict[str, dict[str, float | None]] | None = None  # per model, evidence mode only
     collapse: Collapse | None = None  # core.mass.collapse: ESS at the end, collapsed or not
+    answered_by: str = FILTER  # core.mass.answer: which estimate m, η above are
+    filter_answer: FilterAnswer | None = None  # the filter's, when the posterior answers
+    answer_reason: str = ""  # why that one answers, a few words
 
     def to_json(self) -> dict[str, object]:
         out: dict[str, object] = {
@@ -94,7 +99,10 @@ class MassEstimate:
             "segment_choice": self.segment_choice, "segment_reason": self.segment_reason,
             "collapse": None if self.collapse is None else self.collapse.to_json(),
             "temperature_source": self.temperature_source, "thrust_error": self.thrust_error,
+            "answered_by": self.answered_by, "answer_reason": self.answer_reason,
         }
+        if self.filter_answer is not None:
+            out["particle_filter"] = self.filter_answer.to_json()
         if self.evidence is not None:
             out["evidence"] = self.evidence
         return out
@@ -121,13 +129,19 @@ class MassEstimate:
             f"thrust-model error σ_T {100 * self.thrust_error:.0f} %",
             f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
             f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
-            f"η = {self.eta:.3f} ± {self.eta_std:.3f}, {conv}",
+            f"η = {self.eta:.3f} ± {self.eta_std:.3f}, "
+            + (conv if self.filter_answer is None
+               else f"from the {self.answered_by} ({self.answer_reason})"),
             f"mass: log evidence {self.log_evidence:,.1f}, "
             + ("no observation inside a predictive interval" if self.predictive_inside_95 is None
                else "predictive coverage not judged (collapsed cloud)" if self.collapsed
                else f"{100 * self.predictive_inside_95:.0f} % of observations inside the "
                "predictive 95 % interval"),
         ]
+        if self.filter_answer is not None:
+            f = self.filter_answer
+            lines.insert(2, f"mass: particle filter beside it: m = {f.mass_kg:,.0f} ± "
+                         f"{f.mass_std_kg:,.0f} kg, η = {f.eta:.3f} ± {f.eta_std:.3f}, {conv}")
         if self.collapse is not None and self.collapse.collapsed:
             lines.insert(2, f"mass: WARNING {self.collapse.note()}")
         if self.segment_reason:
@@ -141,6 +155,16 @@ class MassEstimate:
             lines.append(f"mass: truth in file {self.truth_mass_kg:,.0f} kg ({err:+.1f} %)"
                          + (f", η {self.truth_eta:.3f}" if self.truth_eta is not None else ""))
         return lines
+
+
+def answered_by_posterior(est: MassEstimate, post: SegmentPosterior, reason: str = ""
+                          ) -> MassEstimate:
+    """``est`` with the segment posterior's m, η as its answer and the particle filter's kept
+    beside it (``core.mass.answer``); ``reason``: why, a few words."""
+    return replace(est, mass_kg=post.mass_kg, mass_std_kg=post.mass_std_kg, eta=post.eta_mean,
+                   eta_std=post.eta_std, answered_by=POSTERIOR, answer_reason=reason,
+                   filter_answer=FilterAnswer(est.mass_kg, est.mass_std_kg, est.eta,
+                                              est.eta_std, est.converged_after_s))
 
 
 def converged_after(t: np.ndarray, mean: np.ndarray, std: np.ndarray,

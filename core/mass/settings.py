@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from core.errors import ParameterError
 from core.limits import LIMITS, check_fields
+from core.mass.answer import ANSWERS
 from core.mass.noise import NOISE_MODELS
 from core.resampling import RESAMPLERS
 
@@ -50,6 +51,10 @@ class MassSettings:
     - ``particles``: N; the default is the paper's million, at which the take-off segment's ±2σ
       covers the recorded mass in 59 of 60 runs (docs/models/mass.md, "Real flights").
     - ``segment_choice``: auto, takeoff, longest or whole (``core.mass.whole_climb``).
+    - ``answer``: which estimate answers (``core.mass.answer``): ``auto`` (the particle filter
+      on the take-off segment, the segment posterior on any other single segment), ``filter``
+      or ``posterior``; ``viz-app estimate`` and the Mass tab apply it, :func:`estimate_mass`
+      is the particle filter's (``answered_by_posterior`` gives the other).
     - ``takeoff_eta_floor``: η_TO, the lowest take-off thrust setting (reduced or derated
       take-off) of the take-off segment's prior U(η_TO, 1) when σ_T > 0, in (0, 1], e.g.
       ``REDUCED_TAKEOFF_FLOOR``; None (default): eq. 27 there too (``core.mass.filter``).
@@ -71,8 +76,10 @@ class MassSettings:
     thrust_error: float = THRUST_ERROR
     segment_choice: str = DEFAULT_SEGMENT_CHOICE
     takeoff_eta_floor: float | None = None
+    answer: str = "auto"
 
     def __post_init__(self) -> None:
+        _choice("answer", self.answer, ANSWERS)
         _choice("noise model", self.noise_model, NOISE_CHOICES)
         _choice("resampling", self.resampling, tuple(RESAMPLERS))
         _choice("kernel", self.kernel, KERNELS)

@@ -11,11 +11,13 @@ import dataclasses
 
 from core import LIMITS, Flight, ParameterError, ProgressBar, check_particles
 from core.mass import (
+    ANSWERS,
     EVIDENCE,
     KERNELS,
     NOISE_CHOICES,
     NOISE_MODELS,
     PIECE_THRUST_ERROR,
+    POSTERIOR,
     RESAMPLERS,
     SEGMENT_CHOICES,
     MassEstimate,
@@ -24,6 +26,9 @@ from core.mass import (
     SegmentWindow,
     WholeClimbEstimate,
     WindProfile,
+    answer_why,
+    answered_by_posterior,
+    answerer,
     choose_by_evidence,
     climb_posterior,
     estimate_segments,
@@ -95,6 +100,10 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                         "(core.mass.segment_posterior; under 1 s); with --segment-choice "
                         "whole, the whole climb's posterior of the take-off mass "
                         "(core.mass.climb_posterior; about 1.5 s a piece)")
+    g.add_argument("--answer", default=d.answer, choices=ANSWERS,
+                   help="which estimate answers: auto (default: the particle filter on the "
+                   "take-off segment, the segment posterior on any other, where it does "
+                   "better; the filter's answer is printed beside it), filter or posterior")
     g.add_argument("--piece-thrust-error", type=LIMITS["piece_thrust_error"],
                    default=PIECE_THRUST_ERROR, metavar="SIGMA",
                    help="for the whole climb's posterior: the thrust model's error that "
@@ -111,7 +120,8 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         getattr(args, "piece_thrust_error", PIECE_THRUST_ERROR), "--piece-thrust-error")
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel,
-                            thrust_error=args.thrust_error, segment_choice=args.segment_choice)
+                            thrust_error=args.thrust_error, segment_choice=args.segment_choice,
+                            answer=getattr(args, "answer", "auto"))
     segment = parse_segment(args.segment)
     posterior = getattr(args, "segment_posterior", False)
     run = None
@@ -131,16 +141,20 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
                                     wind_profile=wind_profile, progress=bar)
     except NotApplicable as why:
         return None, [f"mass: not estimated: {why}"]
-    out, lines = est.to_json(), est.summary_lines()
     if run is None or not isinstance(est, MassEstimate):
         assert isinstance(est, WholeClimbEstimate)
+        out, lines = est.to_json(), est.summary_lines()
         return out, lines + (_climb_posterior(args, flight, settings, est, out, wind_profile,
                                               sigma) if posterior else [])
     params = run.params
     if settings.noise_model == EVIDENCE:  # the model the evidence chose, as the estimate
         params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
     obs = run.segment.observations
-    post = segment_posterior(obs, params) if posterior else None
+    answers = answerer(settings.answer, run.segment_choice)
+    post = segment_posterior(obs, params) if posterior or answers == POSTERIOR else None
+    if answers == POSTERIOR and post is not None:  # core.mass.answer
+        est = answered_by_posterior(est, post, answer_why(settings.answer, run.segment_choice))
+    out, lines = est.to_json(), est.summary_lines()
     try:  # a check on the answer: when it cannot be made, the answer stands without it
         sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
                else segment_separation(obs, params))
@@ -152,7 +166,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         if sep.note() and not est.collapsed:  # after the answer it qualifies
             at = next(i for i, line in enumerate(lines) if line.startswith("mass: m = "))
             lines.insert(at + 1, f"mass: NOTE {sep.note()}")
-    if post is not None:
+    if post is not None and posterior:
         out["segment_posterior"] = {"mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
                                     "eta": post.eta_mean, "eta_std": post.eta_std}
         lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "

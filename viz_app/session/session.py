@@ -260,6 +260,7 @@ class Session:
         with self.lock:
             r = self.mass.runner
             perf = r.params.perf if r.params is not None else None
+            post = r.answer()
             return SessionState(
                 flight=self.app.flight, wind=self.wind.estimate,
                 wind_settings=self.wind.settings, time_s=self.now,
@@ -268,7 +269,10 @@ class Session:
                                              else None),
                 mass_truth=r.truth, target=self.app.target, t_start=self.app.t_start,
                 own_track=self.app.own.label,
-                aircraft=perf.typecode if perf is not None else self.app.aircraft)
+                aircraft=perf.typecode if perf is not None else self.app.aircraft,
+                mass_answer=None if post is None else {
+                    "mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
+                    "eta": post.eta_mean, "eta_std": post.eta_std})
 
     def plots(self) -> list[Any]:
         """The plots the Screenshot draws under the scene: the Wind tab's, then the Mass tab's."""

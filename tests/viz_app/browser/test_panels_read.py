@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from core.mass import simulate_climb
 from tests.conftest import SAMPLES
 from tests.viz_app.browser.chromium import chromium_page, wait_until
 from tests.viz_app.browser.panel_probe import INIT_JS, plots, tabs_top
@@ -79,5 +80,29 @@ def test_every_tab_reads_at_1366x768() -> None:
                     problems += [f"{name}, {label}, {p['title'][:40]!r}: {x}" for p in shown
                                  for x in p["probs"]]
             assert not problems, "; ".join(problems)
+    finally:
+        app.stop()
+
+
+def test_the_mass_tab_reads_when_the_posterior_answers(tmp_path: Path) -> None:
+    """A climb first seen in the air: the status starts with the segment posterior's answer
+    and the particle filter's beside it; the cloud still starts above the fold at 1366×768."""
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=200,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    app = build_app(args_for(tmp_path / "air.csv", particles=2000))
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}", width=WIDTH, height=HEIGHT,
+                           init_script=INIT_JS) as page:
+            wait_until(lambda: app.sessions, timeout=180)
+            s = next(iter(app.sessions.values()))
+            wait_until(lambda: s.mass.runner.answer() is not None, timeout=180)
+            time.sleep(1.5)  # the status reaches the page
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            time.sleep(1.5)
+            _shot(page, "in-air-Mass")
+            assert page.get_by_text("(segment posterior)").count() >= 1
+            shown = plots(page)
+            assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
     finally:
         app.stop()

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from core.mass import simulate_climb
 from tests.conftest import ROOT, SAMPLES, SCHIPHOL
 from viz_app.cli import main
 
@@ -186,3 +187,30 @@ def test_a_separation_check_that_cannot_be_made_leaves_the_answer(tmp_path, caps
     text = capsys.readouterr().out
     assert "mass: m = " in text and "not judged: no finite likelihood" in text
     assert "separation" not in json.loads(out.read_text())["mass"]
+
+
+def test_estimate_says_which_estimate_answers(tmp_path, capsys):
+    """A climb first seen in the air: the segment posterior answers, the particle filter's answer
+    beside it (line and JSON); ``--answer filter`` and the take-off segment: the filter."""
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=150,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    out = tmp_path / "e.json"
+    args = ["estimate", "--flight", str(tmp_path / "air.csv"), "--particles", "5000"]
+    assert main([*args, "--json", str(out)]) == 0
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("mass:")]
+    answer = next(x for x in lines if x.startswith("mass: m = "))
+    assert "from the segment posterior (no take-off segment" in answer
+    beside = next(x for x in lines if x.startswith("mass: particle filter beside it: m = "))
+    mass = json.loads(out.read_text())["mass"]
+    assert mass["answered_by"] == "segment posterior"
+    assert f"{mass['mass_kg']:,.0f}" in answer
+    assert f"{mass['particle_filter']['mass_kg']:,.0f}" in beside
+    assert mass["mass_kg"] != mass["particle_filter"]["mass_kg"]
+    assert main([*args, "--answer", "filter", "--json", str(out)]) == 0
+    assert "beside it" not in capsys.readouterr().out
+    mass = json.loads(out.read_text())["mass"]
+    assert mass["answered_by"] == "particle filter" and "particle_filter" not in mass
+    assert main(["estimate", "--flight", str(SAMPLES / "sample.csv"), "--particles", "5000",
+                 "--json", str(out)]) == 0  # the take-off segment
+    assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"

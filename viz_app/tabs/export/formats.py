@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from core import Flight
-from core.mass import MassEstimate, MassSettings, MassSnapshot
+from core.mass import FILTER, POSTERIOR, MassEstimate, MassSettings, MassSnapshot
 from core.wind import WindEstimate, WindSettings
 
 WIND_COLUMNS = ["t", "k", "altitude_ft", "speed_ms", "speed_var", "direction_deg",
@@ -58,6 +58,7 @@ class SessionState:
     t_start: float | None = None  # unix s of the file's first report
     own_track: str | None = None  # the own track's label
     aircraft: str | None = None  # the mass target's type, when known
+    mass_answer: dict[str, float] | None = None  # the segment posterior's, when it answers
 
 
 def wind_frame(est: WindEstimate, every_s: float = 60.0) -> pd.DataFrame:
@@ -222,6 +223,10 @@ def export_json(state: SessionState) -> bytes:
     if state.mass_snapshots:
         settings = dataclasses.asdict(state.mass_settings) if state.mass_settings else {}
         mass = mass_json(state.mass_snapshots, info={"icao24": state.target, **settings})
+        mass["answered_by"] = FILTER
+        if state.mass_answer is not None:  # core.mass.answer: as viz-app estimate's JSON
+            mass["particle_filter"] = {k: mass[k] for k in state.mass_answer}
+            mass.update(state.mass_answer, answered_by=POSTERIOR)
     out = json.loads(estimates_json(state.wind, mass))
     return (json.dumps({"settings": export_settings(state), **out}, allow_nan=False)
             + "\n").encode("utf-8")

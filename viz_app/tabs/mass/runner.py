@@ -23,12 +23,14 @@ import numpy as np
 from core.mass import (
     EVIDENCE,
     NOISE_MODELS,
+    POSTERIOR,
     ClimbPosterior,
     FilterParams,
     MassRun,
     MassSettings,
     MassSnapshot,
     SegmentPosterior,
+    answerer,
     choose_by_evidence,
     climb_posterior,
     climb_segment,
@@ -278,6 +280,14 @@ class MassRunner:
         with self.lock:
             self.segment = self.segment or (seg.t0, seg.t1)
             return self.segment
+
+    def answer(self) -> SegmentPosterior | None:
+        """The segment posterior when it answers for the finished run (``core.mass.answer``:
+        a segment other than the take-off's), else None: the particle filter answers."""
+        run, post = self.run, self.posterior
+        if not self.done or run is None or post is None:
+            return None
+        return post if answerer(run.settings.answer, run.segment_choice) == POSTERIOR else None
 
     def step_at(self, t: float, follow: bool) -> int:
         """Index of the snapshot to show at ``t`` (unix s; ``follow`` False: the latest one);

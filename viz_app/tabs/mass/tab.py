@@ -250,6 +250,12 @@ class MassTab:
             sep = separation_of(r.posterior, r.segment[1] - r.segment[0])
             apart = sep.short() if sep is not None else ""
             seg += f"  \n**Note:** {apart}." if apart else ""
-        return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = {s.mass_mean_kg:,.0f} ± "
-                f"{s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± {s.eta_std:.3f}, "
-                f"ESS {s.ess:,.0f} of {s.n:,}{seg}")
+        p = r.answer()  # core.mass.answer: the segment posterior where no lift-off is seen
+        if p is not None:  # short lines: the Mass tab's first plot stays above the fold
+            return (f"**Answer: m = {p.mass_kg:,.0f} ± {p.mass_std_kg:,.0f} kg, η = "
+                    f"{p.eta_mean:.3f}** (segment posterior)  \nParticle filter (the cloud): "
+                    f"{s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, ESS {s.ess:,.0f} of "
+                    f"{s.n:,}{seg}")
+        return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = "
+                f"{s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± "
+                f"{s.eta_std:.3f}, ESS {s.ess:,.0f} of {s.n:,}{seg}")

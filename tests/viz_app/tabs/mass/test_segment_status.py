@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from core.mass import simulate_climb
 from tests.conftest import SAMPLES
 from tests.viz_app.conftest import args_for, done, tab, wait_for
 from viz_app.server.serve import build_app
+from viz_app.tabs.export.formats import export_json
 from viz_app.tabs.mass.panel import SUBTITLE_CHARS, clause_lines
 
 
@@ -92,3 +94,27 @@ def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
             assert "the dashed ridge" in status
     finally:
         app.stop()
+
+
+def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path) -> None:
+    """Once the run is done the status gives the segment posterior's answer first, and says
+    the cloud is the particle filter's; from a lift-off it does not."""
+    frame = simulate_climb("C550", 6300.0, 0.99, duration_s=90, start_alt_ft=2500.0,
+                           start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    app = build_app(args_for(tmp_path / "air.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            wait_for(lambda: done(s) and s.mass.runner.posterior is not None, 60)
+            post = s.mass.runner.posterior
+            status = str(s.mass.status())
+            exported = json.loads(export_json(s.state()))["mass"]
+    finally:
+        app.stop()
+    assert status.startswith(f"**Answer: m = {post.mass_kg:,.0f} ± {post.mass_std_kg:,.0f} kg")
+    assert exported["answered_by"] == "segment posterior"  # the export says so too
+    assert exported["mass_kg"] == post.mass_kg != exported["particle_filter"]["mass_kg"]
+    assert "(segment posterior)" in status and "Particle filter (the cloud): " in status
+    assert "not a lift-off" in status  # why: the segment's reason follows
+    assert "**Answer" not in _status_after_run(SAMPLES / "sample.csv")
