@@ -151,10 +151,16 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
     obs = run.segment.observations
     answers = answerer(settings.answer, run.segment_choice)
-    post = segment_posterior(obs, params) if posterior or answers == POSTERIOR else None
+    post, failed = None, ""
+    if posterior or answers == POSTERIOR:
+        try:
+            post = segment_posterior(obs, params)
+        except ValueError as why:  # the filter's answer stands without it
+            failed = f"mass: the segment posterior cannot answer ({why}): the particle " \
+                "filter's answer stands"
     if answers == POSTERIOR and post is not None:  # core.mass.answer
         est = answered_by_posterior(est, post, answer_why(settings.answer, run.segment_choice))
-    out, lines = est.to_json(), est.summary_lines()
+    out, lines = est.to_json(), est.summary_lines() + ([failed] if failed else [])
     try:  # a check on the answer: when it cannot be made, the answer stands without it
         sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
                else segment_separation(obs, params))

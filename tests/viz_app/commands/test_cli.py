@@ -214,3 +214,21 @@ def test_estimate_says_which_estimate_answers(tmp_path, capsys):
     assert main(["estimate", "--flight", str(SAMPLES / "sample.csv"), "--particles", "5000",
                  "--json", str(out)]) == 0  # the take-off segment
     assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"
+
+
+def test_a_posterior_that_cannot_answer_leaves_the_filters_answer(tmp_path, capsys, monkeypatch):
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=150,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+
+    def fails(*_args, **_kw):
+        raise ValueError("the segment's likelihood is not finite at any (m, η)")
+
+    monkeypatch.setattr("viz_app.commands.mass.segment_posterior", fails)
+    out = tmp_path / "e.json"
+    assert main(["estimate", "--flight", str(tmp_path / "air.csv"), "--particles", "2000",
+                 "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "mass: the segment posterior cannot answer (the segment's likelihood is not " \
+        "finite at any (m, η)): the particle filter's answer stands" in text
+    assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"

@@ -289,6 +289,16 @@ class MassRunner:
             return None
         return post if answerer(run.settings.answer, run.segment_choice) == POSTERIOR else None
 
+    def answer_failed(self) -> str:
+        """Why the segment posterior, which should answer, could not ("" when it did or
+        should not)."""
+        run = self.run
+        if not self.done or run is None or self.posterior is not None \
+                or not self.posterior_note.startswith("no "):
+            return ""
+        wanted = answerer(run.settings.answer, run.segment_choice) == POSTERIOR
+        return self.posterior_note if wanted else ""
+
     def step_at(self, t: float, follow: bool) -> int:
         """Index of the snapshot to show at ``t`` (unix s; ``follow`` False: the latest one);
         -1 when there is none yet."""

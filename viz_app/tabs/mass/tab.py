@@ -250,6 +250,8 @@ class MassTab:
             sep = separation_of(r.posterior, r.segment[1] - r.segment[0])
             apart = sep.short() if sep is not None else ""
             seg += f"  \n**Note:** {apart}." if apart else ""
+        failed = r.answer_failed()
+        seg += f"  \n**Note:** {failed}: the particle filter answers." if failed else ""
         p = r.answer()  # core.mass.answer: the segment posterior where no lift-off is seen
         if p is not None:  # short lines: the Mass tab's first plot stays above the fold
             return (f"**Answer: m = {p.mass_kg:,.0f} ± {p.mass_std_kg:,.0f} kg, η = "

@@ -118,3 +118,26 @@ def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path
     assert "(segment posterior)" in status and "Particle filter (the cloud): " in status
     assert "not a lift-off" in status  # why: the segment's reason follows
     assert "**Answer" not in _status_after_run(SAMPLES / "sample.csv")
+
+
+def test_a_posterior_that_cannot_answer_is_said_and_the_filter_answers(tmp_path: Path,
+                                                                     monkeypatch) -> None:
+    frame = simulate_climb("C550", 6300.0, 0.99, duration_s=90, start_alt_ft=2500.0,
+                           start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+
+    def fails(*_args, **_kw):
+        raise ValueError("the segment's likelihood is not finite at any (m, η)")
+
+    monkeypatch.setattr("viz_app.tabs.mass.runner.segment_posterior", fails)
+    app = build_app(args_for(tmp_path / "air.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            wait_for(lambda: done(s) and s.mass.runner.answer_failed(), 60)
+            status = str(s.mass.status())
+    finally:
+        app.stop()
+    assert status.startswith("Target **")  # the filter's line first, as from a lift-off
+    assert "**Note:** no segment posterior: the segment's likelihood is not finite" in status
+    assert "**Answer" not in status and "the particle filter answers." in status
