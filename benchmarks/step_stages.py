@@ -3,11 +3,13 @@
 Each stage of ``filter.step`` is timed on its own, in turn, from the same cloud (median of
 ``REPEAT``; the pass as ``filter.propagate_weigh`` less the moments it computes first), with
 the bytes it must move through memory inside the step: the particles' ten float32 states, the
-log-weights, the float64 weights, the ancestors. The bound is those bytes at the copy
-bandwidth measured here (``np.copyto`` between two 256 MB arrays, read + write), so "× bound"
-says how far a stage is from the memory bound. The draws take no memory inside the pass (they
-stay in cache, ``normals.SUB`` particles at a time); they are also timed alone, on one thread,
-as the pass's own drawing code.
+log-weights, the float64 weights, the ancestors. The rows indented run at the same time as
+another and are not added to the step: the moments and the predictive check on one core while
+the resampling runs on the other (``filter.BESIDE_MIN``), the draws inside the pass. The bound
+is those bytes at the copy bandwidth measured here (``np.copyto`` between two 256 MB arrays,
+read + write), so "× bound" says how far a stage is from the memory bound. The draws take no
+memory inside the pass (they stay in cache, ``normals.SUB`` particles at a time); they are also
+timed alone, on one thread, as the pass's own drawing code.
 
     .venv/bin/python -m benchmarks.step_stages
 """
@@ -76,9 +78,10 @@ def stage_times(state: FilterState, obs: list, params: FilterParams, k: int
         ("Liu–West moments (m, η)", moments, 2 * s4),
         ("pass: draws, ρ, propagate, kernel, weigh (*)", both - moments, 20 * s4),
         ("weights (exp, sum, divide)", _median(lambda: normalise(logw)), s4 + 3 * s8),
-        ("ESS, mean and σ of m, η", _median(lambda: cloud_moments(w, prior.mass_kg, prior.eta)),
-         s8 + 2 * s4),
-        ("predictive PIT", _median(lambda: predictive_pit(prior, y, var, None)), 0),
+        ("  ESS, mean and σ of m, η (beside the resampling)",
+         _median(lambda: cloud_moments(w, prior.mass_kg, prior.eta)), s8 + 2 * s4),
+        ("  predictive PIT (beside the resampling)",
+         _median(lambda: predictive_pit(prior, y, var, None)), 0),
         ("resample: residual ancestors", _median(
             lambda: fused_resample.residual(w, np.random.default_rng(0))), 2 * s8),
         ("gather the ten states", _median(lambda: fused_resample.take(prior, ancestors)),
@@ -110,7 +113,7 @@ def print_stage_table(obs: list, params: FilterParams, k: int = 5) -> float:
     bw = copy_bandwidth()
     print(f"\nthe {len(state.particles):,}-particle step by stage (median of {REPEAT}; "
           f"{fused.threads()} threads); copy bandwidth {bw / 1e9:.1f} GB/s (read + write)")
-    print(f"{'stage':<46} {'ms':>7} {'share':>6} {'MB moved':>9} {'bound ms':>9} {'× bound':>8}")
+    print(f"{'stage':<50} {'ms':>7} {'share':>6} {'MB moved':>9} {'bound ms':>9} {'× bound':>8}")
     timed = 0.0
     for name, sec, nbytes in rows:
         bound = nbytes / bw
@@ -118,12 +121,12 @@ def print_stage_table(obs: list, params: FilterParams, k: int = 5) -> float:
         timed += 0.0 if alone else sec
         ratio = f"{sec / bound:8.1f}" if bound else f"{'-':>8}"
         share = f"{'':>6}" if alone else f"{sec / whole:6.0%}"
-        print(f"{name:<46} {1e3 * sec:7.1f} {share} {nbytes / MB:9.0f} {1e3 * bound:9.2f} "
+        print(f"{name:<50} {1e3 * sec:7.1f} {share} {nbytes / MB:9.0f} {1e3 * bound:9.2f} "
               f"{ratio}")
     moved = sum(b for name, _, b in rows if not name.startswith("  "))
-    print(f"{'rest of the step (snapshot, copies)':<46} {1e3 * (whole - timed):7.1f} "
+    print(f"{'rest of the step (snapshot, copies)':<50} {1e3 * (whole - timed):7.1f} "
           f"{(whole - timed) / whole:6.0%}")
-    print(f"{'whole step':<46} {1e3 * whole:7.1f} {1:6.0%} {moved / MB:9.0f} "
+    print(f"{'whole step':<50} {1e3 * whole:7.1f} {1:6.0%} {moved / MB:9.0f} "
           f"{1e3 * moved / bw:9.2f} {whole / (moved / bw):8.1f}")
     print("(*) filter.propagate_weigh less the row above, which it computes first; the pass "
           "also writes the display subsample")

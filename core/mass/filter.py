@@ -103,6 +103,9 @@ from core.mass.snapshot import MassSnapshot, predicted_observation, weighted_mea
 from core.mass.step_weights import cloud_moments, normalise
 from core.resampling import RESAMPLERS, resample
 from core.thinning import every_kth
+from core.threads import beside
+
+BESIDE_MIN = 1 << 16  # particles from which the resampling runs beside the predictive check
 
 
 @dataclass(frozen=True)
@@ -233,15 +236,38 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
     if state.log_weights is not None:  # not resampled last step: w_t ∝ w_{t−1} p(y_t | x_t)
         logw = logw + state.log_weights
     w, log_sum = normalise(logw)  # line 14, log-sum-exp
+
+    def draw() -> np.ndarray:  # lines 15–17, the same draws on either path
+        return fused_resample.residual(w, rng) if compiled and params.resampling == "residual" \
+            else resample(params.resampling, w, rng)
+
+    def moments() -> tuple[float, float, float, float, float]:  # ESS and eq. 8
+        return cloud_moments(w, prior.mass_kg, prior.eta)
+
+    def check() -> np.ndarray:
+        return predictive_pit(prior, y, var, prev_w)
+
+    def both() -> tuple[np.ndarray, tuple[float, float, float, float, float]]:
+        return check(), moments()
+
+    # the serial resampling on one core while the predictive check (and the moments, when the
+    # ESS does not decide) runs on the other
+    fast = compiled and n >= BESIDE_MIN
+    if params.resamples(float("inf")):  # resampled whatever the ESS
+        resampled = True
+        drawn, checked = beside(draw, both, run=fast)
+        pit, stats = checked
+    else:
+        stats = moments()
+        resampled = params.resamples(stats[0])
+        drawn, pit = beside(draw if resampled else lambda: np.empty(0, np.int64), check,
+                            run=resampled and fast)
+    ess, m_mean, m_std, e_mean, e_std = stats
     consistency = StepConsistency(
         log_evidence=evidence_increment(log_sum, y, var, n, state.log_weights is not None),
-        pit=predictive_pit(prior, y, var, prev_w))
-    ess, m_mean, m_std, e_mean, e_std = cloud_moments(w, prior.mass_kg, prior.eta)  # eq. 8
-    resampled = params.resamples(ess)
-    if resampled:  # lines 15–17, the same draws on either path
-        ancestors = fused_resample.residual(w, rng) \
-            if compiled and params.resampling == "residual" \
-            else resample(params.resampling, w, rng)
+        pit=pit)
+    if resampled:
+        ancestors = drawn
         posterior = fused_resample.take(prior, ancestors) if compiled \
             else prior.take(ancestors)
         carried = None

@@ -42,3 +42,32 @@ def test_console_command_sets_one_blas_thread() -> None:
     assert blas_threads("main") == {1}
     assert blas_threads("numpy-first") == {1}  # numpy loaded before: threadpoolctl
     assert blas_threads("main", OPENBLAS_NUM_THREADS="2") == {2}  # the user's choice stays
+
+
+def test_beside_runs_both_at_once_and_returns_both() -> None:
+    """Each side waits for the other to start: only two threads at once get past it."""
+    import threading
+
+    from core.threads import beside
+
+    started = [threading.Event(), threading.Event()]
+
+    def side(me: int) -> int:
+        started[me].set()
+        assert started[1 - me].wait(10.0), "the other side never ran at the same time"
+        return me
+
+    assert beside(lambda: side(0), lambda: side(1)) == (0, 1)
+    assert beside(lambda: 2, lambda: 3, run=False) == (2, 3)
+
+
+def test_beside_raises_the_backgrounds_error_here() -> None:
+    import pytest
+
+    from core.threads import beside
+
+    def fails() -> int:
+        raise ValueError("weights must be finite")
+
+    with pytest.raises(ValueError, match="weights must be finite"):
+        beside(fails, lambda: 1)

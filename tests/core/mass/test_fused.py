@@ -127,6 +127,27 @@ def test_same_seed_same_run(resample_below: float) -> None:
     assert min(s.ess for s in runs[0][1:]) < 0.2 * params.particles
 
 
+@pytest.mark.parametrize("resample_below", [1.0, 0.3])
+def test_resampling_beside_the_check_changes_nothing(monkeypatch, resample_below: float) -> None:
+    """From ``BESIDE_MIN`` particles the resampling runs on a thread beside the predictive
+    check (and the moments): the same run, step for step, as one after the other."""
+    import core.mass.filter as filter_module
+
+    obs = sim_observations(5)
+    params = FilterParams(perf=B737, noise=NOISE_MODELS["n2"], particles=fused.CHUNK + 3,
+                          kernel="liu-west", resample_below=resample_below)
+    assert params.particles >= filter_module.BESIDE_MIN
+    beside = list(run_mass_filter(obs, params, seed=4))
+    monkeypatch.setattr(filter_module, "BESIDE_MIN", 1 << 40)
+    serial = list(run_mass_filter(obs, params, seed=4))
+    for a, b in zip(beside, serial, strict=True):
+        assert (a.mass_mean_kg, a.mass_std_kg, a.eta_mean, a.ess) == \
+            (b.mass_mean_kg, b.mass_std_kg, b.eta_mean, b.ess)
+        np.testing.assert_array_equal(a.ancestors, b.ancestors)
+        np.testing.assert_array_equal(a.consistency.pit, b.consistency.pit)
+    assert any(s.extra["resampled"] for s in beside[1:])
+
+
 def test_display_subsample_from_the_pass_equals_numpy() -> None:
     """The pass writes every k-th particle for the display, across chunk and sub-block edges
     (k not dividing them)."""
