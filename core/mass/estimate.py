@@ -81,7 +81,6 @@ class MassEstimate:
     predictive_inside_95: float | None = None
     evidence: dict[str, dict[str, float | None]] | None = None  # per model, evidence mode only
     collapse: Collapse | None = None  # core.mass.collapse: ESS at the end, collapsed or not
-    answered_by: str = FILTER  # core.mass.answer: which estimate m, η above are
     filter_answer: FilterAnswer | None = None  # the filter's, when the posterior answers
     answer_reason: str = ""  # why that one answers, a few words
 
@@ -112,6 +111,11 @@ class MassEstimate:
         return {"log_evidence": self.log_evidence,
                 "predictive_inside_95": self.predictive_inside_95, "mass_kg": self.mass_kg,
                 "mass_std_kg": self.mass_std_kg, "eta": self.eta, "eta_std": self.eta_std}
+
+    @property
+    def answered_by(self) -> str:
+        """Which estimate m, η above are (``core.mass.answer``)."""
+        return FILTER if self.filter_answer is None else POSTERIOR
 
     @property
     def collapsed(self) -> bool:
@@ -162,7 +166,7 @@ def answered_by_posterior(est: MassEstimate, post: SegmentPosterior, reason: str
     """``est`` with the segment posterior's m, η as its answer and the particle filter's kept
     beside it (``core.mass.answer``); ``reason``: why, a few words."""
     return replace(est, mass_kg=post.mass_kg, mass_std_kg=post.mass_std_kg, eta=post.eta_mean,
-                   eta_std=post.eta_std, answered_by=POSTERIOR, answer_reason=reason,
+                   eta_std=post.eta_std, answer_reason=reason,
                    filter_answer=FilterAnswer(est.mass_kg, est.mass_std_kg, est.eta,
                                               est.eta_std, est.converged_after_s))
 

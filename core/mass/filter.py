@@ -100,7 +100,7 @@ from core.mass.normals import cos_sin, step_key, step_normals
 from core.mass.params import DTYPE, ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 from core.mass.settings import KERNELS
 from core.mass.snapshot import MassSnapshot, predicted_observation, weighted_mean_std
-from core.mass.step_weights import cloud_moments, normalise
+from core.mass.step_weights import Moments, cloud_moments, normalise
 from core.resampling import RESAMPLERS, resample
 from core.thinning import every_kth
 from core.threads import beside
@@ -241,28 +241,20 @@ def step(state: FilterState, obs: Observation, params: FilterParams,
         return fused_resample.residual(w, rng) if compiled and params.resampling == "residual" \
             else resample(params.resampling, w, rng)
 
-    def moments() -> tuple[float, float, float, float, float]:  # ESS and eq. 8
+    def moments() -> Moments:  # ESS and eq. 8
         return cloud_moments(w, prior.mass_kg, prior.eta)
 
-    def check() -> np.ndarray:
-        return predictive_pit(prior, y, var, prev_w)
+    # the ESS decides whether to resample: first, unless the step resamples whatever it is
+    first = None if params.resamples(float("inf")) else moments()
+    resampled = first is None or params.resamples(first[0])
 
-    def both() -> tuple[np.ndarray, tuple[float, float, float, float, float]]:
-        return check(), moments()
+    def check() -> tuple[np.ndarray, Moments]:  # the predictive check, and the moments
+        return predictive_pit(prior, y, var, prev_w), (moments() if first is None else first)
 
-    # the serial resampling on one core while the predictive check (and the moments, when the
-    # ESS does not decide) runs on the other
-    fast = compiled and n >= BESIDE_MIN
-    if params.resamples(float("inf")):  # resampled whatever the ESS
-        resampled = True
-        drawn, checked = beside(draw, both, run=fast)
-        pit, stats = checked
-    else:
-        stats = moments()
-        resampled = params.resamples(stats[0])
-        drawn, pit = beside(draw if resampled else lambda: np.empty(0, np.int64), check,
-                            run=resampled and fast)
-    ess, m_mean, m_std, e_mean, e_std = stats
+    # the serial resampling on one core while the check runs on the other
+    drawn, checked = beside(draw if resampled else lambda: np.empty(0, np.int64), check,
+                            run=resampled and compiled and n >= BESIDE_MIN)
+    pit, (ess, m_mean, m_std, e_mean, e_std) = checked
     consistency = StepConsistency(
         log_evidence=evidence_increment(log_sum, y, var, n, state.log_weights is not None),
         pit=pit)

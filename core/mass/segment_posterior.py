@@ -76,6 +76,11 @@ class SegmentPosterior:
         d = self.eta - self.eta_mean
         return float(np.sqrt(np.sum(self.weights * d * d)))
 
+    def to_json(self) -> dict[str, float]:
+        """m, η and their σ, under ``MassEstimate``'s names."""
+        return {"mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta_mean,
+                "eta_std": self.eta_std}
+
     def ridge(self, share: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
         """The whole segment's m–η ridge: the most likely η at each mass, over the masses whose
         posterior share is at least ``share`` of the largest."""

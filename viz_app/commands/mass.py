@@ -173,8 +173,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
             at = next(i for i, line in enumerate(lines) if line.startswith("mass: m = "))
             lines.insert(at + 1, f"mass: NOTE {sep.note()}")
     if post is not None and posterior:
-        out["segment_posterior"] = {"mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
-                                    "eta": post.eta_mean, "eta_std": post.eta_std}
+        out["segment_posterior"] = post.to_json()
         lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "
                      f"{post.mass_std_kg:,.0f} kg, η = {post.eta_mean:.3f} ± "
                      f"{post.eta_std:.3f}")

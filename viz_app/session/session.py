@@ -270,9 +270,7 @@ class Session:
                 mass_truth=r.truth, target=self.app.target, t_start=self.app.t_start,
                 own_track=self.app.own.label,
                 aircraft=perf.typecode if perf is not None else self.app.aircraft,
-                mass_answer=None if post is None else {
-                    "mass_kg": post.mass_kg, "mass_std_kg": post.mass_std_kg,
-                    "eta": post.eta_mean, "eta_std": post.eta_std})
+                mass_answer=None if post is None else post.to_json())
 
     def plots(self) -> list[Any]:
         """The plots the Screenshot draws under the scene: the Wind tab's, then the Mass tab's."""

@@ -281,23 +281,23 @@ class MassRunner:
             self.segment = self.segment or (seg.t0, seg.t1)
             return self.segment
 
+    def _posterior_answers(self) -> bool:
+        """The finished run is one the segment posterior answers (``core.mass.answer``: a
+        segment other than the take-off's)."""
+        run = self.run
+        return self.done and run is not None \
+            and answerer(run.settings.answer, run.segment_choice) == POSTERIOR
+
     def answer(self) -> SegmentPosterior | None:
-        """The segment posterior when it answers for the finished run (``core.mass.answer``:
-        a segment other than the take-off's), else None: the particle filter answers."""
-        run, post = self.run, self.posterior
-        if not self.done or run is None or post is None:
-            return None
-        return post if answerer(run.settings.answer, run.segment_choice) == POSTERIOR else None
+        """The segment posterior when it answers for the finished run, else None: the
+        particle filter answers."""
+        return self.posterior if self._posterior_answers() else None
 
     def answer_failed(self) -> str:
         """Why the segment posterior, which should answer, could not ("" when it did or
         should not)."""
-        run = self.run
-        if not self.done or run is None or self.posterior is not None \
-                or not self.posterior_note.startswith("no "):
-            return ""
-        wanted = answerer(run.settings.answer, run.segment_choice) == POSTERIOR
-        return self.posterior_note if wanted else ""
+        failed = self.posterior is None and self.posterior_note.startswith("no ")
+        return self.posterior_note if failed and self._posterior_answers() else ""
 
     def step_at(self, t: float, follow: bool) -> int:
         """Index of the snapshot to show at ``t`` (unix s; ``follow`` False: the latest one);
