@@ -1,7 +1,7 @@
 """The app as a user sees it, in Debian's Chromium (software WebGL) through Playwright.
 
-- Slider-to-redraw latency for α and Q: a key press on the slider's thumb until the wind
-  panel's profile plot changes in the page. Both ends are timed inside the page
+- Slider-to-redraw latency for α and Q (its log₁₀ slider): a key press on the slider's thumb
+  until the wind panel's profile plot changes in the page. Both ends are timed inside the page
   (``performance.now()``: a capture-phase ``keydown`` listener and a ``MutationObserver`` on the
   plot's element), so the polling of Playwright does not add its round trips. Median of
   ``PRESSES`` presses, ``GAP_S`` between them (the client's 50 ms GUI throttle, see the notes).
@@ -227,7 +227,7 @@ def main() -> None:
                 s = ready(app, page)
                 if particles == 10_000:
                     wc = s.wind.controls
-                    for name, handle, attr in (("α", wc.alpha, "alpha"), ("Q", wc.q, "q")):
+                    for name, handle, attr in (("α", wc.alpha, "alpha"), ("Q", wc.q_log, "q")):
                         lat = slider_latency(page, s, handle, attr)
                         figures.append((f"{name} slider → profile redraw (median)",
                                         1000 * statistics.median(lat), "ms"))

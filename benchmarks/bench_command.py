@@ -25,6 +25,7 @@ from pathlib import Path
 from threadpoolctl import threadpool_limits
 
 from benchmarks.bench_wind import filterpy_loop
+from benchmarks.machine import describe
 from benchmarks.report import record
 from benchmarks.timing import best_time_s
 from benchmarks.traffic import write_traffic
@@ -61,6 +62,7 @@ def main() -> None:
         argv = ["estimate", "--flight", str(path), "--particles", "1000"]
         cold = command_s(argv, cache, repeats=1)
         whole = command_s(argv, cache)
+        print(describe())
         print(f"ten hours, {len(flight.aircraft)} aircraft, {len(flight.frame):,} reports, "
               f"{len(wind.observations):,} wind observations used "
               f"(measured in {time.perf_counter() - t:.0f} s)")

@@ -22,6 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 import core.mass.fused as fused
+from benchmarks.machine import describe
 from benchmarks.report import record
 from benchmarks.step_stages import print_stage_table
 from core.mass.filter import FilterParams, initialise, run_mass_filter, step
@@ -159,6 +160,7 @@ def main() -> None:
     print("one mass-filter step (propagate, kernel, weight, resample), B737, Σn2, residual, "
           "Liu-West kernel; median over a climb (1M: its first 40 s); "
           f"compiled on {threads} numba threads ({layer}) and on 1; CPU: all threads")
+    print(describe())
     print(f"load average before: {os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)")
     print(f"{'N':>9} {'compiled':>9} {'1 thread':>9} {'numpy':>8} {'speed-up':>8} "
           f"{'1 thread':>8} {'naive':>8} {'speed-up':>8} {'CPU':>6} {'CPU 1 th':>8} "

@@ -24,6 +24,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.machine import describe  # noqa: E402
 from benchmarks.report import RESULTS_ENV  # noqa: E402
 
 
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
             status[name] = run_one(name, path, results)
         rows = [json.loads(line) for line in results.read_text().splitlines() if line]
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    print(f"\n===== all benchmarks: {os.cpu_count()} CPUs, load average {load} =====")
+    print(f"\n===== all benchmarks: {describe()}; load average {load} =====")
     print(table(rows, status))
     return 1 if any(rc != 0 for rc, _ in status.values()) else 0
 

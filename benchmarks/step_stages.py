@@ -124,8 +124,13 @@ def print_stage_table(obs: list, params: FilterParams, k: int = 5) -> float:
         print(f"{name:<50} {1e3 * sec:7.1f} {share} {nbytes / MB:9.0f} {1e3 * bound:9.2f} "
               f"{ratio}")
     moved = sum(b for name, _, b in rows if not name.startswith("  "))
-    print(f"{'rest of the step (snapshot, copies)':<50} {1e3 * (whole - timed):7.1f} "
-          f"{(whole - timed) / whole:6.0%}")
+    rest = whole - timed
+    if rest >= 0.0:
+        print(f"{'rest of the step (snapshot, copies)':<50} {1e3 * rest:7.1f} "
+              f"{rest / whole:6.0%}")
+    else:  # each stage timed alone is a little slower than inside the step
+        print(f"{'rest of the step (snapshot, copies)':<50} {'-':>7} {'':>6}   (the stages "
+              f"timed alone add up to {-1e3 * rest:.1f} ms more than the whole step)")
     print(f"{'whole step':<50} {1e3 * whole:7.1f} {1:6.0%} {moved / MB:9.0f} "
           f"{1e3 * moved / bw:9.2f} {whole / (moved / bw):8.1f}")
     print("(*) filter.propagate_weigh less the row above, which it computes first; the pass "
