@@ -25,7 +25,7 @@ from pathlib import Path
 from threadpoolctl import threadpool_limits
 
 from benchmarks.bench_wind import filterpy_loop
-from benchmarks.machine import describe
+from benchmarks.machine import Steal, describe
 from benchmarks.report import record
 from benchmarks.timing import best_time_s
 from benchmarks.traffic import write_traffic
@@ -57,11 +57,12 @@ def main() -> None:
             filters = best_time_s(
                 lambda: estimate_wind(flight, WindSettings(), observations=obs), 5)
         cache = Path(tmp) / "cache"
-        start = command_s(["estimate", "--help"], cache)
         t = time.perf_counter()
-        argv = ["estimate", "--flight", str(path), "--particles", "1000"]
-        cold = command_s(argv, cache, repeats=1)
-        whole = command_s(argv, cache)
+        with Steal() as stolen:
+            start = command_s(["estimate", "--help"], cache)
+            argv = ["estimate", "--flight", str(path), "--particles", "1000"]
+            cold = command_s(argv, cache, repeats=1)
+            whole = command_s(argv, cache)
         print(describe())
         print(f"ten hours, {len(flight.aircraft)} aircraft, {len(flight.frame):,} reports, "
               f"{len(wind.observations):,} wind observations used "
@@ -72,6 +73,7 @@ def main() -> None:
         print(f"  filterpy loops, both wind filters: {loops:6.2f} s   ratio {loops / whole:4.1f}x")
         print(f"  the wind filters alone (estimate_wind): {filters:6.3f} s   ratio "
               f"{loops / filters:5.1f}x")
+        print(f"  while the commands ran: {stolen}")
         record("command", "viz-app estimate, ten hours of 240 aircraft", whole, "s",
                baseline="filterpy loops", ratio=loops / whole)
         record("command", "estimate_wind, ten hours of 240 aircraft", filters, "s",

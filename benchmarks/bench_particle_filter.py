@@ -22,7 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 import core.mass.fused as fused
-from benchmarks.machine import describe
+from benchmarks.machine import Steal, describe
 from benchmarks.report import record
 from benchmarks.step_stages import print_stage_table
 from core.mass.filter import FilterParams, initialise, run_mass_filter, step
@@ -166,7 +166,8 @@ def main() -> None:
           f"{'1 thread':>8} {'naive':>8} {'speed-up':>8} {'CPU':>6} {'CPU 1 th':>8} "
           f"{'numpy CPU':>9}")
     for n in (10_000, 100_000, 1_000_000):
-        r = bench(n, obs)
+        with Steal() as stolen:
+            r = bench(n, obs)
         t = r["threads"]
         print(f"{n:>9} {1e3 * t:>6.1f} ms {1e3 * r['one']:>6.1f} ms {1e3 * r['numpy']:>5.1f} ms "
               f"{r['numpy'] / t:>7.2f}x {r['numpy'] / r['one']:>7.2f}x "
@@ -176,9 +177,12 @@ def main() -> None:
                baseline="numpy step", ratio=r["numpy"] / t)
         record("particle_filter", f"one step, {n:,} particles, one thread (median)",
                1e3 * r["one"], "ms", baseline="numpy step", ratio=r["numpy"] / r["one"])
+        print(f"{'':>9} {stolen}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
-    whole = print_stage_table(obs, FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
-                                                particles=1_000_000, kernel="liu-west"))
+    with Steal() as stolen:
+        whole = print_stage_table(obs, FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
+                                                    particles=1_000_000, kernel="liu-west"))
+    print(stolen)
     record("particle_filter", "one step, 1,000,000 particles, stage table's run (median)",
            1e3 * whole, "ms")
 

@@ -140,8 +140,12 @@ def print_stage_table(obs: list, params: FilterParams, k: int = 5) -> float:
 
 if __name__ == "__main__":
     from benchmarks.bench_particle_filter import PERF, observations
+    from benchmarks.machine import Steal, describe
     from core.threads import limit_blas_threads
 
     limit_blas_threads()
-    print_stage_table(observations(), FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
-                                                   particles=1_000_000, kernel="liu-west"))
+    print(describe())
+    with Steal() as stolen:
+        print_stage_table(observations(), FilterParams(perf=PERF, noise=NOISE_MODELS["n2"],
+                                                       particles=1_000_000, kernel="liu-west"))
+    print(stolen)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from benchmarks.machine import cpu_model, describe
+from benchmarks import machine
+from benchmarks.machine import cpu_model, cpu_ticks, describe
 
 CPUINFO = """processor\t: 0
 vendor_id\t: AuthenticAMD
@@ -29,3 +30,31 @@ def test_describe_names_the_cores_and_the_compiler_target(monkeypatch) -> None: 
     assert line.startswith("machine: ")
     assert "(haswell)" in line
     assert " cores, Python 3." in line
+
+
+STAT = """cpu  111548 534 16160 201800 393 0 164 7167 0 0
+cpu0 55000 200 8000 100000 200 0 80 3500 0 0
+intr 1 2 3
+"""
+
+
+def test_cpu_ticks_reads_steal_and_the_total() -> None:
+    assert cpu_ticks(STAT) == (7167, 111548 + 534 + 16160 + 201800 + 393 + 0 + 164 + 7167)
+    assert cpu_ticks("intr 1 2 3\n") is None
+
+
+def test_steal_share_is_the_stolen_part_of_the_ticks_between(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    readings = iter([(100, 1_000), (130, 1_200)])
+    monkeypatch.setattr(machine, "cpu_ticks", lambda: next(readings))
+    with machine.Steal() as s:
+        pass
+    assert s.share == 30 / 200
+    assert str(s) == "CPU time stolen by the hypervisor meanwhile: 15%"
+
+
+def test_steal_without_counters_says_so(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.setattr(machine, "cpu_ticks", lambda: None)
+    with machine.Steal() as s:
+        pass
+    assert s.share is None
+    assert "not counted" in str(s)
