@@ -9,12 +9,18 @@ and with the segment posterior of the same segment (``segment_posterior``). Each
 the mean against the truth, ±2σ, covered or not, η, and where the true η sits in its band
 (0 its bottom, 1 its top).
 
+``--whole`` adds the whole climb's kernel-free posterior (``climb_posterior``: every straight
+climb above 1,500 ft in pieces of 120 s, the fuel burnt between them from openap, which the
+simulation then burns too), at its default per-piece thrust error σ_piece (recorded flights)
+and at ``SIM_PIECE_THRUST_ERROR`` (these simulations' engine is openap's, which the thrust
+tables follow to 0.1 %; ``scripts.evaluate_mass``): give ``--duration`` several pieces long.
+
 ``--wing-area C550=30.0`` flies that type with another wing area (``simulate_climb``'s
 ``wing_area_m2``) while the filter keeps openap's: the Model 550 Citation II's 30.0 m² against
 openap's C550, which is the S550's 31.83 m².
 
     .venv/bin/python -m scripts.evaluate_in_air [--particles 1000000] [--per-noise 2]
-        [--wing-area C550=30.0] [--types B737,A320,C550]
+        [--wing-area C550=30.0] [--types B737,A320,C550] [--duration 600 --whole]
 """
 
 from __future__ import annotations
@@ -28,7 +34,9 @@ import numpy as np
 
 from core import load_flight
 from core.mass import (
+    PIECE_THRUST_ERROR,
     THRUST_ERROR,
+    climb_posterior,
     eta_min,
     performance,
     prepare_mass_run,
@@ -36,6 +44,7 @@ from core.mass import (
     segment_posterior,
     simulate_climb,
 )
+from scripts.evaluate_mass import SIM_PIECE_THRUST_ERROR
 
 TYPES = ("B737", "A320", "C550")
 START_TAS_KT = {"B737": 230.0, "A320": 220.0, "C550": 170.0}
@@ -83,24 +92,35 @@ def _answer(mass: float, std: float, eta: float, truth: float) -> Answer:
                   abs(mass - truth) <= 2.0 * std, eta)
 
 
-def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | None
-             ) -> tuple[str, Answer, Answer]:
-    """(segment, the filter's answer, the segment posterior's) for one case."""
+def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | None,
+             whole: bool = False) -> tuple[str, list[Answer]]:
+    """(segment, [the filter's answer, the segment posterior's, with ``whole`` also the whole
+    climb's at σ_piece = PIECE_THRUST_ERROR and SIM_PIECE_THRUST_ERROR]) for one case."""
     frame = simulate_climb(case.typecode, case.mass_kg, case.eta, noise=case.noise,
                            seed=case.seed, duration_s=duration_s,
                            start_alt_ft=case.start_alt_ft,
                            start_tas_kt=START_TAS_KT.get(case.typecode, 200.0), hold="speed",
-                           dT_k=15.0, temperature_column=True, wing_area_m2=wing_area_m2)
+                           dT_k=15.0, temperature_column=True, wing_area_m2=wing_area_m2,
+                           fuel_burn=whole)
     path = Path(tempfile.mkdtemp(prefix="evaluate_in_air_")) / "climb.csv"
     frame.to_csv(path, index=False)
-    run = prepare_mass_run(load_flight(path), particles=particles, thrust_error=THRUST_ERROR)
+    flight = load_flight(path)
+    run = prepare_mass_run(flight, particles=particles, thrust_error=THRUST_ERROR)
     truth = run.segment.truth_mass_kg
     assert truth is not None
     est = run_prepared(run)
     post = segment_posterior(run.segment.observations, run.params)
     label = f"{run.segment_choice} ({run.segment.t1 - run.segment.t0:.0f} s)"
-    return (label, _answer(est.mass_kg, est.mass_std_kg, est.eta, truth),
-            _answer(post.mass_kg, post.mass_std_kg, post.eta_mean, truth))
+    answers = [_answer(est.mass_kg, est.mass_std_kg, est.eta, truth),
+               _answer(post.mass_kg, post.mass_std_kg, post.eta_mean, truth)]
+    if whole:
+        for sigma in (PIECE_THRUST_ERROR, SIM_PIECE_THRUST_ERROR):
+            climb = climb_posterior(flight, piece_thrust_error=sigma)
+            assert climb.truth_mass_kg is not None  # the mass at the first report
+            answers.append(_answer(climb.mass_kg, climb.mass_std_kg, climb.eta,
+                                   climb.truth_mass_kg))
+        label += f", whole: {len(climb.pieces)} pieces"
+    return label, answers
 
 
 def _cell(a: Answer) -> str:
@@ -123,26 +143,33 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--types", default=",".join(TYPES))
     parser.add_argument("--wing-area", default=None, metavar="TYPE=M2",
                         help="fly TYPE with this wing area (the filter keeps openap's)")
+    parser.add_argument("--whole", action="store_true",
+                        help="also the whole climb's posterior (fuel burnt in the simulation)")
     args = parser.parse_args(argv)
     wing: dict[str, float] = {}
     if args.wing_area:
         typecode, _, area = args.wing_area.partition("=")
         wing[typecode.upper()] = float(area)
     types = tuple(t.strip().upper() for t in args.types.split(",") if t.strip())
-    print("| type | noise | truth | η (place in band) | first seen | segment | filter, defaults "
-          "| η | segment posterior | η |")
-    print("|---|---|---:|---:|---:|---|---:|---:|---:|---:|")
-    filt, post = [], []
+    names = ["filter, defaults", "segment posterior"]
+    if args.whole:
+        names += [f"whole climb, σ_piece {sigma:g}"
+                  for sigma in (PIECE_THRUST_ERROR, SIM_PIECE_THRUST_ERROR)]
+    print("| type | noise | truth | η (place in band) | first seen | segment | "
+          + " | ".join(f"{name} | η" for name in names) + " |")
+    print("|---|---|---:|---:|---:|---|" + "---:|---:|" * len(names))
+    found: list[list[Answer]] = [[] for _ in names]
     for case in draw_cases(types, args.per_noise, args.seed):
-        seg, f, p = evaluate(case, args.particles, args.duration, wing.get(case.typecode))
-        filt.append(f)
-        post.append(p)
+        seg, answers = evaluate(case, args.particles, args.duration, wing.get(case.typecode),
+                                args.whole)
+        for column, a in zip(found, answers, strict=True):
+            column.append(a)
         print(f"| {case.typecode} | {case.noise} | {case.mass_kg:,.0f} kg | {case.eta:.3f} "
-              f"({case.band:.2f}) | {case.start_alt_ft:,.0f} ft | {seg} | {_cell(f)} | "
-              f"{f.eta:.3f} | {_cell(p)} | {p.eta:.3f} |", flush=True)
+              f"({case.band:.2f}) | {case.start_alt_ft:,.0f} ft | {seg} | "
+              + " | ".join(f"{_cell(a)} | {a.eta:.3f}" for a in answers) + " |", flush=True)
     print()
-    print("- " + summary("filter, defaults", filt))
-    print("- " + summary("segment posterior", post))
+    for name, column in zip(names, found, strict=True):
+        print("- " + summary(name, column))
 
 
 if __name__ == "__main__":

@@ -26,3 +26,14 @@ def test_a_small_run_reports_each_case(capsys) -> None:
     rows = [line for line in out.splitlines() if line.startswith("| C550 |")]
     assert len(rows) == 3 and all("longest" in r for r in rows)  # first seen in the air
     assert "filter, defaults: 3 climbs" in out and "segment posterior: 3 climbs" in out
+
+
+def test_whole_adds_the_whole_climb_at_both_piece_errors(capsys) -> None:
+    main(["--particles", "1000", "--per-noise", "1", "--types", "C550", "--duration", "250",
+          "--whole"])
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| C550 |")]
+    assert len(rows) == 3 and all("whole: 2 pieces" in r for r in rows)
+    assert "whole climb, σ_piece 0.06: 3 climbs" in out and "whole climb, σ_piece 0.005: 3" in out
+    header = next(line for line in out.splitlines() if line.startswith("| type |"))
+    assert header.count("|") - 1 == rows[0].count("|") - 1  # one cell a column
