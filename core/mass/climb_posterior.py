@@ -15,8 +15,11 @@ fit at once. This module multiplies the pieces' likelihoods
 - m_ref: the mass at t_ref (``whole_climb.reference_row``: lift-off for an aircraft seen
   below 5,000 ft, else its first report); π is eq. 27 and σ_T at m_ref;
 - F(t): the fuel burnt from t_ref to each observation, openap ``FuelFlow.enroute`` along the
-  observed seconds at the middle of [OEW, MTOW] (the flow's dependence on the mass moves F by
-  well under 0.1 % of the mass over a climb); the EKF steps fly at m_ref − F(t);
+  observed seconds at the middle of [OEW, MTOW]; the EKF steps fly at m_ref − F(t). The flow's
+  dependence on the mass moves F by about 0.2 % of the mass over ten minutes of climb for a
+  mass 15 % below the middle (142 against 151 kg for a C550 at 4,472 kg, 814 against 907 kg
+  for a B737 at 45,887 kg); with σ_piece 0, F at the true mass moves that C550's noise-free
+  answer from −2.1 % to −1.1 %, well inside the ±6 % that σ_piece 0.005 gives;
 - η: the climb's thrust setting, shared by the pieces; the crossing needs the thrust model's
   error to be the same along the climb, and openap's is not on recorded climbs (docs/models/mass.md,
   "Thrust model"). So each piece's η is the climb's η times (1 + δ_k), δ_k ~ N(0, σ_piece²)
