@@ -161,7 +161,7 @@ def main() -> None:
           "Liu-West kernel; median over a climb (1M: its first 40 s); "
           f"compiled on {threads} numba threads ({layer}) and on 1; CPU: all threads")
     print(describe())
-    print(f"load average before: {os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)")
+    print(f"load average before: {os.getloadavg()[0]:.1f}")
     print(f"{'N':>9} {'compiled':>9} {'1 thread':>9} {'numpy':>8} {'speed-up':>8} "
           f"{'1 thread':>8} {'naive':>8} {'speed-up':>8} {'CPU':>6} {'CPU 1 th':>8} "
           f"{'numpy CPU':>9}")

@@ -49,6 +49,7 @@ from scripts.evaluate_mass import SIM_PIECE_THRUST_ERROR
 TYPES = ("B737", "A320", "C550")
 START_TAS_KT = {"B737": 230.0, "A320": 220.0, "C550": 170.0}
 NOISES = ("n1", "n2", "n3")
+WHOLE_SIGMAS = (PIECE_THRUST_ERROR, SIM_PIECE_THRUST_ERROR)  # σ_piece of the --whole columns
 
 
 @dataclass(frozen=True)
@@ -95,7 +96,7 @@ def _answer(mass: float, std: float, eta: float, truth: float) -> Answer:
 def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | None,
              whole: bool = False) -> tuple[str, list[Answer]]:
     """(segment, [the filter's answer, the segment posterior's, with ``whole`` also the whole
-    climb's at σ_piece = PIECE_THRUST_ERROR and SIM_PIECE_THRUST_ERROR]) for one case."""
+    climb's at each σ_piece of WHOLE_SIGMAS]) for one case."""
     frame = simulate_climb(case.typecode, case.mass_kg, case.eta, noise=case.noise,
                            seed=case.seed, duration_s=duration_s,
                            start_alt_ft=case.start_alt_ft,
@@ -114,7 +115,7 @@ def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | 
     answers = [_answer(est.mass_kg, est.mass_std_kg, est.eta, truth),
                _answer(post.mass_kg, post.mass_std_kg, post.eta_mean, truth)]
     if whole:
-        for sigma in (PIECE_THRUST_ERROR, SIM_PIECE_THRUST_ERROR):
+        for sigma in WHOLE_SIGMAS:
             climb = climb_posterior(flight, piece_thrust_error=sigma)
             assert climb.truth_mass_kg is not None  # the mass at the first report
             answers.append(_answer(climb.mass_kg, climb.mass_std_kg, climb.eta,
@@ -153,8 +154,7 @@ def main(argv: list[str] | None = None) -> None:
     types = tuple(t.strip().upper() for t in args.types.split(",") if t.strip())
     names = ["filter, defaults", "segment posterior"]
     if args.whole:
-        names += [f"whole climb, σ_piece {sigma:g}"
-                  for sigma in (PIECE_THRUST_ERROR, SIM_PIECE_THRUST_ERROR)]
+        names += [f"whole climb, σ_piece {sigma:g}" for sigma in WHOLE_SIGMAS]
     print("| type | noise | truth | η (place in band) | first seen | segment | "
           + " | ".join(f"{name} | η" for name in names) + " |")
     print("|---|---|---:|---:|---:|---|" + "---:|---:|" * len(names))
