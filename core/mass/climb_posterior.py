@@ -29,6 +29,16 @@ fit at once. This module multiplies the pieces' likelihoods
   closed form: L − ½ ln(1 + c η² σ²) − ½ (η − η*)² / (1/c + η² σ²). With σ_piece 0 this is
   the product of the pieces' likelihoods (tested against :func:`pieces_posterior`'s exact
   sum); the larger σ_piece, the more the answer falls back to the prior's place on a ridge.
+- σ_piece from the climb itself (the default): how far the pieces' ridges disagree is
+  evidence on σ_piece. With σ_piece uniform over ``PIECE_ERROR_GRID`` (0.005 to 0.12), the
+  climb's likelihood at (m_ref, η) is the mean over the grid of the likelihood at each σ_piece,
+  and the answer the Bayesian average of the answers at each: p(σ | y) ∝ p(y | σ), the
+  evidence ∫∫ π · Π_k p(y_k | ·) at that σ. It comes out at the grid's floor on climbs flown
+  with openap's own engine and at 0.045–0.08 on the recorded A320s, the spread measured over
+  their pieces (docs/models/mass_evaluation.md, "Ten minutes of the climb first seen in the
+  air"). The floor is the model's own error: eq. 25's L = m g puts the drag 0.1–0.8 % off
+  openap's along a climb, a smooth error the pieces' scatter does not show; without it the
+  evidence chose 0 on such climbs and its ±2σ missed 5 of 54 (4 of them C550s).
 
 Neither paper does this; it is an estimator beside the particle filter, not a kernel for it.
 """
@@ -51,7 +61,10 @@ from core.mass.whole_climb import climb_target, fuel_flow_kg_s, reference_row
 from core.units import FT
 
 PIECE_THRUST_ERROR = 0.06  # σ_piece: pooled spread of the recorded climbs (docs/mass_evaluation.md)
-ETA_POINTS = 201  # η nodes at each mass of the combined posterior
+# σ_piece's prior: uniform over these; no lower than the force error the model itself makes
+# along a climb where the engine is openap's (eq. 25's L = m g: drag 0.1-0.8 % off)
+PIECE_ERROR_GRID = (0.005, 0.01, 0.02, 0.03, 0.045, 0.06, 0.08, 0.12)
+ETA_POINTS = 201  # η nodes at each mass of the combined posterior (at each σ_piece)
 
 
 @dataclass(frozen=True)
@@ -67,6 +80,27 @@ class ClimbPosterior:
     truth_mass_kg: float | None  # at t_ref, where the file has it
     piece_posteriors: list[SegmentPosterior]  # each piece alone, over m_ref (its ridge)
     piece_altitude_ft: list[float]  # mean altitude of each piece
+    params: FilterParams  # the prior and thrust band the pieces were combined under
+    piece_thrust_error: float | None  # σ_piece given, or None: from the evidence
+    piece_error_weights: dict[float, float]  # p(σ_piece | y) over the grid ({σ: 1} when given)
+
+    def at_piece_error(self, sigma: float) -> SegmentPosterior:
+        """The same pieces combined at another σ_piece (no EKF rerun)."""
+        return combine_pieces(self.piece_posteriors, self.params, sigma)
+
+    @property
+    def likeliest_piece_error(self) -> float:
+        """The σ_piece of the largest weight."""
+        return max(self.piece_error_weights, key=self.piece_error_weights.__getitem__)
+
+    def piece_error_words(self) -> str:
+        """σ_piece as the summary gives it: the value given, or the evidence's view of it."""
+        if self.piece_thrust_error is not None:
+            return f"σ_piece {self.piece_thrust_error:g}"
+        w = self.piece_error_weights
+        return (f"σ_piece from the climb's evidence: likeliest {self.likeliest_piece_error:g} "
+                f"({w[self.likeliest_piece_error]:.0%}), mean "
+                f"{sum(s * p for s, p in w.items()):.3f}")
 
     @property
     def mass_kg(self) -> float:
@@ -85,22 +119,26 @@ class ClimbPosterior:
                 "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
                 "eta_std": self.posterior.eta_std, "truth_mass_kg": self.truth_mass_kg,
                 "pieces": [{"t0": a, "t1": b, "fuel_burnt_before_kg": f}
-                           for (a, b), f in zip(self.pieces, self.fuel_kg, strict=True)]}
+                           for (a, b), f in zip(self.pieces, self.fuel_kg, strict=True)],
+                "piece_thrust_error": self.piece_thrust_error,
+                "piece_error_weights": {f"{s:g}": round(p, 6)
+                                        for s, p in self.piece_error_weights.items()}}
 
 
 def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
                     target: str | None = None, aircraft: str | None = None,
                     wind_profile: WindProfile | None = None, max_pieces: int = 16,
-                    masses: int = 60, piece_thrust_error: float = PIECE_THRUST_ERROR,
+                    masses: int = 60, piece_thrust_error: float | None = None,
                     **changes: Any) -> ClimbPosterior:
     """The whole climb's posterior of the take-off mass (module docstring).
 
     ``settings`` and ``changes`` as :func:`core.mass.estimate_mass` (the noise model, σ_T,
-    the wind); ``max_pieces`` bounds the work (the first pieces are kept). Raises
-    NotApplicable when the climb has no piece, ParameterError for an unknown target or a
-    negative ``piece_thrust_error``.
+    the wind); ``max_pieces`` bounds the work (the first pieces are kept);
+    ``piece_thrust_error`` None: σ_piece from the climb's evidence over ``PIECE_ERROR_GRID``.
+    Raises NotApplicable when the climb has no piece, ParameterError for an unknown target or
+    a negative ``piece_thrust_error``.
     """
-    if not piece_thrust_error >= 0.0:
+    if piece_thrust_error is not None and not piece_thrust_error >= 0.0:
         raise ParameterError(f"piece thrust error must be ≥ 0, got {piece_thrust_error}")
     settings = _with_changes(settings, changes)
     target = climb_target(flight, target)
@@ -125,7 +163,12 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
     posts = [pieces_posterior([(r.segment.observations,
                                 fuel_at(np.array([o.t for o in r.segment.observations])))],
                               r.params, masses) for r in runs]
-    post = combine_pieces(posts, runs[0].params, piece_thrust_error)
+    params = runs[0].params
+    if piece_thrust_error is None:
+        post, weights = combine_over_piece_errors(posts, params)
+    else:
+        post = combine_pieces(posts, params, piece_thrust_error)
+        weights = {float(piece_thrust_error): 1.0}
     truth = sec["mass"].to_numpy(dtype=float)
     return ClimbPosterior(
         icao24=target, typecode=perf.typecode, t_ref=float(t[ref]), posterior=post,
@@ -134,7 +177,8 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
         truth_mass_kg=float(truth[ref]) if np.isfinite(truth[ref]) else None,
         piece_posteriors=posts,
         piece_altitude_ft=[float(np.nanmean([o.z_m for o in r.segment.observations])) / FT
-                           for r in runs])
+                           for r in runs],
+        params=params, piece_thrust_error=piece_thrust_error, piece_error_weights=weights)
 
 
 def quadratic_rows(post: SegmentPosterior) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -160,15 +204,16 @@ def quadratic_rows(post: SegmentPosterior) -> tuple[np.ndarray, np.ndarray, np.n
     return peak, centre, curv
 
 
-def combine_pieces(posts: list[SegmentPosterior], params: FilterParams,
-                   piece_thrust_error: float, points: int = ETA_POINTS) -> SegmentPosterior:
-    """The climb's posterior from each piece's (same mass grid; module docstring)."""
-    masses = posts[0].masses_kg
-    fits = [quadratic_rows(p) for p in posts]
+Fits = list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def eta_range(fits: Fits, params: FilterParams, masses: np.ndarray, piece_thrust_error: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Per mass row, the η interval that holds the combined likelihood at σ_piece: ±8 of its
+    widths about its maximum (one fixed-point pass for η² σ²), inside the widened band."""
     s2 = piece_thrust_error ** 2
     low, high = params.eta_bounds(masses, widened=True)
     low = np.asarray(low, dtype=float)
-    # the combined maximum's place and width per row (one fixed-point pass for η² σ²)
     eta_bar = np.full(len(masses), 1.0)
     for _ in range(2):
         prec = [1.0 / (1.0 / c + eta_bar ** 2 * s2) for _, _, c in fits]
@@ -178,17 +223,77 @@ def combine_pieces(posts: list[SegmentPosterior], params: FilterParams,
     lo = np.maximum(eta_bar - 8.0 * width, low)
     hi = np.minimum(eta_bar + 8.0 * width, high)
     empty = lo >= hi
-    lo, hi = np.where(empty, low, lo), np.where(empty, high, hi)
-    eta = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, points)[None, :]
+    return np.where(empty, low, lo), np.where(empty, high, hi)
+
+
+def combined_log_likelihood(fits: Fits, eta: np.ndarray, piece_thrust_error: float
+                            ) -> np.ndarray:
+    """Σ_k of each piece's quadratic log-likelihood with δ_k integrated out, at the nodes
+    ``eta`` (M, E) (module docstring)."""
+    s2 = piece_thrust_error ** 2
     ll = np.zeros_like(eta)
     for peak, centre, curv in fits:
         var = 1.0 / curv[:, None] + eta ** 2 * s2
         ll += peak[:, None] - 0.5 * np.log(curv[:, None] * var) \
             - 0.5 * (eta - centre[:, None]) ** 2 / var
-    prior = prior_density(masses[:, None], eta, params)
+    return ll
+
+
+def _posterior(masses: np.ndarray, eta: np.ndarray, ll: np.ndarray, prior: np.ndarray
+               ) -> tuple[SegmentPosterior, float]:
+    """The posterior on the nodes (rows evenly spaced) under ``prior`` and the log of its
+    evidence ∫∫ π p(y | ·), up to the mass grid's spacing (the same for every σ_piece)."""
     with np.errstate(divide="ignore"):
         log_post = np.where(np.isfinite(ll), ll, -np.inf) + np.log(prior)
     if not np.isfinite(log_post).any():
         raise ValueError("the climb's likelihood lies outside the prior of eq. 27 everywhere")
-    w = np.exp(log_post - log_post.max()) * ((hi - lo) / (points - 1))[:, None]
-    return SegmentPosterior(masses, eta, ll, prior, w / w.sum())
+    top = float(log_post.max())
+    w = np.exp(log_post - top) * (eta[:, 1] - eta[:, 0])[:, None]
+    return SegmentPosterior(masses, eta, ll, prior, w / w.sum()), top + float(np.log(w.sum()))
+
+
+def combine_pieces(posts: list[SegmentPosterior], params: FilterParams,
+                   piece_thrust_error: float, points: int = ETA_POINTS) -> SegmentPosterior:
+    """The climb's posterior from each piece's (same mass grid; module docstring)."""
+    return combine_fitted([quadratic_rows(p) for p in posts], posts[0].masses_kg, params,
+                          piece_thrust_error, points)[0]
+
+
+def combine_fitted(fits: Fits, masses: np.ndarray, params: FilterParams,
+                   piece_thrust_error: float, points: int) -> tuple[SegmentPosterior, float]:
+    """The climb's posterior at σ_piece from the pieces' :func:`quadratic_rows`, and the log
+    of its evidence (up to a constant that is the same for every σ_piece)."""
+    lo, hi = eta_range(fits, params, masses, piece_thrust_error)
+    eta = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, points)[None, :]
+    return _posterior(masses, eta, combined_log_likelihood(fits, eta, piece_thrust_error),
+                      prior_density(masses[:, None], eta, params))
+
+
+def combine_over_piece_errors(posts: list[SegmentPosterior], params: FilterParams,
+                              grid: tuple[float, ...] = PIECE_ERROR_GRID,
+                              points: int = ETA_POINTS
+                              ) -> tuple[SegmentPosterior, dict[float, float]]:
+    """The climb's posterior with σ_piece uniform over ``grid`` and p(σ_piece | y) on it
+    (module docstring). Each σ_piece's posterior on η nodes of its own (a sharp one keeps its
+    resolution), weighted by p(σ_piece | y); at every node the likelihood is the grid's mean of
+    the likelihoods at each σ_piece."""
+    masses = posts[0].masses_kg
+    fits = [quadratic_rows(p) for p in posts]
+    parts = [combine_fitted(fits, masses, params, s, points) for s in grid]
+    log_z = np.array([z for _, z in parts])
+    p = np.exp(log_z - log_z.max())
+    p /= p.sum()
+    eta = np.concatenate([post.eta for post, _ in parts], axis=1)
+    prior = np.concatenate([post.prior for post, _ in parts], axis=1)
+    weights = np.concatenate([w * post.weights for w, (post, _) in zip(p, parts, strict=True)],
+                             axis=1)
+    lls = np.stack([combined_log_likelihood(fits, eta, s) for s in grid])
+    top = np.max(lls, axis=0)
+    top = np.where(np.isfinite(top), top, 0.0)
+    with np.errstate(divide="ignore"):
+        ll = top + np.log(np.mean(np.exp(lls - top), axis=0))
+    order = np.argsort(eta, axis=1, kind="stable")  # each row's nodes in order of η
+    eta, ll, prior, weights = (np.take_along_axis(a, order, axis=1)
+                               for a in (eta, ll, prior, weights))
+    post = SegmentPosterior(masses, eta, ll, prior, weights / weights.sum())
+    return post, {float(s): float(x) for s, x in zip(grid, p, strict=True)}

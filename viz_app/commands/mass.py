@@ -104,20 +104,26 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="which estimate answers: auto (default: the particle filter on the "
                    "take-off segment, the segment posterior on any other, where it does "
                    "better; the filter's answer is printed beside it), filter or posterior")
-    g.add_argument("--piece-thrust-error", type=LIMITS["piece_thrust_error"],
-                   default=PIECE_THRUST_ERROR, metavar="SIGMA",
+    g.add_argument("--piece-thrust-error", type=piece_error, default=EVIDENCE,
+                   metavar="SIGMA",
                    help="for the whole climb's posterior: the thrust model's error that "
-                   "changes from piece to piece (default "
-                   f"{PIECE_THRUST_ERROR:g}; 0.005 suits a flight simulated with openap's "
-                   "physics)")
+                   "changes from piece to piece, or evidence (default: weighed by the climb's "
+                   "own evidence over 0.005-0.12; it comes out at 0.005 on flights simulated "
+                   f"with openap's physics, near {PIECE_THRUST_ERROR:g} on recorded ones)")
+
+
+def piece_error(text: str) -> float | str:
+    """argparse ``type=`` of ``--piece-thrust-error``: ``evidence`` or a σ in range."""
+    return EVIDENCE if text.strip().lower() == EVIDENCE else LIMITS["piece_thrust_error"](text)
 
 
 def run_estimate(args: argparse.Namespace, flight: Flight,
                  wind_profile: WindProfile | None = None) -> tuple[dict | None, list[str]]:
     """The ``"mass"`` JSON dict (or None when it does not apply) and summary lines."""
     check_particles(args.particles)  # the settings check the rest (core.limits)
-    sigma = LIMITS["piece_thrust_error"].check(
-        getattr(args, "piece_thrust_error", PIECE_THRUST_ERROR), "--piece-thrust-error")
+    given = getattr(args, "piece_thrust_error", EVIDENCE)
+    sigma = (None if given == EVIDENCE
+             else LIMITS["piece_thrust_error"].check(given, "--piece-thrust-error"))
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel,
                             thrust_error=args.thrust_error, segment_choice=args.segment_choice,
@@ -182,9 +188,9 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
 
 def _climb_posterior(args: argparse.Namespace, flight: Flight, settings: MassSettings,
                      est: WholeClimbEstimate, out: dict, wind_profile: WindProfile | None,
-                     sigma: float) -> list[str]:
-    """The whole climb's posterior (σ_piece ``sigma``, checked) into ``out["climb_posterior"]``;
-    its summary lines."""
+                     sigma: float | None) -> list[str]:
+    """The whole climb's posterior (σ_piece ``sigma``, checked; None: from the evidence) into
+    ``out["climb_posterior"]``; its summary lines."""
     if settings.noise_model == EVIDENCE:  # the model the evidence chose for the first piece
         settings = dataclasses.replace(settings, noise_model=est.pieces[0].noise_model)
     try:
@@ -194,5 +200,5 @@ def _climb_posterior(args: argparse.Namespace, flight: Flight, settings: MassSet
         return [f"mass: no posterior of the whole climb: {why}"]
     out["climb_posterior"] = post.to_json()
     return [f"mass: whole climb's posterior without the kernel ({len(post.pieces)} pieces, "
-            f"σ_piece {sigma:g}): take-off mass {post.mass_kg:,.0f} ± "
+            f"{post.piece_error_words()}): take-off mass {post.mass_kg:,.0f} ± "
             f"{post.mass_std_kg:,.0f} kg, η = {post.eta:.3f} ± {post.posterior.eta_std:.3f}"]

@@ -1,6 +1,7 @@
 """The whole climb's posterior: its closed-form combination against the exact product of the
-pieces' likelihoods, its piece-to-piece thrust error, and its answer on a climb flown with
-openap's physics (not the filter's tables)."""
+pieces' likelihoods, its piece-to-piece thrust error (given, or weighed by the evidence:
+recovered from pieces drawn with a known spread), and its answer on a climb flown with openap's
+physics (not the filter's tables)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,13 @@ import pytest
 
 from core.errors import ParameterError
 from core.mass import climb_posterior, pieces_posterior, prepare_mass_run
-from core.mass.climb_posterior import combine_pieces
+from core.mass.climb_posterior import (
+    PIECE_ERROR_GRID,
+    combine_over_piece_errors,
+    combine_pieces,
+)
 from core.mass.segment import per_second, successive_windows
+from core.mass.segment_posterior import SegmentPosterior
 from scripts.evaluate_mass import (
     SIM_CASES,
     SIM_PIECE_THRUST_ERROR,
@@ -56,13 +62,85 @@ def test_piece_to_piece_thrust_error_widens_toward_the_prior(c550_pieces) -> Non
     assert stds[0] < stds[1] < stds[2]
 
 
-def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot() -> None:
+def synthetic_pieces(params, spread: float, pieces: int, seed: int) -> tuple[
+        list[SegmentPosterior], float]:
+    """Pieces whose ridges cross at the middle mass and η 0.95, each piece's η moved by
+    (1 + δ_k), δ_k ~ N(0, ``spread``²): exact quadratic log-likelihoods in η per mass row,
+    slopes of the ridges drawn apart (not an EKF: the combination alone is tested). Returns
+    them and the mass where the ridges cross."""
+    rng = np.random.default_rng(seed)
+    perf = params.perf
+    masses = np.linspace(perf.oew_kg, perf.mtow_kg, 40)
+    mid, span = 0.5 * (perf.oew_kg + perf.mtow_kg), perf.mtow_kg - perf.oew_kg
+    eta = np.broadcast_to(np.linspace(0.5, 1.4, 401), (len(masses), 401)).copy()
+    posts = []
+    for _ in range(pieces):
+        slope = rng.uniform(0.05, 0.4)  # η per span of mass along this piece's ridge
+        ridge = 0.95 * (1.0 + rng.normal(0.0, spread)) + slope * (masses - mid) / span
+        ll = -0.5 * ((eta - ridge[:, None]) / 0.004) ** 2
+        posts.append(SegmentPosterior(masses, eta, ll, np.ones_like(ll), np.ones_like(ll)))
+    return posts, mid
+
+
+@pytest.mark.parametrize("spread", [0.0, 0.02, 0.06])
+def test_the_evidence_recovers_a_known_piece_to_piece_spread(c550_pieces, spread: float) -> None:
+    """Pieces drawn with a known σ_piece: the evidence's weight lies within a factor of two of
+    it (at 0: on the grid's floor), on each of three seeds."""
+    runs, _ = c550_pieces
+    for seed in range(3):
+        posts, _ = synthetic_pieces(runs[0].params, spread, pieces=30, seed=seed)
+        _, weights = combine_over_piece_errors(posts, runs[0].params)
+        assert sum(weights.values()) == pytest.approx(1.0)
+        near = sum(w for s, w in weights.items()
+                   if (s == min(PIECE_ERROR_GRID) if spread == 0.0
+                       else spread / 2 <= s <= 2 * spread))
+        assert near > 0.9, (seed, weights)
+
+
+def test_a_fixed_piece_error_that_is_too_small_is_overconfident(c550_pieces) -> None:
+    """Where the pieces' thrust differs by 6 % and the combination is told 0, its ±2σ misses
+    the crossing on (nearly) every seed; weighed by the evidence it covers it on as many seeds
+    as the combination given the true 6 %, and on most."""
+    runs, _ = c550_pieces
+    params = runs[0].params
+    covered = {"zero": 0, "true": 0, "evidence": 0}
+    for seed in range(10):
+        posts, truth = synthetic_pieces(params, 0.06, pieces=12, seed=seed)
+        for name, post in (("zero", combine_pieces(posts, params, 0.0)),
+                           ("true", combine_pieces(posts, params, 0.06)),
+                           ("evidence", combine_over_piece_errors(posts, params)[0])):
+            covered[name] += abs(post.mass_kg - truth) <= 2.0 * post.mass_std_kg
+    assert covered["zero"] <= 1
+    assert covered["evidence"] >= max(7, covered["true"] - 1), covered
+
+
+def test_a_grid_of_one_piece_error_is_that_combination(c550_pieces) -> None:
+    """The evidence's combination over a grid of one σ_piece is :func:`combine_pieces` at it
+    (on a wider η grid: to a small share of the spread)."""
+    runs, singles = c550_pieces
+    for sigma in (0.0, 0.005, 0.06):
+        one = combine_pieces(singles, runs[0].params, sigma)
+        mixed, weights = combine_over_piece_errors(singles, runs[0].params, grid=(sigma,))
+        assert weights == {sigma: 1.0}
+        assert mixed.mass_kg == pytest.approx(one.mass_kg, abs=0.02 * one.mass_std_kg)
+        assert mixed.mass_std_kg == pytest.approx(one.mass_std_kg, rel=0.02)
+
+
+@pytest.mark.parametrize("piece_error", [0.005, None])
+def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot(piece_error) -> None:
     """A 15-minute CAS-hold climb flown with openap's own physics (thrust at the actual climb
-    rate, fuel burnt by FuelFlow.at_thrust): the whole climb's posterior is within 3 % of the
-    lift-off mass and covers it, and is nearer than the first piece alone (which sits where
-    the prior puts it on its ridge)."""
+    rate, fuel burnt by FuelFlow.at_thrust): the whole climb's posterior, at σ_piece 0.005 and
+    with σ_piece from its evidence, is within 3 % of the lift-off mass and covers it, and is
+    nearer than the first piece alone (which sits where the prior puts it on its ridge)."""
     flight = simulate_case(C550_CAS, duration_s=900)
-    post = climb_posterior(flight, thrust_error=0.02, piece_thrust_error=0.005, masses=30)
+    post = climb_posterior(flight, thrust_error=0.02, piece_thrust_error=piece_error, masses=30)
+    assert post.piece_thrust_error == piece_error
+    if piece_error is None:  # openap's engine is the filter's: the evidence says so
+        assert post.likeliest_piece_error == min(PIECE_ERROR_GRID)
+        assert set(post.piece_error_weights) == set(PIECE_ERROR_GRID)
+        again = post.at_piece_error(0.005)  # the pieces recombined, no EKF rerun
+        assert again.mass_kg == pytest.approx(
+            combine_pieces(post.piece_posteriors, post.params, 0.005).mass_kg)
     assert post.truth_mass_kg == pytest.approx(6000.0)
     assert len(post.pieces) >= 6
     assert abs(post.mass_kg / post.truth_mass_kg - 1.0) < 0.03

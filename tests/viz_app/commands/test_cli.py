@@ -99,16 +99,19 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys, monkeypatch):
     frame = pd.read_csv(path)
     frame[frame["altitude"] <= 20_000].to_csv(low, index=False)
     assert main(["estimate", "--flight", str(low), "--aircraft", "a320", "--particles", "2000",
-                 "--segment-choice", "whole", "--segment-posterior", "--piece-thrust-error",
-                 "0.08", "--json", str(out)]) == 0
+                 "--segment-choice", "whole", "--segment-posterior", "--json", str(out)]) == 0
     climb = json.loads(out.read_text())["mass"]["climb_posterior"]
     low_flight = load_flight(low)
     ref = climb_posterior(low_flight, MassSettings(particles=2000), aircraft="a320",
-                          wind_profile=estimate_wind(low_flight, WindSettings()),
-                          piece_thrust_error=0.08)
+                          wind_profile=estimate_wind(low_flight, WindSettings()))
     assert climb["mass_kg"] == pytest.approx(ref.mass_kg)
     assert len(climb["pieces"]) == len(ref.pieces) >= 2
-    assert "whole climb's posterior without the kernel" in capsys.readouterr().out
+    # σ_piece weighed by the climb's evidence unless given (the JSON keeps the weights)
+    assert climb["piece_thrust_error"] is None
+    assert sum(climb["piece_error_weights"].values()) == pytest.approx(1.0, abs=1e-5)
+    text = capsys.readouterr().out
+    assert "whole climb's posterior without the kernel" in text
+    assert "σ_piece from the climb's evidence: likeliest" in text
 
 
 @pytest.mark.parametrize(("args", "needle"), [

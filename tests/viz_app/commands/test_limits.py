@@ -88,3 +88,17 @@ def test_memory_exhaustion_ends_in_one_line_not_a_traceback(monkeypatch, capsys)
     assert main(["estimate", "--flight", CLIMB]) == 3
     err = capsys.readouterr().err.strip()
     assert err.startswith("viz-app: error: out of memory") and "\n" not in err
+
+
+def test_the_piece_thrust_error_is_evidence_or_a_number_in_range() -> None:
+    """``--piece-thrust-error``: ``evidence`` (the default, any case) or a σ in its range."""
+    import argparse
+
+    from core.mass import EVIDENCE
+    from viz_app.commands.mass import piece_error
+
+    assert piece_error("evidence") == piece_error(" Evidence ") == EVIDENCE
+    assert piece_error("0.08") == 0.08
+    for bad in ("-1", "0.6", "often"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            piece_error(bad)

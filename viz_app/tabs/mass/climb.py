@@ -57,7 +57,9 @@ def ridges_figure(post: ClimbPosterior | None, note: str = "",
                                  name="truth" if truth_eta is not None else "recorded mass",
                                  marker=dict(symbol="star", size=14, color="crimson")))
     sub = (f"{len(post.pieces)} pieces: {post.mass_kg:,.0f} ± {2 * post.mass_std_kg:,.0f} kg "
-           f"(±2σ) at lift-off, η {post.eta:.3f}")
+           f"(±2σ) at lift-off, η {post.eta:.3f}; "
+           + (f"σ_piece {post.piece_thrust_error:g}" if post.piece_thrust_error is not None
+              else f"σ_piece ≈ {post.likeliest_piece_error:g} from the ridges' spread"))
     fig.update_layout(title=dict(text=f"{title}<br><sub>{sub}</sub>", font=dict(size=13),
                                  x=0.5, xanchor="center"),
                       margin=dict(l=55, r=10, t=70, b=45), showlegend=True,
