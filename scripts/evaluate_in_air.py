@@ -11,9 +11,10 @@ the mean against the truth, ±2σ, covered or not, η, and where the true η sit
 
 ``--whole`` adds the whole climb's kernel-free posterior (``climb_posterior``: every straight
 climb above 1,500 ft in pieces of 120 s, the fuel burnt between them from openap, which the
-simulation then burns too), at its default per-piece thrust error σ_piece (recorded flights)
-and at ``SIM_PIECE_THRUST_ERROR`` (these simulations' engine is openap's, which the thrust
-tables follow to 0.1 %; ``scripts.evaluate_mass``): give ``--duration`` several pieces long.
+simulation then burns too), with its per-piece thrust error σ_piece from the climb's evidence
+(its default), and the same pieces combined at ``PIECE_THRUST_ERROR`` (recorded flights) and
+at ``SIM_PIECE_THRUST_ERROR`` (these simulations' engine is openap's, which the thrust tables
+follow to 0.1 %; ``scripts.evaluate_mass``): give ``--duration`` several pieces long.
 
 ``--wing-area C550=30.0`` flies that type with another wing area (``simulate_climb``'s
 ``wing_area_m2``) while the filter keeps openap's: the Model 550 Citation II's 30.0 m² against
@@ -96,7 +97,8 @@ def _answer(mass: float, std: float, eta: float, truth: float) -> Answer:
 def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | None,
              whole: bool = False) -> tuple[str, list[Answer]]:
     """(segment, [the filter's answer, the segment posterior's, with ``whole`` also the whole
-    climb's at each σ_piece of WHOLE_SIGMAS]) for one case."""
+    climb's with σ_piece from its evidence and at each σ_piece of WHOLE_SIGMAS]) for one
+    case."""
     frame = simulate_climb(case.typecode, case.mass_kg, case.eta, noise=case.noise,
                            seed=case.seed, duration_s=duration_s,
                            start_alt_ft=case.start_alt_ft,
@@ -115,12 +117,14 @@ def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | 
     answers = [_answer(est.mass_kg, est.mass_std_kg, est.eta, truth),
                _answer(post.mass_kg, post.mass_std_kg, post.eta_mean, truth)]
     if whole:
-        for sigma in WHOLE_SIGMAS:
-            climb = climb_posterior(flight, piece_thrust_error=sigma)
-            assert climb.truth_mass_kg is not None  # the mass at the first report
-            answers.append(_answer(climb.mass_kg, climb.mass_std_kg, climb.eta,
-                                   climb.truth_mass_kg))
-        label += f", whole: {len(climb.pieces)} pieces"
+        climb = climb_posterior(flight)  # σ_piece from the evidence
+        assert climb.truth_mass_kg is not None  # the mass at the first report
+        answers.append(_answer(climb.mass_kg, climb.mass_std_kg, climb.eta, climb.truth_mass_kg))
+        for sigma in WHOLE_SIGMAS:  # the same pieces, another σ_piece
+            at = climb.at_piece_error(sigma)
+            answers.append(_answer(at.mass_kg, at.mass_std_kg, at.eta_mean, climb.truth_mass_kg))
+        label += (f", whole: {len(climb.pieces)} pieces, likeliest σ_piece "
+                  f"{climb.likeliest_piece_error:g}")
     return label, answers
 
 
@@ -154,6 +158,7 @@ def main(argv: list[str] | None = None) -> None:
     types = tuple(t.strip().upper() for t in args.types.split(",") if t.strip())
     names = ["filter, defaults", "segment posterior"]
     if args.whole:
+        names += ["whole climb, σ_piece from its evidence"]
         names += [f"whole climb, σ_piece {sigma:g}" for sigma in WHOLE_SIGMAS]
     print("| type | noise | truth | η (place in band) | first seen | segment | "
           + " | ".join(f"{name} | η" for name in names) + " |")

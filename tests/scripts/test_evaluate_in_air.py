@@ -28,12 +28,13 @@ def test_a_small_run_reports_each_case(capsys) -> None:
     assert "filter, defaults: 3 climbs" in out and "segment posterior: 3 climbs" in out
 
 
-def test_whole_adds_the_whole_climb_at_both_piece_errors(capsys) -> None:
+def test_whole_adds_the_whole_climb_by_evidence_and_at_both_piece_errors(capsys) -> None:
     main(["--particles", "1000", "--per-noise", "1", "--types", "C550", "--duration", "250",
           "--whole"])
     out = capsys.readouterr().out
     rows = [line for line in out.splitlines() if line.startswith("| C550 |")]
-    assert len(rows) == 3 and all("whole: 2 pieces" in r for r in rows)
+    assert len(rows) == 3 and all("whole: 2 pieces, likeliest σ_piece" in r for r in rows)
+    assert "whole climb, σ_piece from its evidence: 3 climbs" in out
     assert "whole climb, σ_piece 0.06: 3 climbs" in out and "whole climb, σ_piece 0.005: 3" in out
     header = next(line for line in out.splitlines() if line.startswith("| type |"))
     assert header.count("|") - 1 == rows[0].count("|") - 1  # one cell a column
