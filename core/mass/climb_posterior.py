@@ -93,14 +93,22 @@ class ClimbPosterior:
         """The σ_piece of the largest weight."""
         return max(self.piece_error_weights, key=self.piece_error_weights.__getitem__)
 
+    @property
+    def piece_error_told(self) -> bool:
+        """Whether the pieces' spread says which σ_piece (its likeliest carries 30 % or more;
+        not so for one piece, or pieces that agree by chance)."""
+        return self.piece_error_weights[self.likeliest_piece_error] >= 0.3
+
     def piece_error_words(self) -> str:
         """σ_piece as the summary gives it: the value given, or the evidence's view of it."""
         if self.piece_thrust_error is not None:
             return f"σ_piece {self.piece_thrust_error:g}"
         w = self.piece_error_weights
+        mean = sum(s * p for s, p in w.items())
+        if not self.piece_error_told:
+            return f"σ_piece: the pieces' spread does not tell (its weights' mean {mean:.3f})"
         return (f"σ_piece from the climb's evidence: likeliest {self.likeliest_piece_error:g} "
-                f"({w[self.likeliest_piece_error]:.0%}), mean "
-                f"{sum(s * p for s, p in w.items()):.3f}")
+                f"({w[self.likeliest_piece_error]:.0%}), mean {mean:.3f}")
 
     @property
     def mass_kg(self) -> float:

@@ -5,6 +5,8 @@ physics (not the filter's tables)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -138,6 +140,10 @@ def test_whole_climb_finds_the_c550_mass_that_one_segment_cannot(piece_error) ->
     if piece_error is None:  # openap's engine is the filter's: the evidence says so
         assert post.likeliest_piece_error == min(PIECE_ERROR_GRID)
         assert set(post.piece_error_weights) == set(PIECE_ERROR_GRID)
+        assert "from the climb's evidence: likeliest 0.005" in post.piece_error_words()
+        flat = dataclasses.replace(post, piece_error_weights=dict.fromkeys(PIECE_ERROR_GRID,
+                                                                           1 / 8))
+        assert "does not tell" in flat.piece_error_words()
         again = post.at_piece_error(0.005)  # the pieces recombined, no EKF rerun
         assert again.mass_kg == pytest.approx(
             combine_pieces(post.piece_posteriors, post.params, 0.005).mass_kg)

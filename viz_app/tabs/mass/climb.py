@@ -59,7 +59,8 @@ def ridges_figure(post: ClimbPosterior | None, note: str = "",
     sub = (f"{len(post.pieces)} pieces: {post.mass_kg:,.0f} ± {2 * post.mass_std_kg:,.0f} kg "
            f"(±2σ) at lift-off, η {post.eta:.3f}; "
            + (f"σ_piece {post.piece_thrust_error:g}" if post.piece_thrust_error is not None
-              else f"σ_piece ≈ {post.likeliest_piece_error:g} from the ridges' spread"))
+              else f"σ_piece ≈ {post.likeliest_piece_error:g} from the ridges' spread"
+              if post.piece_error_told else "σ_piece: the ridges' spread does not tell"))
     fig.update_layout(title=dict(text=f"{title}<br><sub>{sub}</sub>", font=dict(size=13),
                                  x=0.5, xanchor="center"),
                       margin=dict(l=55, r=10, t=70, b=45), showlegend=True,
