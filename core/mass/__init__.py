@@ -80,7 +80,12 @@ from core.mass.settings import (
 )
 from core.mass.simulate import simulate_climb
 from core.mass.target import pick_target
-from core.mass.whole_climb import WholeClimbEstimate, estimate_segments, estimate_whole_climb
+from core.mass.whole_climb import (
+    WholeClimbEstimate,
+    climb_pieces,
+    estimate_segments,
+    estimate_whole_climb,
+)
 from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
@@ -133,6 +138,7 @@ __all__ = [
     "answered_by_posterior",
     "answerer",
     "choose_by_evidence",
+    "climb_pieces",
     "climb_posterior",
     "climb_segment",
     "collapse_of",

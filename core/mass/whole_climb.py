@@ -186,6 +186,11 @@ def climb_target(flight: Flight, target: str | None) -> str:
     return target
 
 
+def climb_pieces(flight: Flight, target: str, wind_profile: WindProfile | None = None) -> int:
+    """How many pieces the whole climb of ``target`` is cut into (``successive_windows``)."""
+    return len(successive_windows(per_second(flight, target, wind_profile)[0]))
+
+
 def estimate_whole_climb(flight: Flight, settings: MassSettings | None = None, *,
                          target: str | None = None, aircraft: str | None = None,
                          wind_profile: WindProfile | None = None, max_pieces: int = 16,

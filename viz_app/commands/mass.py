@@ -30,6 +30,7 @@ from core.mass import (
     answered_by_posterior,
     answerer,
     choose_by_evidence,
+    climb_pieces,
     climb_posterior,
     estimate_segments,
     prepare_mass_run,
@@ -178,6 +179,12 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         if sep.note() and not est.collapsed:  # after the answer it qualifies
             at = next(i for i, line in enumerate(lines) if line.startswith("mass: m = "))
             lines.insert(at + 1, f"mass: NOTE {sep.note()}")
+    if run.segment_choice != "takeoff" and segment is None:  # a climb seen in the air
+        pieces = climb_pieces(flight, est.icao24, wind_profile)
+        if pieces >= 2:
+            lines.append(f"mass: the climb has {pieces} pieces of up to 120 s; "
+                         "--segment-choice whole --segment-posterior crosses their m–η ridges "
+                         "for one take-off mass")
     if post is not None and posterior:
         out["segment_posterior"] = post.to_json()
         lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "

@@ -235,3 +235,22 @@ def test_a_posterior_that_cannot_answer_leaves_the_filters_answer(tmp_path, caps
     assert "mass: the segment posterior cannot answer (the segment's likelihood is not " \
         "finite at any (m, η)): the particle filter's answer stands" in text
     assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"
+
+
+def test_a_climb_seen_in_the_air_points_to_its_whole_climb(tmp_path, capsys):
+    """Where the answer comes from one piece of a longer climb first seen in the air, the summary
+    says how many pieces the whole climb has and how to combine them; not for a 150-s climb
+    (one piece), nor on the take-off segment."""
+    def hint_for(path, *extra: str) -> list[str]:
+        assert main(["estimate", "--flight", str(path), "--particles", "2000", *extra]) == 0
+        return [x for x in capsys.readouterr().out.splitlines() if "--segment-choice whole" in x]
+
+    for seconds, pieces in ((370, 3), (150, 1)):
+        frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=seconds,
+                               start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
+        frame.to_csv(tmp_path / "air.csv", index=False)
+        hint = hint_for(tmp_path / "air.csv")
+        assert hint == ([f"mass: the climb has {pieces} pieces of up to 120 s; --segment-choice "
+                         "whole --segment-posterior crosses their m–η ridges for one take-off "
+                         "mass"] if pieces > 1 else [])
+    assert hint_for(SAMPLES / "sample.csv") == []  # the take-off segment
