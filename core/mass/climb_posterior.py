@@ -14,12 +14,11 @@ fit at once. This module multiplies the pieces' likelihoods
   temperature); the take-off segment is left out (another thrust rating, flaps);
 - m_ref: the mass at t_ref (``whole_climb.reference_row``: lift-off for an aircraft seen
   below 5,000 ft, else its first report); π is eq. 27 and σ_T at m_ref;
-- F(t): the fuel burnt from t_ref to each observation, openap ``FuelFlow.enroute`` along the
-  observed seconds at the middle of [OEW, MTOW]; the EKF steps fly at m_ref − F(t). The flow's
-  dependence on the mass moves F by about 0.2 % of the mass over ten minutes of climb for a
-  mass 15 % below the middle (142 against 151 kg for a C550 at 4,472 kg, 814 against 907 kg
-  for a B737 at 45,887 kg); with σ_piece 0, F at the true mass moves that C550's noise-free
-  answer from −2.1 % to −1.1 %, well inside the ±6 % that σ_piece 0.005 gives;
+- F(t; m_ref): the fuel burnt from t_ref to each observation, openap ``FuelFlow.enroute``
+  along the observed seconds at each mass of the grid; the EKF steps fly at m_ref − F(t).
+  The flow at the middle of [OEW, MTOW] for every mass, as it was, moved F by about 0.2 % of
+  the mass over ten minutes of climb for a mass 15 % below the middle (151 against 142 kg for
+  a C550 at 4,472 kg, 907 against 814 kg for a B737 at 45,887 kg);
 - η: the climb's thrust setting, shared by the pieces; the crossing needs the thrust model's
   error to be the same along the climb, and openap's is not on recorded climbs (docs/models/mass.md,
   "Thrust model"). So each piece's η is the climb's η times (1 + δ_k), δ_k ~ N(0, σ_piece²)
@@ -55,7 +54,13 @@ from core.flight import Flight
 from core.mass.estimate import _with_changes, prepare_mass_run
 from core.mass.params import FilterParams
 from core.mass.segment import NotApplicable, WindProfile, per_second, successive_windows
-from core.mass.segment_posterior import FINE_DROP, SegmentPosterior, pieces_posterior, prior_density
+from core.mass.segment_posterior import (
+    FINE_DROP,
+    SegmentPosterior,
+    mass_grid,
+    pieces_posterior,
+    prior_density,
+)
 from core.mass.settings import MassSettings
 from core.mass.whole_climb import climb_target, fuel_flow_kg_s, reference_row
 from core.units import FT
@@ -76,7 +81,7 @@ class ClimbPosterior:
     t_ref: float  # s, unix: the time the mass refers to
     posterior: SegmentPosterior  # over m_ref
     pieces: list[tuple[float, float]]  # (t0, t1) unix s of each piece
-    fuel_kg: list[float]  # burnt from t_ref to each piece's middle
+    fuel_kg: list[float]  # burnt from t_ref to each piece's middle, at the answer's mass
     truth_mass_kg: float | None  # at t_ref, where the file has it
     piece_posteriors: list[SegmentPosterior]  # each piece alone, over m_ref (its ridge)
     piece_altitude_ft: list[float]  # mean altitude of each piece
@@ -160,13 +165,14 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
             for a, b in windows]
     perf = runs[0].params.perf
     ref = reference_row(sec)
-    flow = np.nan_to_num(fuel_flow_kg_s(perf.typecode, sec, 0.5 * (perf.oew_kg + perf.mtow_kg)))
-    burnt = np.concatenate([[0.0], np.cumsum(flow)])  # kg before each row (1-s rows)
-    burnt -= burnt[ref]
+    grid = mass_grid(perf, masses)
+    flow = fuel_flow_by_mass(perf.typecode, sec.iloc[:max(windows[-1][1], ref + 1)], grid)
+    burnt = np.concatenate([np.zeros((masses, 1)), np.cumsum(flow, axis=1)], axis=1)
+    burnt -= burnt[:, ref:ref + 1]  # kg before each row (1-s rows), from t_ref
 
     def fuel_at(times: np.ndarray) -> np.ndarray:
-        rows = np.clip(np.searchsorted(t, times - 0.5), 0, len(t))
-        return burnt[rows]
+        rows = np.clip(np.searchsorted(t, times - 0.5), 0, burnt.shape[1] - 1)
+        return burnt[:, rows]  # (masses, observations)
 
     posts = [pieces_posterior([(r.segment.observations,
                                 fuel_at(np.array([o.t for o in r.segment.observations])))],
@@ -181,12 +187,24 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
     return ClimbPosterior(
         icao24=target, typecode=perf.typecode, t_ref=float(t[ref]), posterior=post,
         pieces=[(float(t[a]), float(t[b - 1])) for a, b in windows],
-        fuel_kg=[float(burnt[(a + b) // 2]) for a, b in windows],
+        fuel_kg=[float(np.interp(post.mass_kg, grid, burnt[:, (a + b) // 2]))
+                 for a, b in windows],
         truth_mass_kg=float(truth[ref]) if np.isfinite(truth[ref]) else None,
         piece_posteriors=posts,
         piece_altitude_ft=[float(np.nanmean([o.z_m for o in r.segment.observations])) / FT
                            for r in runs],
         params=params, piece_thrust_error=piece_thrust_error, piece_error_weights=weights)
+
+
+def fuel_flow_by_mass(typecode: str, sec: Any, grid: np.ndarray, cells: int = 200_000
+                      ) -> np.ndarray:
+    """openap's fuel flow (kg/s) at every row of ``sec`` for each mass of ``grid``
+    (masses, rows), no gap left NaN; a few masses a call, so that no call holds more than
+    ``cells`` values however long the track."""
+    per_call = max(1, cells // max(len(sec), 1))
+    return np.nan_to_num(np.concatenate(
+        [fuel_flow_kg_s(typecode, sec, grid[i:i + per_call])
+         for i in range(0, len(grid), per_call)], axis=0))
 
 
 def quadratic_rows(post: SegmentPosterior) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -40,6 +40,7 @@ import core.mass.ekf_compiled as ekf_compiled
 from core.mass.dynamics import Conditions, PointMassState, acceleration, ridge_eta
 from core.mass.noise import Y0_FALLBACK, Observable
 from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
+from core.mass.performance import Performance
 
 COARSE_HALF_WIDTH = 0.08  # η either side of the ridge centre, first pass
 COARSE_POINTS = 33
@@ -290,10 +291,17 @@ def segment_posterior(observations: Sequence[Observation], params: FilterParams,
 Piece = tuple[Sequence[Observation], "np.ndarray | None"]
 
 
+def mass_grid(perf: Performance, masses: int) -> np.ndarray:
+    """The posterior's masses: the middles of ``masses`` equal cells of [OEW, MTOW]."""
+    step = (perf.mtow_kg - perf.oew_kg) / masses
+    return perf.oew_kg + (np.arange(masses) + 0.5) * step
+
+
 def pieces_posterior(pieces: Sequence[Piece], params: FilterParams, masses: int = 60
                      ) -> SegmentPosterior:
     """p(m, η | y) of several segments that share m (less each piece's fuel burnt, per
-    observation, None: none) and η: the sum of their log-likelihoods times one prior.
+    observation: (T,), or (masses, T) for each mass of :func:`mass_grid`; None: none) and η:
+    the sum of their log-likelihoods times one prior.
 
     The grid is the segment posterior's; the coarse η window at each mass spans every piece's
     ridge centre (±``COARSE_HALF_WIDTH``) at ``COARSE_STEP``.
@@ -301,9 +309,7 @@ def pieces_posterior(pieces: Sequence[Piece], params: FilterParams, masses: int 
     pieces = [(obs, fuel) for obs, fuel in pieces if len(obs) >= 2]
     if not pieces:
         raise ValueError("the posterior needs a piece of at least two observations")
-    perf = params.perf
-    step = (perf.mtow_kg - perf.oew_kg) / masses
-    grid_m = perf.oew_kg + (np.arange(masses) + 0.5) * step
+    grid_m = mass_grid(params.perf, masses)
     centres = np.array([ridge_centre(obs, params, grid_m - _mean(fuel)) for obs, fuel in pieces])
     low = centres.min(axis=0) - COARSE_HALF_WIDTH
     span = centres.max(axis=0) + COARSE_HALF_WIDTH - low
@@ -328,8 +334,11 @@ def pieces_posterior(pieces: Sequence[Piece], params: FilterParams, masses: int 
     return SegmentPosterior(grid_m, fine, ll, prior, w / w.sum())
 
 
-def _mean(fuel: np.ndarray | None) -> float:
-    return 0.0 if fuel is None else float(np.mean(fuel))
+def _mean(fuel: np.ndarray | None) -> float | np.ndarray:
+    """A piece's mean fuel burnt: one number, or one per mass (fuel per mass)."""
+    if fuel is None:
+        return 0.0
+    return np.mean(fuel, axis=-1) if np.ndim(fuel) == 2 else float(np.mean(fuel))
 
 
 def _summed(pieces: Sequence[Piece], params: FilterParams, grid_m: np.ndarray,
@@ -338,6 +347,7 @@ def _summed(pieces: Sequence[Piece], params: FilterParams, grid_m: np.ndarray,
     rows, cols = eta.shape
     total = np.zeros((rows, cols))
     for obs, fuel in pieces:
+        per_node = fuel if fuel is None or np.ndim(fuel) == 1 else np.repeat(fuel, cols, axis=0)
         total += _finite(log_likelihood(obs, params, np.repeat(grid_m, cols), eta,
-                                        fuel).reshape(rows, cols))
+                                        per_node).reshape(rows, cols))
     return total

@@ -105,8 +105,10 @@ def true_airspeed_ms(sec: pd.DataFrame) -> np.ndarray:
     return np.where(np.isfinite(air), air, np.hypot(gx, gy))
 
 
-def fuel_flow_kg_s(typecode: str, sec: pd.DataFrame, mass_kg: float) -> np.ndarray:
-    """openap ``FuelFlow.enroute`` at each row of a per-second table (kg/s), at ``mass_kg``.
+def fuel_flow_kg_s(typecode: str, sec: pd.DataFrame, mass_kg: float | np.ndarray
+                   ) -> np.ndarray:
+    """openap ``FuelFlow.enroute`` at each row of a per-second table (kg/s), at ``mass_kg``:
+    (rows,) for one mass, (masses, rows) for an array of them (one call).
 
     Gaps (NaN speed or altitude) take the value of the neighbouring seconds (linear); NaN
     everywhere when the table has no speed or altitude at all.
@@ -117,11 +119,15 @@ def fuel_flow_kg_s(typecode: str, sec: pd.DataFrame, mass_kg: float) -> np.ndarr
     alt = sec["z_m"].interpolate(limit_direction="both").to_numpy()
     vz = sec["vz_ms"].interpolate(limit_direction="both").fillna(0.0).to_numpy()
     dT = sec["dT_k"].to_numpy() if "dT_k" in sec else np.zeros(len(sec))
+    masses = np.atleast_1d(np.asarray(mass_kg, dtype=float))
+    shape = (len(sec),) if np.ndim(mass_kg) == 0 else (len(masses), len(sec))
     if not (np.isfinite(tas).any() and np.isfinite(alt).any()):
-        return np.full(len(sec), np.nan)
+        return np.full(shape, np.nan)
+    n = len(masses)
     flow = openap.FuelFlow(typecode.lower()).enroute(
-        mass=np.full(len(sec), mass_kg), tas=tas / KT, alt=alt / FT, vs=vz / FPM, dT=dT)
-    return np.asarray(flow, dtype=float).reshape(len(sec))
+        mass=np.repeat(masses, len(sec)), tas=np.tile(tas / KT, n), alt=np.tile(alt / FT, n),
+        vs=np.tile(vz / FPM, n), dT=np.tile(dT, n))
+    return np.asarray(flow, dtype=float).reshape(shape)
 
 
 def fuel_burnt_kg(typecode: str, sec: pd.DataFrame, i_from: int, i_to: int,

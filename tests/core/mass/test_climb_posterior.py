@@ -176,3 +176,33 @@ def test_a_negative_piece_error_is_refused() -> None:
     flight = simulate_case(C550_CAS, duration_s=200)
     with pytest.raises(ParameterError, match="piece thrust error"):
         climb_posterior(flight, piece_thrust_error=-0.1)
+
+
+def test_fuel_flow_at_each_mass_of_the_grid() -> None:
+    """The fuel burnt is openap's at each mass of the grid: one call for an array of masses is
+    the calls for each, a heavier aircraft burns more, and the chunks that bound a call's size
+    change nothing."""
+    from core.mass.climb_posterior import fuel_flow_by_mass
+    from core.mass.whole_climb import fuel_flow_kg_s
+
+    flight = simulate_case(C550_CAS, duration_s=200)
+    sec, _ = per_second(flight, next(iter(flight.aircraft)))
+    masses = np.array([4000.0, 5000.0, 6500.0])
+    flow = fuel_flow_kg_s("C550", sec, masses)
+    assert flow.shape == (3, len(sec))
+    for row, m in zip(flow, masses, strict=True):
+        np.testing.assert_allclose(row, fuel_flow_kg_s("C550", sec, float(m)), rtol=1e-12)
+    assert np.all(np.diff(np.nansum(flow, axis=1)) > 0)
+    np.testing.assert_array_equal(fuel_flow_by_mass("C550", sec, masses, cells=len(sec)),
+                                  fuel_flow_by_mass("C550", sec, masses))
+
+
+def test_fuel_per_mass_the_same_for_every_mass_is_one_fuel(c550_pieces) -> None:
+    """A piece's fuel given per mass of the grid, the same at each, is that one fuel."""
+    runs, _ = c550_pieces
+    obs = runs[0].segment.observations
+    fuel = np.linspace(0.0, 30.0, len(obs))
+    one = pieces_posterior([(obs, fuel)], runs[0].params, 20)
+    per_mass = pieces_posterior([(obs, np.tile(fuel, (20, 1)))], runs[0].params, 20)
+    np.testing.assert_allclose(per_mass.log_likelihood, one.log_likelihood, rtol=1e-12)
+    assert per_mass.mass_kg == pytest.approx(one.mass_kg, rel=1e-12)
