@@ -38,7 +38,7 @@ def panels() -> list[tuple[str, ClimbPosterior, float | None]]:
                                piece_thrust_error=SIM_PIECE_THRUST_ERROR)
         out.append((f"{name} (simulated)", post, case.eta))
     post = climb_posterior(load_flight(REAL_FLIGHTS[RECORDED]))
-    out.append((f"{RECORDED}, recorded (σ_piece default)", post, None))
+    out.append((f"{RECORDED}, recorded (σ_piece from its evidence)", post, None))
     return out
 
 
