@@ -36,7 +36,6 @@ import numpy as np
 
 from core import Flight, load_flight
 from core.mass import (
-    PIECE_THRUST_ERROR,
     THRUST_ERROR,
     MassSettings,
     NotApplicable,
@@ -176,12 +175,13 @@ def simulate_case(case: SimCase, seed: int = 1, duration_s: int = 130) -> Flight
 
 def run(name: str, flight: Flight, choice: str, particles: int, seed: int,
         thrust_error: float, takeoff_eta_floor: float | None = None,
-        estimator: str = "filter", piece_thrust_error: float = PIECE_THRUST_ERROR,
+        estimator: str = "filter", piece_thrust_error: float | None = None,
         **changes: object) -> Row | None:
     """One estimate; None when the choice does not apply to the flight. ``changes``: other
     ``MassSettings`` fields (e.g. ``liu_west_delta``). ``estimator`` "posterior": the segment
     posterior (``core.mass.segment_posterior``) instead of the particle filter; for "whole",
-    the whole climb's (``core.mass.climb_posterior``, with ``piece_thrust_error``)."""
+    the whole climb's (``core.mass.climb_posterior``, with ``piece_thrust_error``; None: from
+    the climb's evidence)."""
     start = time.perf_counter()
     try:
         if estimator == "posterior":
@@ -239,7 +239,7 @@ def evaluate_sim(cases: list[SimCase], particles: int, seed: int, thrust_error: 
 def evaluate_real(particles: int, seed: int, thrust_error: float, seeds: int = 1,
                   takeoff_eta_floor: float | None = None,
                   choices: list[str] | None = None, estimator: str = "filter",
-                  piece_thrust_error: float = PIECE_THRUST_ERROR,
+                  piece_thrust_error: float | None = None,
                   **changes: object) -> list[Row]:
     """Every recorded flight, every choice (or ``choices``); ``seeds`` filter seeds from
     ``seed`` on (one for "whole", which runs a filter per piece)."""
@@ -285,6 +285,11 @@ def summary(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
+def _piece_error(text: str) -> float | None:
+    """``--piece-thrust-error``: ``evidence`` (None) or a number."""
+    return None if text.strip().lower() == "evidence" else float(text)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--particles", type=int, default=20_000)
@@ -304,9 +309,10 @@ def main() -> None:
                     help="posterior: the segment posterior without a kernel "
                          "(core.mass.segment_posterior; for whole, core.mass.climb_posterior; "
                          "deterministic, one seed)")
-    ap.add_argument("--piece-thrust-error", type=float, default=PIECE_THRUST_ERROR,
+    ap.add_argument("--piece-thrust-error", type=_piece_error, default=None,
                     help="σ_piece of the whole climb's posterior on the recorded flights "
-                         f"(simulations: {SIM_PIECE_THRUST_ERROR:g})")
+                         "(default: from each climb's evidence, as viz-app; simulations: "
+                         f"{SIM_PIECE_THRUST_ERROR:g})")
     ap.add_argument("--csv", type=Path)
     args = ap.parse_args()
     if args.estimator == "posterior":
