@@ -36,6 +36,7 @@ import numpy as np
 
 from core import Flight, load_flight
 from core.mass import (
+    EVIDENCE,
     THRUST_ERROR,
     MassSettings,
     NotApplicable,
@@ -285,12 +286,9 @@ def summary(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def _piece_error(text: str) -> float | None:
-    """``--piece-thrust-error``: ``evidence`` (None) or a number."""
-    return None if text.strip().lower() == "evidence" else float(text)
-
-
 def main() -> None:
+    from viz_app.commands.mass import piece_error  # the command's own parsing of the option
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--particles", type=int, default=20_000)
     ap.add_argument("--seed", type=int, default=0)
@@ -309,7 +307,7 @@ def main() -> None:
                     help="posterior: the segment posterior without a kernel "
                          "(core.mass.segment_posterior; for whole, core.mass.climb_posterior; "
                          "deterministic, one seed)")
-    ap.add_argument("--piece-thrust-error", type=_piece_error, default=None,
+    ap.add_argument("--piece-thrust-error", type=piece_error, default=EVIDENCE,
                     help="σ_piece of the whole climb's posterior on the recorded flights "
                          "(default: from each climb's evidence, as viz-app; simulations: "
                          f"{SIM_PIECE_THRUST_ERROR:g})")
@@ -328,7 +326,8 @@ def main() -> None:
                               args.real_seeds, args.takeoff_eta_floor,
                               None if args.choices is None else args.choices.split(","),
                               estimator=args.estimator,
-                              piece_thrust_error=args.piece_thrust_error,
+                              piece_thrust_error=(None if args.piece_thrust_error == EVIDENCE
+                                                  else args.piece_thrust_error),
                               liu_west_delta=args.liu_west_delta)
     what = ("segment posterior (no kernel)" if args.estimator == "posterior"
             else f"{args.particles} particles, seed {args.seed}, "
