@@ -16,12 +16,17 @@ simulation then burns too), with its per-piece thrust error σ_piece from the cl
 at ``SIM_PIECE_THRUST_ERROR`` (these simulations' engine is openap's, which the thrust tables
 follow to 0.1 %; ``scripts.evaluate_mass``): give ``--duration`` several pieces long.
 
+``--from-prior`` draws the climbs from the posteriors' own prior instead: m ~ U(OEW, MTOW),
+u ~ U(η_min(m), 1) and engines delivering τ ~ N(1, σ_T²) of openap's thrust (cut at ±2.5 σ_T,
+``simulate_climb``'s ``thrust_factor``), where a right posterior is unbiased on average and its
+±2σ covers 95 % (docs/models/mass_evaluation.md, "Is the ± honest?").
+
 ``--wing-area C550=30.0`` flies that type with another wing area (``simulate_climb``'s
 ``wing_area_m2``) while the filter keeps openap's: the Model 550 Citation II's 30.0 m² against
 openap's C550, which is the S550's 31.83 m².
 
     .venv/bin/python -m scripts.evaluate_in_air [--particles 1000000] [--per-noise 2]
-        [--wing-area C550=30.0] [--types B737,A320,C550] [--duration 600 --whole]
+        [--wing-area C550=30.0] [--types B737,A320,C550] [--duration 600 --whole] [--from-prior]
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from core import load_flight
 from core.mass import (
     PIECE_THRUST_ERROR,
     THRUST_ERROR,
+    NotApplicable,
     climb_posterior,
     eta_min,
     performance,
@@ -45,6 +51,7 @@ from core.mass import (
     segment_posterior,
     simulate_climb,
 )
+from core.mass.params import ETA_ALLOWANCE_SIGMAS
 from scripts.evaluate_mass import SIM_PIECE_THRUST_ERROR
 
 TYPES = ("B737", "A320", "C550")
@@ -62,6 +69,7 @@ class Case:
     band: float  # where η sits in [η_min(m), 1]
     start_alt_ft: float
     seed: int
+    thrust_factor: float = 1.0  # τ: the engines deliver τ times openap's thrust
 
 
 @dataclass(frozen=True)
@@ -71,9 +79,16 @@ class Answer:
     covered: bool
     eta: float
 
+    @property
+    def z(self) -> float:
+        """The error in σ."""
+        return 2.0 * self.error_pct / self.two_sigma_pct if self.two_sigma_pct > 0 else np.inf
 
-def draw_cases(types: tuple[str, ...], per_noise: int, seed: int) -> list[Case]:
-    """``per_noise`` cases per type and noise model, from one seeded generator."""
+
+def draw_cases(types: tuple[str, ...], per_noise: int, seed: int, from_prior: bool = False
+               ) -> list[Case]:
+    """``per_noise`` cases per type and noise model, from one seeded generator; with
+    ``from_prior`` from the posteriors' prior (module docstring)."""
     rng = np.random.default_rng(seed)
     cases = []
     for typecode in types:
@@ -81,12 +96,27 @@ def draw_cases(types: tuple[str, ...], per_noise: int, seed: int) -> list[Case]:
         span = perf.mtow_kg - perf.oew_kg
         for noise in NOISES:
             for _ in range(per_noise):
+                if from_prior:
+                    cases.append(_prior_case(rng, typecode, noise))
+                    continue
                 mass = float(rng.uniform(perf.oew_kg + 0.25 * span, perf.mtow_kg - 0.03 * span))
                 low = float(eta_min(np.float64(mass), perf))
                 eta = float(rng.uniform(low + 0.003, 1.0))
                 cases.append(Case(typecode, noise, mass, eta, (eta - low) / (1.0 - low),
                                   float(rng.uniform(1500.0, 3000.0)), int(rng.integers(10_000))))
     return cases
+
+
+def _prior_case(rng: np.random.Generator, typecode: str, noise: str) -> Case:
+    perf = performance(typecode)
+    mass = float(rng.uniform(perf.oew_kg, perf.mtow_kg))
+    low = float(eta_min(np.float64(mass), perf))
+    eta = float(rng.uniform(low, 1.0))
+    cut = ETA_ALLOWANCE_SIGMAS * THRUST_ERROR
+    tau = float(np.clip(rng.normal(1.0, THRUST_ERROR), 1.0 - cut, 1.0 + cut))
+    alt = float(rng.uniform(1500.0, 3000.0))
+    return Case(typecode, noise, mass, eta, (eta - low) / (1.0 - low), alt,
+                int(rng.integers(10_000)), tau)
 
 
 def _answer(mass: float, std: float, eta: float, truth: float) -> Answer:
@@ -104,7 +134,7 @@ def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | 
                            start_alt_ft=case.start_alt_ft,
                            start_tas_kt=START_TAS_KT.get(case.typecode, 200.0), hold="speed",
                            dT_k=15.0, temperature_column=True, wing_area_m2=wing_area_m2,
-                           fuel_burn=whole)
+                           fuel_burn=whole, thrust_factor=case.thrust_factor)
     path = Path(tempfile.mkdtemp(prefix="evaluate_in_air_")) / "climb.csv"
     frame.to_csv(path, index=False)
     flight = load_flight(path)
@@ -133,10 +163,16 @@ def _cell(a: Answer) -> str:
 
 
 def summary(name: str, answers: list[Answer]) -> str:
-    err = np.abs([a.error_pct for a in answers])
+    if not answers:
+        return f"{name}: no climb counted"
+    signed = np.array([a.error_pct for a in answers])
+    err, z = np.abs(signed), np.array([a.z for a in answers])
     return (f"{name}: {len(answers)} climbs, mean |error| {err.mean():.1f} %, within 3 % "
             f"{int(np.sum(err <= 3.0))} of {len(answers)}, ±2σ covers "
-            f"{sum(a.covered for a in answers)} of {len(answers)}")
+            f"{sum(a.covered for a in answers)} of {len(answers)}, ±1σ "
+            f"{int(np.sum(np.abs(z) <= 1.0))}; mean error {signed.mean():+.1f} %, "
+            f"{z.mean():+.2f}σ (sd {z.std(ddof=1):.2f}σ), mean ±2σ "
+            f"{np.mean([a.two_sigma_pct for a in answers]):.1f} %")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -148,6 +184,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--types", default=",".join(TYPES))
     parser.add_argument("--wing-area", default=None, metavar="TYPE=M2",
                         help="fly TYPE with this wing area (the filter keeps openap's)")
+    parser.add_argument("--from-prior", action="store_true",
+                        help="draw the climbs from the posteriors' prior (τ ≠ 1 among them)")
     parser.add_argument("--whole", action="store_true",
                         help="also the whole climb's posterior (fuel burnt in the simulation)")
     args = parser.parse_args(argv)
@@ -160,18 +198,23 @@ def main(argv: list[str] | None = None) -> None:
     if args.whole:
         names += ["whole climb, σ_piece from its evidence"]
         names += [f"whole climb, σ_piece {sigma:g}" for sigma in WHOLE_SIGMAS]
-    print("| type | noise | truth | η (place in band) | first seen | segment | "
+    print("| type | noise | truth | η (place in band) | τ | first seen | segment | "
           + " | ".join(f"{name} | η" for name in names) + " |")
-    print("|---|---|---:|---:|---:|---|" + "---:|---:|" * len(names))
+    print("|---|---|---:|---:|---:|---:|---|" + "---:|---:|" * len(names))
     found: list[list[Answer]] = [[] for _ in names]
-    for case in draw_cases(types, args.per_noise, args.seed):
-        seg, answers = evaluate(case, args.particles, args.duration, wing.get(case.typecode),
-                                args.whole)
+    for case in draw_cases(types, args.per_noise, args.seed, args.from_prior):
+        row = (f"| {case.typecode} | {case.noise} | {case.mass_kg:,.0f} kg | {case.eta:.3f} "
+               f"({case.band:.2f}) | {case.thrust_factor:.3f} | {case.start_alt_ft:,.0f} ft | ")
+        try:
+            seg, answers = evaluate(case, args.particles, args.duration,
+                                    wing.get(case.typecode), args.whole)
+        except NotApplicable as exc:  # a weak engine of the prior's tail: no climb to fly
+            print(row + f"not counted: {exc} |", flush=True)
+            continue
         for column, a in zip(found, answers, strict=True):
             column.append(a)
-        print(f"| {case.typecode} | {case.noise} | {case.mass_kg:,.0f} kg | {case.eta:.3f} "
-              f"({case.band:.2f}) | {case.start_alt_ft:,.0f} ft | {seg} | "
-              + " | ".join(f"{_cell(a)} | {a.eta:.3f}" for a in answers) + " |", flush=True)
+        print(row + f"{seg} | " + " | ".join(f"{_cell(a)} | {a.eta:.3f}" for a in answers)
+              + " |", flush=True)
     print()
     for name, column in zip(names, found, strict=True):
         print("- " + summary(name, column))
