@@ -40,6 +40,7 @@ import numpy as np
 
 from core import load_flight
 from core.mass import (
+    ETA_ALLOWANCE_SIGMAS,
     PIECE_THRUST_ERROR,
     THRUST_ERROR,
     NotApplicable,
@@ -51,7 +52,6 @@ from core.mass import (
     segment_posterior,
     simulate_climb,
 )
-from core.mass.params import ETA_ALLOWANCE_SIGMAS
 from scripts.evaluate_mass import SIM_PIECE_THRUST_ERROR
 
 TYPES = ("B737", "A320", "C550")
