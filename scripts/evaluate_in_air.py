@@ -167,12 +167,16 @@ def summary(name: str, answers: list[Answer]) -> str:
         return f"{name}: no climb counted"
     signed = np.array([a.error_pct for a in answers])
     err, z = np.abs(signed), np.array([a.z for a in answers])
+    finite = z[np.isfinite(z)]  # a collapsed cloud's σ is 0
+    in_sigma = (f"{finite.mean():+.2f}σ (sd {finite.std(ddof=1):.2f}σ)" if len(finite) > 1
+                else "σ 0")
+    if 1 < len(finite) < len(z):
+        in_sigma += f" over the {len(finite)} with σ > 0"
     return (f"{name}: {len(answers)} climbs, mean |error| {err.mean():.1f} %, within 3 % "
             f"{int(np.sum(err <= 3.0))} of {len(answers)}, ±2σ covers "
             f"{sum(a.covered for a in answers)} of {len(answers)}, ±1σ "
-            f"{int(np.sum(np.abs(z) <= 1.0))}; mean error {signed.mean():+.1f} %, "
-            f"{z.mean():+.2f}σ (sd {z.std(ddof=1):.2f}σ), mean ±2σ "
-            f"{np.mean([a.two_sigma_pct for a in answers]):.1f} %")
+            f"{int(np.sum(np.abs(z) <= 1.0))}; mean error {signed.mean():+.1f} %, {in_sigma}, "
+            f"mean ±2σ {np.mean([a.two_sigma_pct for a in answers]):.1f} %")
 
 
 def main(argv: list[str] | None = None) -> None:
