@@ -67,3 +67,13 @@ def test_from_prior_flies_the_thrust_factor(capsys) -> None:
     assert len(rows) == 3 and any(abs(t - 1.0) > 0.01 for t in taus)
     assert all("longest" in r for r in rows)
     assert "segment posterior: 3 climbs" in out and "±1σ" in out and "mean error" in out
+
+
+def test_a_climb_too_short_to_cut_is_listed_not_counted(capsys) -> None:
+    main(["--particles", "1000", "--per-noise", "1", "--types", "C550", "--duration", "60",
+          "--from-prior", "--seed", "2"])
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| C550 |")]
+    assert len(rows) == 3 and all("not counted: " in r and "no straight climb" in r
+                                  for r in rows)
+    assert "segment posterior: no climb counted" in out
