@@ -97,7 +97,7 @@ def draw_cases(types: tuple[str, ...], per_noise: int, seed: int, from_prior: bo
         for noise in NOISES:
             for _ in range(per_noise):
                 if from_prior:
-                    cases.append(_prior_case(rng, typecode, noise))
+                    cases.append(prior_case(rng, typecode, noise))
                     continue
                 mass = float(rng.uniform(perf.oew_kg + 0.25 * span, perf.mtow_kg - 0.03 * span))
                 low = float(eta_min(np.float64(mass), perf))
@@ -107,7 +107,8 @@ def draw_cases(types: tuple[str, ...], per_noise: int, seed: int, from_prior: bo
     return cases
 
 
-def _prior_case(rng: np.random.Generator, typecode: str, noise: str) -> Case:
+def prior_case(rng: np.random.Generator, typecode: str, noise: str) -> Case:
+    """One case drawn from the posteriors' prior (module docstring, ``--from-prior``)."""
     perf = performance(typecode)
     mass = float(rng.uniform(perf.oew_kg, perf.mtow_kg))
     low = float(eta_min(np.float64(mass), perf))
@@ -168,9 +169,10 @@ def summary(name: str, answers: list[Answer]) -> str:
     signed = np.array([a.error_pct for a in answers])
     err, z = np.abs(signed), np.array([a.z for a in answers])
     finite = z[np.isfinite(z)]  # a collapsed cloud's σ is 0
-    in_sigma = (f"{finite.mean():+.2f}σ (sd {finite.std(ddof=1):.2f}σ)" if len(finite) > 1
-                else "σ 0")
-    if 1 < len(finite) < len(z):
+    in_sigma = "every σ 0" if not len(finite) else f"{finite.mean():+.2f}σ"
+    if len(finite) > 1:
+        in_sigma += f" (sd {finite.std(ddof=1):.2f}σ)"
+    if 0 < len(finite) < len(z):
         in_sigma += f" over the {len(finite)} with σ > 0"
     return (f"{name}: {len(answers)} climbs, mean |error| {err.mean():.1f} %, within 3 % "
             f"{int(np.sum(err <= 3.0))} of {len(answers)}, ±2σ covers "

@@ -4,13 +4,14 @@ the posterior must be uniform (simulation-based calibration, Talts et al. 2018).
 
 Each climb: a type (B737, A320, C550) and a noise model (Σn1–Σn3) in turn; m ~ U(OEW, MTOW),
 the setting u ~ U(η_min(m), 1) (eq. 27) and the engines delivering τ ~ N(1, σ_T²) of openap's
-thrust (``simulate_climb``'s ``thrust_factor``): the prior of ``segment_posterior`` at the
-default σ_T. Flown with openap's physics (L = m g cos γ, the filter's eq. 25 takes L = m g), first
-seen 1,500–3,000 ft up, held speed, ISA+15. A posterior that takes the thrust-model error
-narrower than the flights have it fails this (σ_T 0.05: 27 of 36 covered), and so does one biased
-along the m–η ridge (the same files without their temperature column, so that the filter takes
-ISA: 30 covered, mean error +0.87 σ, rank distance 0.41); the default covers 34–36 of 36 on
-three sets of draws (seeds 7–9), ±1σ 23–29."""
+thrust (``scripts.evaluate_in_air.prior_case``, flown with ``simulate_climb``'s
+``thrust_factor``): the prior of ``segment_posterior`` at the default σ_T. Flown with openap's
+physics (L = m g cos γ, the filter's eq. 25 takes L = m g), first seen 1,500–3,000 ft up, held
+speed, ISA+15. A posterior that takes the thrust-model error narrower than the flights have it
+fails this (σ_T 0.05: 25 of 36 covered, mean error +0.52σ), and so does one biased along the
+m–η ridge (the same files without their temperature column, so that the filter takes ISA: mean
+error +0.61σ, rank distance 0.28); the default covers 35–36 of 36 on three sets of draws
+(seeds 7–9), ±1σ 22–27."""
 
 from __future__ import annotations
 
@@ -20,38 +21,30 @@ import numpy as np
 import pytest
 
 from core import load_flight
-from core.mass import THRUST_ERROR, eta_min, performance, prepare_mass_run, segment_posterior
+from core.mass import prepare_mass_run, segment_posterior
 from core.mass.simulate import simulate_climb
+from scripts.evaluate_in_air import START_TAS_KT, Case, prior_case
 
 TYPES = ("B737", "A320", "C550")
 NOISES = ("n1", "n2", "n3")
-START_TAS_KT = {"B737": 230.0, "A320": 220.0, "C550": 170.0}
 CLIMBS = 36
 
 
-def _draws(seed: int) -> list[tuple[str, str, float, float, float, float]]:
-    """(type, noise, m, u, τ, first altitude ft) drawn from the posterior's prior."""
+def _draws(seed: int) -> list[Case]:
+    """A type and a noise model in turn, each climb drawn from the posterior's prior."""
     rng = np.random.default_rng(seed)
-    out = []
-    for k in range(CLIMBS):
-        typecode, noise = TYPES[k % 3], NOISES[(k // 3) % 3]
-        perf = performance(typecode)
-        m = float(rng.uniform(perf.oew_kg, perf.mtow_kg))
-        u = float(rng.uniform(float(eta_min(np.float64(m), perf)), 1.0))
-        tau = float(np.clip(rng.normal(1.0, THRUST_ERROR), 0.75, 1.25))  # the prior's ±2.5 σ_T
-        out.append((typecode, noise, m, u, tau, float(rng.uniform(1500.0, 3000.0))))
-    return out
+    return [prior_case(rng, TYPES[k % 3], NOISES[(k // 3) % 3]) for k in range(CLIMBS)]
 
 
 @pytest.mark.slow
 @pytest.mark.montecarlo
 def test_segment_posterior_is_calibrated_on_climbs_drawn_from_its_prior(tmp_path: Path) -> None:
     z, rank = [], []
-    for k, (typecode, noise, m, u, tau, alt_ft) in enumerate(_draws(seed=8)):
-        frame = simulate_climb(typecode, m, u, noise=noise, seed=k, duration_s=150,
-                               start_alt_ft=alt_ft, start_tas_kt=START_TAS_KT[typecode],
-                               hold="speed", dT_k=15.0, temperature_column=True,
-                               thrust_factor=tau)
+    for k, c in enumerate(_draws(seed=8)):
+        frame = simulate_climb(c.typecode, c.mass_kg, c.eta, noise=c.noise, seed=c.seed,
+                               duration_s=150, start_alt_ft=c.start_alt_ft,
+                               start_tas_kt=START_TAS_KT[c.typecode], hold="speed", dT_k=15.0,
+                               temperature_column=True, thrust_factor=c.thrust_factor)
         path = tmp_path / f"climb{k}.csv"
         frame.to_csv(path, index=False)
         run = prepare_mass_run(load_flight(path), particles=1000)
