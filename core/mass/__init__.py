@@ -50,6 +50,7 @@ from core.mass.filter import (
     step,
 )
 from core.mass.liftoff import LiftOff, liftoff_evidence
+from core.mass.misfit import MISFIT_INSIDE, Misfit, misfit_of
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
 from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
 from core.mass.performance import Performance, known_types, performance, usable_types
@@ -98,6 +99,7 @@ __all__ = [
     "FILTER",
     "KERNELS",
     "MAX_THRUST_ERROR",
+    "MISFIT_INSIDE",
     "NOISE_CHOICES",
     "NOISE_MODELS",
     "NO_CLIMB",
@@ -122,6 +124,7 @@ __all__ = [
     "MassRun",
     "MassSettings",
     "MassSnapshot",
+    "Misfit",
     "NoiseModel",
     "NotApplicable",
     "Observable",
@@ -152,6 +155,7 @@ __all__ = [
     "initialise",
     "known_types",
     "liftoff_evidence",
+    "misfit_of",
     "noise_model",
     "performance",
     "pick_target",

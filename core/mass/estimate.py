@@ -29,6 +29,7 @@ from core.mass.consistency import coverage
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
 from core.mass.liftoff import liftoff_evidence
+from core.mass.misfit import Misfit, misfit_of
 from core.mass.noise import NOISE_MODELS
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
@@ -81,6 +82,7 @@ class MassEstimate:
     predictive_inside_95: float | None = None
     evidence: dict[str, dict[str, float | None]] | None = None  # per model, evidence mode only
     collapse: Collapse | None = None  # core.mass.collapse: ESS at the end, collapsed or not
+    misfit: Misfit | None = None  # core.mass.misfit: the data outside the predictive intervals
     filter_answer: FilterAnswer | None = None  # the filter's, when the posterior answers
     answer_reason: str = ""  # why that one answers, a few words
 
@@ -97,6 +99,7 @@ class MassEstimate:
                             "predictive_inside_95": self.predictive_inside_95},
             "segment_choice": self.segment_choice, "segment_reason": self.segment_reason,
             "collapse": None if self.collapse is None else self.collapse.to_json(),
+            "misfit": None if self.misfit is None else self.misfit.to_json(),
             "temperature_source": self.temperature_source, "thrust_error": self.thrust_error,
             "answered_by": self.answered_by, "answer_reason": self.answer_reason,
         }
@@ -121,8 +124,15 @@ class MassEstimate:
     def collapsed(self) -> bool:
         return self.collapse is not None and self.collapse.collapsed
 
+    @property
+    def misfits(self) -> bool:
+        """The model does not fit the data (core.mass.misfit); a collapsed cloud's coverage is
+        not judged, so a collapsed run does not misfit here."""
+        return self.misfit is not None and self.misfit.misfit and not self.collapsed
+
     def summary_lines(self) -> list[str]:
         conv = ("collapsed, not converged" if self.collapsed
+                else "the model does not fit, not called converged" if self.misfits
                 else "not converged" if self.converged_after_s is None
                 else f"converged after {self.converged_after_s:.0f} s")
         lines = [
@@ -148,6 +158,8 @@ class MassEstimate:
                          f"{f.mass_std_kg:,.0f} kg, η = {f.eta:.3f} ± {f.eta_std:.3f}, {conv}")
         if self.collapse is not None and self.collapse.collapsed:
             lines.insert(2, f"mass: WARNING {self.collapse.note()}")
+        elif self.misfits and self.misfit is not None:
+            lines.insert(2, f"mass: WARNING {self.misfit.note()}")
         if self.segment_reason:
             lines.insert(1, f"mass: {self.segment_choice} segment: {self.segment_reason}")
         if self.evidence is not None:
@@ -358,7 +370,8 @@ def run_prepared(run: MassRun, progress: Callable[[int, int], None] | None = Non
         steps.append(c)
     prior_std = (perf.mtow_kg - perf.oew_kg) / np.sqrt(12.0)
     collapse = collapse_of(hist["ess"], int(params.particles))
-    conv = None if collapse.collapsed else converged_after(
+    misfit = misfit_of(steps)
+    conv = None if collapse.collapsed or misfit.misfit else converged_after(
         np.array(hist["t"]), np.array(hist["mass_kg"]), np.array(hist["mass_std_kg"]), prior_std)
     return MassEstimate(
         icao24=target, typecode=perf.typecode, noise_model=noise.name,
@@ -368,5 +381,5 @@ def run_prepared(run: MassRun, progress: Callable[[int, int], None] | None = Non
         wind_source=seg.wind_source, perf=perf, truth_mass_kg=seg.truth_mass_kg,
         truth_eta=seg.truth_eta, log_evidence=total_evidence,
         predictive_inside_95=coverage(steps), segment_choice=run.segment_choice,
-        segment_reason=run.segment_reason, collapse=collapse,
+        segment_reason=run.segment_reason, collapse=collapse, misfit=misfit,
         temperature_source=seg.temperature_source, thrust_error=params.thrust_error)

@@ -79,9 +79,18 @@ class WholeClimbEstimate:
                  f"pieces, take-off mass {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg, "
                  f"η {self.eta:.3f}"]
         for p, f in zip(self.pieces, self.fuel_kg, strict=True):
+            flag = (", WARNING collapsed cloud" if p.collapsed
+                    else ", WARNING the model does not fit" if p.misfits else "")
             lines.append(f"mass:   {p.segment[1] - p.segment[0]:4.0f} s piece "
                          f"({p.segment_choice}): {p.mass_kg:,.0f} ± {p.mass_std_kg:,.0f} kg "
-                         f"+ {f:,.0f} kg fuel burnt before")
+                         f"+ {f:,.0f} kg fuel burnt before{flag}")
+        notes = [p.misfit.note() if p.misfits and p.misfit is not None
+                 else p.collapse.note() if p.collapsed and p.collapse is not None else ""
+                 for p in self.pieces]
+        flagged = [i for i, n in enumerate(notes) if n]
+        if flagged:  # the first such piece's note says what to do
+            lines.insert(1, f"mass: WARNING in {len(flagged)} of {len(self.pieces)} pieces, "
+                         f"e.g. piece {flagged[0] + 1}: {notes[flagged[0]]}")
         if self.truth_mass_kg is not None:
             err = 100.0 * (self.mass_kg - self.truth_mass_kg) / self.truth_mass_kg
             lines.append(f"mass: truth in file {self.truth_mass_kg:,.0f} kg ({err:+.1f} %)")
@@ -93,7 +102,8 @@ class WholeClimbEstimate:
                 "mass_kg": self.mass_kg, "mass_std_kg": self.mass_std_kg, "eta": self.eta,
                 "pieces": [{"segment": list(p.segment), "mass_kg": p.mass_kg,
                             "mass_std_kg": p.mass_std_kg, "eta": p.eta, "fuel_kg": f,
-                            "takeoff_config": p.segment_choice == "takeoff"}
+                            "takeoff_config": p.segment_choice == "takeoff",
+                            "collapsed": p.collapsed, "misfit": p.misfits}
                            for p, f in zip(self.pieces, self.fuel_kg, strict=True)]}
 
 

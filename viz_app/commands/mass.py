@@ -176,7 +176,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         lines.append(f"mass: whether the segment separates m and η not judged: {why}")
     if sep is not None:
         out["separation"] = sep.to_json()
-        if sep.note() and not est.collapsed:  # after the answer it qualifies
+        if sep.note() and not (est.collapsed or est.misfits):  # after the answer it qualifies
             at = next(i for i, line in enumerate(lines) if line.startswith("mass: m = "))
             lines.insert(at + 1, f"mass: NOTE {sep.note()}")
     if run.segment_choice != "takeoff" and segment is None:  # a climb seen in the air

@@ -172,8 +172,8 @@ def test_estimate_json_and_auto_noise(sim_flight) -> None:
     assert set(j) == {"icao24", "typecode", "noise_model", "particles", "seed", "segment",
                       "mass_kg", "mass_std_kg", "eta", "eta_std", "converged_after_s",
                       "history", "consistency", "segment_choice", "segment_reason",
-                      "collapse", "temperature_source", "thrust_error", "answered_by",
-                      "answer_reason"}
+                      "collapse", "misfit", "temperature_source", "thrust_error",
+                      "answered_by", "answer_reason"}
     assert j["answered_by"] == "particle filter"  # estimate_mass: the filter, whatever answers
     assert set(j["history"]) == {"t", "mass_kg", "mass_std_kg", "eta", "eta_std", "ess",
                                  "log_evidence", "predictive_inside"}

@@ -106,3 +106,29 @@ def test_the_mass_tab_reads_when_the_posterior_answers(tmp_path: Path) -> None:
             assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
     finally:
         app.stop()
+
+
+def test_the_mass_tab_reads_when_the_model_does_not_fit(tmp_path: Path) -> None:
+    """The sample with its altitudes reversed in time: the status's warning is on the page and
+    the cloud still starts above the fold at 1366×768."""
+    import pandas as pd
+
+    frame = pd.read_csv(SAMPLES / "sample.csv")
+    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
+    frame.to_csv(tmp_path / "reversed.csv", index=False)
+    app = build_app(args_for(tmp_path / "reversed.csv", particles=100_000))
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}", width=WIDTH, height=HEIGHT,
+                           init_script=INIT_JS) as page:
+            wait_until(lambda: app.sessions, timeout=180)
+            s = next(iter(app.sessions.values()))
+            wait_until(lambda: s.mass.runner.done, timeout=180)
+            time.sleep(1.5)  # the status reaches the page
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            time.sleep(1.5)
+            _shot(page, "misfit-Mass")
+            assert page.get_by_text("the model does not fit its data").count() >= 1
+            shown = plots(page)
+            assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
+    finally:
+        app.stop()

@@ -254,3 +254,43 @@ def test_a_climb_seen_in_the_air_points_to_its_whole_climb(tmp_path, capsys):
                          "whole --segment-posterior crosses their m–η ridges for one take-off "
                          "mass"] if pieces > 1 else [])
     assert hint_for(SAMPLES / "sample.csv") == []  # the take-off segment
+
+
+@pytest.mark.slow
+@pytest.mark.montecarlo
+def test_estimate_warns_when_the_model_does_not_fit_the_data(tmp_path, capsys):
+    """The sample with every altitude of the file reversed in time (climbs flown as descents
+    under the same positions and speeds): no seed's answer is called converged or left without
+    a WARNING, and a misfit names the observable farthest outside; the sample itself gets
+    none."""
+    import pandas as pd
+
+    frame = pd.read_csv(SAMPLES / "sample.csv")
+    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
+    bad = tmp_path / "reversed.csv"
+    frame.to_csv(bad, index=False)
+    out = tmp_path / "e.json"
+    for seed in ("0", "1", "2"):
+        assert main(["estimate", "--flight", str(bad), "--particles", "20000", "--seed", seed,
+                     "--json", str(out)]) == 0
+        lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("mass:")]
+        warnings = [x for x in lines if x.startswith("mass: WARNING")]
+        assert len(warnings) == 1 and not any("converged after" in x for x in lines), lines
+        mass = json.loads(out.read_text())["mass"]
+        assert mass["converged_after_s"] is None
+        if "does not fit" in warnings[0]:
+            assert mass["misfit"]["misfit"] is True and mass["misfit"]["inside_95"] < 0.85
+            assert "inside: altitude" in warnings[0] and "more particles" in warnings[0]
+            assert "NOTE" not in "\n".join(lines)  # no claim on m and η's separation
+        else:
+            assert mass["collapse"]["collapsed"] is True
+    assert main(["estimate", "--flight", str(bad), "--particles", "20000", "--segment-choice",
+                 "whole", "--json", str(out)]) == 0  # each piece's warning, and the first's
+    text = capsys.readouterr().out
+    pieces = json.loads(out.read_text())["mass"]["pieces"]
+    flagged = sum(p["misfit"] or p["collapsed"] for p in pieces)
+    assert flagged and f"mass: WARNING in {flagged} of {len(pieces)} pieces, e.g. piece" in text
+    assert main(["estimate", "--flight", str(SAMPLES / "sample.csv"), "--particles", "20000",
+                 "--json", str(out)]) == 0
+    assert "WARNING" not in capsys.readouterr().out
+    assert json.loads(out.read_text())["mass"]["misfit"]["misfit"] is False

@@ -20,6 +20,7 @@ from core.mass import (
     MassSnapshot,
     climb_segment,
     collapse_of,
+    misfit_of,
     separation_of,
 )
 from core.wind import WindEstimate
@@ -244,7 +245,8 @@ class MassTab:
         s = r.snapshots[-1]
         seg = (f"  \n{r.run.segment_choice.capitalize()} segment: {r.run.segment_reason}"
                if r.run is not None and r.run.segment_reason else "")
-        note = collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
+        note = (collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
+                or misfit_of([x.consistency for x in r.snapshots]).short())
         seg += f"  \n**Warning, {note}.**" if note else ""
         if not note and r.posterior is not None and r.segment is not None:
             sep = separation_of(r.posterior, r.segment[1] - r.segment[0])

@@ -67,6 +67,26 @@ def test_a_collapsed_cloud_is_named_in_the_status_and_the_cloud(tmp_path: Path) 
         app.stop()
 
 
+def test_a_model_that_does_not_fit_is_named_in_the_status(tmp_path: Path) -> None:
+    """The sample with its altitudes reversed in time (climbs flown as descents): the status
+    warns that the model does not fit and names the altitude, at 100,000 particles (36 %
+    inside, the altitude 8 %; not collapsed: ESS 489)."""
+    import pandas as pd
+
+    frame = pd.read_csv(SAMPLES / "sample.csv")
+    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
+    frame.to_csv(tmp_path / "reversed.csv", index=False)
+    app = build_app(args_for(tmp_path / "reversed.csv", particles=100_000))
+    try:
+        with tab(app) as s:
+            wait_for(lambda: done(s) and s.mass.runner.run is not None, 120)
+            status = str(s.mass.controls.status.content)
+            assert "Warning, the model does not fit its data" in status, status
+            assert "% inside, altitude " in status and "the noise model" in status
+    finally:
+        app.stop()
+
+
 def test_the_cloud_subtitle_breaks_between_clauses() -> None:
     """At 1366 × 768 the panel holds about 64 characters a line: the subtitle is packed into
     such lines, breaking only between clauses."""
