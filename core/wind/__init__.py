@@ -22,6 +22,7 @@ from core.wind.defaults import (
     KindDefaults,
     defaults_for,
     report_kind,
+    setting_words,
     with_kind_defaults,
 )
 from core.wind.estimate import (
@@ -116,6 +117,7 @@ __all__ = [
     "run_filters",
     "score",
     "select_observations",
+    "setting_words",
     "speed_direction_from_uv",
     "start_state",
     "truth_beside",

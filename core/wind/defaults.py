@@ -23,6 +23,7 @@ at their defaults follow the kind.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, TypeVar
 
@@ -36,6 +37,14 @@ if TYPE_CHECKING:
     Settings = TypeVar("Settings", bound=DataclassInstance)  # core.wind.estimate.WindSettings
 
 NOISE_FIELDS = ("r_alt", "alpha", "q", "direction_scale")
+_WORDS = {"r_alt": ("R_alt", "(m/s)²"), "alpha": ("α", "(m/s)²/NM"), "q": ("Q", "(m/s)²/s"),
+          "direction_scale": ("direction scale", "")}
+
+
+def setting_words(name: str, value: float) -> str:
+    """``R_alt 25 (m/s)²``: one of ``NOISE_FIELDS`` with its value and unit."""
+    label, unit = _WORDS[name]
+    return f"{label} {value:g}" + (f" {unit}" if unit else "")
 
 
 @dataclass(frozen=True)
@@ -50,10 +59,11 @@ class KindDefaults:
     direction_scale: float  # (deg per m/s)²: the direction filter's variances / speed's
     source: str
 
-    def line(self) -> str:
-        return (f"defaults for {self.label}: R_alt {self.r_alt:g} (m/s)², α {self.alpha:g} "
-                f"(m/s)²/NM, Q {self.q:g} (m/s)²/s, direction scale {self.direction_scale:g} "
-                f"({self.source})")
+    def line(self, used: Sequence[str] = NOISE_FIELDS) -> str:
+        """The defaults in ``used`` (``NOISE_FIELDS`` names) in words, with their source."""
+        return (f"defaults for {self.label}: "
+                + ", ".join(setting_words(n, getattr(self, n)) for n in NOISE_FIELDS if n in used)
+                + f" ({self.source})")
 
     def settings(self) -> dict[str, float]:
         """R_alt, α, Q and the direction scale by their :class:`WindSettings` names."""

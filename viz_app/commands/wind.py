@@ -25,6 +25,7 @@ from core.wind import (
     defaults_for,
     estimate_wind,
     score,
+    setting_words,
     truth_beside,
     wind_observations,
     with_kind_defaults,
@@ -138,11 +139,15 @@ def settings_from_args(args: argparse.Namespace,
 def defaults_note(args: argparse.Namespace, observations: WindObservations
                   ) -> tuple[str, dict[str, object]] | None:
     """The line and JSON that say which kind's defaults are in use (None: all given)."""
-    used = [name for name in NOISE_FIELDS if name not in given_noise(args)]
+    given = given_noise(args)
+    used = [name for name in NOISE_FIELDS if name not in given]
     if not used:
         return None
     d = defaults_for(observations)
-    return f"wind settings: {d.line()}", {**d.to_json(), "used_for": used}
+    mine = [setting_words(name, float(getattr(args, name))) for name in NOISE_FIELDS
+            if name in given]
+    return (f"wind settings: {d.line(used)}" + (f"; {', '.join(mine)} as given" if mine else ""),
+            {**d.to_json(), "used_for": used})
 
 
 def tune_from_args(flight: Flight, settings: WindSettings, own: OwnTrack,

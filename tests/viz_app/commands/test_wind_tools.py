@@ -88,4 +88,7 @@ def test_estimate_keeps_a_given_r_alt_and_takes_the_rest_from_the_kind(tmp_path,
     assert wind["settings"]["r_alt"] == 25.0
     assert (wind["settings"]["alpha"], wind["settings"]["q"]) == (reported.alpha, reported.q)
     assert wind["noise_defaults"]["used_for"] == ["alpha", "q", "direction_scale"]
-    assert "wind settings: defaults for reported" in capsys.readouterr().out
+    line = next(x for x in capsys.readouterr().out.splitlines()
+                if x.startswith("wind settings:"))
+    assert line.startswith("wind settings: defaults for reported (AMDAR-style) winds: α 0.1 ")
+    assert "R_alt 2.25" not in line and line.endswith("; R_alt 25 (m/s)² as given")
