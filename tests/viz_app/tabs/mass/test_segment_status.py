@@ -87,6 +87,23 @@ def test_a_model_that_does_not_fit_is_named_in_the_status(tmp_path: Path) -> Non
         app.stop()
 
 
+def test_the_n1_preset_says_what_its_note_says() -> None:
+    """n1 on the sample at the tab's 100,000 particles (the preset "n1: the particle cloud
+    collapses"): the status warns, that the model does not fit or that the cloud collapsed
+    (seeds 0, 2, 3 measured: 58-60 % inside; seed 1: ESS under 20 in 6 of the last 10 steps)."""
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=100_000))
+    try:
+        with tab(app) as s:
+            wait_for(lambda: done(s), 120)
+            s.mass.controls.noise.value = "n1"
+            wait_for(lambda: done(s) and s.mass.runner.settings.noise_model == "n1", 120)
+            status = str(s.mass.controls.status.content)
+            assert ("Warning, the model does not fit its data" in status
+                    or "Warning, collapsed cloud" in status), status
+    finally:
+        app.stop()
+
+
 def test_the_cloud_subtitle_breaks_between_clauses() -> None:
     """At 1366 × 768 the panel holds about 64 characters a line: the subtitle is packed into
     such lines, breaking only between clauses."""
