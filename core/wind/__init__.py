@@ -37,7 +37,14 @@ from core.wind.estimate import (
     run_filters,
     select_observations,
 )
-from core.wind.evaluation import METHODS, HoldoutResult, HoldoutScore, holdout, score
+from core.wind.evaluation import (
+    METHODS,
+    UNTUNED,
+    HoldoutResult,
+    HoldoutScore,
+    holdout,
+    score,
+)
 from core.wind.kalman import (
     MIN_REFERENCE_FT,
     POWER_LAW_P,
@@ -76,6 +83,7 @@ __all__ = [
     "NOISE_FIELDS",
     "OBJECTIVES",
     "POWER_LAW_P",
+    "UNTUNED",
     "VARIANTS",
     "VISIT_GAP_S",
     "AltitudeBins",

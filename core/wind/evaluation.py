@@ -34,6 +34,7 @@ from core.wind.own_track import OwnTrack, ground_station
 from core.wind.tuning import TuneData
 
 METHODS = ("filter", "power law", "persistence", "bin mean 10 min")
+UNTUNED = "filter, not tuned"  # with ``tune``: the settings given (the defaults), beside
 CHI2_2_95 = -2.0 * float(np.log(0.05))  # χ²₂'s 95 % point, 5.991
 
 
@@ -126,6 +127,7 @@ def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
     is_test = np.array([a in test_ac for a in obs.icao24])
     train, test = obs.subset(~is_test), obs.subset(is_test)
     own = own or ground_station(flight)
+    given = settings
     if tune is not None:
         settings = tune(settings, TuneData.from_flight(flight, settings, own, observations=train))
     est = estimate_wind(flight, settings, own, observations=train)
@@ -146,6 +148,9 @@ def held_out(flight: Flight, settings: WindSettings, obs: WindObservations,
     pu, pv, mu, mv = _window_baselines(est.observations, t, h, settings.bin_ft / 2)
     preds = {"filter": (u_f, v_f), "power law": (u_p, v_p), "persistence": (pu, pv),
              "bin mean 10 min": (mu, mv)}
+    if tune is not None:  # the same aircraft under the settings given, so the gain shows
+        untuned = estimate_wind(flight, given, own, observations=train)
+        preds[UNTUNED] = untuned.vector_at(t - 1.0, h)[:2]
     ok = np.all([np.isfinite(u) for u, _ in preds.values()], axis=0)
     if not ok.any():
         raise ValueError(f"split {seed}: no held-out report has a prediction from every method "
@@ -188,9 +193,14 @@ class HoldoutScore:
         """Mean share of held-out reports inside the filter's predictive 95 % circle."""
         return float(np.mean([r.coverage for r in self.splits]))
 
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """``METHODS``, with ``UNTUNED`` after the filter when the settings were tuned."""
+        return ("filter", UNTUNED, *METHODS[1:]) if self.tuned else METHODS
+
     def mean(self) -> dict[str, dict[str, float]]:
         return {m: {k: float(np.mean([r.rms[m][k] for r in self.splits]))
-                    for k in ("speed", "direction", "vector")} for m in METHODS}
+                    for k in ("speed", "direction", "vector")} for m in self.methods}
 
     def table(self) -> str:
         head = (f"{self.flight}: {len(self.splits)} split(s) holding out "
@@ -198,11 +208,17 @@ class HoldoutScore:
                 f"{self.seeds[-1]}), {self.n_reports} held-out reports in all; mean RMS per "
                 f"split; filter settings {'tuned on each split' if self.tuned else 'as given'}")
         lines = [head, f"{'method':<18}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"]
-        best = min(METHODS, key=lambda m: self.mean()[m]["vector"])
+        best = min(self.methods, key=lambda m: self.mean()[m]["vector"])
+        width = max(18, *(len(m) + 2 for m in self.methods))
+        lines[1] = f"{'method':<{width}}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"
         for m, r in self.mean().items():
             mark = "  <- best" if m == best else ""
-            lines.append(f"{m:<18}{r['speed']:>10.2f}{r['direction']:>10.1f}"
+            lines.append(f"{m:<{width}}{r['speed']:>10.2f}{r['direction']:>10.1f}"
                          f"{r['vector']:>12.2f}{mark}")
+        if self.tuned:
+            gain = [r.rms["filter"]["vector"] - r.rms[UNTUNED]["vector"] for r in self.splits]
+            lines.append(f"tuning: {np.mean(gain):+.2f} m/s vector RMS against the settings "
+                         f"given, better on {sum(g < 0 for g in gain)} of {len(gain)} splits")
         lines.append(f"filter's predictive 95 % circle: {100 * self.coverage():.0f} % of the "
                      "held-out reports inside (mean over splits)")
         lines += [f"  skipped: {why}" for why in self.skipped]

@@ -12,7 +12,7 @@ import pytest
 
 from core import load_flight
 from core.flight import Flight
-from core.wind import TuneData, WindSettings, estimate_wind, holdout, wind_observations
+from core.wind import UNTUNED, TuneData, WindSettings, estimate_wind, holdout, wind_observations
 from core.wind.held_out_tuning import LeaveOutScore
 from core.wind.tuning_check import checked_tuning, choose_objective
 from tests.conftest import SAMPLES
@@ -90,6 +90,8 @@ def test_fitted_on_some_aircraft_it_predicts_the_others_better(schiphol_flight: 
         given.append(holdout(schiphol_flight, WindSettings(), 0.2, seed, observations=obs))
         tuned.append(holdout(schiphol_flight, WindSettings(), 0.2, seed, observations=obs,
                              tune=tune))
+    for t, g in zip(tuned, given, strict=True):  # the untuned filter scored beside the tuned
+        assert t.rms[UNTUNED] == pytest.approx(g.rms["filter"], rel=1e-12)
     mean = {m: np.mean([r.rms[m]["vector"] for r in given]) for m in given[0].rms}
     tuned_mean = np.mean([r.rms["filter"]["vector"] for r in tuned])
     assert tuned_mean < mean["filter"] - 0.1, (tuned_mean, mean)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -65,6 +66,22 @@ def test_score_prints_a_table_and_writes_json(tmp_path, capsys):
     assert score["seeds"] == [3, 4] and len(score["splits"]) == 2
     assert score["holdout_share"] == 0.2 and score["settings"]["r_alt"] == 25.0
     assert score["mean_rms"]["filter"]["vector"] < score["mean_rms"]["power law"]["vector"]
+
+
+@pytest.mark.slow
+def test_score_tune_wind_shows_the_untuned_filter_beside(tmp_path, capsys):
+    out = tmp_path / "score.json"
+    assert main(["score", "--flight", str(SCHIPHOL), "--splits", "2", "--seed", "3",
+                 "--tune-wind", "--json", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    score = json.loads(out.read_text())["wind_score"]
+    assert score["tuned"] is True and "filter, not tuned" in score["mean_rms"]
+    gain = [r["rms"]["filter"]["vector"] - r["rms"]["filter, not tuned"]["vector"]
+            for r in score["splits"]]
+    line = next(x for x in lines if x.startswith("tuning: "))
+    assert line == (f"tuning: {np.mean(gain):+.2f} m/s vector RMS against the settings given, "
+                    f"better on {sum(g < 0 for g in gain)} of 2 splits")
+    assert any(x.startswith("filter, not tuned ") for x in lines)
 
 
 @pytest.mark.parametrize(("args", "needle"), [
