@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 
+from core.mass import MISFIT_INSIDE
+
 WINDOW_S = 300.0  # running window of the NIS numbers
 NIS_FLOOR = 1e-3  # NIS/m below this is drawn at it (log axis; 1e-4 read "0" there)
 COLOURS = {"speed": "#1f77b4", "direction": "#ff7f0e", "east": "#1f77b4", "north": "#ff7f0e"}
@@ -169,7 +171,8 @@ def evidence_figure(evidence: Mapping[str, Mapping[str, float | None]],
     cov = [evidence[n].get("predictive_inside_95") for n in names]
     fig = make_subplots(rows=2, cols=1, vertical_spacing=0.2,
                         subplot_titles=("log evidence below the best, + 1 (log axis)",
-                                        "observations inside the predictive 95 % (%)"))
+                                        "observations inside the predictive 95 % (%); "
+                                        "dotted: does not fit below"))
     colours = [MODEL_COLOURS.get(n, "#888888") for n in names]
     labels = [f"{n} ★" if n == best else n for n in names]
     fig.add_trace(go.Bar(
@@ -181,6 +184,8 @@ def evidence_figure(evidence: Mapping[str, Mapping[str, float | None]],
         marker_color=colours, text=["–" if c is None else f"{100 * c:.0f} %" for c in cov],
         textposition="auto", hovertemplate="%{y}: %{x:.1f} % inside<extra></extra>"), 2, 1)
     fig.add_vline(x=95.0, line=dict(color="#d62728", dash="dash", width=1), row=2, col=1)
+    fig.add_vline(x=100.0 * MISFIT_INSIDE, line=dict(color="#ff7f0e", dash="dot", width=1),
+                  row=2, col=1)  # under it the model does not fit (core.mass.misfit)
     fig.update_xaxes(type="log", row=1, col=1)
     fig.update_xaxes(range=[0, 100], row=2, col=1)
     fig.update_yaxes(autorange="reversed")

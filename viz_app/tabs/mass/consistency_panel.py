@@ -11,6 +11,7 @@ import numpy as np
 import plotly.graph_objects as go
 import viser.uplot as up
 
+from core.mass import MISFIT_INSIDE
 from viz_app.shared.consistency_figures import evidence_figure, mass_consistency_history
 from viz_app.shared.uplots import add_uplot
 
@@ -27,12 +28,14 @@ class MassConsistencyPanel:
             title="Log evidence log p̂(y₁:ₜ | y₀) (higher: the data fit the model better)",
             scales={"x": up.Scale(time=False)},
             axes=(up.Axis(label="t (s)"), up.Axis(size=62)), aspect=2.0)
-        self.coverage_plot = add_uplot(gui, (np.zeros(1),) * 4,
+        self.coverage_plot = add_uplot(gui, (np.zeros(1),) * 5,
             (up.Series(label="t (s)"),
              up.Series(label="this step", stroke="#1f77b4", width=0,
                        points=up.Series_Points(show=True, size=4, fill="#1f77b4")),
              up.Series(label="running", stroke="#1f77b4", width=2),
-             up.Series(label="95 %", stroke="#d62728", width=1, dash=(4.0, 4.0))),
+             up.Series(label="95 %", stroke="#d62728", width=1, dash=(4.0, 4.0)),
+             up.Series(label="does not fit below", stroke="#ff7f0e", width=1,
+                       dash=(2.0, 3.0))),
             title="Observations inside the predictive 95 % interval (share)",
             scales={"x": up.Scale(time=False), "y": up.Scale(range=(0.0, 1.05))}, aspect=2.0)
         self.models_status = gui.add_markdown("*Evidence for n1–n4: after the run.*")
@@ -48,7 +51,8 @@ class MassConsistencyPanel:
             h = mass_consistency_history(snapshots, int(np.clip(upto, 0, len(snapshots) - 1)))
             self.evidence_plot.data = (h["t"], h["log_evidence"])
             self.coverage_plot.data = (h["t"], h["inside"], h["inside_running"],
-                                       np.full(h["t"].size, 0.95))
+                                       np.full(h["t"].size, 0.95),
+                                       np.full(h["t"].size, MISFIT_INSIDE))  # core.mass.misfit
 
     def models_running(self, done: int, total: int) -> None:
         with self._lock:

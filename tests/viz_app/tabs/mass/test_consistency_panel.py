@@ -8,6 +8,7 @@ import re
 import numpy as np
 import pytest
 
+from core.mass import MISFIT_INSIDE
 from core.mass.estimate import estimate_mass
 from tests.viz_app.conftest import FIRST_50S
 from viz_app.shared.consistency_figures import evidence_figure, mass_consistency_history
@@ -27,6 +28,7 @@ def test_mass_panel_reads_the_snapshots_evidence(server, snapshots) -> None:
     inside = sum(s.consistency.inside for s in snapshots)
     assert cov[2][-1] == pytest.approx(inside / seen)
     assert np.isnan(cov[1][0])  # the initial cloud is not weighed
+    assert np.all(cov[3] == 0.95) and np.all(cov[4] == MISFIT_INSIDE)  # the misfit rule's line
     h = mass_consistency_history(snapshots, 10)
     assert h["t"].size == 11
 
@@ -39,6 +41,7 @@ def test_evidence_bars_put_the_best_at_zero(server, climb) -> None:
     ev = np.array([est.evidence[n]["log_evidence"] for n in est.evidence])
     assert np.allclose(gap, ev.max() - ev + 1.0)
     assert est.noise_model == "n3" and f"{est.noise_model} ★" in fig.data[0].y
+    assert sorted(shape.x0 for shape in fig.layout.shapes) == [100 * MISFIT_INSIDE, 95.0]
     panel = MassConsistencyPanel(server.gui)
     panel.show_models(est.evidence, est.noise_model)
     assert panel.models_plot.visible and "Highest: **n3**" in panel.models_status.content
