@@ -25,7 +25,7 @@ import numpy as np
 import plotly.graph_objects as go
 import viser.uplot as up
 
-from core.mass import MassEstimate
+from core.mass import MISFIT_INSIDE, MassEstimate
 from core.wind import WindEstimate, WindSettings
 from viz_app.shared.consistency_figures import innovations_of
 from viz_app.shared.uplots import add_uplot
@@ -121,7 +121,17 @@ def score_rows(a: Side, b: Side) -> list[tuple[str, str, str, bool | None]]:
         cov = [None if r is None or r.predictive_inside_95 is None
                else 100 * r.predictive_inside_95 for r in runs]
         add("inside predictive 95 %", cov[0], cov[1], ".0f")
+        text("fits its data", *(_fit_words(r) for r in runs))
     return rows
+
+
+def _fit_words(run: MassEstimate | None) -> str:
+    """Whether a run's model fits its data (core.mass.misfit) or its cloud collapsed."""
+    if run is None:
+        return "–"
+    if run.collapsed:
+        return "no: collapsed cloud"
+    return f"no: under {100 * MISFIT_INSIDE:.0f} % inside" if run.misfits else "yes"
 
 
 def table_markdown(a: Side, b: Side, note: str = "") -> str:

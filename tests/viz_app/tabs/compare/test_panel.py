@@ -39,6 +39,9 @@ def test_compare_runs_both_sides_with_the_same_seed(server, climb, schiphol_flig
     assert rows["wind log-likelihood"][:2] == (f"{schiphol_wind.log_likelihood:,.1f}",
                                                f"{b_wind.log_likelihood:,.1f}")
     assert rows["log evidence"][2] is True  # n3 (true) beats n1 on an n3 flight
+    assert rows["fits its data"][:2] == ("yes", "no: collapsed cloud" if oracle.collapsed
+                                         else "no: under 85 % inside")  # n1 is too narrow
+    assert oracle.collapsed or oracle.misfits
     assert "**" in panel.table.content and "seed 3" in panel.table.content
     # the overlays hold both sides: mean and ±2σ of A and B
     labels = [s["label"] for s in panel.mass.series]
