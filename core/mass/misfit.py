@@ -13,9 +13,10 @@ A320 under n2 gives 73,841 ± 164 kg with 73 % inside, under n3 (its NACs' model
 
 The rule (a choice; neither paper has one): the model **misfits** when, over at least
 ``MIN_JUDGED`` observed components, fewer than ``MISFIT_INSIDE`` = 85 % are inside. Fits that
-hold measured 91–100 %, broken ones 21–84 % (docs/models/mass.md, "Does the model fit the
-data?"). The note names the observables farthest outside and what to try. A collapsed cloud
-(``core.mass.collapse``) gets its own note instead: its coverage is not a fit.
+hold measured 90–100 %, broken ones 14–84 % (docs/models/mass.md, "Choices where the paper is
+silent"; ``tests/core/mass/test_misfit.py``). The note names the observables farthest outside
+and what to try. A collapsed cloud (``core.mass.collapse``) gets its own note instead: its
+coverage is not a fit.
 """
 
 from __future__ import annotations
