@@ -25,7 +25,6 @@ from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.answer import FILTER, POSTERIOR, FilterAnswer
 from core.mass.collapse import Collapse, collapse_of
-from core.mass.consistency import coverage
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
 from core.mass.liftoff import liftoff_evidence
@@ -130,6 +129,13 @@ class MassEstimate:
         not judged, so a collapsed run does not misfit here."""
         return self.misfit is not None and self.misfit.misfit and not self.collapsed
 
+    def warning(self) -> str:
+        """Why the ± is not an uncertainty, one line: the collapse's note, else the misfit's
+        ("" when neither)."""
+        if self.collapse is not None and self.collapse.collapsed:
+            return self.collapse.note()
+        return self.misfit.note() if self.misfits and self.misfit is not None else ""
+
     def summary_lines(self) -> list[str]:
         conv = ("collapsed, not converged" if self.collapsed
                 else "the model does not fit, not called converged" if self.misfits
@@ -156,10 +162,8 @@ class MassEstimate:
             f = self.filter_answer
             lines.insert(2, f"mass: particle filter beside it: m = {f.mass_kg:,.0f} ± "
                          f"{f.mass_std_kg:,.0f} kg, η = {f.eta:.3f} ± {f.eta_std:.3f}, {conv}")
-        if self.collapse is not None and self.collapse.collapsed:
-            lines.insert(2, f"mass: WARNING {self.collapse.note()}")
-        elif self.misfits and self.misfit is not None:
-            lines.insert(2, f"mass: WARNING {self.misfit.note()}")
+        if warning := self.warning():
+            lines.insert(2, f"mass: WARNING {warning}")
         if self.segment_reason:
             lines.insert(1, f"mass: {self.segment_choice} segment: {self.segment_reason}")
         if self.evidence is not None:
@@ -380,6 +384,6 @@ def run_prepared(run: MassRun, progress: Callable[[int, int], None] | None = Non
         eta_std=hist["eta_std"][-1], converged_after_s=conv, history=hist,
         wind_source=seg.wind_source, perf=perf, truth_mass_kg=seg.truth_mass_kg,
         truth_eta=seg.truth_eta, log_evidence=total_evidence,
-        predictive_inside_95=coverage(steps), segment_choice=run.segment_choice,
+        predictive_inside_95=misfit.inside, segment_choice=run.segment_choice,
         segment_reason=run.segment_reason, collapse=collapse, misfit=misfit,
         temperature_source=seg.temperature_source, thrust_error=params.thrust_error)

@@ -84,9 +84,7 @@ class WholeClimbEstimate:
             lines.append(f"mass:   {p.segment[1] - p.segment[0]:4.0f} s piece "
                          f"({p.segment_choice}): {p.mass_kg:,.0f} ± {p.mass_std_kg:,.0f} kg "
                          f"+ {f:,.0f} kg fuel burnt before{flag}")
-        notes = [p.misfit.note() if p.misfits and p.misfit is not None
-                 else p.collapse.note() if p.collapsed and p.collapse is not None else ""
-                 for p in self.pieces]
+        notes = [p.warning() for p in self.pieces]
         flagged = [i for i, n in enumerate(notes) if n]
         if flagged:  # the first such piece's note says what to do
             lines.insert(1, f"mass: WARNING in {len(flagged)} of {len(self.pieces)} pieces, "

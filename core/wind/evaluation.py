@@ -207,11 +207,11 @@ class HoldoutScore:
                 f"{100 * self.share:.0f} % of the aircraft (seeds {self.seeds[0]}-"
                 f"{self.seeds[-1]}), {self.n_reports} held-out reports in all; mean RMS per "
                 f"split; filter settings {'tuned on each split' if self.tuned else 'as given'}")
-        lines = [head, f"{'method':<18}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"]
-        best = min(self.methods, key=lambda m: self.mean()[m]["vector"])
         width = max(18, *(len(m) + 2 for m in self.methods))
-        lines[1] = f"{'method':<{width}}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"
-        for m, r in self.mean().items():
+        lines = [head, f"{'method':<{width}}{'speed m/s':>10}{'dir deg':>10}{'vector m/s':>12}"]
+        mean = self.mean()
+        best = min(mean, key=lambda m: mean[m]["vector"])
+        for m, r in mean.items():
             mark = "  <- best" if m == best else ""
             lines.append(f"{m:<{width}}{r['speed']:>10.2f}{r['direction']:>10.1f}"
                          f"{r['vector']:>12.2f}{mark}")
