@@ -26,6 +26,18 @@ os.environ.setdefault("VIZ_APP_CACHE_DIR", _CACHE)
 atexit.register(shutil.rmtree, _CACHE, True)
 
 
+def reversed_sample(folder: Path) -> Path:
+    """``sample.csv`` with its altitudes reversed in time (climbs flown as descents under the
+    same positions and speeds): a file the mass model does not fit, written into ``folder``."""
+    import pandas as pd
+
+    frame = pd.read_csv(SAMPLES / "sample.csv")
+    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
+    path = folder / "reversed.csv"
+    frame.to_csv(path, index=False)
+    return path
+
+
 @pytest.fixture(scope="session")
 def schiphol_flight():
     from core.flight import load_flight

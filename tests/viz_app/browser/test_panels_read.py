@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
 from core.mass import simulate_climb
-from tests.conftest import SAMPLES
+from tests.conftest import SAMPLES, reversed_sample
 from tests.viz_app.browser.chromium import chromium_page, wait_until
 from tests.viz_app.browser.panel_probe import INIT_JS, plots, tabs_top
 from tests.viz_app.conftest import args_for
@@ -84,51 +85,39 @@ def test_every_tab_reads_at_1366x768() -> None:
         app.stop()
 
 
+def _mass_tab_reads(path: Path, particles: int, ready: Callable[[Session], bool], shot: str,
+                    text: str) -> None:
+    """Once ``ready``, the Mass tab shows ``text`` and its cloud starts above the fold."""
+    app = build_app(args_for(path, particles=particles))
+    try:
+        with chromium_page(f"http://127.0.0.1:{app.port}", width=WIDTH, height=HEIGHT,
+                           init_script=INIT_JS) as page:
+            wait_until(lambda: app.sessions, timeout=180)
+            s = next(iter(app.sessions.values()))
+            wait_until(lambda: ready(s), timeout=180)
+            time.sleep(1.5)  # the status reaches the page
+            page.get_by_role("tab", name="Mass", exact=True).click()
+            time.sleep(1.5)
+            _shot(page, shot)
+            assert page.get_by_text(text).count() >= 1
+            shown = plots(page)
+            assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
+    finally:
+        app.stop()
+
+
 def test_the_mass_tab_reads_when_the_posterior_answers(tmp_path: Path) -> None:
     """A climb first seen in the air: the status starts with the segment posterior's answer
     and the particle filter's beside it; the cloud still starts above the fold at 1366×768."""
     frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=200,
                            start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
     frame.to_csv(tmp_path / "air.csv", index=False)
-    app = build_app(args_for(tmp_path / "air.csv", particles=2000))
-    try:
-        with chromium_page(f"http://127.0.0.1:{app.port}", width=WIDTH, height=HEIGHT,
-                           init_script=INIT_JS) as page:
-            wait_until(lambda: app.sessions, timeout=180)
-            s = next(iter(app.sessions.values()))
-            wait_until(lambda: s.mass.runner.answer() is not None, timeout=180)
-            time.sleep(1.5)  # the status reaches the page
-            page.get_by_role("tab", name="Mass", exact=True).click()
-            time.sleep(1.5)
-            _shot(page, "in-air-Mass")
-            assert page.get_by_text("(segment posterior)").count() >= 1
-            shown = plots(page)
-            assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
-    finally:
-        app.stop()
+    _mass_tab_reads(tmp_path / "air.csv", 2000, lambda s: s.mass.runner.answer() is not None,
+                    "in-air-Mass", "(segment posterior)")
 
 
 def test_the_mass_tab_reads_when_the_model_does_not_fit(tmp_path: Path) -> None:
     """The sample with its altitudes reversed in time: the status's warning is on the page and
     the cloud still starts above the fold at 1366×768."""
-    import pandas as pd
-
-    frame = pd.read_csv(SAMPLES / "sample.csv")
-    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
-    frame.to_csv(tmp_path / "reversed.csv", index=False)
-    app = build_app(args_for(tmp_path / "reversed.csv", particles=100_000))
-    try:
-        with chromium_page(f"http://127.0.0.1:{app.port}", width=WIDTH, height=HEIGHT,
-                           init_script=INIT_JS) as page:
-            wait_until(lambda: app.sessions, timeout=180)
-            s = next(iter(app.sessions.values()))
-            wait_until(lambda: s.mass.runner.done, timeout=180)
-            time.sleep(1.5)  # the status reaches the page
-            page.get_by_role("tab", name="Mass", exact=True).click()
-            time.sleep(1.5)
-            _shot(page, "misfit-Mass")
-            assert page.get_by_text("the model does not fit its data").count() >= 1
-            shown = plots(page)
-            assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
-    finally:
-        app.stop()
+    _mass_tab_reads(reversed_sample(tmp_path), 100_000, lambda s: s.mass.runner.done,
+                    "misfit-Mass", "the model does not fit its data")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from core.mass import simulate_climb
-from tests.conftest import ROOT, SAMPLES, SCHIPHOL
+from tests.conftest import ROOT, SAMPLES, SCHIPHOL, reversed_sample
 from viz_app.cli import main
 
 
@@ -263,12 +263,7 @@ def test_estimate_warns_when_the_model_does_not_fit_the_data(tmp_path, capsys):
     under the same positions and speeds): no seed's answer is called converged or left without
     a WARNING, and a misfit names the observable farthest outside; the sample itself gets
     none."""
-    import pandas as pd
-
-    frame = pd.read_csv(SAMPLES / "sample.csv")
-    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
-    bad = tmp_path / "reversed.csv"
-    frame.to_csv(bad, index=False)
+    bad = reversed_sample(tmp_path)
     out = tmp_path / "e.json"
     for seed in ("0", "1", "2"):
         assert main(["estimate", "--flight", str(bad), "--particles", "20000", "--seed", seed,

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from core.mass import simulate_climb
-from tests.conftest import SAMPLES
+from tests.conftest import SAMPLES, reversed_sample
 from tests.viz_app.conftest import args_for, done, tab, wait_for
 from viz_app.server.serve import build_app
 from viz_app.tabs.export.formats import export_json
@@ -71,12 +71,7 @@ def test_a_model_that_does_not_fit_is_named_in_the_status(tmp_path: Path) -> Non
     """The sample with its altitudes reversed in time (climbs flown as descents): the status
     warns that the model does not fit and names the altitude, at 100,000 particles (36 %
     inside, the altitude 8 %; not collapsed: ESS 489)."""
-    import pandas as pd
-
-    frame = pd.read_csv(SAMPLES / "sample.csv")
-    frame["altitude"] = frame["altitude"].to_numpy()[::-1]
-    frame.to_csv(tmp_path / "reversed.csv", index=False)
-    app = build_app(args_for(tmp_path / "reversed.csv", particles=100_000))
+    app = build_app(args_for(reversed_sample(tmp_path), particles=100_000))
     try:
         with tab(app) as s:
             wait_for(lambda: done(s) and s.mass.runner.run is not None, 120)
