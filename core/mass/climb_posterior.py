@@ -21,13 +21,21 @@ fit at once. This module multiplies the pieces' likelihoods
   a C550 at 4,472 kg, 907 against 814 kg for a B737 at 45,887 kg);
 - η: the climb's thrust setting, shared by the pieces; the crossing needs the thrust model's
   error to be the same along the climb, and openap's is not on recorded climbs (docs/models/mass.md,
-  "Thrust model"). So each piece's η is the climb's η times (1 + δ_k), δ_k ~ N(0, σ_piece²)
-  independent (``piece_thrust_error``), on top of the common τ ~ N(1, σ_T²) of the prior.
+  "Thrust model"). So each piece's η is the climb's η plus δ_k, δ_k ~ N(0, σ_piece²)
+  independent (``piece_thrust_error``: the thrust model's error in that piece as a share of
+  openap's maximum climb thrust), on top of the common τ ~ N(1, σ_T²) of the prior.
   Each piece's log-likelihood at a mass is quadratic in η near its maximum (an EKF's evidence
   in a parameter the dynamics take linearly), L − ½ c (η_k − η*)², so δ_k integrates out in
-  closed form: L − ½ ln(1 + c η² σ²) − ½ (η − η*)² / (1/c + η² σ²). With σ_piece 0 this is
+  closed form: L − ½ ln(1 + c σ²) − ½ (η − η*)² / (1/c + σ²). With σ_piece 0 this is
   the product of the pieces' likelihoods (tested against :func:`pieces_posterior`'s exact
   sum); the larger σ_piece, the more the answer falls back to the prior's place on a ridge.
+  Not η (1 + δ_k): its variance 1/c + η² σ² grows with η, so each piece's ln(1 + c η² σ²)
+  (or, taken at the piece's η*, which rises along the ridge, with m) tilts the climb's
+  likelihood toward a low η and a light mass, by about K ln η over K pieces wherever the
+  pieces agree better than σ_piece says (on the grid's floor: every climb flown with openap's
+  engine). On 216 ten-minute climbs drawn from the prior that made the answer light by
+  0.18σ on average (1.3 % of the mass); additive, its mean is −0.01σ
+  (docs/models/mass_evaluation.md, "Is the ± honest?").
 - σ_piece from the climb itself (the default): how far the pieces' ridges disagree is
   evidence on σ_piece. With σ_piece uniform over ``PIECE_ERROR_GRID`` (0.005 to 0.12), the
   climb's likelihood at (m_ref, η) is the mean over the grid of the likelihood at each σ_piece,
@@ -236,15 +244,12 @@ Fits = list[tuple[np.ndarray, np.ndarray, np.ndarray]]
 def eta_range(fits: Fits, params: FilterParams, masses: np.ndarray, piece_thrust_error: float
               ) -> tuple[np.ndarray, np.ndarray]:
     """Per mass row, the η interval that holds the combined likelihood at σ_piece: ±8 of its
-    widths about its maximum (one fixed-point pass for η² σ²), inside the widened band."""
+    widths about its maximum, inside the widened band."""
     s2 = piece_thrust_error ** 2
     low, high = params.eta_bounds(masses, widened=True)
     low = np.asarray(low, dtype=float)
-    eta_bar = np.full(len(masses), 1.0)
-    for _ in range(2):
-        prec = [1.0 / (1.0 / c + eta_bar ** 2 * s2) for _, _, c in fits]
-        eta_bar = np.asarray(sum(w * e for w, (_, e, _) in zip(prec, fits, strict=True))
-                             / sum(prec))
+    prec = [1.0 / (1.0 / c + s2) for _, _, c in fits]
+    eta_bar = np.asarray(sum(w * e for w, (_, e, _) in zip(prec, fits, strict=True)) / sum(prec))
     width = 1.0 / np.sqrt(sum(prec))
     lo = np.maximum(eta_bar - 8.0 * width, low)
     hi = np.minimum(eta_bar + 8.0 * width, high)
@@ -259,7 +264,7 @@ def combined_log_likelihood(fits: Fits, eta: np.ndarray, piece_thrust_error: flo
     s2 = piece_thrust_error ** 2
     ll = np.zeros_like(eta)
     for peak, centre, curv in fits:
-        var = 1.0 / curv[:, None] + eta ** 2 * s2
+        var = 1.0 / curv[:, None] + s2  # η-free: no pull toward a low η (docstring)
         ll += peak[:, None] - 0.5 * np.log(curv[:, None] * var) \
             - 0.5 * (eta - centre[:, None]) ** 2 / var
     return ll

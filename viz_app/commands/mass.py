@@ -108,7 +108,8 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--piece-thrust-error", type=piece_error, default=EVIDENCE,
                    metavar="SIGMA",
                    help="for the whole climb's posterior: the thrust model's error that "
-                   "changes from piece to piece, or evidence (default: weighed by the climb's "
+                   "changes from piece to piece, as a share of openap's maximum climb thrust, "
+                   "or evidence (default: weighed by the climb's "
                    "own evidence over 0.005-0.12; it comes out at 0.005 on flights simulated "
                    f"with openap's physics, near {PIECE_THRUST_ERROR:g} on recorded ones)")
 

@@ -16,6 +16,7 @@ from core.mass.climb_posterior import (
     PIECE_ERROR_GRID,
     combine_over_piece_errors,
     combine_pieces,
+    combined_log_likelihood,
 )
 from core.mass.segment import per_second, successive_windows
 from core.mass.segment_posterior import SegmentPosterior
@@ -64,12 +65,41 @@ def test_piece_to_piece_thrust_error_widens_toward_the_prior(c550_pieces) -> Non
     assert stds[0] < stds[1] < stds[2]
 
 
+@pytest.mark.parametrize("sigma", [0.005, 0.06])
+def test_pieces_that_all_say_one_eta_peak_there(sigma: float) -> None:
+    """Sixteen pieces whose likelihoods all peak at η* = 0.95 (width 0.001): with δ_k
+    integrated out the climb's likelihood peaks at η* too, whatever σ_piece (hand-worked: a
+    sum of equal quadratics in η with one variance, 1/c + σ²). An error whose variance grew
+    with η, η (1 + δ_k), would peak below η*, by about η* σ² (0.0034 at σ_piece 0.06)."""
+    c = np.full(3, 1.0 / 0.001 ** 2)
+    fits = [(np.zeros(3), np.full(3, 0.95), c)] * 16
+    eta = np.broadcast_to(np.linspace(0.90, 1.0, 100_001), (3, 100_001))
+    ll = combined_log_likelihood(fits, eta, sigma)
+    assert eta[0, ll[0].argmax()] == pytest.approx(0.95, abs=2e-6)
+    at_peak = ll[0].max()  # and the hand-worked height: 16 × (−½ ln(1 + c σ²))
+    assert at_peak == pytest.approx(-8.0 * np.log(1.0 + c[0] * sigma ** 2), rel=1e-9)
+
+
+def test_pieces_that_say_nothing_about_the_mass_do_not_move_it() -> None:
+    """Twelve pieces with one and the same ridge (η* rising with the mass, as a climb's do)
+    carry no evidence on where along it the aircraft is: the climb's likelihood at its best η
+    is the same at every mass. One whose variance grew with η (or with η* along the ridge)
+    would fall toward the heavy end by about 12 ln η*: a pull toward a light mass."""
+    masses = np.linspace(40_000.0, 70_000.0, 31)
+    ridge = 0.85 + 0.15 * (masses - masses[0]) / (masses[-1] - masses[0])
+    c = np.full(len(masses), 1.0 / 0.002 ** 2)
+    fits = [(np.zeros(len(masses)), ridge, c)] * 12
+    eta = ridge[:, None] + np.linspace(-0.05, 0.05, 2_001)[None, :]
+    best = combined_log_likelihood(fits, eta, 0.02).max(axis=1)
+    np.testing.assert_allclose(best, best[0], rtol=0, atol=1e-9)
+
+
 def synthetic_pieces(params, spread: float, pieces: int, seed: int) -> tuple[
         list[SegmentPosterior], float]:
     """Pieces whose ridges cross at the middle mass and η 0.95, each piece's η moved by
-    (1 + δ_k), δ_k ~ N(0, ``spread``²): exact quadratic log-likelihoods in η per mass row,
-    slopes of the ridges drawn apart (not an EKF: the combination alone is tested). Returns
-    them and the mass where the ridges cross."""
+    δ_k ~ N(0, ``spread``²) (the model's additive error): exact quadratic log-likelihoods in
+    η per mass row, slopes of the ridges drawn apart (not an EKF: the combination alone is
+    tested). Returns them and the mass where the ridges cross."""
     rng = np.random.default_rng(seed)
     perf = params.perf
     masses = np.linspace(perf.oew_kg, perf.mtow_kg, 40)
@@ -78,7 +108,7 @@ def synthetic_pieces(params, spread: float, pieces: int, seed: int) -> tuple[
     posts = []
     for _ in range(pieces):
         slope = rng.uniform(0.05, 0.4)  # η per span of mass along this piece's ridge
-        ridge = 0.95 * (1.0 + rng.normal(0.0, spread)) + slope * (masses - mid) / span
+        ridge = 0.95 + rng.normal(0.0, spread) + slope * (masses - mid) / span
         ll = -0.5 * ((eta - ridge[:, None]) / 0.004) ** 2
         posts.append(SegmentPosterior(masses, eta, ll, np.ones_like(ll), np.ones_like(ll)))
     return posts, mid
