@@ -14,7 +14,9 @@ climb above 1,500 ft in pieces of 120 s, the fuel burnt between them from openap
 simulation then burns too), with its per-piece thrust error σ_piece from the climb's evidence
 (its default), and the same pieces combined at ``PIECE_THRUST_ERROR`` (recorded flights) and
 at ``SIM_PIECE_THRUST_ERROR`` (these simulations' engine is openap's, which the thrust tables
-follow to 0.1 %; ``scripts.evaluate_mass``): give ``--duration`` several pieces long.
+follow to 0.1 %; ``scripts.evaluate_mass``), and the answer ``auto`` gives
+(``core.mass.answer``): the whole climb where its evidence says the pieces agree, p(σ_piece ≤
+0.01 | y) ≥ ½, else the segment posterior. Give ``--duration`` several pieces long.
 
 ``--from-prior`` draws the climbs from the posteriors' own prior instead: m ~ U(OEW, MTOW),
 u ~ U(η_min(m), 1) and engines delivering τ ~ N(1, σ_T²) of openap's thrust (cut at ±2.5 σ_T,
@@ -40,6 +42,7 @@ import numpy as np
 
 from core import load_flight
 from core.mass import (
+    AGREE_SIGMA,
     ETA_ALLOWANCE_SIGMAS,
     PIECE_THRUST_ERROR,
     THRUST_ERROR,
@@ -128,8 +131,8 @@ def _answer(mass: float, std: float, eta: float, truth: float) -> Answer:
 def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | None,
              whole: bool = False) -> tuple[str, list[Answer]]:
     """(segment, [the filter's answer, the segment posterior's, with ``whole`` also the whole
-    climb's with σ_piece from its evidence and at each σ_piece of WHOLE_SIGMAS]) for one
-    case."""
+    climb's with σ_piece from its evidence, ``auto``'s and the whole climb's at each σ_piece
+    of WHOLE_SIGMAS]) for one case."""
     frame = simulate_climb(case.typecode, case.mass_kg, case.eta, noise=case.noise,
                            seed=case.seed, duration_s=duration_s,
                            start_alt_ft=case.start_alt_ft,
@@ -151,11 +154,13 @@ def evaluate(case: Case, particles: int, duration_s: int, wing_area_m2: float | 
         climb = climb_posterior(flight)  # σ_piece from the evidence
         assert climb.truth_mass_kg is not None  # the mass at the first report
         answers.append(_answer(climb.mass_kg, climb.mass_std_kg, climb.eta, climb.truth_mass_kg))
+        answers.append(answers[-1] if climb.answers else answers[1])  # auto's answer
         for sigma in WHOLE_SIGMAS:  # the same pieces, another σ_piece
             at = climb.at_piece_error(sigma)
             answers.append(_answer(at.mass_kg, at.mass_std_kg, at.eta_mean, climb.truth_mass_kg))
         label += (f", whole: {len(climb.pieces)} pieces, likeliest σ_piece "
-                  f"{climb.likeliest_piece_error:g}")
+                  f"{climb.likeliest_piece_error:g}, p(σ_piece ≤ {AGREE_SIGMA:g}) "
+                  f"{climb.agreement:.2f}")
     return label, answers
 
 
@@ -203,6 +208,7 @@ def main(argv: list[str] | None = None) -> None:
     names = ["filter, defaults", "segment posterior"]
     if args.whole:
         names += ["whole climb, σ_piece from its evidence"]
+        names += [f"auto: whole where p(σ_piece ≤ {AGREE_SIGMA:g}) ≥ ½, else segment posterior"]
         names += [f"whole climb, σ_piece {sigma:g}" for sigma in WHOLE_SIGMAS]
     print("| type | noise | truth | η (place in band) | τ | first seen | segment | "
           + " | ".join(f"{name} | η" for name in names) + " |")

@@ -17,9 +17,23 @@ the evidence of every piece of the climb into one take-off mass; :func:`segment_
 says whether a segment's data separate m and η at all.
 """
 
-from core.mass.answer import ANSWERS, FILTER, POSTERIOR, FilterAnswer, answerer
+from core.mass.answer import (
+    AGREE_SIGMA,
+    ANSWERS,
+    CLIMB,
+    FILTER,
+    POSTERIOR,
+    FilterAnswer,
+    answerer,
+    climb_may_answer,
+)
 from core.mass.answer import why as answer_why
-from core.mass.climb_posterior import PIECE_THRUST_ERROR, ClimbPosterior, climb_posterior
+from core.mass.climb_posterior import (
+    PIECE_THRUST_ERROR,
+    ClimbPosterior,
+    answered_by_climb,
+    climb_posterior,
+)
 from core.mass.collapse import COLLAPSE_ESS, Collapse, collapse_of
 from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import (
@@ -91,7 +105,9 @@ from core.mass.window import SegmentWindow
 from core.resampling import RESAMPLERS, effective_sample_size, resample
 
 __all__ = [
+    "AGREE_SIGMA",
     "ANSWERS",
+    "CLIMB",
     "COLLAPSE_ESS",
     "DEFAULT_SEGMENT_CHOICE",
     "ETA_ALLOWANCE_SIGMAS",
@@ -138,9 +154,11 @@ __all__ = [
     "WholeClimbEstimate",
     "WindProfile",
     "answer_why",
+    "answered_by_climb",
     "answered_by_posterior",
     "answerer",
     "choose_by_evidence",
+    "climb_may_answer",
     "climb_pieces",
     "climb_posterior",
     "climb_segment",

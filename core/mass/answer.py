@@ -21,15 +21,30 @@ posterior does. Measured on climbs the defaults were not chosen on
 So ``auto`` lets the filter answer on the take-off segment and the segment posterior on every
 other single segment; the filter's answer is kept beside it (:class:`FilterAnswer`), and its
 cloud is what the Mass tab shows. ``filter`` and ``posterior`` force one.
+
+Where the segment was chosen automatically and is not the take-off's, the whole climb's
+posterior (``core.mass.climb_posterior``) answers in the segment posterior's place when its
+pieces agree (:func:`climb_answers`: two pieces or more, p(σ_piece ≤ ``AGREE_SIGMA`` | y) at
+least ``AGREE_SHARE``). Measured on ten-minute climbs first seen in the air that no choice was
+made on (``scripts/evaluate_in_air.py --duration 600 --whole``, seeds 2040–2044: openap's
+engine, then drawn from the prior with τ ≠ 1, three and six types, 126 climbs): mean |error|
+3.0, 3.4, 3.0, 6.7 and 7.2 % against the segment posterior's 4.6, 5.1, 3.4, 9.7 and 8.0 %,
+±2σ covering as often (125 of 126 both). On the recorded A320s the pieces disagree (the
+evidence puts σ_piece at 0.045 and 0.08: openap's thrust lapse is off for their engines), so
+the segment posterior answers there.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 ANSWERS = ("auto", "filter", "posterior")
 POSTERIOR = "segment posterior"
 FILTER = "particle filter"
+CLIMB = "whole climb posterior"
+AGREE_SIGMA = 0.01  # σ_piece at most this: the thrust model's error the same along the climb
+AGREE_SHARE = 0.5  # p(σ_piece ≤ AGREE_SIGMA | y) at least this: the whole climb answers
 
 
 def answerer(answer: str, segment_choice: str) -> str:
@@ -48,6 +63,37 @@ def why(answer: str, segment_choice: str) -> str:
         return f"--answer {answer}"
     return ("the take-off segment: the filter does best there" if segment_choice == "takeoff"
             else "no take-off segment: the segment posterior does best there")
+
+
+def climb_may_answer(answer: str, segment_setting: str, segment_choice: str,
+                     segment_given: bool = False) -> bool:
+    """Whether the whole climb's posterior is asked whether it answers (module docstring):
+    ``answer`` auto, the segment chosen automatically (``segment_setting`` auto, none given)
+    and not the take-off's."""
+    return (answer == "auto" and segment_setting == "auto" and not segment_given
+            and segment_choice != "takeoff")
+
+
+def agreement(piece_error_weights: Mapping[float, float]) -> float:
+    """p(σ_piece ≤ ``AGREE_SIGMA`` | y): how sure the climb's evidence is that its pieces
+    agree."""
+    return float(sum(p for s, p in piece_error_weights.items() if s <= AGREE_SIGMA))
+
+
+def climb_answers(piece_error_weights: Mapping[float, float], pieces: int) -> bool:
+    """Whether the whole climb's posterior answers in the segment posterior's place (module
+    docstring): two pieces or more, and its evidence says they agree."""
+    return pieces >= 2 and agreement(piece_error_weights) >= AGREE_SHARE
+
+
+def climb_why(piece_error_weights: Mapping[float, float], pieces: int) -> str:
+    """Why the whole climb answers or not, a few words."""
+    share = agreement(piece_error_weights)
+    if pieces < 2:
+        return "one piece of climb: the segment posterior answers"
+    verb = "agree" if share >= AGREE_SHARE else "disagree"
+    return (f"no take-off segment, the climb's {pieces} pieces {verb}: "
+            f"p(σ_piece ≤ {AGREE_SIGMA:g}) {share:.2f}")
 
 
 @dataclass(frozen=True)

@@ -52,14 +52,16 @@ Neither paper does this; it is an estimator beside the particle filter, not a ke
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
-from core.mass.estimate import _with_changes, prepare_mass_run
+from core.mass.answer import FilterAnswer, agreement, climb_answers, climb_why
+from core.mass.estimate import MassEstimate, _with_changes, prepare_mass_run
 from core.mass.params import FilterParams
 from core.mass.segment import NotApplicable, WindProfile, per_second, successive_windows
 from core.mass.segment_posterior import (
@@ -124,6 +126,20 @@ class ClimbPosterior:
                 f"({w[self.likeliest_piece_error]:.0%}), mean {mean:.3f}")
 
     @property
+    def agreement(self) -> float:
+        """p(σ_piece ≤ AGREE_SIGMA | y) (``core.mass.answer``)."""
+        return agreement(self.piece_error_weights)
+
+    @property
+    def answers(self) -> bool:
+        """Whether it answers in the segment posterior's place (``core.mass.answer``)."""
+        return climb_answers(self.piece_error_weights, len(self.pieces))
+
+    def why(self) -> str:
+        """Why it answers or not, a few words."""
+        return climb_why(self.piece_error_weights, len(self.pieces))
+
+    @property
     def mass_kg(self) -> float:
         return self.posterior.mass_kg
 
@@ -150,14 +166,15 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
                     target: str | None = None, aircraft: str | None = None,
                     wind_profile: WindProfile | None = None, max_pieces: int = 16,
                     masses: int = 60, piece_thrust_error: float | None = None,
+                    progress: Callable[[int, int], None] | None = None,
                     **changes: Any) -> ClimbPosterior:
     """The whole climb's posterior of the take-off mass (module docstring).
 
     ``settings`` and ``changes`` as :func:`core.mass.estimate_mass` (the noise model, σ_T,
     the wind); ``max_pieces`` bounds the work (the first pieces are kept);
-    ``piece_thrust_error`` None: σ_piece from the climb's evidence over ``PIECE_ERROR_GRID``.
-    Raises NotApplicable when the climb has no piece, ParameterError for an unknown target or
-    a negative ``piece_thrust_error``.
+    ``piece_thrust_error`` None: σ_piece from the climb's evidence over ``PIECE_ERROR_GRID``;
+    ``progress(k, pieces)`` after each piece. Raises NotApplicable when the climb has no
+    piece, ParameterError for an unknown target or a negative ``piece_thrust_error``.
     """
     if piece_thrust_error is not None and not piece_thrust_error >= 0.0:
         raise ParameterError(f"piece thrust error must be ≥ 0, got {piece_thrust_error}")
@@ -182,9 +199,13 @@ def climb_posterior(flight: Flight, settings: MassSettings | None = None, *,
         rows = np.clip(np.searchsorted(t, times - 0.5), 0, burnt.shape[1] - 1)
         return burnt[:, rows]  # (masses, observations)
 
-    posts = [pieces_posterior([(r.segment.observations,
-                                fuel_at(np.array([o.t for o in r.segment.observations])))],
-                              r.params, masses) for r in runs]
+    posts = []
+    for k, r in enumerate(runs):
+        obs = r.segment.observations
+        posts.append(pieces_posterior([(obs, fuel_at(np.array([o.t for o in obs])))],
+                                      r.params, masses))
+        if progress is not None:
+            progress(k + 1, len(runs))
     params = runs[0].params
     if piece_thrust_error is None:
         post, weights = combine_over_piece_errors(posts, params)
@@ -281,6 +302,18 @@ def _posterior(masses: np.ndarray, eta: np.ndarray, ll: np.ndarray, prior: np.nd
     top = float(log_post.max())
     w = np.exp(log_post - top) * (eta[:, 1] - eta[:, 0])[:, None]
     return SegmentPosterior(masses, eta, ll, prior, w / w.sum()), top + float(np.log(w.sum()))
+
+
+def answered_by_climb(est: MassEstimate, climb: ClimbPosterior) -> MassEstimate:
+    """``est`` with the whole climb's m (at ``climb.t_ref``), η as its answer, the truth at
+    that time where the file has it, and the particle filter's answer kept beside it
+    (``core.mass.answer``)."""
+    kept = est.filter_answer or FilterAnswer(est.mass_kg, est.mass_std_kg, est.eta,
+                                             est.eta_std, est.converged_after_s)
+    return replace(est, mass_kg=climb.mass_kg, mass_std_kg=climb.mass_std_kg, eta=climb.eta,
+                   eta_std=climb.posterior.eta_std, answer_reason=climb.why(),
+                   filter_answer=kept, mass_at=climb.t_ref,
+                   truth_mass_kg=climb.truth_mass_kg)
 
 
 def combine_pieces(posts: list[SegmentPosterior], params: FilterParams,

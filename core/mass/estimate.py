@@ -17,13 +17,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
-from core.mass.answer import FILTER, POSTERIOR, FilterAnswer
+from core.mass.answer import CLIMB, FILTER, POSTERIOR, FilterAnswer
 from core.mass.collapse import Collapse, collapse_of
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
@@ -84,6 +85,7 @@ class MassEstimate:
     misfit: Misfit | None = None  # core.mass.misfit: the data outside the predictive intervals
     filter_answer: FilterAnswer | None = None  # the filter's, when the posterior answers
     answer_reason: str = ""  # why that one answers, a few words
+    mass_at: float | None = None  # unix s of the whole climb's mass when it answers, else None
 
     def to_json(self) -> dict[str, object]:
         out: dict[str, object] = {
@@ -102,6 +104,8 @@ class MassEstimate:
             "temperature_source": self.temperature_source, "thrust_error": self.thrust_error,
             "answered_by": self.answered_by, "answer_reason": self.answer_reason,
         }
+        if self.mass_at is not None:  # the whole climb answers: its mass is at this time
+            out["mass_at_unix_s"] = self.mass_at
         if self.filter_answer is not None:
             out["particle_filter"] = self.filter_answer.to_json()
         if self.evidence is not None:
@@ -117,7 +121,9 @@ class MassEstimate:
     @property
     def answered_by(self) -> str:
         """Which estimate m, η above are (``core.mass.answer``)."""
-        return FILTER if self.filter_answer is None else POSTERIOR
+        if self.filter_answer is None:
+            return FILTER
+        return POSTERIOR if self.mass_at is None else CLIMB
 
     @property
     def collapsed(self) -> bool:
@@ -148,7 +154,8 @@ class MassEstimate:
             f"temperature from {self.temperature_source}, {self.segment_choice} segment, "
             f"thrust-model error σ_T {100 * self.thrust_error:.0f} %",
             f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
-            f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
+            + ("" if self.mass_at is None else f"at {_clock(self.mass_at)} UTC ")
+            + f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
             f"η = {self.eta:.3f} ± {self.eta_std:.3f}, "
             + (conv if self.filter_answer is None
                else f"from the {self.answered_by} ({self.answer_reason})"),
@@ -175,6 +182,10 @@ class MassEstimate:
             lines.append(f"mass: truth in file {self.truth_mass_kg:,.0f} kg ({err:+.1f} %)"
                          + (f", η {self.truth_eta:.3f}" if self.truth_eta is not None else ""))
         return lines
+
+
+def _clock(t: float) -> str:
+    return datetime.fromtimestamp(t, UTC).strftime("%H:%M:%S")
 
 
 def answered_by_posterior(est: MassEstimate, post: SegmentPosterior, reason: str = ""

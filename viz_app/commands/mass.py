@@ -12,6 +12,7 @@ import dataclasses
 from core import LIMITS, Flight, ParameterError, ProgressBar, check_particles
 from core.mass import (
     ANSWERS,
+    CLIMB,
     EVIDENCE,
     KERNELS,
     NOISE_CHOICES,
@@ -20,6 +21,7 @@ from core.mass import (
     POSTERIOR,
     RESAMPLERS,
     SEGMENT_CHOICES,
+    ClimbPosterior,
     MassEstimate,
     MassSettings,
     NotApplicable,
@@ -27,9 +29,11 @@ from core.mass import (
     WholeClimbEstimate,
     WindProfile,
     answer_why,
+    answered_by_climb,
     answered_by_posterior,
     answerer,
     choose_by_evidence,
+    climb_may_answer,
     climb_pieces,
     climb_posterior,
     estimate_segments,
@@ -103,7 +107,8 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                         "(core.mass.climb_posterior; about 1.5 s a piece)")
     g.add_argument("--answer", default=d.answer, choices=ANSWERS,
                    help="which estimate answers: auto (default: the particle filter on the "
-                   "take-off segment, the segment posterior on any other, where it does "
+                   "take-off segment, the segment posterior on any other, or the whole "
+                   "climb's posterior where the climb's pieces agree, where each does "
                    "better; the filter's answer is printed beside it), filter or posterior")
     g.add_argument("--piece-thrust-error", type=piece_error, default=EVIDENCE,
                    metavar="SIGMA",
@@ -168,6 +173,12 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
                 "filter's answer stands"
     if answers == POSTERIOR and post is not None:  # core.mass.answer
         est = answered_by_posterior(est, post, answer_why(settings.answer, run.segment_choice))
+    climb: ClimbPosterior | None = None
+    if answers == POSTERIOR and climb_may_answer(settings.answer, settings.segment_choice,
+                                                 run.segment_choice, segment is not None):
+        climb = _asked_climb(args, flight, settings, est, wind_profile)
+        if climb is not None and climb.answers:
+            est = answered_by_climb(est, climb)
     out, lines = est.to_json(), est.summary_lines() + ([failed] if failed else [])
     try:  # a check on the answer: when it cannot be made, the answer stands without it
         sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
@@ -177,21 +188,41 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         lines.append(f"mass: whether the segment separates m and η not judged: {why}")
     if sep is not None:
         out["separation"] = sep.to_json()
-        if sep.note() and not (est.collapsed or est.misfits):  # after the answer it qualifies
+        if sep.note() and not (est.collapsed or est.misfits) and est.answered_by != CLIMB:
             at = next(i for i, line in enumerate(lines) if line.startswith("mass: m = "))
-            lines.insert(at + 1, f"mass: NOTE {sep.note()}")
-    if run.segment_choice != "takeoff" and segment is None:  # a climb seen in the air
+            lines.insert(at + 1, f"mass: NOTE {sep.note()}")  # after the answer it qualifies
+    if climb is not None:
+        out["climb_posterior"] = climb.to_json()
+        if not climb.answers:
+            lines.append(f"mass: whole climb's posterior beside it ({climb.why()}): m = "
+                         f"{climb.mass_kg:,.0f} ± {climb.mass_std_kg:,.0f} kg, η = "
+                         f"{climb.eta:.3f} ± {climb.posterior.eta_std:.3f}")
+    elif run.segment_choice != "takeoff" and segment is None:  # a climb seen in the air
         pieces = climb_pieces(flight, est.icao24, wind_profile)
         if pieces >= 2:
             lines.append(f"mass: the climb has {pieces} pieces of up to 120 s; "
                          "--segment-choice whole --segment-posterior crosses their m–η ridges "
                          "for one take-off mass")
-    if post is not None and posterior:
+    if post is not None and (posterior or est.answered_by == CLIMB):
         out["segment_posterior"] = post.to_json()
         lines.append(f"mass: segment posterior without the kernel: m = {post.mass_kg:,.0f} ± "
                      f"{post.mass_std_kg:,.0f} kg, η = {post.eta_mean:.3f} ± "
                      f"{post.eta_std:.3f}")
     return out, lines
+
+
+def _asked_climb(args: argparse.Namespace, flight: Flight, settings: MassSettings,
+                 est: MassEstimate, wind_profile: WindProfile | None) -> ClimbPosterior | None:
+    """The whole climb's posterior that may answer (σ_piece from its evidence,
+    ``core.mass.answer``), or None where the climb has no piece."""
+    if settings.noise_model == EVIDENCE:  # the model the evidence chose for the segment
+        settings = dataclasses.replace(settings, noise_model=est.noise_model)
+    try:
+        return climb_posterior(flight, settings, target=est.icao24, aircraft=args.aircraft,
+                               wind_profile=wind_profile,
+                               progress=ProgressBar(1, "whole climb posterior"))
+    except NotApplicable:
+        return None
 
 
 def _climb_posterior(args: argparse.Namespace, flight: Flight, settings: MassSettings,

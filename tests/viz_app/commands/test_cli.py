@@ -237,23 +237,53 @@ def test_a_posterior_that_cannot_answer_leaves_the_filters_answer(tmp_path, caps
     assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"
 
 
-def test_a_climb_seen_in_the_air_points_to_its_whole_climb(tmp_path, capsys):
-    """Where the answer comes from one piece of a longer climb first seen in the air, the summary
-    says how many pieces the whole climb has and how to combine them; not for a 150-s climb
-    (one piece), nor on the take-off segment."""
-    def hint_for(path, *extra: str) -> list[str]:
-        assert main(["estimate", "--flight", str(path), "--particles", "2000", *extra]) == 0
-        return [x for x in capsys.readouterr().out.splitlines() if "--segment-choice whole" in x]
+def test_a_climb_seen_in_the_air_is_answered_by_its_whole_climb(tmp_path, capsys):
+    """A 370-s climb first seen in the air, flown with openap's engine (its three pieces agree):
+    the whole climb's posterior answers, at its first report, the segment posterior and the
+    filter beside it (lines and JSON). ``--answer posterior`` keeps the segment posterior and
+    says how to combine the pieces; a 150-s climb (one piece) and the take-off segment get
+    neither."""
+    def run(path, *extra: str) -> tuple[list[str], dict]:
+        out = tmp_path / "e.json"
+        assert main(["estimate", "--flight", str(path), "--particles", "2000", "--json",
+                     str(out), *extra]) == 0
+        lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("mass:")]
+        return lines, json.loads(out.read_text())["mass"]
 
-    for seconds, pieces in ((370, 3), (150, 1)):
-        frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=seconds,
-                               start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
-        frame.to_csv(tmp_path / "air.csv", index=False)
-        hint = hint_for(tmp_path / "air.csv")
-        assert hint == ([f"mass: the climb has {pieces} pieces of up to 120 s; --segment-choice "
-                         "whole --segment-posterior crosses their m–η ridges for one take-off "
-                         "mass"] if pieces > 1 else [])
-    assert hint_for(SAMPLES / "sample.csv") == []  # the take-off segment
+    hint = ("mass: the climb has 3 pieces of up to 120 s; --segment-choice whole "
+            "--segment-posterior crosses their m–η ridges for one take-off mass")
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed", fuel_burn=True)
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    lines, mass = run(tmp_path / "air.csv")
+    climb = mass["climb_posterior"]
+    assert mass["answered_by"] == "whole climb posterior" and len(climb["pieces"]) == 3
+    assert mass["mass_kg"] == climb["mass_kg"] and mass["mass_at_unix_s"] == climb["t_ref"]
+    assert climb["truth_mass_kg"] == pytest.approx(6300.0, rel=1e-3)  # at the first report
+    assert f"mass: truth in file {climb['truth_mass_kg']:,.0f} kg" in "\n".join(lines)
+    assert abs(mass["mass_kg"] - 6300.0) <= 2.0 * mass["mass_std_kg"]
+    assert mass["particle_filter"]["mass_kg"] != mass["mass_kg"] != \
+        mass["segment_posterior"]["mass_kg"]
+    answer = next(x for x in lines if x.startswith("mass: m = "))
+    assert f"{mass['mass_kg']:,.0f} ± {mass['mass_std_kg']:,.0f} kg at " in answer
+    assert "from the whole climb posterior (no take-off segment, the climb's 3 pieces agree: " \
+        "p(σ_piece ≤ 0.01) " in answer
+    assert any(x.startswith("mass: particle filter beside it: m = ") for x in lines)
+    assert any(x.startswith("mass: segment posterior without the kernel: m = ") for x in lines)
+    assert not any("NOTE" in x for x in lines)  # the one segment's ridge is not the answer's
+    assert hint not in lines
+    lines, mass = run(tmp_path / "air.csv", "--answer", "posterior")
+    assert mass["answered_by"] == "segment posterior" and "climb_posterior" not in mass
+    assert hint in lines and "mass_at_unix_s" not in mass
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=150,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    lines, mass = run(tmp_path / "air.csv")
+    assert mass["answered_by"] == "segment posterior"
+    assert not any("--segment-choice whole" in x for x in lines)
+    lines, mass = run(SAMPLES / "sample.csv")  # the take-off segment
+    assert mass["answered_by"] == "particle filter" and "climb_posterior" not in mass
+    assert not any("--segment-choice whole" in x for x in lines)
 
 
 @pytest.mark.slow
