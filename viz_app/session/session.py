@@ -29,7 +29,7 @@ from typing import Any
 
 import viser
 
-from core.mass import FilterParams, MassSettings, MassSnapshot
+from core.mass import CLIMB, FilterParams, MassSettings, MassSnapshot
 from core.wind import WindEstimate, WindSettings, WindSnapshot
 from viz_app.scene.hit_targets import RECENT_S
 from viz_app.scene.terminal import TerminalScene, aim_camera
@@ -260,7 +260,10 @@ class Session:
         with self.lock:
             r = self.mass.runner
             perf = r.params.perf if r.params is not None else None
-            post = r.answer()
+            post, by = r.answer(), r.answered_by()
+            answer = None if post is None else post.to_json()
+            if answer is not None and by == CLIMB and r.climb is not None:
+                answer["mass_at_unix_s"] = r.climb.t_ref  # the whole climb's mass is at t_ref
             return SessionState(
                 flight=self.app.flight, wind=self.wind.estimate,
                 wind_settings=self.wind.settings, time_s=self.now,
@@ -270,7 +273,7 @@ class Session:
                 mass_truth=r.truth, target=self.app.target, t_start=self.app.t_start,
                 own_track=self.app.own.label,
                 aircraft=perf.typecode if perf is not None else self.app.aircraft,
-                mass_answer=None if post is None else post.to_json())
+                mass_answer=answer, mass_answered_by=by)
 
     def plots(self) -> list[Any]:
         """The plots the Screenshot draws under the scene: the Wind tab's, then the Mass tab's."""

@@ -108,12 +108,23 @@ def _mass_tab_reads(path: Path, particles: int, ready: Callable[[Session], bool]
 
 def test_the_mass_tab_reads_when_the_posterior_answers(tmp_path: Path) -> None:
     """A climb first seen in the air: the status starts with the segment posterior's answer
-    and the particle filter's beside it; the cloud still starts above the fold at 1366×768."""
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=200,
+    and the particle filter's beside it; the cloud still starts above the fold at 1366×768.
+    Six minutes of it, whose pieces agree: the whole climb's answer, the same."""
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=90,
                            start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
     frame.to_csv(tmp_path / "air.csv", index=False)
-    _mass_tab_reads(tmp_path / "air.csv", 2000, lambda s: s.mass.runner.answer() is not None,
-                    "in-air-Mass", "(segment posterior)")
+    def posterior_answers(s: Session) -> bool:  # and the whole climb's was asked (one piece)
+        r = s.mass.runner
+        return r.answer() is not None and (r.climb is not None or r.climb_note.startswith("no "))
+
+    _mass_tab_reads(tmp_path / "air.csv", 2000, posterior_answers, "in-air-Mass",
+                    "(segment posterior)")
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed", fuel_burn=True)
+    frame.to_csv(tmp_path / "air6.csv", index=False)
+    _mass_tab_reads(tmp_path / "air6.csv", 2000,
+                    lambda s: s.mass.runner.answered_by() == "whole climb posterior",
+                    "in-air-whole-Mass", "3 pieces agree")
 
 
 def test_the_mass_tab_reads_when_the_model_does_not_fit(tmp_path: Path) -> None:

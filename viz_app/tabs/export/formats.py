@@ -58,7 +58,8 @@ class SessionState:
     t_start: float | None = None  # unix s of the file's first report
     own_track: str | None = None  # the own track's label
     aircraft: str | None = None  # the mass target's type, when known
-    mass_answer: dict[str, float] | None = None  # the segment posterior's, when it answers
+    mass_answer: dict[str, float] | None = None  # a posterior's m, η when it answers
+    mass_answered_by: str = POSTERIOR  # which posterior, when ``mass_answer`` is given
 
 
 def wind_frame(est: WindEstimate, every_s: float = 60.0) -> pd.DataFrame:
@@ -225,8 +226,8 @@ def export_json(state: SessionState) -> bytes:
         mass = mass_json(state.mass_snapshots, info={"icao24": state.target, **settings})
         mass["answered_by"] = FILTER
         if state.mass_answer is not None:  # core.mass.answer: as viz-app estimate's JSON
-            mass["particle_filter"] = {k: mass[k] for k in state.mass_answer}
-            mass.update(state.mass_answer, answered_by=POSTERIOR)
+            mass["particle_filter"] = {k: mass[k] for k in state.mass_answer if k in mass}
+            mass.update(state.mass_answer, answered_by=state.mass_answered_by)
     out = json.loads(estimates_json(state.wind, mass))
     return (json.dumps({"settings": export_settings(state), **out}, allow_nan=False)
             + "\n").encode("utf-8")

@@ -21,7 +21,9 @@ from typing import TypeVar
 import numpy as np
 
 from core.mass import (
+    CLIMB,
     EVIDENCE,
+    FILTER,
     NOISE_MODELS,
     POSTERIOR,
     ClimbPosterior,
@@ -32,6 +34,7 @@ from core.mass import (
     SegmentPosterior,
     answerer,
     choose_by_evidence,
+    climb_may_answer,
     climb_posterior,
     climb_segment,
     prepare_mass_run,
@@ -288,10 +291,28 @@ class MassRunner:
         return self.done and run is not None \
             and answerer(run.settings.answer, run.segment_choice) == POSTERIOR
 
+    def climb_may_answer(self) -> bool:
+        """The finished run is one where the whole climb's posterior answers if its pieces
+        agree (``core.mass.answer``): ``auto``, a segment other than the take-off's."""
+        run = self.run
+        return self._posterior_answers() and run is not None and climb_may_answer(
+            run.settings.answer, run.settings.segment_choice, run.segment_choice)
+
+    def answered_by(self) -> str:
+        """Which estimate answers for the finished run (``core.mass.answer``); the segment
+        posterior while the whole climb's is being computed."""
+        climb = self.climb
+        if self.climb_may_answer() and climb is not None and climb.answers:
+            return CLIMB
+        return POSTERIOR if self._posterior_answers() and self.posterior is not None else FILTER
+
     def answer(self) -> SegmentPosterior | None:
-        """The segment posterior when it answers for the finished run, else None: the
-        particle filter answers."""
-        return self.posterior if self._posterior_answers() else None
+        """The posterior that answers for the finished run (the whole climb's over its mass at
+        ``climb.t_ref``, or the segment's), else None: the particle filter answers."""
+        by = self.answered_by()
+        if by == CLIMB and self.climb is not None:
+            return self.climb.posterior
+        return self.posterior if by == POSTERIOR else None
 
     def answer_failed(self) -> str:
         """Why the segment posterior, which should answer, could not ("" when it did or

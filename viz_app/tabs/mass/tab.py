@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from datetime import UTC, datetime
 from typing import Any
 
 import viser
 
 from core.mass import (
+    CLIMB,
     MassSettings,
     MassSnapshot,
     climb_segment,
@@ -185,6 +187,8 @@ class MassTab:
             if self.panel is not None:
                 self.panel.progress(len(r.snapshots), r.total)
         r.want_posterior()  # once the run is done: the cloud's check, and the separation note
+        if r.climb_may_answer():  # core.mass.answer: the whole climb, where its pieces agree
+            r.want_climb()
         c.status.content = self.status()
         self.panel.set_posterior(r.posterior, r.posterior_note)
         self.on_climb_box()
@@ -233,6 +237,16 @@ class MassTab:
         if seg is not None:
             self._seek(seg[0] - self.app.t_start)
 
+    def _answer_words(self) -> str:
+        """Which posterior answers, a few words (``core.mass.answer``): where the whole climb's
+        pieces disagree, or while it is computed, the segment posterior (its words fit one
+        line at 1366×768 beside the answer; the box below draws the pieces' ridges)."""
+        climb = self.runner.climb
+        if self.runner.answered_by() == CLIMB and climb is not None:
+            at = datetime.fromtimestamp(climb.t_ref, UTC).strftime("%H:%M:%S")
+            return f"whole climb at {at} UTC: {len(climb.pieces)} pieces agree"
+        return "segment posterior"
+
     def status(self) -> str:
         r = self.runner
         if self.reason():
@@ -248,18 +262,19 @@ class MassTab:
         note = (collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
                 or misfit_of([x.consistency for x in r.snapshots]).short())
         seg += f"  \n**Warning, {note}.**" if note else ""
-        if not note and r.posterior is not None and r.segment is not None:
+        if not note and r.posterior is not None and r.segment is not None \
+                and r.answered_by() != CLIMB:  # the one segment's ridge is not the answer's
             sep = separation_of(r.posterior, r.segment[1] - r.segment[0])
             apart = sep.short() if sep is not None else ""
             seg += f"  \n**Note:** {apart}." if apart else ""
         failed = r.answer_failed()
         seg += f"  \n**Note:** {failed}: the particle filter answers." if failed else ""
-        p = r.answer()  # core.mass.answer: the segment posterior where no lift-off is seen
+        p = r.answer()  # core.mass.answer: a posterior where no lift-off is seen
         if p is not None:  # short lines: the Mass tab's first plot stays above the fold
             return (f"**Answer: m = {p.mass_kg:,.0f} ± {p.mass_std_kg:,.0f} kg, η = "
-                    f"{p.eta_mean:.3f}** (segment posterior)  \nParticle filter (the cloud): "
-                    f"{s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, ESS {s.ess:,.0f} of "
-                    f"{s.n:,}{seg}")
+                    f"{p.eta_mean:.3f}** ({self._answer_words()})  \nParticle filter (the "
+                    f"cloud): {s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, ESS "
+                    f"{s.ess:,.0f} of {s.n:,}{seg}")
         return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = "
                 f"{s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± "
                 f"{s.eta_std:.3f}, ESS {s.ess:,.0f} of {s.n:,}{seg}")

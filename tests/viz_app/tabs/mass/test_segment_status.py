@@ -138,8 +138,10 @@ def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path
     try:
         with tab(app) as s:
             s.mass.controls.particles.value = "1000"
-            wait_for(lambda: done(s) and s.mass.runner.posterior is not None, 60)
-            post = s.mass.runner.posterior
+            r = s.mass.runner
+            wait_for(lambda: done(s) and r.posterior is not None
+                     and (r.climb is not None or r.climb_note.startswith("no ")), 60)
+            post = r.posterior
             status = str(s.mass.status())
             exported = json.loads(export_json(s.state()))["mass"]
     finally:
@@ -150,6 +152,36 @@ def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path
     assert "(segment posterior)" in status and "Particle filter (the cloud): " in status
     assert "not a lift-off" in status  # why: the segment's reason follows
     assert "**Answer" not in _status_after_run(SAMPLES / "sample.csv")
+
+
+def test_a_climb_first_seen_in_the_air_whose_pieces_agree_is_answered_by_the_whole_climb(
+        tmp_path: Path) -> None:
+    """Six minutes of climb flown with openap's engine (three pieces that agree): once the run
+    is done the tab computes the whole climb's posterior, and the status and the export give
+    its answer, at the climb's first report; the segment's ridge note is not shown."""
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed", fuel_burn=True)
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    app = build_app(args_for(tmp_path / "air.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            r = s.mass.runner
+            wait_for(lambda: done(s) and r.climb is not None, 90)
+            wait_for(lambda: "whole climb at" in str(s.mass.controls.status.content), 10)
+            climb, status = r.climb, str(s.mass.controls.status.content)
+            exported = json.loads(export_json(s.state()))["mass"]
+    finally:
+        app.stop()
+    assert climb.answers and len(climb.pieces) == 3
+    assert status.startswith(f"**Answer: m = {climb.mass_kg:,.0f} ± "
+                             f"{climb.mass_std_kg:,.0f} kg")
+    assert "(whole climb at " in status and " UTC: 3 pieces agree)" in status
+    assert "does not separate" not in status
+    assert exported["answered_by"] == "whole climb posterior"
+    assert exported["mass_kg"] == climb.mass_kg != exported["particle_filter"]["mass_kg"]
+    assert exported["mass_at_unix_s"] == climb.t_ref
+    assert abs(climb.mass_kg - 6300.0) <= 2.0 * climb.mass_std_kg
 
 
 def test_a_posterior_that_cannot_answer_is_said_and_the_filter_answers(tmp_path: Path,
