@@ -29,9 +29,10 @@ least ``AGREE_SHARE``). Measured on ten-minute climbs first seen in the air that
 made on (``scripts/evaluate_in_air.py --duration 600 --whole``, seeds 2040–2044: openap's
 engine, then drawn from the prior with τ ≠ 1, three and six types, 126 climbs): mean |error|
 3.0, 3.4, 3.0, 6.7 and 7.2 % against the segment posterior's 4.6, 5.1, 3.4, 9.7 and 8.0 %,
-±2σ covering as often (125 of 126 both). On the recorded A320s the pieces disagree (the
-evidence puts σ_piece at 0.045 and 0.08: openap's thrust lapse is off for their engines), so
-the segment posterior answers there.
+±2σ covering as often (125 of 126 both); with four minutes (two pieces, seeds 2045–2046, 36
+climbs) about as near, 5.4 and 3.4 % against 6.0 and 3.1 %. On the recorded A320s the pieces
+disagree (the evidence puts σ_piece at 0.045 and 0.08: openap's thrust lapse is off for their
+engines), so the segment posterior answers there.
 """
 
 from __future__ import annotations
