@@ -25,6 +25,7 @@ from core.mass import (
     MassEstimate,
     MassSettings,
     NotApplicable,
+    SegmentPosterior,
     SegmentWindow,
     WholeClimbEstimate,
     WindProfile,
@@ -164,22 +165,24 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         params = dataclasses.replace(params, noise=NOISE_MODELS[est.noise_model])
     obs = run.segment.observations
     answers = answerer(settings.answer, run.segment_choice)
-    post, failed = None, ""
+    post: SegmentPosterior | None = None
+    failed: list[str] = []  # why an estimate that should answer could not
     if posterior or answers == POSTERIOR:
         try:
             post = segment_posterior(obs, params)
         except ValueError as why:  # the filter's answer stands without it
-            failed = f"mass: the segment posterior cannot answer ({why}): the particle " \
-                "filter's answer stands"
+            failed.append(f"mass: the segment posterior cannot answer ({why}): the particle "
+                          "filter's answer stands")
     if answers == POSTERIOR and post is not None:  # core.mass.answer
         est = answered_by_posterior(est, post, answer_why(settings.answer, run.segment_choice))
     climb: ClimbPosterior | None = None
     if answers == POSTERIOR and climb_may_answer(settings.answer, settings.segment_choice,
                                                  run.segment_choice, segment is not None):
-        climb = _asked_climb(args, flight, settings, est, wind_profile)
+        climb, why_not = _asked_climb(args, flight, settings, est, wind_profile)
+        failed += [why_not] if why_not else []
         if climb is not None and climb.answers:
             est = answered_by_climb(est, climb)
-    out, lines = est.to_json(), est.summary_lines() + ([failed] if failed else [])
+    out, lines = est.to_json(), est.summary_lines() + failed
     try:  # a check on the answer: when it cannot be made, the answer stands without it
         sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
                else segment_separation(obs, params))
@@ -212,17 +215,22 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
 
 
 def _asked_climb(args: argparse.Namespace, flight: Flight, settings: MassSettings,
-                 est: MassEstimate, wind_profile: WindProfile | None) -> ClimbPosterior | None:
+                 est: MassEstimate, wind_profile: WindProfile | None
+                 ) -> tuple[ClimbPosterior | None, str]:
     """The whole climb's posterior that may answer (σ_piece from its evidence,
-    ``core.mass.answer``), or None where the climb has no piece."""
+    ``core.mass.answer``), or None where the climb has no piece ("") or it cannot be computed
+    (a summary line that says why: the answer above stands)."""
     if settings.noise_model == EVIDENCE:  # the model the evidence chose for the segment
         settings = dataclasses.replace(settings, noise_model=est.noise_model)
     try:
         return climb_posterior(flight, settings, target=est.icao24, aircraft=args.aircraft,
                                wind_profile=wind_profile,
-                               progress=ProgressBar(1, "whole climb posterior"))
+                               progress=ProgressBar(1, "whole climb posterior")), ""
     except NotApplicable:
-        return None
+        return None, ""
+    except ValueError as why:
+        return None, f"mass: the whole climb's posterior cannot answer ({why}): the " \
+            f"{est.answered_by}'s answer stands"
 
 
 def _climb_posterior(args: argparse.Namespace, flight: Flight, settings: MassSettings,

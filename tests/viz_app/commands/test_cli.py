@@ -286,6 +286,28 @@ def test_a_climb_seen_in_the_air_is_answered_by_its_whole_climb(tmp_path, capsys
     assert not any("--segment-choice whole" in x for x in lines)
 
 
+def test_a_whole_climb_that_cannot_answer_leaves_the_segment_posterior(tmp_path, capsys,
+                                                                       monkeypatch):
+    """The whole climb's posterior fails on a climb first seen in the air: one line says so,
+    the segment posterior answers and the command ends well."""
+    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
+                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+
+    def fails(*_args, **_kw):
+        raise ValueError("the climb's likelihood lies outside the prior of eq. 27 everywhere")
+
+    monkeypatch.setattr("viz_app.commands.mass.climb_posterior", fails)
+    out = tmp_path / "e.json"
+    assert main(["estimate", "--flight", str(tmp_path / "air.csv"), "--particles", "2000",
+                 "--json", str(out)]) == 0
+    assert "mass: the whole climb's posterior cannot answer (the climb's likelihood lies " \
+        "outside the prior of eq. 27 everywhere): the segment posterior's answer stands" \
+        in capsys.readouterr().out
+    mass = json.loads(out.read_text())["mass"]
+    assert mass["answered_by"] == "segment posterior" and "climb_posterior" not in mass
+
+
 @pytest.mark.slow
 @pytest.mark.montecarlo
 def test_estimate_warns_when_the_model_does_not_fit_the_data(tmp_path, capsys):
