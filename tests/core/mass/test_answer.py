@@ -4,6 +4,7 @@ pieces agree; the filter's answer kept beside it."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pandas as pd
@@ -112,7 +113,11 @@ def test_climbs_first_seen_in_the_air_are_answered_by_the_covering_posterior(
         tas_kt: float) -> None:
     """openap-physics climbs first seen in the air, masses toward the top of OEW–MTOW where the
     filter's kernel pulls the answer furthest to the prior's middle: the posterior that answers
-    covers the truth, and sits no further from it than the filter."""
+    covers the truth, and it is the same whatever the filter's seed, whose answer (kept
+    beside it) moves by thousands of kg from seed to seed at 20,000 particles (B737 −0.3 …
+    −7.7 t over seeds 0–4). Which of the two is nearer is a property over many climbs
+    (docs/models/mass_evaluation.md), not of one seed's run: on the C550 here the filter's
+    seeds are 0.4–0.9 t light, the posterior 0.8 t."""
     frame = simulate_climb(typecode, mass, eta, noise="n2", seed=5, duration_s=150,
                            start_alt_ft=alt_ft, start_tas_kt=tas_kt, hold="speed", dT_k=15.0,
                            temperature_column=True)
@@ -125,7 +130,11 @@ def test_climbs_first_seen_in_the_air_are_answered_by_the_covering_posterior(
     answer = answered_by_posterior(est, post, "no lift-off")
     truth = run.segment.truth_mass_kg
     assert abs(answer.mass_kg - truth) <= 2.0 * answer.mass_std_kg
-    assert abs(answer.mass_kg - truth) <= abs(est.mass_kg - truth) + 0.01 * truth
+    other = run_prepared(dataclasses.replace(
+        run, settings=dataclasses.replace(run.settings, seed=1)))
+    again = answered_by_posterior(other, post, "no lift-off")
+    assert again.mass_kg == answer.mass_kg and again.mass_std_kg == answer.mass_std_kg
+    assert again.filter_answer is not None and again.filter_answer.mass_kg == other.mass_kg
     assert answer.filter_answer is not None and answer.filter_answer.mass_kg == est.mass_kg
     j = answer.to_json()
     assert j["answered_by"] == POSTERIOR and j["mass_kg"] == post.mass_kg
