@@ -26,6 +26,7 @@ from core.mass.answer import (
     FilterAnswer,
     answerer,
     climb_may_answer,
+    utc_clock,
 )
 from core.mass.answer import why as answer_why
 from core.mass.climb_posterior import (
@@ -192,4 +193,5 @@ __all__ = [
     "simulate_climb",
     "step",
     "usable_types",
+    "utc_clock",
 ]

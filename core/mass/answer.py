@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from datetime import UTC, datetime
 
 ANSWERS = ("auto", "filter", "posterior")
 POSTERIOR = "segment posterior"
@@ -95,6 +96,11 @@ def climb_why(piece_error_weights: Mapping[float, float], pieces: int) -> str:
     verb = "agree" if share >= AGREE_SHARE else "disagree"
     return (f"no take-off segment, the climb's {pieces} pieces {verb}: "
             f"p(σ_piece ≤ {AGREE_SIGMA:g}) {share:.2f}")
+
+
+def utc_clock(t: float) -> str:
+    """HH:MM:SS (UTC) of unix s ``t``: the time a whole climb's mass is at."""
+    return datetime.fromtimestamp(t, UTC).strftime("%H:%M:%S")
 
 
 @dataclass(frozen=True)

@@ -60,8 +60,13 @@ import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
-from core.mass.answer import FilterAnswer, agreement, climb_answers, climb_why
-from core.mass.estimate import MassEstimate, _with_changes, prepare_mass_run
+from core.mass.answer import agreement, climb_answers, climb_why
+from core.mass.estimate import (
+    MassEstimate,
+    _with_changes,
+    kept_filter_answer,
+    prepare_mass_run,
+)
 from core.mass.params import FilterParams
 from core.mass.segment import NotApplicable, WindProfile, per_second, successive_windows
 from core.mass.segment_posterior import (
@@ -308,11 +313,9 @@ def answered_by_climb(est: MassEstimate, climb: ClimbPosterior) -> MassEstimate:
     """``est`` with the whole climb's m (at ``climb.t_ref``), η as its answer, the truth at
     that time where the file has it, and the particle filter's answer kept beside it
     (``core.mass.answer``)."""
-    kept = est.filter_answer or FilterAnswer(est.mass_kg, est.mass_std_kg, est.eta,
-                                             est.eta_std, est.converged_after_s)
     return replace(est, mass_kg=climb.mass_kg, mass_std_kg=climb.mass_std_kg, eta=climb.eta,
                    eta_std=climb.posterior.eta_std, answer_reason=climb.why(),
-                   filter_answer=kept, mass_at=climb.t_ref,
+                   filter_answer=kept_filter_answer(est), mass_at=climb.t_ref,
                    truth_mass_kg=climb.truth_mass_kg)
 
 

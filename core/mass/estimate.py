@@ -17,14 +17,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
-from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
 
 from core.errors import ParameterError
 from core.flight import Flight
-from core.mass.answer import CLIMB, FILTER, POSTERIOR, FilterAnswer
+from core.mass.answer import CLIMB, FILTER, POSTERIOR, FilterAnswer, utc_clock
 from core.mass.collapse import Collapse, collapse_of
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
@@ -154,7 +153,7 @@ class MassEstimate:
             f"temperature from {self.temperature_source}, {self.segment_choice} segment, "
             f"thrust-model error σ_T {100 * self.thrust_error:.0f} %",
             f"mass: m = {self.mass_kg:,.0f} ± {self.mass_std_kg:,.0f} kg "
-            + ("" if self.mass_at is None else f"at {_clock(self.mass_at)} UTC ")
+            + ("" if self.mass_at is None else f"at {utc_clock(self.mass_at)} UTC ")
             + f"(OEW {self.perf.oew_kg:,.0f}, MTOW {self.perf.mtow_kg:,.0f}), "
             f"η = {self.eta:.3f} ± {self.eta_std:.3f}, "
             + (conv if self.filter_answer is None
@@ -184,8 +183,10 @@ class MassEstimate:
         return lines
 
 
-def _clock(t: float) -> str:
-    return datetime.fromtimestamp(t, UTC).strftime("%H:%M:%S")
+def kept_filter_answer(est: MassEstimate) -> FilterAnswer:
+    """The filter's answer to keep beside a posterior's: the one ``est`` keeps, else its own."""
+    return est.filter_answer or FilterAnswer(est.mass_kg, est.mass_std_kg, est.eta,
+                                             est.eta_std, est.converged_after_s)
 
 
 def answered_by_posterior(est: MassEstimate, post: SegmentPosterior, reason: str = ""
@@ -194,8 +195,7 @@ def answered_by_posterior(est: MassEstimate, post: SegmentPosterior, reason: str
     beside it (``core.mass.answer``); ``reason``: why, a few words."""
     return replace(est, mass_kg=post.mass_kg, mass_std_kg=post.mass_std_kg, eta=post.eta_mean,
                    eta_std=post.eta_std, answer_reason=reason,
-                   filter_answer=FilterAnswer(est.mass_kg, est.mass_std_kg, est.eta,
-                                              est.eta_std, est.converged_after_s))
+                   filter_answer=kept_filter_answer(est))
 
 
 def converged_after(t: np.ndarray, mean: np.ndarray, std: np.ndarray,

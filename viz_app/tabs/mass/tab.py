@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from datetime import UTC, datetime
 from typing import Any
 
 import viser
@@ -24,6 +23,7 @@ from core.mass import (
     collapse_of,
     misfit_of,
     separation_of,
+    utc_clock,
 )
 from core.wind import WindEstimate
 from viz_app.shared.app_data import AppData
@@ -243,8 +243,7 @@ class MassTab:
         line at 1366×768 beside the answer; the box below draws the pieces' ridges)."""
         climb = self.runner.climb
         if self.runner.answered_by() == CLIMB and climb is not None:
-            at = datetime.fromtimestamp(climb.t_ref, UTC).strftime("%H:%M:%S")
-            return f"whole climb at {at} UTC: {len(climb.pieces)} pieces agree"
+            return f"whole climb at {utc_clock(climb.t_ref)} UTC: {len(climb.pieces)} pieces agree"
         return "segment posterior"
 
     def status(self) -> str:
