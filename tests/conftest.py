@@ -38,6 +38,19 @@ def reversed_sample(folder: Path) -> Path:
     return path
 
 
+def in_air_c550(folder: Path, seconds: int, name: str = "air.csv", seed: int = 3,
+                **extra) -> Path:
+    """A Citation II climb first seen in the air (6,300 kg, η 0.99, from 2,500 ft at 170 kt,
+    the speed held: no lift-off), ``seconds`` long, written into ``folder``; ``extra`` goes to
+    ``simulate_climb`` (``fuel_burn``)."""
+    from core.mass import simulate_climb
+
+    path = folder / name
+    simulate_climb("C550", 6300.0, 0.99, seed=seed, duration_s=seconds, start_alt_ft=2500.0,
+                   start_tas_kt=170.0, hold="speed", **extra).to_csv(path, index=False)
+    return path
+
+
 @pytest.fixture(scope="session")
 def schiphol_flight():
     from core.flight import load_flight

@@ -13,8 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from core.mass import simulate_climb
-from tests.conftest import SAMPLES, reversed_sample
+from tests.conftest import SAMPLES, in_air_c550, reversed_sample
 from tests.viz_app.browser.chromium import chromium_page, wait_until
 from tests.viz_app.browser.panel_probe import INIT_JS, plots, tabs_top
 from tests.viz_app.conftest import args_for
@@ -110,18 +109,14 @@ def test_the_mass_tab_reads_when_the_posterior_answers(tmp_path: Path) -> None:
     """A climb first seen in the air: the status starts with the segment posterior's answer
     and the particle filter's beside it; the cloud still starts above the fold at 1366×768.
     Six minutes of it, whose pieces agree: the whole climb's answer, the same."""
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=90,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 90)
     def posterior_answers(s: Session) -> bool:  # and the whole climb's was asked (one piece)
         r = s.mass.runner
         return r.answer() is not None and (r.climb is not None or r.climb_note.startswith("no "))
 
     _mass_tab_reads(tmp_path / "air.csv", 2000, posterior_answers, "in-air-Mass",
                     "(segment posterior)")
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed", fuel_burn=True)
-    frame.to_csv(tmp_path / "air6.csv", index=False)
+    in_air_c550(tmp_path, 370, "air6.csv", fuel_burn=True)
     _mass_tab_reads(tmp_path / "air6.csv", 2000,
                     lambda s: s.mass.runner.answered_by() == "whole climb posterior",
                     "in-air-whole-Mass", "3 pieces agree")

@@ -9,8 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from core.mass import simulate_climb
-from tests.conftest import ROOT, SAMPLES, SCHIPHOL, reversed_sample
+from tests.conftest import ROOT, SAMPLES, SCHIPHOL, in_air_c550, reversed_sample
 from viz_app.cli import main
 
 
@@ -195,9 +194,7 @@ def test_a_separation_check_that_cannot_be_made_leaves_the_answer(tmp_path, caps
 def test_estimate_says_which_estimate_answers(tmp_path, capsys):
     """A climb first seen in the air: the segment posterior answers, the particle filter's answer
     beside it (line and JSON); ``--answer filter`` and the take-off segment: the filter."""
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=150,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 150)
     out = tmp_path / "e.json"
     args = ["estimate", "--flight", str(tmp_path / "air.csv"), "--particles", "5000"]
     assert main([*args, "--json", str(out)]) == 0
@@ -219,22 +216,33 @@ def test_estimate_says_which_estimate_answers(tmp_path, capsys):
     assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"
 
 
-def test_a_posterior_that_cannot_answer_leaves_the_filters_answer(tmp_path, capsys, monkeypatch):
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=150,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
+@pytest.mark.parametrize("seconds, fails_in, why, stands, absent", [
+    (150, "segment_posterior", "the segment's likelihood is not finite at any (m, η)",
+     "the segment posterior cannot answer ({why}): the particle filter's answer stands", ()),
+    (370, "climb_posterior", "the climb's likelihood lies outside the prior of eq. 27 everywhere",
+     "the whole climb's posterior cannot answer ({why}): the segment posterior's answer "
+     "stands", ("climb_posterior",)),
+])
+def test_an_estimate_that_cannot_answer_leaves_the_one_before(tmp_path, capsys, monkeypatch,
+                                                              seconds, fails_in, why, stands,
+                                                              absent):
+    """On a climb first seen in the air, the segment posterior (150 s) or the whole climb's
+    posterior (370 s, three pieces) fails: one line says so, the answer before it (the
+    filter's, the segment posterior's) stands and the command ends well."""
+    path = in_air_c550(tmp_path, seconds)
 
     def fails(*_args, **_kw):
-        raise ValueError("the segment's likelihood is not finite at any (m, η)")
+        raise ValueError(why)
 
-    monkeypatch.setattr("viz_app.commands.mass.segment_posterior", fails)
+    monkeypatch.setattr(f"viz_app.commands.mass.{fails_in}", fails)
     out = tmp_path / "e.json"
-    assert main(["estimate", "--flight", str(tmp_path / "air.csv"), "--particles", "2000",
+    assert main(["estimate", "--flight", str(path), "--particles", "2000",
                  "--json", str(out)]) == 0
-    text = capsys.readouterr().out
-    assert "mass: the segment posterior cannot answer (the segment's likelihood is not " \
-        "finite at any (m, η)): the particle filter's answer stands" in text
-    assert json.loads(out.read_text())["mass"]["answered_by"] == "particle filter"
+    assert "mass: " + stands.format(why=why) in capsys.readouterr().out
+    mass = json.loads(out.read_text())["mass"]
+    assert mass["answered_by"] == ("particle filter" if fails_in == "segment_posterior"
+                                   else "segment posterior")
+    assert not set(absent) & set(mass)
 
 
 def test_a_climb_seen_in_the_air_is_answered_by_its_whole_climb(tmp_path, capsys):
@@ -252,9 +260,7 @@ def test_a_climb_seen_in_the_air_is_answered_by_its_whole_climb(tmp_path, capsys
 
     hint = ("mass: the climb has 3 pieces of up to 120 s; --segment-choice whole "
             "--segment-posterior crosses their m–η ridges for one take-off mass")
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed", fuel_burn=True)
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 370, fuel_burn=True)
     lines, mass = run(tmp_path / "air.csv")
     climb = mass["climb_posterior"]
     assert mass["answered_by"] == "whole climb posterior" and len(climb["pieces"]) == 3
@@ -275,37 +281,13 @@ def test_a_climb_seen_in_the_air_is_answered_by_its_whole_climb(tmp_path, capsys
     lines, mass = run(tmp_path / "air.csv", "--answer", "posterior")
     assert mass["answered_by"] == "segment posterior" and "climb_posterior" not in mass
     assert hint in lines and "mass_at_unix_s" not in mass
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=150,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 150)
     lines, mass = run(tmp_path / "air.csv")
     assert mass["answered_by"] == "segment posterior"
     assert not any("--segment-choice whole" in x for x in lines)
     lines, mass = run(SAMPLES / "sample.csv")  # the take-off segment
     assert mass["answered_by"] == "particle filter" and "climb_posterior" not in mass
     assert not any("--segment-choice whole" in x for x in lines)
-
-
-def test_a_whole_climb_that_cannot_answer_leaves_the_segment_posterior(tmp_path, capsys,
-                                                                       monkeypatch):
-    """The whole climb's posterior fails on a climb first seen in the air: one line says so,
-    the segment posterior answers and the command ends well."""
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
-
-    def fails(*_args, **_kw):
-        raise ValueError("the climb's likelihood lies outside the prior of eq. 27 everywhere")
-
-    monkeypatch.setattr("viz_app.commands.mass.climb_posterior", fails)
-    out = tmp_path / "e.json"
-    assert main(["estimate", "--flight", str(tmp_path / "air.csv"), "--particles", "2000",
-                 "--json", str(out)]) == 0
-    assert "mass: the whole climb's posterior cannot answer (the climb's likelihood lies " \
-        "outside the prior of eq. 27 everywhere): the segment posterior's answer stands" \
-        in capsys.readouterr().out
-    mass = json.loads(out.read_text())["mass"]
-    assert mass["answered_by"] == "segment posterior" and "climb_posterior" not in mass
 
 
 @pytest.mark.slow

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from core.mass import simulate_climb
-from tests.conftest import SAMPLES, reversed_sample
+from tests.conftest import SAMPLES, in_air_c550, reversed_sample
 from tests.viz_app.conftest import args_for, done, tab, wait_for
 from viz_app.server.serve import build_app
 from viz_app.tabs.export.formats import export_json
@@ -131,9 +131,7 @@ def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
 def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path) -> None:
     """Once the run is done the status gives the segment posterior's answer first, and says
     the cloud is the particle filter's; from a lift-off it does not."""
-    frame = simulate_climb("C550", 6300.0, 0.99, duration_s=90, start_alt_ft=2500.0,
-                           start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 90, seed=0)
     app = build_app(args_for(tmp_path / "air.csv", particles=1000))
     try:
         with tab(app) as s:
@@ -159,9 +157,7 @@ def test_a_climb_first_seen_in_the_air_whose_pieces_agree_is_answered_by_the_who
     """Six minutes of climb flown with openap's engine (three pieces that agree): once the run
     is done the tab computes the whole climb's posterior, and the status and the export give
     its answer, at the climb's first report; the segment's ridge note is not shown."""
-    frame = simulate_climb("C550", 6300.0, 0.99, noise="n2", seed=3, duration_s=370,
-                           start_alt_ft=2500.0, start_tas_kt=170.0, hold="speed", fuel_burn=True)
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 370, fuel_burn=True)
     app = build_app(args_for(tmp_path / "air.csv", particles=1000))
     try:
         with tab(app) as s:
@@ -186,9 +182,7 @@ def test_a_climb_first_seen_in_the_air_whose_pieces_agree_is_answered_by_the_who
 
 def test_a_posterior_that_cannot_answer_is_said_and_the_filter_answers(tmp_path: Path,
                                                                      monkeypatch) -> None:
-    frame = simulate_climb("C550", 6300.0, 0.99, duration_s=90, start_alt_ft=2500.0,
-                           start_tas_kt=170.0, hold="speed")
-    frame.to_csv(tmp_path / "air.csv", index=False)
+    in_air_c550(tmp_path, 90, seed=0)
 
     def fails(*_args, **_kw):
         raise ValueError("the segment's likelihood is not finite at any (m, η)")
