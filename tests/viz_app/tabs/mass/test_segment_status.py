@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -12,19 +13,29 @@ from core.mass import simulate_climb
 from tests.conftest import SAMPLES, in_air_c550, reversed_sample
 from tests.viz_app.conftest import args_for, done, tab, wait_for
 from viz_app.server.serve import build_app
+from viz_app.session.session import Session
 from viz_app.tabs.export.formats import export_json
 from viz_app.tabs.mass.panel import SUBTITLE_CHARS, clause_lines
+from viz_app.tabs.mass.runner import MassRunner
 
 
-def _status_after_run(path: Path) -> str:
+def _after_run(path: Path, ready: Callable[[Session], bool], timeout_s: float = 60.0
+               ) -> tuple[MassRunner, str, dict]:
+    """The Mass tab on ``path`` at 1,000 particles once ``ready``: its runner, its status and
+    the export's ``"mass"``."""
     app = build_app(args_for(path, particles=1000))
     try:
         with tab(app) as s:
             s.mass.controls.particles.value = "1000"
-            wait_for(lambda: done(s) and s.mass.runner.run is not None, 60)
-            return str(s.mass.controls.status.content)
+            wait_for(lambda: ready(s), timeout_s)
+            status = str(s.mass.controls.status.content)
+            return s.mass.runner, status, json.loads(export_json(s.state()))["mass"]
     finally:
         app.stop()
+
+
+def _status_after_run(path: Path) -> str:
+    return _after_run(path, lambda s: done(s) and s.mass.runner.run is not None)[1]
 
 
 def test_the_sample_says_take_off_and_its_evidence() -> None:
@@ -131,19 +142,14 @@ def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
 def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path) -> None:
     """Once the run is done the status gives the segment posterior's answer first, and says
     the cloud is the particle filter's; from a lift-off it does not."""
-    in_air_c550(tmp_path, 90, seed=0)
-    app = build_app(args_for(tmp_path / "air.csv", particles=1000))
-    try:
-        with tab(app) as s:
-            s.mass.controls.particles.value = "1000"
-            r = s.mass.runner
-            wait_for(lambda: done(s) and r.posterior is not None
-                     and (r.climb is not None or r.climb_note.startswith("no ")), 60)
-            post = r.posterior
-            status = str(s.mass.status())
-            exported = json.loads(export_json(s.state()))["mass"]
-    finally:
-        app.stop()
+    def answered(s: Session) -> bool:  # and the whole climb's was asked (one piece)
+        r = s.mass.runner
+        return done(s) and r.posterior is not None \
+            and (r.climb is not None or r.climb_note.startswith("no ")) \
+            and "**Answer" in str(s.mass.controls.status.content)
+
+    r, status, exported = _after_run(in_air_c550(tmp_path, 90, seed=0), answered)
+    post = r.posterior
     assert status.startswith(f"**Answer: m = {post.mass_kg:,.0f} ± {post.mass_std_kg:,.0f} kg")
     assert exported["answered_by"] == "segment posterior"  # the export says so too
     assert exported["mass_kg"] == post.mass_kg != exported["particle_filter"]["mass_kg"]
@@ -157,18 +163,11 @@ def test_a_climb_first_seen_in_the_air_whose_pieces_agree_is_answered_by_the_who
     """Six minutes of climb flown with openap's engine (three pieces that agree): once the run
     is done the tab computes the whole climb's posterior, and the status and the export give
     its answer, at the climb's first report; the segment's ridge note is not shown."""
-    in_air_c550(tmp_path, 370, fuel_burn=True)
-    app = build_app(args_for(tmp_path / "air.csv", particles=1000))
-    try:
-        with tab(app) as s:
-            s.mass.controls.particles.value = "1000"
-            r = s.mass.runner
-            wait_for(lambda: done(s) and r.climb is not None, 90)
-            wait_for(lambda: "whole climb at" in str(s.mass.controls.status.content), 10)
-            climb, status = r.climb, str(s.mass.controls.status.content)
-            exported = json.loads(export_json(s.state()))["mass"]
-    finally:
-        app.stop()
+    r, status, exported = _after_run(
+        in_air_c550(tmp_path, 370, fuel_burn=True),
+        lambda s: done(s) and s.mass.runner.climb is not None
+        and "whole climb at" in str(s.mass.controls.status.content), 100.0)
+    climb = r.climb
     assert climb.answers and len(climb.pieces) == 3
     assert status.startswith(f"**Answer: m = {climb.mass_kg:,.0f} ± "
                              f"{climb.mass_std_kg:,.0f} kg")
