@@ -35,7 +35,7 @@ from core.mass.climb_posterior import (
     answered_by_climb,
     climb_posterior,
 )
-from core.mass.collapse import COLLAPSE_ESS, Collapse, collapse_of
+from core.mass.collapse import COLLAPSE_ESS, DEPLETION, Collapse, collapse_of
 from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import (
     STATE_FIELDS,
@@ -111,6 +111,7 @@ __all__ = [
     "CLIMB",
     "COLLAPSE_ESS",
     "DEFAULT_SEGMENT_CHOICE",
+    "DEPLETION",
     "ETA_ALLOWANCE_SIGMAS",
     "EVIDENCE",
     "FILTER",

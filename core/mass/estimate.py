@@ -24,7 +24,7 @@ import numpy as np
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.answer import CLIMB, FILTER, POSTERIOR, FilterAnswer, utc_clock
-from core.mass.collapse import Collapse, collapse_of
+from core.mass.collapse import Collapse, collapse_of, few_at_end
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
 from core.mass.liftoff import liftoff_evidence
@@ -130,16 +130,16 @@ class MassEstimate:
 
     @property
     def misfits(self) -> bool:
-        """The model does not fit the data (core.mass.misfit); a collapsed cloud's coverage is
-        not judged, so a collapsed run does not misfit here."""
-        return self.misfit is not None and self.misfit.misfit and not self.collapsed
+        """The model does not fit the data (core.mass.misfit); the coverage of a cloud with few
+        particles at the end is not judged, so such a run does not misfit here."""
+        return self.misfit is not None and self.misfit.misfit and not few_at_end(self.collapse)
 
     def warning(self) -> str:
-        """Why the ± is not an uncertainty, one line: the collapse's note, else the misfit's
-        ("" when neither)."""
-        if self.collapse is not None and self.collapse.collapsed:
-            return self.collapse.note()
-        return self.misfit.note() if self.misfits and self.misfit is not None else ""
+        """Why the ± is not an uncertainty, one line: the note of a cloud with few particles at
+        the end, else the misfit's, else a cloud too small for its segment's ("" when none)."""
+        if self.misfits and self.misfit is not None and not few_at_end(self.collapse):
+            return self.misfit.note()
+        return self.collapse.note() if self.collapse is not None else ""
 
     def summary_lines(self) -> list[str]:
         conv = ("collapsed, not converged" if self.collapsed
@@ -160,16 +160,16 @@ class MassEstimate:
                else f"from the {self.answered_by} ({self.answer_reason})"),
             f"mass: log evidence {self.log_evidence:,.1f}, "
             + ("no observation inside a predictive interval" if self.predictive_inside_95 is None
-               else "predictive coverage not judged (collapsed cloud)" if self.collapsed
-               else f"{100 * self.predictive_inside_95:.0f} % of observations inside the "
-               "predictive 95 % interval"),
+               else "predictive coverage not judged (collapsed cloud)"
+               if few_at_end(self.collapse) else f"{100 * self.predictive_inside_95:.0f} % of "
+               "observations inside the predictive 95 % interval"),
         ]
         if self.filter_answer is not None:
             f = self.filter_answer
             lines.insert(2, f"mass: particle filter beside it: m = {f.mass_kg:,.0f} ± "
                          f"{f.mass_std_kg:,.0f} kg, η = {f.eta:.3f} ± {f.eta_std:.3f}, {conv}")
-        if warning := self.warning():
-            lines.insert(2, f"mass: WARNING {warning}")
+        if warning := self.warning():  # of the filter's cloud: after the filter's line
+            lines.insert(2 + (self.filter_answer is not None), f"mass: WARNING {warning}")
         if self.segment_reason:
             lines.insert(1, f"mass: {self.segment_choice} segment: {self.segment_reason}")
         if self.evidence is not None:

@@ -85,8 +85,9 @@ def test_every_tab_reads_at_1366x768() -> None:
 
 
 def _mass_tab_reads(path: Path, particles: int, ready: Callable[[Session], bool], shot: str,
-                    text: str) -> None:
-    """Once ``ready``, the Mass tab shows ``text`` and its cloud starts above the fold."""
+                    *texts: str) -> None:
+    """Once ``ready``, the Mass tab shows each of ``texts`` and its cloud starts above the
+    fold."""
     app = build_app(args_for(path, particles=particles))
     try:
         with chromium_page(f"http://127.0.0.1:{app.port}", width=WIDTH, height=HEIGHT,
@@ -98,7 +99,7 @@ def _mass_tab_reads(path: Path, particles: int, ready: Callable[[Session], bool]
             page.get_by_role("tab", name="Mass", exact=True).click()
             time.sleep(1.5)
             _shot(page, shot)
-            assert page.get_by_text(text).count() >= 1
+            assert all(page.get_by_text(text).count() >= 1 for text in texts), texts
             shown = plots(page)
             assert shown and min(p["top"] for p in shown) <= HEIGHT - SEEN_PX
     finally:
@@ -107,17 +108,18 @@ def _mass_tab_reads(path: Path, particles: int, ready: Callable[[Session], bool]
 
 def test_the_mass_tab_reads_when_the_posterior_answers(tmp_path: Path) -> None:
     """A climb first seen in the air: the status starts with the segment posterior's answer
-    and the particle filter's beside it; the cloud still starts above the fold at 1366×768.
-    Six minutes of it, whose pieces agree: the whole climb's answer, the same."""
+    and the particle filter's beside it, here with the warning that 2,000 particles are too
+    few for the segment; the cloud still starts above the fold at 1366×768. Six minutes of
+    it, whose pieces agree: the whole climb's answer, the same."""
     in_air_c550(tmp_path, 90)
     def posterior_answers(s: Session) -> bool:  # and the whole climb's was asked (one piece)
         r = s.mass.runner
         return r.answer() is not None and (r.climb is not None or r.climb_note.startswith("no "))
 
     _mass_tab_reads(tmp_path / "air.csv", 2000, posterior_answers, "in-air-Mass",
-                    "(segment posterior)")
-    in_air_c550(tmp_path, 370, "air6.csv", fuel_burn=True)
-    _mass_tab_reads(tmp_path / "air6.csv", 2000,
+                    "(segment posterior)", "too few particles for this segment")
+    in_air_c550(tmp_path, 370, "air6.csv", fuel_burn=True)  # at the tab's default count
+    _mass_tab_reads(tmp_path / "air6.csv", 100_000,
                     lambda s: s.mass.runner.answered_by() == "whole climb posterior",
                     "in-air-whole-Mass", "3 pieces agree")
 

@@ -258,8 +258,9 @@ class MassTab:
         s = r.snapshots[-1]
         seg = (f"  \n{r.run.segment_choice.capitalize()} segment: {r.run.segment_reason}"
                if r.run is not None and r.run.segment_reason else "")
-        note = (collapse_of([x.ess for x in r.snapshots], s.n).note()  # so far, while running
-                or misfit_of([x.consistency for x in r.snapshots]).short())
+        cloud = collapse_of([x.ess for x in r.snapshots], s.n)  # so far, while running
+        misfit = "" if cloud.few_at_end else misfit_of([x.consistency for x in r.snapshots]).short()
+        note = misfit or cloud.short()  # the precedence of MassEstimate.warning
         seg += f"  \n**Warning, {note}.**" if note else ""
         if not note and r.posterior is not None and r.segment is not None \
                 and r.answered_by() != CLIMB:  # the one segment's ridge is not the answer's

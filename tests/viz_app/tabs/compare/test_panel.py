@@ -23,17 +23,17 @@ def test_compare_runs_both_sides_with_the_same_seed(server, climb, schiphol_flig
         return run_prepared(run, progress)
 
     panel = ComparePanel(server.gui, run_mass)
-    a_mass = {"noise_model": "n3", "particles": 800, "seed": 3}
+    a_mass = {"noise_model": "n3", "particles": 4000, "seed": 3}
     panel.pin_a(schiphol_wind, schiphol_wind.settings, a_mass)
     assert panel.wait(120)
     b_settings = WindSettings(r_alt=12.5, alpha=0.25)
     b_wind = estimate_wind(schiphol_flight, b_settings)
-    panel.set_b(b_wind, b_settings, {"noise_model": "n1", "particles": 800, "seed": 9})
+    panel.set_b(b_wind, b_settings, {"noise_model": "n1", "particles": 4000, "seed": 9})
     assert panel.wait(120)
-    assert calls == [a_mass, {"noise_model": "n1", "particles": 800, "seed": 3}]  # A's seed
+    assert calls == [a_mass, {"noise_model": "n1", "particles": 4000, "seed": 3}]  # A's seed
     a, b = panel.a, panel.b
     oracle = estimate_mass(climb, target="5ab737", segment=FIRST_50S, noise_model="n1",
-                           particles=800, seed=3)
+                           particles=4000, seed=3)
     assert b.mass.mass_kg == oracle.mass_kg and b.mass.log_evidence == oracle.log_evidence
     rows = {name: (va, vb, better) for name, va, vb, better in score_rows(a, b)}
     assert rows["wind log-likelihood"][:2] == (f"{schiphol_wind.log_likelihood:,.1f}",
@@ -51,7 +51,7 @@ def test_compare_runs_both_sides_with_the_same_seed(server, climb, schiphol_flig
     profile_names = {tr.name for tr in panel.profiles.figure.data if tr.name}
     assert profile_names == {"A ±2σ", "B ±2σ"}
     # unchanged mass settings: no new run; clearing A stops the comparison
-    panel.set_b(b_wind, b_settings, {"noise_model": "n1", "particles": 800, "seed": 9})
+    panel.set_b(b_wind, b_settings, {"noise_model": "n1", "particles": 4000, "seed": 9})
     assert panel.wait(10) and len(calls) == 2
     panel.clear_a()
     assert panel.a is None and "Nothing pinned" in panel.table.content

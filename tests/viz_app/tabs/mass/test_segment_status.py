@@ -19,14 +19,14 @@ from viz_app.tabs.mass.panel import SUBTITLE_CHARS, clause_lines
 from viz_app.tabs.mass.runner import MassRunner
 
 
-def _after_run(path: Path, ready: Callable[[Session], bool], timeout_s: float = 60.0
-               ) -> tuple[MassRunner, str, dict]:
-    """The Mass tab on ``path`` at 1,000 particles once ``ready``: its runner, its status and
+def _after_run(path: Path, ready: Callable[[Session], bool], timeout_s: float = 60.0,
+               particles: int = 1000) -> tuple[MassRunner, str, dict]:
+    """The Mass tab on ``path`` at ``particles`` once ``ready``: its runner, its status and
     the export's ``"mass"``."""
-    app = build_app(args_for(path, particles=1000))
+    app = build_app(args_for(path, particles=particles))
     try:
         with tab(app) as s:
-            s.mass.controls.particles.value = "1000"
+            s.mass.controls.particles.value = str(particles)
             wait_for(lambda: ready(s), timeout_s)
             status = str(s.mass.controls.status.content)
             return s.mass.runner, status, json.loads(export_json(s.state()))["mass"]
@@ -34,14 +34,25 @@ def _after_run(path: Path, ready: Callable[[Session], bool], timeout_s: float = 
         app.stop()
 
 
-def _status_after_run(path: Path) -> str:
-    return _after_run(path, lambda s: done(s) and s.mass.runner.run is not None)[1]
+def _status_after_run(path: Path, particles: int = 1000) -> str:
+    return _after_run(path, lambda s: done(s) and s.mass.runner.run is not None,
+                      particles=particles)[1]
 
 
 def test_the_sample_says_take_off_and_its_evidence() -> None:
-    status = _status_after_run(SAMPLES / "sample.csv")
+    status = _status_after_run(SAMPLES / "sample.csv", particles=10_000)
     assert "Takeoff segment: lowest report" in status and "EHAM" in status
     assert status.endswith("lift-off")
+
+
+def test_too_few_particles_for_the_segment_are_named() -> None:
+    """1,000 particles on the sample's 16-s take-off: Σ 1/ESS about 0.2 (0.19-0.25 on seeds
+    0-5; ±2σ covered the truth on 15 of seeds 0-19), so the status says the cloud is too small
+    and how many particles would do."""
+    status = _status_after_run(SAMPLES / "sample.csv")
+    assert "ESS" in status and "of 1,000" in status
+    assert "Warning, collapsed cloud: too few particles for this segment (Σ 1/ESS" in status
+    assert re.search(r"use [\d,]+ or more", status), status
 
 
 def test_a_climb_first_seen_in_the_air_says_why_it_is_not_a_take_off(tmp_path: Path) -> None:
@@ -126,10 +137,10 @@ def test_the_cloud_subtitle_breaks_between_clauses() -> None:
 def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
     """Once the run is done, the segment posterior is computed for the note (not only when its
     box is ticked), and the status names the ridge."""
-    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=10_000))
     try:
         with tab(app) as s:
-            s.mass.controls.particles.value = "1000"
+            s.mass.controls.particles.value = "10000"
             wait_for(lambda: done(s) and s.mass.runner.posterior is not None, 60)
             wait_for(lambda: "does not separate" in str(s.mass.controls.status.content), 10)
             status = str(s.mass.controls.status.content)
