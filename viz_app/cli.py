@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,6 +18,7 @@ from core import FlightDataError, ParameterError, limit_blas_threads, write_outp
 
 EXIT_BAD_INPUT = 2
 EXIT_OUT_OF_MEMORY = 3
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a writer its reader left
 
 
 class _Parser(argparse.ArgumentParser):
@@ -161,6 +163,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         print(f"viz-app: interrupted{f': {exc}' if str(exc) else ''}", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout stopped (``| head``): no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # for the exit's flush
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

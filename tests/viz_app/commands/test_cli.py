@@ -138,6 +138,19 @@ def test_bad_input_exit_2_one_line_no_traceback(args, needle):
     assert len(err.splitlines()) == 1 and err.startswith("viz-app: error:") and needle in err
 
 
+def test_a_reader_that_stops_reading_gets_no_traceback() -> None:
+    """``viz-app estimate … | head -1``: the reader leaves before the summary is written; the
+    command ends with 141 (128 + SIGPIPE, what a shell reports) and nothing on stderr."""
+    proc = subprocess.Popen([sys.executable, "-m", "viz_app.cli", "estimate", "--flight",
+                             str(SAMPLES / "sample.csv"), "--particles", "1000"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # before the command has written anything
+    err = proc.stderr.read()
+    assert proc.wait(timeout=120) == 141, err
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+
+
 def test_opensky_without_icao24_and_a_broken_truth_file(tmp_path):
     osky = tmp_path / "os.csv"
     osky.write_text("time,lat,lon,baroaltitude\n1,52,4,1000\n")
