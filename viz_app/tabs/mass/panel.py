@@ -10,7 +10,9 @@ Widgets (built in the current GUI folder/tab):
 - m and η against time (uPlot), as the paper's Fig. 2 and 4: the weighted mean, a ±2σ band and
   the min–max envelope (of the shown particles: the snapshot keeps no min/max of all N), and
   the truth when known.
-- the effective sample size 1/Σw² against time, with N.
+- the effective sample size 1/Σw² against time, with N, and on the right axis Σ 1/ESS so far
+  with its threshold (``core.mass.collapse``: above it the particles are too few for the
+  segment).
 - a progress bar while the filter runs.
 
 The time plots' x axis is fixed to the climb segment's span once a run knows it
@@ -33,7 +35,7 @@ import plotly.graph_objects as go
 import viser
 import viser.uplot as uplot
 
-from core.mass import COLLAPSE_ESS, MassSnapshot, SegmentPosterior
+from core.mass import COLLAPSE_ESS, DEPLETION, MassSnapshot, SegmentPosterior
 from viz_app.shared.uplots import add_uplot
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
@@ -57,6 +59,24 @@ def time_axes() -> tuple[uplot.Axis, uplot.Axis]:
 def segment_scale(span_s: float) -> dict[str, uplot.Scale]:
     hi = max(float(span_s), 1.0)
     return {"x": uplot.Scale(time=False, auto=False, range=(0.0, hi), min=0.0, max=hi)}
+
+
+def ess_scales(span_s: float, d_top: float = 2 * DEPLETION) -> dict[str, uplot.Scale]:
+    """The ESS plot's: the segment's time, and Σ 1/ESS on the right over [0, d_top]."""
+    return {**segment_scale(span_s), "D": uplot.Scale(auto=False, range=(0.0, d_top))}
+
+
+def depletion_top(d_last: float) -> float:
+    """The right axis' top: 2, 5 or 10 times a power of ten, at least twice the threshold and
+    a tenth above Σ 1/ESS (the axis changes only when the run outgrows it)."""
+    need = max(2 * DEPLETION, 1.1 * float(d_last))
+    scale = 10.0 ** np.floor(np.log10(need))
+    return float(next(k * scale for k in (1, 2, 5, 10) if k * scale >= need))
+
+
+def depletion(ess: np.ndarray) -> np.ndarray:
+    """Σ 1/ESS up to each step (core.mass.collapse's D; an ESS is at least 1)."""
+    return np.cumsum(1.0 / np.maximum(np.asarray(ess, dtype=float), 1.0))
 
 
 def stride_subsample(n: int, cap: int) -> np.ndarray:
@@ -141,12 +161,19 @@ class MassPanel:
         self.posterior_note = ""  # shown in the cloud's subtitle while ticked
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
-        self.ess_plot = add_uplot(gui, data=(np.zeros(1),) * 3,
+        self.d_top = 2 * DEPLETION  # the ESS plot's right axis: Σ 1/ESS up to this
+        self.ess_plot = add_uplot(gui, data=(np.zeros(1),) * 5,
             series=(uplot.Series(label="t (s)"),
                     uplot.Series(label="ESS", stroke="#1f77b4", width=2),
-                    uplot.Series(label="N", stroke="#888888", dash=(4.0, 4.0))),
-            title="Effective sample size 1/Σw²", scales=segment_scale(self.span_s),
-            axes=time_axes(), aspect=2.0)
+                    uplot.Series(label="N", stroke="#888888", dash=(4.0, 4.0)),
+                    uplot.Series(label="Σ 1/ESS", stroke="#ff7f0e", scale="D", width=2),
+                    uplot.Series(label=f"{DEPLETION:g}: too few above", stroke="#d62728",
+                                 scale="D", dash=(2.0, 3.0))),
+            title="Effective sample size 1/Σw²; right: Σ 1/ESS so far",
+            scales=ess_scales(self.span_s),
+            axes=(*time_axes(), uplot.Axis(scale="D", side=1, label="Σ 1/ESS", size=44,
+                                           space=40, grid=uplot.Axis_Grid(show=False))),
+            aspect=2.0)
         self.scene_cloud: viser.PointCloudHandle | None = None
 
     # --- widgets ------------------------------------------------------------------------------
@@ -186,8 +213,9 @@ class MassPanel:
             if float(span_s) == self.span_s:
                 return
             self.span_s = float(span_s)
-            for plot in (self.mass_plot, self.eta_plot, self.ess_plot):
+            for plot in (self.mass_plot, self.eta_plot):
                 plot.scales = segment_scale(self.span_s)
+            self.ess_plot.scales = ess_scales(self.span_s, self.d_top)
 
     def set_limits(self, oew_kg: float, mtow_kg: float) -> None:
         """The cloud's fixed mass axis (the run's aircraft)."""
@@ -231,7 +259,11 @@ class MassPanel:
             h = self._history(snapshots, upto)
             self._draw_series(self.mass_plot, h, "m", truth.get("mass_kg"), "kg")
             self._draw_series(self.eta_plot, h, "eta", truth.get("eta"), "")
-            self.ess_plot.data = (h["t"], h["ess"], h["n"])
+            d = depletion(h["ess"])
+            if (top := depletion_top(d[-1])) != self.d_top:  # the run outgrew the right axis
+                self.d_top = top
+                self.ess_plot.scales = ess_scales(self.span_s, top)
+            self.ess_plot.data = (h["t"], h["ess"], h["n"], d, np.full(h["t"].size, DEPLETION))
             self._draw_scene(snap)
             self.status.content = (
                 f"Step {upto} of {len(snapshots) - 1}, t = {h['t'][-1]:.0f} s: "

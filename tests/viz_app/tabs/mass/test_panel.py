@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from core.mass import DEPLETION, collapse_of
 from tests.viz_app.mass_fakes import fake_mass_snapshot
 from viz_app.tabs.mass.panel import CLOUD_CAP, SCENE_CAP, SCENE_NAME, MassPanel, stride_subsample
 
@@ -46,6 +47,12 @@ def test_show_sets_the_snapshots_means(server, real_snapshots) -> None:
     assert panel.mass_plot.series[6]["show"] is True
     np.testing.assert_allclose(panel.eta_plot.data[1], [s.eta_mean for s in used])
     np.testing.assert_allclose(panel.ess_plot.data[1], [s.ess for s in used])
+    # Σ 1/ESS so far, and its threshold, as core.mass.collapse counts them
+    d = panel.ess_plot.data[3]
+    assert d[-1] == pytest.approx(collapse_of([s.ess for s in used], used[0].n).depletion)
+    assert np.all(np.diff(d) > 0) and np.all(panel.ess_plot.data[4] == DEPLETION)
+    panel.set_span(40.0)  # the time axis follows the segment; the right axis stays
+    assert set(panel.ess_plot.scales) == {"x", "D"} and panel.ess_plot.scales["x"]["max"] == 40.0
     assert real_snapshots[upto].mass_mean_kg != real_snapshots[0].mass_mean_kg
     # the cloud plot draws the step's particles, coloured by weight (max weight = 1)
     scatter = next(tr for tr in panel.cloud_plot.figure.data if tr.type == "scattergl")
