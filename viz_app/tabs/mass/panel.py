@@ -37,6 +37,14 @@ import viser.uplot as uplot
 
 from core.mass import COLLAPSE_ESS, DEPLETION, MassSnapshot, SegmentPosterior
 from viz_app.shared.uplots import add_uplot
+from viz_app.tabs.mass.time_plots import (
+    add_ess_plot,
+    depletion,
+    depletion_top,
+    ess_scales,
+    segment_scale,
+    time_axes,
+)
 
 CLOUD_CAP = 2000  # particles drawn in the (m, η) scatter at most
 SCENE_CAP = 10_000  # particles drawn in the 3-D scene at most (~0.2 s in a software browser)
@@ -46,37 +54,8 @@ BAND = "rgba(31, 119, 180, 0.25)"
 ENVELOPE = "rgba(128, 128, 128, 0.18)"
 POSTERIOR = "#d62fa0"  # the segment posterior (magenta)
 POSTERIOR_BAND = "rgba(214, 47, 160, 0.3)"  # its ±2σ along the ridge
-Y_AXIS_PX = 62  # room for "100,000" left of a time plot
 ETA_RANGE = (0.8, 1.0)  # η_min(m) of eq. 27 spans [0.8, 1]
 SUBTITLE_CHARS = 64  # a line of the cloud's subtitle: the panel's width at 1366 × 768
-
-
-def time_axes() -> tuple[uplot.Axis, uplot.Axis]:
-    return (uplot.Axis(label="s since the segment's start", space=60),
-            uplot.Axis(size=Y_AXIS_PX))
-
-
-def segment_scale(span_s: float) -> dict[str, uplot.Scale]:
-    hi = max(float(span_s), 1.0)
-    return {"x": uplot.Scale(time=False, auto=False, range=(0.0, hi), min=0.0, max=hi)}
-
-
-def ess_scales(span_s: float, d_top: float = 2 * DEPLETION) -> dict[str, uplot.Scale]:
-    """The ESS plot's: the segment's time, and Σ 1/ESS on the right over [0, d_top]."""
-    return {**segment_scale(span_s), "D": uplot.Scale(auto=False, range=(0.0, d_top))}
-
-
-def depletion_top(d_last: float) -> float:
-    """The right axis' top: 2, 5 or 10 times a power of ten, at least twice the threshold and
-    a tenth above Σ 1/ESS (the axis changes only when the run outgrows it)."""
-    need = max(2 * DEPLETION, 1.1 * float(d_last))
-    scale = 10.0 ** np.floor(np.log10(need))
-    return float(next(k * scale for k in (1, 2, 5, 10) if k * scale >= need))
-
-
-def depletion(ess: np.ndarray) -> np.ndarray:
-    """Σ 1/ESS up to each step (core.mass.collapse's D; an ESS is at least 1)."""
-    return np.cumsum(1.0 / np.maximum(np.asarray(ess, dtype=float), 1.0))
 
 
 def stride_subsample(n: int, cap: int) -> np.ndarray:
@@ -162,18 +141,7 @@ class MassPanel:
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
         self.d_top = 2 * DEPLETION  # the ESS plot's right axis: Σ 1/ESS up to this
-        self.ess_plot = add_uplot(gui, data=(np.zeros(1),) * 5,
-            series=(uplot.Series(label="t (s)"),
-                    uplot.Series(label="ESS", stroke="#1f77b4", width=2),
-                    uplot.Series(label="N", stroke="#888888", dash=(4.0, 4.0)),
-                    uplot.Series(label="Σ 1/ESS", stroke="#ff7f0e", scale="D", width=2),
-                    uplot.Series(label=f"{DEPLETION:g}: too few above", stroke="#d62728",
-                                 scale="D", dash=(2.0, 3.0))),
-            title="Effective sample size 1/Σw²; right: Σ 1/ESS so far",
-            scales=ess_scales(self.span_s),
-            axes=(*time_axes(), uplot.Axis(scale="D", side=1, label="Σ 1/ESS", size=44,
-                                           space=40, grid=uplot.Axis_Grid(show=False))),
-            aspect=2.0)
+        self.ess_plot = add_ess_plot(gui, self.span_s)
         self.scene_cloud: viser.PointCloudHandle | None = None
 
     # --- widgets ------------------------------------------------------------------------------
