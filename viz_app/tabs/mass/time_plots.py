@@ -17,12 +17,16 @@ from core.mass import DEPLETION
 from viz_app.shared.uplots import add_uplot
 
 Y_AXIS_PX = 62  # room for "100,000" left of a time plot
+RIGHT_AXIS_PX = 44  # the ESS plot's Σ 1/ESS axis, and the blank one of the others
 
 
-def time_axes() -> tuple[uplot.Axis, uplot.Axis]:
-    """Seconds since the segment's start below, room for "100,000" on the left."""
-    return (uplot.Axis(label="s since the segment's start", space=60),
-            uplot.Axis(size=Y_AXIS_PX))
+def time_axes(blank_right: bool = True) -> tuple[uplot.Axis, ...]:
+    """Seconds since the segment's start below, room for "100,000" on the left, and a blank
+    right axis as wide as the ESS plot's Σ 1/ESS, so the plots' time axes line up."""
+    axes = (uplot.Axis(label="s since the segment's start", space=60), uplot.Axis(size=Y_AXIS_PX))
+    return (*axes, uplot.Axis(side=1, size=RIGHT_AXIS_PX, label=" ", stroke="rgba(0,0,0,0)",
+                              grid=uplot.Axis_Grid(show=False),
+                              ticks=uplot.Axis_Ticks(show=False))) if blank_right else axes
 
 
 def segment_scale(span_s: float) -> dict[str, uplot.Scale]:
@@ -57,8 +61,9 @@ def add_ess_plot(gui: viser.GuiApi, span_s: float) -> viser.GuiUplotHandle:
               uplot.Series(label="Σ 1/ESS", stroke="#ff7f0e", scale="D", width=2),
               uplot.Series(label=f"{DEPLETION:g}: too few above", stroke="#d62728", scale="D",
                            dash=(2.0, 3.0)))
-    right = uplot.Axis(scale="D", side=1, label="Σ 1/ESS", size=44, space=40,
+    right = uplot.Axis(scale="D", side=1, label="Σ 1/ESS", size=RIGHT_AXIS_PX, space=40,
                        grid=uplot.Axis_Grid(show=False))
     return add_uplot(gui, data=(np.zeros(1),) * 5, series=series,
                      title="Effective sample size 1/Σw²; right: Σ 1/ESS so far",
-                     scales=ess_scales(span_s), axes=(*time_axes(), right), aspect=2.0)
+                     scales=ess_scales(span_s), axes=(*time_axes(False), right),
+                     aspect=2.0)
