@@ -35,7 +35,15 @@ from core.mass.climb_posterior import (
     answered_by_climb,
     climb_posterior,
 )
-from core.mass.collapse import COLLAPSE_ESS, DEPLETION, Collapse, collapse_of
+from core.mass.collapse import (
+    COLLAPSE_ESS,
+    DEPLETION,
+    Collapse,
+    collapse_of,
+    depletion,
+    round_up_125,
+    warning_of,
+)
 from core.mass.consistency import StepConsistency, coverage
 from core.mass.dynamics import (
     STATE_FIELDS,
@@ -167,6 +175,7 @@ __all__ = [
     "collapse_of",
     "converged_after",
     "coverage",
+    "depletion",
     "effective_sample_size",
     "estimate_mass",
     "estimate_segments",
@@ -186,6 +195,7 @@ __all__ = [
     "ridge_centre",
     "ridge_eta",
     "ridge_of_cloud",
+    "round_up_125",
     "run_mass_filter",
     "run_prepared",
     "segment_posterior",
@@ -195,4 +205,5 @@ __all__ = [
     "step",
     "usable_types",
     "utc_clock",
+    "warning_of",
 ]

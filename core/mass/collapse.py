@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.mass.misfit import Misfit
+
 COLLAPSE_ESS = 20.0
 RECENT_STEPS = 10
 DEPLETION = 0.1  # Σ 1/ESS over the run's steps (module docstring)
@@ -58,10 +60,7 @@ class Collapse:
         """The particle count that would bring D under DEPLETION (D ∝ 1/N), rounded up to 1,
         2 or 5 times a power of ten."""
         need = self.n * self.depletion / DEPLETION
-        if not math.isfinite(need) or need <= self.n:
-            return self.n
-        scale = 10 ** math.floor(math.log10(need))
-        return int(next(k * scale for k in (1, 2, 5, 10) if k * scale >= need))
+        return self.n if not math.isfinite(need) or need <= self.n else int(round_up_125(need))
 
     def note(self) -> str:
         """One line for the summary and the Mass tab ("" when not collapsed)."""
@@ -95,6 +94,29 @@ class Collapse:
                 "particles_needed": self.particles_needed if self.collapsed else None}
 
 
+def round_up_125(x: float) -> float:
+    """The smallest 1, 2 or 5 times a power of ten at or above ``x`` (> 0)."""
+    scale = 10.0 ** math.floor(math.log10(x))
+    return next(k * scale for k in (1, 2, 5, 10) if k * scale >= x)
+
+
+def depletion(ess: Sequence[float] | np.ndarray) -> np.ndarray:
+    """D = Σ 1/ESS up to each step (the second rule's; an ESS is at least 1)."""
+    return np.cumsum(1.0 / np.maximum(np.asarray(ess, dtype=float), 1.0))
+
+
+def warning_of(collapse: Collapse | None, misfit: Misfit | None, short: bool = False) -> str:
+    """Why the ± is not an uncertainty, one line ("" when none): a cloud with few particles at
+    the end, else a model that does not fit (``core.mass.misfit``; before a cloud too small for
+    its segment, since more particles do not mend a model), else that cloud. ``short``: the
+    Mass tab's forms."""
+    if misfit is not None and misfit.misfit and not few_at_end(collapse):
+        return misfit.short() if short else misfit.note()
+    if collapse is None:
+        return ""
+    return collapse.short() if short else collapse.note()
+
+
 def few_at_end(collapse: Collapse | None) -> bool:
     """Whether ``collapse`` is one by the first rule (None: no run, no collapse)."""
     return collapse is not None and collapse.few_at_end
@@ -108,8 +130,7 @@ def collapse_of(ess: Sequence[float], n: int) -> Collapse:
         return Collapse(False, float("nan"), 0, 0, n)
     last = e[-RECENT_STEPS:]
     low = int(np.count_nonzero(last < COLLAPSE_ESS))
-    with np.errstate(divide="ignore"):
-        depletion = float(np.sum(1.0 / e))
+    d = float(depletion(e)[-1])
     few = bool(e[-1] < COLLAPSE_ESS or low > last.size / 2)
-    collapsed = few or not depletion <= DEPLETION  # NaN or inf: collapsed
-    return Collapse(collapsed, float(e[-1]), low, int(last.size), n, depletion)
+    collapsed = few or not d <= DEPLETION  # NaN: collapsed
+    return Collapse(collapsed, float(e[-1]), low, int(last.size), n, d)

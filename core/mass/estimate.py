@@ -24,7 +24,7 @@ import numpy as np
 from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.answer import CLIMB, FILTER, POSTERIOR, FilterAnswer, utc_clock
-from core.mass.collapse import Collapse, collapse_of, few_at_end
+from core.mass.collapse import Collapse, collapse_of, few_at_end, warning_of
 from core.mass.dynamics import TABLE_IV, fit_ar_params
 from core.mass.filter import FilterParams, run_mass_filter
 from core.mass.liftoff import liftoff_evidence
@@ -137,9 +137,7 @@ class MassEstimate:
     def warning(self) -> str:
         """Why the ± is not an uncertainty, one line: the note of a cloud with few particles at
         the end, else the misfit's, else a cloud too small for its segment's ("" when none)."""
-        if self.misfits and self.misfit is not None and not few_at_end(self.collapse):
-            return self.misfit.note()
-        return self.collapse.note() if self.collapse is not None else ""
+        return warning_of(self.collapse, self.misfit)
 
     def summary_lines(self) -> list[str]:
         conv = ("collapsed, not converged" if self.collapsed

@@ -46,7 +46,7 @@ def test_the_depletion_rule_by_hand() -> None:
     assert middle.collapsed and not middle.few_at_end
     assert middle.depletion == pytest.approx(4 / 3 + 26 / 5000)
     assert middle.particles_needed == 200_000  # 10,000 × 1.34 / 0.1 = 134,000
-    assert collapse_of([1000.0, 0.0, 1000.0], 1000).collapsed  # an ESS of 0: D infinite
+    assert collapse_of([1000.0, 0.0, 1000.0], 1000).collapsed  # an ESS of 0, counted as 1
     assert collapse_of([1000.0] + [99.0] * 10, 1000).to_json()["particles_needed"] == 2000
 
 

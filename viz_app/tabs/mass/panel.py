@@ -35,11 +35,10 @@ import plotly.graph_objects as go
 import viser
 import viser.uplot as uplot
 
-from core.mass import COLLAPSE_ESS, DEPLETION, MassSnapshot, SegmentPosterior
+from core.mass import COLLAPSE_ESS, DEPLETION, MassSnapshot, SegmentPosterior, depletion
 from viz_app.shared.uplots import add_uplot
 from viz_app.tabs.mass.time_plots import (
     add_ess_plot,
-    depletion,
     depletion_top,
     ess_scales,
     segment_scale,

@@ -24,6 +24,7 @@ from core.mass import (
     misfit_of,
     separation_of,
     utc_clock,
+    warning_of,
 )
 from core.wind import WindEstimate
 from viz_app.shared.app_data import AppData
@@ -258,9 +259,8 @@ class MassTab:
         s = r.snapshots[-1]
         seg = (f"  \n{r.run.segment_choice.capitalize()} segment: {r.run.segment_reason}"
                if r.run is not None and r.run.segment_reason else "")
-        cloud = collapse_of([x.ess for x in r.snapshots], s.n)  # so far, while running
-        misfit = "" if cloud.few_at_end else misfit_of([x.consistency for x in r.snapshots]).short()
-        note = misfit or cloud.short()  # the precedence of MassEstimate.warning
+        note = warning_of(collapse_of([x.ess for x in r.snapshots], s.n),  # so far, while running
+                          misfit_of([x.consistency for x in r.snapshots]), short=True)
         seg += f"  \n**Warning, {note}.**" if note else ""
         if not note and r.posterior is not None and r.segment is not None \
                 and r.answered_by() != CLIMB:  # the one segment's ridge is not the answer's

@@ -13,7 +13,7 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from core.mass import DEPLETION
+from core.mass import DEPLETION, round_up_125
 from viz_app.shared.uplots import add_uplot
 
 Y_AXIS_PX = 62  # room for "100,000" left of a time plot
@@ -24,9 +24,11 @@ def time_axes(blank_right: bool = True) -> tuple[uplot.Axis, ...]:
     """Seconds since the segment's start below, room for "100,000" on the left, and a blank
     right axis as wide as the ESS plot's Σ 1/ESS, so the plots' time axes line up."""
     axes = (uplot.Axis(label="s since the segment's start", space=60), uplot.Axis(size=Y_AXIS_PX))
-    return (*axes, uplot.Axis(side=1, size=RIGHT_AXIS_PX, label=" ", stroke="rgba(0,0,0,0)",
-                              grid=uplot.Axis_Grid(show=False),
-                              ticks=uplot.Axis_Ticks(show=False))) if blank_right else axes
+    if not blank_right:
+        return axes
+    blank = uplot.Axis(side=1, size=RIGHT_AXIS_PX, label=" ", stroke="rgba(0,0,0,0)",
+                       grid=uplot.Axis_Grid(show=False), ticks=uplot.Axis_Ticks(show=False))
+    return (*axes, blank)
 
 
 def segment_scale(span_s: float) -> dict[str, uplot.Scale]:
@@ -41,16 +43,9 @@ def ess_scales(span_s: float, d_top: float = 2 * DEPLETION) -> dict[str, uplot.S
 
 
 def depletion_top(d_last: float) -> float:
-    """The right axis' top: 2, 5 or 10 times a power of ten, at least twice the threshold and
+    """The right axis' top: 1, 2 or 5 times a power of ten, at least twice the threshold and
     a tenth above Σ 1/ESS (the axis changes only when the run outgrows it)."""
-    need = max(2 * DEPLETION, 1.1 * float(d_last))
-    scale = 10.0 ** np.floor(np.log10(need))
-    return float(next(k * scale for k in (1, 2, 5, 10) if k * scale >= need))
-
-
-def depletion(ess: np.ndarray) -> np.ndarray:
-    """Σ 1/ESS up to each step (core.mass.collapse's D; an ESS is at least 1)."""
-    return np.cumsum(1.0 / np.maximum(np.asarray(ess, dtype=float), 1.0))
+    return round_up_125(max(2 * DEPLETION, 1.1 * float(d_last)))
 
 
 def add_ess_plot(gui: viser.GuiApi, span_s: float) -> viser.GuiUplotHandle:
