@@ -137,17 +137,13 @@ def test_the_cloud_subtitle_breaks_between_clauses() -> None:
 def test_the_sample_take_off_says_it_does_not_separate_m_and_eta() -> None:
     """Once the run is done, the segment posterior is computed for the note (not only when its
     box is ticked), and the status names the ridge."""
-    app = build_app(args_for(SAMPLES / "sample.csv", particles=10_000))
-    try:
-        with tab(app) as s:
-            s.mass.controls.particles.value = "10000"
-            wait_for(lambda: done(s) and s.mass.runner.posterior is not None, 60)
-            wait_for(lambda: "does not separate" in str(s.mass.controls.status.content), 10)
-            status = str(s.mass.controls.status.content)
-            assert "Note:** the 16-s segment does not separate m and η" in status
-            assert "the dashed ridge" in status
-    finally:
-        app.stop()
+    def noted(s: Session) -> bool:
+        return done(s) and s.mass.runner.posterior is not None \
+            and "does not separate" in str(s.mass.controls.status.content)
+
+    status = _after_run(SAMPLES / "sample.csv", noted, timeout_s=70.0, particles=10_000)[1]
+    assert "Note:** the 16-s segment does not separate m and η" in status
+    assert "the dashed ridge" in status
 
 
 def test_a_climb_first_seen_in_the_air_says_the_posterior_answers(tmp_path: Path) -> None:
