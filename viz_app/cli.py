@@ -58,6 +58,8 @@ def cmd_estimate(argv: Sequence[str]) -> int:
         print("\n".join(lines))
     else:
         if args.scheduler or args.workers:
+            if not args.flight.exists():
+                raise ParameterError(f"--flight {args.flight}: no such folder of parts")
             raise ParameterError("--scheduler and --workers are for a --flight FOLDER of parts")
         flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
         print(flight.report())

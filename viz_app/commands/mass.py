@@ -80,15 +80,23 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    "one with the longest straight climb)")
     g.add_argument("--aircraft", metavar="TYPE", help="ICAO type designator (default: the "
                    "flight's typecode), e.g. B737, A320, C550")
-    g.add_argument("--particles", type=LIMITS["particles"], default=d.particles, metavar="N")
+    g.add_argument("--particles", type=LIMITS["particles"], default=d.particles, metavar="N",
+                   help="particle count (default %(default)s, the paper's size; the run's "
+                   "cost grows with it, and the summary says when it is too few)")
     g.add_argument("--noise-model", default=d.noise_model, choices=NOISE_CHOICES,
                    help="auto: from NACp/NACv; evidence: run n1-n4 and keep the one of "
                    "highest log evidence")
-    g.add_argument("--resampling", default=d.resampling, choices=tuple(RESAMPLERS))
-    g.add_argument("--seed", type=LIMITS["seed"], default=d.seed, metavar="S")
+    g.add_argument("--resampling", default=d.resampling, choices=tuple(RESAMPLERS),
+                   help="resampling scheme (default %(default)s, the paper's)")
+    g.add_argument("--seed", type=LIMITS["seed"], default=d.seed, metavar="S",
+                   help="random seed of the particle filter (default %(default)s)")
     g.add_argument("--kernel", default=d.kernel, choices=KERNELS,
                    help="kernel on m and η: liu-west (default; shrinks toward the mean so "
                    "the reported σ is honest) or paper (eq. 40 random walk)")
+    g.add_argument("--kernel-sigma", type=LIMITS["kernel_sigma"], metavar="KG",
+                   help="σ of the paper kernel's random walk on the mass, kg (default: the "
+                   "paper's 0.004 of MTOW - OEW); it also sets the floor of the Liu-West "
+                   "kernel's spread")
     g.add_argument("--segment", metavar="T0,T1", help=f"climb segment: {SEGMENT_FORMS} "
                    "(e.g. +60,+180); default: the automatic one")
     g.add_argument("--segment-choice", default=d.segment_choice, choices=SEGMENT_CHOICES,
@@ -105,7 +113,7 @@ def add_estimate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="also give the segment posterior of (m, η) without the kernel "
                         "(core.mass.segment_posterior; under 1 s); with --segment-choice "
                         "whole, the whole climb's posterior of the take-off mass "
-                        "(core.mass.climb_posterior; about 1.5 s a piece)")
+                        "(core.mass.climb_posterior; about 0.4 s a piece)")
     g.add_argument("--answer", default=d.answer, choices=ANSWERS,
                    help="which estimate answers: auto (default: the particle filter on the "
                    "take-off segment, the segment posterior on any other, or the whole "
@@ -134,6 +142,7 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
              else LIMITS["piece_thrust_error"].check(given, "--piece-thrust-error"))
     settings = MassSettings(noise_model=args.noise_model, particles=args.particles,
                             resampling=args.resampling, seed=args.seed, kernel=args.kernel,
+                            sigma_kernel_mass_kg=getattr(args, "kernel_sigma", None),
                             thrust_error=args.thrust_error, segment_choice=args.segment_choice,
                             answer=getattr(args, "answer", "auto"))
     segment = parse_segment(args.segment)
@@ -183,6 +192,8 @@ def run_estimate(args: argparse.Namespace, flight: Flight,
         if climb is not None and climb.answers:
             est = answered_by_climb(est, climb)
     out, lines = est.to_json(), est.summary_lines() + failed
+    out.update(kernel=settings.kernel, kernel_sigma_mass_kg=run.params.kernel_m,
+               resampling=settings.resampling)
     try:  # a check on the answer: when it cannot be made, the answer stands without it
         sep = (separation_of(post, obs[-1].t - obs[0].t) if post is not None
                else segment_separation(obs, params))

@@ -17,16 +17,23 @@ from core.wind import truth_path
 
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``viz-app simulate``."""
-    parser.add_argument("--aircraft", default="B737", metavar="TYPE")
-    parser.add_argument("--mass", type=LIMITS["mass"], default=60000.0, metavar="KG")
-    parser.add_argument("--eta", type=LIMITS["eta"], default=0.96, metavar="ETA")
-    parser.add_argument("--noise", default="n2", choices=tuple(NOISE_MODELS))
-    parser.add_argument("--seed", type=LIMITS["seed"], default=0, metavar="S")
+    parser.add_argument("--aircraft", default="B737", metavar="TYPE",
+                        help="ICAO type designator openap knows (default %(default)s)")
+    parser.add_argument("--mass", type=LIMITS["mass"], default=60000.0, metavar="KG",
+                        help="the true mass, kg (default %(default)g)")
+    parser.add_argument("--eta", type=LIMITS["eta"], default=0.96, metavar="ETA",
+                        help="the true thrust setting η (default %(default)g)")
+    parser.add_argument("--noise", default="n2", choices=tuple(NOISE_MODELS),
+                        help="ADS-B noise model of eq. 28 (default %(default)s)")
+    parser.add_argument("--seed", type=LIMITS["seed"], default=0, metavar="S",
+                        help="random seed of the noise (default %(default)s)")
     parser.add_argument("--duration", type=LIMITS["duration"], default=120, metavar="S",
-                        help="seconds of climb")
+                        help="seconds of climb (default %(default)s)")
     parser.add_argument("--scenario", default="climb",
                         help="climb (default) or tma (a terminal-area hour)")
-    parser.add_argument("--out", required=True, metavar="F.csv")
+    parser.add_argument("--out", required=True, metavar="F.csv",
+                        help="the CSV to write (with its truth columns mass and "
+                        "thrust_setting)")
 
 
 def simulate_one_climb(args: argparse.Namespace) -> int:

@@ -57,9 +57,9 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
                    help="R_alt, (m/s)² of a report on the own track, eq. 10 (default "
                         + _by_kind("r_alt") + ")")
     g.add_argument("--bin-ft", type=LIMITS["bin_ft"], default=d.bin_ft,
-                   help="altitude bin width (ft)")
+                   help="altitude bin width, ft (default %(default)g)")
     g.add_argument("--top-ft", type=LIMITS["top_ft"], default=d.top_ft,
-                   help="top of the profile (ft)")
+                   help="top of the profile, ft (default %(default)g)")
     g.add_argument("--max-distance-nm", type=LIMITS["max_distance_nm"], default=d.max_distance_nm,
                    help="reports farther from the own track are not used (default %(default)s)")
     g.add_argument("--variant", choices=VARIANTS, default=d.variant,
@@ -78,8 +78,10 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
     g.add_argument("--tune-wind", action="store_true",
                    help="choose R_alt, Q and α from the data (--tune-objective; the "
                         "likelihood also fits the direction scale and a per-aircraft bias)"
-                        + ("; kept only when it predicts the reports of aircraft held out of "
-                           "the fit better than the given settings" if own_track
+                        + ("; applied only when, each fifth of the aircraft left out of the "
+                           "profile in turn, it predicts their reports better than the given "
+                           "settings (viz-app score --tune-wind tests it on aircraft outside "
+                           "the fit)" if own_track
                            else "; in each split, of its training aircraft"))
     g.add_argument("--tune-objective", choices=("auto", *OBJECTIVES), default="auto",
                    help="what --tune-wind fits to: the innovation likelihood, the "
@@ -88,7 +90,8 @@ def add_wind_arguments(parser: argparse.ArgumentParser, own_track: bool = True) 
     if own_track:
         g.add_argument("--profile-every", type=LIMITS["profile_every"], default=60.0,
                        metavar="SECONDS",
-                       help="JSON: one profile row every SECONDS from the first observation")
+                       help="JSON: one profile row every SECONDS from the first observation "
+                       "(default %(default)g)")
 
 
 def given_noise(args: argparse.Namespace) -> frozenset[str]:

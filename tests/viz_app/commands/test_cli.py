@@ -129,6 +129,12 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys, monkeypatch):
     (["estimate", "--flight", str(SCHIPHOL), "--nominal", "nan,1000,270"], "--nominal"),
     (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "the port must be 1 to 65,535"),
     (["--flight", "no/such/file.csv"], "file not found"),
+    (["estimate", "--flight", "no/such/day/", "--scheduler", "tcp://127.0.0.1:8786"],
+     "--flight no/such/day: no such folder of parts"),
+    (["estimate", "--flight", str(SAMPLES / "sample.csv"), "--workers", "2"],
+     "--scheduler and --workers are for a --flight FOLDER of parts"),
+    (["estimate", "--flight", str(SAMPLES / "sample.csv"), "--kernel-sigma", "-5"],
+     "--kernel-sigma: -5: out of range"),
 ])
 def test_bad_input_exit_2_one_line_no_traceback(args, needle):
     res = _run(*args)
@@ -136,6 +142,37 @@ def test_bad_input_exit_2_one_line_no_traceback(args, needle):
     err = res.stderr.strip()
     assert "Traceback" not in res.stderr
     assert len(err.splitlines()) == 1 and err.startswith("viz-app: error:") and needle in err
+
+
+def test_every_option_of_every_command_says_what_it_does(monkeypatch) -> None:
+    """Each option of ``viz-app`` and its subcommands has a help text (``--help`` and the
+    generated CLI reference show it)."""
+    from viz_app import cli
+
+    parsers: list = []
+
+    def grab(self, args=None, namespace=None):
+        parsers.append(self)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(cli._Parser, "parse_args", grab)
+    for name in ["", *cli.COMMANDS]:
+        with pytest.raises(SystemExit):
+            main([name] if name else [])
+    assert len(parsers) == 1 + len(cli.COMMANDS)
+    silent = [f"{p.prog} {'/'.join(a.option_strings)}" for p in parsers for a in p._actions
+              if a.option_strings and not (a.help or "").strip()]
+    assert not silent, f"options without a help text: {silent}"
+
+
+def test_the_kernel_sigma_reaches_the_filter(tmp_path) -> None:
+    """``--kernel-sigma`` sets the paper kernel's σ on the mass (core.limits lists it)."""
+    out = tmp_path / "out.json"
+    res = _run("estimate", "--flight", str(SAMPLES / "sample.csv"), "--particles", "2000",
+               "--kernel", "paper", "--kernel-sigma", "250", "--json", str(out))
+    assert res.returncode == 0, res.stderr
+    mass = json.loads(out.read_text())["mass"]
+    assert (mass["kernel"], mass["kernel_sigma_mass_kg"]) == ("paper", 250)
 
 
 def test_a_reader_that_stops_reading_gets_no_traceback() -> None:
@@ -336,3 +373,4 @@ def test_estimate_warns_when_the_model_does_not_fit_the_data(tmp_path, capsys):
                  "--json", str(out)]) == 0
     assert "WARNING" not in capsys.readouterr().out
     assert json.loads(out.read_text())["mass"]["misfit"]["misfit"] is False
+
