@@ -176,6 +176,11 @@ class TuneResult:
     def lines(self) -> list[str]:
         check = [f"  {self.check.line()}"] if self.check is not None else []
         if not self.ok:
+            if self.check is not None:  # fitted, then not applied: what the fit said
+                values = self.check.fitted
+                check.insert(0, "  the fit, not applied: " + ", ".join(
+                    f"{name} {values[name]:.4g} {UNITS[name]}" for name in self.fitted
+                    if name in values))
             return [f"wind tuning: {self.message}", *check]
         chosen = ", ".join(f"{name} {getattr(self.settings, name):.4g} {UNITS[name]}"
                            for name in self.fitted)

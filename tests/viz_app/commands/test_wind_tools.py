@@ -36,6 +36,9 @@ def test_tune_wind_finds_the_sample_noise_and_keeps_it_only_if_it_predicts_bette
     text = capsys.readouterr().out
     assert "vector RMS on aircraft left out of the profile" in text
     assert ("keeping the given settings" in text) is not better
+    r_alt = f"r_alt {check['fitted']['r_alt']:.4g}"  # the fitted values, kept or not
+    assert (f"the fit, not applied: {r_alt}" in text) is not better
+    assert r_alt in text
 
 
 def test_tune_wind_with_too_few_reports_keeps_the_defaults(tmp_path, capsys):
