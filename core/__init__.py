@@ -6,7 +6,8 @@ The public API (what the app and a user's script import; the rest is internal):
 
 - ``core``: :func:`load_flight` and :class:`Flight`, a file in parts on Dask
   (:func:`is_parts`, :func:`list_parts`, :func:`read_parts`), the user-facing errors, the
-  progress bar,
+  progress bar, the watch on numba's compiles that says why a first run is long
+  (:func:`watching_compiles`, :func:`listen_for_compiles`, :data:`FIRST_RUN`),
   the limits of every option (:data:`LIMITS`, :func:`check_bins`, :func:`check_particles`)
   and of input files (:func:`file_cap`),
   safe output files (:func:`open_output`, :func:`write_output`), small input files read
@@ -28,6 +29,7 @@ import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from core.compile_notice import FIRST_RUN, CompileWatch, listen_for_compiles, watching_compiles
     from core.errors import FlightDataError, ParameterError
     from core.flight import Flight, load_flight
     from core.flight_parts import is_parts, list_parts
@@ -52,17 +54,20 @@ _WHERE = {
     "file_cap": "core.limits",
     "open_output": "core.output_file", "write_output": "core.output_file",
     "ProgressBar": "core.progress",
+    "CompileWatch": "core.compile_notice", "FIRST_RUN": "core.compile_notice",
+    "watching_compiles": "core.compile_notice", "listen_for_compiles": "core.compile_notice",
     "NotReadable": "core.regular_file", "read_regular": "core.regular_file",
     "simulate_tma": "core.scenario_tma", "write_tma": "core.scenario_tma",
     "TARGET_ICAO24": "core.scenario_tma", "TARGET_CALLSIGN": "core.scenario_tma",
     "limit_blas_threads": "core.threads",
 }
 
-__all__ = ["LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "Flight", "FlightDataError",
-           "NotReadable", "ParameterError", "ProgressBar", "check_bins", "check_particles",
-           "declination_deg", "file_cap", "from_enu", "is_parts", "limit_blas_threads",
-           "list_parts", "load_flight", "open_output", "read_parts", "read_regular", "simulate_tma",
-           "to_enu", "write_output", "write_tma"]
+__all__ = ["FIRST_RUN", "LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "CompileWatch", "Flight",
+           "FlightDataError", "NotReadable", "ParameterError", "ProgressBar", "check_bins",
+           "check_particles", "declination_deg", "file_cap", "from_enu", "is_parts",
+           "limit_blas_threads", "list_parts", "listen_for_compiles", "load_flight",
+           "open_output", "read_parts", "read_regular", "simulate_tma", "to_enu",
+           "watching_compiles", "write_output", "write_tma"]
 
 
 def __getattr__(name: str) -> object:

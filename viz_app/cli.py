@@ -10,7 +10,8 @@ import argparse
 import json
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NoReturn
 
@@ -26,6 +27,21 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise ParameterError(f"{message} (see {self.prog} --help)")
+
+
+@contextmanager
+def saying_compiles() -> Iterator[None]:
+    """On stderr, why the first run after an install is long: numba compiles the filters
+    (core.compile_notice), which shows no progress of its own."""
+    from core import FIRST_RUN, watching_compiles
+
+    def first() -> None:
+        print(f"viz-app: {FIRST_RUN} …", file=sys.stderr, flush=True)
+
+    with watching_compiles(first) as watch:
+        yield
+    if watch.compiles:
+        print(f"viz-app: compiled in {watch.seconds:.0f} s", file=sys.stderr, flush=True)
 
 
 def _estimate_parser() -> argparse.ArgumentParser:
@@ -63,10 +79,11 @@ def cmd_estimate(argv: Sequence[str]) -> int:
             raise ParameterError("--scheduler and --workers are for a --flight FOLDER of parts")
         flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
         print(flight.report())
-        wind, lines = run_wind(args, flight)
-        print("\n".join(lines))
-        mass, mass_lines = run_estimate(args, flight, wind)
-        print("\n".join(mass_lines))
+        with saying_compiles():
+            wind, lines = run_wind(args, flight)
+            print("\n".join(lines))
+            mass, mass_lines = run_estimate(args, flight, wind)
+            print("\n".join(mass_lines))
     if args.json:
         out: dict[str, object] = {}
         if wind is not None:
@@ -103,7 +120,8 @@ def cmd_score(argv: Sequence[str]) -> int:
     add_score_arguments(p)
     args = p.parse_args(argv)
     flight = load_flight(args.flight)
-    result = run_score(args, flight)
+    with saying_compiles():
+        result = run_score(args, flight)
     print(result.table())
     if args.json:
         _write_json(args.json, {"wind_score": result.to_json()})

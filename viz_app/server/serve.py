@@ -24,6 +24,7 @@ from core import LIMITS, ParameterError, ProgressBar, check_particles, load_flig
 from viz_app.scene.terminal import aim_camera
 from viz_app.server.checked_gui import check_inputs
 from viz_app.server.classroom import Classroom
+from viz_app.server.compile_toast import CompileToast
 from viz_app.server.file_choice import FileChoice
 from viz_app.server.links import (
     LEAD,
@@ -140,6 +141,7 @@ class App:
         self.server.gui.main_panel.dock_right()
         self.server.gui.main_panel.set_width(PANEL_PX)
         self._set_camera()
+        self.compile_toast = CompileToast(self.server)  # the first run after an install
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
 
@@ -204,6 +206,7 @@ class App:
         """A new tab: on the file, time, tab and settings of its link (its handshake's path),
         leading the class when its cookie holds the token."""
         self._check_inputs(client.gui)  # before the tab has any control
+        self.compile_toast.joined(client)
         request = self.handshakes.pop(client.client_id)
         query = view_query(request.path) if request is not None else None
         start, errors = decode(query) if query else (ViewState(), [])
@@ -291,6 +294,7 @@ class App:
         return new
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
+        self.compile_toast.left(client)
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
             self.choices.pop(client.client_id, None)
@@ -311,6 +315,7 @@ class App:
             for s in self.sessions.values():
                 s.close()
             self.sessions.clear()
+        self.compile_toast.close()
         self.server.stop()
         self.library.close()
 

@@ -374,3 +374,23 @@ def test_estimate_warns_when_the_model_does_not_fit_the_data(tmp_path, capsys):
     assert "WARNING" not in capsys.readouterr().out
     assert json.loads(out.read_text())["mass"]["misfit"]["misfit"] is False
 
+
+def test_the_command_says_why_its_first_run_is_long(capsys) -> None:
+    """A compile during the command's work is named on stderr, with its time; a run that
+    compiles nothing says nothing of it."""
+    import numba
+
+    from viz_app.cli import saying_compiles
+
+    @numba.njit
+    def twice(x):
+        return 2 * x
+
+    with saying_compiles():
+        assert twice(2) == 4
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("viz-app: compiling the filters for this machine")
+    assert err[1].startswith("viz-app: compiled in ") and len(err) == 2
+    with saying_compiles():
+        assert twice(3) == 6
+    assert capsys.readouterr().err == ""
