@@ -33,6 +33,11 @@ def slug(heading: str) -> str:
     return re.sub(r"[-\s]+", "-", re.sub(r"[^\w\s-]", "", text).strip().lower())
 
 
+def github_slug(heading: str) -> str:
+    """A heading's anchor as GitHub writes it: no collapsing of what a removed sign leaves."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
 def anchors(page: Path) -> set[str]:
     text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)
     return {slug(m) for m in re.findall(r"^#+ (.+)$", text, flags=re.M)}
@@ -89,3 +94,41 @@ def test_the_hook_fills_in_every_commands_help():
     filled = generated.on_page_markdown(page)
     for name in ["", *COMMANDS]:
         assert f"usage: viz-app {name}".rstrip() + " [-h]" in filled
+
+
+PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
+REPO_PATH = re.compile(r"`((?:core|viz_app|tests|scripts|benchmarks|reproduce|docs|sample_flights|"
+                       r"assets|requirements|\.ci)/[^`\s:*{}<>]*)`")
+
+
+def test_every_path_the_pages_name_exists():
+    """A file or folder of the repository named in backticks (`core/…`, `tests/…`) exists."""
+    missing = [f"{page.relative_to(ROOT)}: {m.group(1)}" for page in PAGES
+               for m in REPO_PATH.finditer(page.read_text(encoding="utf-8"))
+               if not (ROOT / m.group(1).rstrip("/")).exists()]
+    assert not missing, f"named but not in the repository: {missing}"
+
+
+def test_every_link_to_a_heading_works_on_the_site_and_on_github():
+    """Each ``page.md#anchor`` link (README and docs) names a heading whose anchor MkDocs and
+    GitHub write alike, so the link works on both."""
+    broken = []
+    for page in PAGES:
+        text = re.sub(r"\s*\n\s*", " ", page.read_text(encoding="utf-8"))  # links over lines
+        for target in LINK.findall(text):
+            path, _, anchor = target.partition("#")
+            if "://" in target or not anchor:
+                continue
+            file = (page.parent / path).resolve() if path else page
+            if not file.is_file():
+                broken.append(f"{page.relative_to(ROOT)}: {target} (no such file)")
+                continue
+            body = re.sub(r"```.*?```", "", file.read_text(encoding="utf-8"), flags=re.S)
+            headings = [h for h in re.findall(r"^#+ (.+)$", body, flags=re.M)
+                        if slug(h) == anchor]
+            if not headings:
+                broken.append(f"{page.relative_to(ROOT)}: {target} (no such heading)")
+            elif github_slug(headings[0]) != anchor:
+                broken.append(f"{page.relative_to(ROOT)}: {target} (GitHub writes "
+                              f"#{github_slug(headings[0])})")
+    assert not broken, broken

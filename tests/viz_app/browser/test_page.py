@@ -21,7 +21,7 @@ from tests.viz_app.browser.chromium import (
     wait_until,
 )
 from tests.viz_app.conftest import args_for
-from viz_app.server.serve import build_app
+from viz_app.server.serve import PANEL_PX, build_app
 
 pytestmark = pytest.mark.browser
 
@@ -91,7 +91,7 @@ def test_app_in_chromium(browser_ok: None, tmp_path: Path) -> None:
 # The A/B picture of docs/guide/app.md: VIZ_APP_COMPARE_SHOT=docs/compare.png (and the consistency
 # panels)
 COMPARE_ENV = "VIZ_APP_COMPARE_SHOT"
-PANEL = {"x": 1190, "y": 0, "width": 410, "height": 1000}  # the control panel of a 1600 px page
+PANEL = {"x": 1600 - PANEL_PX, "y": 0, "width": PANEL_PX, "height": 1000}  # of a 1600 px page
 
 
 def _show(page, text: str):

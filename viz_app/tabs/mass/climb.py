@@ -78,7 +78,7 @@ class ClimbPanel:
         self.show_climb = gui.add_checkbox(
             "Whole climb: every piece's ridge", False,
             hint="Each 120-s piece of the climb has its own m–η ridge; where they cross is the "
-                 "mass the whole climb says (about 3 s a piece to compute)")
+                 "mass the whole climb says (about 0.4 s a piece to compute)")
         # while nothing is computed: a line of text, not an empty plot with placeholder axes
         self.note = gui.add_markdown("", visible=False)
         self.plot = gui.add_plotly(ridges_figure(None), aspect=1.1, visible=False,

@@ -133,8 +133,8 @@ class MassPanel:
             "Segment posterior (no kernel)", False,
             hint="Where the whole segment and the prior put (m, η) with m and η held fixed, "
                  "without the kernel that lets the cloud forget the segment's start: the "
-                 "segment's ridge, its ±2σ (thick) and the mean, in magenta (about 3 s "
-                 "to compute)")
+                 "segment's ridge, its ±2σ (thick) and the mean, in magenta (under half "
+                 "a second to compute)")
         self.posterior: SegmentPosterior | None = None  # drawn while show_posterior is ticked
         self.posterior_note = ""  # shown in the cloud's subtitle while ticked
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
