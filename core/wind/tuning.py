@@ -176,15 +176,22 @@ class TuneResult:
     def lines(self) -> list[str]:
         check = [f"  {self.check.line()}"] if self.check is not None else []
         if not self.ok:
-            if self.check is not None:  # fitted, then not applied: what the fit said
-                values = self.check.fitted
-                check.insert(0, "  the fit, not applied: " + ", ".join(
-                    f"{name} {values[name]:.4g} {UNITS[name]}" for name in self.fitted
-                    if name in values))
+            unapplied = self.unapplied_values()
+            if unapplied:
+                check.insert(0, f"  the fit, not applied: {unapplied}")
             return [f"wind tuning: {self.message}", *check]
         chosen = ", ".join(f"{name} {getattr(self.settings, name):.4g} {UNITS[name]}"
                            for name in self.fitted)
         return [f"wind tuning ({self.objective}): {chosen}", f"  {self.what()}", *check]
+
+    def unapplied_values(self) -> str:
+        """The values of a fit made and then not applied (its check found it worse), as
+        ``r_alt 3.665 (m/s)², …``; "" when it was applied or never made."""
+        if self.ok or self.check is None:
+            return ""
+        values = self.check.fitted
+        return ", ".join(f"{name} {values[name]:.4g} {UNITS[name]}" for name in self.fitted
+                         if name in values)
 
     def to_json(self) -> dict[str, object]:
         return {

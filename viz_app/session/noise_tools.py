@@ -279,7 +279,9 @@ class NoiseDebugging:
             if not result.ok:
                 if panel is not None and live():
                     check = f" {result.check.line()}." if result.check is not None else ""
-                    panel.tuning(None, f"**Not tuned:** {result.message}.{check}")
+                    unapplied = result.unapplied_values()
+                    fit = f" The fit, not applied: {unapplied}." if unapplied else ""
+                    panel.tuning(None, f"**Not tuned:** {result.message}.{fit}{check}")
                 return
             data = TuneData.from_flight(self.flight, result.settings, self.own,
                                         self.observations, self.d_nm)

@@ -159,6 +159,34 @@ def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
         app.stop()
 
 
+@pytest.mark.slow
+def test_a_fit_that_predicts_worse_is_shown_and_not_applied() -> None:
+    """sample.csv: the likelihood's fit predicts the aircraft left out of the profile worse
+    than the defaults for its reported winds (2.70 against 2.39 m/s): the sliders stay, the
+    tab says why and what the fit was."""
+    from tests.conftest import SAMPLES
+
+    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            start = s.wind.settings
+            nt = s.noise_tools
+            click(nt.wind_panel.tune)
+            wait_for(lambda: not nt.tune_thread.is_alive(), timeout=180)
+            result = nt.tune_result
+            assert result is not None and result.check is not None
+            assert not result.ok and result.check.tuned > result.check.given
+            assert s.wind.settings == start and s.wind.controls.r_alt.value == start.r_alt
+            status = nt.wind_panel.tune_status.content
+            assert status.startswith("**Not tuned:** the fit predicts aircraft left out")
+            fitted = result.check.fitted["r_alt"]
+            assert fitted != start.r_alt
+            assert f"The fit, not applied: r_alt {fitted:.4g} (m/s)²" in status
+            assert "left out of the profile" in status and "\n" not in status
+    finally:
+        app.stop()
+
+
 def test_too_few_reports_to_tune_keep_the_settings(tmp_path: Path) -> None:
     app = build_app(args_for(_schiphol_head(tmp_path, 20.0)))
     try:
