@@ -101,7 +101,7 @@ LIMITS: dict[str, Limit] = _limits(
     # particle filter
     Limit("--particles", 2, 10_000_000, "-", "the particle count", integer=True),
     Limit("--seed", 0, 2**32 - 1, "-", "the seed", integer=True),
-    Limit("--kernel-sigma", 0.0, 1000.0, "kg", "the kernel σ on the mass"),
+    Limit("--kernel-sigma", 0.0, 1000.0, "kg", "the kernel σ on the mass", lo_open=True),
     Limit("--thrust-error", 0.0, 0.5, "-", "σ_T, the thrust model's relative error"),
     Limit("--piece-thrust-error", 0.0, 0.5, "-", "the thrust error of each climb piece"),
     Limit("--segment", 0.0, 4102444800.0, "s", "a segment time (unix s or s since the "

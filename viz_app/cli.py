@@ -63,10 +63,13 @@ def _estimate_parser() -> argparse.ArgumentParser:
 
 def cmd_estimate(argv: Sequence[str]) -> int:
     from core import ProgressBar, is_parts, load_flight
+    from core.mass import check_aircraft_type
     from viz_app.commands.mass import run_estimate
     from viz_app.commands.wind import run_wind
 
     args = _estimate_parser().parse_args(argv)
+    if args.aircraft is not None:  # before any file is read or filter compiled
+        check_aircraft_type(args.aircraft)
     if is_parts(args.flight):
         from viz_app.commands.parts import run_parts
 

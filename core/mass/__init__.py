@@ -76,7 +76,13 @@ from core.mass.liftoff import LiftOff, liftoff_evidence
 from core.mass.misfit import MISFIT_INSIDE, Misfit, misfit_of
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
 from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
-from core.mass.performance import Performance, known_types, performance, usable_types
+from core.mass.performance import (
+    Performance,
+    check_aircraft_type,
+    known_types,
+    performance,
+    usable_types,
+)
 from core.mass.segment import (
     NO_CLIMB,
     ClimbSegment,
@@ -167,6 +173,7 @@ __all__ = [
     "answered_by_climb",
     "answered_by_posterior",
     "answerer",
+    "check_aircraft_type",
     "choose_by_evidence",
     "climb_may_answer",
     "climb_pieces",

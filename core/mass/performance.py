@@ -289,16 +289,22 @@ def known_types() -> list[str]:
     return list(_known_types())
 
 
+def check_aircraft_type(typecode: str) -> str:
+    """``typecode`` upper case when openap knows it; else :class:`ParameterError` listing the
+    types it knows (a check that needs no openap import, so a command can make it first)."""
+    code = str(typecode).strip().upper()
+    if code not in known_types():
+        raise ParameterError(f"unknown aircraft type '{typecode}'; known types: "
+                             + ", ".join(usable_types()))
+    return code
+
+
 def performance(typecode: str) -> Performance:
     """Performance of an ICAO type designator in any case (B737 is the 737-700, C550, a320).
 
     Raises :class:`ParameterError` listing openap's types when the type is unknown.
     """
-    code = str(typecode).strip().upper()
-    types = known_types()
-    if code not in types:
-        raise ParameterError(f"unknown aircraft type '{typecode}'; known types: "
-                             + ", ".join(usable_types()))
+    code = check_aircraft_type(typecode)
     try:
         return _performance(code)
     except (KeyError, TypeError, ValueError, IndexError) as exc:  # openap lacks a table

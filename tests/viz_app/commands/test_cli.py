@@ -129,6 +129,9 @@ def test_estimate_with_the_segment_posterior(tmp_path, capsys, monkeypatch):
     (["estimate", "--flight", str(SCHIPHOL), "--nominal", "nan,1000,270"], "--nominal"),
     (["--flight", str(SAMPLES / "sample.csv"), "--port", "70000"], "the port must be 1 to 65,535"),
     (["--flight", "no/such/file.csv"], "file not found"),
+    # the type is checked first: before the file is read and any filter compiled
+    (["estimate", "--flight", "no/such/file.csv", "--aircraft", "XYZ1"],
+     "unknown aircraft type 'XYZ1'"),
     (["estimate", "--flight", "no/such/day/", "--scheduler", "tcp://127.0.0.1:8786"],
      "--flight no/such/day: no such folder of parts"),
     (["estimate", "--flight", str(SAMPLES / "sample.csv"), "--workers", "2"],
