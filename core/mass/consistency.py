@@ -23,6 +23,9 @@ A believable model has about 95 % of components inside; far fewer means the assu
 (or the cloud) is too narrow, nearly all means it is too wide. Above ``PIT_MAX_PARTICLES`` the
 mixture is taken over every k-th particle (the same stride rule as the display subsample: the
 particles are sorted by ancestor after resampling, so the stride is a stratified subsample).
+With weights carried into the step (no resampling at the last one), a stride could miss all of
+a collapsed cloud's weight; there the subsample is drawn by weight instead (systematic, at the
+midpoints of the cumulative weights: deterministic), each drawn particle weighing the same.
 """
 
 from __future__ import annotations
@@ -88,11 +91,14 @@ def predictive_pit(prior: PointMassState, y: np.ndarray, var: np.ndarray,
     """
     n = len(prior)
     k = max(1, -(-n // max_particles))
-    idx = slice(None, None, k)
-    if w_prev is None:
+    idx: slice | np.ndarray = slice(None, None, k)
+    w = None if w_prev is None else np.asarray(w_prev, dtype=np.float64)
+    if w is not None and k > 1:  # by weight: every step of the cumulative weight is met
+        m = -(-n // k)
+        cum = np.cumsum(w)
+        idx = np.minimum(np.searchsorted(cum, (np.arange(m) + 0.5) * (cum[-1] / m)), n - 1)
         w = None
-    else:
-        w = np.asarray(w_prev, dtype=np.float64)[idx]
+    elif w is not None:
         w = w / w.sum()
     out = np.full(8, np.nan)
     sub = PointMassState(**{f: getattr(prior, f)[idx] for f in STATE_FIELDS})  # views

@@ -100,6 +100,48 @@ def test_pit_is_the_mixture_cdf_at_the_observation(obs) -> None:
     assert s.consistency.observed == 8 and s.consistency.inside == inside
 
 
+def _cloud(n: int, rng: np.random.Generator):
+    """n particles spread around the climb's second observation (float32, as the filter's)."""
+    from core.mass.dynamics import STATE_FIELDS, PointMassState
+
+    return PointMassState(**{f: (rng.normal(0.0, 30.0, n)).astype(np.float32)
+                             for f in STATE_FIELDS})
+
+
+@pytest.mark.parametrize("hot", [3, 99_998])
+def test_the_pit_of_a_collapsed_cloud_with_carried_weights(hot: int) -> None:
+    """All the weight on one particle that the stride subsample of 100,000 (every 7th) skips:
+    the PIT is that particle's own normal CDF, not NaN (the cloud is not lost)."""
+    from core.mass.consistency import PIT_MAX_PARTICLES, predicted_components, predictive_pit
+
+    n = 100_000
+    assert hot % -(-n // PIT_MAX_PARTICLES) != 0  # a particle the stride skips
+    cloud = _cloud(n, np.random.default_rng(11))
+    w = np.zeros(n)
+    w[hot] = 1.0
+    y, var = np.full(8, 5.0), np.full(8, 400.0)
+    h = np.array([np.float64(c[hot]) for c in predicted_components(cloud)])
+    expected = norm.cdf(y, loc=h, scale=np.sqrt(var))
+    assert np.allclose(predictive_pit(cloud, y, var, w), expected, atol=1e-12)
+
+
+def test_the_pit_by_weight_matches_the_whole_mixture() -> None:
+    """Uneven carried weights over 100,000 particles: the subsample's PIT is the weighted
+    mixture CDF of them all, within the Monte-Carlo error the module states (0.004)."""
+    from core.mass.consistency import predicted_components, predictive_pit
+
+    rng = np.random.default_rng(12)
+    n = 100_000
+    cloud = _cloud(n, rng)
+    w = rng.exponential(1.0, n) ** 4
+    w /= w.sum()
+    y, var = np.linspace(-40.0, 40.0, 8), np.full(8, 100.0)
+    whole = np.array([np.dot(w, norm.cdf(y[j], loc=np.asarray(c, dtype=np.float64),
+                                         scale=10.0))
+                      for j, c in enumerate(predicted_components(cloud))])
+    assert np.allclose(predictive_pit(cloud, y, var, w), whole, atol=0.004)
+
+
 def test_missing_components_are_left_out(obs) -> None:
     from dataclasses import replace
 
