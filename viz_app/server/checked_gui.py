@@ -10,9 +10,10 @@ checked handlers in place of viser's, which they call for what they let through:
   :class:`viz_app.server.upload_limits.UploadGate` decides, through the few methods below
   (which upload buttons there are, the parts viser holds, dropping them, holding the
   acknowledgement of a last part, ending the browser's upload notice);
-- values (``GuiUpdateMessage``): one outside the control's range is never stored
-  (:func:`viz_app.server.typed_values.out_of_range`); the box is put back and
-  ``refused_value(client_id, text)`` tells the tab.
+- values (``GuiUpdateMessage``): one outside the control's range, or one no control of the
+  page offers, is never stored (:mod:`viz_app.server.typed_values`); the box is put back and
+  ``refused_value(client_id, text)`` tells the tab. An update of anything but a value is
+  refused too.
 
 This module and the subclass are the app's one seam into viser's transfers: they name viser
 1.1's handlers, its transfer state and three of its message classes (looked up by their wire
@@ -31,7 +32,7 @@ from typing import Any, cast
 import viser
 from viser.infra import ClientId, Message
 
-from viz_app.server.typed_values import out_of_range
+from viz_app.server.typed_values import not_offered, out_of_range
 from viz_app.server.upload_limits import UploadGate
 
 RefusedValue = Callable[[int, str], None]  # (client id, "R_alt = 100.0 is outside 0.25..25.0")
@@ -78,8 +79,16 @@ class CheckedGui(viser.GuiApi):
 
     async def _checked_update(self, client_id: ClientId, message: Any) -> None:
         handle = self._gui_input_handle_from_uuid.get(message.uuid)
+        if handle is not None:
+            others = sorted(set(message.updates) - {"value"})
+            if others:  # a browser sends values only: not the control's range or state
+                label = getattr(handle, "label", "control")
+                self._refused_value(client_id, f"{label}: {', '.join(others)} cannot "
+                                               f"be changed from the page")
+                return
         if handle is not None and "value" in message.updates:
-            text = out_of_range(handle, message.updates["value"])
+            value = message.updates["value"]
+            text = not_offered(handle, value) or out_of_range(handle, value)
             if text is not None:  # not stored; the box back to what the control keeps
                 self.to_browser(client_id, dataclasses.replace(
                     message, updates={"value": handle.value}))

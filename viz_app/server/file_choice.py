@@ -157,10 +157,11 @@ class FileChoice:
         self._open(name, None, None)
 
     def _on_own(self, _event: Any) -> None:
-        key = self.own_by_label.get(str(self.own.value))
+        label = str(self.own.value)
+        key = self.own_by_label.get(label)
         if key is None:
             self._put_back()
-            raise ValueError(f"{self.own.value!r} is not among the own tracks")
+            raise ValueError(f"{label!r} is not among the own tracks")
         if key == self.own_key:
             return
         self._open(self.name, key, carry_over)

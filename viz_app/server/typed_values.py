@@ -9,7 +9,10 @@ before viser's own handler (:mod:`viz_app.server.checked_gui`): a number outside
 not a number, NaN included) is never stored, the box is put back to the value the control keeps,
 and the tab gets the one-line reason with the range through its guard's refusal
 (:meth:`viz_app.shared.guard.Guard.refuse`: a line in the log, no traceback), the same wording
-as the tabs' own check (:func:`viz_app.shared.guard.outside`).
+as the tabs' own check (:func:`viz_app.shared.guard.outside`). A value no control of the page
+could send (:func:`not_offered`: a choice a dropdown does not offer, a checkbox's non-boolean)
+and an update of anything but a value (``max``, ``disabled``: a browser never sends those) are
+refused the same way.
 """
 
 from __future__ import annotations
@@ -18,6 +21,22 @@ import math
 from typing import Any
 
 from viz_app.shared.guard import outside
+
+
+def not_offered(handle: Any, value: Any) -> str | None:
+    """Why ``value`` is not one a browser could send ``handle`` (a dropdown's or button
+    group's choice it does not offer, a checkbox's non-boolean, a text box's non-text), or
+    None. A browser sends only these; anything else comes from a client of its own."""
+    current = getattr(handle, "value", None)
+    options = getattr(handle, "options", None)
+    label = getattr(handle, "label", "control")
+    if isinstance(options, tuple) and options and isinstance(current, str):
+        return None if value in options else f"{label} = {value!r} is not one of its choices"
+    if isinstance(current, bool):
+        return None if isinstance(value, bool) else f"{label} = {value!r} is not true or false"
+    if isinstance(current, str):
+        return None if isinstance(value, str) else f"{label} = {value!r} is not text"
+    return None
 
 
 def out_of_range(handle: Any, value: Any) -> str | None:

@@ -302,6 +302,44 @@ def test_a_typed_value_outside_its_range_is_refused_without_a_traceback(
     wait_for(lambda: sa.wind.settings.r_alt == 3.0)
 
 
+def test_a_value_no_control_offers_is_refused_without_a_traceback(
+        app: App, tabs, caplog: pytest.LogCaptureFixture) -> None:
+    """What only a client of its own can send: a choice a dropdown does not offer, a
+    checkbox's non-boolean, an update of a control's range or state. Never stored, one line
+    in the log, the control as it was."""
+    a, sa, _b, _sb = tabs
+    caplog.set_level(logging.INFO)
+    choice = app.choices[next(cid for cid, s in app.sessions.items() if s is sa)]
+    forged = [  # (handle, update, what the notice says)
+        (sa.playback.controls.speed, {"value": "12345"}, "Speed = '12345' is not one of"),
+        (sa.learn.controls.stage, {"value": "nope"}, "Stage = 'nope' is not one of"),
+        (sa.learn.controls.question, {"value": "nope"}, "Question = 'nope' is not one of"),
+        (sa.mass.choice.target, {"value": "ffffff"}, "Target aircraft = 'ffffff' is not one"),
+        (sa.mass.choice.aircraft, {"value": "XXXX"}, "Aircraft type = 'XXXX' is not one of"),
+        (choice.own, {"value": "zzz"}, "Own track = 'zzz' is not one of its choices"),
+        (choice.file, {"value": "../x.csv"}, "Flight file = '../x.csv' is not one of"),
+        (sa.mass.panel.autoscale, {"value": "yes"}, "is not true or false"),
+        (sa.mass.controls.seed, {"max": 1e12}, "Seed: max cannot be changed from the page"),
+        (sa.mass.controls.noise, {"disabled": False, "value": "n1"}, "disabled cannot be"),
+    ]
+    kept = [(h.value, getattr(h, "max", None), h.disabled) for h, _, _ in forged]
+    for h, update, _ in forged:
+        send(a, GuiUpdateMessage(h._impl.uuid, update))
+
+    def shown() -> list[str]:
+        return [m["props"]["body"] for m in a.of("NotificationShowMessage")
+                if m["props"]["title"] == "Not applied"]
+
+    wait_for(lambda: all(any(says in body for body in shown()) for _, _, says in forged),
+             timeout=10)
+    assert [(h.value, getattr(h, "max", None), h.disabled) for h, _, _ in forged] == kept
+    assert not [r for r in caplog.records if r.exc_info or r.levelno >= logging.WARNING
+                or "Traceback" in r.getMessage() or " failed" in r.getMessage()]
+    # a choice the dropdown offers still applies
+    send(a, GuiUpdateMessage(sa.playback.controls.speed._impl.uuid, {"value": "60×"}))
+    wait_for(lambda: sa.playback.speed == 60)
+
+
 def test_one_transfer_at_a_time_per_tab_and_only_to_upload_buttons(app: App, tabs) -> None:
     a, sa, _b, _sb = tabs
     fc = app.choices[sa.client.client_id]
