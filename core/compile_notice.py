@@ -10,12 +10,14 @@ calls ``on_first`` at the first compile and ``on_busy(True/False)`` as each begi
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+log = logging.getLogger(__name__)
 FIRST_RUN = ("compiling the filters for this machine: the first run after an install takes "
              "about half a minute; later runs load them from the cache")
 
@@ -46,9 +48,9 @@ class CompileWatch:
             self.compiles += 1
             first = self.compiles == 1
         if first and self.on_first is not None:
-            self.on_first()
+            _quietly(self.on_first)
         if self.on_busy is not None:
-            self.on_busy(True)
+            _quietly(self.on_busy, True)
 
     def end(self) -> None:
         with self._lock:
@@ -57,7 +59,16 @@ class CompileWatch:
                 return
             self.seconds += time.perf_counter() - self._since
         if self.on_busy is not None:
-            self.on_busy(False)
+            _quietly(self.on_busy, False)
+
+
+def _quietly(call: Callable[..., None], *args: object) -> None:
+    """``call(*args)``; what it raises is logged, not passed on: it runs inside numba's
+    compile, which an error of a notice must not break."""
+    try:
+        call(*args)
+    except Exception:
+        log.exception("a compile notice failed")
 
 
 def listen_for_compiles(watch: CompileWatch) -> Callable[[], None]:

@@ -42,3 +42,15 @@ def test_nothing_is_said_when_nothing_compiles() -> None:
     with watching_compiles(lambda: said.append("compiling")) as watch:
         assert f(3) == 4
     assert watch.compiles == 0 and watch.seconds == 0.0 and said == []
+
+
+def test_a_notice_that_fails_does_not_break_the_compile(caplog) -> None:
+    """The notice runs inside numba's compile: what it raises is logged, the compile goes on."""
+    def broken(*_: object) -> None:
+        raise OSError("stderr is gone")
+
+    f = _fresh()
+    with watching_compiles(broken) as watch:
+        watch.on_busy = broken
+        assert f(4) == 5
+    assert watch.compiles == 1 and "a compile notice failed" in caplog.text
