@@ -101,7 +101,7 @@ def predictive_pit(prior: PointMassState, y: np.ndarray, var: np.ndarray,
     elif w is not None:
         w = w / w.sum()
     out = np.full(8, np.nan)
-    sub = PointMassState(**{f: getattr(prior, f)[idx] for f in STATE_FIELDS})  # views
+    sub = PointMassState(**{f: getattr(prior, f)[idx] for f in STATE_FIELDS})  # views or copies
     for j, h in enumerate(predicted_components(sub)):
         if not np.isfinite(y[j]):
             continue
