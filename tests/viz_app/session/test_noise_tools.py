@@ -4,6 +4,8 @@ The oracle is the core run independently with the same settings."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +23,21 @@ def click(handle) -> None:
     """What a browser click does: the button's callbacks, in this thread."""
     for cb in list(handle._impl.update_cb):
         cb(None)
+
+
+@contextmanager
+def after_tuning(path: Path, timeout: float, **kw) -> Iterator[tuple]:
+    """A tab on ``path`` whose Tune from data has run: (the app, the session, its wind
+    settings before the click)."""
+    app = build_app(args_for(path, **kw))
+    try:
+        with tab(app) as s:
+            start = s.wind.settings
+            click(s.noise_tools.wind_panel.tune)
+            wait_for(lambda: not s.noise_tools.tune_thread.is_alive(), timeout=timeout)
+            yield app, s, start
+    finally:
+        app.stop()
 
 
 @pytest.fixture(scope="module")
@@ -130,33 +147,26 @@ def _schiphol_head(tmp_path: Path, seconds: float) -> Path:
 def test_tune_from_data_moves_the_sliders_to_the_fit(tmp_path: Path) -> None:
     from core.wind import checked_tuning
 
-    app = build_app(args_for(_schiphol_head(tmp_path, 600.0)))
-    try:
-        with tab(app) as s:
-            start = s.wind.settings
-            nt = s.noise_tools
-            click(nt.wind_panel.tune)
-            wait_for(lambda: not nt.tune_thread.is_alive(), timeout=120)
-            oracle = checked_tuning(app.data.flight, start, app.data.own, nt.observations)
-            # these ten minutes of Mode-S winds: the leave-aircraft-out fit predicts the
-            # aircraft left out of the profile better
-            assert oracle.ok and oracle.check is not None and oracle.check.better
-            assert nt.tune_result.settings == oracle.settings
-            assert s.wind.settings.r_alt == oracle.settings.r_alt == s.wind.controls.r_alt.value
-            c = s.wind.controls
-            assert c.alpha.value == oracle.settings.alpha and c.q.value == oracle.settings.q
-            assert c.q.max >= c.q.value and c.alpha.step <= c.alpha.value  # it shows
-            assert s.wind.estimate.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
-            assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
-            assert "left out of the profile" in nt.wind_panel.tune_status.content
-            assert "objective: held-out" in nt.wind_panel.tune_status.content
-            # the NIS plot's x range is the data's minutes (uPlot's own ran to 8e7 after a fit)
-            x_min = nt.wind_panel.nis.data[0]
-            assert nt.wind_panel.nis.scales["x"]["range"] == (0.0, float(x_min[-1])) != (0, 0)
-            assert "fit" in {t.name for t in nt.wind_panel.surface.figure.data}
-            assert not nt.wind_panel.tune.disabled
-    finally:
-        app.stop()
+    with after_tuning(_schiphol_head(tmp_path, 600.0), 120) as (app, s, start):
+        nt = s.noise_tools
+        oracle = checked_tuning(app.data.flight, start, app.data.own, nt.observations)
+        # these ten minutes of Mode-S winds: the leave-aircraft-out fit predicts the
+        # aircraft left out of the profile better
+        assert oracle.ok and oracle.check is not None and oracle.check.better
+        assert nt.tune_result.settings == oracle.settings
+        assert s.wind.settings.r_alt == oracle.settings.r_alt == s.wind.controls.r_alt.value
+        c = s.wind.controls
+        assert c.alpha.value == oracle.settings.alpha and c.q.value == oracle.settings.q
+        assert c.q.max >= c.q.value and c.alpha.step <= c.alpha.value  # it shows
+        assert s.wind.estimate.log_likelihood == pytest.approx(oracle.log_likelihood, rel=1e-9)
+        assert nt.wind_panel.surface.visible and "Tuned:" in nt.wind_panel.tune_status.content
+        assert "left out of the profile" in nt.wind_panel.tune_status.content
+        assert "objective: held-out" in nt.wind_panel.tune_status.content
+        # the NIS plot's x range is the data's minutes (uPlot's own ran to 8e7 after a fit)
+        x_min = nt.wind_panel.nis.data[0]
+        assert nt.wind_panel.nis.scales["x"]["range"] == (0.0, float(x_min[-1])) != (0, 0)
+        assert "fit" in {t.name for t in nt.wind_panel.surface.figure.data}
+        assert not nt.wind_panel.tune.disabled
 
 
 @pytest.mark.slow
@@ -166,36 +176,22 @@ def test_a_fit_that_predicts_worse_is_shown_and_not_applied() -> None:
     tab says why and what the fit was."""
     from tests.conftest import SAMPLES
 
-    app = build_app(args_for(SAMPLES / "sample.csv", particles=1000))
-    try:
-        with tab(app) as s:
-            start = s.wind.settings
-            nt = s.noise_tools
-            click(nt.wind_panel.tune)
-            wait_for(lambda: not nt.tune_thread.is_alive(), timeout=180)
-            result = nt.tune_result
-            assert result is not None and result.check is not None
-            assert not result.ok and result.check.tuned > result.check.given
-            assert s.wind.settings == start and s.wind.controls.r_alt.value == start.r_alt
-            status = nt.wind_panel.tune_status.content
-            assert status.startswith("**Not tuned:** the fit predicts aircraft left out")
-            fitted = result.check.fitted["r_alt"]
-            assert fitted != start.r_alt
-            assert f"The fit, not applied: r_alt {fitted:.4g} (m/s)²" in status
-            assert "left out of the profile" in status and "\n" not in status
-    finally:
-        app.stop()
+    with after_tuning(SAMPLES / "sample.csv", 180, particles=1000) as (_, s, start):
+        nt = s.noise_tools
+        result = nt.tune_result
+        assert result is not None and result.check is not None
+        assert not result.ok and result.check.tuned > result.check.given
+        assert s.wind.settings == start and s.wind.controls.r_alt.value == start.r_alt
+        status = nt.wind_panel.tune_status.content
+        assert status.startswith("**Not tuned:** the fit predicts aircraft left out")
+        fitted = result.check.fitted["r_alt"]
+        assert fitted != start.r_alt
+        assert f"The fit, not applied: r_alt {fitted:.4g} (m/s)²" in status
+        assert "left out of the profile" in status and "\n" not in status
 
 
 def test_too_few_reports_to_tune_keep_the_settings(tmp_path: Path) -> None:
-    app = build_app(args_for(_schiphol_head(tmp_path, 20.0)))
-    try:
-        with tab(app) as s:
-            start = s.wind.settings
-            click(s.noise_tools.wind_panel.tune)
-            wait_for(lambda: not s.noise_tools.tune_thread.is_alive(), timeout=60)
-            status = s.noise_tools.wind_panel.tune_status.content
-            assert status.startswith("**Not tuned:** too few reports") and "\n" not in status
-            assert s.wind.settings == start
-    finally:
-        app.stop()
+    with after_tuning(_schiphol_head(tmp_path, 20.0), 60) as (_, s, start):
+        status = s.noise_tools.wind_panel.tune_status.content
+        assert status.startswith("**Not tuned:** too few reports") and "\n" not in status
+        assert s.wind.settings == start
