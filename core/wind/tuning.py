@@ -180,18 +180,20 @@ class TuneResult:
             if unapplied:
                 check.insert(0, f"  the fit, not applied: {unapplied}")
             return [f"wind tuning: {self.message}", *check]
-        chosen = ", ".join(f"{name} {getattr(self.settings, name):.4g} {UNITS[name]}"
-                           for name in self.fitted)
+        chosen = self._values({name: getattr(self.settings, name) for name in self.fitted})
         return [f"wind tuning ({self.objective}): {chosen}", f"  {self.what()}", *check]
+
+    def _values(self, values: dict[str, float]) -> str:
+        """``r_alt 3.665 (m/s)², …`` of the fitted settings among ``values``."""
+        return ", ".join(f"{name} {values[name]:.4g} {UNITS[name]}" for name in self.fitted
+                         if name in values)
 
     def unapplied_values(self) -> str:
         """The values of a fit made and then not applied (its check found it worse), as
         ``r_alt 3.665 (m/s)², …``; "" when it was applied or never made."""
         if self.ok or self.check is None:
             return ""
-        values = self.check.fitted
-        return ", ".join(f"{name} {values[name]:.4g} {UNITS[name]}" for name in self.fitted
-                         if name in values)
+        return self._values(self.check.fitted)
 
     def to_json(self) -> dict[str, object]:
         return {
