@@ -38,9 +38,14 @@ def github_slug(heading: str) -> str:
     return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
 
 
-def anchors(page: Path) -> set[str]:
+def headings(page: Path) -> list[str]:
+    """The page's headings, outside its code blocks."""
     text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)
-    return {slug(m) for m in re.findall(r"^#+ (.+)$", text, flags=re.M)}
+    return re.findall(r"^#+ (.+)$", text, flags=re.M)
+
+
+def anchors(page: Path) -> set[str]:
+    return {slug(h) for h in headings(page)}
 
 
 def hook():
@@ -123,12 +128,10 @@ def test_every_link_to_a_heading_works_on_the_site_and_on_github():
             if not file.is_file():
                 broken.append(f"{page.relative_to(ROOT)}: {target} (no such file)")
                 continue
-            body = re.sub(r"```.*?```", "", file.read_text(encoding="utf-8"), flags=re.S)
-            headings = [h for h in re.findall(r"^#+ (.+)$", body, flags=re.M)
-                        if slug(h) == anchor]
-            if not headings:
+            named = [h for h in headings(file) if slug(h) == anchor]
+            if not named:
                 broken.append(f"{page.relative_to(ROOT)}: {target} (no such heading)")
-            elif github_slug(headings[0]) != anchor:
+            elif github_slug(named[0]) != anchor:
                 broken.append(f"{page.relative_to(ROOT)}: {target} (GitHub writes "
-                              f"#{github_slug(headings[0])})")
+                              f"#{github_slug(named[0])})")
     assert not broken, broken
