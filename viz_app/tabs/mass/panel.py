@@ -139,7 +139,7 @@ class MassPanel:
         self.posterior_note = ""  # shown in the cloud's subtitle while ticked
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
-        self.d_top = 2 * DEPLETION  # the ESS plot's right axis: Σ 1/ESS up to this
+        self.d_top = depletion_top(0.0)  # the ESS plot's right axis: Σ 1/ESS up to this
         self.ess_plot = add_ess_plot(gui, self.span_s)
         self.scene_cloud: viser.PointCloudHandle | None = None
 

@@ -37,9 +37,11 @@ def segment_scale(span_s: float) -> dict[str, uplot.Scale]:
     return {"x": uplot.Scale(time=False, auto=False, range=(0.0, hi), min=0.0, max=hi)}
 
 
-def ess_scales(span_s: float, d_top: float = 2 * DEPLETION) -> dict[str, uplot.Scale]:
-    """The ESS plot's: the segment's time, and Σ 1/ESS on the right over [0, d_top]."""
-    return {**segment_scale(span_s), "D": uplot.Scale(auto=False, range=(0.0, d_top))}
+def ess_scales(span_s: float, d_top: float | None = None) -> dict[str, uplot.Scale]:
+    """The ESS plot's: the segment's time, and Σ 1/ESS on the right over [0, d_top] (None:
+    the axis a run starts with)."""
+    top = depletion_top(0.0) if d_top is None else d_top
+    return {**segment_scale(span_s), "D": uplot.Scale(auto=False, range=(0.0, top))}
 
 
 def depletion_top(d_last: float) -> float:
