@@ -192,7 +192,7 @@ def read_reports(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES",
     or refused with the reason ``frames_refused``."""
     if raw is None:
         data = read_bytes(path, byte_cap)
-        first = data.lstrip()[:1]
+        first = data.removeprefix(b"\xef\xbb\xbf").lstrip()[:1]  # after a UTF-8 BOM
         if first == b"[":
             raise FlightDataError(path, "a JSON array; expected JSON lines (one object per "
                                         "line) or CSV")

@@ -25,8 +25,13 @@ OPTIONAL_NUMERIC = (
     "groundspeed", "track", "vertical_rate", "tas", "heading", "nacp", "nacv",
     "wind_speed", "wind_direction", "mass", "thrust_setting", "temperature", "onground",
 )
-# The on-ground flag as traffic and OpenSky write it (bool, or text): 1 on the ground, 0 not.
-FLAG_WORDS = {"true": 1.0, "false": 0.0, "1": 1.0, "0": 0.0, "1.0": 1.0, "0.0": 0.0}
+# The on-ground flag as traffic and OpenSky write it (bool, or text; t/f from SQL): 1 on the
+# ground, 0 not.
+FLAG_WORDS = {"true": 1.0, "false": 0.0, "t": 1.0, "f": 0.0, "1": 1.0, "0": 0.0, "1.0": 1.0,
+              "0.0": 0.0}
+# Cells that mean "no value" as other tools write them (pandas, R, SQL, Python, spreadsheets):
+# missing, so a row keeps its other values. Any other text in a number column does not parse.
+MISSING_WORDS = ("", "nan", "-nan", "na", "n/a", "#n/a", "<na>", "null", "none", "nil")
 CANONICAL: tuple[str, ...] = REQUIRED + OPTIONAL_TEXT + OPTIONAL_NUMERIC
 
 # Plausibility limits; a value outside drops its row (counted under the column's name).
@@ -81,6 +86,30 @@ def per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Ser
     return pd.Series(pd.Categorical.from_codes(codes, categories=pd.Index(categories,
                                                                            dtype=object)),
                      index=column.index)
+
+
+def _is_missing_word(text: pd.Series) -> pd.Series:
+    """Which cells of a text column are one of :data:`MISSING_WORDS` (any case, blanks
+    around)."""
+    return text.astype("string").str.strip().str.lower().isin(MISSING_WORDS).fillna(False)
+
+
+def _blank_missing_words(table: pd.DataFrame) -> None:
+    """The cells of :data:`MISSING_WORDS` made missing, in every column but the address: a
+    number column that holds text is searched cell by cell; a typecode or callsign once per
+    distinct value."""
+    for col in (*REQUIRED, *OPTIONAL_NUMERIC):
+        if col == "icao24" or col not in table:
+            continue
+        column = table[col]
+        if pd.api.types.is_numeric_dtype(column) or pd.api.types.is_bool_dtype(column):
+            continue
+        missing = _is_missing_word(column) & column.notna()
+        if missing.any():
+            table[col] = column.astype(object).where(~missing, np.nan)
+    for col in ("callsign", "typecode"):
+        if col in table:
+            table[col] = per_value(table[col], lambda v: v.where(~_is_missing_word(v)))
 
 
 def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:
@@ -151,6 +180,7 @@ def clean(table: pd.DataFrame, path: Path, dropped: dict[str, int], fmt: str,
     is a part of a larger file that keeps these times."""
     table = table.copy(deep=False)  # new columns replace, never overwrite, the caller's
     reject = _Rejects(table, path, dropped, whole=part is None)
+    _blank_missing_words(table)
     _check_times(table, reject, fmt, notes)
     far = set_aside_far_times(table, reject.keep, table["line"], dropped,
                               notes if part is None else None, kept,

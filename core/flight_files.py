@@ -150,15 +150,18 @@ def _gunzip(path: Path, f: io.BufferedReader, intake: _Intake) -> None:
     try:
         while pending:
             text = inflate.decompress(pending, min(intake.room(), GUNZIP_PIECE))
-            taken += len(pending) - len(inflate.unconsumed_tail) - len(inflate.unused_data)
+            # at a member's end zlib may leave the bytes after it in unused_data and in
+            # unconsumed_tail alike: eof is asked first
+            left = inflate.unused_data if inflate.eof else inflate.unconsumed_tail
+            taken += len(pending) - len(left)
             intake.add(text, max(taken, 1))
-            if inflate.unconsumed_tail:
-                pending = inflate.unconsumed_tail
-            elif inflate.eof:  # another member may follow
+            if inflate.eof:  # another member may follow
                 pending = inflate.unused_data or f.read(READ_CHUNK)
                 inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
                 if not pending.strip(b"\x00"):
                     break
+            elif inflate.unconsumed_tail:
+                pending = inflate.unconsumed_tail
             else:
                 pending = f.read(READ_CHUNK)
                 if not pending:
@@ -196,13 +199,14 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
     names = _header(path, data)
     # Text columns as categories (one string per distinct value, not per row); raw frames as
     # text; every other column as pandas infers it: numbers, or text where a cell is bad.
+    # An address of six digits stays text: as a category pandas would read 004123 as 4123.
     dtype: dict[str, str] = {}
     for name in names:
         key = name.lower().strip()
-        if key in TEXT_COLUMNS:
-            dtype[name] = "category"
-        elif key in FRAME_COLUMNS:
+        if key in FRAME_COLUMNS or key == "icao24":
             dtype[name] = "str"
+        elif key in TEXT_COLUMNS:
+            dtype[name] = "category"
     try:
         # in pieces: the parser's own buffers then grow with a piece, not with the file
         chunks = list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,

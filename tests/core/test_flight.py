@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gzip
+import json
 
 import numpy as np
 import pandas as pd
@@ -10,6 +11,7 @@ import pytest
 
 from core.errors import FlightDataError
 from core.flight import implied_origin, load_flight
+from core.flight_files import read_bytes
 from core.geo import from_enu, to_enu
 
 GOOD = """timestamp,icao24,latitude,longitude,altitude,groundspeed,track,tas,heading
@@ -45,6 +47,49 @@ def test_shuffled_and_duplicated_file_gives_same_table(tmp_path):
     pd.testing.assert_frame_equal(clean.frame, messy.frame)
 
 
+@pytest.mark.parametrize("word", ["NaN", "nan", "NA", "N/A", "NULL", "null", "None", " ", "-nan"])
+def test_missing_value_words_leave_a_cell_missing_not_the_row_dropped(tmp_path, word):
+    # other tools write a missing number so (pandas' na_rep, R, SQL, Python); the row stays
+    lines = GOOD.splitlines()
+    lines[2] = lines[2].replace(",140,85", f",{word},85")  # tas of the second row
+    lines[4] = lines[4].replace(",5000,", f",{word},")  # altitude (required) of the fourth
+    f = load_flight(_write(tmp_path, "\n".join(lines) + "\n"))
+    assert len(f.frame) == 3 and f.dropped == {"missing altitude": 1}
+    assert f.frame["tas"].isna().sum() == 1 and f.frame["tas"].notna().sum() == 2
+
+
+def test_text_in_a_number_column_still_drops_its_row_counted(tmp_path):
+    f = load_flight(_write(tmp_path, GOOD.replace("1100,150,90,140", "1100,150,90,fast")))
+    assert len(f.frame) == 3 and f.dropped == {"tas does not parse": 1}
+
+
+def test_missing_words_in_the_typecode_mean_no_type(tmp_path):
+    text = GOOD.replace("heading\n", "heading,typecode\n").replace("85\n", "85,B738\n")
+    text = text.replace("178\n", "178,NULL\n")
+    f = load_flight(_write(tmp_path, text))
+    assert set(f.frame["typecode"].dropna()) == {"B738"} and f.frame["typecode"].isna().sum() == 1
+
+
+@pytest.mark.parametrize(("true", "false"), [("True", "False"), ("t", "f"), ("1", "0")])
+def test_onground_flag_words(tmp_path, true, false):
+    text = GOOD.replace("heading\n", "heading,onground\n").replace("85\n", f"85,{true}\n")
+    text = text.replace("178\n", f"178,{false}\n")
+    assert list(load_flight(_write(tmp_path, text)).frame["onground"]) == [1, 1, 1, 0]
+
+
+def test_json_lines_after_a_byte_order_mark(tmp_path):
+    rows = [{"timestamp": 1484136000 + i, "icao24": "4ca8ea", "latitude": 52.3,
+             "longitude": 4.76 + 0.01 * i, "altitude": 1000 + 100 * i} for i in range(3)]
+    p = tmp_path / "f.jsonl"
+    p.write_bytes(b"\xef\xbb\xbf" + "\n".join(json.dumps(r) for r in rows).encode() + b"\n")
+    assert len(load_flight(p).frame) == 3
+
+
+def test_an_address_of_digits_only_keeps_its_leading_zeros(tmp_path):
+    text = GOOD.replace("4CA8EA", "004123").replace("4ca8ea", "004123").replace("3c6444", "012345")
+    assert set(load_flight(_write(tmp_path, text)).aircraft) == {"004123", "012345"}
+
+
 def test_opensky_state_vectors_converted(tmp_path):
     text = ("time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,baroaltitude\n"
             "1484136000,4ca8ea,52.3,4.76,100.0,90.0,5.08,KLM1,False,304.8\n")
@@ -61,6 +106,21 @@ def test_gzip_is_read(tmp_path):
     p = tmp_path / "f.csv.gz"
     p.write_bytes(gzip.compress(GOOD.encode()))
     assert len(load_flight(p).frame) == 4
+
+
+def test_gzip_of_several_large_members_reads_as_the_plain_file(tmp_path):
+    # each member expands past the MiB read per step: at a member's end zlib leaves the next
+    # member's bytes in unconsumed_tail as well as unused_data (before, an endless loop)
+    text = GOOD.split("\n", 1)[1] * 30_000  # 4 rows a copy, about 3.6 MB
+    half = len(text) // 2
+    half = text.index("\n", half) + 1
+    plain, parts = tmp_path / "f.csv", tmp_path / "f.csv.gz"
+    plain.write_text(GOOD.split("\n", 1)[0] + "\n" + text)
+    parts.write_bytes(gzip.compress((GOOD.split("\n", 1)[0] + "\n" + text[:half]).encode())
+                      + gzip.compress(text[half:].encode()))
+    assert len(gzip.decompress(parts.read_bytes())) == plain.stat().st_size
+    assert min(half, len(text) - half) > 1 << 20
+    assert read_bytes(parts) == plain.read_bytes()
 
 
 @pytest.mark.parametrize(("content", "expected"), [
