@@ -104,8 +104,13 @@ class NoiseDebugging:
                  current: Callable[[], tuple[WindEstimate | None, WindSettings,
                                              MassSettings | None]],
                  notify: Callable[[str, str, bool], None],
-                 closed: threading.Event) -> None:
+                 closed: threading.Event,
+                 choice: Callable[[], tuple[str | None, str | None, bool]] | None = None
+                 ) -> None:
         self.flight, self.target, self.aircraft = flight, target, aircraft
+        # the Mass tab's target, type and whether the filter can run on them (None: the ones
+        # given here, for good)
+        self.choice = choice or (lambda: (target, aircraft, target is not None))
         self.own, self.observations, self.d_nm = own, observations, d_nm
         self.apply_wind, self.current, self.notify = apply_wind, current, notify
         self.closed = closed
@@ -152,7 +157,7 @@ class NoiseDebugging:
             self.wind_panel.set_estimate(wind, t_now)
         if self.compare is not None and self.compare.a is not None:
             _, _, mass = self.current()
-            self.compare.set_b(wind, settings, None if mass is None else settings_dict(mass))
+            self.compare.set_b(wind, settings, self._mass_dict(mass))
 
     def time_changed(self, wind: WindEstimate | None, t_now: float) -> None:
         if self.wind_panel is not None and wind is not None:
@@ -173,7 +178,7 @@ class NoiseDebugging:
             self.mass_panel.show_models(None)
         if self.compare is not None and self.compare.a is not None:
             wind, wind_settings, _ = self.current()
-            self.compare.set_b(wind, wind_settings, settings_dict(mass_settings))
+            self.compare.set_b(wind, wind_settings, self._mass_dict(mass_settings))
 
     def mass_progress(self, runner: Any, step: int) -> None:
         """The session's mass runner has news (under the tab's lock): a new run voids the
@@ -321,10 +326,21 @@ class NoiseDebugging:
 
     # --- A/B compare ------------------------------------------------------------------------
 
+    def _mass_dict(self, mass: Any) -> dict | None:
+        """A side's mass settings with the Mass tab's target and type (None: it cannot run)."""
+        target, aircraft, runs = self.choice()
+        if mass is None or not runs:
+            return None
+        return {**settings_dict(mass), "target": target, "aircraft": aircraft}
+
     def run_mass(self, settings: dict, wind: WindEstimate | None,
                  progress: Callable[[int, int], None]) -> MassEstimate:
-        """One compare run of the particle filter (same flight and target as the session)."""
-        run = prepare_mass_run(self.flight, target=self.target, aircraft=self.aircraft,
+        """One compare run of the particle filter on the side's target and type (the Mass
+        tab's when it was pinned or changed)."""
+        settings = dict(settings)
+        target = settings.pop("target", self.target)
+        aircraft = settings.pop("aircraft", self.aircraft)
+        run = prepare_mass_run(self.flight, target=target, aircraft=aircraft,
                                wind_profile=wind, **settings)
         if run.settings.noise_model == EVIDENCE:
             return choose_by_evidence(run, progress)
@@ -334,8 +350,7 @@ class NoiseDebugging:
         if self.compare is None:
             return
         wind, wind_settings, mass = self.current()
-        self.compare.pin_a(wind, wind_settings, None if mass is None or not self.target
-                           else settings_dict(mass))
+        self.compare.pin_a(wind, wind_settings, self._mass_dict(mass))
 
     def close(self) -> None:
         """The tab closes: every background run stops at its next step."""

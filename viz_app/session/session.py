@@ -73,7 +73,7 @@ class Session:
             flight=app.flight, target=app.target, aircraft=app.aircraft, own=app.own,
             observations=app.observations, d_nm=app.d_nm, apply_wind=self.apply_wind_settings,
             current=self._current_settings, notify=lambda t, b, _e: self.notify(t, b),
-            closed=threading.Event())
+            closed=threading.Event(), choice=self._mass_choice)
         self._wind_seen: WindEstimate | None = None
         self.legend = add_legend(gui)
         self.tabs = tabs = gui.add_tab_group()
@@ -205,6 +205,11 @@ class Session:
             self.redraw()
 
     # --- noise-model tools --------------------------------------------------------------------
+
+    def _mass_choice(self) -> tuple[str | None, str | None, bool]:
+        """The Mass tab's target and type, and whether its filter can run on them."""
+        with self.lock:
+            return self.mass.runner.target, self.mass.runner.aircraft, self.mass.available
 
     def _current_settings(self) -> tuple[WindEstimate | None, WindSettings, MassSettings | None]:
         """The wind estimate, wind settings and mass settings now (None: no mass filter)."""

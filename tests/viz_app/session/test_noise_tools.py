@@ -9,6 +9,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from core.flight import load_flight
@@ -131,6 +132,29 @@ def test_compare_tab_pins_a_and_follows_b(climb_app) -> None:
         assert {tr.name for tr in cmp.profiles.figure.data if tr.name} == {"A ±2σ", "B ±2σ"}
         click(cmp.clear)
         assert cmp.a is None
+
+
+def test_compare_runs_on_the_type_and_target_the_mass_tab_chose(climb_file: Path,
+                                                                 tmp_path: Path) -> None:
+    # a file without type codes: the user picks the type in the Mass tab; Compare follows it
+    untyped = tmp_path / "untyped.csv"
+    frame = pd.read_csv(climb_file)
+    frame.drop(columns="typecode").to_csv(untyped, index=False)
+    app = build_app(args_for(untyped, particles=1000))
+    try:
+        with tab(app) as s:
+            assert not s.mass.available
+            s.mass.choice.aircraft.value = "A320"
+            wait_for(lambda: finished(s), timeout=90)
+            cmp = s.noise_tools.compare
+            click(cmp.pin)
+            wait_for(lambda: cmp.wait(1) and (cmp.a.mass is not None or cmp.a.mass_error),
+                     timeout=90)
+            assert cmp.a.mass_error == ""
+            assert cmp.a.mass.mass_kg == pytest.approx(s.mass.runner.snapshots[-1].mass_mean_kg)
+            assert "(A320)" in cmp.table.content
+    finally:
+        app.stop()
 
 
 def _schiphol_head(tmp_path: Path, seconds: float) -> Path:
