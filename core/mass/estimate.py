@@ -282,7 +282,14 @@ def _prepare(flight: Flight, settings: MassSettings, segment_choice: str, target
     typecode = aircraft or seg.typecode
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
-    perf = performance(typecode)
+    try:
+        perf = performance(typecode)
+    except ParameterError:
+        if aircraft:  # the user's own choice: an error
+            raise
+        raise NotApplicable(f"the file's type of {target}, {typecode}, is not one the mass "
+                            f"filter can model (openap lacks its data): give --aircraft TYPE, "
+                            f"a similar type") from None
     noise = (NOISE_MODELS["n1"] if settings.noise_model == EVIDENCE
              else choose_noise_model(settings.noise_model, seg.nacp, seg.nacv))
     ar = TABLE_IV

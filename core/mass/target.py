@@ -15,6 +15,8 @@ from the aircraft before it; only differences of tracks 10 s apart are compared 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
@@ -201,8 +203,24 @@ def climb_lengths(flight: Flight) -> dict[str, int]:
     return {str(name): int(k) for name, k in zip(names, longest, strict=True)}
 
 
-def pick_target(flight: Flight) -> str | None:
-    """The aircraft with the longest usable climb (ties: first in the file); None if none."""
-    lengths = climb_lengths(flight)
-    best = max(lengths, key=lengths.__getitem__, default=None)  # first of the longest
-    return best if best is not None and lengths[best] > 0 else None
+def pick_target(flight: Flight, modelled: Callable[[str], bool] | None = None) -> str | None:
+    """The aircraft with the longest usable climb (ties: first in the file) among those whose
+    file type is ``modelled`` (default: one the mass filter models), else among all; None if
+    none. ``modelled`` is asked in order of climb length until it says yes."""
+    from core.mass.performance import can_model
+
+    lengths = {a: k for a, k in climb_lengths(flight).items() if k > 0}
+    if not lengths:
+        return None
+    modelled = modelled or can_model
+    by_length = sorted(lengths, key=lambda a: -lengths[a])  # stable: ties stay in file order
+    return next((a for a in by_length if (t := _file_type(flight, a)) and modelled(t)),
+                by_length[0])
+
+
+def _file_type(flight: Flight, icao24: str) -> str | None:
+    """The type designator the file gives ``icao24`` (its most frequent; upper case)."""
+    if "typecode" not in flight.frame.columns:
+        return None
+    types = flight.track(icao24)["typecode"].dropna()
+    return str(types.mode().iloc[0]).strip().upper() if len(types) else None

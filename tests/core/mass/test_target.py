@@ -83,3 +83,40 @@ def test_vertical_rate_from_the_altitude_where_none_is_reported(tmp_path) -> Non
     flight = load_flight(path)
     assert climb_lengths(flight) == lengths_one_by_one(flight)
     assert climb_lengths(flight)["dddddd"] >= MIN_LENGTH_S
+
+
+def _retyped(tmp_path, types: dict[str, str]):
+    frame = pd.read_csv(SAMPLES / "sample.csv")
+    for icao, code in types.items():
+        frame.loc[frame["icao24"] == icao, "typecode"] = code
+    path = tmp_path / "retyped.csv"
+    frame.to_csv(path, index=False)
+    return load_flight(path)
+
+
+def test_the_longest_climb_of_a_type_the_mass_filter_models_is_taken(tmp_path) -> None:
+    flight = load_flight(SAMPLES / "sample.csv")
+    lengths = climb_lengths(flight)
+    order = sorted((a for a in lengths if lengths[a] > 0), key=lambda a: -lengths[a])
+    assert pick_target(flight) == order[0]
+    # the longest as a type openap does not list, the next as one it lists without a drag
+    # polar (B739): the third longest is taken
+    retyped = _retyped(tmp_path, {order[0]: "C172", order[1]: "B739"})
+    assert pick_target(retyped) == order[2]
+    # no type modelled: the longest climb still, for the user to give its type
+    everyone = _retyped(tmp_path, dict.fromkeys(order, "C172"))
+    assert pick_target(everyone) == order[0]
+
+
+def test_a_file_type_not_modelled_is_a_note_not_an_error(tmp_path) -> None:
+    from core.errors import ParameterError
+    from core.mass.estimate import prepare_mass_run
+    from core.mass.segment import NotApplicable
+
+    flight = load_flight(SAMPLES / "sample.csv")
+    target = pick_target(flight)
+    retyped = _retyped(tmp_path, {target: "C172"})
+    with pytest.raises(NotApplicable, match=f"type of {target}, C172, is not one the mass"):
+        prepare_mass_run(retyped, target=target)
+    with pytest.raises(ParameterError, match="unknown aircraft type 'C172'"):
+        prepare_mass_run(flight, target=target, aircraft="C172")
