@@ -89,6 +89,7 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     climb_segment,
+    no_climb,
 )
 from core.mass.segment_posterior import (
     SegmentPosterior,
@@ -192,6 +193,7 @@ __all__ = [
     "known_types",
     "liftoff_evidence",
     "misfit_of",
+    "no_climb",
     "noise_model",
     "performance",
     "pick_target",

@@ -33,11 +33,11 @@ from core.mass.noise import NOISE_MODELS
 from core.mass.noise import noise_model as choose_noise_model
 from core.mass.performance import Performance, performance
 from core.mass.segment import (
-    NO_CLIMB,
     ClimbSegment,
     NotApplicable,
     WindProfile,
     climb_segment,
+    no_climb,
     per_second,
     takeoff_window,
 )
@@ -272,7 +272,7 @@ def _prepare(flight: Flight, settings: MassSettings, segment_choice: str, target
             target = next((a for a in flight.aircraft
                            if takeoff_window(per_second(flight, a)[0]) is not None), None)
         if target is None:
-            raise NotApplicable(NO_CLIMB)
+            raise NotApplicable(no_climb(flight))
     target = target.strip().lower()
     if target not in flight.aircraft:
         raise ParameterError(f"--target {target} not in the file; aircraft there: "

@@ -339,3 +339,15 @@ def segment_of_rows(flight: Flight, icao24: str, sec: pd.DataFrame, start: int,
 
 NO_CLIMB = (f"no aircraft has a straight climb of at least {MIN_LENGTH_S} s above "
             f"{MIN_AGL_FT:,.0f} ft")
+
+
+def no_climb(flight: Flight) -> str:
+    """:data:`NO_CLIMB`, with the reason when the file lacks the ground velocity the filter
+    observes (a column without a value)."""
+    frame = flight.frame
+    missing = [c for c in ("groundspeed", "track")
+               if c not in frame.columns or not frame[c].notna().any()]
+    if not missing:
+        return NO_CLIMB
+    return (f"{NO_CLIMB}: the file has no {' or '.join(missing)} (the ground velocity the mass "
+            f"filter observes, ADS-B velocity)")

@@ -35,10 +35,10 @@ from core.flight import Flight
 from core.mass.estimate import MassEstimate, _with_changes, estimate_mass
 from core.mass.liftoff import liftoff_evidence
 from core.mass.segment import (
-    NO_CLIMB,
     TAKEOFF_MIN_AGL_FT,
     NotApplicable,
     WindProfile,
+    no_climb,
     per_second,
     successive_windows,
     takeoff_window,
@@ -193,7 +193,7 @@ def climb_target(flight: Flight, target: str | None) -> str:
     if target is None:
         target = pick_target(flight)
         if target is None:
-            raise NotApplicable(NO_CLIMB)
+            raise NotApplicable(no_climb(flight))
     target = target.strip().lower()
     if target not in flight.aircraft:
         raise ParameterError(f"--target {target} not in the file")

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core import Flight
-from core.mass import NO_CLIMB, pick_target
+from core.mass import no_climb, pick_target
 from core.wind import (
     KindDefaults,
     OwnTrack,
@@ -64,7 +64,7 @@ class AppData:
             except Exception as exc:
                 note = f"no target: {exc}"
             if target is None and not note:
-                note = NO_CLIMB
+                note = no_climb(flight)
         return cls(flight=flight, own=own, target=target.lower() if target else None,
                    aircraft=aircraft, observations=obs,
                    d_nm=own.distance_nm(obs.east_m, obs.north_m),

@@ -120,3 +120,14 @@ def test_a_file_type_not_modelled_is_a_note_not_an_error(tmp_path) -> None:
         prepare_mass_run(retyped, target=target)
     with pytest.raises(ParameterError, match="unknown aircraft type 'C172'"):
         prepare_mass_run(flight, target=target, aircraft="C172")
+
+
+@pytest.mark.parametrize("dropped", [["groundspeed"], ["groundspeed", "track"]])
+def test_no_climb_names_a_missing_ground_velocity(tmp_path, dropped) -> None:
+    from core.mass.estimate import prepare_mass_run
+    from core.mass.segment import NotApplicable
+
+    path = tmp_path / "no_velocity.csv"
+    pd.read_csv(SAMPLES / "sample.csv").drop(columns=dropped).to_csv(path, index=False)
+    with pytest.raises(NotApplicable, match=f"the file has no {' or '.join(dropped)} "):
+        prepare_mass_run(load_flight(path))
