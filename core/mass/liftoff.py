@@ -75,10 +75,15 @@ def airports_near(lat: float, lon: float, radius_nm: float = AIRPORT_RADIUS_NM) 
 
 def liftoff_evidence(reports: pd.DataFrame) -> LiftOff:
     """The module's rule on one aircraft's reports (canonical columns, time order); ground
-    evidence counts up to the lowest report, where the climb starts."""
+    evidence counts up to the lowest report, where the climb starts. Only the reports up to
+    the track's highest are read: a track that goes on to its landing is judged on its start,
+    not on the runway it lands on."""
     alt = reports["altitude"].to_numpy(dtype=float)
     if not np.isfinite(alt).any():
         return LiftOff(False, "no altitude: not a lift-off")
+    top = int(np.nanargmax(alt))
+    if top > 0:
+        reports, alt = reports.iloc[:top + 1], alt[:top + 1]
     low = int(np.nanargmin(alt))
     low_ft = float(alt[low])
     t = reports["timestamp"].to_numpy(dtype=float)
@@ -101,8 +106,9 @@ def liftoff_evidence(reports: pd.DataFrame) -> LiftOff:
         level = (above <= AIRPORT_ABOVE_FT) & (above >= -AIRPORT_BELOW_FT)
         if level.any():
             ap = near[level].iloc[0]
-            return LiftOff(True, f"lowest report {_level(low_ft - ap['alt'])} {ap['icao']} "
-                                 f"({ap['alt']:,.0f} ft, {ap['nm']:.1f} NM){speed}: lift-off")
+            return LiftOff(True, f"lowest report {_level(low_ft - ap['alt'])} {ap['icao']}'s "
+                                 f"elevation ({ap['alt']:,.0f} ft), {ap['nm']:.1f} NM from it"
+                                 f"{speed}: lift-off")
         lowest = near.loc[near["alt"].idxmin()]
         return LiftOff(False, f"lowest report {_level(low_ft - lowest['alt'])} the lowest "
                               f"airport within {AIRPORT_RADIUS_NM:.0f} NM ({lowest['icao']}, "

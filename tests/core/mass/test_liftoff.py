@@ -115,3 +115,20 @@ def test_the_whole_climb_has_no_take_off_piece_without_a_lift_off(tmp_path: Path
                              start_tas_kt=160.0, hold="speed", takeoff=True, flap_deg=10.0)
     first = estimate_whole_climb(_flight(takeoff, tmp_path / "t.csv"), particles=500).pieces[0]
     assert first.segment_choice == "takeoff"
+
+
+def test_a_track_that_lands_is_judged_on_its_start(tmp_path: Path) -> None:
+    """A climb first seen 2,000 ft above Schiphol that goes on to land on Schiphol's runway
+    (its lowest report is then the landing): still not a lift-off; the same track seen from
+    its own runway is one."""
+    frame = simulate_climb("B737", 60000.0, 0.96, duration_s=130, start_alt_ft=2000.0,
+                           start_tas_kt=200.0, hold="speed")
+    landing = frame.iloc[::-1].copy()  # the climb flown back down, after the top
+    landing["timestamp"] = frame["timestamp"].max() + 1 + (
+        frame["timestamp"].max() - landing["timestamp"].to_numpy())
+    landing["altitude"] -= frame["altitude"].iloc[0]  # down to the runway (-11 ft: EHAM 0)
+    both = pd.concat([frame, landing], ignore_index=True)
+    lift = liftoff_evidence(_flight(both, tmp_path / "lands.csv").frame)
+    assert not lift.shown and "not a lift-off" in lift.reason
+    up = landing.iloc[::-1].assign(timestamp=frame["timestamp"].to_numpy())
+    assert liftoff_evidence(_flight(up, tmp_path / "up.csv").frame).shown
