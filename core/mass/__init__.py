@@ -72,7 +72,7 @@ from core.mass.filter import (
     run_mass_filter,
     step,
 )
-from core.mass.liftoff import LiftOff, liftoff_evidence
+from core.mass.liftoff import LiftOff, airports_near, liftoff_evidence
 from core.mass.misfit import MISFIT_INSIDE, Misfit, misfit_of
 from core.mass.noise import NOISE_MODELS, OBSERVABLES, NoiseModel, Observable, noise_model
 from core.mass.params import ETA_ALLOWANCE_SIGMAS, FilterParams, Observation
@@ -170,6 +170,7 @@ __all__ = [
     "StepConsistency",
     "WholeClimbEstimate",
     "WindProfile",
+    "airports_near",
     "answer_why",
     "answered_by_climb",
     "answered_by_posterior",

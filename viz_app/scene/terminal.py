@@ -25,6 +25,7 @@ import viser
 from numpy.typing import NDArray
 
 from core import Flight
+from core.mass import airports_near
 from core.units import NM
 from core.wind import OwnTrack, WindEstimate
 from viz_app.scene.geometry import KFT_PER_UNIT, altitude_rgb, ramp_rgb, to_scene, yaw_wxyz
@@ -57,6 +58,18 @@ def radius_nm(flight: Flight) -> float:
     f = flight.frame
     r = np.hypot(f["east_m"].to_numpy(), f["north_m"].to_numpy()) / NM
     return float(min(max(10.0, np.ceil(np.percentile(r, 99) / 10.0) * 10.0), 80.0))
+
+
+ORIGIN_AIRPORT_NM = 5.0  # an airport this near the file's origin names it
+
+
+def origin_label(lat: float, lon: float) -> str:
+    """The scene's centre: the airport there, or the file's origin when none is that near."""
+    near = airports_near(lat, lon, ORIGIN_AIRPORT_NM)
+    where = f"file origin {lat:.3f}, {lon:.3f}"
+    if near.empty:
+        return f"{where}: no airport within {ORIGIN_AIRPORT_NM:.0f} NM"
+    return f"airport {near.iloc[0]['icao']} ({where})"
 
 
 def aim_camera(cam: Any, flight: Flight, close: bool = False) -> None:
@@ -113,8 +126,7 @@ class TerminalScene:
         self._draw_tracks()
         s.add_icosphere("/airport/marker", radius=0.35, color=(40, 40, 40),
                         position=(0.0, 0.0, 0.0))
-        s.add_label("/airport/label", f"airport (file origin {self.flight.origin[0]:.3f}, "
-                    f"{self.flight.origin[1]:.3f})", position=(0.0, 0.0, 0.6),
+        s.add_label("/airport/label", origin_label(*self.flight.origin), position=(0.0, 0.0, 0.6),
                     font_screen_scale=0.8)
         for i, rw in enumerate(self.runways):
             p = to_scene(rw.east_m, rw.north_m, [0.0, 0.0])
