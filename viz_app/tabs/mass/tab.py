@@ -275,6 +275,6 @@ class MassTab:
                     f"{p.eta_mean:.3f}** ({self._answer_words()})  \nParticle filter (the "
                     f"cloud): {s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, ESS "
                     f"{s.ess:,.0f} of {s.n:,}{seg}")
-        return (f"Target **{r.target}** ({r.aircraft}): step {n}, m = "
+        return (f"Target **{r.target}** ({r.aircraft}): step {n - 1}, m = "
                 f"{s.mass_mean_kg:,.0f} ± {s.mass_std_kg:,.0f} kg, η = {s.eta_mean:.3f} ± "
                 f"{s.eta_std:.3f}, ESS {s.ess:,.0f} of {s.n:,}{seg}")

@@ -40,9 +40,14 @@ def _status_after_run(path: Path, particles: int = 1000) -> str:
 
 
 def test_the_sample_says_take_off_and_its_evidence() -> None:
-    status = _status_after_run(SAMPLES / "sample.csv", particles=10_000)
+    runner, status, _ = _after_run(SAMPLES / "sample.csv",
+                                   lambda s: done(s) and s.mass.runner.run is not None,
+                                   particles=10_000)
     assert "Takeoff segment: lowest report" in status and "EHAM" in status
     assert status.endswith("lift-off")
+    # the step the status names is the last of the panel's "Step k of n" (step 0: the prior)
+    steps = len(runner.snapshots) - 1
+    assert f"): step {steps}, m = " in status
 
 
 def test_too_few_particles_for_the_segment_are_named() -> None:
