@@ -32,6 +32,7 @@ from plotly.subplots import make_subplots
 from core.wind import WindEstimate
 from viz_app.scene.geometry import altitude_rgb
 from viz_app.shared.uplots import LEGEND, add_uplot
+from viz_app.tabs.wind.direction_axis import unwrapped_profile, with_breaks
 
 RECENT_S = 300.0
 MAX_TIME_POINTS = 400
@@ -147,7 +148,8 @@ class WindPanel:
         p = est.at_seconds([k])
         alt = est.bins.altitude_ft
         s, s2 = p.speed_ms[0], 2 * np.sqrt(p.speed_var[0])
-        d, d2 = p.direction_deg[0], 2 * np.sqrt(p.direction_var[0])
+        d2 = 2 * np.sqrt(p.direction_var[0])
+        d, axis = unwrapped_profile(p.direction_deg[0], d2)  # no jump where it turns past north
         fig = make_subplots(rows=1, cols=2, shared_yaxes=True, horizontal_spacing=0.05,
                             subplot_titles=("speed (m/s)", "from (deg)"))
         band = dict(fill="toself", line=dict(width=0), hoverinfo="skip")
@@ -160,25 +162,27 @@ class WindPanel:
         if prior is not None:
             fig.add_trace(go.Scatter(x=prior[0], y=alt, name="power-law prior",
                                      line=dict(color="grey", dash="dash")), 1, 1)
-            fig.add_trace(go.Scatter(x=prior[1], y=alt, showlegend=False,
+            fig.add_trace(go.Scatter(x=axis.place(prior[1]), y=alt, showlegend=False,
                                      line=dict(color="grey", dash="dash")), 1, 2)
         obs = est.observations
         lo, hi = np.searchsorted(obs.t, [t - RECENT_S, t], side="right")
         mk = dict(mode="markers", marker=dict(size=4, color="rgba(255,127,14,0.6)"))
         fig.add_trace(go.Scatter(x=obs.speed_ms[lo:hi], y=obs.alt_ft[lo:hi],
                                  name=f"reports, last {RECENT_S / 60:.0f} min", **mk), 1, 1)
-        fig.add_trace(go.Scatter(x=obs.direction_deg[lo:hi], y=obs.alt_ft[lo:hi],
+        fig.add_trace(go.Scatter(x=axis.place(obs.direction_deg[lo:hi]), y=obs.alt_ft[lo:hi],
                                  showlegend=False, **mk), 1, 2)
         if truth is not None:
             fig.add_trace(go.Scatter(x=truth.speed_ms, y=truth.alt_ft, name="truth",
                                      line=dict(color="black", width=1)), 1, 1)
-            fig.add_trace(go.Scatter(x=truth.direction_deg, y=truth.alt_ft, showlegend=False,
+            x, y = with_breaks(axis.place(truth.direction_deg), truth.alt_ft)
+            fig.add_trace(go.Scatter(x=x, y=y, showlegend=False,
                                      line=dict(color="black", width=1)), 1, 2)
         line = dict(color="#1f77b4", width=2)
         fig.add_trace(go.Scatter(x=s, y=alt, name="estimate x", line=line), 1, 1)
-        fig.add_trace(go.Scatter(x=d, y=alt, showlegend=False, line=line), 1, 2)
+        x, y = with_breaks(d, alt)
+        fig.add_trace(go.Scatter(x=x, y=y, showlegend=False, line=line), 1, 2)
         fig.update_yaxes(title_text="altitude (ft)", row=1, col=1)
-        fig.update_xaxes(range=[0.0, 360.0], tickvals=[0, 90, 180, 270, 360], row=1, col=2)
+        fig.update_xaxes(**axis.layout(), row=1, col=2)
         fig.update_annotations(font=dict(size=11))  # the subplot titles
         fig.update_layout(margin=dict(l=50, r=10, t=60, b=10), height=350,
                           legend=dict(orientation="h", y=-0.12, font=dict(size=10)),
