@@ -187,11 +187,20 @@ class WindPanel:
         fig.update_layout(margin=dict(l=50, r=10, t=60, b=10), height=350,
                           legend=dict(orientation="h", y=-0.12, font=dict(size=10)),
                           uirevision="profile",
-                          title=dict(text=f"profile at +{self.seconds(est, k)} s",
+                          title=dict(text=self.title(est, t, k),
                                      font=dict(size=12), x=0.5, xanchor="center", y=0.98,
                                      yanchor="top"))
         self.profile.figure = fig
         self.revision += 1
+
+    def title(self, est: WindEstimate, t: float, k: int) -> str:
+        """"profile at +k s", and why when the clock is outside the filter's seconds."""
+        at = f"profile at +{self.seconds(est, k)} s"
+        if np.floor(t - est.t0) > est.n_steps - 1:
+            return f"{at}: the filter's last second, no reports after it"
+        if np.floor(t - est.t0) < 0:
+            return f"{at}: the filter's first second, its first report after the clock"
+        return at
 
     def seconds(self, est: WindEstimate, k: int) -> int:
         """Second ``k`` of the estimate as seconds since the file's first report."""

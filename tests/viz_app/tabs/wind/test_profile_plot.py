@@ -1,4 +1,5 @@
-"""The profile's direction plot turns through north without crossing the plot."""
+"""The profile plot: its direction turns through north without crossing the plot, and its title
+says when the clock is past the wind filter's last second."""
 
 from __future__ import annotations
 
@@ -55,5 +56,21 @@ def test_the_wind_tab_draws_no_jump_of_a_turn(name: str) -> None:
             lo, hi = fig.layout.xaxis2.range
             x = x[np.isfinite(x)]
             assert hi - lo == 360.0 and np.all((x >= lo) & (x <= hi))
+    finally:
+        app.stop()
+
+
+def test_the_title_says_when_the_clock_is_past_the_filters_seconds() -> None:
+    app = build_app(args_for(SAMPLES / "climb_AFR34ZG_LFPG.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            est = s.wind.estimate
+            end = est.t0 + est.n_steps - 1 - s.wind.panel.t_start  # the filter's last second
+            s.playback.controls.time_slider.value = round(end) - 30
+            assert s.wind.panel.profile.figure.layout.title.text == (
+                f"profile at +{round(end) - 30} s")
+            s.playback.controls.time_slider.value = round(end) + 60
+            assert s.wind.panel.profile.figure.layout.title.text == (
+                f"profile at +{round(end)} s: the filter's last second, no reports after it")
     finally:
         app.stop()
