@@ -58,7 +58,14 @@ from core.flight_clean import (  # noqa: F401  (the schema, also read from here)
     count_rows,
     in_order,
 )
-from core.flight_files import FRAME_COLUMNS, REQUIRED, read_bytes, read_csv, read_json_lines
+from core.flight_files import (
+    FRAME_COLUMNS,
+    REQUIRED,
+    WRONG_FIELDS,
+    read_bytes,
+    read_csv,
+    read_json_lines,
+)
 from core.flight_times import parse_time, unix_seconds
 from core.geo import to_enu
 from core.limits import UNIX_S_MAX
@@ -126,7 +133,8 @@ def report_line(head: str, dropped: Mapping[str, int], notes: Sequence[str]) -> 
     text = head
     if dropped:
         reasons = ", ".join(f"{n} {why}" for why, n in sorted(dropped.items()))
-        text += f"; dropped {sum(dropped.values())} rows ({reasons})"
+        total = sum(dropped.values())
+        text += f"; dropped {total} {'row' if total == 1 else 'rows'} ({reasons})"
     for note in notes:
         text += f"; {note}"
     return text
@@ -204,6 +212,10 @@ def read_reports(path: Path, byte_cap: str = "VIZ_APP_MAX_BYTES",
     dropped: dict[str, int] = {}
     notes: list[str] = []
     rows_in = len(table)
+    if WRONG_FIELDS in table.attrs:  # rows the CSV reader left out, counted and located
+        n, first = table.attrs.pop(WRONG_FIELDS)
+        count_dropped(dropped, f"{WRONG_FIELDS} (first: line {first})", n)
+        rows_in += n
     frame_col = next((columns[c] for c in FRAME_COLUMNS if c in columns), None)
     if frame_col is not None and frames_refused is not None:
         raise FlightDataError(path, frames_refused)

@@ -14,6 +14,7 @@ import io
 import os
 import re
 import stat
+import warnings
 import zlib
 from pathlib import Path
 
@@ -208,10 +209,15 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
         elif key in TEXT_COLUMNS:
             dtype[name] = "category"
     try:
-        # in pieces: the parser's own buffers then grow with a piece, not with the file
-        chunks = list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
-                                  keep_default_na=False, na_values=[""], encoding="utf-8-sig",
-                                  low_memory=False, chunksize=CSV_CHUNK_ROWS))
+        # in pieces: the parser's own buffers then grow with a piece, not with the file; a row
+        # with more fields than the header is left out and counted (pandas names its line)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", pd.errors.ParserWarning)
+            chunks = list(pd.read_csv(io.BytesIO(data), dtype=dtype or None,
+                                      skip_blank_lines=True, keep_default_na=False,
+                                      na_values=[""], encoding="utf-8-sig", low_memory=False,
+                                      chunksize=CSV_CHUNK_ROWS, on_bad_lines="warn",
+                                      index_col=False))  # a trailing comma: no index
         raw = _concat_chunks(chunks) if chunks else pd.DataFrame(columns=names)
         del chunks
     except pd.errors.ParserError as exc:
@@ -222,8 +228,17 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
     except UnicodeDecodeError as exc:
         raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
                                     f"lines") from None
+    if any(_SHORT_HEADER in str(w.message) for w in caught):
+        raise FlightDataError(path, f"the rows have more fields than the header's {len(names)} "
+                                    f"names: a column name is missing", row=2)
+    skipped = _skipped_lines(caught)
+    if raw.empty and skipped:
+        raise FlightDataError(path, f"every row has more fields than the header's "
+                                    f"{len(names)}", row=skipped[0])
     if raw.empty:
         raise FlightDataError(path, "header but no data rows")
+    if skipped:
+        raw.attrs[WRONG_FIELDS] = (len(skipped), skipped[0])
     if all(_looks_like_number(c) or HEX_FIELD.fullmatch(c) for c in map(str, raw.columns)):
         # A header-less frame file such as pyModeS' samples: ts, icao, hex
         raw = pd.read_csv(io.BytesIO(data), dtype=str, header=None, encoding="utf-8-sig")
@@ -235,7 +250,43 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             raise FlightDataError(path, "no header row; expected column names such as "
                                         + ", ".join(REQUIRED))
         return raw, np.arange(1, len(raw) + 1)
-    return raw, np.arange(2, len(raw) + 2)  # line numbers, header is line 1
+    return raw, _row_lines(data, len(raw), skipped)
+
+
+WRONG_FIELDS = "with more fields than the header"  # DataFrame.attrs: (count, first line)
+_SHORT_HEADER = "Length of header or names does not match length of data"
+_SKIPPED = re.compile(r"Skipping line (\d+): expected \d+ fields")
+
+
+def _skipped_lines(caught: list[warnings.WarningMessage]) -> list[int]:
+    """The lines pandas left out for too many fields; any other warning is passed on."""
+    lines = []
+    for w in caught:
+        found = [int(n) for n in _SKIPPED.findall(str(w.message))]
+        if found:
+            lines += found
+        else:
+            warnings.warn(w.message, w.category, stacklevel=3)
+    return sorted(lines)
+
+
+def _row_lines(data: bytes, rows: int, skipped: list[int]) -> np.ndarray:
+    """The file line (1-based; the header is line 1) of each row pandas read: blank lines and
+    the ``skipped`` ones are not rows. (A quoted field over several lines is not followed:
+    its rows are then numbered as if each took one line.)"""
+    if b"\n\n" in data or b"\n\r\n" in data:  # blank lines: find them
+        text = np.frombuffer(data, dtype=np.uint8)
+        ends = np.flatnonzero(text == 10)
+        starts = np.r_[0, ends + 1]
+        stops = np.r_[ends, len(text)]
+        length = stops - starts
+        blank = (length == 0) | ((length == 1) & (text[np.minimum(starts, len(text) - 1)] == 13))
+        lines = np.flatnonzero(~blank)[1:] + 1  # after the header
+    else:
+        lines = np.arange(2, rows + len(skipped) + 2)
+    if skipped:
+        lines = lines[~np.isin(lines, skipped)]
+    return lines[:rows] if len(lines) >= rows else np.arange(2, rows + 2)
 
 
 _NOT_BRACKETS = bytes(sorted(set(range(256)) - set(b"[]{}")))

@@ -90,6 +90,42 @@ def test_an_address_of_digits_only_keeps_its_leading_zeros(tmp_path):
     assert set(load_flight(_write(tmp_path, text)).aircraft) == {"004123", "012345"}
 
 
+def test_a_row_with_too_many_fields_is_counted_and_located(tmp_path):
+    lines = GOOD.splitlines()
+    lines[3] += ",surplus"  # line 4 of the file
+    f = load_flight(_write(tmp_path, "\n".join(lines) + "\n"))
+    assert len(f.frame) == 3 and f.rows_in == 4
+    assert f.dropped == {"with more fields than the header (first: line 4)": 1}
+    assert "dropped 1 row (1 with more fields than the header (first: line 4))" in f.report()
+
+
+def test_a_trailing_comma_on_every_row_is_read_as_the_clean_file(tmp_path):
+    # pandas would otherwise take the first column for the index and shift the rest
+    lines = GOOD.splitlines()
+    text = "\n".join([lines[0], *(ln + "," for ln in lines[1:])]) + "\n"
+    clean = load_flight(_write(tmp_path, GOOD, "clean.csv"))
+    pd.testing.assert_frame_equal(load_flight(_write(tmp_path, text)).frame, clean.frame)
+
+
+def test_a_value_past_the_header_on_every_row_is_one_error(tmp_path):
+    lines = GOOD.splitlines()
+    text = "\n".join([lines[0], *(ln + ",x" for ln in lines[1:])]) + "\n"
+    with pytest.raises(FlightDataError, match=r"row 2: the rows have more fields than the "
+                                              r"header's 9 names"):
+        load_flight(_write(tmp_path, text))
+
+
+def test_line_numbers_count_blank_lines(tmp_path):
+    # the bad timestamp sits on line 6 of the file, after two blank lines
+    lines = GOOD.splitlines()
+    text = "\n".join([lines[0], "", lines[1], "", lines[2], "noon" + lines[3][10:], lines[4]])
+    f = load_flight(_write(tmp_path, text + "\n"))
+    assert f.dropped == {"timestamp does not parse": 1}
+    every = "\n".join([lines[0], "", "", "noon" + lines[1][10:]]) + "\n"
+    with pytest.raises(FlightDataError, match="row 4, column 'timestamp'"):
+        load_flight(_write(tmp_path, every, "g.csv"))
+
+
 def test_opensky_state_vectors_converted(tmp_path):
     text = ("time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,baroaltitude\n"
             "1484136000,4ca8ea,52.3,4.76,100.0,90.0,5.08,KLM1,False,304.8\n")

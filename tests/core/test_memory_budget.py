@@ -25,6 +25,7 @@ def test_the_stages_keep_to_the_budget_per_row(tmp_path, shape):
     # aircraft in view at once as in 10⁶ rows (their start times spread over an hour)
     path = tmp_path / "traffic.csv"
     write_traffic(path, ROWS, per_aircraft=per_aircraft // 4, columns=columns)
+    pick_target(load_flight(path))  # the aircraft models it asks about: a fixed cost, not a row's
     tracemalloc.start()
     try:
         flight = load_flight(path)
