@@ -208,16 +208,20 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             dtype[name] = "str"
         elif key in TEXT_COLUMNS:
             dtype[name] = "category"
+    _check_first_row(path, data, names)
+    skipped: list[int] = []
     try:
-        # in pieces: the parser's own buffers then grow with a piece, not with the file; a row
-        # with more fields than the header is left out and counted (pandas names its line)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", pd.errors.ParserWarning)
-            chunks = list(pd.read_csv(io.BytesIO(data), dtype=dtype or None,
-                                      skip_blank_lines=True, keep_default_na=False,
-                                      na_values=[""], encoding="utf-8-sig", low_memory=False,
-                                      chunksize=CSV_CHUNK_ROWS, on_bad_lines="warn",
-                                      index_col=False))  # a trailing comma: no index
+        try:
+            chunks = _parse_csv(data, dtype, "error")
+        except pd.errors.ParserError as exc:
+            if not _TOO_MANY.search(str(exc)):
+                raise
+            # a row with more fields than the header: read again, each such row left out and
+            # counted with the line pandas names (warnings are caught only for such a file)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", pd.errors.ParserWarning)
+                chunks = _parse_csv(data, dtype, "warn")
+            skipped = _skipped_lines(caught)
         raw = _concat_chunks(chunks) if chunks else pd.DataFrame(columns=names)
         del chunks
     except pd.errors.ParserError as exc:
@@ -228,10 +232,6 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
     except UnicodeDecodeError as exc:
         raise FlightDataError(path, f"not UTF-8 text (byte {exc.start}); expected CSV or JSON "
                                     f"lines") from None
-    if any(_SHORT_HEADER in str(w.message) for w in caught):
-        raise FlightDataError(path, f"the rows have more fields than the header's {len(names)} "
-                                    f"names: a column name is missing", row=2)
-    skipped = _skipped_lines(caught)
     if raw.empty and skipped:
         raise FlightDataError(path, f"every row has more fields than the header's "
                                     f"{len(names)}", row=skipped[0])
@@ -254,8 +254,29 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
 
 
 WRONG_FIELDS = "with more fields than the header"  # DataFrame.attrs: (count, first line)
-_SHORT_HEADER = "Length of header or names does not match length of data"
+_TOO_MANY = re.compile(r"Expected \d+ fields in line \d+, saw \d+")
 _SKIPPED = re.compile(r"Skipping line (\d+): expected \d+ fields")
+
+
+def _parse_csv(data: bytes, dtype: dict[str, str], bad_lines: str) -> list[pd.DataFrame]:
+    """pandas' reading of the CSV, in pieces: its own buffers then grow with a piece, not with
+    the file. ``index_col=False``: a trailing comma on every row is no index column."""
+    return list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
+                            keep_default_na=False, na_values=[""], encoding="utf-8-sig",
+                            low_memory=False, chunksize=CSV_CHUNK_ROWS, on_bad_lines=bad_lines,
+                            index_col=False))
+
+
+def _check_first_row(path: Path, data: bytes, names: list[str]) -> None:
+    """A first row with values past the header's names (which pandas would cut off)."""
+    lines = data[:1 << 20].decode("utf-8-sig", errors="replace").splitlines()
+    row = next((i for i, line in enumerate(lines[1:], start=2) if line.strip()), None)
+    if row is None:
+        return
+    fields = next(csv.reader([lines[row - 1]]), [])
+    if any(f.strip() for f in fields[len(names):]):
+        raise FlightDataError(path, f"the row has more fields than the header's {len(names)} "
+                                    f"names: a column name is missing", row=row)
 
 
 def _skipped_lines(caught: list[warnings.WarningMessage]) -> list[int]:

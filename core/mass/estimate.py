@@ -31,7 +31,7 @@ from core.mass.liftoff import liftoff_evidence
 from core.mass.misfit import Misfit, misfit_of
 from core.mass.noise import NOISE_MODELS
 from core.mass.noise import noise_model as choose_noise_model
-from core.mass.performance import Performance, performance
+from core.mass.performance import Performance
 from core.mass.segment import (
     ClimbSegment,
     NotApplicable,
@@ -44,7 +44,7 @@ from core.mass.segment import (
 from core.mass.segment_posterior import SegmentPosterior
 from core.mass.settings import MassSettings
 from core.mass.snapshot import MassSnapshot
-from core.mass.target import pick_target
+from core.mass.target import model_of, pick_target
 from core.mass.window import SegmentWindow
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
@@ -282,14 +282,7 @@ def _prepare(flight: Flight, settings: MassSettings, segment_choice: str, target
     typecode = aircraft or seg.typecode
     if not typecode:
         raise NotApplicable(f"aircraft type of {target} unknown: give --aircraft TYPE")
-    try:
-        perf = performance(typecode)
-    except ParameterError:
-        if aircraft:  # the user's own choice: an error
-            raise
-        raise NotApplicable(f"the file's type of {target}, {typecode}, is not one the mass "
-                            f"filter can model (openap lacks its data): give --aircraft TYPE, "
-                            f"a similar type") from None
+    perf = model_of(target, typecode, given=bool(aircraft))
     noise = (NOISE_MODELS["n1"] if settings.noise_model == EVIDENCE
              else choose_noise_model(settings.noise_model, seg.nacp, seg.nacv))
     ar = TABLE_IV

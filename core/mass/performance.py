@@ -315,15 +315,6 @@ def performance(typecode: str) -> Performance:
 
 
 @functools.lru_cache(maxsize=1)
-def can_model(typecode: str) -> bool:
-    """Whether :func:`performance` models ``typecode`` (openap lists it, with every table)."""
-    try:
-        performance(typecode)
-    except ParameterError:
-        return False
-    return True
-
-
 def usable_types() -> tuple[str, ...]:
     """The openap types with everything :func:`performance` reads (mass limits, wing, drag)."""
     from openap import prop

@@ -20,13 +20,16 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
+from core.errors import ParameterError
 from core.flight import Flight
+from core.mass.performance import Performance, performance
 from core.mass.segment import (
     MAX_GAP_S,
     MAX_TURN_DEG_S,
     MIN_AGL_FT,
     MIN_CLIMB_FPM,
     MIN_LENGTH_S,
+    NotApplicable,
 )
 from core.timegrid import EMPTY_GAP_S
 from core.units import FPM, FT, KT
@@ -207,8 +210,6 @@ def pick_target(flight: Flight, modelled: Callable[[str], bool] | None = None) -
     """The aircraft with the longest usable climb (ties: first in the file) among those whose
     file type is ``modelled`` (default: one the mass filter models), else among all; None if
     none. ``modelled`` is asked in order of climb length until it says yes."""
-    from core.mass.performance import can_model
-
     lengths = {a: k for a, k in climb_lengths(flight).items() if k > 0}
     if not lengths:
         return None
@@ -224,3 +225,27 @@ def _file_type(flight: Flight, icao24: str) -> str | None:
         return None
     types = flight.track(icao24)["typecode"].dropna()
     return str(types.mode().iloc[0]).strip().upper() if len(types) else None
+
+
+def can_model(typecode: str) -> bool:
+    """Whether :func:`core.mass.performance.performance` models ``typecode`` (openap lists it,
+    with every table)."""
+    try:
+        performance(typecode)
+    except ParameterError:
+        return False
+    return True
+
+
+def model_of(target: str, typecode: str, given: bool) -> Performance:
+    """The performance model of ``typecode``: the user's (``given``) or the file's type of
+    ``target``. A file type the filter cannot model means no mass estimate (NotApplicable),
+    not an error; the user's own choice is one (ParameterError)."""
+    try:
+        return performance(typecode)
+    except ParameterError:
+        if given:
+            raise
+        raise NotApplicable(f"the file's type of {target}, {typecode}, is not one the mass "
+                            f"filter can model (openap lacks its data): give --aircraft TYPE, "
+                            f"a similar type") from None

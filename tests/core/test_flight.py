@@ -110,7 +110,7 @@ def test_a_trailing_comma_on_every_row_is_read_as_the_clean_file(tmp_path):
 def test_a_value_past_the_header_on_every_row_is_one_error(tmp_path):
     lines = GOOD.splitlines()
     text = "\n".join([lines[0], *(ln + ",x" for ln in lines[1:])]) + "\n"
-    with pytest.raises(FlightDataError, match=r"row 2: the rows have more fields than the "
+    with pytest.raises(FlightDataError, match=r"row 2: the row has more fields than the "
                                               r"header's 9 names"):
         load_flight(_write(tmp_path, text))
 
