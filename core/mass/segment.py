@@ -15,10 +15,12 @@ Per second (linear interpolation between reports at most ``MAX_GAP_S`` apart, Na
   below), else not observed (NaN). The segment names the sources its seconds used.
 
 Wind from the wind filter's profile (neither paper does this): a flight with no air vector has
-no observed wind; a profile object with ``vector_at(t, alt_ft) -> (east, north, var_east,
-var_north)`` (m/s, m²/s²) gives it at the aircraft's time and altitude, and the observation
-noise of that wind becomes σ_vw² + var (``Observation.extra_var``), so an uncertain profile
-weighs little.
+no observed wind; a profile object with ``vector_for(t, alt_ft, east_m, north_m) -> (east,
+north, var_east, var_north)`` (m/s, m²/s²) gives it at the aircraft's time, altitude and place,
+and the observation noise of that wind becomes σ_vw² + var (``Observation.extra_var``), so an
+uncertain profile weighs little: the wind filter's variance grows with the time since its last
+report (Q per second) and, as a report's R does, with the distance from its own track (α·d,
+``core.wind.estimate.WindEstimate.vector_for``).
 
 Automatic segment rule (forward climb, the paper's only use case, footnote 1 of IV-A):
 a second is usable when
@@ -77,8 +79,9 @@ TAKEOFF_MIN_LENGTH_S = 15
 
 
 class WindProfile(Protocol):
-    def vector_at(self, t: np.ndarray, alt_ft: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+    def vector_for(self, t: np.ndarray, alt_ft: np.ndarray, east_m: np.ndarray,
+                   north_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        ...
 
 
 class NotApplicable(Exception):
@@ -165,7 +168,9 @@ def per_second(flight: Flight, icao24: str, wind_profile: WindProfile | None = N
     alt = out["alt_ft"].to_numpy()
     fill = (code == 0) & np.isfinite(alt)
     if wind_profile is not None and fill.any():
-        res = [np.asarray(r, dtype=float) for r in wind_profile.vector_at(grid[fill], alt[fill])]
+        east, north = (_interp(t, col(c), grid)[fill] for c in ("east_m", "north_m"))
+        res = [np.asarray(r, dtype=float)
+               for r in wind_profile.vector_for(grid[fill], alt[fill], east, north)]
         e[fill], n[fill] = res[0], res[1]
         ve[fill], vn[fill] = np.nan_to_num(res[2], nan=0.0), np.nan_to_num(res[3], nan=0.0)
         code[fill] = 3

@@ -168,6 +168,22 @@ class WindEstimate:
         return (pick(prof.u_ms), pick(prof.v_ms), pick(prof.u_var) + above,
                 pick(prof.v_var) + above)
 
+    def vector_for(self, t: ArrayLike, alt_ft: ArrayLike, east_m: ArrayLike, north_m: ArrayLike
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                              NDArray[np.float64]]:
+        """:meth:`vector_at` for an aircraft at (``east_m``, ``north_m``), with α·d added to the
+        variance of each component at d NM from the own track: eq. 10's growth of a report's
+        error with its distance from the track the profile is for, the same distance seen from
+        the profile. (In time, P already grows by Q every second after the last update, eq. 12,
+        and before the first it is the prior's.) A profile of another airport then weighs next
+        to nothing."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        u, v, u_var, v_var = self.vector_at(t, alt_ft)
+        d_nm = self.own.distance_nm(np.atleast_1d(np.asarray(east_m, dtype=float)),
+                                    np.atleast_1d(np.asarray(north_m, dtype=float)))
+        extra = self.settings.alpha * d_nm
+        return u, v, u_var + extra, v_var + extra
+
     def along_path(self, t_now: float, path_alt_ft: ArrayLike) -> dict[str, NDArray[np.float64]]:
         """III.B: the wind along a planned path, from the profile estimated at ``t_now``.
 

@@ -219,8 +219,10 @@ class _FakeProfile:
     def __init__(self) -> None:
         self.calls = 0
 
-    def vector_at(self, t: np.ndarray, alt_ft: np.ndarray):
+    def vector_for(self, t: np.ndarray, alt_ft: np.ndarray, east_m: np.ndarray,
+                   north_m: np.ndarray):
         self.calls += 1
+        assert np.shape(east_m) == np.shape(north_m) == np.shape(t)
         n = np.size(t)
         return np.full(n, 5.0), np.full(n, -3.0), np.full(n, 4.0), np.full(n, 9.0)
 
