@@ -6,7 +6,7 @@ Widgets (built in the current GUI folder/tab):
   holds a display subsample of the N particles (``core.mass.filter``: every k-th particle);
   the scatter draws at most :data:`CLOUD_CAP` of those (a fixed stride, so the same particles
   stay on screen from step to step); above the cap a weighted density of all shown particles
-  (``DENSITY_BINS``² histogram) lies under them. The truth is a cross when known.
+  (``DENSITY_BINS``² histogram) lies under them. The truth is a cross; the answer, a diamond.
 - m and η against time (uPlot), as the paper's Fig. 2 and 4: the weighted mean, a ±2σ band and
   the min–max envelope (of the shown particles: the snapshot keeps no min/max of all N), and
   the truth when known.
@@ -37,6 +37,7 @@ import viser.uplot as uplot
 
 from core.mass import COLLAPSE_ESS, DEPLETION, MassSnapshot, SegmentPosterior, depletion
 from viz_app.shared.uplots import add_uplot
+from viz_app.tabs.mass.answer_mark import answer_trace
 from viz_app.tabs.mass.time_plots import (
     add_ess_plot,
     depletion_top,
@@ -137,6 +138,7 @@ class MassPanel:
                  "a second to compute)")
         self.posterior: SegmentPosterior | None = None  # drawn while show_posterior is ticked
         self.posterior_note = ""  # shown in the cloud's subtitle while ticked
+        self.answer: tuple[SegmentPosterior, str] | None = None  # a posterior that answers
         self.mass_plot = self._series_plot("Mass m (kg)", "kg")
         self.eta_plot = self._series_plot("Thrust setting η", "")
         self.d_top = depletion_top(0.0)  # the ESS plot's right axis: Σ 1/ESS up to this
@@ -188,9 +190,10 @@ class MassPanel:
         """The cloud's fixed mass axis (the run's aircraft)."""
         self.limits = (float(oew_kg), float(mtow_kg))
 
-    def set_posterior(self, post: SegmentPosterior | None, note: str = "") -> None:
-        """The segment posterior to draw while its box is ticked (None: ``note`` says why)."""
-        self.posterior, self.posterior_note = post, note
+    def set_posterior(self, post: SegmentPosterior | None, note: str = "",
+                      answer: tuple[SegmentPosterior, str] | None = None) -> None:
+        """The segment posterior drawn while ticked (None: ``note`` says why); the answer's."""
+        self.posterior, self.posterior_note, self.answer = post, note, answer
 
     def redraw(self) -> None:
         """The last step shown, again (the autoscale and posterior toggles)."""
@@ -290,6 +293,8 @@ class MassPanel:
             fig.add_trace(go.Scatter(x=[mt], y=[et], mode="markers", name="truth",
                                      marker=dict(symbol="x", size=12, color="#d62728"),
                                      hovertemplate="truth<extra></extra>"))
+        if self.answer is not None:
+            fig.add_trace(answer_trace(*self.answer))
         # the collapse state: the ESS and how many ancestors the shown particles descend from
         anc = int(np.unique(np.asarray(snap.ancestors)).size)
         state = f"ESS {snap.ess:,.0f}, {anc:,} ancestors" + (

@@ -19,6 +19,7 @@ from core.mass import (
     CLIMB,
     MassSettings,
     MassSnapshot,
+    SegmentPosterior,
     climb_segment,
     collapse_of,
     misfit_of,
@@ -191,7 +192,7 @@ class MassTab:
         if r.climb_may_answer():  # core.mass.answer: the whole climb, where its pieces agree
             r.want_climb()
         c.status.content = self.status()
-        self.panel.set_posterior(r.posterior, r.posterior_note)
+        self.panel.set_posterior(r.posterior, r.posterior_note, self._answer())
         self.on_climb_box()
         self.show()
         self._on_step()
@@ -200,7 +201,8 @@ class MassTab:
         """The segment posterior ticked or not: redraw (``_on_run`` asks for it once the run
         is done, ticked or not)."""
         with self.guard.lock:
-            self.panel.set_posterior(self.runner.posterior, self.runner.posterior_note)
+            self.panel.set_posterior(self.runner.posterior, self.runner.posterior_note,
+                                     self._answer())
             self.show()
 
     def on_climb_box(self) -> None:
@@ -246,6 +248,12 @@ class MassTab:
         if self.runner.answered_by() == CLIMB and climb is not None:
             return f"whole climb at {utc_clock(climb.t_ref)} UTC: {len(climb.pieces)} pieces agree"
         return "segment posterior"
+
+    def _answer(self) -> tuple[SegmentPosterior, str] | None:
+        """The posterior that answers and its words for the cloud (None: the filter does)."""
+        p = self.runner.answer()
+        words = "whole climb" if self.runner.answered_by() == CLIMB else "segment posterior"
+        return None if p is None else (p, words)
 
     def status(self) -> str:
         r = self.runner

@@ -68,6 +68,29 @@ def test_a_climb_first_seen_in_the_air_says_why_it_is_not_a_take_off(tmp_path: P
     assert "Longest segment: lowest report" in status and "not a lift-off" in status
 
 
+def test_the_answer_of_a_climb_first_seen_in_the_air_is_drawn_on_the_cloud(
+        tmp_path: Path) -> None:
+    frame = simulate_climb("A320", 66000.0, 0.97, duration_s=90, start_alt_ft=2000.0,
+                           start_tas_kt=200.0, hold="speed")
+    frame.to_csv(tmp_path / "air.csv", index=False)
+    app = build_app(args_for(tmp_path / "air.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            s.mass.controls.particles.value = "1000"
+            r = s.mass.runner
+            wait_for(lambda: done(s) and r.answer() is not None
+                     and any(str(t.name).startswith("answer")
+                             for t in s.mass.panel.cloud_plot.figure.data), 60)
+            post = r.answer()
+            mark = next(t for t in s.mass.panel.cloud_plot.figure.data
+                        if str(t.name).startswith("answer"))
+            assert mark.x[0] == post.mass_kg and mark.y[0] == post.eta_mean
+            assert mark.error_x.array[0] == 2.0 * post.mass_std_kg
+            assert "**Answer: m = " in str(s.mass.controls.status.content)
+    finally:
+        app.stop()
+
+
 def test_a_collapsed_cloud_is_named_in_the_status_and_the_cloud(tmp_path: Path) -> None:
     """n1 on an n2 recording at 1,000 particles: the weights rest on one or two particles at
     every one of the last 10 steps (5 of 5 seeds measured)."""
