@@ -44,6 +44,20 @@ def with_breaks(x: np.ndarray, y: np.ndarray, jump_deg: float = 180.0
     return np.insert(x, cut, np.nan), np.insert(y, cut, np.nan)
 
 
+def band_polygons(x: np.ndarray, half: np.ndarray, y: np.ndarray, jump_deg: float = 180.0
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The ±``half`` band around the line (x, y) as one polygon per stretch between the line's
+    gaps (:func:`with_breaks`), NaN between polygons (plotly fills each)."""
+    x, half, y = (np.asarray(a, dtype=float) for a in (x, half, y))
+    cut = np.flatnonzero(np.abs(np.diff(x)) > jump_deg) + 1
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    for part in np.split(np.arange(len(x)), cut):
+        xs += [x[part] - half[part], (x[part] + half[part])[::-1], [np.nan]]
+        ys += [y[part], y[part][::-1], [np.nan]]
+    return np.concatenate(xs)[:-1], np.concatenate(ys)[:-1]
+
+
 def unwrapped_profile(deg: np.ndarray, half_band: np.ndarray) -> tuple[np.ndarray, DirectionAxis]:
     """The profile's directions unwrapped over altitude (their mean within 0–360) and the axis
     that holds them with their ± ``half_band``: 0–360 when it can, else centred on them."""

@@ -32,7 +32,7 @@ from plotly.subplots import make_subplots
 from core.wind import WindEstimate
 from viz_app.scene.geometry import altitude_rgb
 from viz_app.shared.uplots import LEGEND, add_uplot
-from viz_app.tabs.wind.direction_axis import unwrapped_profile, with_breaks
+from viz_app.tabs.wind.direction_axis import band_polygons, unwrapped_profile, with_breaks
 
 RECENT_S = 300.0
 MAX_TIME_POINTS = 400
@@ -155,9 +155,9 @@ class WindPanel:
         band = dict(fill="toself", line=dict(width=0), hoverinfo="skip")
         fig.add_trace(go.Scatter(x=np.r_[s - s2, (s + s2)[::-1]], y=np.r_[alt, alt[::-1]],
                                  fillcolor="rgba(31,119,180,0.2)", name="±2σ", **band), 1, 1)
-        fig.add_trace(go.Scatter(x=np.r_[d - d2, (d + d2)[::-1]], y=np.r_[alt, alt[::-1]],
-                                 fillcolor="rgba(31,119,180,0.2)", showlegend=False, **band),
-                      1, 2)
+        bx, by = band_polygons(d, d2, alt)
+        fig.add_trace(go.Scatter(x=bx, y=by, fillcolor="rgba(31,119,180,0.2)",
+                                 showlegend=False, **band), 1, 2)
         prior = self._prior(est)
         if prior is not None:
             fig.add_trace(go.Scatter(x=prior[0], y=alt, name="power-law prior",

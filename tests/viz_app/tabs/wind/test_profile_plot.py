@@ -9,7 +9,12 @@ import pytest
 from tests.conftest import SAMPLES
 from tests.viz_app.conftest import args_for, tab
 from viz_app.server.serve import build_app
-from viz_app.tabs.wind.direction_axis import DirectionAxis, unwrapped_profile, with_breaks
+from viz_app.tabs.wind.direction_axis import (
+    DirectionAxis,
+    band_polygons,
+    unwrapped_profile,
+    with_breaks,
+)
 
 
 def test_a_profile_through_north_is_unwrapped_into_a_window_around_it() -> None:
@@ -32,6 +37,13 @@ def test_a_profile_of_more_than_a_turn_is_broken_where_it_leaves_the_window() ->
     steps = np.diff(x)
     assert np.isnan(x).any() and np.all(np.abs(steps[np.isfinite(steps)]) <= 180.0)
     assert np.array_equal(y[np.isfinite(y)], np.arange(5.0))
+    # the band: one polygon per stretch of the line, none drawn across the window
+    bx, by = band_polygons(d, np.full(5, 10.0), np.arange(5.0))
+    assert np.array_equal(np.isnan(bx), np.isnan(by))
+    polygons = np.split(bx, np.flatnonzero(np.isnan(bx)))
+    assert len(polygons) == np.isnan(x).sum() + 1
+    assert all(np.nanmax(np.abs(np.diff(p[np.isfinite(p)]))) <= 180.0 + 20.0
+               for p in polygons if np.isfinite(p).sum() > 1)
 
 
 def test_a_profile_inside_0_to_360_keeps_the_plain_axis() -> None:
