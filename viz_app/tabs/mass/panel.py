@@ -312,7 +312,7 @@ class MassPanel:
         words = f"{len(keep):,} of {snap.n:,} shown, {state}; colour: weight{dense}{note}"
         lines = clause_lines(words, SUBTITLE_CHARS)  # a title does not wrap by itself
         fig.update_layout(title_text="Particles (m, η)<br>" + "<br>".join(
-            f"<sup>{line}</sup>" for line in lines), margin=dict(t=40 + 16 * len(lines)))
+            f"<sup>{line}</sup>" for line in lines), margin=dict(t=44 + 17 * len(lines)))
         return fig
 
     def _add_posterior(self, fig: go.Figure) -> str:

@@ -158,6 +158,7 @@ def test_mass_numbers_come_from_the_snapshot() -> None:
     snap = fake_mass_snapshot(False, rng)
     weight = mass_lesson(snap, "weight", params)
     assert "812.5" in weight and "40.6 %" in weight  # ESS / N = 812.5 / 2000
+    assert "<mtext>\u00a0of N = 2,000\u00a0</mtext>" in weight  # spaces MathML keeps
     assert "not observed" in weight  # the NaN wind of this step
     resample = mass_lesson(snap, "resample", params)
     assert f"{np.unique(snap.ancestors).size:,} distinct" in resample

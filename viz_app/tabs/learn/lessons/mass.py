@@ -136,7 +136,9 @@ class _MassContext:
                 f"{n} {fmt(v)} {u}" for (n, u), v in zip(_OBS_LABELS, sig, strict=False)) + ".")
         out.append(self._residual_table(with_sigma=self.p is not None))
         ess = float(s.ess)
-        out.append(math(ESS, mo("="), mn(ess, 4), mtext(f" of N = {s.n:,} "),
+        # MathML drops an mtext's edge spaces: no-break spaces keep "71,795 of N = 100,000 (…)"
+        shown = f"{ess:,.1f}" if ess < 1000 else f"{ess:,.0f}"
+        out.append(math(ESS, mo("="), mn(shown), mtext(f"\u00a0of N = {s.n:,}\u00a0"),
                         mtext(f"({100 * ess / max(s.n, 1):.1f} %)"), block=True))
         if self.logw.size and np.isfinite(self.logw).any():
             top = float(np.nanmax(self.logw))
