@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from core.geo import from_enu, to_enu
     from core.limits import LIMITS, check_bins, check_particles, file_cap
     from core.magnetic import declination_deg
-    from core.output_file import open_output, write_output
+    from core.output_file import check_output, open_output, write_output
     from core.parts_on_dask import read_parts
     from core.progress import ProgressBar
     from core.regular_file import NotReadable, read_regular
@@ -53,6 +53,7 @@ _WHERE = {
     "LIMITS": "core.limits", "check_bins": "core.limits", "check_particles": "core.limits",
     "file_cap": "core.limits",
     "open_output": "core.output_file", "write_output": "core.output_file",
+    "check_output": "core.output_file",
     "ProgressBar": "core.progress",
     "CompileWatch": "core.compile_notice", "FIRST_RUN": "core.compile_notice",
     "watching_compiles": "core.compile_notice", "listen_for_compiles": "core.compile_notice",
@@ -64,6 +65,7 @@ _WHERE = {
 
 __all__ = ["FIRST_RUN", "LIMITS", "TARGET_CALLSIGN", "TARGET_ICAO24", "CompileWatch", "Flight",
            "FlightDataError", "NotReadable", "ParameterError", "ProgressBar", "check_bins",
+           "check_output",
            "check_particles", "declination_deg", "file_cap", "from_enu", "is_parts",
            "limit_blas_threads", "list_parts", "listen_for_compiles", "load_flight",
            "open_output", "read_parts", "read_regular", "simulate_tma", "to_enu",

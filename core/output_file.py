@@ -104,6 +104,20 @@ def open_output(target: str | Path, option: str = "output", *, text: bool = True
                     os.unlink(tmp)
 
 
+def check_output(target: str | Path, option: str = "output") -> None:
+    """The checks :func:`open_output` would fail on, made before any work: ``target`` is a
+    folder, or its folder is missing or not writable."""
+    target = Path(target)
+    where = f"{option} {target}"
+    folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise ParameterError(f"{where}: is a folder")
+    if not folder.is_dir():
+        raise ParameterError(f"{where}: no folder {folder}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ParameterError(f"{where}: cannot write in {folder}")
+
+
 def write_output(target: str | Path, data: str | bytes, option: str = "output") -> None:
     """Write ``data`` to ``target`` through :func:`open_output`."""
     with open_output(target, option, text=isinstance(data, str)) as f:

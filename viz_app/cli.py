@@ -62,14 +62,16 @@ def _estimate_parser() -> argparse.ArgumentParser:
 
 
 def cmd_estimate(argv: Sequence[str]) -> int:
-    from core import ProgressBar, is_parts, load_flight
-    from core.mass import check_aircraft_type
+    from core import ProgressBar, check_output, is_parts, load_flight
+    from core.mass import check_aircraft_type, check_target
     from viz_app.commands.mass import run_estimate
     from viz_app.commands.wind import run_wind
 
     args = _estimate_parser().parse_args(argv)
     if args.aircraft is not None:  # before any file is read or filter compiled
         check_aircraft_type(args.aircraft)
+    if args.json:
+        check_output(args.json, "--json")
     if is_parts(args.flight):
         from viz_app.commands.parts import run_parts
 
@@ -81,6 +83,8 @@ def cmd_estimate(argv: Sequence[str]) -> int:
                 raise ParameterError(f"--flight {args.flight}: no such folder of parts")
             raise ParameterError("--scheduler and --workers are for a --flight FOLDER of parts")
         flight = load_flight(args.flight, progress=ProgressBar(1, "decoding Mode-S frames"))
+        if args.target:  # before the filters run
+            check_target(flight, args.target)
         print(flight.report())
         with saying_compiles():
             wind, lines = run_wind(args, flight)

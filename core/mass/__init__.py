@@ -110,7 +110,7 @@ from core.mass.settings import (
     MassSettings,
 )
 from core.mass.simulate import simulate_climb
-from core.mass.target import pick_target
+from core.mass.target import check_target, pick_target
 from core.mass.whole_climb import (
     WholeClimbEstimate,
     climb_pieces,
@@ -176,6 +176,7 @@ __all__ = [
     "answered_by_posterior",
     "answerer",
     "check_aircraft_type",
+    "check_target",
     "choose_by_evidence",
     "climb_may_answer",
     "climb_pieces",

@@ -44,7 +44,7 @@ from core.mass.segment import (
 from core.mass.segment_posterior import SegmentPosterior
 from core.mass.settings import MassSettings
 from core.mass.snapshot import MassSnapshot
-from core.mass.target import model_of, pick_target
+from core.mass.target import check_target, model_of, pick_target
 from core.mass.window import SegmentWindow
 
 CONVERGED_MEAN_TOL = 0.02  # ±2 % of the final mean
@@ -273,10 +273,7 @@ def _prepare(flight: Flight, settings: MassSettings, segment_choice: str, target
                            if takeoff_window(per_second(flight, a)[0]) is not None), None)
         if target is None:
             raise NotApplicable(no_climb(flight))
-    target = target.strip().lower()
-    if target not in flight.aircraft:
-        raise ParameterError(f"--target {target} not in the file; aircraft there: "
-                             + ", ".join(flight.aircraft[:20]))
+    target = check_target(flight, target)
     seg = climb_segment(flight, target, segment=segment, wind_profile=wind_profile,
                         choice=segment_choice)
     typecode = aircraft or seg.typecode

@@ -249,3 +249,13 @@ def model_of(target: str, typecode: str, given: bool) -> Performance:
         raise NotApplicable(f"the file's type of {target}, {typecode}, is not one the mass "
                             f"filter can model (openap lacks its data): give --aircraft TYPE, "
                             f"a similar type") from None
+
+
+def check_target(flight: Flight, target: str) -> str:
+    """``target`` as the file writes addresses (lower case), or ParameterError naming the
+    aircraft there."""
+    icao = target.strip().lower()
+    if icao not in flight.aircraft:
+        raise ParameterError(f"--target {icao} not in the file; aircraft there: "
+                             + ", ".join(flight.aircraft[:20]))
+    return icao

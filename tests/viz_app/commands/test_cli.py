@@ -208,8 +208,15 @@ def test_opensky_without_icao24_and_a_broken_truth_file(tmp_path):
 def test_json_write_failure_keeps_nothing_half_written(tmp_path):
     target = tmp_path / "missing_dir" / "out.json"
     res = _run("estimate", "--flight", str(SCHIPHOL), "--json", str(target))
-    assert res.returncode == 2 and "cannot write" in res.stderr
-    assert not target.exists()
+    # refused before the file is read: no work is done for an answer that cannot be written
+    assert res.returncode == 2 and f"--json {target}: no folder" in res.stderr
+    assert res.stdout == "" and not target.exists()
+
+
+def test_a_target_not_in_the_file_is_refused_before_the_filters_run():
+    res = _run("estimate", "--flight", str(SAMPLES / "sample.csv"), "--target", "abcdef")
+    assert res.returncode == 2 and "--target abcdef not in the file" in res.stderr
+    assert "wind:" not in res.stdout and "Traceback" not in res.stderr
 
 
 def test_estimate_says_when_the_segment_does_not_separate_m_and_eta(tmp_path, capsys):
