@@ -98,7 +98,26 @@ def consistency_markdown(est: Any, t_now: float | None = None) -> str:
             "with reports, both filters; higher fits the data better).\n\n" + "\n".join(rows)
             + "\n\nConsistent settings give NIS/m ≈ 1 and about 95 % of seconds inside the "
             "band; NIS/m well above 1: R or Q too small (the filter is overconfident); well "
-            "below 1: too cautious.")
+            "below 1: too cautious." + verdict(inn))
+
+
+def verdict(inn: dict[str, Any]) -> str:
+    """One line on what to do when a filter's NIS/m is far from 1 ("" when none is)."""
+    far = {name: i.summary().nis_mean for name, i in inn.items()}
+    low = [f"{name} {v:.2f}" for name, v in far.items() if v < NIS_LOW]
+    high = [f"{name} {v:.2f}" for name, v in far.items() if v > NIS_HIGH]
+    if high:
+        return (f"\n\n**Overconfident here** (NIS/m {', '.join(high)}): the reports scatter "
+                "more than R and Q allow. Raise R_alt or Q, or try *Tune from data*.")
+    if low:
+        return (f"\n\n**More cautious than the innovations need** (NIS/m {', '.join(low)}): "
+                "R or Q could be smaller. *Tune from data* fits them and says whether the fit "
+                "also predicts aircraft left out of the profile better; for Mode-S-derived "
+                "winds, whose errors last a whole track, it often does not.")
+    return ""
+
+
+NIS_LOW, NIS_HIGH = 0.5, 2.0  # a run's NIS/m outside these gets a verdict line
 
 
 def surface_figure(x: np.ndarray, y: np.ndarray, loglik: np.ndarray, *, x_label: str,

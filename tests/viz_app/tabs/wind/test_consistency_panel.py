@@ -33,3 +33,18 @@ def test_wind_panel_draws_the_cores_nis_and_band(server, schiphol_wind) -> None:
     assert panel.tune.disabled and panel.tune_progress.visible
     panel.tuning(None, "done")
     assert not panel.tune.disabled and not panel.tune_progress.visible
+
+
+def test_a_verdict_line_only_where_a_filter_is_far_from_one() -> None:
+    from types import SimpleNamespace
+
+    from viz_app.shared.consistency_figures import verdict
+
+    def run(nis: float) -> SimpleNamespace:
+        return SimpleNamespace(summary=lambda: SimpleNamespace(nis_mean=nis))
+
+    assert verdict({"speed": run(1.1), "direction": run(0.7)}) == ""
+    low = verdict({"speed": run(0.15), "direction": run(0.9)})
+    assert "More cautious" in low and "speed 0.15" in low and "Tune from data" in low
+    high = verdict({"speed": run(3.2), "direction": run(0.2)})
+    assert "Overconfident" in high and "speed 3.20" in high
