@@ -122,11 +122,12 @@ CLIMB_STEPS: tuple[TourStep, ...] = (
              "Paused. The Learn tab, now open, shows *weight*: how far each particle's "
              "predicted position and speeds lie from the observation, in units of the noise "
              "model's σ (eq. 39), sets its weight.", _weight),
-    TourStep("Too little noise assumed",
+    TourStep("A narrower noise model",
              "The noise model is now n1, which assumes more precise ADS-B than most "
-             "transponders give: fewer particles keep weight, and the Mass tab's evidence and "
-             "coverage (below the plots) tell whether the model fits the data. Compare it "
-             "with n2 or n3.", _narrow_noise),
+             "transponders give. Where that is too little noise, fewer particles keep weight "
+             "and the Mass tab's evidence and coverage (below the plots) fall; where the data "
+             "are that precise (a recording of the aircraft's own systems), n1 wins. Compare "
+             "it with n2 or n3.", _narrow_noise),
 )
 
 STEPS: tuple[TourStep, ...] = (
