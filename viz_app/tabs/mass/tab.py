@@ -101,9 +101,14 @@ class MassTab:
         return ""
 
     def _enable(self) -> None:
-        """Controls on or off (with the reason in the status) for the current choice."""
+        """Controls on or off (with the reason in the status) for the current choice; the
+        plots hidden while the filter waits (empty axes would only puzzle)."""
         self.controls.disable(not self.available, self.settings.kernel)
         self.controls.status.content = self.status()
+        p = self.panel
+        for h in (p.cloud_plot, p.autoscale, p.show_posterior, p.mass_plot, p.eta_plot,
+                  p.ess_plot):
+            h.visible = self.available
 
     def choose(self, target: str | None, aircraft: str | None) -> None:
         """The user picked a target or a type: run on them (once both are known)."""

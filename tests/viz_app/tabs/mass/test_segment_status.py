@@ -91,6 +91,22 @@ def test_the_answer_of_a_climb_first_seen_in_the_air_is_drawn_on_the_cloud(
         app.stop()
 
 
+def test_the_plots_wait_hidden_until_the_type_is_picked(tmp_path: Path) -> None:
+    frame = simulate_climb("A320", 66000.0, 0.97, duration_s=60)
+    frame.drop(columns="typecode").to_csv(tmp_path / "untyped.csv", index=False)
+    app = build_app(args_for(tmp_path / "untyped.csv", particles=1000))
+    try:
+        with tab(app) as s:
+            p = s.mass.panel
+            plots = (p.cloud_plot, p.mass_plot, p.eta_plot, p.ess_plot)
+            assert not s.mass.available and not any(h.visible for h in plots)
+            assert "Mass filter waits" in str(s.mass.controls.status.content)
+            s.mass.choice.aircraft.value = "A320"
+            assert s.mass.available and all(h.visible for h in plots)
+    finally:
+        app.stop()
+
+
 def test_a_collapsed_cloud_is_named_in_the_status_and_the_cloud(tmp_path: Path) -> None:
     """n1 on an n2 recording at 1,000 particles: the weights rest on one or two particles at
     every one of the last 10 steps (5 of 5 seeds measured)."""
