@@ -153,7 +153,8 @@ class WindPanel:
         fig = make_subplots(rows=1, cols=2, shared_yaxes=True, horizontal_spacing=0.05,
                             subplot_titles=("speed (m/s)", "from (deg)"))
         band = dict(fill="toself", line=dict(width=0), hoverinfo="skip")
-        fig.add_trace(go.Scatter(x=np.r_[s - s2, (s + s2)[::-1]], y=np.r_[alt, alt[::-1]],
+        low = np.maximum(s - s2, 0.0)  # a speed is never below 0
+        fig.add_trace(go.Scatter(x=np.r_[low, (s + s2)[::-1]], y=np.r_[alt, alt[::-1]],
                                  fillcolor="rgba(31,119,180,0.2)", name="±2σ", **band), 1, 1)
         bx, by = band_polygons(d, d2, alt)
         fig.add_trace(go.Scatter(x=bx, y=by, fillcolor="rgba(31,119,180,0.2)",

@@ -68,6 +68,8 @@ def test_the_wind_tab_draws_no_jump_of_a_turn(name: str) -> None:
             lo, hi = fig.layout.xaxis2.range
             x = x[np.isfinite(x)]
             assert hi - lo == 360.0 and np.all((x >= lo) & (x <= hi))
+            band = next(tr for tr in fig.data if tr.xaxis == "x" and tr.fill == "toself")
+            assert np.nanmin(np.asarray(band.x, dtype=float)) >= 0.0  # no speed below 0
     finally:
         app.stop()
 
