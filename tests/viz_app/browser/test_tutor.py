@@ -75,8 +75,14 @@ def _time_axes_in_span(app: App, shots: Path | None, name: str) -> None:
         _check_axes(_drawn(page, WIND_TITLES), app.data.duration_s / 60.0, "min")
         _plot_shots(page, shots, f"{name}-wind")
         page.get_by_role("tab", name="Mass", exact=True).click()
-        if s.mass.available:
-            wait_until(lambda: s.mass.runner.done, timeout=180)
+        if not s.mass.available:  # no type: the plots wait hidden, the status says why
+            page.get_by_text("Mass filter waits:", exact=False).first.wait_for()
+            p = s.mass.panel
+            assert not any(h.visible for h in (p.cloud_plot, p.mass_plot, p.eta_plot,
+                                               p.ess_plot))
+            _plot_shots(page, shots, f"{name}-mass")
+            return
+        wait_until(lambda: s.mass.runner.done, timeout=180)
         _check_axes(_drawn(page, MASS_TITLES), s.mass.panel.span_s, "s")
         _plot_shots(page, shots, f"{name}-mass")
         if s.mass.available:  # the segment posterior, ticked in the page, drawn in the cloud
