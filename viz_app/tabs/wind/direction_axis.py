@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 TICK_DEG = 90.0
+GAP = np.array([np.nan])  # between two polygons of one plotly trace
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,8 @@ def band_polygons(x: np.ndarray, half: np.ndarray, y: np.ndarray, jump_deg: floa
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
     for part in np.split(np.arange(len(x)), cut):
-        xs += [x[part] - half[part], (x[part] + half[part])[::-1], [np.nan]]
-        ys += [y[part], y[part][::-1], [np.nan]]
+        xs += [x[part] - half[part], (x[part] + half[part])[::-1], GAP]
+        ys += [y[part], y[part][::-1], GAP]
     return np.concatenate(xs)[:-1], np.concatenate(ys)[:-1]
 
 
