@@ -57,6 +57,7 @@ from core.flight_clean import (  # noqa: F401  (the schema, also read from here)
     clean,
     count_rows,
     in_order,
+    is_missing_word,
 )
 from core.flight_files import (
     FRAME_COLUMNS,
@@ -83,6 +84,7 @@ OPENSKY = {
     "vertrate": ("vertical_rate", 1.0 / FPM),
     "callsign": ("callsign", None),
     "onground": ("onground", None),
+    "typecode": ("typecode", None),  # not in OpenSky's state vectors; kept where a tool adds it
 }
 TIME_COLUMNS = ("timestamp", "ts", "time", "mintime", "t")
 
@@ -291,9 +293,12 @@ def _from_opensky(raw: pd.DataFrame, columns: dict[str, str]) -> pd.DataFrame:
             continue
         values = raw[columns[src]]
         if factor is not None and dst != "timestamp":
+            given = values.notna()
+            if not pd.api.types.is_numeric_dtype(values):  # "NaN", "NULL": no value
+                given &= ~is_missing_word(values)
             values = pd.to_numeric(values, errors="coerce") * factor
             # keep unparsable text visible to clean(): it re-parses and counts
-            values = values.where(values.notna() | raw[columns[src]].isna(), np.inf)
+            values = values.where(values.notna() | ~given, np.inf)
         out[dst] = values
     return pd.DataFrame(out)
 

@@ -88,7 +88,7 @@ def per_value(column: pd.Series, fn: Callable[[pd.Series], pd.Series]) -> pd.Ser
                      index=column.index)
 
 
-def _is_missing_word(text: pd.Series) -> pd.Series:
+def is_missing_word(text: pd.Series) -> pd.Series:
     """Which cells of a text column are one of :data:`MISSING_WORDS` (any case, blanks
     around)."""
     return text.astype("string").str.strip().str.lower().isin(MISSING_WORDS).fillna(False)
@@ -104,12 +104,12 @@ def _blank_missing_words(table: pd.DataFrame) -> None:
         column = table[col]
         if pd.api.types.is_numeric_dtype(column) or pd.api.types.is_bool_dtype(column):
             continue
-        missing = _is_missing_word(column) & column.notna()
+        missing = is_missing_word(column) & column.notna()
         if missing.any():
             table[col] = column.astype(object).where(~missing, np.nan)
     for col in ("callsign", "typecode"):
         if col in table:
-            table[col] = per_value(table[col], lambda v: v.where(~_is_missing_word(v)))
+            table[col] = per_value(table[col], lambda v: v.where(~is_missing_word(v)))
 
 
 def _clean_icao24(column: pd.Series) -> tuple[pd.Series, pd.Series]:

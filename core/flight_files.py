@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 from pandas.api.types import union_categoricals
 
+from core.csv_layout import dialect, row_lines
 from core.errors import FlightDataError
 from core.limits import file_cap
 from core.regular_file import file_kind
@@ -185,10 +186,10 @@ def _check_text(path: Path, head: bytes) -> None:
 TEXT_COLUMNS = ("icao24", "callsign", "typecode")
 
 
-def _header(path: Path, data: bytes) -> list[str]:
+def _header(path: Path, data: bytes, sep: str = ",") -> list[str]:
     end = data.find(b"\n")
     line = (data if end < 0 else data[:end]).decode("utf-8-sig", errors="replace")
-    names = next(csv.reader([line]), [])
+    names = next(csv.reader([line], delimiter=sep), [])
     max_columns = file_cap("VIZ_APP_MAX_COLUMNS")
     if len(names) > max_columns:
         raise FlightDataError(path, f"{len(names):,} columns, over the limit of {max_columns:,} "
@@ -197,7 +198,8 @@ def _header(path: Path, data: bytes) -> list[str]:
 
 
 def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
-    names = _header(path, data)
+    sep, decimal = dialect(data, len(REQUIRED))
+    names = _header(path, data, sep)
     # Text columns as categories (one string per distinct value, not per row); raw frames as
     # text; every other column as pandas infers it: numbers, or text where a cell is bad.
     # An address of six digits stays text: as a category pandas would read 004123 as 4123.
@@ -208,11 +210,11 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             dtype[name] = "str"
         elif key in TEXT_COLUMNS:
             dtype[name] = "category"
-    _check_first_row(path, data, names)
+    _check_first_row(path, data, names, sep)
     skipped: list[int] = []
     try:
         try:
-            chunks = _parse_csv(data, dtype, "error")
+            chunks = _parse_csv(data, dtype, "error", sep, decimal)
         except pd.errors.ParserError as exc:
             if not _TOO_MANY.search(str(exc)):
                 raise
@@ -220,7 +222,7 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             # counted with the line pandas names (warnings are caught only for such a file)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", pd.errors.ParserWarning)
-                chunks = _parse_csv(data, dtype, "warn")
+                chunks = _parse_csv(data, dtype, "warn", sep, decimal)
             skipped = _skipped_lines(caught)
         raw = _concat_chunks(chunks) if chunks else pd.DataFrame(columns=names)
         del chunks
@@ -250,7 +252,7 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             raise FlightDataError(path, "no header row; expected column names such as "
                                         + ", ".join(REQUIRED))
         return raw, np.arange(1, len(raw) + 1)
-    return raw, _row_lines(data, len(raw), skipped)
+    return raw, row_lines(data, len(raw), skipped)
 
 
 WRONG_FIELDS = "with more fields than the header"  # DataFrame.attrs: (count, first line)
@@ -258,22 +260,23 @@ _TOO_MANY = re.compile(r"Expected \d+ fields in line \d+, saw \d+")
 _SKIPPED = re.compile(r"Skipping line (\d+): expected \d+ fields")
 
 
-def _parse_csv(data: bytes, dtype: dict[str, str], bad_lines: str) -> list[pd.DataFrame]:
+def _parse_csv(data: bytes, dtype: dict[str, str], bad_lines: str, sep: str = ",",
+               decimal: str = ".") -> list[pd.DataFrame]:
     """pandas' reading of the CSV, in pieces: its own buffers then grow with a piece, not with
     the file. ``index_col=False``: a trailing comma on every row is no index column."""
     return list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
                             keep_default_na=False, na_values=[""], encoding="utf-8-sig",
                             low_memory=False, chunksize=CSV_CHUNK_ROWS, on_bad_lines=bad_lines,
-                            index_col=False))
+                            index_col=False, sep=sep, decimal=decimal))
 
 
-def _check_first_row(path: Path, data: bytes, names: list[str]) -> None:
+def _check_first_row(path: Path, data: bytes, names: list[str], sep: str = ",") -> None:
     """A first row with values past the header's names (which pandas would cut off)."""
     lines = data[:1 << 20].decode("utf-8-sig", errors="replace").splitlines()
     row = next((i for i, line in enumerate(lines[1:], start=2) if line.strip()), None)
     if row is None:
         return
-    fields = next(csv.reader([lines[row - 1]]), [])
+    fields = next(csv.reader([lines[row - 1]], delimiter=sep), [])
     if any(f.strip() for f in fields[len(names):]):
         raise FlightDataError(path, f"the row has more fields than the header's {len(names)} "
                                     f"names: a column name is missing", row=row)
@@ -289,25 +292,6 @@ def _skipped_lines(caught: list[warnings.WarningMessage]) -> list[int]:
         else:
             warnings.warn(w.message, w.category, stacklevel=3)
     return sorted(lines)
-
-
-def _row_lines(data: bytes, rows: int, skipped: list[int]) -> np.ndarray:
-    """The file line (1-based; the header is line 1) of each row pandas read: blank lines and
-    the ``skipped`` ones are not rows. (A quoted field over several lines is not followed:
-    its rows are then numbered as if each took one line.)"""
-    if b"\n\n" in data or b"\n\r\n" in data:  # blank lines: find them
-        text = np.frombuffer(data, dtype=np.uint8)
-        ends = np.flatnonzero(text == 10)
-        starts = np.r_[0, ends + 1]
-        stops = np.r_[ends, len(text)]
-        length = stops - starts
-        blank = (length == 0) | ((length == 1) & (text[np.minimum(starts, len(text) - 1)] == 13))
-        lines = np.flatnonzero(~blank)[1:] + 1  # after the header
-    else:
-        lines = np.arange(2, rows + len(skipped) + 2)
-    if skipped:
-        lines = lines[~np.isin(lines, skipped)]
-    return lines[:rows] if len(lines) >= rows else np.arange(2, rows + 2)
 
 
 _NOT_BRACKETS = bytes(sorted(set(range(256)) - set(b"[]{}")))

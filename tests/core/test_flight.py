@@ -126,6 +126,32 @@ def test_line_numbers_count_blank_lines(tmp_path):
         load_flight(_write(tmp_path, every, "g.csv"))
 
 
+def test_opensky_missing_words_and_a_typecode(tmp_path):
+    text = ("time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,baroaltitude,"
+            "typecode\n"
+            "1484136000,4ca8ea,52.3,4.76,100.0,90.0,NaN,KLM1,f,304.8,a320\n"
+            "1484136001,4ca8ea,52.3,4.77,100.0,90.0,5.08,KLM1,f,NULL,a320\n"
+            "1484136002,4ca8ea,52.3,4.78,100.0,90.0,5.08,KLM1,f,320.0,a320\n")
+    f = load_flight(_write(tmp_path, text))
+    assert f.fmt == "opensky" and len(f.frame) == 2  # no altitude: dropped, counted
+    assert f.dropped == {"missing altitude": 1}
+    assert f.frame["vertical_rate"].isna().sum() == 1  # "NaN": no value, the row kept
+    assert set(f.frame["typecode"]) == {"A320"}
+
+
+@pytest.mark.parametrize("layout", ["semicolons", "semicolons and decimal commas", "tabs"])
+def test_spreadsheet_layouts_read_as_the_comma_file(tmp_path, layout):
+    rows = [line.split(",") for line in GOOD.strip().splitlines()]
+    sep = "\t" if layout == "tabs" else ";"
+    if "decimal" in layout:
+        rows = [rows[0]] + [[f.replace(".", ",") if f[:1].isdigit() and "T" not in f else f
+                             for f in row] for row in rows[1:]]
+    text = "\n".join(sep.join(row) for row in rows) + "\n"
+    assert ("52,30" in text) == ("decimal" in layout)
+    clean = load_flight(_write(tmp_path, GOOD, "clean.csv"))
+    pd.testing.assert_frame_equal(load_flight(_write(tmp_path, text)).frame, clean.frame)
+
+
 def test_opensky_state_vectors_converted(tmp_path):
     text = ("time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,baroaltitude\n"
             "1484136000,4ca8ea,52.3,4.76,100.0,90.0,5.08,KLM1,False,304.8\n")
