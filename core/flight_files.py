@@ -198,7 +198,7 @@ def _header(path: Path, data: bytes, sep: str = ",") -> list[str]:
 
 
 def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
-    sep, decimal = dialect(data, len(REQUIRED))
+    sep, decimal = dialect(data, 2)  # raw frames need two columns
     names = _header(path, data, sep)
     # Text columns as categories (one string per distinct value, not per row); raw frames as
     # text; every other column as pandas infers it: numbers, or text where a cell is bad.

@@ -245,3 +245,16 @@ def test_raw_frames_report_progress(tmp_path):
     assert f.fmt == "modes" and len(f.frame) > 0
     assert [d for d, _ in calls] == sorted(d for d, _ in calls)
     assert calls[-1][0] == calls[-1][1] and len(calls) >= 2
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    (b"timestamp,icao24\n1,abcdef\n", (",", ".")),
+    (b"timestamp;frame\n1717664319.15;8d4840d6202cc371c32ce0576098\n", (";", ".")),
+    (b"\xef\xbb\xbftimestamp;icao24;altitude\n1;abcdef;3775,5\n", (";", ",")),
+    (b"timestamp\ticao24\n1\tabcdef\n", ("\t", ".")),
+    (b"timestamp\n1\n", (",", ".")),  # one column: nothing to split
+])
+def test_the_layout_is_read_from_the_header_and_first_row(text, expected):
+    from core.csv_layout import dialect
+
+    assert dialect(text, 2) == expected
