@@ -252,12 +252,14 @@ def takeoff_window(sec: pd.DataFrame) -> tuple[int, int] | None:
 
     Only for an aircraft seen below 5,000 ft (its lowest report is taken as the runway): the
     first run of climbing, straight, observed seconds between ``TAKEOFF_MIN_AGL_FT`` and
-    ``TAKEOFF_MAX_AGL_FT`` above it, at least ``TAKEOFF_MIN_LENGTH_S`` long.
+    ``TAKEOFF_MAX_AGL_FT`` above it, at least ``TAKEOFF_MIN_LENGTH_S`` long. Only the seconds
+    up to the highest are read: a track that goes on to land has its runway at the start.
     """
     alt = sec["alt_ft"].to_numpy()
     if not np.isfinite(alt).any() or np.nanmin(alt) >= 5000.0:
         return None
-    for start, stop in runs(usable_seconds(sec, TAKEOFF_MIN_AGL_FT, TAKEOFF_MAX_AGL_FT)):
+    up = sec.iloc[:int(np.nanargmax(alt)) + 1]
+    for start, stop in runs(usable_seconds(up, TAKEOFF_MIN_AGL_FT, TAKEOFF_MAX_AGL_FT)):
         if stop - start >= TAKEOFF_MIN_LENGTH_S:
             return start, min(stop, start + MAX_LENGTH_S)
     return None

@@ -132,3 +132,23 @@ def test_a_track_that_lands_is_judged_on_its_start(tmp_path: Path) -> None:
     assert not lift.shown and "not a lift-off" in lift.reason
     up = landing.iloc[::-1].assign(timestamp=frame["timestamp"].to_numpy())
     assert liftoff_evidence(_flight(up, tmp_path / "up.csv").frame).shown
+
+
+def test_the_takeoff_window_of_a_track_that_lands_lower_is_its_own(tmp_path: Path) -> None:
+    """A take-off from a runway at 0 ft that lands 1,000 ft lower: the take-off segment is the
+    same as the climb's alone (the landing's runway is not taken for the take-off's)."""
+    from core.mass.segment import per_second, takeoff_window
+
+    up = simulate_climb("B737", 60000.0, 0.96, duration_s=130, start_alt_ft=2000.0,
+                        start_tas_kt=200.0, hold="speed")
+    up["altitude"] -= up["altitude"].iloc[0]  # from the runway
+    down = up.iloc[::-1].copy()
+    down["timestamp"] = up["timestamp"].max() + 1 + (up["timestamp"].max()
+                                                      - down["timestamp"].to_numpy())
+    down["altitude"] -= 1000.0 * (down["timestamp"] - down["timestamp"].min()) / (
+        down["timestamp"].max() - down["timestamp"].min())
+    icao = up["icao24"].iloc[0]
+    alone = takeoff_window(per_second(_flight(up, tmp_path / "up.csv"), icao)[0])
+    lands = takeoff_window(per_second(_flight(pd.concat([up, down]), tmp_path / "l.csv"),
+                                      icao)[0])
+    assert alone is not None and lands == alone
