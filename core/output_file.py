@@ -109,7 +109,7 @@ def check_output(target: str | Path, option: str = "output") -> None:
     folder, or its folder is missing or not writable."""
     target = Path(target)
     where = f"{option} {target}"
-    folder = target.parent if str(target.parent) else Path(".")
+    folder = target.parent  # "." for a bare name
     if target.is_dir():
         raise ParameterError(f"{where}: is a folder")
     if not folder.is_dir():

@@ -89,6 +89,7 @@ from core.mass.segment import (
     NotApplicable,
     WindProfile,
     climb_segment,
+    file_type,
     no_climb,
 )
 from core.mass.segment_posterior import (
@@ -191,6 +192,7 @@ __all__ = [
     "estimate_segments",
     "estimate_whole_climb",
     "eta_min",
+    "file_type",
     "initialise",
     "known_types",
     "liftoff_evidence",

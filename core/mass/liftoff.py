@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from core.mass.performance_cache import openap_folder
+from core.mass.segment import up_to_top
 
 ROLL_MAX_KT = 80.0
 LOW_BAND_FT = 300.0
@@ -81,9 +82,8 @@ def liftoff_evidence(reports: pd.DataFrame) -> LiftOff:
     alt = reports["altitude"].to_numpy(dtype=float)
     if not np.isfinite(alt).any():
         return LiftOff(False, "no altitude: not a lift-off")
-    top = int(np.nanargmax(alt))
-    if top > 0:
-        reports, alt = reports.iloc[:top + 1], alt[:top + 1]
+    n = up_to_top(alt)
+    reports, alt = reports.iloc[:n], alt[:n]
     low = int(np.nanargmin(alt))
     low_ft = float(alt[low])
     t = reports["timestamp"].to_numpy(dtype=float)

@@ -247,6 +247,14 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
                     strict=True))
 
 
+def up_to_top(alt_ft: np.ndarray) -> int:
+    """How many of a track's rows (time order) count for its take-off: up to its highest, so
+    that a track which goes on to land keeps its own runway; all of them when it is highest at
+    its start (a descent)."""
+    top = int(np.nanargmax(alt_ft))
+    return top + 1 if top > 0 else len(alt_ft)
+
+
 def takeoff_window(sec: pd.DataFrame) -> tuple[int, int] | None:
     """Rows of the first straight climb after lift-off, up to ``TAKEOFF_MAX_AGL_FT`` (None: none).
 
@@ -258,7 +266,7 @@ def takeoff_window(sec: pd.DataFrame) -> tuple[int, int] | None:
     alt = sec["alt_ft"].to_numpy()
     if not np.isfinite(alt).any() or np.nanmin(alt) >= 5000.0:
         return None
-    up = sec.iloc[:int(np.nanargmax(alt)) + 1]
+    up = sec.iloc[:up_to_top(alt)]
     for start, stop in runs(usable_seconds(up, TAKEOFF_MIN_AGL_FT, TAKEOFF_MAX_AGL_FT)):
         if stop - start >= TAKEOFF_MIN_LENGTH_S:
             return start, min(stop, start + MAX_LENGTH_S)
@@ -323,6 +331,16 @@ def climb_segment(flight: Flight, icao24: str,
     return segment_of_rows(flight, icao24, sec, start, stop)
 
 
+def file_type(flight: Flight, icao24: str) -> str | None:
+    """The type designator the file gives ``icao24`` (its most frequent, upper case), or None."""
+    track = flight.track(icao24)
+    if "typecode" not in track.columns:
+        return None
+    types = track["typecode"].dropna().astype(str).str.strip()
+    types = types[types != ""]
+    return str(types.mode().iloc[0]).upper() if len(types) else None
+
+
 def segment_of_rows(flight: Flight, icao24: str, sec: pd.DataFrame, start: int,
                     stop: int) -> ClimbSegment:
     """The :class:`ClimbSegment` of rows [start, stop) of :func:`per_second`'s table."""
@@ -331,8 +349,7 @@ def segment_of_rows(flight: Flight, icao24: str, sec: pd.DataFrame, start: int,
     enu = to_enu(part["lat"].to_numpy(), part["lon"].to_numpy(), part["z_m"].to_numpy(),
                  lat0, lon0)
     part["x_m"], part["y_m"] = enu[0], enu[1]
-    types = flight.track(icao24)["typecode"].dropna()
-    typecode = str(types.mode().iloc[0]) if len(types) else None
+    typecode = file_type(flight, icao24)
     mass, eta = part["mass"].to_numpy(), part["thrust_setting"].to_numpy()
     return ClimbSegment(
         icao24=icao24, t0=float(part["t"].iloc[0]), t1=float(part["t"].iloc[-1]), table=part,

@@ -15,8 +15,6 @@ from the aircraft before it; only differences of tracks 10 s apart are compared 
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pandas as pd
 
@@ -30,6 +28,7 @@ from core.mass.segment import (
     MIN_CLIMB_FPM,
     MIN_LENGTH_S,
     NotApplicable,
+    file_type,
 )
 from core.timegrid import EMPTY_GAP_S
 from core.units import FPM, FT, KT
@@ -206,25 +205,16 @@ def climb_lengths(flight: Flight) -> dict[str, int]:
     return {str(name): int(k) for name, k in zip(names, longest, strict=True)}
 
 
-def pick_target(flight: Flight, modelled: Callable[[str], bool] | None = None) -> str | None:
+def pick_target(flight: Flight) -> str | None:
     """The aircraft with the longest usable climb (ties: first in the file) among those whose
-    file type is ``modelled`` (default: one the mass filter models), else among all; None if
-    none. ``modelled`` is asked in order of climb length until it says yes."""
+    file type the mass filter models, else among all; None if none. The types are asked in
+    order of climb length until one is modelled."""
     lengths = {a: k for a, k in climb_lengths(flight).items() if k > 0}
     if not lengths:
         return None
-    modelled = modelled or can_model
     by_length = sorted(lengths, key=lambda a: -lengths[a])  # stable: ties stay in file order
-    return next((a for a in by_length if (t := _file_type(flight, a)) and modelled(t)),
+    return next((a for a in by_length if (t := file_type(flight, a)) and can_model(t)),
                 by_length[0])
-
-
-def _file_type(flight: Flight, icao24: str) -> str | None:
-    """The type designator the file gives ``icao24`` (its most frequent; upper case)."""
-    if "typecode" not in flight.frame.columns:
-        return None
-    types = flight.track(icao24)["typecode"].dropna()
-    return str(types.mode().iloc[0]).strip().upper() if len(types) else None
 
 
 def can_model(typecode: str) -> bool:

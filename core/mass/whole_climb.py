@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from core.errors import ParameterError
 from core.flight import Flight
 from core.mass.estimate import MassEstimate, _with_changes, estimate_mass
 from core.mass.liftoff import liftoff_evidence
@@ -44,7 +43,7 @@ from core.mass.segment import (
     takeoff_window,
 )
 from core.mass.settings import MassSettings
-from core.mass.target import pick_target
+from core.mass.target import check_target, pick_target
 from core.mass.window import SegmentWindow
 from core.units import FPM, FT, KT
 
@@ -194,10 +193,7 @@ def climb_target(flight: Flight, target: str | None) -> str:
         target = pick_target(flight)
         if target is None:
             raise NotApplicable(no_climb(flight))
-    target = target.strip().lower()
-    if target not in flight.aircraft:
-        raise ParameterError(f"--target {target} not in the file")
-    return target
+    return check_target(flight, target)
 
 
 def climb_pieces(flight: Flight, target: str, wind_profile: WindProfile | None = None) -> int:

@@ -71,8 +71,9 @@ def _fmt(v: float | None, spec: str) -> str:
 def _mass_label(m: dict | None) -> str:
     if m is None:
         return "–"
-    parts = [f"{m['target']} ({m['aircraft']})" if m.get("aircraft") else str(m["target"])
-             ] if m.get("target") else []
+    parts = []
+    if m.get("target"):  # the Mass tab's target and type
+        parts.append(f"{m['target']} ({m['aircraft']})" if m.get("aircraft") else m["target"])
     parts.append(str(m.get("noise_model", "auto")))
     if "particles" in m:
         parts.append(f"{int(m['particles']):,} particles")

@@ -14,7 +14,7 @@ from collections.abc import Callable
 import viser
 
 from core import Flight
-from core.mass import usable_types
+from core.mass import file_type, usable_types
 from viz_app.shared.guard import Guard
 
 NO_TYPE = "(pick a type)"
@@ -43,16 +43,6 @@ def aircraft_labels(flight: Flight) -> dict[str, str]:
         _LABELS.clear()
     _LABELS[id(flight)] = (flight, out)
     return out
-
-
-def file_type(flight: Flight, icao24: str) -> str | None:
-    """The typecode the file gives for ``icao24`` (its most frequent), or None."""
-    track = flight.track(icao24)
-    if "typecode" not in track.columns:
-        return None
-    types = track["typecode"].dropna().astype(str).str.strip()
-    types = types[types != ""]
-    return str(types.mode().iloc[0]).upper() if len(types) else None
 
 
 def initial_type(flight: Flight, target: str | None, override: str | None) -> str | None:

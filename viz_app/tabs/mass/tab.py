@@ -22,6 +22,7 @@ from core.mass import (
     SegmentPosterior,
     climb_segment,
     collapse_of,
+    file_type,
     misfit_of,
     separation_of,
     utc_clock,
@@ -30,7 +31,7 @@ from core.mass import (
 from core.wind import WindEstimate
 from viz_app.shared.app_data import AppData
 from viz_app.shared.guard import Guard
-from viz_app.tabs.mass.choice import MassChoice, file_type, initial_type
+from viz_app.tabs.mass.choice import MassChoice, initial_type
 from viz_app.tabs.mass.climb import ClimbPanel
 from viz_app.tabs.mass.controls import MassControls
 from viz_app.tabs.mass.panel import MassPanel
