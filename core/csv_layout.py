@@ -5,6 +5,7 @@ file line of each row pandas reads."""
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -12,17 +13,33 @@ SEPARATORS = (",", ";", "\t")
 _DECIMAL_COMMA = re.compile(r"(^|;)-?\d+,\d+(;|$)")
 
 
-def dialect(data: bytes, min_fields: int) -> tuple[str, str]:
-    """(separator, decimal mark): a comma and a point, unless the header has no comma and
-    semicolons or tabs split it into at least ``min_fields`` names; with semicolons, a first
-    row of numbers written ``52,3`` means decimal commas."""
-    lines = data[:1 << 20].decode("utf-8-sig", errors="replace").splitlines()
-    header = lines[0] if lines else ""
+@dataclass(frozen=True)
+class Layout:
+    """A CSV file's header line, its first row (line number, text; None: no row in the first
+    MiB), field separator and decimal mark."""
+
+    header: str
+    first_row: tuple[int, str] | None
+    sep: str
+    decimal: str
+
+
+def layout(data: bytes, min_fields: int) -> Layout:
+    """The file's :class:`Layout`, read once from its start. The separator is a comma unless
+    the header has none and semicolons or tabs split it into at least ``min_fields`` names;
+    with semicolons, a first row of numbers written ``52,3`` means decimal commas."""
+    end = data.find(b"\n")
+    header = (data if end < 0 else data[:end]).decode("utf-8-sig", errors="replace")
+    header = header.rstrip("\r")
+    rest = b"" if end < 0 else data[end + 1:end + 1 + (1 << 20)]
+    lines = rest.decode("utf-8", errors="replace").split("\n")
+    first = next(((i, ln.rstrip("\r")) for i, ln in enumerate(lines, start=2) if ln.strip()),
+                 None)
     if "," in header:
-        return ",", "."
+        return Layout(header, first, ",", ".")
     sep = next((s for s in SEPARATORS[1:] if len(header.split(s)) >= min_fields), ",")
-    first = next((line for line in lines[1:] if line.strip()), "")
-    return sep, "," if sep == ";" and _DECIMAL_COMMA.search(first) else "."
+    comma = sep == ";" and first is not None and bool(_DECIMAL_COMMA.search(first[1]))
+    return Layout(header, first, sep, "," if comma else ".")
 
 
 def row_lines(data: bytes, rows: int, skipped: list[int]) -> np.ndarray:

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from pandas.api.types import union_categoricals
 
-from core.csv_layout import dialect, row_lines
+from core.csv_layout import Layout, layout, row_lines
 from core.errors import FlightDataError
 from core.limits import file_cap
 from core.regular_file import file_kind
@@ -186,10 +186,8 @@ def _check_text(path: Path, head: bytes) -> None:
 TEXT_COLUMNS = ("icao24", "callsign", "typecode")
 
 
-def _header(path: Path, data: bytes, sep: str = ",") -> list[str]:
-    end = data.find(b"\n")
-    line = (data if end < 0 else data[:end]).decode("utf-8-sig", errors="replace")
-    names = next(csv.reader([line], delimiter=sep), [])
+def _header(path: Path, form: Layout) -> list[str]:
+    names = next(csv.reader([form.header], delimiter=form.sep), [])
     max_columns = file_cap("VIZ_APP_MAX_COLUMNS")
     if len(names) > max_columns:
         raise FlightDataError(path, f"{len(names):,} columns, over the limit of {max_columns:,} "
@@ -198,8 +196,8 @@ def _header(path: Path, data: bytes, sep: str = ",") -> list[str]:
 
 
 def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
-    sep, decimal = dialect(data, 2)  # raw frames need two columns
-    names = _header(path, data, sep)
+    form = layout(data, 2)  # raw frames need two columns
+    names = _header(path, form)
     # Text columns as categories (one string per distinct value, not per row); raw frames as
     # text; every other column as pandas infers it: numbers, or text where a cell is bad.
     # An address of six digits stays text: as a category pandas would read 004123 as 4123.
@@ -210,11 +208,11 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             dtype[name] = "str"
         elif key in TEXT_COLUMNS:
             dtype[name] = "category"
-    _check_first_row(path, data, names, sep)
+    _check_first_row(path, form, names)
     skipped: list[int] = []
     try:
         try:
-            chunks = _parse_csv(data, dtype, "error", sep, decimal)
+            chunks = _parse_csv(data, dtype, "error", form)
         except pd.errors.ParserError as exc:
             if not _TOO_MANY.search(str(exc)):
                 raise
@@ -222,7 +220,7 @@ def read_csv(path: Path, data: bytes) -> tuple[pd.DataFrame, np.ndarray]:
             # counted with the line pandas names (warnings are caught only for such a file)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", pd.errors.ParserWarning)
-                chunks = _parse_csv(data, dtype, "warn", sep, decimal)
+                chunks = _parse_csv(data, dtype, "warn", form)
             skipped = _skipped_lines(caught)
         raw = _concat_chunks(chunks) if chunks else pd.DataFrame(columns=names)
         del chunks
@@ -260,23 +258,23 @@ _TOO_MANY = re.compile(r"Expected \d+ fields in line \d+, saw \d+")
 _SKIPPED = re.compile(r"Skipping line (\d+): expected \d+ fields")
 
 
-def _parse_csv(data: bytes, dtype: dict[str, str], bad_lines: str, sep: str = ",",
-               decimal: str = ".") -> list[pd.DataFrame]:
+def _parse_csv(data: bytes, dtype: dict[str, str], bad_lines: str, form: Layout
+               ) -> list[pd.DataFrame]:
     """pandas' reading of the CSV, in pieces: its own buffers then grow with a piece, not with
     the file. ``index_col=False``: a trailing comma on every row is no index column."""
     return list(pd.read_csv(io.BytesIO(data), dtype=dtype or None, skip_blank_lines=True,
                             keep_default_na=False, na_values=[""], encoding="utf-8-sig",
                             low_memory=False, chunksize=CSV_CHUNK_ROWS, on_bad_lines=bad_lines,
-                            index_col=False, sep=sep, decimal=decimal))
+                            index_col=False, sep=form.sep,
+                            decimal=form.decimal))
 
 
-def _check_first_row(path: Path, data: bytes, names: list[str], sep: str = ",") -> None:
+def _check_first_row(path: Path, form: Layout, names: list[str]) -> None:
     """A first row with values past the header's names (which pandas would cut off)."""
-    lines = data[:1 << 20].decode("utf-8-sig", errors="replace").splitlines()
-    row = next((i for i, line in enumerate(lines[1:], start=2) if line.strip()), None)
-    if row is None:
+    if form.first_row is None:
         return
-    fields = next(csv.reader([lines[row - 1]], delimiter=sep), [])
+    row, text = form.first_row
+    fields = next(csv.reader([text], delimiter=form.sep), [])
     if any(f.strip() for f in fields[len(names):]):
         raise FlightDataError(path, f"the row has more fields than the header's {len(names)} "
                                     f"names: a column name is missing", row=row)

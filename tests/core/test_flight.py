@@ -255,6 +255,15 @@ def test_raw_frames_report_progress(tmp_path):
     (b"timestamp\n1\n", (",", ".")),  # one column: nothing to split
 ])
 def test_the_layout_is_read_from_the_header_and_first_row(text, expected):
-    from core.csv_layout import dialect
+    from core.csv_layout import layout
 
-    assert dialect(text, 2) == expected
+    form = layout(text, 2)
+    assert (form.sep, form.decimal) == expected
+
+
+def test_the_layout_names_the_first_row_after_blank_lines():
+    from core.csv_layout import layout
+
+    form = layout(b"a,b\r\n\r\n\r\n1,2\r\n3,4\r\n", 2)
+    assert form.header == "a,b" and form.first_row == (4, "1,2")
+    assert layout(b"a,b\n", 2).first_row is None
