@@ -11,6 +11,7 @@ import viser.uplot as up
 from plotly.subplots import make_subplots
 
 from viz_app.shared.consistency_figures import NIS_FLOOR, WINDOW_S, innovations_of
+from viz_app.shared.direction_axis import band_polygons, unwrapped_profile, with_breaks
 
 STYLE = {"A": ("#ff7f0e", "rgba(255,127,14,0.18)", "dash"),
          "B": ("#1f77b4", "rgba(31,119,180,0.18)", "solid")}
@@ -20,7 +21,7 @@ def profile_figure(sides: list[Any], t: float) -> go.Figure:
     """Speed and direction of each side at ``t`` (unix s) with ±2σ bands."""
     fig = make_subplots(rows=1, cols=2, shared_yaxes=True, horizontal_spacing=0.05,
                         subplot_titles=("speed (m/s)", "from (deg)"))
-    k_shown = None
+    k_shown, axis = None, None
     for s in sides:
         est = s.wind
         if est is None:
@@ -30,14 +31,22 @@ def profile_figure(sides: list[Any], t: float) -> go.Figure:
         k_shown = k
         p = est.at_seconds([k])
         alt = est.bins.altitude_ft
-        for col, (x, var) in enumerate(((p.speed_ms[0], p.speed_var[0]),
-                                        (p.direction_deg[0], p.direction_var[0])), start=1):
-            x2 = 2 * np.sqrt(var)
-            fig.add_trace(go.Scatter(x=np.r_[x - x2, (x + x2)[::-1]], y=np.r_[alt, alt[::-1]],
-                                     fill="toself", fillcolor=fill, line=dict(width=0),
-                                     hoverinfo="skip", showlegend=False), 1, col)
-            fig.add_trace(go.Scatter(x=x, y=alt, name=f"{s.label} ±2σ", showlegend=col == 1,
+        s2, d2 = 2 * np.sqrt(p.speed_var[0]), 2 * np.sqrt(p.direction_var[0])
+        # as the Wind tab draws them: no speed below 0, no jump where a profile turns past
+        # north (both sides on the first one's direction window)
+        d, axis = unwrapped_profile(p.direction_deg[0], d2, axis)
+        sx, sy = p.speed_ms[0], alt
+        bands = ((np.r_[np.maximum(sx - s2, 0.0), (sx + s2)[::-1]], np.r_[alt, alt[::-1]]),
+                 band_polygons(d, d2, alt))
+        for col, ((bx, by), (x, y)) in enumerate(zip(bands, ((sx, sy), with_breaks(d, alt)),
+                                                     strict=True), start=1):
+            fig.add_trace(go.Scatter(x=bx, y=by, fill="toself", fillcolor=fill,
+                                     line=dict(width=0), hoverinfo="skip", showlegend=False),
+                          1, col)
+            fig.add_trace(go.Scatter(x=x, y=y, name=f"{s.label} ±2σ", showlegend=col == 1,
                                      line=dict(color=line, width=2, dash=dash)), 1, col)
+    if axis is not None and axis.lo != 0.0:  # a window around north: its ticks mod 360
+        fig.update_xaxes(**axis.layout(), row=1, col=2)
     fig.update_yaxes(title_text="altitude (ft)", row=1, col=1)
     title = "profiles A and B" + ("" if k_shown is None else f" at +{k_shown} s")
     fig.update_layout(margin=dict(l=45, r=10, t=45, b=10), height=330, uirevision="compare",

@@ -31,8 +31,8 @@ from plotly.subplots import make_subplots
 
 from core.wind import WindEstimate
 from viz_app.scene.geometry import altitude_rgb
+from viz_app.shared.direction_axis import band_polygons, unwrapped_profile, with_breaks
 from viz_app.shared.uplots import LEGEND, add_uplot
-from viz_app.tabs.wind.direction_axis import band_polygons, unwrapped_profile, with_breaks
 
 RECENT_S = 300.0
 MAX_TIME_POINTS = 400

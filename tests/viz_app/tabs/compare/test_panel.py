@@ -55,3 +55,30 @@ def test_compare_runs_both_sides_with_the_same_seed(server, climb, schiphol_flig
     assert panel.wait(10) and len(calls) == 2
     panel.clear_a()
     assert panel.a is None and "Nothing pinned" in panel.table.content
+
+
+def test_the_profiles_are_drawn_as_the_wind_tab_draws_them() -> None:
+    """On the QAR climb, whose calm upper winds turn past north: no direction line crosses the
+    plot, both sides share one 360° window, and no speed band goes below 0."""
+    import numpy as np
+
+    from core.flight import load_flight
+    from tests.conftest import SAMPLES
+    from viz_app.tabs.compare.panel import Side
+    from viz_app.tabs.compare.plots import profile_figure
+
+    a_wind = estimate_wind(load_flight(SAMPLES / "climb_qar_a320.csv"))
+    b_wind = estimate_wind(load_flight(SAMPLES / "climb_qar_a320.csv"), WindSettings(r_alt=5.0))
+    sides = [Side("A", a_wind.settings, a_wind, None), Side("B", b_wind.settings, b_wind, None)]
+    fig = profile_figure(sides, a_wind.t0 + a_wind.n_steps - 1)
+    lo, hi = fig.layout.xaxis2.range
+    assert hi - lo == 360.0
+    lines = [tr for tr in fig.data if tr.xaxis == "x2" and tr.fill is None]
+    assert len(lines) == 2
+    for tr in lines:
+        x = np.asarray(tr.x, dtype=float)
+        steps = np.diff(x)
+        assert np.all(np.abs(steps[np.isfinite(steps)]) < 180.0)
+        assert np.all((x[np.isfinite(x)] >= lo) & (x[np.isfinite(x)] <= hi))
+    speed_bands = [tr for tr in fig.data if tr.xaxis == "x" and tr.fill == "toself"]
+    assert all(np.nanmin(np.asarray(tr.x, dtype=float)) >= 0.0 for tr in speed_bands)

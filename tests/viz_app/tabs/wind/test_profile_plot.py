@@ -9,7 +9,7 @@ import pytest
 from tests.conftest import SAMPLES
 from tests.viz_app.conftest import args_for, tab
 from viz_app.server.serve import build_app
-from viz_app.tabs.wind.direction_axis import (
+from viz_app.shared.direction_axis import (
     DirectionAxis,
     band_polygons,
     unwrapped_profile,

@@ -37,11 +37,17 @@ class DirectionAxis:
                     ticktext=[f"{t % 360.0:.0f}" for t in ticks])
 
 
+def _cuts(x: np.ndarray, jump_deg: float) -> np.ndarray:
+    """Where a line of directions leaves the window: the rows after a jump of over
+    ``jump_deg``."""
+    return np.flatnonzero(np.abs(np.diff(x)) > jump_deg) + 1
+
+
 def with_breaks(x: np.ndarray, y: np.ndarray, jump_deg: float = 180.0
                 ) -> tuple[np.ndarray, np.ndarray]:
     """The line (x, y) with a gap (NaN) wherever x jumps by more than ``jump_deg``."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    cut = np.flatnonzero(np.abs(np.diff(x)) > jump_deg) + 1
+    cut = _cuts(x, jump_deg)
     return np.insert(x, cut, np.nan), np.insert(y, cut, np.nan)
 
 
@@ -50,7 +56,7 @@ def band_polygons(x: np.ndarray, half: np.ndarray, y: np.ndarray, jump_deg: floa
     """The ±``half`` band around the line (x, y) as one polygon per stretch between the line's
     gaps (:func:`with_breaks`), NaN between polygons (plotly fills each)."""
     x, half, y = (np.asarray(a, dtype=float) for a in (x, half, y))
-    cut = np.flatnonzero(np.abs(np.diff(x)) > jump_deg) + 1
+    cut = _cuts(x, jump_deg)
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
     for part in np.split(np.arange(len(x)), cut):
@@ -59,15 +65,19 @@ def band_polygons(x: np.ndarray, half: np.ndarray, y: np.ndarray, jump_deg: floa
     return np.concatenate(xs)[:-1], np.concatenate(ys)[:-1]
 
 
-def unwrapped_profile(deg: np.ndarray, half_band: np.ndarray) -> tuple[np.ndarray, DirectionAxis]:
+def unwrapped_profile(deg: np.ndarray, half_band: np.ndarray, axis: DirectionAxis | None = None
+                      ) -> tuple[np.ndarray, DirectionAxis]:
     """The profile's directions unwrapped over altitude (their mean within 0–360) and the axis
-    that holds them with their ± ``half_band``: 0–360 when it can, else centred on them."""
+    that holds them with their ± ``half_band``: 0–360 when it can, else centred on them; or,
+    given an ``axis`` (another profile's, on the same plot), placed in it."""
     d = np.asarray(deg, dtype=float)
     ok = np.isfinite(d)
     out = d.copy()
     if ok.any():
         out[ok] = np.degrees(np.unwrap(np.radians(d[ok])))
         out[ok] -= 360.0 * np.floor(np.mean(out[ok]) / 360.0)
+    if axis is not None:
+        return axis.place(out), axis
     lo_edge, hi_edge = np.nanmin(out - half_band, initial=0.0), np.nanmax(out + half_band,
                                                                            initial=360.0)
     if (lo_edge >= 0.0 and hi_edge <= 360.0) or not ok.any():
